@@ -3,7 +3,8 @@
 * :class:`ControllerModel` owns a robot-only plant and context (never the
   simulation's, never any surface) and evaluates, once per control step, the
   dynamics terms (D, C q̇, G) and the tool kinematics (pose, Jacobian, J̇q̇) the
-  control laws need.
+  control laws need, with the compiled kernel :mod:`drake_hfp.kernel` built
+  from that plant (tests/test_kernel.py checks it against the plant's queries).
 * :func:`damped_solve` is the singularity-robust inverse of thesis §3.3
   (eqs. 3.3.4–3.3.6 with J* a damped least-squares inverse).
 * :class:`TorqueController` is the LeafSystem skeleton: input
@@ -33,9 +34,10 @@ import math
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, SpatialInertia
+from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
+from drake_hfp import kernel
 from drake_hfp.frames import cross3
 from drake_hfp.robot import NUM_JOINTS, Puma560, make_robot_plant
 
@@ -55,8 +57,6 @@ __all__ = [
 ]
 
 CONTROL_PERIOD = 1e-3
-_V_FIRST = [3, 4, 5, 0, 1, 2]  # Drake's [ω; v] rows → the project's (v; ω)
-_ORIGIN = np.zeros(3)
 
 
 def validate_config(config, path: str = "") -> None:
@@ -280,7 +280,10 @@ class ControllerModel:
     """A controller's own robot model (robot-only plant and context).
 
     Built from the robot model file and the task-frame placement only: it has no
-    access to the simulation's plant or to any surface (DESIGN.md §2).
+    access to the simulation's plant or to any surface (DESIGN.md §2). The
+    per-step terms come from the compiled kernel (:mod:`drake_hfp.kernel`),
+    whose constant model is read from this plant and context at construction
+    (mass errors included): the plant stays the single source of truth.
 
     Args:
         X_ST: task frame placement relative to the shoulder (as in
@@ -291,51 +294,58 @@ class ControllerModel:
     def __init__(self, X_ST: RigidTransform | None = None, model_error: ModelErrorConfig | None = None):
         self.robot: Puma560 = make_robot_plant(X_ST=X_ST)
         self.plant = self.robot.plant
-        self.context = self.plant.CreateDefaultContext()
+        self._context = self.plant.CreateDefaultContext()
         if model_error is not None:
-            _scale_body_masses(self.plant, self.context, self.robot.instance, model_error.scales())
+            _scale_body_masses(self.plant, self._context, self.robot.instance, model_error.scales())
         self.effort_limits = np.array(
             [self.plant.get_joint_actuator(i).effort_limit() for i in self.plant.GetJointActuatorIndices()])
-        self._x = np.full(2 * NUM_JOINTS, np.nan)
-        self._forces = MultibodyForces(self.plant)
+        self.kernel_model = kernel.kernel_model_from_plant(self.plant, self._context, tool_frame=self.robot.tool_tip,
+                                                           task_frame=self.robot.task)
+        self.kernel_data = kernel.make_data(self.kernel_model)
+        self._terms = kernel.data_views(self.kernel_model, self.kernel_data)  # views of the kernel's results
+        self._x = self.plant.GetPositionsAndVelocities(self._context)
+        self._context_x = self._x.copy()
+        self._update()
+
+    @property
+    def context(self) -> Context:
+        """The plant's context at the last :meth:`set_state` (synchronised when read)."""
+        if not np.array_equal(self._x, self._context_x):
+            self.plant.SetPositionsAndVelocities(self._context, self._x)
+            self._context_x[:] = self._x
+        return self._context
 
     def set_state(self, x: np.ndarray) -> None:
-        """Sets (q, q̇) in the model's context, only when it changed."""
+        """Sets (q, q̇) and evaluates the kinematics at it, only when it changed."""
         if not np.array_equal(x, self._x):
-            self.plant.SetPositionsAndVelocities(self.context, x)
             self._x[:] = x
+            self._update()
+
+    def _update(self) -> None:
+        kernel.update_tool_kinematics(self.kernel_model, self.kernel_data, self._x[:NUM_JOINTS],
+                                      self._x[NUM_JOINTS:])
 
     def mass_matrix(self) -> np.ndarray:
         """D(q), rotor inertia included (eq. 3.1.1)."""
-        return self.plant.CalcMassMatrix(self.context)
+        return kernel.mass_matrix(self.kernel_model, self.kernel_data).copy()
 
     def bias_term(self) -> np.ndarray:
         """C(q, q̇) q̇ (Coriolis and centripetal terms of eq. 3.1.1)."""
-        return self.plant.CalcBiasTerm(self.context)
+        return kernel.bias_term(self.kernel_model, self.kernel_data).copy()
 
     def gravity_forces(self) -> np.ndarray:
         """τ_g(q) = −G(q): generalised forces of gravity."""
-        return self.plant.CalcGravityGeneralizedForces(self.context)
-
-    def _kinematics(self, expressed_in):
-        plant, ctx, robot = self.plant, self.context, self.robot
-        X_TC = plant.CalcRelativeTransform(ctx, robot.task, robot.tool_tip)
-        J = plant.CalcJacobianSpatialVelocity(
-            ctx, JacobianWrtVariable.kV, robot.tool_tip, _ORIGIN, robot.task, expressed_in)
-        A = plant.CalcBiasSpatialAcceleration(
-            ctx, JacobianWrtVariable.kV, robot.tool_tip, _ORIGIN, robot.task, expressed_in).get_coeffs()
-        M = X_TC.GetAsMatrix34()
-        return M[:, 3], M[:, :3], J[_V_FIRST], A[_V_FIRST]
+        return kernel.gravity_forces(self.kernel_model, self.kernel_data).copy()
 
     def tool_kinematics(self) -> ToolKinematics:
-        """Pose of C in T; Jacobian, twist and 𝔍̇q̇ expressed in C (Drake computes them in C)."""
-        p, R, J_C, A_C = self._kinematics(self.robot.tool_tip)
-        return ToolKinematics(p, R, J_C, A_C, self._x[NUM_JOINTS:])
+        """Pose of C in T; Jacobian, twist and 𝔍̇q̇ expressed in C."""
+        k = self._terms
+        return ToolKinematics(k.p_TC.copy(), k.R_TC.copy(), k.J_C.copy(), k.Jdotv_C.copy(), self._x[NUM_JOINTS:])
 
     def task_kinematics(self) -> TaskKinematics:
         """Pose, Jacobian, twist and J̇q̇ of C in the task frame."""
-        p, R, J_T, A_T = self._kinematics(self.robot.task)
-        return TaskKinematics(p, R, J_T, A_T, self._x[NUM_JOINTS:])
+        k = self._terms
+        return TaskKinematics(k.p_TC.copy(), k.R_TC.copy(), k.J_T.copy(), k.Jdotv_T.copy(), self._x[NUM_JOINTS:])
 
     def torque(self, qddot: np.ndarray, wrench: np.ndarray | None = None,
                J: np.ndarray | None = None) -> np.ndarray:
@@ -344,12 +354,12 @@ class ControllerModel:
         F is the sensed environment wrench on the tool at C, (f, τ), expressed
         in the frame J's rows are expressed in (J_C with F_C, or J_T with F_T).
 
-        D q̈ + C − τ_g comes from one recursive inverse-dynamics pass
-        (CalcInverseDynamics with gravity as the applied force; reflected
-        rotor inertia included), cheaper than forming D.
+        D q̈ + C − τ_g comes from one recursive Newton–Euler pass (gravity and
+        joint damping as the applied forces, reflected rotor inertia included),
+        cheaper than forming D.
         """
-        self.plant.CalcForceElementsContribution(self.context, self._forces)
-        tau = self.plant.CalcInverseDynamics(self.context, qddot, self._forces)
+        qddot = np.ascontiguousarray(qddot, dtype=float)
+        tau = kernel.inverse_dynamics(self.kernel_model, self.kernel_data, qddot, True).copy()
         if wrench is not None:
             tau -= J.T @ wrench
         return tau
