@@ -171,7 +171,7 @@ def make_markdown(results: dict) -> str:
     if contact:
         lines += ["**Contact scenarios** (through `simulate`, no figures, no Meshcat)", "",
                   "| scenario | simulated s | runs | sim wall median (min–max) s | real-time factor | "
-                  "floor: C++ IDC replay, real-time factor (in contact) | total wall s | "
+                  "floor: C++ replay, real-time factor (in contact) | total wall s | "
                   "probe µs/step | controller µs/update mean (median) | force err RMS / max N | "
                   "misalign. RMS / max ° | losses | accuracy (provisional limits) |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from benchmarks.contenders import add_idc_on_joint_path, build_floor, make_free_setup, run_free
+from benchmarks.contenders import add_computed_torque_on_joint_path, build_floor, make_free_setup, run_free
 from benchmarks.measure import UpdateTimer, bench_scenario, fmt, load_average, median, note, stats
 
 # Accuracy limits a speed-up must keep. Provisional: the limits the scenario
@@ -104,24 +104,30 @@ def time_scenario_controller(name: str, overrides: list[str]) -> dict:
     return {"status": status, "wall_s_with_timer": wall, **timer.summary()}
 
 
-def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> dict:
-    """The same scene without Python: Drake's C++ IDC replays a run's logged joint path on the same plant.
+# The floor's contact check: the contact results are evaluated every this many
+# simulated seconds (each evaluation costs about half a step of the plant).
+FLOOR_CONTACT_SAMPLE_S = 1.0
 
-    The scenario's plant, ball and surfaces; the controller is Drake's
-    InverseDynamicsController (kp 400, kd 40) tracking q(t) of ``log_path``
-    (splined at 100 Hz), so the ball presses on the surface as in the run, and
-    every step pays the same hydroelastic query and SAP solve. No sensor,
-    ground truth, loggers or monitor. Returns the wall time and the fraction of
-    0.1 s samples in contact: the floor a Python controller adds to.
+
+def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> dict:
+    """The same scene without Python: Drake's C++ computed torque replays a run's logged joint path.
+
+    The scenario's plant, ball and surfaces, built as the run builds them; the
+    controller is :func:`~benchmarks.contenders.add_computed_torque_on_joint_path`
+    (kp 400, kd 40, no continuous state) tracking q(t) of ``log_path`` (splined
+    at 100 Hz), so the ball presses on the surface as in the run, and every step
+    pays the same hydroelastic query and SAP solve. No sensor, ground truth,
+    loggers or monitor. Returns the wall time and the fraction of samples (every
+    FLOOR_CONTACT_SAMPLE_S) in contact, with the run's at the same times: the
+    floor a Python controller adds to.
     """
     from pydrake.multibody.plant import AddMultibodyPlant
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.trajectories import PiecewisePolynomial
 
-    from drake_hfp.diagram import task_frame_placement
+    from drake_hfp.diagram import add_scenario_surfaces, task_frame_placement
     from drake_hfp.robot import add_puma560
-    from drake_hfp.surfaces import add_surface
 
     scenario = bench_scenario(name, overrides)
     log = np.load(log_path)
@@ -132,30 +138,31 @@ def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> di
     plant, _ = AddMultibodyPlant(scenario.plant, builder)
     X_ST, X_WT = task_frame_placement(scenario)
     robot = add_puma560(plant, X_ST=X_ST, ball=scenario.ball)
-    for i, surface in enumerate(scenario.surfaces):
-        add_surface(plant, surface, X_WT, f"surface_{i}")
+    add_scenario_surfaces(plant, scenario, X_WT)
     plant.Finalize()
-    model = add_idc_on_joint_path(builder, plant, robot, X_ST, q_traj)
+    model = add_computed_torque_on_joint_path(builder, plant, robot, X_ST, q_traj)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetPositions(plant_context, robot.instance, log["q"][0])
+    plant.SetVelocities(plant_context, robot.instance, log["v"][0])
     simulator.Initialize()
     duration = float(log["t"][-1])
-    touching, wall, t = [], 0.0, 0.0
+    touching, run_touching, wall, t = [], [], 0.0, 0.0
     gc.collect()
     while t < duration - 1e-9:
-        t = min(t + 0.1, duration)
+        t = min(t + FLOOR_CONTACT_SAMPLE_S, duration)
         start = time.perf_counter()
         simulator.AdvanceTo(t)
         wall += time.perf_counter() - start
         results = plant.get_contact_results_output_port().Eval(plant_context)
         touching.append(results.num_hydroelastic_contacts() + results.num_point_pair_contacts() > 0)
-    del simulator, diagram, model  # the diagram goes before the model plant its IDC refers to
+        run_touching.append(bool(log["in_contact"][min(np.searchsorted(log["t"], t - 1e-9), len(log["t"]) - 1)]))
+    del simulator, diagram, model  # the diagram goes before the model plant its controller refers to
     return {"wall_s": wall, "duration_s": duration, "rtf": duration / wall,
-            "in_contact_fraction": float(np.mean(touching)),
-            "run_in_contact_fraction": float(np.mean(log["in_contact"][keep]))}
+            "in_contact_fraction": float(np.mean(touching)), "run_in_contact_fraction": float(np.mean(run_touching)),
+            "num_continuous_states": 0}
 
 
 def check_acceptance(name: str, metrics: dict) -> dict:
@@ -210,7 +217,7 @@ def bench_contact(names: list[str], duration: float | None, reps: int, out: path
                 entry["floor"] = {**floors[-1], "wall": stats([f["wall_s"] for f in floors]),
                                   "rtf_median": floors[-1]["duration_s"] / statistics.median(
                                       [f["wall_s"] for f in floors])}
-                note(f"  {name} floor (C++ IDC replay, same contact): {entry['floor']['rtf_median']:.2f}x real time, "
+                note(f"  {name} floor (C++ replay, same contact): {entry['floor']['rtf_median']:.2f}x real time, "
                      f"in contact {entry['floor']['in_contact_fraction']:.0%} (run "
                      f"{entry['floor']['run_in_contact_fraction']:.0%})", quiet)
             except Exception as error_:
