@@ -167,6 +167,7 @@ def make_markdown(results: dict) -> str:
                   "Final pos. error: tool vs path at the end ((a) does not track). cpu/wall below ≈ 0.95: the "
                   "process waited for a CPU (machine busy; numbers suspect).",
                   ""]
+    lines += _kernel_lines(results.get("kernel"))
     contact = results.get("contact")
     if contact:
         lines += ["**Contact scenarios** (through `simulate`, no figures, no Meshcat)", "",
@@ -240,6 +241,33 @@ def make_markdown(results: dict) -> str:
                   "at that moment; compare rows only where it is similar.", ""]
     lines.append(f"Benchmark wall time: {results['elapsed_s']:.0f} s.")
     return "\n".join(lines) + "\n"
+
+
+def _kernel_lines(kernel: dict | None) -> list[str]:
+    """The controller model's per-update cost (compiled kernel vs Drake's queries) and its compile times."""
+    if not kernel:
+        return []
+    update = kernel["update"]
+    lines = [f"**Controller model per update** (set_state, tool_kinematics, torque; {update['updates_per_rep']} "
+             f"random states, {update['reps']} alternated repetition(s); load {kernel['load_before']} → "
+             f"{kernel['load_after']})", "",
+             "| path | µs/update median (min–max) | CPU µs/update | ratio to Drake's queries |", "|---|---|---|---|"]
+    names = {"kernel": "ControllerModel on the compiled kernel", "drake": "Drake's queries (the previous path)",
+             "kernel_calls_only": "the two kernel calls alone (no Python wrapper)"}
+    for key, p in update["paths"].items():
+        w = p["wall_us"]
+        lines.append(f"| {names.get(key, key)} | {fmt(w['median'], '.2f')} ({fmt(w['min'], '.2f')}–"
+                     f"{fmt(w['max'], '.2f')}) | {fmt(p['cpu_us']['median'], '.2f')} | "
+                     f"{fmt(p['ratio_to_drake']['median'], '.3f')} |")
+    runs = {r["run"]: r for r in kernel["compile"]["runs"]}
+    first, second = runs.get("first"), runs.get("second")
+    if first and second:
+        lines += ["", f"Compile: a fresh process with an empty numba cache spends "
+                  f"{first['construct_s'] + first['first_calls_s']:.2f} s building ControllerModel and making its "
+                  f"first calls (whole process {first['process_s']:.2f} s wall, {first['process_cpu_s']:.2f} s CPU); "
+                  f"the next fresh process, with the cache, {second['construct_s'] + second['first_calls_s']:.2f} s "
+                  f"(whole process {second['process_s']:.2f} s wall, {second['process_cpu_s']:.2f} s CPU)."]
+    return lines + [""]
 
 
 def update_readme(markdown: str, readme: pathlib.Path = README) -> bool:

@@ -35,14 +35,15 @@ if __package__ in (None, ""):  # run as a script (python benchmarks/run.py, drak
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
 from benchmarks.contenders import FREE_CONTENDERS, bench_free  # noqa: E402
+from benchmarks.kernel_cost import bench_kernel  # noqa: E402
 from benchmarks.measure import machine_info, note, source_digest  # noqa: E402
 from benchmarks.report import DEFAULT_OUT, README, README_END, README_START, evaluate_targets  # noqa: E402
 from benchmarks.report import make_markdown, plot_sweep, update_readme  # noqa: E402
 from benchmarks.scenarios import ACCEPTANCE, CONTACT_SCENARIOS, SWEEPS, bench_contact, bench_output  # noqa: E402
 from benchmarks.scenarios import bench_sweep  # noqa: E402
 
-GROUPS = {"free": list(FREE_CONTENDERS), "contact": list(CONTACT_SCENARIOS), "output": ["output"],
-          "sweep": list(SWEEPS)}
+GROUPS = {"free": list(FREE_CONTENDERS), "kernel": ["kernel"], "contact": list(CONTACT_SCENARIOS),
+          "output": ["output"], "sweep": list(SWEEPS)}
 
 
 def _selection(args) -> list[str]:
@@ -55,14 +56,14 @@ def _selection(args) -> list[str]:
             item = aliases.get(item, item)
             if item in GROUPS:
                 chosen += GROUPS[item]
-            elif item in FREE_CONTENDERS or item in CONTACT_SCENARIOS or item == "output" or item in SWEEPS:
+            elif item in FREE_CONTENDERS or item in CONTACT_SCENARIOS or item in ("output", "kernel") or item in SWEEPS:
                 chosen.append(item)
             else:
                 raise SystemExit(f"--only: unknown name {item!r}; use groups {', '.join(GROUPS)} or "
                                  f"a-e ({', '.join(aliases)}), {', '.join(CONTACT_SCENARIOS)}, output, "
                                  "sweep_table, sweep_parabola")
         return list(dict.fromkeys(chosen))
-    chosen = GROUPS["free"] + GROUPS["contact"] + GROUPS["output"]
+    chosen = GROUPS["free"] + GROUPS["kernel"] + GROUPS["contact"] + GROUPS["output"]
     if args.sweep:
         chosen += GROUPS["sweep"]
     return chosen
@@ -75,7 +76,7 @@ def make_parser() -> argparse.ArgumentParser:
                         help="smoke version: 2 s simulated everywhere, 1 repetition (well under a minute)")
     parser.add_argument("--out", type=pathlib.Path, default=DEFAULT_OUT, help="results folder (default %(default)s)")
     parser.add_argument("--only", metavar="NAMES",
-                        help="comma-separated groups (free, contact, output, sweep) or items (a-e or floor, idc, "
+                        help="comma-separated groups (free, kernel, contact, output, sweep) or items (a-e or floor, idc, "
                              "joint_ct, tool_ct, tool_hybrid; table_tool_hybrid, parabola; output; sweep_table, "
                              "sweep_parabola)")
     parser.add_argument("--reps", type=int, default=3, help="repetitions of each free-motion contender (>= 3 for "
@@ -121,6 +122,12 @@ def main(argv: list[str] | None = None) -> int:
     if free_keys:
         results["free_motion"] = bench_free(free_keys, free_duration, reps, args.quiet)
         failures += [k for k, c in results["free_motion"]["contenders"].items() if c.get("error")]
+    if "kernel" in selection:
+        try:
+            results["kernel"] = bench_kernel(args.quick, args.quiet)
+        except Exception as error:
+            failures.append("kernel")
+            note(f"  kernel failed: {type(error).__name__}: {error}", args.quiet)
     contact_names = [n for n in CONTACT_SCENARIOS if n in selection]
     if contact_names:
         note("contact scenarios:", args.quiet)
