@@ -125,44 +125,6 @@ def add_idc_on_joint_path(builder, plant, robot, X_ST, q_traj):
     return model
 
 
-def add_computed_torque_on_joint_path(builder, plant, robot, X_ST, q_traj):
-    """Drake's C++ computed torque without any continuous state, tracking q_traj (the contact floor).
-
-    τ = InverseDynamics(q, q̇, q̈_cmd) with q̈_cmd = q̈_d + Kp (q_d − q) + Kd (q̇_d − q̇), the
-    Python controllers' joint gains, built from Drake primitives (Multiplexer,
-    MatrixGain, Adder). The law of InverseDynamicsController with ki = 0, minus
-    its 6 PID integrator states, which make the simulator integrate between the
-    plant's steps. Returns the robot-only model plant (keep it alive as long as
-    the diagram).
-    """
-    from pydrake.systems.controllers import InverseDynamics
-    from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, TrajectorySource
-
-    from drake_hfp.robot import make_robot_plant
-    from drake_hfp.systems import JointComputedTorqueConfig
-
-    gains = JointComputedTorqueConfig().gains
-    K = np.hstack([np.diag(gains.kp_array), np.diag(gains.kv_array)])  # on (q, q̇) errors
-    model = make_robot_plant(X_ST=X_ST)
-    desired_state = builder.AddNamedSystem("joint_state_des", TrajectorySource(q_traj, output_derivative_order=1))
-    desired_acceleration = builder.AddNamedSystem("joint_qddot_des", TrajectorySource(q_traj.MakeDerivative(2)))
-    states = builder.AddNamedSystem("desired_and_estimated_state", Multiplexer([12, 12]))
-    feedback = builder.AddNamedSystem("pd", MatrixGain(np.hstack([K, -K])))
-    command = builder.AddNamedSystem("qddot_cmd", Adder(2, 6))
-    dynamics = builder.AddNamedSystem("controller", InverseDynamics(
-        model.plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
-    state = plant.get_state_output_port(robot.instance)
-    builder.Connect(desired_state.get_output_port(), states.get_input_port(0))
-    builder.Connect(state, states.get_input_port(1))
-    builder.Connect(states.get_output_port(), feedback.get_input_port())
-    builder.Connect(feedback.get_output_port(), command.get_input_port(0))
-    builder.Connect(desired_acceleration.get_output_port(), command.get_input_port(1))
-    builder.Connect(state, dynamics.get_input_port_estimated_state())
-    builder.Connect(command.get_output_port(), dynamics.get_input_port_desired_acceleration())
-    builder.Connect(dynamics.get_output_port_generalized_force(), plant.get_actuation_input_port(robot.instance))
-    return model
-
-
 def build_idc(setup: FreeSetup) -> Contender:
     """(b) Drake's C++ InverseDynamicsController on the joint trajectory (IK at 100 Hz, splined)."""
     from pydrake.systems.framework import DiagramBuilder

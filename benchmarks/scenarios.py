@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from benchmarks.contenders import add_computed_torque_on_joint_path, build_floor, make_free_setup, run_free
+from benchmarks.contenders import build_floor, make_free_setup, run_free
 from benchmarks.measure import UpdateTimer, bench_scenario, fmt, load_average, median, note, stats
 
 # Accuracy limits a speed-up must keep. Provisional: the limits the scenario
@@ -109,38 +109,70 @@ def time_scenario_controller(name: str, overrides: list[str]) -> dict:
 FLOOR_CONTACT_SAMPLE_S = 1.0
 
 
-def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> dict:
-    """The same scene without Python: Drake's C++ computed torque replays a run's logged joint path.
+def add_torque_replay(builder, plant, robot, log, period: float) -> None:
+    """Drives the robot with a run's logged torque, held as the run held it, plus a PD on the logged state.
 
-    The scenario's plant, ball and surfaces, built as the run builds them; the
-    controller is :func:`~benchmarks.contenders.add_computed_torque_on_joint_path`
-    (kp 400, kd 40, no continuous state) tracking q(t) of ``log_path`` (splined
-    at 100 Hz), so the ball presses on the surface as in the run, and every step
-    pays the same hydroelastic query and SAP solve. No sensor, ground truth,
-    loggers or monitor. Returns the wall time and the fraction of samples (every
-    FLOOR_CONTACT_SAMPLE_S) in contact, with the run's at the same times: the
-    floor a Python controller adds to.
+    The run's plant stepping from t_k applied the torque held at t_k, the
+    logged ``tau`` sample k (computed by the controller at t_(k−1): one sample
+    of delay, TorqueController); a zero-order hold of the samples, each from
+    half a period before its time, gives the same. From the run's initial
+    state the plant then takes the run's steps (the same state to 1e-16 rad),
+    and the PD on (q, q̇) of the log (first-order hold), Kp = 400 and Kd = 40
+    times the diagonal of D(q0), only acts if the two ever part. Drake
+    primitives, no continuous state.
+    """
+    from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from drake_hfp.systems import ControllerModel
+
+    model = ControllerModel()
+    model.set_state(np.concatenate([log["q"][0], np.zeros(6)]))
+    scale = np.diag(model.mass_matrix())
+    K = np.hstack([np.diag(400.0 * scale), np.diag(40.0 * scale)])
+    t = log["t"]
+    desired = builder.AddNamedSystem("logged_state", TrajectorySource(
+        PiecewisePolynomial.FirstOrderHold(t, np.hstack([log["q"], log["v"]]).T)))
+    torque = builder.AddNamedSystem("logged_torque", TrajectorySource(
+        PiecewisePolynomial.ZeroOrderHold(t - 0.5 * period, log["tau"].T)))
+    states = builder.AddNamedSystem("logged_and_estimated_state", Multiplexer([12, 12]))
+    feedback = builder.AddNamedSystem("pd", MatrixGain(np.hstack([K, -K])))
+    total = builder.AddNamedSystem("torque", Adder(2, 6))
+    builder.Connect(desired.get_output_port(), states.get_input_port(0))
+    builder.Connect(plant.get_state_output_port(robot.instance), states.get_input_port(1))
+    builder.Connect(states.get_output_port(), feedback.get_input_port())
+    builder.Connect(torque.get_output_port(), total.get_input_port(0))
+    builder.Connect(feedback.get_output_port(), total.get_input_port(1))
+    builder.Connect(total.get_output_port(), plant.get_actuation_input_port(robot.instance))
+
+
+def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> dict:
+    """The same scene without Python: the plant replays a run's logged torque (:func:`add_torque_replay`).
+
+    The scenario's plant, ball and surfaces, built as the run builds them, from
+    the run's initial state: the plant takes the run's steps, so every step pays
+    the run's hydroelastic query and SAP solve with the same contact. No
+    sensor, ground truth, controller, loggers or monitor. Returns the wall time,
+    the fraction of samples (every FLOOR_CONTACT_SAMPLE_S) in contact with the
+    run's at the same times, and the largest joint-angle difference to the run
+    at those samples: the floor a Python controller adds to.
     """
     from pydrake.multibody.plant import AddMultibodyPlant
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.trajectories import PiecewisePolynomial
 
     from drake_hfp.diagram import add_scenario_surfaces, task_frame_placement
     from drake_hfp.robot import add_puma560
 
     scenario = bench_scenario(name, overrides)
     log = np.load(log_path)
-    keep = np.arange(0, len(log["t"]), 10)
-    q_traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(log["t"][keep], log["q"][keep].T,
-                                                                      np.zeros(6), np.zeros(6))
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(scenario.plant, builder)
     X_ST, X_WT = task_frame_placement(scenario)
     robot = add_puma560(plant, X_ST=X_ST, ball=scenario.ball)
     add_scenario_surfaces(plant, scenario, X_WT)
     plant.Finalize()
-    model = add_computed_torque_on_joint_path(builder, plant, robot, X_ST, q_traj)
+    add_torque_replay(builder, plant, robot, log, scenario.plant.time_step)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
@@ -149,7 +181,7 @@ def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> di
     plant.SetVelocities(plant_context, robot.instance, log["v"][0])
     simulator.Initialize()
     duration = float(log["t"][-1])
-    touching, run_touching, wall, t = [], [], 0.0, 0.0
+    touching, run_touching, deviation, wall, t = [], [], 0.0, 0.0, 0.0
     gc.collect()
     while t < duration - 1e-9:
         t = min(t + FLOOR_CONTACT_SAMPLE_S, duration)
@@ -158,11 +190,14 @@ def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> di
         wall += time.perf_counter() - start
         results = plant.get_contact_results_output_port().Eval(plant_context)
         touching.append(results.num_hydroelastic_contacts() + results.num_point_pair_contacts() > 0)
-        run_touching.append(bool(log["in_contact"][min(np.searchsorted(log["t"], t - 1e-9), len(log["t"]) - 1)]))
-    del simulator, diagram, model  # the diagram goes before the model plant its controller refers to
+        k = min(np.searchsorted(log["t"], t - 1e-9), len(log["t"]) - 1)
+        run_touching.append(bool(log["in_contact"][k]))
+        q = plant.GetPositions(plant_context, robot.instance)
+        deviation = max(deviation, float(np.max(np.abs(q - log["q"][k]))))
+    del simulator, diagram
     return {"wall_s": wall, "duration_s": duration, "rtf": duration / wall,
             "in_contact_fraction": float(np.mean(touching)), "run_in_contact_fraction": float(np.mean(run_touching)),
-            "num_continuous_states": 0}
+            "max_joint_deviation_rad": deviation, "num_continuous_states": 0}
 
 
 def check_acceptance(name: str, metrics: dict) -> dict:
