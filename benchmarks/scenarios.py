@@ -124,11 +124,12 @@ def add_torque_replay(builder, plant, robot, log, period: float) -> None:
     from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
 
-    from drake_hfp.systems import ControllerModel
+    from drake_hfp.robot import make_robot_plant
 
-    model = ControllerModel()
-    model.set_state(np.concatenate([log["q"][0], np.zeros(6)]))
-    scale = np.diag(model.mass_matrix())
+    model = make_robot_plant().plant
+    context = model.CreateDefaultContext()
+    model.SetPositions(context, log["q"][0])
+    scale = np.diag(model.CalcMassMatrix(context))
     K = np.hstack([np.diag(400.0 * scale), np.diag(40.0 * scale)])
     t = log["t"]
     desired = builder.AddNamedSystem("logged_state", TrajectorySource(
