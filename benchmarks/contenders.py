@@ -186,8 +186,11 @@ def build_tool_ct(setup: FreeSetup) -> Contender:
     return Contender(builder.Build(), plant, robot, controller)
 
 
-def build_tool_hybrid(setup: FreeSetup) -> Contender:
-    """(e) ToolHybrid in free motion: zero wrench, f_des = 10 N (the force loop stays idle)."""
+def build_tool_hybrid(setup: FreeSetup, model=None) -> Contender:
+    """(e) ToolHybrid in free motion: zero wrench, f_des = 10 N (the force loop stays idle).
+
+    ``model``: the controller's model (default a ControllerModel of the setup's task frame).
+    """
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
@@ -195,7 +198,8 @@ def build_tool_hybrid(setup: FreeSetup) -> Contender:
 
     builder = DiagramBuilder()
     plant, robot = _robot_in_plant(builder, setup)
-    controller = builder.AddNamedSystem("controller", ToolHybrid(ControllerModel(setup.X_ST), ToolHybridConfig()))
+    model = model or ControllerModel(setup.X_ST)
+    controller = builder.AddNamedSystem("controller", ToolHybrid(model, ToolHybridConfig()))
     _python_controller(builder, plant, robot, controller)
     _task_source(builder, setup, controller)
     for port, value in (("wrench_C", np.zeros(6)), ("f_des", [10.0]), ("f_des_dot", [0.0])):

@@ -259,6 +259,14 @@ def _kernel_lines(kernel: dict | None) -> list[str]:
         lines.append(f"| {names.get(key, key)} | {fmt(w['median'], '.2f')} ({fmt(w['min'], '.2f')}–"
                      f"{fmt(w['max'], '.2f')}) | {fmt(p['cpu_us']['median'], '.2f')} | "
                      f"{fmt(p['ratio_to_drake']['median'], '.3f')} |")
+    cu = kernel.get("controller_update")
+    if cu:
+        med = cu["update_median_us"]
+        lines += ["", f"ToolHybrid's whole update in free motion ({cu['duration_s']:g} s, {cu['reps']} alternated "
+                  f"run(s) per model, median µs per update): {fmt(med['kernel']['median'], '.1f')} on the kernel, "
+                  f"{fmt(med['drake']['median'], '.1f')} on Drake's queries — ratio {fmt(cu['ratio']['median'], '.3f')} "
+                  f"({fmt(cu['ratio']['min'], '.3f')}–{fmt(cu['ratio']['max'], '.3f')}); run wall time ratio "
+                  f"{fmt(cu['wall_ratio']['median'], '.3f')}."]
     runs = {r["run"]: r for r in kernel["compile"]["runs"]}
     first, second = runs.get("first"), runs.get("second")
     if first and second:
