@@ -12,6 +12,8 @@ losses     1     consecutive samples with |f| under the loss threshold
 integral   6     ∫_{t_sw}^{t} (f_des − f) dt per controlled axis, N·s
 f_prev     6     measured push per controlled axis at the previous sample, N
 f_switch   1     measured push at the impact switch, N (soft transition)
+normal     3     filtered push direction d_f in T (tool hybrid, alignment feed-forward)
+normal_dt  3     its rate ḋ_f in T, 1/s
 =========  ====  ==========================================================
 """
 
@@ -33,11 +35,13 @@ FREE, CONTACT, LOST = 0.0, 1.0, 2.0
 class HybridState:
     """Slices of the hybrid controllers' discrete state vector (see module docstring)."""
 
-    SIZE = 17
+    SIZE = 23
     MODE, T_SWITCH, IMPACTS, LOSSES = 0, 1, 2, 3
     INTEGRAL = slice(4, 10)
     F_PREV = slice(10, 16)
     F_SWITCH = 16
+    NORMAL = slice(17, 20)
+    NORMAL_RATE = slice(20, 23)
 
     @classmethod
     def initial(cls) -> np.ndarray:

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 
+from drake_hfp.checks import require_positive
 from drake_hfp.frames import twist_angle_about_z
 from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, validate_config
 from drake_hfp.systems.hybrid_common import (CONTACT, FREE, HYBRID_STATE, LOST, ForceLoopConfig, HybridState,
@@ -13,12 +14,15 @@ from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConf
 from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConfig, FrictionEstimatorConfig,
                                                    approach_speed, normal_force_estimate, rotation_to_axis,
                                                    contact_point_velocity, sliding_weight)
+from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, normal_filter_coefficients,
+                                                   normal_rate, update_normal_filter)
 
 __all__ = ["AlignmentConfig", "ContactLossConfig", "ToolHybridConfig", "ToolHybrid", "alignment_error",
-           "ApproachConfig", "ForceAxisConfig", "FrictionEstimatorConfig"]
+           "ApproachConfig", "ForceAxisConfig", "FrictionEstimatorConfig", "SurfaceFollowingConfig"]
 
 Z = 2  # the force-controlled tool axis
 _AXIS = np.array([0.0, 0.0, 1.0])  # the force axis in the force frame F
+_ZERO3 = np.zeros(3)
 
 
 @dataclasses.dataclass
@@ -26,13 +30,26 @@ class AlignmentConfig:
     """The orientation loop that turns tool z toward the sensed force (§4.3).
 
     ν_tilt = Kp_align · e_align − Kv_align · ω_xy, with e_align the rotation
-    vector (x, y components, in C) that turns tool z onto −f/|f|.
+    vector (x, y components, in C) that turns tool z onto −f/|f|. With
+    ``feedforward`` (beyond the thesis) the damping acts on ω − ω_n instead,
+    ω_n the filtered angular velocity of the sensed force direction, so the
+    tool tracks a normal that turns as the ball slides over a curved surface
+    without the velocity lag Kv ω_n / Kp (:mod:`drake_hfp.systems.tool_hybrid_surface`).
     """
 
     # Alignment stiffness, 1/s² (> 0); 100 gives ≈ 10 rad/s bandwidth.
     kp: float = 100.0
     # Alignment damping, 1/s (>= 0).
     kv: float = 20.0
+    # Feed-forward of the sensed normal's angular velocity ω_n.
+    feedforward: bool = False
+    # Bandwidth ω_f of the critically damped filter that differentiates the force direction, rad/s (> 0).
+    feedforward_bandwidth: float = 30.0
+    # Largest |ω_n| fed forward, rad/s (> 0).
+    max_feedforward_rate: float = 3.0
+    # The normal turns only while the ball slides: ω_n is weighted by |v|² / (|v|² + v_half²), v the
+    # ball centre's speed in the plane normal to the force axis; this v_half, m/s (> 0).
+    feedforward_half_speed: float = 0.005
 
     def __post_init__(self):
         self.validate()
@@ -41,6 +58,7 @@ class AlignmentConfig:
         """Raises ValueError naming the field when a gain is out of range."""
         if not self.kp > 0 or not self.kv >= 0:
             raise ValueError(f"alignment gains need kp > 0 and kv >= 0; got kp={self.kp}, kv={self.kv}")
+        require_positive(self, ("feedforward_bandwidth", "max_feedforward_rate", "feedforward_half_speed"))
 
 
 @dataclasses.dataclass
@@ -96,6 +114,9 @@ class ToolHybridConfig:
     force_axis: ForceAxisConfig = dataclasses.field(default_factory=ForceAxisConfig)
     # and the soft contact transition (speed-limited approach, impedance phase).
     approach: ApproachConfig = dataclasses.field(default_factory=ApproachConfig)
+    # For unknown surfaces (drake_hfp.systems.tool_hybrid_surface): trace the path's projection
+    # along the approach axis (alignment.feedforward is the other one).
+    surface_following: SurfaceFollowingConfig = dataclasses.field(default_factory=SurfaceFollowingConfig)
 
 
 def _rotate_pairs(R: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -146,6 +167,12 @@ class ToolHybrid(ToolComputedTorque):
     sensed force by its normal-force estimate in the alignment and the force
     loop (the feed-forward Jᵀf keeps the sensed wrench); ``approach`` limits
     the free-motion speed along the axis and adds the impedance phase.
+    For unknown surfaces (:mod:`drake_hfp.systems.tool_hybrid_surface`):
+    ``surface_following`` replaces eq. 4.3.2's error and desired rates on
+    tool x, y by their projection along the approach axis onto the plane
+    normal to the force axis, so the tool traces the path's projection onto
+    the surface whatever the path's height; ``alignment.feedforward`` adds
+    the sensed normal's angular velocity to the tilt loop's damping term.
 
     Input ports:
         estimated_state: (12,) q, q̇ (rad, rad/s).
@@ -168,28 +195,43 @@ class ToolHybrid(ToolComputedTorque):
         super().__init__(model, config.position, period=period, **HYBRID_STATE)
         setup_hybrid(self, config)
         self._R_CF = rotation_to_axis(config.force_axis.unit())
+        self._approach_axis_T = config.surface_following.unit_axis()
+        self._cos_max_tilt = math.cos(math.radians(config.surface_following.max_tilt_deg))
+        self._normal_filter = normal_filter_coefficients(config.alignment.feedforward_bandwidth, period)
         self.approach_speed = approach_speed(config.approach, config.force.kpf, config.approach.impedance_damping,
                                              config.force.kvf) if config.approach.enabled else None
 
     def _control(self, context, q, v, discrete_state, dt):
-        _, terms_C = self.terms(context)
+        kin, terms_C = self.terms(context)
         wrench_C = self._wrench.Eval(context)
         terms, wrench = self._in_force_frame(terms_C, wrench_C)
+        R_TF = kin.R_TC if self._R_CF is None else kin.R_TC @ self._R_CF
         x = self._extra(discrete_state)
         force_magnitude = float(np.linalg.norm(wrench[:3]))
         switched = update_impact_mode(x, force_magnitude, context.get_time(), self.hybrid_config.impact, dt)
         if switched:
             x[HybridState.F_SWITCH] = -wrench[Z]
+        if x[HybridState.MODE] != FREE and self.hybrid_config.surface_following.enabled:
+            self._follow_surface(terms, R_TF)
         nu = self.position_nu(terms)
         if x[HybridState.MODE] == FREE and self.approach_speed is not None:
             self._limit_approach_speed(terms, nu)
         if x[HybridState.MODE] != FREE:
             switched = self._update_contact_loss(x, force_magnitude, dt) or switched
             f_ctrl = self._controlled_force(terms, wrench)
-            self._contact_nu(context, terms, f_ctrl, x, dt, nu, advance=not switched)
+            self._contact_nu(context, terms, f_ctrl, R_TF, x, dt, nu, advance=not switched)
         if dt > 0:
             x[HybridState.F_PREV.start] = -wrench[Z]
         return self.torque_from_nu(terms_C, self._to_tool_frame(nu), wrench_C)
+
+    def _follow_surface(self, terms: ToolSpaceTerms, R_TF: np.ndarray) -> None:
+        """Surface following: the translational error and desired rates projected along the approach axis.
+
+        Replaces eq. 4.3.2's h_des − h, ḣ_des, ḧ_des on tool x, y by their projections
+        (:func:`drake_hfp.systems.tool_hybrid_surface.follow_surface`); the z entries are the force loop's.
+        """
+        follow_surface(terms.e, terms.hdot_des, terms.hddot_des, R_TF.T @ self._approach_axis_T, terms.hdot[3:],
+                       self._cos_max_tilt)
 
     def _in_force_frame(self, terms: ToolSpaceTerms, wrench: np.ndarray) -> tuple[ToolSpaceTerms, np.ndarray]:
         """Terms and wrench expressed in F = C·R_CF (unchanged when the force axis is tool z)."""
@@ -245,7 +287,7 @@ class ToolHybrid(ToolComputedTorque):
             return True
         return False
 
-    def _contact_nu(self, context, terms: ToolSpaceTerms, f, x, dt, nu, advance: bool) -> None:
+    def _contact_nu(self, context, terms: ToolSpaceTerms, f, R_TF, x, dt, nu, advance: bool) -> None:
         """Overwrites ν's z, rx, ry, rz entries in the contact modes (in place); f: the controlled force."""
         cfg = self.hybrid_config
         roll_error = twist_angle_about_z(terms.R_err)
@@ -266,8 +308,35 @@ class ToolHybrid(ToolComputedTorque):
                                               x[i], dt, advance)
         else:
             nu[Z] = self._impedance_nu(phase, f_des, f_des_dot, -f[Z], x[HybridState.F_SWITCH], terms.hdot[Z])
-        e_align = alignment_error(f, cfg.contact_loss.force_threshold)
-        nu[3:5] = cfg.alignment.kp * e_align[:2] - cfg.alignment.kv * terms.hdot[3:5]
+        nu[3:5] = self._tilt_nu(f, R_TF, terms, x, dt, reset=not advance)
+
+    def _tilt_nu(self, f, R_TF, terms: ToolSpaceTerms, x, dt, reset: bool) -> np.ndarray:
+        """ν_rx,ry = Kp e_align + Kv (ω_n − ω) (§4.3 alignment; ω_n = 0 without the feed-forward)."""
+        align, threshold = self.hybrid_config.alignment, self.hybrid_config.contact_loss.force_threshold
+        e_align = alignment_error(f, threshold)
+        rate = _ZERO3
+        if align.feedforward:
+            v2 = terms.hdot[0] ** 2 + terms.hdot[1] ** 2
+            rate = self._normal_feedforward(f, R_TF, x, dt, reset) * (v2 / (v2 + align.feedforward_half_speed ** 2))
+        return align.kp * e_align[:2] + align.kv * (rate[:2] - terms.hdot[3:5])
+
+    def _normal_feedforward(self, f, R_TF, x, dt, reset: bool) -> np.ndarray:
+        """ω_n in F: the filtered push direction's angular velocity (0 below the loss threshold).
+
+        The filter (state in T) restarts at the measured direction at the switch and when contact
+        is regained (``reset``); it advances once per period.
+        """
+        align = self.hybrid_config.alignment
+        norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+        if norm < self.hybrid_config.contact_loss.force_threshold:
+            return _ZERO3
+        d = R_TF @ (-f / norm)
+        d_f, d_rate = x[HybridState.NORMAL], x[HybridState.NORMAL_RATE]
+        if reset or not d_f.any():
+            d_f[:], d_rate[:] = d, 0.0
+        elif dt > 0:
+            update_normal_filter(d_f, d_rate, d, self._normal_filter)
+        return R_TF.T @ normal_rate(d_f, d_rate, align.max_feedforward_rate)
 
     def _impedance_phase(self, t: float, x: np.ndarray) -> float | None:
         """τ ∈ [0, 1) within the impedance phase after t_sw, else None (no soft transition, or after it)."""

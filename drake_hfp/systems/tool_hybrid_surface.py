@@ -1,0 +1,123 @@
+"""Beyond the thesis, for surfaces the controller does not know: trace the task path, track a turning normal.
+
+Two options of :class:`drake_hfp.systems.tool_hybrid.ToolHybrid`; docs/surface_following.md derives both.
+Vectors are in the force frame F (the tool frame C when the force axis is tool z).
+
+* :class:`SurfaceFollowingConfig` / :func:`follow_surface` — eq. 4.3.2 drives the unconstrained axes with
+  the task path converted to the tool frame, h_des − h = R_TFᵀ(p_d − p). The part of p_d − p along the
+  force axis is the path's height mismatch with the unknown surface; once the tool tilts, it leaks into
+  tool x, y, and the ball settles where the tilted error balances, not on the user's path. Surface
+  following replaces e_p = R_TFᵀ(p_d − p) by its projection along the approach axis u onto the plane
+  normal to the force axis, e* = e − (e_z / u_z) u (all in F): e* has the task-plane components of
+  p_d − p and none along the force axis, so only the task-plane error drives tool x and y, and the tool
+  comes to rest on the path's projection along u onto the surface, whatever the path's height. The
+  desired velocity ḣ_d and acceleration ḧ_d are projected the same way (ḧ* is the exact derivative of
+  ḣ* while F turns at ω).
+* :func:`update_normal_filter` / :func:`normal_rate` — the alignment loop of §4.3 turns tool z toward the
+  sensed force, ν_tilt = Kp e_align − Kv ω; where the normal turns at ω_n (the ball sliding over a
+  curved surface) it lags by Kv ω_n / Kp. The feed-forward estimates ω_n from the sensed force
+  direction d (the push, −f/|f|, in T) with a critically damped second-order filter of bandwidth ω_f,
+  d̈_f = ω_f² (d − d_f) − 2 ω_f ḋ_f, whose rate gives ω_n = d_f × ḋ_f / |d_f|², and the tilt loop
+  becomes ν_tilt = Kp e_align + Kv (ω_n − ω). With a ball tip the sensed normal depends on where the
+  ball centre is, not on how the tool turns about it, so the estimate is not fed back through the tilt.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+__all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "normal_filter_coefficients",
+           "update_normal_filter", "normal_rate"]
+
+
+@dataclasses.dataclass
+class SurfaceFollowingConfig:
+    """Surface following: the tool traces the path's projection along the approach axis onto the surface."""
+
+    # Project the position error and the desired rates along the approach axis (after the impact switch).
+    enabled: bool = False
+    # The approach axis u in the task frame T (normalised): the path is projected along it.
+    axis: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 1.0])
+    # Largest angle between the force axis and the approach axis the projection follows, ° (0, 89]:
+    # beyond it 1/u_z is held at 1/cos(max_tilt_deg), so a wall parallel to u cannot blow it up.
+    max_tilt_deg: float = 80.0
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> None:
+        """Raises ValueError naming the field when a value is out of range."""
+        u = np.asarray(self.axis, dtype=float)
+        if u.shape != (3,) or not np.all(np.isfinite(u)) or np.linalg.norm(u) < 1e-9:
+            raise ValueError(f"axis needs 3 finite entries, not all 0; got {self.axis}")
+        if not 0.0 < self.max_tilt_deg <= 89.0:
+            raise ValueError(f"max_tilt_deg must be in (0, 89]; got {self.max_tilt_deg}")
+
+    def unit_axis(self) -> np.ndarray:
+        u = np.asarray(self.axis, dtype=float)
+        return u / np.linalg.norm(u)
+
+
+def project_along(w: np.ndarray, u: np.ndarray, uz: float) -> np.ndarray:
+    """w − (w_z / u_z) u: w moved along u onto the plane z = 0 (3-vectors in F)."""
+    s = w[2] / uz
+    return np.array([w[0] - s * u[0], w[1] - s * u[1], w[2] - s * u[2]])
+
+
+def follow_surface(e: np.ndarray, hdot_des: np.ndarray, hddot_des: np.ndarray, u: np.ndarray,
+                   omega: np.ndarray, cos_min: float) -> None:
+    """Projects the translational error and desired rates along u onto the plane normal to the force axis.
+
+    Departs from eq. 4.3.2 in its unconstrained directions (see the module docstring):
+    e* = P e, ḣ* = P ḣ_d, ḧ* = d/dt(P ḣ_d) = P ḧ_d − ḣ_d,z · d/dt(u / u_z), with P w = w − (w_z / u_z) u,
+    u̇ = −ω × u (u is fixed in T, F turns at ω, both in F), and u_z held at ±cos_min beyond the largest
+    tilt (then d/dt u_z is taken as 0). The 6-vectors' first three entries are replaced in place.
+
+    Args:
+        e, hdot_des, hddot_des: (6,) pose error and desired rates in F (ToolSpaceTerms).
+        u: (3,) unit approach axis expressed in F.
+        omega: (3,) angular velocity of F in T, expressed in F.
+        cos_min: cos of the largest tilt of the force axis from u that is followed.
+    """
+    uz = u[2]
+    clamped = abs(uz) < cos_min
+    uz_eff = math.copysign(cos_min, uz) if clamped else uz
+    u_dot = np.array([omega[2] * u[1] - omega[1] * u[2], omega[0] * u[2] - omega[2] * u[0],
+                      omega[1] * u[0] - omega[0] * u[1]])  # −ω × u
+    w = hdot_des[:3].copy()
+    ddot = project_along(hddot_des[:3], u, uz_eff)
+    uz_dot = 0.0 if clamped else u_dot[2]
+    k = w[2] / uz_eff
+    ddot -= k * (u_dot - u * (uz_dot / uz_eff))
+    e[:3] = project_along(e[:3], u, uz_eff)
+    hdot_des[:3] = project_along(w, u, uz_eff)
+    hddot_des[:3] = ddot
+
+
+def normal_filter_coefficients(bandwidth: float, dt: float) -> tuple[float, float, float, float, float, float]:
+    """(a11, a12, a21, a22, b1, b2): the exact zero-order-hold step of d̈_f = ω_f² (d − d_f) − 2 ω_f ḋ_f.
+
+    With E = e^(−ω_f dt): [d_f; ḋ_f] ← A [d_f; ḋ_f] + b d, A = E [[1 + ω_f dt, dt], [−ω_f² dt, 1 − ω_f dt]],
+    b = (1 − E (1 + ω_f dt), ω_f² dt E) (the matrix exponential of the critically damped pair).
+    """
+    w, E = bandwidth, math.exp(-bandwidth * dt)
+    return (E * (1.0 + w * dt), E * dt, -E * w * w * dt, E * (1.0 - w * dt), 1.0 - E * (1.0 + w * dt), E * w * w * dt)
+
+
+def update_normal_filter(d_f: np.ndarray, d_rate: np.ndarray, d: np.ndarray, coefficients) -> None:
+    """One period of the direction filter (:func:`normal_filter_coefficients`), in place, per component."""
+    a11, a12, a21, a22, b1, b2 = coefficients
+    for i in range(3):
+        x, xd = d_f[i], d_rate[i]
+        d_f[i] = a11 * x + a12 * xd + b1 * d[i]
+        d_rate[i] = a21 * x + a22 * xd + b2 * d[i]
+
+
+def normal_rate(d_f: np.ndarray, d_rate: np.ndarray, max_rate: float) -> np.ndarray:
+    """ω_n = d_f × ḋ_f / |d_f|²: the angular velocity of the filtered direction, its norm clipped to max_rate."""
+    n2 = d_f[0] * d_f[0] + d_f[1] * d_f[1] + d_f[2] * d_f[2]
+    w = np.array([d_f[1] * d_rate[2] - d_f[2] * d_rate[1], d_f[2] * d_rate[0] - d_f[0] * d_rate[2],
+                  d_f[0] * d_rate[1] - d_f[1] * d_rate[0]]) / n2
+    norm = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    return w * (max_rate / norm) if norm > max_rate else w
