@@ -33,7 +33,13 @@ Definitions (all from the log of :mod:`drake_hfp.simulate`):
   tilt achieved when pressing with d at an angle to z).
 * drift: the position error on the two position-controlled axes of the force
   frame (tool x, y for d = z) while in contact after settling: RMS, max, per
-  axis, and ``drift_within_bound`` (max ≤ ``drift_bound``).
+  axis, and ``drift_within_bound`` (max ≤ ``drift_bound``). With surface
+  following it is measured against the followed target (the path projected
+  along the approach axis onto the tangent plane), as the controller regulates it.
+* path error: the distance, in the plane normal to the approach axis (the task
+  plane for task z), between the ball centre and the user's path while in contact
+  after settling (``path_error_rms_m``, ``path_error_max_m``): how well the
+  tool traces the path's projection onto the surface, whatever the path's height.
 * contact transition: ``impact_overshoot_N`` = the largest push − f_des in the
   ``impact_window`` after the first contact (ground truth; negative when the
   push never exceeds f_des), ``impact_peak_N`` that push, and
@@ -50,7 +56,8 @@ from drake_hfp.oat import R_from_oat
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of, rotation_to_axis
 
-__all__ = ["compute_metrics", "force_frame_position_error", "angle_between_deg"]
+__all__ = ["compute_metrics", "force_frame_position_error", "angle_between_deg", "task_plane_path_error",
+           "approach_axis_of"]
 
 
 def _stats(x: np.ndarray, prefix: str, unit: str) -> dict:
@@ -77,8 +84,8 @@ def _position_error_components(log: dict, scenario) -> np.ndarray:
     controller = type(scenario.controller).__name__
     err = np.linalg.norm(e_T, axis=1)
     if controller == "ToolHybridConfig":
-        e_C = np.einsum("nji,nj->ni", log["R_TC"], e_T)  # R_TCᵀ e
-        err = np.where(contact, np.linalg.norm(e_C[:, :2], axis=1), err)
+        e_F = force_frame_position_error(log, force_axis_of(scenario.controller), _followed_axis(scenario.controller))
+        err = np.where(contact, np.linalg.norm(e_F, axis=1), err)
     elif controller == "TaskHybridConfig":
         free_axes = np.asarray(scenario.controller.selection, dtype=float) == 0
         err = np.where(contact, np.linalg.norm(e_T[:, free_axes], axis=1), err)
@@ -145,8 +152,10 @@ def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float) ->
         pressing = after & log["in_contact"]
         m.update(_stats(_normal_force_error(log)[pressing], "normal_force_error", "N"))
         m.update(_force_axis_alignment(log, pressing))
+        m.update(_path_stats(log, scenario, pressing))
         if type(scenario.controller).__name__ == "ToolHybridConfig":
-            m.update(_drift_stats(log, pressing, cfg.drift_bound, force_axis_of(scenario.controller)))
+            m.update(_drift_stats(log, pressing, cfg.drift_bound, force_axis_of(scenario.controller),
+                                  _followed_axis(scenario.controller)))
     m.update(_transition_stats(log, cfg.impact_window, cfg.settle_band))
     m["max_abs_torque_Nm"] = [float(x) for x in np.max(np.abs(log["tau"]), axis=0)] if len(t) else None
     m["torque_clipped_samples"] = int(np.sum(log["torque_clipped"] > 0.5))
@@ -202,24 +211,57 @@ def _force_axis_alignment(log: dict, sel: np.ndarray) -> dict:
             "axis_misalignment_max_deg": float(np.max(axis)), "tilt_mean_deg": float(np.mean(tilt))}
 
 
-def force_frame_position_error(log: dict, d_C: np.ndarray) -> np.ndarray:
-    """(N, 2) position error on the force frame's x, y axes (m): e_T projected on two axes ⟂ the force axis.
+def force_frame_position_error(log: dict, d_C: np.ndarray, approach_axis: np.ndarray | None = None) -> np.ndarray:
+    """(N, 2) position error on the force frame's x, y axes (m): what the tool hybrid's x, y loops regulate.
 
     The axes are R_TC R_CF's x and y, with R_CF the smallest rotation taking
-    tool z onto the force axis (tool x, y when the axis is tool z).
+    tool z onto the force axis (tool x, y when the axis is tool z). Without
+    ``approach_axis`` the error is e_T = p_d − p (eq. 4.3.2); with it (surface
+    following) it is the target on the plane through the tool normal to the force
+    axis m, e* = e_T − (m·e_T / m·u) u, u the approach axis in T.
     """
     e_T = log["y_des"][:, :3] - log["p_TC"]
     R = log["R_TC"]
     R_CF = rotation_to_axis(d_C)
     R_TF = R if R_CF is None else R @ R_CF
+    if approach_axis is not None:
+        m = R_TF[:, :, 2]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            e_T = e_T - (np.einsum("ni,ni->n", m, e_T) / (m @ approach_axis))[:, None] * approach_axis
     return np.einsum("nji,nj->ni", R_TF, e_T)[:, :2]
 
 
-def _drift_stats(log: dict, sel: np.ndarray, bound: float, d_C: np.ndarray) -> dict:
+def _followed_axis(controller_config) -> np.ndarray | None:
+    """The approach axis in T when the controller follows the surface, else None."""
+    follow = getattr(controller_config, "surface_following", None)
+    return follow.unit_axis() if follow is not None and follow.enabled else None
+
+
+def approach_axis_of(controller_config) -> np.ndarray:
+    """The approach axis u in T along which the path is projected onto the surface (task z by default)."""
+    follow = getattr(controller_config, "surface_following", None)
+    return follow.unit_axis() if follow is not None else np.array([0.0, 0.0, 1.0])
+
+
+def task_plane_path_error(log: dict, u: np.ndarray) -> np.ndarray:
+    """(N, 3) the user's path error: p_d − p without its component along the approach axis u (m, in T)."""
+    e_T = log["y_des"][:, :3] - log["p_TC"]
+    return e_T - np.outer(e_T @ u, u)
+
+
+def _path_stats(log: dict, scenario, sel: np.ndarray) -> dict:
+    """Task-plane distance between the ball centre and the path while pressing (whatever the path's height)."""
+    e = np.linalg.norm(task_plane_path_error(log, approach_axis_of(scenario.controller))[sel], axis=1)
+    if e.size == 0:
+        return {"path_error_rms_m": None, "path_error_max_m": None}
+    return {"path_error_rms_m": float(np.sqrt(np.mean(e**2))), "path_error_max_m": float(np.max(e))}
+
+
+def _drift_stats(log: dict, sel: np.ndarray, bound: float, d_C: np.ndarray, approach_axis) -> dict:
     if not np.any(sel):
         return {"drift_rms_m": None, "drift_max_m": None, "drift_x_rms_m": None, "drift_y_rms_m": None,
                 "drift_within_bound": None}
-    e = force_frame_position_error(log, d_C)[sel]
+    e = force_frame_position_error(log, d_C, approach_axis)[sel]
     norm = np.linalg.norm(e, axis=1)
     return {"drift_rms_m": float(np.sqrt(np.mean(norm**2))), "drift_max_m": float(np.max(norm)),
             "drift_x_rms_m": float(np.sqrt(np.mean(e[:, 0] ** 2))),

@@ -370,15 +370,15 @@ def _fig_alignment(d: _Log, title: str):
 
 
 def _fig_contact(d: _Log, title: str):
-    """Contact quality: push and normal force against f_des, the force axis and tilt angles, the drift."""
-    from drake_hfp.metrics import angle_between_deg, force_frame_position_error
+    """Contact quality: push and normal force against f_des, the force axis and tilt angles, the task-plane path error."""
+    from drake_hfp.metrics import angle_between_deg, task_plane_path_error
 
     inward = -d.get("surface_normal_T", (3,))
     F = d.get("contact_force_T", (3,))
     axis = d.get("force_axis_T", (3,)) if d.has("force_axis_T") else d.get("tool_z_T", (3,))
     with np.errstate(invalid="ignore"):
         normal_force = -np.sum(F * inward, axis=1)
-    fig, axes = _new_figure(3, 1, "contact: force, angles to the inward normal −n, drift on the force frame's x, y",
+    fig, axes = _new_figure(3, 1, "contact: force, angles to the inward normal −n, the path error in the task plane",
                             title, size=(10.0, 9.0))
     ax = axes[0, 0]
     _plot(ax, d, d.get("f_des", ()), _DESIRED, "desired push f_des")
@@ -391,24 +391,14 @@ def _fig_contact(d: _Log, title: str):
                                                                      linestyle="--"), "tilt ∠(tool z, −n)")
     _plot(ax, d, angle_between_deg(-F, axis), dict(_ACTUAL, color="tab:brown", linestyle=":"), "∠(push force, force axis)")
     ax = axes[2, 0]
-    if all(d.has(k) for k in ("y_des", "p_TC", "R_TC")):
-        R = d.get("R_TC", (3, 3))
-        pose = {"y_des": d.get("y_des", (6,)), "p_TC": d.get("p_TC", (3,)), "R_TC": R}
-        e_F = force_frame_position_error(pose, _force_axis_in_C(np.einsum("nji,nj->ni", R, axis)))
-        drift = np.where(d.in_contact[:, None], e_F, np.nan)
-        _plot(ax, d, 1e3 * drift[:, 0], dict(_ACTUAL, color="tab:blue"), "drift along the force frame's x")
-        _plot(ax, d, 1e3 * drift[:, 1], dict(_ACTUAL, color="tab:cyan", linestyle="--"),
-              "drift along the force frame's y")
+    if all(d.has(k) for k in ("y_des", "p_TC")):
+        pose = {"y_des": d.get("y_des", (6,)), "p_TC": d.get("p_TC", (3,))}
+        error = np.where(d.in_contact[:, None], task_plane_path_error(pose, np.array([0.0, 0.0, 1.0])), np.nan)
+        _plot(ax, d, 1e3 * error[:, 0], dict(_ACTUAL, color="tab:blue"), "path error along task x")
+        _plot(ax, d, 1e3 * error[:, 1], dict(_ACTUAL, color="tab:cyan", linestyle="--"), "path error along task y")
     for ax in axes[:, 0]:
         _events(ax, d)
-    return _finish(fig, axes, ["force (N)", "angle (deg)", "drift while in contact (mm)"])
-
-
-def _force_axis_in_C(axis_C: np.ndarray) -> np.ndarray:
-    """The run's force axis in C (constant): the first usable row of the logged axis, else tool z."""
-    usable = axis_C[np.all(np.isfinite(axis_C), axis=1)]
-    usable = usable[np.linalg.norm(usable, axis=1) > 1e-9]
-    return usable[0] if len(usable) else np.array([0.0, 0.0, 1.0])
+    return _finish(fig, axes, ["force (N)", "angle (deg)", "task-plane path error\nwhile in contact (mm)"])
 
 
 def _fig_profile(d: _Log, title: str, parabola):

@@ -297,8 +297,8 @@ def test_npz_log_and_missing_keys(tmp_path):
     assert got == (BASE - {"torques.png"}) | {"alignment.png", "contact.png"}
 
 
-def test_contact_figure_normal_force_angles_and_drift():
-    """contact.png: F·n, ∠(force axis, −n) and the force-frame drift, against values computed here."""
+def test_contact_figure_normal_force_angles_and_path_error():
+    """contact.png: F·n, ∠(force axis, −n) and the task-plane path error, against values computed here."""
     log = synthetic_log(300, lost=False)
     z = log["tool_z_T"]  # proper rotations with this z (the synthetic R_TC only sets its third column)
     x = np.cross([0.0, 1.0, 0.0], z)
@@ -312,7 +312,8 @@ def test_contact_figure_normal_force_angles_and_drift():
     cos = np.einsum("ni,ni->n", log["tool_z_T"], -log["surface_normal_T"])
     np.testing.assert_allclose(_line(fig.axes[1], "∠(force axis, −n)")[touching],
                                np.degrees(np.arccos(np.clip(cos, -1, 1)))[touching], atol=1e-9)
-    e_C = np.einsum("nji,nj->ni", log["R_TC"], log["y_des"][:, :3] - log["p_TC"])  # force axis = tool z
-    drift_x = _line(fig.axes[2], "drift along the force frame's x")
-    np.testing.assert_allclose(drift_x[touching], 1e3 * e_C[touching, 0], atol=1e-9)
-    assert np.all(np.isnan(drift_x[~touching]))
+    e_T = log["y_des"][:, :3] - log["p_TC"]  # the task-plane part: x and y of e_T, whatever its z
+    for k, axis in enumerate("xy"):
+        line = _line(fig.axes[2], f"path error along task {axis}")
+        np.testing.assert_allclose(line[touching], 1e3 * e_T[touching, k], atol=1e-9)
+        assert np.all(np.isnan(line[~touching]))

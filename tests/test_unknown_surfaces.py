@@ -1,0 +1,84 @@
+"""Closed loop on surfaces the controller does not know: surface following and the alignment feed-forward.
+
+Short runs of the whole diagram (plant, sensor, controller); the metrics are the ground truth's (the
+plant's contact results, the surfaces' exact geometry).
+"""
+
+import textwrap
+
+import numpy as np
+import pytest
+
+from drake_hfp.scenario import load_scenario
+from drake_hfp.simulate import simulate
+
+# A plane tilted 20° about task y (a box's top face), the table's placement; the ball meets it at
+# z ≈ 0.235 m at (0.4, 0.5). The approach ends 2 cm under the surface; the slide that follows is given at
+# the height set by the test (the user does not know the surface's height).
+TILTED_PLANE = textwrap.dedent("""\
+    description: "tilted plane 20 deg, the path under or over the surface"
+    duration: 5.0
+    task_frame: {offset: [0.1, 0.1, -0.2], yaw: 2.1363}
+    start: {pose: [0.4, 0.5, 0.265, -1.6, 0.1, -0.1]}
+    surfaces:
+      - !Box {size: [1.2, 1.2, 0.1], pose: [0.5, 0.4, 0.135, 0.0, 0.3490658503988659, 0.0]}
+    controller: !ToolHybridConfig {}
+    trajectory:
+      - !Hold {duration: 0.5}
+      - !Line {target: [0.4, 0.5, 0.215, -1.6, 0.1, -0.1], duration: 1.5}
+      - !Hold {duration: 1.0}
+      - !Line {target: [0.45, 0.44, 0.215, -1.6, 0.1, -0.1], duration: 1.5}
+      - !Hold {duration: 0.5}
+    force: !Constant {value_N: 10.0}
+    sensor: {gravity_compensation: true}
+    outputs: {figures: false, meshcat: false, progress: false, metrics: {settle_time: 1.0}}
+    """)
+
+
+def run_tilted_plane(tmp_path, name, overrides):
+    path = tmp_path / "tilted_plane.yaml"
+    path.write_text(TILTED_PLANE)
+    result = simulate(load_scenario(path, overrides), tmp_path / name)
+    assert result.status == "completed", result.reason
+    with np.load(tmp_path / name / "log.npz") as log:
+        return result.metrics, log["p_TC"].copy()
+
+
+def slide_at(z):
+    return f"trajectory[3].target=[0.45, 0.44, {z}, -1.6, 0.1, -0.1]"
+
+
+@pytest.fixture(scope="module")
+def tilted_plane_runs(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("tilted")
+    follow = "controller.surface_following.enabled=true"
+    return {
+        "thesis": run_tilted_plane(tmp_path, "thesis", []),
+        "below": run_tilted_plane(tmp_path, "below", [follow, slide_at(0.205)]),  # 3 cm under the surface
+        "above": run_tilted_plane(tmp_path, "above", [follow, slide_at(0.265)]),  # 3 cm over it
+    }
+
+
+def test_thesis_law_leaks_the_paths_height_into_the_task_plane(tilted_plane_runs):
+    """Eq. 4.3.2 on a 20° plane with the path 2 cm under it: the ball rests millimetres off the user's x–y."""
+    metrics, _ = tilted_plane_runs["thesis"]
+    assert metrics["path_error_max_m"] > 4e-3
+    assert metrics["contact_losses"] == 0
+
+
+@pytest.mark.parametrize("name", ["below", "above"])
+def test_surface_following_traces_the_path_whatever_its_height(tilted_plane_runs, name):
+    """Surface following: task-plane path error RMS < 0.5 mm, max < 2 mm, with the path 3 cm under or over."""
+    metrics, _ = tilted_plane_runs[name]
+    assert metrics["path_error_rms_m"] < 5e-4
+    assert metrics["path_error_max_m"] < 2e-3
+    assert metrics["contact_losses"] == 0
+    assert metrics["force_error_rms_N"] < 0.3
+    assert metrics["misalignment_max_deg"] < 1.0
+
+
+def test_surface_following_gives_the_same_task_plane_motion_for_any_path_height(tilted_plane_runs):
+    """The ball's x–y in T is the same (to rounding) whether the path runs 3 cm under or 3 cm over the plane."""
+    _, below = tilted_plane_runs["below"]
+    _, above = tilted_plane_runs["above"]
+    np.testing.assert_allclose(above[:, :2], below[:, :2], rtol=0, atol=1e-9)
