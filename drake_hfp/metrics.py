@@ -11,7 +11,8 @@ Definitions (all from the log of :mod:`drake_hfp.simulate`):
 * orientation error: the angle of R_TCᵀ R_des (non-hybrid controllers).
 * force error: f_des − the ground-truth push along the controlled axis (from
   the plant's contact results), after t_sw + ``settle_time`` (mean absolute,
-  RMS, max), also per extra window; ``sensed_force_error`` the same with the
+  RMS, max), also per extra window (``window_i``) and per listed trajectory
+  segment (``segment_i``, e.g. the slide); ``sensed_force_error`` the same with the
   sensor's reading.
 * misalignment: angle between tool z and the inward surface normal (−n) at the
   ground-truth contact point, after t_sw + ``settle_time``.
@@ -114,8 +115,13 @@ def _contact_losses(t: np.ndarray, in_contact: np.ndarray, start: int) -> tuple[
     return losses, float(np.sum(lost) * dt)
 
 
-def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float) -> dict:
-    """The metrics of one run (see the module docstring)."""
+def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float,
+                    segment_times: np.ndarray | None = None) -> dict:
+    """The metrics of one run (see the module docstring).
+
+    ``segment_times``: the trajectory's segment boundaries (``TaskTrajectory.segment_times``), for the
+    metrics of the segments listed in ``outputs.metrics.segments``.
+    """
     t = log["t"]
     cfg = scenario.outputs.metrics
     m: dict = {"duration_s": float(t[-1]) if len(t) else 0.0}
@@ -138,11 +144,11 @@ def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float) ->
         force_err = log["f_des"] - log["push_true"]
         m.update(_stats(force_err[after], "force_error", "N"))
         m.update(_stats((log["f_des"] - log["push"])[after], "sensed_force_error", "N"))
-        for i, (t0, t1) in enumerate(cfg.windows):
-            sel = (t >= t0) & (t <= t1)
-            m[f"window_{i}"] = {"t0_s": t0, "t1_s": t1, **_stats(force_err[sel], "force_error", "N"),
-                                **_stats(_normal_force_error(log)[sel & log["in_contact"]], "normal_force_error", "N"),
-                                **_alignment_stats(log, sel)}
+        spans = {f"window_{i}": (t0, t1) for i, (t0, t1) in enumerate(cfg.windows)}
+        if segment_times is not None:
+            spans.update({f"segment_{i}": (float(segment_times[i]), float(segment_times[i + 1])) for i in cfg.segments})
+        for name, (t0, t1) in spans.items():
+            m[name] = _span_stats(log, scenario, force_err, (t >= t0) & (t <= t1), t0, t1)
         m.update(_alignment_stats(log, after & log["in_contact"]))
         m.update(_force_axis_stats(log, scenario, after & log["in_contact"]))
         losses, lost_time = _contact_losses(t, log["in_contact"], int(switched[0]))
@@ -162,6 +168,14 @@ def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float) ->
     m["wall_time_s"] = float(wall_time)
     m["real_time_factor"] = float(m["duration_s"] / wall_time) if wall_time > 0 else None
     return m
+
+
+def _span_stats(log: dict, scenario, force_err: np.ndarray, sel: np.ndarray, t0: float, t1: float) -> dict:
+    """A window's or segment's force, normal-force, alignment and path metrics."""
+    touching = sel & log["in_contact"]
+    return {"t0_s": t0, "t1_s": t1, **_stats(force_err[sel], "force_error", "N"),
+            **_stats(_normal_force_error(log)[touching], "normal_force_error", "N"),
+            **_alignment_stats(log, sel), **_path_stats(log, scenario, touching & (log["mode"] >= 1))}
 
 
 def _alignment_stats(log: dict, sel: np.ndarray) -> dict:

@@ -132,6 +132,9 @@ class MetricsConfig:
     settle_band: float = 0.5
     # Drift (tool-plane position error while pressing) bound checked by drift_within_bound, m (> 0).
     drift_bound: float = 0.002
+    # Trajectory segments (indices into trajectory) whose span is reported separately as segment_i,
+    # with the windows' metrics (e.g. the slide, whatever its duration).
+    segments: list[int] = dataclasses.field(default_factory=list)
 
     def validate(self) -> None:
         if not (self.settle_time >= 0 and self.position_settle_time >= 0):
@@ -196,6 +199,10 @@ class Scenario:
     def validate(self) -> None:
         if not (math.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"duration must be > 0 s; got {self.duration}")
+        for j, i in enumerate(self.outputs.metrics.segments):
+            if not 0 <= i < len(self.trajectory):
+                raise ValueError(f"outputs.metrics.segments[{j}]: no trajectory segment {i} "
+                                 f"(trajectory has {len(self.trajectory)})")
         check_plant_config(self.plant, "plant")
         check_simulator_config(self.simulator, "simulator")
         self.force.check_nonnegative("force")

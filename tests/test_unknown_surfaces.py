@@ -31,7 +31,7 @@ TILTED_PLANE = textwrap.dedent("""\
       - !Hold {duration: 0.5}
     force: !Constant {value_N: 10.0}
     sensor: {gravity_compensation: true}
-    outputs: {figures: false, meshcat: false, progress: false, metrics: {settle_time: 1.0}}
+    outputs: {figures: false, meshcat: false, progress: false, metrics: {settle_time: 1.0, segments: [3]}}
     """)
 
 
@@ -82,3 +82,12 @@ def test_surface_following_gives_the_same_task_plane_motion_for_any_path_height(
     _, below = tilted_plane_runs["below"]
     _, above = tilted_plane_runs["above"]
     np.testing.assert_allclose(above[:, :2], below[:, :2], rtol=0, atol=1e-9)
+
+
+def test_segment_metrics_cover_the_slide(tilted_plane_runs):
+    """outputs.metrics.segments: [3] reports the slide (trajectory[3], 3.0–4.5 s) as segment_3."""
+    metrics, _ = tilted_plane_runs["thesis"]
+    slide = metrics["segment_3"]
+    assert (slide["t0_s"], slide["t1_s"]) == (3.0, 4.5)
+    assert 0 < slide["path_error_max_m"] <= metrics["path_error_max_m"]
+    assert slide["misalignment_max_deg"] <= metrics["misalignment_max_deg"] + 1e-12
