@@ -279,7 +279,7 @@ def rotating_press(k, axis, rate, R):
 
 def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref):
     """A push direction turning at 0.4 rad/s while the ball slides at 5 cm/s: after 0.5 s the tilt command is
-    Kp e_align + Kv (w ω_n − ω) with ω_n the true rate (in C) and w = |v|²/(|v|² + v_half²)."""
+    Kp e_align + Kv (w ω_n − ω) with ω_n the true rate (in C) and w = |v|⁴/(|v|⁴ + v_half⁴)."""
     q = tilted_q(ref)
     p, R = ref.pose(q)
     J = ref.J_C(q)
@@ -301,8 +301,8 @@ def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref):
     d = -wrench[:3] / np.linalg.norm(wrench[:3])  # the push direction in C
     tilt = np.cross([0.0, 0.0, 1.0], d)
     e_align = math.atan2(np.linalg.norm(tilt), d[2]) * unit(tilt)
-    speed2 = 0.04**2 + 0.03**2
-    weight = speed2 / (speed2 + align.feedforward_half_speed**2)
+    speed = 0.05  # (0.04, −0.03) m/s
+    weight = speed**4 / (speed**4 + align.feedforward_half_speed**4)
     omega = ref.tool_twist(q, v)[3:]
     expected = align.kp * e_align[:2] + align.kv * (weight * (R.T @ (rate * axis))[:2] - omega[:2])
     np.testing.assert_allclose(h_dd[3:5], expected, atol=0.02 * align.kv * rate)

@@ -47,9 +47,10 @@ class AlignmentConfig:
     feedforward_bandwidth: float = 30.0
     # Largest |ω_n| fed forward, rad/s (> 0).
     max_feedforward_rate: float = 3.0
-    # The normal turns only while the ball slides: ω_n is weighted by |v|² / (|v|² + v_half²), v the
-    # ball centre's speed in the plane normal to the force axis; this v_half, m/s (> 0).
-    feedforward_half_speed: float = 0.005
+    # The normal turns only while the ball slides: ω_n is weighted by |v|⁴ / (|v|⁴ + v_half⁴), v the
+    # ball centre's speed in the plane normal to the force axis; this v_half, m/s (> 0). It keeps the
+    # stick-slip wobble of a ball held still on a surface with friction (mm/s) out of the feed-forward.
+    feedforward_half_speed: float = 0.01
 
     def __post_init__(self):
         self.validate()
@@ -316,8 +317,8 @@ class ToolHybrid(ToolComputedTorque):
         e_align = alignment_error(f, threshold)
         rate = _ZERO3
         if align.feedforward:
-            v2 = terms.hdot[0] ** 2 + terms.hdot[1] ** 2
-            rate = self._normal_feedforward(f, R_TF, x, dt, reset) * (v2 / (v2 + align.feedforward_half_speed ** 2))
+            v4 = (terms.hdot[0] ** 2 + terms.hdot[1] ** 2) ** 2
+            rate = self._normal_feedforward(f, R_TF, x, dt, reset) * (v4 / (v4 + align.feedforward_half_speed ** 4))
         return align.kp * e_align[:2] + align.kv * (rate[:2] - terms.hdot[3:5])
 
     def _normal_feedforward(self, f, R_TF, x, dt, reset: bool) -> np.ndarray:
