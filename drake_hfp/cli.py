@@ -6,10 +6,12 @@ Commands:
   plot DIR             draw the figures of a run folder again from its log
   model-info           print the robot's joints, limits, masses and tool frames
   sweep NAME|FILE.yaml run a sweep or study (many points, one summary table)
+  place NAME|FILE.yaml the task-frame placement with the largest joint-limit margin (--write: into the YAML)
   bench [ARGS]         the performance benchmark (benchmarks/run.py of a source checkout)
 """
 
 import argparse
+import logging
 import math
 import pathlib
 import sys
@@ -91,6 +93,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 3 if result.count("error") else 0
 
 
+def _cmd_place(args: argparse.Namespace) -> int:
+    from drake_hfp.place import check_writable, format_report, plan_placement, write_task_frame
+    from drake_hfp.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    path = scenario.source_path
+    if args.write:
+        check_writable(scenario)
+    try:
+        result = plan_placement(scenario, span=args.span, z_span=args.z_span)
+    except DrakeHfpError as error:
+        raise DrakeHfpError(f"{path}: {error}") from error
+    print(format_report(result))
+    if not args.write:
+        print(f"(drake-hfp place {args.scenario} --write puts the best placement into {path})")
+        return 0
+    if not result.best.margin >= 0:
+        raise DrakeHfpError(f"{path}: task_frame: not written: no placement found keeps every joint within its "
+                            f"limits (best margin {result.best.margin:.3f} rad); change the path or the surfaces")
+    write_task_frame(path, scenario, result.best, note=f"margin {result.best.margin:.3f} rad")
+    print(f"wrote task_frame to {path} (only its offset and yaw changed; comments kept)")
+    return 0
+
+
 def _run_bench(bench_args: list[str]) -> int:
     import importlib.util
 
@@ -150,13 +176,35 @@ def make_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--overwrite", action="store_true", help="replace an existing sweep folder")
     sweep.add_argument("--quiet", action="store_true", help="no progress output and no table")
     sweep.set_defaults(func=_cmd_sweep)
+    place = _add_subparser(sub, "place", help="the task-frame placement with the largest joint-limit margin")
+    place.add_argument("scenario", help="a scenario name (drake-hfp list) or a YAML file")
+    place.add_argument("--write", action="store_true",
+                       help="put the placement into the scenario file's task_frame (the rest of the file is kept)")
+    place.add_argument("--span", type=float, default=0.3, help="half-width of the horizontal offsets searched, m")
+    place.add_argument("--z-span", type=float, default=0.2, help="half-width of the vertical offsets searched, m")
+    place.set_defaults(func=_cmd_place)
     bench = sub.add_parser("bench", help="the performance benchmark (see benchmarks/README.md)", add_help=False)
     bench.set_defaults(func=lambda args: _run_bench([]))
     return parser
 
 
+class _WarningLines(logging.Handler):
+    """The drake_hfp logger's warnings on the current stderr, as ``drake-hfp: warning: ...``."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        print(f"drake-hfp: warning: {record.getMessage()}", file=sys.stderr, flush=True)
+
+
+def _show_warnings() -> None:
+    logger = logging.getLogger("drake_hfp")
+    if not any(isinstance(handler, _WarningLines) for handler in logger.handlers):
+        logger.addHandler(_WarningLines(logging.WARNING))
+        logger.propagate = False
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    _show_warnings()
     if argv[:1] == ["bench"]:  # the benchmark has its own options
         try:
             return _run_bench(argv[1:])

@@ -50,7 +50,7 @@ from drake_hfp.systems.trajectory_source import TaskSpaceTrajectorySource, TaskT
 
 __all__ = ["BuiltDiagram", "build_diagram", "task_frame_placement", "make_controller", "initial_joint_angles",
            "joint_trajectory_by_ik", "ik_along", "check_start_clear_of_surfaces", "check_free_motion_path",
-           "add_scenario_surfaces"]
+           "check_hybrid_path_reach", "add_scenario_surfaces"]
 
 CONTROLLERS = {
     JointComputedTorqueConfig: JointComputedTorque,
@@ -79,6 +79,8 @@ class BuiltDiagram:
     trajectory: TaskTrajectory
     # The simulator's root context, once a run has started (drake_hfp.simulate).
     context: object = None
+    # Warnings found while building (the reach check of a hybrid path).
+    warnings: list = dataclasses.field(default_factory=list)
 
 
 def task_frame_placement(scenario: Scenario) -> tuple[RigidTransform, RigidTransform]:
@@ -165,6 +167,31 @@ def check_free_motion_path(trajectory: TaskTrajectory, kinematics: RobotKinemati
                 f" the controller cannot track it there — move the path or the task frame")
 
 
+def check_hybrid_path_reach(scenario: Scenario, trajectory: TaskTrajectory, kinematics: RobotKinematics,
+                            q0: np.ndarray, surfaces: list, *, step: float = 0.1) -> list[str]:
+    """For the hybrid controllers: warnings (not errors) when the predicted poses come within 1° of a joint limit.
+
+    The poses are those :func:`drake_hfp.predicted_path.predict_poses` expects
+    (the path, and on the surfaces the ball resting on them with the tool on
+    the normal), every ``step`` s, walked by IK from q0 on its branch as
+    ``drake-hfp place`` does. Only a warning: the surface may differ from
+    what the prediction assumes.
+    """
+    from drake_hfp.joint_limits import JOINT_LIMIT_BAND
+    from drake_hfp.placement import reach_along, reach_warning
+    from drake_hfp.predicted_path import predict_poses
+
+    if not is_hybrid_config(scenario.controller):
+        return []
+    geometries = [handle.geometry for handle in surfaces if handle.geometry is not None]
+    chains = predict_poses(trajectory, scenario.controller, geometries, scenario.ball.radius,
+                           duration=scenario.duration, step=step)
+    report = reach_along(chains, kinematics.X_BT.GetAsMatrix4(), kinematics.X_6C.GetAsMatrix4(),
+                         kinematics.q_lower, kinematics.q_upper, q_start=q0, band=JOINT_LIMIT_BAND)
+    warning = reach_warning(report, JOINT_LIMIT_BAND)
+    return [warning] if warning else []
+
+
 def joint_trajectory_by_ik(trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.ndarray):
     """IK of the task trajectory at 100 Hz, splined (for the joint-space controller)."""
     times, qs = ik_along(trajectory, kinematics, q0, 0.01)
@@ -237,6 +264,7 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     y0 = pose_to_y(kinematics.X_TC(q0), near=scenario.start.pose[3:] if scenario.start.pose else None)
     trajectory = TaskTrajectory(y0, scenario.trajectory, segments_name="trajectory", y0_name="start")
     check_free_motion_path(trajectory, kinematics, q0, scenario.controller)
+    warnings = check_hybrid_path_reach(scenario, trajectory, kinematics, q0, surfaces)
 
     hybrid = is_hybrid_config(scenario.controller)
     if hybrid and not scenario.sensor.gravity_compensation:
@@ -295,4 +323,4 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     diagram = builder.Build()
     diagram.set_name("drake_hfp")
     return BuiltDiagram(diagram, plant, scene_graph, robot, controller, q0, y0, X_WT, surfaces, loggers,
-                        meshcat, trajectory)
+                        meshcat, trajectory, warnings=warnings)

@@ -65,7 +65,9 @@ __all__ = [
     "frame_poses",
     "geometric_jacobian",
     "inverse_kinematics_all",
+    "inverse_kinematics_batch",
     "qlim",
+    "select_batch",
     "select_solution",
     "solve_ik",
 ]
@@ -322,6 +324,74 @@ def inverse_kinematics_all(
     return [IkSolution(q, *label) for q, label in zip(Q, labels)]
 
 
+def inverse_kinematics_batch(X_0C: np.ndarray, X_6C: np.ndarray | None = None, *, tol: float = 1e-9) -> np.ndarray:
+    """Every closed-form solution for many poses at once: (..., 8, 6) joint angles, NaN where a branch has none.
+
+    The same closed form as :func:`inverse_kinematics_all`, vectorised over
+    the poses, for searches that solve thousands of poses (task-frame
+    placement). The 8 branches are in its order: right/left, then up/down,
+    then noflip/flip (index 4·arm + 2·elbow + wrist). Differences: no Newton
+    polish (the closed form is accurate to ~1e-14), and at the wrist
+    singularity (|sin q5| < tol) both wrist branches keep q4 = 0.
+
+    Args:
+        X_0C: (..., 4, 4) requested poses of the tool frame C in frame 0.
+        X_6C: (4, 4) pose of C in frame 6; None = identity.
+        tol: as in :func:`inverse_kinematics_all`.
+
+    Returns:
+        (..., 8, 6) joint angles wrapped into (-pi, pi], rad; a branch out of
+        reach is all NaN.
+    """
+    X_0C = np.asarray(X_0C, dtype=float)
+    X_06 = X_0C if X_6C is None else X_0C @ np.linalg.inv(np.asarray(X_6C, dtype=float))
+    shape = X_06.shape[:-2]
+    X_06 = X_06.reshape(-1, 4, 4)
+    px, py, z1 = X_06[:, 0, 3], X_06[:, 1, 3], X_06[:, 2, 3] - _D1
+    discriminant = px * px + py * py - _D3 * _D3
+    x1_abs = np.sqrt(np.maximum(discriminant, 0.0))
+    x1 = np.stack([x1_abs, -x1_abs], axis=1)  # (n, 2) right, left
+    q1 = np.arctan2(py, px)[:, None] + np.arctan2(_D3, x1)
+    cos_elbow = (x1 * x1 + z1[:, None] ** 2 - _A2 * _A2 - _FOREARM * _FOREARM) / (2.0 * _A2 * _FOREARM)
+    ok = (discriminant >= -tol * _D3 * _D3)[:, None] & (np.abs(cos_elbow) <= 1.0 + tol)
+    side = np.where(x1 >= 0.0, 1.0, -1.0)
+    elbow = np.stack([-side, side], axis=2) * np.arccos(np.clip(cos_elbow, -1.0, 1.0))[:, :, None]  # (n, 2, 2)
+    q3 = elbow - _FOREARM_ANGLE
+    q2 = (np.arctan2(z1[:, None], x1)[:, :, None]
+          - np.arctan2(_FOREARM * np.sin(elbow), _A2 + _FOREARM * np.cos(elbow)))
+    q1 = np.broadcast_to(q1[:, :, None], q2.shape)
+    R_36 = np.swapaxes(_rotation_03_batch(q1, q2, q3), -1, -2) @ X_06[:, None, None, :3, :3]
+    q4, q5, q6 = _wrist_batch(R_36, tol)  # (n, 2, 2, 2)
+    Q = np.stack(np.broadcast_arrays(q1[..., None], q2[..., None], q3[..., None], q4, q5, q6), axis=-1)
+    Q = np.where(ok[:, :, None, None, None], _wrap(Q), np.nan)
+    return Q.reshape(shape + (8, 6))
+
+
+def _rotation_03_batch(q1: np.ndarray, q2: np.ndarray, q3: np.ndarray) -> np.ndarray:
+    """R_03 = Rz(q1) Rx(alpha1) Rz(q2 + q3) Rx(alpha3) for arrays of angles: (..., 3, 3)."""
+    def rot_zx(theta, alpha):
+        ct, st, ca, sa = np.cos(theta), np.sin(theta), math.cos(alpha), math.sin(alpha)
+        zero, one = np.zeros_like(ct), np.ones_like(ct)
+        return np.stack([np.stack([ct, -st * ca, st * sa], -1), np.stack([st, ct * ca, -ct * sa], -1),
+                         np.stack([zero, sa * one, ca * one], -1)], -2)
+
+    return rot_zx(q1, _ALPHA1) @ rot_zx(q2 + q3, _ALPHA3)
+
+
+def _wrist_batch(R_36: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q4, q5, q6), each (..., 2) for noflip/flip, with Rz(q4) Ry(-q5) Rz(q6) = R_36 (see :func:`_wrist_branches`)."""
+    sin5_abs = np.hypot(R_36[..., 0, 2], R_36[..., 1, 2])[..., None]
+    sign = np.array([-1.0, 1.0])
+    singular = sin5_abs < tol
+    q4 = np.where(singular, 0.0, np.arctan2(-sign * R_36[..., 1, 2, None], -sign * R_36[..., 0, 2, None]))
+    sin5 = np.where(singular, -R_36[..., 0, 2, None], sign * sin5_abs)
+    q5 = np.arctan2(sin5, R_36[..., 2, 2, None])
+    c4, s4, c5, s5 = np.cos(q4), np.sin(q4), np.cos(q5), np.sin(q5)
+    r0, r1, r2 = (R_36[..., i, 0, None] for i in range(3))
+    q6 = np.arctan2(-s4 * r0 + c4 * r1, c4 * c5 * r0 + s4 * c5 * r1 + s5 * r2)
+    return q4, q5, q6
+
+
 def _remove_tool(X_0C: np.ndarray, X_6C: np.ndarray | None) -> np.ndarray:
     """Return X_06 = X_0C X_6C^-1 (rigid inverse)."""
     if X_6C is None:
@@ -516,18 +586,44 @@ def select_solution(
     if len(solutions) == 0:
         raise UnreachablePoseError("out of reach: the pose has no real inverse-kinematics solution")
     Q = np.array([s.q for s in solutions])
-    q_nominal = _as_joint_vector(q_nominal)
     lower = np.broadcast_to(np.asarray(q_lower, dtype=float), (6,))
     upper = np.broadcast_to(np.asarray(q_upper, dtype=float), (6,))
-    k_min = np.ceil((lower - _LIMIT_TOL - Q) / _TWO_PI)
-    k_max = np.floor((upper + _LIMIT_TOL - Q) / _TWO_PI)
-    fits = np.all(k_min <= k_max, axis=1)
-    if not np.any(fits):
+    q, index = select_batch(Q, _as_joint_vector(q_nominal), lower, upper)
+    if index < 0:
+        k_min, k_max = _shift_range(Q, lower, upper)
         raise UnreachablePoseError(_joint_limit_report(solutions, Q, k_min, k_max, lower, upper))
-    k = np.clip(np.round((q_nominal - Q) / _TWO_PI), k_min, k_max)
-    candidates = Q[fits] + _TWO_PI * k[fits]
-    best = candidates[np.argmin(np.linalg.norm(candidates - q_nominal, axis=1))]
-    return np.clip(best, lower, upper)
+    return q
+
+
+def _shift_range(Q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest and largest k for which Q + 2 pi k is within the limits (k_min > k_max: none)."""
+    return np.ceil((lower - _LIMIT_TOL - Q) / _TWO_PI), np.floor((upper + _LIMIT_TOL - Q) / _TWO_PI)
+
+
+def select_batch(Q: np.ndarray, q_nominal: np.ndarray, q_lower, q_upper) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`select_solution` for arrays: in each set of candidates, the one nearest q_nominal within the limits.
+
+    Args:
+        Q: (..., m, 6) candidate solutions, rad (a row of NaN: no solution on that branch).
+        q_nominal: (..., 6) preferred joint angles, rad (broadcast against Q's leading axes).
+        q_lower, q_upper: (6,) limits, rad (may be -inf / inf).
+
+    Returns:
+        (q, index): (..., 6) the chosen solution, shifted by 2 pi k and clipped
+        into the limits as in :func:`select_solution` (NaN where no candidate
+        fits), and (...,) the candidate's index (-1 where none fits).
+    """
+    q_nominal = np.asarray(q_nominal, dtype=float)[..., None, :]
+    lower, upper = np.asarray(q_lower, dtype=float), np.asarray(q_upper, dtype=float)
+    with np.errstate(invalid="ignore"):
+        k_min, k_max = _shift_range(Q, lower, upper)
+        fits = np.all(k_min <= k_max, axis=-1)
+        candidates = Q + _TWO_PI * np.clip(np.round((q_nominal - Q) / _TWO_PI), k_min, k_max)
+    distance = np.where(fits, np.linalg.norm(candidates - q_nominal, axis=-1), np.inf)
+    index = np.argmin(distance, axis=-1)
+    best = np.take_along_axis(candidates, index[..., None, None], axis=-2)[..., 0, :]
+    none = ~np.isfinite(np.min(distance, axis=-1))
+    return np.where(none[..., None], np.nan, np.clip(best, lower, upper)), np.where(none, -1, index)
 
 
 def _joint_limit_report(

@@ -111,9 +111,12 @@ class SafetyConfig:
     # s (> 0). Brief saturation at an impact is normal (the parabola's wrist
     # saturates ≈ 46 ms as the tool turns onto the slope).
     max_torque_saturation_time: float = 0.2
+    # Stop when a joint comes within 1° of a position limit (off: the run goes
+    # on, and metrics.json lists each such stretch in joint_limit_events).
+    stop_at_joint_limit: bool = False
 
     def validate(self) -> None:
-        require_positive(self, (field.name for field in dataclasses.fields(self)))
+        require_positive(self, (field.name for field in dataclasses.fields(self) if field.type is float))
 
 
 @dataclasses.dataclass

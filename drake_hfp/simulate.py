@@ -30,12 +30,17 @@ from pydrake.systems.framework import EventStatus
 import drake_hfp
 from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.joint_limits import JointLimitWatch, describe_event, joint_limit_events
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
 from drake_hfp.oat import Phi_inv, oat_from_R
 from drake_hfp.scenario import Scenario
 
 __all__ = ["LOG_KEYS", "RunResult", "simulate", "run_simulation", "make_log"]
+
+#: Where a run's warnings go (the reach check before it, the joint-limit events after it);
+#: ``drake-hfp`` prints them to stderr as ``drake-hfp: warning: ...``.
+LOGGER = logging.getLogger("drake_hfp")
 
 LOG_KEYS = {
     "t": "(N,) sample times, s (every control period)",
@@ -112,6 +117,7 @@ def _make_monitor(built: BuiltDiagram, scenario: Scenario):
     source = built.diagram.GetSubsystemByName("trajectory")
     controller = built.diagram.GetSubsystemByName("controller")
     saturation = TorqueSaturationWatch(controller.model.effort_limits, limits.max_torque_saturation_time)
+    at_limit = _joint_limit_watch(plant) if limits.stop_at_joint_limit else None
     reason = []
 
     def monitor(root_context):
@@ -120,6 +126,9 @@ def _make_monitor(built: BuiltDiagram, scenario: Scenario):
         saturated = saturation.update(root_context.get_time(), tau)
         if saturated:
             reason.append(saturated)
+        limit_reason = at_limit.update(plant.GetPositions(pc, robot.instance)) if at_limit else None
+        if limit_reason:
+            reason.append(limit_reason)
         v = plant.GetVelocities(pc, robot.instance)
         bad = np.flatnonzero(np.abs(v) > v_max)
         if bad.size:
@@ -143,6 +152,26 @@ def _make_monitor(built: BuiltDiagram, scenario: Scenario):
         return EventStatus.DidNothing()
 
     return monitor, reason
+
+
+def _joint_limits(plant) -> tuple[np.ndarray, np.ndarray]:
+    """The robot's position limits in the plant (its six joints come first, as for the velocity limits)."""
+    return plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
+
+
+def _joint_limit_watch(plant) -> JointLimitWatch:
+    return JointLimitWatch(*_joint_limits(plant))
+
+
+def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
+    """metrics.json's ``joint_limit_events`` and ``warnings`` (the build's, then one line per event)."""
+    events = joint_limit_events(log["t"], log["q"], *_joint_limits(built.plant))
+    return {"joint_limit_events": events, "warnings": list(built.warnings) + [describe_event(e) for e in events]}
+
+
+def _warn(lines, quiet: bool) -> None:
+    for line in [] if quiet else lines:
+        LOGGER.warning(line)
 
 
 def run_simulation(built: BuiltDiagram, scenario: Scenario, *, quiet: bool = False) -> tuple[str, str, float]:
@@ -372,7 +401,7 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
     metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
                str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
                "seed": scenario.seed, "versions": _versions(),
-               **compute_metrics(log, scenario, built.surfaces, wall_time=wall)}
+               **compute_metrics(log, scenario, built.surfaces, wall_time=wall), **_limit_events_and_warnings(built, log)}
     (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     if scenario.outputs.figures:
         from drake_hfp.plots import make_figures
@@ -403,7 +432,8 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         scenario: a loaded scenario (:func:`drake_hfp.scenario.load_scenario`).
         out_dir: the run folder to create.
         overwrite: replace an existing folder.
-        quiet: no progress output.
+        quiet: no progress output, and no warnings (they are in metrics.json's ``warnings`` all the same;
+            otherwise they go to the ``drake_hfp`` logger).
         meshcat: record Meshcat (None: the scenario's ``outputs.meshcat``).
 
     Returns:
@@ -414,6 +444,7 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
     with atomic_output_folder(out_dir, overwrite) as folder:
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=_headless_meshcat() if use_meshcat else None)
+        _warn(built.warnings, quiet)
         try:
             status, reason, wall = run_simulation(built, scenario, quiet=quiet)
         except KeyboardInterrupt:
@@ -421,4 +452,5 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
             folder.keep_if_interrupted = True
             raise
         metrics = _write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name)
+    _warn(metrics["warnings"][len(built.warnings):], quiet)  # the joint-limit events, once the run is done
     return RunResult(out_dir, status, reason, metrics)

@@ -1,0 +1,165 @@
+"""The tool poses a run is expected to go through: the desired path, and in contact the poses on the surfaces.
+
+For the experiment's planning only (``drake-hfp place``, the reach check
+before a hybrid run): it uses the surfaces' metrics geometry
+(:class:`drake_hfp.surfaces.SurfaceGeometry`, signed distance and normal in
+T), which no controller sees.
+
+Model of a run (:func:`predict_poses`), sampled every ``step`` seconds of the
+desired path y_des(t):
+
+* Free motion (every controller, and a hybrid one until the path first brings
+  the ball within its radius r of a surface): the tool follows y_des.
+* In contact (hybrid controllers, from that first touch on): the ball rests
+  on the surface, its centre where the surface's signed distance is r.
+
+  - *Along task z*: the desired position moved along the task's approach
+    axis to the crossing sd = r nearest it (found by sphere tracing: from a
+    point at level f = sd − r a step of |f| never passes the crossing, since
+    sd is 1-Lipschitz).
+  - *Closest point* (tool-space hybrid): p − (sd(p) − r)·n(p), where the
+    thesis law tends to on a sphere (force along the normal, position on the
+    tangent plane).
+
+  The tool-space hybrid turns its force axis d (tool z, or
+  ``controller.force_axis``) onto the inward normal −n (eq. 4.4.8): the desired
+  orientation turned by the smallest rotation taking R_des·d onto −n. The
+  task-space hybrid keeps the desired orientation (§4.2).
+  A path sample with no crossing within ``max_gap`` (no surface under the
+  path) keeps the free-motion pose.
+"""
+
+import numpy as np
+
+from drake_hfp.oat import R_from_oat
+from drake_hfp.placement import PoseChain, aligned_rotations
+from drake_hfp.systems.hybrid_common import is_hybrid_config
+from drake_hfp.systems.tool_hybrid_options import force_axis_of
+
+__all__ = ["predict_poses", "crossing_along", "sample_times"]
+
+_TASK_Z = np.array([0.0, 0.0, 1.0])
+
+
+def sample_times(end_time: float, duration: float, step: float) -> np.ndarray:
+    """Times 0, step, … up to the end of the path or of the run (whichever is first), that end included."""
+    end = min(end_time, duration)
+    times = np.arange(0.0, end, step)
+    return np.append(times, end) if end - times[-1] > 1e-9 or len(times) == 0 else times
+
+
+def crossing_along(geometry, p: np.ndarray, direction: np.ndarray, level: float, max_distance: float, *,
+                   tol: float = 1e-7, max_iter: int = 100) -> np.ndarray:
+    """Distance s ≥ 0 along ``direction`` from each point p to where sd(p + s·direction) = level (NaN: none).
+
+    Sphere tracing: s ← s + |sd − level| (never passes the first crossing).
+    A point whose march leaves ``max_distance`` or has not converged after
+    ``max_iter`` steps (a ray grazing the level set) has no crossing.
+
+    Args:
+        geometry: a :class:`~drake_hfp.surfaces.SurfaceGeometry` (vectorised ``signed_distance``).
+        p: (N, 3) points in T, m.
+        direction: (3,) unit direction in T.
+        level: the signed distance sought, m (the ball radius).
+        max_distance: how far to look, m.
+    """
+    s = np.zeros(len(p))
+    found = np.zeros(len(p), dtype=bool)
+    active = np.ones(len(p), dtype=bool)
+    for _ in range(max_iter):
+        if not active.any():
+            break
+        index = np.flatnonzero(active)
+        f = np.abs(np.asarray(geometry.signed_distance(p[index] + s[index, None] * direction)) - level)
+        done = f < tol
+        found[index[done]] = True
+        s[index[~done]] += f[~done]
+        active[index[done]] = False
+        active[index[~done][s[index[~done]] > max_distance]] = False
+    return np.where(found, s, np.nan)
+
+
+def _along_z(geometries, p, radius, max_gap):
+    """(centre, normal, ok) of the ball on the surfaces along task z: the crossing nearest each point."""
+    best = np.full(len(p), np.inf)
+    centre, normal = np.full((len(p), 3), np.nan), np.full((len(p), 3), np.nan)
+    for geometry in geometries:
+        up = crossing_along(geometry, p, _TASK_Z, radius, max_gap)
+        down = crossing_along(geometry, p, -_TASK_Z, radius, max_gap)
+        s = np.where(np.nan_to_num(up, nan=np.inf) <= np.nan_to_num(down, nan=np.inf), up, -down)
+        nearer = np.abs(np.nan_to_num(s, nan=np.inf)) < best
+        if nearer.any():
+            c = p[nearer] + s[nearer, None] * _TASK_Z
+            centre[nearer], normal[nearer] = c, geometry.normal(c)
+            best[nearer] = np.abs(s[nearer])
+    return centre, normal, np.isfinite(best)
+
+
+def _closest(geometries, p, radius, max_gap):
+    """(centre, normal, ok): p moved along the normal of the nearest surface to where sd = r."""
+    best = np.full(len(p), np.inf)
+    centre, normal = np.full((len(p), 3), np.nan), np.full((len(p), 3), np.nan)
+    for geometry in geometries:
+        gap = np.asarray(geometry.signed_distance(p)) - radius
+        n = geometry.normal(p)
+        nearer = (np.abs(gap) < best) & (np.abs(gap) <= max_gap) & np.all(np.isfinite(n), axis=1)
+        centre[nearer], normal[nearer] = p[nearer] - gap[nearer, None] * n[nearer], n[nearer]
+        best[nearer] = np.abs(gap[nearer])
+    return centre, normal, np.isfinite(best)
+
+
+def _poses(p, R) -> np.ndarray:
+    X = np.broadcast_to(np.eye(4), (len(p), 4, 4)).copy()
+    X[:, :3, :3], X[:, :3, 3] = R, p
+    return X
+
+
+def predict_poses(trajectory, controller, geometries: list, radius: float, *, duration: float,
+                  step: float = 0.05, max_gap: float = 0.15) -> list[PoseChain]:
+    """The pose chains a run goes through (module docstring).
+
+    ``path`` alone in free motion; for a hybrid controller whose path touches a
+    surface, ``along task z`` (the contact poses from the projection along
+    task z) and, for the tool-space hybrid, ``closest point``.
+
+    Args:
+        trajectory: the scenario's :class:`~drake_hfp.systems.trajectory_source.TaskTrajectory`.
+        controller: the scenario's controller config.
+        geometries: the surfaces' metrics geometry in T (those that have one).
+        radius: the ball radius, m.
+        duration: the run's length, s (the path is sampled up to it).
+        step: the sampling period, s.
+        max_gap: how far from the path a surface still counts as under it, m.
+
+    Returns:
+        One chain per contact model; each pose labelled ``free`` or ``contact``.
+    """
+    times = sample_times(trajectory.end_time, duration, step)
+    y = np.array([trajectory.eval(t)[0] for t in times])
+    p, R = y[:, :3], np.array([R_from_oat(oat) for oat in y[:, 3:]])
+    free = _poses(p, R)
+    kinds = np.full(len(times), "free", dtype=object)
+    touching = _first_touch(geometries, p, radius) if is_hybrid_config(controller) else None
+    if touching is None:
+        return [PoseChain("path", times, free, kinds)]
+    after = np.arange(len(times)) >= max(touching, 1)  # the first pose is the start
+    tool_space = getattr(controller, "push_direction", None) is None
+    d_C = force_axis_of(controller)
+    chains = []
+    for name, project in (("along task z", _along_z), ("closest point", _closest))[:2 if tool_space else 1]:
+        centre, normal, ok = project(geometries, p, radius, max_gap)
+        use = after & ok
+        X = free.copy()
+        R_contact = aligned_rotations(R[use], -normal[use], d_C) if tool_space else R[use]
+        X[use] = _poses(centre[use], R_contact)
+        chains.append(PoseChain(name, times, X, np.where(use, "contact", kinds)))
+    return chains
+
+
+def _first_touch(geometries, p, radius) -> int | None:
+    """Index of the first path sample whose ball touches a surface (None: never)."""
+    if not geometries:
+        return None
+    sd = np.min([np.asarray(g.signed_distance(p)) for g in geometries], axis=0)
+    touch = np.flatnonzero(sd <= radius)
+    return int(touch[0]) if touch.size else None
