@@ -28,8 +28,7 @@ import yaml
 
 from drake_hfp.exceptions import DrakeHfpError, UnreachablePoseError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
-from drake_hfp.placement import (Placement, PoseChain, ReachReport, X_0T_of, reach_along, search_task_frame,
-                                 surfaces_in_the_way)
+from drake_hfp.placement import Placement, PoseChain, ReachReport, X_0T_of, reach_along, search_task_frame
 from drake_hfp.predicted_path import predict_poses
 from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError, load_scenario
@@ -51,7 +50,6 @@ class PlaceResult:
         current_report, best_report: their reach along the chains (None: the start is not reachable).
         current_problem: why the current placement has no report.
         notes: what the planner assumed (surfaces without geometry, a start given as joint angles).
-        current_blocked, best_blocked: the surfaces the robot's pedestal passes through at each placement.
     """
 
     scenario: Scenario
@@ -62,8 +60,6 @@ class PlaceResult:
     best: Placement
     best_report: ReachReport | None
     notes: list[str]
-    current_blocked: list[int] = dataclasses.field(default_factory=list)
-    best_blocked: list[int] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass
@@ -141,23 +137,19 @@ def plan_placement(scenario: Scenario, *, step: float = 0.05, search_samples: in
     geometries = _geometries(scenario, notes)
     chains = scenario_pose_chains(scenario, y0, geometries, step=step)
     limits = (robot.X_6C, robot.lower, robot.upper, q_nominal)
-    current, current_report, problem = _evaluated(chains, geometries, scenario.task_frame.offset,
-                                                  scenario.task_frame.yaw, limits)
+    current, current_report, problem = _evaluated(chains, scenario.task_frame.offset, scenario.task_frame.yaw, limits)
     thinned = [chain.every(math.ceil(len(chain.times) / search_samples)) for chain in chains]
-    found = search_task_frame(thinned, *limits, geometries=geometries, span=span, z_span=z_span)
-    best, best_report, _ = _evaluated(chains, geometries, [round(v, 4) for v in found.offset], round(found.yaw, 4),
-                                      limits)
-    if current.rank() >= best.rank():
+    found = search_task_frame(thinned, *limits, span=span, z_span=z_span)
+    best, best_report, _ = _evaluated(chains, [round(v, 4) for v in found.offset], round(found.yaw, 4), limits)
+    if current.margin >= best.margin:
         best, best_report = current, current_report
-    blocked = [surfaces_in_the_way(geometries, p.offset, p.yaw) for p in (current, best)]
-    return PlaceResult(scenario, chains, current, current_report, problem, best, best_report, notes, *blocked)
+    return PlaceResult(scenario, chains, current, current_report, problem, best, best_report, notes)
 
 
-def _evaluated(chains, geometries, offset, yaw, limits) -> tuple[Placement, ReachReport | None, str]:
-    """(the placement with its margin on the full chains and its pedestal clearance, the reach report, a problem)."""
+def _evaluated(chains, offset, yaw, limits) -> tuple[Placement, ReachReport | None, str]:
+    """(the placement with its margin along the full chains, the reach report, a problem)."""
     X_6C, lower, upper, q_nominal = limits
-    placement = Placement(tuple(float(v) + 0.0 for v in offset), float(yaw) + 0.0, -math.inf,
-                          not surfaces_in_the_way(geometries, offset, yaw))
+    placement = Placement(tuple(float(v) + 0.0 for v in offset), float(yaw) + 0.0, -math.inf)
     try:
         report = reach_along(chains, X_0T_of(offset, yaw), X_6C, lower, upper, q_nominal, band=JOINT_LIMIT_BAND)
     except UnreachablePoseError as error:
@@ -165,10 +157,8 @@ def _evaluated(chains, geometries, offset, yaw, limits) -> tuple[Placement, Reac
     return dataclasses.replace(placement, margin=report.margin), report, ""
 
 
-def _placement_text(p: Placement, blocked: list[int]) -> str:
-    pedestal = (f"the robot's pedestal passes through {', '.join(f'surfaces[{i}]' for i in blocked)}" if blocked
-                else "the robot's pedestal clear of the surfaces")
-    return f"offset [{p.offset[0]:.4f}, {p.offset[1]:.4f}, {p.offset[2]:.4f}] m, yaw {p.yaw:.4f} rad ({pedestal})"
+def _placement_text(p: Placement) -> str:
+    return f"offset [{p.offset[0]:.4f}, {p.offset[1]:.4f}, {p.offset[2]:.4f}] m, yaw {p.yaw:.4f} rad"
 
 
 def format_report(result: PlaceResult) -> str:
@@ -185,18 +175,15 @@ def format_report(result: PlaceResult) -> str:
                          f"{c.times[contact[0]]:.2f} s")
     lines += [f"note: {note}" for note in result.notes]
     current = result.current_report.describe() if result.current_report else result.current_problem
-    lines.append(f"current placement: {_placement_text(result.current, result.current_blocked)}")
+    lines.append(f"current placement: {_placement_text(result.current)}")
     lines.append(f"  {current}")
     if result.best_report is result.current_report:
         lines.append("best placement: the current one (the search found none better)")
     else:
-        lines.append(f"best placement: {_placement_text(result.best, result.best_blocked)}")
+        lines.append(f"best placement: {_placement_text(result.best)}")
         lines.append(f"  {result.best_report.describe()}")
     if result.best.margin < 0:
         lines.append("no placement in the searched range keeps every joint within its limits along these poses")
-    if result.current_blocked or result.best_blocked:
-        lines.append("(the search prefers a pedestal clear of the surfaces when one reaches every pose; the "
-                     "simulation itself has no contact between the robot's links and the surfaces)")
     return "\n".join(lines)
 
 

@@ -33,32 +33,19 @@ from drake_hfp import puma_kinematics as pk
 from drake_hfp.exceptions import UnreachablePoseError
 from drake_hfp.oat import R_from_oat
 
-__all__ = ["PEDESTAL_RADIUS", "Placement", "PoseChain", "pedestal_points", "surfaces_in_the_way", "ReachReport", "X_0T_of", "reach_along", "reach_warning", "search_task_frame",
+__all__ = ["Placement", "PoseChain", "ReachReport", "X_0T_of", "reach_along", "reach_warning", "search_task_frame",
            "aligned_rotation", "aligned_rotations", "pose", "pose_from_y"]
 
 _UNLIMITED = (np.full(6, -np.inf), np.full(6, np.inf))
 
 
-#: Radius of the robot's pedestal and shoulder turret around the joint-1 axis, m (the model's visuals: 0.11, 0.12).
-PEDESTAL_RADIUS = 0.12
-
-
 @dataclasses.dataclass
 class Placement:
-    """A task-frame placement and the joint-limit margin it leaves (rad; < 0: a joint beyond a limit).
-
-    ``clear``: the robot's pedestal (the joint-1 axis from the floor to the
-    shoulder, :data:`PEDESTAL_RADIUS` around it) is clear of the surfaces.
-    """
+    """A task-frame placement and the joint-limit margin it leaves (rad; < 0: a joint beyond a limit)."""
 
     offset: tuple[float, float, float]
     yaw: float
     margin: float
-    clear: bool = True
-
-    def rank(self) -> float:
-        """The search's order: a clear placement that reaches every pose before any other, then the margin."""
-        return self.margin + (10.0 if self.clear and self.margin >= 0 else 0.0)
 
 
 @dataclasses.dataclass
@@ -111,61 +98,35 @@ class ReachReport:
     message: str = ""
 
     def describe(self) -> str:
-        """'margin … rad (…°), tightest joint j at t = … s (chain, kind)'."""
+        """'margin … rad (…°): joint j at t = … s (chain, kind pose) at …°, …° from its limit …°'."""
         if not math.isfinite(self.margin):
             return f"a pose is out of reach at t = {self.t:.2f} s ({self.chain}, {self.kind} pose): {self.message}"
+        return f"margin {self.margin:.3f} rad ({math.degrees(self.margin):.1f}°): {self.tightest()}"
+
+    def tightest(self) -> str:
+        """'joint j at t = … s (chain, kind pose) at …°, …° from (beyond) its limit …°'."""
         where = "beyond" if self.margin < 0 else "from"
-        return (f"margin {self.margin:.3f} rad ({math.degrees(self.margin):.1f}°): tightest joint {self.joint} at "
-                f"t = {self.t:.2f} s ({self.chain}, {self.kind} pose), {math.degrees(self.q):.1f}°, "
-                f"{abs(math.degrees(self.margin)):.1f}° {where} its limit {math.degrees(self.limit):.1f}°")
+        return (f"joint {self.joint} at t = {self.t:.2f} s ({self.chain}, {self.kind} pose) at "
+                f"{math.degrees(self.q):.1f}°, {abs(math.degrees(self.margin)):.1f}° {where} its limit "
+                f"{math.degrees(self.limit):.1f}°")
 
 
 def reach_warning(report: ReachReport, band: float) -> str | None:
     """The warning for a path whose poses come within ``band`` of a joint limit (None when they do not)."""
     if report.first_t is None:
         return None
-    if report.first_joint == 0:
+    if not math.isfinite(report.margin):
         return (f"reach: the predicted pose at t = {report.t:.2f} s ({report.chain}, {report.kind} pose) is out of "
                 f"reach of the arm: {report.message}")
     return (f"reach: on the start's IK branch the predicted poses bring joint {report.first_joint} within "
-            f"{math.degrees(band):g}° of its limit at t = {report.first_t:.2f} s; tightest: {report.describe()}. "
-            f"The run may stop at the limit there (drake-hfp place finds a task frame with more margin)")
+            f"{math.degrees(band):g}° of its limit at t = {report.first_t:.2f} s (tightest: {report.tightest()}); "
+            f"the arm may stop at the limit there (drake-hfp place finds a task frame with more margin)")
 
 
 def _rotated_offset(offset, yaw) -> np.ndarray:
     """u = Rz(−ψ)·o: the offset in the frame of T turned back by its yaw (module docstring)."""
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1], offset[2]])
-
-
-def pedestal_points(u: np.ndarray, spacing: float = 0.05) -> np.ndarray:
-    """(..., K, 3) points on the joint-1 axis from the floor to the shoulder, in T, for rotated offsets u (..., 3).
-
-    The axis is vertical in T at (−u_x, −u_y), whatever the yaw: T is turned about it.
-    """
-    u = np.asarray(u, dtype=float)
-    d1 = pk.DH_TABLE[0][0]
-    z = np.linspace(0.0, d1, int(math.ceil(d1 / spacing)) + 1) - d1
-    points = np.zeros(u.shape[:-1] + (len(z), 3))
-    points[..., 0], points[..., 1] = -u[..., 0, None], -u[..., 1, None]
-    points[..., 2] = z - u[..., 2, None]
-    return points
-
-
-def surfaces_in_the_way(geometries: list, offset, yaw) -> list[int]:
-    """Indices of the surfaces the robot's pedestal passes through at a placement."""
-    points = pedestal_points(_rotated_offset(offset, yaw))
-    return [i for i, g in enumerate(geometries) if np.min(g.signed_distance(points)) < PEDESTAL_RADIUS]
-
-
-def _pedestal_clear(geometries: list, offsets: np.ndarray) -> np.ndarray:
-    """(M,) True where the pedestal is clear of every surface for the rotated offsets (M, 3)."""
-    points = pedestal_points(offsets)
-    clear = np.ones(len(offsets), dtype=bool)
-    for g in geometries:
-        sd = np.asarray(g.signed_distance(points.reshape(-1, 3))).reshape(points.shape[:2])
-        clear &= np.min(sd, axis=1) >= PEDESTAL_RADIUS
-    return clear
 
 
 def X_0T_of(offset, yaw) -> np.ndarray:
@@ -272,7 +233,7 @@ def _tightest(chain: PoseChain, Q: np.ndarray, lower, upper, best: ReachReport |
 # The search
 
 
-def _scan(chains, offsets: np.ndarray, yaws: np.ndarray, geometries, X_6C, q_nominal, lower, upper) -> Placement:
+def _scan(chains, offsets: np.ndarray, yaws: np.ndarray, X_6C, q_nominal, lower, upper) -> Placement:
     """The best (offset, yaw) over rotated offsets u (M, 3) × yaws (module docstring: walks at yaw 0)."""
     e1 = np.eye(6)[0]
     X_0T = np.array([X_0T_of(u, 0.0) for u in offsets])
@@ -292,15 +253,14 @@ def _scan(chains, offsets: np.ndarray, yaws: np.ndarray, geometries, X_6C, q_nom
     high = np.take_along_axis(dq_max[:, None], pick, axis=2)[:, :, 0]
     margin = np.min(np.minimum(q0 + low - lower, upper - q0 - high), axis=-1)
     margin = np.where((branch < 0) | np.take_along_axis(lost, np.maximum(branch, 0), axis=1), -np.inf, margin)
-    clear = np.broadcast_to(_pedestal_clear(geometries, offsets)[:, None], margin.shape)
-    m, y = np.unravel_index(int(np.argmax(np.where(clear & (margin >= 0), margin + 10.0, margin))), margin.shape)
-    return _placement(offsets[m], yaws[y], float(margin[m, y]), bool(clear[m, y]))
+    m, y = np.unravel_index(int(np.argmax(margin)), margin.shape)
+    return _placement(offsets[m], yaws[y], float(margin[m, y]))
 
 
-def _placement(u, yaw: float, margin: float, clear: bool) -> Placement:
+def _placement(u, yaw: float, margin: float) -> Placement:
     """The placement (offset o = Rz(ψ)·u, ψ) of a rotated offset u."""
     c, s = math.cos(yaw), math.sin(yaw)
-    return Placement((c * u[0] - s * u[1], s * u[0] + c * u[1], float(u[2])), float(yaw), margin, clear)
+    return Placement((c * u[0] - s * u[1], s * u[0] + c * u[1], float(u[2])), float(yaw), margin)
 
 
 def _grid(centre, half: float, z_half: float, steps: int) -> np.ndarray:
@@ -310,20 +270,18 @@ def _grid(centre, half: float, z_half: float, steps: int) -> np.ndarray:
 
 
 def search_task_frame(chains: list[PoseChain], X_6C: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                      q_nominal=None, *, geometries=(), span: float = 0.3, z_span: float = 0.2, steps: int = 7,
+                      q_nominal=None, *, span: float = 0.3, z_span: float = 0.2, steps: int = 7,
                       yaw_step: float = math.radians(2.0), refinements: int = 2) -> Placement:
     """The placement with the largest joint-limit margin along the chains (coarse grid, then refined).
 
-    Placements whose pedestal is clear of the surfaces come first (:meth:`Placement.rank`):
-    the search takes one whose pedestal passes through a surface only when no
-    clear one reaches every pose (the §5.5 sphere: the shoulder is inside it).
+    Only the joint limits count: neither the search nor the simulation checks
+    the robot's links against the surfaces.
 
     Args:
         chains: pose chains in T, each from the start pose (see :func:`reach_along`).
         X_6C: tool_tip in DH frame 6.
         lower, upper: (6,) the joint limits, rad.
         q_nominal: the posture the start branch is picked nearest (default ``Q_NOMINAL``).
-        geometries: the surfaces' metrics geometry in T (signed distance), for the pedestal's clearance.
         span, z_span: half-widths of the scanned offsets (in T's yaw-0 frame) around the shoulder, m.
         steps: grid points per horizontal axis (half as many, at least 3, vertically).
         yaw_step: yaw grid step, rad.
@@ -333,7 +291,7 @@ def search_task_frame(chains: list[PoseChain], X_6C: np.ndarray, lower: np.ndarr
         The best placement (margin −inf if no scanned placement reaches every pose).
     """
     q_nominal = pk.Q_NOMINAL if q_nominal is None else np.asarray(q_nominal, dtype=float)
-    args = (list(geometries), X_6C, q_nominal, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
+    args = (X_6C, q_nominal, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
     half, z_half = span, z_span
     best = _scan(chains, _grid((0.0, 0.0, 0.0), half, z_half, steps), np.arange(-math.pi, math.pi, yaw_step), *args)
     for _ in range(refinements):
@@ -343,7 +301,7 @@ def search_task_frame(chains: list[PoseChain], X_6C: np.ndarray, lower: np.ndarr
         # one grid step of the last scan either side of the best, and 2 yaw steps
         half, z_half, yaw_step = 2 * half / (steps - 1), 2 * z_half / (max(3, steps // 2 + 1) - 1), yaw_step / 4
         found = _scan(chains, _grid(u, half, z_half, steps), best.yaw + np.arange(-8, 9) * yaw_step, *args)
-        best = found if found.rank() > best.rank() else best
+        best = found if found.margin > best.margin else best
     return best
 
 
