@@ -11,7 +11,7 @@ for the scenario's current placement (:func:`plan_placement`,
 
 :func:`write_task_frame` puts the new ``task_frame`` into the scenario file:
 only the text of the two values is replaced (PyYAML's node positions), so
-comments, tags, flow style and key order stay exactly as they were; the file
+comments, tags, flow style, spacing and key order stay exactly as they were; the file
 is loaded back and compared with the scenario it should be before it is kept.
 A scenario that starts from joint angles (``start.q``) is not written: with
 another task frame its start pose in T would move.
@@ -35,7 +35,7 @@ from drake_hfp.scenario import Scenario, ScenarioError, load_scenario
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, make_surface_geometry
 from drake_hfp.systems.trajectory_source import TaskTrajectory
 
-__all__ = ["PlaceResult", "plan_placement", "format_report", "check_writable", "write_task_frame",
+__all__ = ["PlaceResult", "plan_placement", "current_reach", "format_report", "check_writable", "write_task_frame",
            "scenario_pose_chains"]
 
 
@@ -132,11 +132,7 @@ def plan_placement(scenario: Scenario, *, step: float = 0.05, search_samples: in
         ScenarioError: a surface's mesh cannot be read, or the trajectory is invalid.
     """
     notes: list[str] = []
-    robot = _robot(scenario)
-    y0, q_nominal = _start(scenario, robot, notes)
-    geometries = _geometries(scenario, notes)
-    chains = scenario_pose_chains(scenario, y0, geometries, step=step)
-    limits = (robot.X_6C, robot.lower, robot.upper, q_nominal)
+    chains, limits = _chains_and_limits(scenario, step, notes)
     current, current_report, problem = _evaluated(chains, scenario.task_frame.offset, scenario.task_frame.yaw, limits)
     thinned = [chain.every(math.ceil(len(chain.times) / search_samples)) for chain in chains]
     found = search_task_frame(thinned, *limits, span=span, z_span=z_span)
@@ -144,6 +140,25 @@ def plan_placement(scenario: Scenario, *, step: float = 0.05, search_samples: in
     if current.margin >= best.margin:
         best, best_report = current, current_report
     return PlaceResult(scenario, chains, current, current_report, problem, best, best_report, notes)
+
+
+def _chains_and_limits(scenario: Scenario, step: float, notes: list[str]):
+    """(the pose chains, (X_6C, lower, upper, q_nominal)) of a scenario."""
+    robot = _robot(scenario)
+    y0, q_nominal = _start(scenario, robot, notes)
+    chains = scenario_pose_chains(scenario, y0, _geometries(scenario, notes), step=step)
+    return chains, (robot.X_6C, robot.lower, robot.upper, q_nominal)
+
+
+def current_reach(scenario: Scenario, *, step: float = 0.05) -> ReachReport:
+    """The reach along the scenario's poses at its own placement (what ``place`` prints as the current one).
+
+    Raises:
+        UnreachablePoseError: the start pose cannot be reached.
+    """
+    chains, (X_6C, lower, upper, q_nominal) = _chains_and_limits(scenario, step, [])
+    offset, yaw = scenario.task_frame.offset, scenario.task_frame.yaw
+    return reach_along(chains, X_0T_of(offset, yaw), X_6C, lower, upper, q_nominal, band=JOINT_LIMIT_BAND)
 
 
 def _evaluated(chains, offset, yaw, limits) -> tuple[Placement, ReachReport | None, str]:
@@ -291,11 +306,14 @@ def _with_task_frame(text: str, placement: Placement, note: str, path) -> str:
     if not isinstance(frame, yaml.MappingNode) or frame.flow_style or any(
             _child(frame, key) is None for key in ("offset", "yaw")):
         start, end = frame.start_mark.index, _end(frame)
-        if isinstance(frame, yaml.ScalarNode) and frame.value == "":  # 'task_frame:' with nothing after it
-            start = end = found[0].end_mark.index + 1
-        return text[:start] + (" " if text[start - 1] == ":" else "") + _flow_text(placement) + text[end:]
-    yaw = _child(frame, "yaw")[1]
-    edits = [(_child(frame, "offset")[1], _offset_text(placement)), (yaw, _number(placement.yaw))]
+        return text[:start] + _flow_text(placement) + text[end:]
+    yaw, offset = _child(frame, "yaw")[1], _child(frame, "offset")[1]
+    edits = [(yaw, _number(placement.yaw))]
+    if isinstance(offset, yaml.SequenceNode) and len(offset.value) == 3 and all(
+            isinstance(item, yaml.ScalarNode) for item in offset.value):  # each number in place: style, comments kept
+        edits += [(item, _number(v)) for item, v in zip(offset.value, placement.offset)]
+    else:
+        edits.append((offset, _offset_text(placement)))
     for node, value in sorted(edits, key=lambda e: -e[0].start_mark.index):
         end = _end(node)
         if node is yaw and note:

@@ -45,7 +45,7 @@ def sample_times(end_time: float, duration: float, step: float) -> np.ndarray:
     """Times 0, step, … up to the end of the path or of the run (whichever is first), that end included."""
     end = min(end_time, duration)
     times = np.arange(0.0, end, step)
-    return np.append(times, end) if end - times[-1] > 1e-9 or len(times) == 0 else times
+    return np.append(times, end) if len(times) == 0 or end - times[-1] > 1e-9 else times
 
 
 def crossing_along(geometry, p: np.ndarray, direction: np.ndarray, level: float, max_distance: float, *,

@@ -3,9 +3,9 @@
 description: "§5.2 circle in free motion, tool-space computed torque"
 duration: 16.0
 # With the task frame at the shoulder the outer part of the circle needs q1 or q5
-# beyond its limit (DESIGN.md §3a); this placement, found by
-# tools/place_task_frame.py circle (largest joint-limit margin over the whole
-# path), leaves 0.24 rad. The circle is unchanged in T.
+# beyond its limit (DESIGN.md §3a); this placement, found by the task-frame
+# search (largest joint-limit margin over the whole path), leaves 0.24 rad
+# (`drake-hfp place circle_tool_ct`: 0.241 rad). The circle is unchanged in T.
 task_frame:
   offset: [-0.15, 0.05, -0.267]
   yaw: -2.5525

@@ -6,9 +6,9 @@
 # 10 s follows the straight line to (0.4, 0.25, -0.1658) in 15 s (peak 0.06 m/s).
 description: "§5.5 inside a hollow sphere, tool-space hybrid: 3-D contour at 10 N"
 duration: 28.0
-# Placement from tools/place_task_frame.py sphere (largest joint-limit margin
-# over the path, tool along the inward normal): 1.18 rad. The sphere stays
-# centred at the task origin.
+# Placement from the task-frame search (largest joint-limit margin over the
+# path, tool along the inward normal): 1.18 rad (`drake-hfp place sphere`:
+# 1.168 rad). The sphere stays centred at the task origin.
 task_frame:
   offset: [0.317, -0.3, 0.089]
   yaw: -1.9635
