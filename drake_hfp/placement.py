@@ -18,9 +18,12 @@ negative: beyond; −inf: a pose out of reach).
 Search (:func:`search_task_frame`). Turning T about the shoulder's vertical
 axis is turning joint 1: with T = Tz(d1)·Trans(o)·Rz(ψ) = Rz(ψ)·Tz(d1)·Trans(u),
 u = Rz(−ψ)·o, the IK walk for (o, ψ) is the walk for (u, 0) with q1 shifted by
-ψ. So the walks are done once per offset u (and start branch), and the yaw is
-scanned on a fine grid for free. Offsets are scanned on a coarse grid, then a
-finer one around the best.
+ψ. So the walks are done once per offset u (from each start branch), and
+the yaw is scanned on a fine grid for free. Offsets are scanned on a coarse
+grid, then on finer ones around the best. The closed-form IK and the branch
+choice run vectorised over all poses and offsets
+(:func:`~drake_hfp.puma_kinematics.inverse_kinematics_batch`,
+:func:`~drake_hfp.puma_kinematics.select_batch`).
 """
 
 import dataclasses
@@ -28,13 +31,13 @@ import itertools
 import math
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 
 from drake_hfp import puma_kinematics as pk
 from drake_hfp.exceptions import UnreachablePoseError
-from drake_hfp.oat import R_from_oat
 
 __all__ = ["Placement", "PoseChain", "ReachReport", "X_0T_of", "reach_along", "reach_warning", "search_task_frame",
-           "aligned_rotation", "aligned_rotations", "pose", "pose_from_y"]
+           "aligned_rotations"]
 
 _UNLIMITED = (np.full(6, -np.inf), np.full(6, np.inf))
 
@@ -314,8 +317,9 @@ def aligned_rotations(R_des: np.ndarray, a: np.ndarray, d_C=(0.0, 0.0, 1.0)) -> 
 
     The orientation a tool-space hybrid controller reaches on a surface: the
     force axis d (tool z by default) along the inward normal, the roll about it
-    as close to the trajectory's as the tilt allows (Rodrigues' formula; for
-    a = −R_des·d the half turn about R_des·x', x' ⟂ d).
+    as close to the trajectory's as the tilt allows: the turn is about
+    R_des·d × a by the angle between them (for a = −R_des·d, a half turn about
+    an axis ⟂ R_des·d).
 
     Args:
         R_des: (N, 3, 3) or (3, 3) orientations R_TC.
@@ -327,18 +331,13 @@ def aligned_rotations(R_des: np.ndarray, a: np.ndarray, d_C=(0.0, 0.0, 1.0)) -> 
     R_des = R_des[None] if single else R_des
     d_C = np.asarray(d_C, dtype=float) / np.linalg.norm(d_C)
     a = np.broadcast_to(np.asarray(a, dtype=float), (len(R_des), 3))
-    a = a / np.linalg.norm(a, axis=1, keepdims=True)
-    z = R_des @ d_C
-    axis = np.cross(z, a)
-    s = np.linalg.norm(axis, axis=1)
-    c = np.einsum("ni,ni->n", z, a)
-    k = np.where(s[:, None] > 1e-12, axis / np.maximum(s, 1e-300)[:, None], R_des @ _perpendicular(d_C))
-    s, c = np.where(s > 1e-12, s, 0.0), np.where(s > 1e-12, c, np.sign(c))
-    K = np.zeros((len(k), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
-    R = np.eye(3) + s[:, None, None] * K + (1 - c)[:, None, None] * K @ K
-    out = R @ R_des
+    axis_now = R_des @ d_C
+    cross = np.cross(axis_now, a / np.linalg.norm(a, axis=1, keepdims=True))
+    sin, cos = np.linalg.norm(cross, axis=1), np.einsum("ni,ni->n", axis_now, a) / np.linalg.norm(a, axis=1)
+    out = np.empty_like(R_des)
+    for k in range(len(R_des)):
+        turn_axis = cross[k] / sin[k] if sin[k] > 1e-12 else R_des[k] @ _perpendicular(d_C)
+        out[k] = AngleAxis(math.atan2(sin[k], cos[k]), turn_axis).rotation() @ R_des[k]
     return out[0] if single else out
 
 
@@ -346,20 +345,3 @@ def _perpendicular(d: np.ndarray) -> np.ndarray:
     """A unit vector ⟂ d."""
     v = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
     return v / np.linalg.norm(v)
-
-
-def aligned_rotation(R_des: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """R_des turned by the smallest rotation that takes its z axis onto the unit vector a."""
-    return aligned_rotations(R_des, a)
-
-
-def pose(p, R) -> np.ndarray:
-    """4×4 pose from a position and a rotation matrix."""
-    X = np.eye(4)
-    X[:3, :3], X[:3, 3] = R, p
-    return X
-
-
-def pose_from_y(y) -> np.ndarray:
-    """4×4 pose from y = (x, y, z, O, A, T)."""
-    return pose(y[:3], R_from_oat(y[3:]))
