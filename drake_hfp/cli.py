@@ -97,6 +97,9 @@ def _cmd_place(args: argparse.Namespace) -> int:
     from drake_hfp.place import check_writable, format_report, plan_placement, write_task_frame
     from drake_hfp.scenario import load_scenario
 
+    for option, value in (("--span", args.span), ("--z-span", args.z_span)):
+        if not (math.isfinite(value) and value >= 0):
+            raise DrakeHfpError(f"{option}: the half-width searched must be a finite number >= 0 m; got {value}")
     scenario = load_scenario(args.scenario)
     path = scenario.source_path
     if args.write:

@@ -10,9 +10,11 @@ for the scenario's current placement (:func:`plan_placement`,
 :func:`format_report`).
 
 :func:`write_task_frame` puts the new ``task_frame`` into the scenario file:
-only the text of the two values is replaced (PyYAML's node positions), so
-comments, tags, flow style, spacing and key order stay exactly as they were; the file
-is loaded back and compared with the scenario it should be before it is kept.
+only the text of the numbers is replaced (at PyYAML's node positions), so
+comments, tags, flow style, spacing and key order stay exactly as they were
+(a round trip through ruamel.yaml would move comments that follow a tagged
+list item, such as the tables' ``- !Box``); the file is loaded back and
+compared with the scenario it should be before it is kept.
 A scenario that starts from joint angles (``start.q``) is not written: with
 another task frame its start pose in T would move.
 """
@@ -232,6 +234,9 @@ def write_task_frame(path: pathlib.Path, scenario: Scenario, placement: Placemen
         DrakeHfpError: the scenario starts from joint angles, or the file cannot be edited in place.
     """
     check_writable(scenario)
+    if getattr(scenario, "overrides", None):
+        raise DrakeHfpError(f"{path}: the scenario was loaded with overrides ({', '.join(scenario.overrides)}); "
+                            f"place the file's own scenario")
     text = path.read_text()
     new_text = _with_task_frame(text, placement, note, path)
     expected = dataclasses.replace(scenario, task_frame=dataclasses.replace(

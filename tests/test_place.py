@@ -8,6 +8,7 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from drake_hfp.cli import main
 from drake_hfp.diagram import build_diagram
+from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.place import current_reach, plan_placement, write_task_frame
 from drake_hfp.placement import Placement
 from drake_hfp.resources import PACKAGE_DIR
@@ -157,6 +158,18 @@ def test_write_keeps_the_thesis_files_drake_tags_and_layout(tmp_path):
         frame = scenario.task_frame
         write_task_frame(path, scenario, Placement(tuple(frame.offset), frame.yaw, 0.0))
         assert path.read_text() == source.read_text(), source.name
+
+
+def test_write_through_an_alias_shared_with_another_field_is_undone(tmp_path):
+    """An offset list that is also the task hybrid's selection: the edit would change both, so the file is restored."""
+    path = tmp_path / "alias.yaml"
+    text = ("_shared: &axes [0.0, 0.0, 1.0]\ntask_frame:\n  offset: *axes\n  yaw: 1.0\n" + START +
+            "controller: !TaskHybridConfig\n  selection: *axes\n  push_direction: [0.0, 0.0, -1.0]\n"
+            "sensor: {gravity_compensation: true}\n")
+    path.write_text(text)
+    with pytest.raises(DrakeHfpError, match="task_frame: cannot be updated in place"):
+        write_task_frame(path, load_scenario(path), Placement((0.1, 0.2, 0.3), 0.5, 0.0))
+    assert path.read_text() == text
 
 
 def test_write_refuses_a_start_given_as_joint_angles(tmp_path, capsys):
