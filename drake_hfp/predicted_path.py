@@ -62,6 +62,7 @@ def crossing_along(geometry, p: np.ndarray, direction: np.ndarray, level: float,
         direction: (3,) unit direction in T.
         level: the signed distance sought, m (the ball radius).
         max_distance: how far to look, m.
+        tol: how near the level a point counts as on it, m.
     """
     s = np.zeros(len(p))
     found = np.zeros(len(p), dtype=bool)
@@ -79,32 +80,38 @@ def crossing_along(geometry, p: np.ndarray, direction: np.ndarray, level: float,
     return np.where(found, s, np.nan)
 
 
-def _along_z(geometries, p, radius, max_gap):
-    """(centre, normal, ok) of the ball on the surfaces along task z: the crossing nearest each point."""
+def _along_z(geometries, p, gaps, radius, max_gap):
+    """(centre, normal, ok) of the ball on the surfaces along task z: the crossing nearest each point.
+
+    ``gaps[i]``: sd − r of surface i at p; a surface farther than max_gap has no crossing within it.
+    """
     best = np.full(len(p), np.inf)
     centre, normal = np.full((len(p), 3), np.nan), np.full((len(p), 3), np.nan)
-    for geometry in geometries:
-        up = crossing_along(geometry, p, _TASK_Z, radius, max_gap)
-        down = crossing_along(geometry, p, -_TASK_Z, radius, max_gap)
+    for geometry, gap in zip(geometries, gaps):
+        near = np.flatnonzero(np.abs(gap) <= max_gap)
+        up = crossing_along(geometry, p[near], _TASK_Z, radius, max_gap)
+        down = crossing_along(geometry, p[near], -_TASK_Z, radius, max_gap)
         s = np.where(np.nan_to_num(up, nan=np.inf) <= np.nan_to_num(down, nan=np.inf), up, -down)
-        nearer = np.abs(np.nan_to_num(s, nan=np.inf)) < best
+        nearer = np.abs(np.nan_to_num(s, nan=np.inf)) < best[near]
         if nearer.any():
-            c = p[nearer] + s[nearer, None] * _TASK_Z
-            centre[nearer], normal[nearer] = c, geometry.normal(c)
-            best[nearer] = np.abs(s[nearer])
+            index = near[nearer]
+            c = p[index] + s[nearer, None] * _TASK_Z
+            centre[index], normal[index] = c, geometry.normal(c)
+            best[index] = np.abs(s[nearer])
     return centre, normal, np.isfinite(best)
 
 
-def _closest(geometries, p, radius, max_gap):
+def _closest(geometries, p, gaps, radius, max_gap):
     """(centre, normal, ok): p moved along the normal of the nearest surface to where sd = r."""
     best = np.full(len(p), np.inf)
     centre, normal = np.full((len(p), 3), np.nan), np.full((len(p), 3), np.nan)
-    for geometry in geometries:
-        gap = np.asarray(geometry.signed_distance(p)) - radius
-        n = geometry.normal(p)
-        nearer = (np.abs(gap) < best) & (np.abs(gap) <= max_gap) & np.all(np.isfinite(n), axis=1)
-        centre[nearer], normal[nearer] = p[nearer] - gap[nearer, None] * n[nearer], n[nearer]
-        best[nearer] = np.abs(gap[nearer])
+    for geometry, gap in zip(geometries, gaps):
+        near = np.flatnonzero((np.abs(gap) <= max_gap) & (np.abs(gap) < best))
+        n = geometry.normal(p[near])
+        ok = np.all(np.isfinite(n), axis=1)
+        index = near[ok]
+        centre[index], normal[index] = p[index] - gap[index, None] * n[ok], n[ok]
+        best[index] = np.abs(gap[index])
     return centre, normal, np.isfinite(best)
 
 
@@ -139,27 +146,21 @@ def predict_poses(trajectory, controller, geometries: list, radius: float, *, du
     p, R = y[:, :3], np.array([R_from_oat(oat) for oat in y[:, 3:]])
     free = _poses(p, R)
     kinds = np.full(len(times), "free", dtype=object)
-    touching = _first_touch(geometries, p, radius) if is_hybrid_config(controller) else None
-    if touching is None:
+    hybrid = is_hybrid_config(controller) and geometries
+    gaps = [np.asarray(g.signed_distance(p)) - radius for g in geometries] if hybrid else []
+    touch = np.flatnonzero(np.min(gaps, axis=0) <= 0) if hybrid else []
+    if len(touch) == 0:
         return [PoseChain("path", times, free, kinds)]
-    after = np.arange(len(times)) >= max(touching, 1)  # the first pose is the start
+    after = np.arange(len(times)) >= max(int(touch[0]), 1)  # from the first touch on; the first pose is the start
+    gaps = [np.where(after, gap, np.inf) for gap in gaps]  # no contact poses needed before it
     tool_space = getattr(controller, "push_direction", None) is None
     d_C = force_axis_of(controller)
     chains = []
     for name, project in (("along task z", _along_z), ("closest point", _closest))[:2 if tool_space else 1]:
-        centre, normal, ok = project(geometries, p, radius, max_gap)
+        centre, normal, ok = project(geometries, p, gaps, radius, max_gap)
         use = after & ok
         X = free.copy()
         R_contact = aligned_rotations(R[use], -normal[use], d_C) if tool_space else R[use]
         X[use] = _poses(centre[use], R_contact)
         chains.append(PoseChain(name, times, X, np.where(use, "contact", kinds)))
     return chains
-
-
-def _first_touch(geometries, p, radius) -> int | None:
-    """Index of the first path sample whose ball touches a surface (None: never)."""
-    if not geometries:
-        return None
-    sd = np.min([np.asarray(g.signed_distance(p)) for g in geometries], axis=0)
-    touch = np.flatnonzero(sd <= radius)
-    return int(touch[0]) if touch.size else None
