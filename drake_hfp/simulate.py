@@ -401,7 +401,8 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
     metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
                str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
                "seed": scenario.seed, "versions": _versions(),
-               **compute_metrics(log, scenario, built.surfaces, wall_time=wall), **_limit_events_and_warnings(built, log)}
+               **compute_metrics(log, scenario, built.surfaces, wall_time=wall)}
+    metrics.update(_limit_events_and_warnings(built, log))
     (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     if scenario.outputs.figures:
         from drake_hfp.plots import make_figures
