@@ -1,4 +1,4 @@
-"""surfaces.py: hydroelastic contact with every surface kind, metrics geometry, meshes, errors.
+"""drake_hfp.surfaces: hydroelastic contact with every surface kind, metrics geometry, meshes, errors.
 
 The contact tests build the simulation plant of DESIGN §2 (discrete 1 ms, SAP,
 hydroelastic_with_fallback), put the PUMA's compliant ball a few millimetres

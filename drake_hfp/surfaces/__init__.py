@@ -1,0 +1,81 @@
+"""Unknown surfaces: hydroelastic geometry welded to the world, plus metrics geometry.
+
+The surfaces are what the robot touches and the controller never sees (DESIGN
+§2). The package is split as Drake's geometry is:
+
+* :mod:`~drake_hfp.surfaces.descriptions` — what the user writes: the YAML
+  dataclasses (``!Box``, ``!Plane``, ``!ParabolicCylinder``,
+  ``!HollowSphere``, ``!UserMesh``), their checks, poses.
+* :mod:`~drake_hfp.surfaces.meshes` — the making of meshes: the generated
+  slab and shell, mesh file reading and writing.
+* :mod:`~drake_hfp.surfaces.queries` — the metrics geometry: signed distance
+  and outward normal in T (metrics and tests only, never a controller).
+* :mod:`~drake_hfp.surfaces.registration` — :func:`add_surface`: the
+  registration with the plant (proximity properties, in-memory meshes) and
+  the contact force a surface exerts.
+
+Every public name is importable from ``drake_hfp.surfaces``.
+"""
+
+from drake_hfp.surfaces.descriptions import (
+    Box,
+    HollowSphere,
+    ParabolicCylinder,
+    Plane,
+    Surface,
+    SurfaceError,
+    SurfaceMaterial,
+    SurfaceMeshError,
+    UserMesh,
+    X_TS_from_pose,
+)
+from drake_hfp.surfaces.meshes import (
+    TriangleMesh,
+    make_surface_mesh,
+    obj_text,
+    parabolic_slab_mesh,
+    read_obj,
+    resolve_mesh_path,
+    spherical_shell_mesh,
+    write_obj,
+)
+from drake_hfp.surfaces.queries import (
+    BoxGeometry,
+    HollowSphereGeometry,
+    MeshGeometry,
+    ParabolicCylinderGeometry,
+    PlaneGeometry,
+    SurfaceGeometry,
+    make_surface_geometry,
+)
+from drake_hfp.surfaces.registration import SurfaceHandle, add_surface
+
+__all__ = [
+    "SurfaceError",
+    "SurfaceMeshError",
+    "SurfaceMaterial",
+    "Box",
+    "Plane",
+    "ParabolicCylinder",
+    "HollowSphere",
+    "UserMesh",
+    "Surface",
+    "TriangleMesh",
+    "SurfaceGeometry",
+    "BoxGeometry",
+    "PlaneGeometry",
+    "ParabolicCylinderGeometry",
+    "HollowSphereGeometry",
+    "MeshGeometry",
+    "SurfaceHandle",
+    "add_surface",
+    "make_surface_geometry",
+    "make_surface_mesh",
+    "parabolic_slab_mesh",
+    "spherical_shell_mesh",
+    "read_obj",
+    "write_obj",
+    "obj_text",
+    "resolve_mesh_path",
+    "X_TS_from_pose",
+]

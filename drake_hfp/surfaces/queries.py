@@ -1,0 +1,250 @@
+"""Queries: the metrics geometry of each surface kind (signed distance and outward normal in T).
+
+:func:`make_surface_geometry` (or
+:attr:`~drake_hfp.surfaces.registration.SurfaceHandle.geometry`) gives an
+object with ``signed_distance(p_T)`` (m, positive outside the material, i.e.
+on the tool's side) and ``normal(p_T)`` (unit outward normal of the surface
+nearest p, pointing from the material toward the tool), both in T, for one
+point (3,) or many (N, 3). They are exact for the box, plane, parabola and
+sphere, and brute force over the triangles for a user mesh. They are for
+metrics and tests only; no controller may use them.
+"""
+
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from drake_hfp.surfaces.descriptions import (
+    Box,
+    HollowSphere,
+    ParabolicCylinder,
+    Plane,
+    Surface,
+    SurfaceError,
+    UserMesh,
+    X_TS_from_pose,
+)
+from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh
+
+__all__ = ["SurfaceGeometry", "BoxGeometry", "PlaneGeometry", "ParabolicCylinderGeometry", "HollowSphereGeometry",
+           "MeshGeometry", "make_surface_geometry"]
+
+
+class SurfaceGeometry:
+    """Signed distance and outward normal of a surface in T (metrics and tests only).
+
+    Both accept one point (3,) or many (N, 3) in T, m, and return a float /
+    (3,) or (N,) / (N, 3).
+    """
+
+    def signed_distance(self, p_T):
+        """Signed distance to the surface, m: > 0 outside the material (the tool's side)."""
+        p, single = _points(p_T)
+        d = self._signed_distance(p)
+        return float(d[0]) if single else d
+
+    def normal(self, p_T):
+        """Unit outward normal of the surface at the point nearest p (from the material toward the tool)."""
+        p, single = _points(p_T)
+        n = self._normal(p)
+        return n[0] if single else n
+
+    def _signed_distance(self, p: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _normal(self, p: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+def _points(p_T) -> tuple[np.ndarray, bool]:
+    p = np.asarray(p_T, dtype=float)
+    if p.shape == (3,):
+        return p[None, :], True
+    if p.ndim == 2 and p.shape[1] == 3:
+        return p, False
+    raise ValueError(f"points must have shape (3,) or (N, 3), got {p.shape}")
+
+
+class _PosedGeometry(SurfaceGeometry):
+    """Geometry defined in its own frame S, posed by X_TS."""
+
+    def __init__(self, X_TS: RigidTransform):
+        self.X_TS = X_TS
+        self._R = X_TS.rotation().matrix()
+        self._p = X_TS.translation()
+
+    def _to_S(self, p_T: np.ndarray) -> np.ndarray:
+        return (p_T - self._p) @ self._R
+
+    def _signed_distance(self, p):
+        return self._sd_S(self._to_S(p))
+
+    def _normal(self, p):
+        return self._n_S(self._to_S(p)) @ self._R.T
+
+
+class BoxGeometry(_PosedGeometry):
+    """Exact signed distance of a box (negative inside); normal = gradient of it."""
+
+    def __init__(self, surface: Box):
+        super().__init__(X_TS_from_pose(surface.pose))
+        self.half = 0.5 * np.asarray(surface.size, dtype=float)
+
+    def _sd_S(self, p):
+        q = np.abs(p) - self.half
+        outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+        inside = np.minimum(q.max(axis=1), 0.0)
+        return outside + inside
+
+    def _n_S(self, p):
+        q = np.abs(p) - self.half
+        s = np.where(p >= 0, 1.0, -1.0)
+        out = np.maximum(q, 0.0)
+        norm = np.linalg.norm(out, axis=1, keepdims=True)
+        n_out = s * out / np.where(norm > 0, norm, 1.0)
+        k = np.argmax(q, axis=1)
+        n_in = np.zeros_like(p)
+        n_in[np.arange(p.shape[0]), k] = s[np.arange(p.shape[0]), k]
+        return np.where(norm > 0, n_out, n_in)
+
+
+class PlaneGeometry(SurfaceGeometry):
+    """Signed distance n · (p − point) to a plane; constant normal."""
+
+    def __init__(self, surface: Plane):
+        self.point = np.asarray(surface.point, dtype=float)
+        n = np.asarray(surface.normal, dtype=float)
+        self.unit_normal = n / np.linalg.norm(n)
+
+    def _signed_distance(self, p):
+        return (p - self.point) @ self.unit_normal
+
+    def _normal(self, p):
+        return np.broadcast_to(self.unit_normal, p.shape).copy()
+
+
+class ParabolicCylinderGeometry(_PosedGeometry):
+    """Exact distance to the (infinite) parabolic cylinder z = a x² + b x of frame S.
+
+    The closest point on the curve solves the cubic
+    2a² x³ + 3ab x² + (b² − 2a z_p + 1) x − (b z_p + x_p) = 0 (all real roots
+    tried, the nearest kept, then two Newton steps). Positive above the curve
+    (outside the material). The slab's extent (x_range, y_range, bottom) is
+    ignored: this is the distance to the contact face.
+    """
+
+    def __init__(self, surface: ParabolicCylinder):
+        super().__init__(X_TS_from_pose(surface.pose))
+        self.a = float(surface.a)
+        self.b = float(surface.b)
+
+    def closest_x(self, p_S: np.ndarray) -> np.ndarray:
+        """Abscissa of the point of the curve nearest each p (in S), (N,)."""
+        a, b = self.a, self.b
+        px, pz = p_S[:, 0], p_S[:, 2]
+        if abs(a) < 1e-12:
+            return (px + b * pz) / (1.0 + b * b)
+        # Monic cubic x³ + c2 x² + c1 x + c0, roots = eigenvalues of its companion matrix.
+        c2 = np.full_like(px, 3.0 * b / (2.0 * a))
+        c1 = (b * b - 2.0 * a * pz + 1.0) / (2.0 * a * a)
+        c0 = -(b * pz + px) / (2.0 * a * a)
+        comp = np.zeros((px.shape[0], 3, 3))
+        comp[:, 0, :] = np.stack([-c2, -c1, -c0], axis=1)
+        comp[:, 1, 0] = 1.0
+        comp[:, 2, 1] = 1.0
+        roots = np.linalg.eigvals(comp)
+        xr = roots.real
+        real = np.abs(roots.imag) <= 1e-6 * (1.0 + np.abs(xr))
+        f = a * xr**2 + b * xr
+        d2 = (xr - px[:, None]) ** 2 + (f - pz[:, None]) ** 2
+        d2 = np.where(real, d2, np.inf)
+        # A cubic always has a real root; guard against all-flagged-complex by tolerance.
+        best = np.where(np.isfinite(d2).any(axis=1), np.argmin(d2, axis=1), np.argmin(np.abs(roots.imag), axis=1))
+        x = xr[np.arange(px.shape[0]), best]
+        for _ in range(2):  # Newton polish of g(x) = (x − px) + (f − pz) f'
+            f, fp = a * x**2 + b * x, 2.0 * a * x + b
+            g = (x - px) + (f - pz) * fp
+            dg = 1.0 + fp * fp + (f - pz) * 2.0 * a
+            x = x - np.where(np.abs(dg) > 1e-12, g / np.where(np.abs(dg) > 1e-12, dg, 1.0), 0.0)
+        return x
+
+    def _sd_S(self, p):
+        x = self.closest_x(p)
+        z = self.a * x**2 + self.b * x
+        dist = np.hypot(p[:, 0] - x, p[:, 2] - z)
+        above = p[:, 2] >= self.a * p[:, 0] ** 2 + self.b * p[:, 0]
+        return np.where(above, dist, -dist)
+
+    def _n_S(self, p):
+        x = self.closest_x(p)
+        n = np.stack([-(2.0 * self.a * x + self.b), np.zeros_like(x), np.ones_like(x)], axis=1)
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+class HollowSphereGeometry(SurfaceGeometry):
+    """The inner face of the shell: distance r − |p − c|, normal (c − p)/|c − p| (toward the centre)."""
+
+    def __init__(self, surface: HollowSphere):
+        self.center = np.asarray(surface.center, dtype=float)
+        self.radius = float(surface.radius)
+
+    def _signed_distance(self, p):
+        return self.radius - np.linalg.norm(p - self.center, axis=1)
+
+    def _normal(self, p):
+        d = self.center - p
+        norm = np.linalg.norm(d, axis=1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return d / norm  # NaN at the centre, where the nearest point is undefined
+
+
+class MeshGeometry(SurfaceGeometry):
+    """Brute-force distance to a closed triangle mesh (posed in T); sign from the winding number.
+
+    Cost ∝ points × triangles (a few µs per pair): fine for metrics of
+    meshes of a few thousand triangles.
+    """
+
+    def __init__(self, mesh_T: TriangleMesh):
+        self.mesh_T = mesh_T
+        self._face_normals = mesh_T.face_normals()
+
+    def _closest(self, p):
+        c, k = self.mesh_T.closest_points(p)
+        inside = self.mesh_T.winding_number(p) > 0.5
+        dist = np.linalg.norm(p - c, axis=1)
+        return c, k, np.where(inside, -dist, dist)
+
+    def _signed_distance(self, p):
+        return self._closest(p)[2]
+
+    def _normal(self, p):
+        c, k, d = self._closest(p)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            n = (p - c) / d[:, None]
+        tiny = np.abs(d) < 1e-9
+        return np.where(tiny[:, None], self._face_normals[k], n)
+
+
+def make_surface_geometry(surface: Surface, *, base_dir=None) -> SurfaceGeometry:
+    """The metrics geometry of a surface, in T (see :class:`SurfaceGeometry`).
+
+    Raises:
+        SurfaceError: the description is invalid.
+        SurfaceMeshError: a user mesh file is missing, unreadable or not closed.
+    """
+    surface.validate()
+    if isinstance(surface, Box):
+        return BoxGeometry(surface)
+    if isinstance(surface, Plane):
+        return PlaneGeometry(surface)
+    if isinstance(surface, ParabolicCylinder):
+        return ParabolicCylinderGeometry(surface)
+    if isinstance(surface, HollowSphere):
+        return HollowSphereGeometry(surface)
+    if isinstance(surface, UserMesh):
+        mesh = make_surface_mesh(surface, base_dir=base_dir)
+        if mesh is None:
+            raise SurfaceError(f"UserMesh.file {surface.file!r}: distance metrics need an OBJ surface mesh")
+        return MeshGeometry(mesh.transformed(X_TS_from_pose(surface.pose)))
+    raise SurfaceError(f"unknown surface kind {type(surface).__name__}")

@@ -1,0 +1,211 @@
+"""Registration with the plant: surfaces as hydroelastic collision and visual geometry of the world body.
+
+The surfaces are what the robot touches and the controller never sees (DESIGN
+§2): :func:`add_surface` adds them to the *simulation* plant only, as
+collision and visual geometry of the world body, and returns a
+:class:`SurfaceHandle` with their metrics geometry.
+
+Contact. Rigid (default) surfaces get Drake's rigid hydroelastic
+representation; the robot's ball tip is compliant hydroelastic, so with the
+plant's ``hydroelastic_with_fallback`` model the ball–surface contact is
+hydroelastic. Generated meshes (parabola, sphere) are handed to Drake in
+memory (``InMemoryMesh``; nothing is written to disk). Which kinds may be
+compliant is said in :mod:`~drake_hfp.surfaces.descriptions`.
+
+Forces. :meth:`SurfaceHandle.contact_force_W` sums, from the plant's
+``ContactResults``, the force this surface exerts on a given geometry (the
+ball), minding which side of each contact the geometry is on (DESIGN §3a:
+``F_Ac_W`` acts on the body of ``id_M``).
+"""
+
+
+import dataclasses
+import hashlib
+
+import numpy as np
+from pydrake.common import MemoryFile
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    Box as _DrakeBox,
+    GeometryId,
+    HalfSpace as _DrakeHalfSpace,
+    InMemoryMesh,
+    Mesh as _DrakeMesh,
+    ProximityProperties,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import ContactResults, CoulombFriction, MultibodyPlant
+
+from drake_hfp.contact import contacts_on
+from drake_hfp.surfaces.descriptions import (
+    Box,
+    HollowSphere,
+    ParabolicCylinder,
+    Plane,
+    Surface,
+    SurfaceError,
+    SurfaceMaterial,
+    UserMesh,
+    X_TS_from_pose,
+)
+from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh, obj_text, resolve_mesh_path
+from drake_hfp.surfaces.queries import MeshGeometry, PlaneGeometry, SurfaceGeometry, make_surface_geometry
+
+__all__ = ["SurfaceHandle", "add_surface"]
+
+
+@dataclasses.dataclass(frozen=True)
+class SurfaceHandle:
+    """What :func:`add_surface` registered, and the surface's metrics geometry.
+
+    Attributes:
+        name: the name given to :func:`add_surface` (geometry names derive from it).
+        surface: the description.
+        X_WT: pose of the task frame in the world used to place it.
+        collision_ids: the collision geometry (one).
+        visual_ids: the illustration/perception geometry (one).
+        geometry: signed distance and normal in T (:class:`SurfaceGeometry`).
+        mesh: the triangle mesh given to Drake, in its geometry frame, or None
+            (Box, Plane, VTK user mesh).
+    """
+
+    name: str
+    surface: Surface
+    X_WT: RigidTransform
+    collision_ids: tuple[GeometryId, ...]
+    visual_ids: tuple[GeometryId, ...]
+    geometry: SurfaceGeometry
+    mesh: TriangleMesh | None = None
+
+    def signed_distance_W(self, p_W):
+        """Signed distance (m) of world points, see :meth:`SurfaceGeometry.signed_distance`."""
+        return self.geometry.signed_distance(self._to_T(p_W))
+
+    def normal_W(self, p_W):
+        """Outward unit normal in W at the surface point nearest each world point."""
+        n_T = self.geometry.normal(self._to_T(p_W))
+        return n_T @ self.X_WT.rotation().matrix().T
+
+    def _to_T(self, p_W):
+        p = np.asarray(p_W, dtype=float)
+        R = self.X_WT.rotation().matrix()
+        return (p - self.X_WT.translation()) @ R
+
+    def contact_force_W(self, contact_results: ContactResults, geometry_id: GeometryId) -> np.ndarray:
+        """Total contact force (N, in W) this surface exerts on the geometry ``geometry_id``.
+
+        Sums the hydroelastic contacts between this surface's collision
+        geometry and ``geometry_id`` (``F_Ac_W`` acts on the body of
+        ``id_M``: negated when the geometry is N) and any point-pair
+        (fallback) contacts between them (``contact_force`` acts on body B).
+
+        Note: a discrete plant's output ports are *sampled* by default
+        (``MultibodyPlantConfig.use_sampled_output_ports``): the results are
+        those of the last step, and empty in a fresh context. Call
+        ``plant.SetUseSampledOutputPorts(False)`` before Finalize for results
+        of the context's current state (as the tests do).
+        """
+        mine = set(self.collision_ids)
+        return sum((f for f, _ in contacts_on(contact_results, geometry_id, mine)), np.zeros(3))
+
+
+def _proximity_properties(material: SurfaceMaterial, *, tessellated: bool) -> ProximityProperties:
+    props = ProximityProperties()
+    if material.compliance == "rigid":
+        if tessellated:
+            AddRigidHydroelasticProperties(material.resolution_hint, props)
+        else:
+            AddRigidHydroelasticProperties(props)
+    else:
+        AddCompliantHydroelasticProperties(material.resolution_hint, material.hydroelastic_modulus, props)
+    AddContactMaterial(
+        dissipation=material.hunt_crossley_dissipation,
+        point_stiffness=None,
+        friction=CoulombFriction(material.friction, material.friction),
+        properties=props)
+    return props
+
+
+def _in_memory_mesh(mesh: TriangleMesh, label: str) -> _DrakeMesh:
+    """A Drake Mesh holding the OBJ text in memory (no file; Drake 1.51 InMemoryMesh)."""
+    text = obj_text(mesh)
+    digest = hashlib.sha1(text.encode()).hexdigest()[:12]
+    return _DrakeMesh(InMemoryMesh(mesh_file=MemoryFile(text, ".obj", f"{label}-{digest}.obj")))
+
+
+def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, name: str, *,
+                base_dir=None) -> SurfaceHandle:
+    """Registers a surface as collision and visual geometry of the world body.
+
+    Call before ``plant.Finalize()`` on the *simulation* plant only (never
+    on a controller's plant). The collision geometry is named
+    ``{name}_collision`` and the visual ``{name}_visual``.
+
+    Args:
+        plant: a plant registered with a SceneGraph, not finalised.
+        surface: one of the :data:`Surface` kinds, described in T.
+        X_WT: pose of the task frame T in the world.
+        name: a name unique among the world's geometries, e.g. ``"table"``.
+        base_dir: folder against which a relative :attr:`UserMesh.file` is
+            resolved (the scenario file's folder); default: the current
+            directory.
+
+    Returns:
+        The geometry ids and the metrics geometry.
+
+    Raises:
+        SurfaceError: the description is invalid (naming the field).
+        SurfaceMeshError: a user mesh file is missing, unreadable or not
+            closed (naming the file).
+    """
+    where = f"{type(surface).__name__} {name!r}"
+    surface.validate(where)
+    if plant.is_finalized():
+        raise SurfaceError(f"add_surface({name!r}): the plant is already finalised; add surfaces before Finalize()")
+    if not plant.geometry_source_is_registered():
+        raise SurfaceError(f"add_surface({name!r}): the plant has no SceneGraph (use AddMultibodyPlantSceneGraph)")
+    material = surface.material
+    world = plant.world_body()
+    rgba = np.asarray(material.rgba, dtype=float)
+    mesh = None
+    if isinstance(surface, Box):
+        X_WG = X_WT @ X_TS_from_pose(surface.pose)
+        shape = _DrakeBox(*surface.size)
+        props = _proximity_properties(material, tessellated=True)
+        visual_shape, X_WV = shape, X_WG
+    elif isinstance(surface, Plane):
+        geometry = PlaneGeometry(surface)
+        X_TG = _DrakeHalfSpace.MakePose(geometry.unit_normal, geometry.point)
+        X_WG = X_WT @ X_TG
+        shape = _DrakeHalfSpace()
+        props = _proximity_properties(material, tessellated=False)
+        visual_thickness = 1e-3
+        visual_shape = _DrakeBox(surface.visual_size, surface.visual_size, visual_thickness)
+        X_WV = X_WG @ RigidTransform([0.0, 0.0, -0.5 * visual_thickness])
+    elif isinstance(surface, (ParabolicCylinder, HollowSphere)):
+        mesh = make_surface_mesh(surface)
+        X_TS = X_TS_from_pose(surface.pose) if isinstance(surface, ParabolicCylinder) else RigidTransform()
+        X_WG = X_WT @ X_TS
+        shape = _in_memory_mesh(mesh, f"{name}-{type(surface).__name__}")
+        props = _proximity_properties(material, tessellated=False)
+        visual_shape, X_WV = shape, X_WG
+    elif isinstance(surface, UserMesh):
+        path = resolve_mesh_path(surface.file, base_dir)
+        mesh = make_surface_mesh(surface, base_dir=base_dir)  # checks closedness (OBJ)
+        X_WG = X_WT @ X_TS_from_pose(surface.pose)
+        shape = _DrakeMesh(str(path), surface.scale)
+        props = _proximity_properties(material, tessellated=False)
+        visual_shape, X_WV = shape, X_WG
+    else:
+        raise SurfaceError(f"unknown surface kind {type(surface).__name__}")
+
+    collision_id = plant.RegisterCollisionGeometry(world, X_WG, shape, f"{name}_collision", props)
+    visual_id = plant.RegisterVisualGeometry(world, X_WV, visual_shape, f"{name}_visual", rgba)
+    if isinstance(surface, UserMesh):
+        geometry = MeshGeometry(mesh.transformed(X_TS_from_pose(surface.pose))) if mesh is not None else None
+    else:
+        geometry = make_surface_geometry(surface)
+    return SurfaceHandle(name=name, surface=surface, X_WT=X_WT, collision_ids=(collision_id,),
+                         visual_ids=(visual_id,), geometry=geometry, mesh=mesh)
