@@ -256,10 +256,9 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
     if built.surfaces:
         pts = contact_point_T[located]
         if len(pts):
-            dist = np.array([np.abs(s.geometry.signed_distance(pts)) for s in built.surfaces])
-            best = np.argmin(dist, axis=0)
-            normals = np.array([s.geometry.normal(pts) for s in built.surfaces])
-            normal[located] = normals[best, np.arange(len(pts))]
+            answers = [s.geometry.signed_distance_and_normal(pts) for s in built.surfaces]  # one query per surface
+            best = np.argmin(np.abs([d for d, _ in answers]), axis=0)
+            normal[located] = np.array([n for _, n in answers])[best, np.arange(len(pts))]
     return {
         "t": t, "q": q, "v": v, "tau": get("tau"), "torque_clipped": get("clipped")[:, 0],
         "p_TC": p, "R_TC": R, "y": y, "y_des": y_des, "ydot": ydot, "ydot_des": ydot_des,

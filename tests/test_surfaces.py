@@ -23,6 +23,7 @@ from pydrake.multibody.plant import (
 )
 from pydrake.systems.framework import DiagramBuilder
 
+from mesh_reference import winding_number
 from drake_hfp.exceptions import DrakeHfpError, ModelError
 from drake_hfp.oat import R_from_oat
 from drake_hfp.robot import RobotKinematics, add_puma560, make_robot_plant
@@ -275,8 +276,8 @@ def assert_watertight_outward(mesh: TriangleMesh, rng_seed=0, samples=200):
     centroids = mesh.vertices[mesh.faces[k]].mean(axis=1)
     n = mesh.face_normals()[k]
     eps = 1e-5
-    np.testing.assert_allclose(mesh.winding_number(centroids + eps * n), 0.0, atol=1e-6)
-    np.testing.assert_allclose(mesh.winding_number(centroids - eps * n), 1.0, atol=1e-6)
+    np.testing.assert_allclose(winding_number(mesh.vertices, mesh.faces, centroids + eps * n), 0.0, atol=1e-6)
+    np.testing.assert_allclose(winding_number(mesh.vertices, mesh.faces, centroids - eps * n), 1.0, atol=1e-6)
 
 
 def test_parabolic_slab_is_watertight_with_outward_faces():

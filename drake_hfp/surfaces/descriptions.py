@@ -12,7 +12,7 @@ picks the kind (``!Box {...}``, ``!ParabolicCylinder {...}``; see
   triangle-mesh slab made in :mod:`~drake_hfp.surfaces.meshes`.
 * :class:`HollowSphere` — a spherical shell; the contact face is the inner
   one (thesis §5.5, the robot inside). A closed triangle mesh made there too.
-* :class:`UserMesh` — any closed OBJ file with a pose and a scale.
+* :class:`UserMesh` — any closed OBJ, STL or PLY file with a pose and a scale.
 
 Poses. ``pose = [x, y, z, roll, pitch, yaw]`` is the pose X_TS of the
 surface's own frame S in T: position in metres, then the roll-pitch-yaw angles
@@ -45,7 +45,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from drake_hfp.exceptions import DrakeHfpError, ModelError
 
 __all__ = ["SurfaceError", "SurfaceMeshError", "SurfaceMaterial", "Box", "Plane", "ParabolicCylinder",
-           "HollowSphere", "UserMesh", "Surface", "X_TS_from_pose"]
+           "HollowSphere", "UserMesh", "Surface", "X_TS_from_pose", "SURFACE_MESH_SUFFIXES"]
 
 
 class SurfaceError(DrakeHfpError, ValueError):
@@ -253,9 +253,13 @@ class HollowSphere:
         _require_rigid(where, self.material)
 
 
+#: Surface mesh formats a UserMesh may name (read by drake_hfp.surfaces.meshes.read_mesh).
+SURFACE_MESH_SUFFIXES = (".obj", ".stl", ".ply")
+
+
 @dataclasses.dataclass
 class UserMesh:
-    """Any closed mesh file (OBJ; or a tetrahedral VTK for a compliant surface) with a pose."""
+    """Any closed mesh file (OBJ, STL or PLY; or a tetrahedral VTK for a compliant surface) with a pose."""
 
     # The mesh file: absolute, relative to the scenario file's folder
     # (``base_dir``), or ``package://drake_hfp/models/...``.
@@ -275,10 +279,11 @@ class UserMesh:
     def validate(self, where: str = "UserMesh") -> None:
         """Raises SurfaceError naming the bad field (the file itself is checked when read)."""
         if not isinstance(self.file, str) or not self.file:
-            raise SurfaceError(f"{where}.file must name a mesh file (.obj), got {self.file!r}")
+            raise SurfaceError(f"{where}.file must name a mesh file (.obj, .stl, .ply), got {self.file!r}")
         suffix = pathlib.PurePath(self.file).suffix.lower()
-        if suffix not in (".obj", ".vtk"):
-            raise SurfaceError(f"{where}.file must be an .obj (or a tetrahedral .vtk) file, got {self.file!r}")
+        if suffix not in SURFACE_MESH_SUFFIXES + (".vtk",):
+            raise SurfaceError(f"{where}.file must be an .obj, .stl or .ply surface mesh (or a tetrahedral .vtk) "
+                               f"file, got {self.file!r}")
         _check_vector(f"{where}.pose", self.pose, 6)
         _check_positive(f"{where}.scale", self.scale)
         self.material.validate(f"{where}.material")

@@ -24,14 +24,15 @@ from drake_hfp.surfaces.descriptions import (
     HollowSphere,
     ParabolicCylinder,
     Plane,
+    SURFACE_MESH_SUFFIXES,
     Surface,
     SurfaceError,
     SurfaceMeshError,
     UserMesh,
 )
 
-__all__ = ["TriangleMesh", "parabolic_slab_mesh", "spherical_shell_mesh", "obj_text", "write_obj", "read_obj",
-           "resolve_mesh_path", "make_surface_mesh"]
+__all__ = ["TriangleMesh", "parabolic_slab_mesh", "spherical_shell_mesh", "grid_slab_mesh", "obj_text", "write_obj",
+           "read_obj", "read_mesh", "check_closed_outward", "resolve_mesh_path", "make_surface_mesh"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,85 +92,10 @@ class TriangleMesh:
             return f"{int(missing.sum())} edges belong to one face only (the mesh has holes: it is not closed)"
         return None
 
-    def winding_number(self, points) -> np.ndarray:
-        """Generalised winding number of the mesh around points (N, 3): ≈1 inside, ≈0 outside."""
-        p = np.atleast_2d(np.asarray(points, dtype=float))
-        tri = self.vertices[self.faces]
-        out = np.empty(p.shape[0])
-        for k0 in range(0, p.shape[0], _POINT_CHUNK):
-            pc = p[k0:k0 + _POINT_CHUNK]
-            a = tri[None, :, 0, :] - pc[:, None, :]
-            b = tri[None, :, 1, :] - pc[:, None, :]
-            c = tri[None, :, 2, :] - pc[:, None, :]
-            la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
-            num = np.einsum("ijk,ijk->ij", a, np.cross(b, c))
-            den = (la * lb * lc + np.einsum("ijk,ijk->ij", a, b) * lc
-                   + np.einsum("ijk,ijk->ij", b, c) * la + np.einsum("ijk,ijk->ij", c, a) * lb)
-            out[k0:k0 + _POINT_CHUNK] = 2.0 * np.arctan2(num, den).sum(axis=1) / (4.0 * np.pi)
-        return out
-
-    def closest_points(self, points) -> tuple[np.ndarray, np.ndarray]:
-        """Closest point on the mesh to each point (N, 3), and the index of its triangle (N,)."""
-        p = np.atleast_2d(np.asarray(points, dtype=float))
-        tri = self.vertices[self.faces]
-        closest = np.empty_like(p)
-        index = np.empty(p.shape[0], dtype=np.int64)
-        for k0 in range(0, p.shape[0], _POINT_CHUNK):
-            pc = p[k0:k0 + _POINT_CHUNK]
-            q = _closest_point_on_triangles(pc, tri)  # (n, M, 3)
-            d2 = np.sum((q - pc[:, None, :]) ** 2, axis=2)
-            j = np.argmin(d2, axis=1)
-            closest[k0:k0 + _POINT_CHUNK] = q[np.arange(pc.shape[0]), j]
-            index[k0:k0 + _POINT_CHUNK] = j
-        return closest, index
-
     def transformed(self, X: RigidTransform, scale: float = 1.0) -> "TriangleMesh":
         """The mesh with vertices X · (scale · v)."""
         R = X.rotation().matrix()
         return TriangleMesh(vertices=(scale * self.vertices) @ R.T + X.translation(), faces=self.faces)
-
-
-# Points per chunk in the brute-force mesh queries (memory ~ chunk x triangles).
-_POINT_CHUNK = 16
-
-
-def _closest_point_on_triangles(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """Closest points on each triangle to each point: p (n, 3), tri (M, 3, 3) -> (n, M, 3).
-
-    Ericson, *Real-Time Collision Detection*, §5.1.5, vectorised by regions.
-    """
-    a, b, c = tri[None, :, 0, :], tri[None, :, 1, :], tri[None, :, 2, :]
-    P = p[:, None, :]
-    ab, ac, ap = b - a, c - a, P - a
-    dot = lambda x, y: np.einsum("ijk,ijk->ij", *np.broadcast_arrays(x, y))  # noqa: E731
-    d1, d2 = dot(ab, ap), dot(ac, ap)
-    bp = P - b
-    d3, d4 = dot(ab, bp), dot(ac, bp)
-    cp = P - c
-    d5, d6 = dot(ab, cp), dot(ac, cp)
-    va = d3 * d6 - d5 * d4
-    vb = d5 * d2 - d1 * d6
-    vc = d1 * d4 - d3 * d2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        denom = 1.0 / (va + vb + vc)
-        v = vb * denom
-        w = vc * denom
-        result = a + ab * v[..., None] + ac * w[..., None]  # interior
-        # Edge regions (later assignments take precedence over earlier ones).
-        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-        on_bc = (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0)
-        result = np.where(on_bc[..., None], b + (c - b) * t_bc[..., None], result)
-        t_ac = d2 / (d2 - d6)
-        on_ac = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
-        result = np.where(on_ac[..., None], a + ac * t_ac[..., None], result)
-        t_ab = d1 / (d1 - d3)
-        on_ab = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
-        result = np.where(on_ab[..., None], a + ab * t_ab[..., None], result)
-    # Vertex regions.
-    result = np.where(((d6 >= 0) & (d5 <= d6))[..., None], np.broadcast_to(c, result.shape), result)
-    result = np.where(((d3 >= 0) & (d4 <= d3))[..., None], np.broadcast_to(b, result.shape), result)
-    result = np.where(((d1 <= 0) & (d2 <= 0))[..., None], np.broadcast_to(a, result.shape), result)
-    return result
 
 
 def parabolic_slab_mesh(surface: ParabolicCylinder) -> TriangleMesh:
@@ -250,12 +176,50 @@ def spherical_shell_mesh(surface: HollowSphere) -> TriangleMesh:
     return TriangleMesh(vertices=np.concatenate([vo, vi]), faces=faces)
 
 
+def grid_slab_mesh(xs: np.ndarray, ys: np.ndarray, z_top: np.ndarray, z_bottom: float) -> TriangleMesh:
+    """A closed slab whose top is the grid z_top[i, j] over (xs[i], ys[j]) and whose bottom is flat at z_bottom.
+
+    The top has two triangles per grid cell; each side is a strip of two
+    triangles per top edge down to the bottom's boundary vertices; the bottom
+    is a fan about its centre over the same boundary vertices (no
+    T-junctions, every edge shared by two faces). Triangles:
+    2 nx ny + 6 (nx + ny) for nx = len(xs) − 1 cells along x, ny along y.
+
+    Args:
+        xs, ys: increasing grid coordinates, m.
+        z_top: (len(xs), len(ys)) heights of the top, m, all > z_bottom.
+        z_bottom: height of the flat bottom, m.
+    """
+    nx, ny = len(xs) - 1, len(ys) - 1
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    top = np.stack([X, Y, z_top], axis=-1).reshape(-1, 3)
+    t = lambda i, j: i * (ny + 1) + j  # noqa: E731  (top vertex index)
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    faces = [np.stack([t(i, j), t(i + 1, j), t(i + 1, j + 1)], axis=1),
+             np.stack([t(i, j), t(i + 1, j + 1), t(i, j + 1)], axis=1)]
+    # The boundary of the top, counter-clockwise seen from above: y = y0, x = x1, y = y1, x = x0.
+    ring = np.concatenate([t(np.arange(nx), 0), t(nx, np.arange(ny)), t(np.arange(nx, 0, -1), ny),
+                           t(0, np.arange(ny, 0, -1))])
+    m = ring.size
+    bottom = top[ring] * [1.0, 1.0, 0.0] + [0.0, 0.0, z_bottom]
+    b = top.shape[0] + np.arange(m)  # bottom vertex under each ring vertex
+    centre = top.shape[0] + m
+    k, k1 = np.arange(m), (np.arange(m) + 1) % m
+    faces += [np.stack([ring[k], b[k], b[k1]], axis=1),       # sides, outward
+              np.stack([ring[k], b[k1], ring[k1]], axis=1),
+              np.stack([np.full(m, centre), b[k1], b[k]], axis=1)]  # bottom, facing down
+    centre_xyz = [[0.5 * (xs[0] + xs[-1]), 0.5 * (ys[0] + ys[-1]), z_bottom]]
+    return TriangleMesh(vertices=np.concatenate([top, bottom, centre_xyz]),
+                        faces=np.concatenate(faces).astype(np.int64))
+
+
 def obj_text(mesh: TriangleMesh, *, comment: str = "") -> str:
     """The mesh as Wavefront OBJ text (1-based indices, 9 significant digits)."""
-    lines = [f"# {line}" for line in comment.splitlines()] if comment else []
-    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in mesh.vertices]
-    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in mesh.faces]
-    return "\n".join(lines) + "\n"
+    header = "".join(f"# {line}\n" for line in comment.splitlines())
+    vertices = ("v %.9g %.9g %.9g\n" * len(mesh.vertices)) % tuple(np.asarray(mesh.vertices, float).ravel().tolist())
+    faces = ("f %d %d %d\n" * len(mesh.faces)) % tuple((np.asarray(mesh.faces) + 1).ravel().tolist())
+    return header + vertices + faces
 
 
 def write_obj(mesh: TriangleMesh, path: os.PathLike | str, *, comment: str = "") -> pathlib.Path:
@@ -318,6 +282,81 @@ def read_obj(path: os.PathLike | str, *, scale: float = 1.0) -> TriangleMesh:
     return TriangleMesh(vertices=scale * np.asarray(vertices, dtype=float), faces=np.asarray(faces, dtype=np.int64))
 
 
+def read_mesh(path: os.PathLike | str, *, scale: float = 1.0) -> TriangleMesh:
+    """Reads a triangle surface mesh file: OBJ (:func:`read_obj`), STL (binary or ASCII) or PLY (with trimesh).
+
+    STL stores every triangle with its own three vertices: coincident
+    vertices are merged (trimesh's ``merge_vertices``, in file units) so that
+    closedness can be checked. Polygons are triangulated. The vertices are
+    multiplied by ``scale``.
+
+    Raises:
+        SurfaceMeshError: the file is missing, a folder, unreadable, of an
+            unknown format or has no faces; the message names the file.
+    """
+    path = pathlib.Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".obj":
+        return read_obj(path, scale=scale)
+    if suffix not in SURFACE_MESH_SUFFIXES:
+        raise SurfaceMeshError(f"mesh file {path}: unknown format {suffix!r}; use one of "
+                               f"{', '.join(SURFACE_MESH_SUFFIXES)}")
+    _check_mesh_file(path, f"mesh file {path}")
+    return _read_with_trimesh(path, suffix[1:], scale)
+
+
+_FORMAT_HINT = {
+    "stl": "neither a binary STL (an 80-byte header, a triangle count, 50 bytes per triangle) "
+           "nor an ASCII STL ('solid ... facet normal ... endsolid')",
+    "ply": "it does not start with a PLY header ('ply', 'format ...', 'element vertex N', ..., 'end_header')",
+}
+
+
+def _read_with_trimesh(path: pathlib.Path, kind: str, scale: float) -> TriangleMesh:
+    import trimesh  # imported here: it takes a while, and only STL and PLY need it
+
+    if path.stat().st_size == 0:
+        raise SurfaceMeshError(f"mesh file {path} has no faces (the file is empty)")
+    try:
+        loaded = trimesh.load_mesh(path, file_type=kind, process=False)
+    except Exception as error:  # trimesh's parsers raise many kinds (--debug shows it); the file is what is wrong
+        raise SurfaceMeshError(f"mesh file {path} is not a readable {kind.upper()} file: {_FORMAT_HINT[kind]}") \
+            from error
+    faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
+    vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
+    if faces.shape[0] == 0:
+        raise SurfaceMeshError(f"mesh file {path} has no faces (is it a surface mesh in {kind.upper()} format?)")
+    if faces.min() < 0 or faces.max() >= vertices.shape[0]:
+        raise SurfaceMeshError(f"mesh file {path}: a face refers to vertex {int(faces.max())} (0-based) but the "
+                               f"file has {vertices.shape[0]} vertices")
+    if not np.all(np.isfinite(vertices)):
+        raise SurfaceMeshError(f"mesh file {path} has non-finite vertex coordinates (NaN or infinity): "
+                               f"{_FORMAT_HINT[kind]}?")
+    merged = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
+    merged.merge_vertices()
+    return TriangleMesh(vertices=scale * np.asarray(merged.vertices, dtype=float),
+                        faces=np.asarray(merged.faces, dtype=np.int64))
+
+
+def check_closed_outward(mesh: TriangleMesh, what: str) -> TriangleMesh:
+    """The mesh, if closed, consistently oriented and with outward faces (signed volume > 0).
+
+    Raises:
+        SurfaceMeshError: ``<what> is not a closed surface: ...`` or
+            ``<what>: its faces point inward ...``.
+    """
+    problem = mesh.closedness_problem()
+    if problem is not None:
+        raise SurfaceMeshError(
+            f"{what} is not a closed surface: {problem}. A rigid hydroelastic surface "
+            "needs a closed, consistently oriented (watertight) mesh")
+    if mesh.signed_volume() <= 0:
+        raise SurfaceMeshError(
+            f"{what}: its faces point inward (signed volume {mesh.signed_volume():.3g} m^3); "
+            "reverse the vertex order of every face")
+    return mesh
+
+
 def resolve_mesh_path(file: str, base_dir: os.PathLike | str | None = None) -> pathlib.Path:
     """Absolute path of a :class:`UserMesh` file.
 
@@ -360,8 +399,9 @@ def _check_mesh_file(path: pathlib.Path, what: str) -> None:
 def make_surface_mesh(surface: Surface, *, base_dir=None) -> TriangleMesh | None:
     """The triangle mesh of a mesh kind in its own frame S (T for the sphere); None for Box/Plane.
 
-    For a :class:`UserMesh` the file is read and checked: it must be closed
-    and its faces must point out (signed volume > 0).
+    For a :class:`UserMesh` the file (OBJ, STL or PLY; :func:`read_mesh`) is
+    read and checked: it must be closed and its faces must point out (signed
+    volume > 0; :func:`check_closed_outward`). None for a ``.vtk`` file.
 
     Raises:
         SurfaceMeshError: a user mesh file is missing, unreadable or not
@@ -376,17 +416,7 @@ def make_surface_mesh(surface: Surface, *, base_dir=None) -> TriangleMesh | None
         path = resolve_mesh_path(surface.file, base_dir)
         if path.suffix.lower() == ".vtk":
             return None
-        mesh = read_obj(path, scale=surface.scale)
-        problem = mesh.closedness_problem()
-        if problem is not None:
-            raise SurfaceMeshError(
-                f"mesh file {path} is not a closed surface: {problem}. A rigid hydroelastic surface "
-                "needs a closed, consistently oriented (watertight) mesh")
-        if mesh.signed_volume() <= 0:
-            raise SurfaceMeshError(
-                f"mesh file {path}: its faces point inward (signed volume {mesh.signed_volume():.3g} m^3); "
-                "reverse the vertex order of every face")
-        return mesh
+        return check_closed_outward(read_mesh(path, scale=surface.scale), f"mesh file {path}")
     if isinstance(surface, (Box, Plane)):
         return None
     raise SurfaceError(f"unknown surface kind {type(surface).__name__}")

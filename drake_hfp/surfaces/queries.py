@@ -5,11 +5,15 @@
 object with ``signed_distance(p_T)`` (m, positive outside the material, i.e.
 on the tool's side) and ``normal(p_T)`` (unit outward normal of the surface
 nearest p, pointing from the material toward the tool), both in T, for one
-point (3,) or many (N, 3). They are exact for the box, plane, parabola and
-sphere, and brute force over the triangles for a user mesh. They are for
+point (3,) or many (N, 3); ``signed_distance_and_normal(p_T)`` gives both
+from one closest-point query. They are exact for the box, plane, parabola and
+sphere, and exact for a user mesh through the vectorised closest-point
+queries of :mod:`~drake_hfp.surfaces.proximity`. They are for
 metrics and tests only; no controller may use them.
 """
 
+
+import functools
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -25,6 +29,7 @@ from drake_hfp.surfaces.descriptions import (
     X_TS_from_pose,
 )
 from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh
+from drake_hfp.surfaces.proximity import MeshDistance
 
 __all__ = ["SurfaceGeometry", "BoxGeometry", "PlaneGeometry", "ParabolicCylinderGeometry", "HollowSphereGeometry",
            "MeshGeometry", "make_surface_geometry"]
@@ -48,6 +53,15 @@ class SurfaceGeometry:
         p, single = _points(p_T)
         n = self._normal(p)
         return n[0] if single else n
+
+    def signed_distance_and_normal(self, p_T):
+        """Both at once (one closest-point query where the kind needs one): (float, (3,)) or ((N,), (N, 3))."""
+        p, single = _points(p_T)
+        d, n = self._signed_distance_and_normal(p)
+        return (float(d[0]), n[0]) if single else (d, n)
+
+    def _signed_distance_and_normal(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._signed_distance(p), self._normal(p)
 
     def _signed_distance(self, p: np.ndarray) -> np.ndarray:
         raise NotImplementedError
@@ -199,31 +213,33 @@ class HollowSphereGeometry(SurfaceGeometry):
 
 
 class MeshGeometry(SurfaceGeometry):
-    """Brute-force distance to a closed triangle mesh (posed in T); sign from the winding number.
+    """Exact signed distance and outward normal of a closed triangle mesh posed in T.
 
-    Cost ∝ points × triangles (a few µs per pair): fine for metrics of
-    meshes of a few thousand triangles.
+    Through :class:`~drake_hfp.surfaces.proximity.MeshDistance` (k-d tree
+    candidates with an exactness bound, sign from the angle-weighted
+    pseudo-normal), vectorised over the points; its structures are built on
+    the first query. The normal is the gradient of the signed distance: the
+    face normal wherever the closest point is inside a face, the direction
+    from the closest edge or vertex otherwise (the pseudo-normal on the
+    surface itself).
     """
 
     def __init__(self, mesh_T: TriangleMesh):
         self.mesh_T = mesh_T
-        self._face_normals = mesh_T.face_normals()
 
-    def _closest(self, p):
-        c, k = self.mesh_T.closest_points(p)
-        inside = self.mesh_T.winding_number(p) > 0.5
-        dist = np.linalg.norm(p - c, axis=1)
-        return c, k, np.where(inside, -dist, dist)
+    @functools.cached_property
+    def _distance(self) -> MeshDistance:
+        return MeshDistance(self.mesh_T.vertices, self.mesh_T.faces)
 
     def _signed_distance(self, p):
-        return self._closest(p)[2]
+        return self._distance.query(p).signed_distance
 
     def _normal(self, p):
-        c, k, d = self._closest(p)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            n = (p - c) / d[:, None]
-        tiny = np.abs(d) < 1e-9
-        return np.where(tiny[:, None], self._face_normals[k], n)
+        return self._distance.query(p).normal
+
+    def _signed_distance_and_normal(self, p):
+        answer = self._distance.query(p)
+        return answer.signed_distance, answer.normal
 
 
 def make_surface_geometry(surface: Surface, *, base_dir=None) -> SurfaceGeometry:

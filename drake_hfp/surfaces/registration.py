@@ -8,8 +8,10 @@ collision and visual geometry of the world body, and returns a
 Contact. Rigid (default) surfaces get Drake's rigid hydroelastic
 representation; the robot's ball tip is compliant hydroelastic, so with the
 plant's ``hydroelastic_with_fallback`` model the ball–surface contact is
-hydroelastic. Generated meshes (parabola, sphere) are handed to Drake in
-memory (``InMemoryMesh``; nothing is written to disk). Which kinds may be
+hydroelastic. Generated meshes (parabola, sphere) and STL or PLY user
+meshes are handed to Drake in memory as OBJ text (``InMemoryMesh``; nothing
+is written to disk): Drake 1.51 makes rigid hydroelastic geometry from OBJ
+(or VTK) meshes, which it reads from the user's file itself. Which kinds may be
 compliant is said in :mod:`~drake_hfp.surfaces.descriptions`.
 
 Forces. :meth:`SurfaceHandle.contact_force_W` sums, from the plant's
@@ -193,9 +195,12 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
         visual_shape, X_WV = shape, X_WG
     elif isinstance(surface, UserMesh):
         path = resolve_mesh_path(surface.file, base_dir)
-        mesh = make_surface_mesh(surface, base_dir=base_dir)  # checks closedness (OBJ)
+        mesh = make_surface_mesh(surface, base_dir=base_dir)  # checks closedness (OBJ, STL, PLY)
         X_WG = X_WT @ X_TS_from_pose(surface.pose)
-        shape = _DrakeMesh(str(path), surface.scale)
+        if path.suffix.lower() in (".obj", ".vtk"):  # Drake reads these itself
+            shape = _DrakeMesh(str(path), surface.scale)
+        else:  # STL, PLY: handed to Drake as OBJ text (scale applied), as rigid hydroelastic meshes need
+            shape = _in_memory_mesh(mesh, f"{name}-{path.stem}")
         props = _proximity_properties(material, tessellated=False)
         visual_shape, X_WV = shape, X_WG
     else:
