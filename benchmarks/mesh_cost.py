@@ -75,18 +75,17 @@ outputs: {{progress: false}}
 
 
 def write_meshes(folder: pathlib.Path) -> dict:
-    """The two STL files of the same egg-crate slab; {name: (path, triangles)}."""
+    """The two STL files of the same egg-crate slab (a HeightField's mesh); {name: (path, triangles)}."""
     import trimesh
 
-    from drake_hfp.surfaces.meshes import grid_slab_mesh
+    from drake_hfp.surfaces import HeightField, Waves, heightfield_slab_mesh
 
     out = {}
     for name, facet in FACETS.items():
-        n = int(round(SIZE / facet))
-        xs = np.linspace(-SIZE / 2, SIZE / 2, n + 1)
-        X, Y = np.meshgrid(xs, xs, indexing="ij")
-        z = AMPLITUDE * np.sin(2 * np.pi * X / WAVELENGTH) * np.sin(2 * np.pi * Y / WAVELENGTH)
-        mesh = grid_slab_mesh(xs, xs, z, -AMPLITUDE - THICKNESS)
+        surface = HeightField(relief=Waves(amplitude=AMPLITUDE, wavelength=WAVELENGTH, wavelength_y=WAVELENGTH),
+                              x_range=[-SIZE / 2, SIZE / 2], y_range=[-SIZE / 2, SIZE / 2], thickness=THICKNESS,
+                              facet=facet)
+        mesh = heightfield_slab_mesh(surface)
         path = folder / f"waves_{name}.stl"
         path.write_bytes(trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).export(file_type="stl"))
         out[name] = (path, mesh.num_triangles)

@@ -35,7 +35,7 @@ from drake_hfp.systems.task_hybrid import TaskHybridConfig
 from drake_hfp.systems.tool_ct import ToolComputedTorqueConfig
 from drake_hfp.systems.tool_hybrid import ToolHybridConfig
 from drake_hfp.systems.trajectory_source import Hold, Line, Sampled, ThesisCircle
-from drake_hfp.surfaces import Box, HollowSphere, ParabolicCylinder, Plane, UserMesh
+from drake_hfp.surfaces import Box, HeightField, HollowSphere, ParabolicCylinder, Plane, UserMesh
 
 __all__ = [
     "ScenarioError", "TaskFrameConfig", "StartConfig", "SafetyConfig", "MetricsConfig", "OutputsConfig", "Scenario",
@@ -44,7 +44,7 @@ __all__ = [
 
 ControllerConfig = (JointComputedTorqueConfig | TaskComputedTorqueConfig | ToolComputedTorqueConfig
                     | TaskHybridConfig | ToolHybridConfig)
-SurfaceConfig = Box | Plane | ParabolicCylinder | HollowSphere | UserMesh
+SurfaceConfig = Box | Plane | ParabolicCylinder | HollowSphere | UserMesh | HeightField
 SegmentConfig = Hold | Line | ThesisCircle | Sampled
 ForceConfig = Constant | Ramp | Sine | Sum | Piecewise
 

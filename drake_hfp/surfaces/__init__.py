@@ -5,11 +5,15 @@ The surfaces are what the robot touches and the controller never sees (DESIGN
 
 * :mod:`~drake_hfp.surfaces.descriptions` — what the user writes: the YAML
   dataclasses (``!Box``, ``!Plane``, ``!ParabolicCylinder``,
-  ``!HollowSphere``, ``!UserMesh``), their checks, poses.
+  ``!HollowSphere``, ``!UserMesh``, ``!HeightField``), their checks, poses;
+  :mod:`~drake_hfp.surfaces.reliefs` — a height field's reliefs (``!Waves``,
+  ``!Ridge``, ``!Saddle``, ``!Dome``, ``!TiltedPlane``: h, ∇h, ∇²h).
 * :mod:`~drake_hfp.surfaces.meshes` — the making of meshes: the generated
-  slab and shell, mesh file reading and writing.
+  slabs and shell, mesh file reading (OBJ, STL, PLY) and writing.
 * :mod:`~drake_hfp.surfaces.queries` — the metrics geometry: signed distance
-  and outward normal in T (metrics and tests only, never a controller).
+  and outward normal in T (metrics and tests only, never a controller);
+  :mod:`~drake_hfp.surfaces.proximity` — exact, vectorised closest points on
+  a triangle mesh.
 * :mod:`~drake_hfp.surfaces.registration` — :func:`add_surface`: the
   registration with the plant (proximity properties, in-memory meshes) and
   the contact force a surface exerts.
@@ -19,6 +23,7 @@ Every public name is importable from ``drake_hfp.surfaces``.
 
 from drake_hfp.surfaces.descriptions import (
     Box,
+    HeightField,
     HollowSphere,
     ParabolicCylinder,
     Plane,
@@ -31,6 +36,7 @@ from drake_hfp.surfaces.descriptions import (
 )
 from drake_hfp.surfaces.meshes import (
     TriangleMesh,
+    heightfield_slab_mesh,
     make_surface_mesh,
     obj_text,
     parabolic_slab_mesh,
@@ -41,6 +47,7 @@ from drake_hfp.surfaces.meshes import (
 )
 from drake_hfp.surfaces.queries import (
     BoxGeometry,
+    HeightFieldGeometry,
     HollowSphereGeometry,
     MeshGeometry,
     ParabolicCylinderGeometry,
@@ -49,6 +56,7 @@ from drake_hfp.surfaces.queries import (
     make_surface_geometry,
 )
 from drake_hfp.surfaces.registration import SurfaceHandle, add_surface
+from drake_hfp.surfaces.reliefs import Dome, Relief, Ridge, Saddle, TiltedPlane, Waves
 
 __all__ = [
     "SurfaceError",
@@ -59,6 +67,13 @@ __all__ = [
     "ParabolicCylinder",
     "HollowSphere",
     "UserMesh",
+    "HeightField",
+    "Waves",
+    "Ridge",
+    "Saddle",
+    "Dome",
+    "TiltedPlane",
+    "Relief",
     "Surface",
     "TriangleMesh",
     "SurfaceGeometry",
@@ -66,6 +81,7 @@ __all__ = [
     "PlaneGeometry",
     "ParabolicCylinderGeometry",
     "HollowSphereGeometry",
+    "HeightFieldGeometry",
     "MeshGeometry",
     "SurfaceHandle",
     "add_surface",
@@ -73,6 +89,7 @@ __all__ = [
     "make_surface_mesh",
     "parabolic_slab_mesh",
     "spherical_shell_mesh",
+    "heightfield_slab_mesh",
     "read_obj",
     "write_obj",
     "obj_text",

@@ -13,6 +13,10 @@ picks the kind (``!Box {...}``, ``!ParabolicCylinder {...}``; see
 * :class:`HollowSphere` — a spherical shell; the contact face is the inner
   one (thesis §5.5, the robot inside). A closed triangle mesh made there too.
 * :class:`UserMesh` — any closed OBJ, STL or PLY file with a pose and a scale.
+* :class:`HeightField` — z = h(x, y) over a rectangle of its own frame, the
+  relief h picked by a tag (:mod:`~drake_hfp.surfaces.reliefs`: waves, an
+  egg-crate, a ridge, a saddle, a dome, a tilted plane), optionally with
+  seeded noise (a "scanned" surface); material below. A closed slab mesh.
 
 Poses. ``pose = [x, y, z, roll, pitch, yaw]`` is the pose X_TS of the
 surface's own frame S in T: position in metres, then the roll-pitch-yaw angles
@@ -43,9 +47,11 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_hfp.exceptions import DrakeHfpError, ModelError
+from drake_hfp.surfaces.reliefs import Dome, Relief, ReliefError, Waves, graph_curvatures
 
 __all__ = ["SurfaceError", "SurfaceMeshError", "SurfaceMaterial", "Box", "Plane", "ParabolicCylinder",
-           "HollowSphere", "UserMesh", "Surface", "X_TS_from_pose", "SURFACE_MESH_SUFFIXES"]
+           "HollowSphere", "UserMesh", "HeightField", "Surface", "X_TS_from_pose", "SURFACE_MESH_SUFFIXES",
+           "MAX_HEIGHTFIELD_TRIANGLES"]
 
 
 class SurfaceError(DrakeHfpError, ValueError):
@@ -196,9 +202,7 @@ class ParabolicCylinder:
         _check_finite(f"{where}.a", self.a)
         _check_finite(f"{where}.b", self.b)
         for field in ("x_range", "y_range"):
-            lo, hi = _check_vector(f"{where}.{field}", getattr(self, field), 2)
-            if not lo < hi:
-                raise SurfaceError(f"{where}.{field} must be [lo, hi] with lo < hi, got {list(getattr(self, field))}")
+            _check_range(f"{where}.{field}", getattr(self, field))
         _check_positive(f"{where}.thickness", self.thickness)
         _check_positive(f"{where}.facet", self.facet)
         n = (self.x_range[1] - self.x_range[0]) / self.facet
@@ -294,8 +298,114 @@ class UserMesh:
                 "Use 'rigid', or supply a .vtk file")
 
 
+@dataclasses.dataclass
+class HeightField:
+    """The surface z = h(x, y) of its own frame S over x_range × y_range, material below.
+
+    The relief h is picked by its tag (:mod:`~drake_hfp.surfaces.reliefs`:
+    ``!Waves``, ``!Ridge``, ``!Saddle``, ``!Dome``, ``!TiltedPlane``). Made
+    as a closed slab (like the parabolic cylinder): the top samples h on a
+    grid of step ≤ ``facet``, the bottom is flat ``thickness`` below the
+    lowest top vertex. With ``noise_std`` > 0 every top vertex is moved by a
+    seeded normal draw along z (a noisy "scanned" surface); the metrics then
+    measure against that mesh, which is the truth, instead of the analytic h.
+    """
+
+    # The relief h(x, y), picked by its tag.
+    relief: Relief = dataclasses.field(default_factory=Waves)
+
+    # Extent along x of S, [lo, hi], m (lo < hi).
+    x_range: list[float] = dataclasses.field(default_factory=lambda: [-0.15, 0.15])
+
+    # Extent along y of S, [lo, hi], m (lo < hi).
+    y_range: list[float] = dataclasses.field(default_factory=lambda: [-0.15, 0.15])
+
+    # Thickness of the slab below the lowest point of the top, m (> 0).
+    thickness: float = 0.05
+
+    # Grid step of the top along x and y, m (> 0, at most a quarter of the shorter range).
+    facet: float = 0.0025
+
+    # Standard deviation of the noise added to each top vertex's z, m (>= 0; 0: none).
+    noise_std: float = 0.0
+
+    # Seed of that noise (an integer >= 0).
+    noise_seed: int = 0
+
+    # Pose of S in T: x, y, z (m), roll, pitch, yaw (rad).
+    pose: list[float] = dataclasses.field(default_factory=_zeros6)
+
+    # Contact and visual properties (rigid only).
+    material: SurfaceMaterial = dataclasses.field(default_factory=SurfaceMaterial)
+
+    def validate(self, where: str = "HeightField") -> None:
+        """Raises SurfaceError naming the bad field."""
+        try:
+            self.relief.validate(f"{where}.relief")
+        except ReliefError as error:
+            raise SurfaceError(str(error)) from None
+        spans = [_check_range(f"{where}.{field}", getattr(self, field)) for field in ("x_range", "y_range")]
+        _check_positive(f"{where}.thickness", self.thickness)
+        _check_positive(f"{where}.facet", self.facet)
+        if self.facet > 0.25 * min(spans):
+            raise SurfaceError(f"{where}.facet = {self.facet} m is more than a quarter of the shorter range "
+                               f"({min(spans):.4g} m); use at most {0.25 * min(spans):.4g} m")
+        triangles = self.num_triangles()
+        if triangles > MAX_HEIGHTFIELD_TRIANGLES:
+            raise SurfaceError(f"{where}.facet = {self.facet} m gives {triangles:,} triangles over x_range × "
+                               f"y_range (at most {MAX_HEIGHTFIELD_TRIANGLES:,}); use a larger facet")
+        _check_nonnegative(f"{where}.noise_std", self.noise_std)
+        if isinstance(self.noise_seed, bool) or int(self.noise_seed) != self.noise_seed or self.noise_seed < 0:
+            raise SurfaceError(f"{where}.noise_seed must be an integer >= 0, got {self.noise_seed!r}")
+        if isinstance(self.relief, Dome):
+            reach = math.hypot(max(map(abs, self.x_range)), max(map(abs, self.y_range)))
+            if not reach < self.relief.radius:
+                raise SurfaceError(
+                    f"{where}.x_range, y_range: the rectangle reaches {reach:.4g} m from the dome's axis, but a "
+                    f"!Dome of radius {self.relief.radius} m is defined only within it; shrink the ranges or "
+                    "enlarge relief.radius")
+        _check_vector(f"{where}.pose", self.pose, 6)
+        self.material.validate(f"{where}.material")
+        _require_rigid(where, self.material)
+
+    def grid(self) -> tuple[np.ndarray, np.ndarray]:
+        """The top's grid coordinates along x and y (equal steps ≤ facet), m."""
+        def axis(lo, hi):
+            return np.linspace(lo, hi, max(1, int(math.ceil((hi - lo) / self.facet - 1e-9))) + 1)
+
+        return axis(*self.x_range), axis(*self.y_range)
+
+    def num_triangles(self) -> int:
+        """Triangles of the slab mesh: 2 n_x n_y on top, 6 (n_x + n_y) on the sides and bottom."""
+        n_x, n_y = (max(1, math.ceil((hi - lo) / self.facet - 1e-9)) for lo, hi in (self.x_range, self.y_range))
+        return 2 * n_x * n_y + 6 * (n_x + n_y)
+
+    def max_slope_deg(self) -> float:
+        """The largest slope of the relief over the rectangle, degrees (atan |∇h|, on a 201 × 201 grid)."""
+        X, Y = self._sample_grid()
+        return float(np.degrees(np.arctan(np.max(np.linalg.norm(self.relief.gradient(X, Y), axis=-1)))))
+
+    def min_radius_of_curvature(self) -> float:
+        """The smallest radius of curvature of the relief over the rectangle, m (inf for a plane).
+
+        1 / max |κ| over the principal curvatures κ of the graph
+        (:func:`~drake_hfp.surfaces.reliefs.graph_curvatures`), on a
+        201 × 201 grid.
+        """
+        X, Y = self._sample_grid()
+        kappa = np.max(np.abs(graph_curvatures(self.relief.gradient(X, Y), self.relief.hessian(X, Y))))
+        return math.inf if kappa == 0 else float(1.0 / kappa)
+
+    def _sample_grid(self, n: int = 201):
+        return np.meshgrid(np.linspace(*self.x_range, n), np.linspace(*self.y_range, n), indexing="ij")
+
+
+#: Most triangles a HeightField may have (Drake's load and contact cost grow with them).
+MAX_HEIGHTFIELD_TRIANGLES = 1_000_000
+
+
 #: Any surface kind; in YAML pick one with its tag, e.g. ``!Box {size: [1, 1, 0.1]}``.
-Surface = typing.Union[Box, Plane, ParabolicCylinder, HollowSphere, UserMesh]
+Surface = typing.Union[Box, Plane, ParabolicCylinder, HollowSphere, UserMesh, HeightField]
 
 
 # ---------------------------------------------------------------------------
@@ -337,6 +447,14 @@ def _check_vector(name: str, value, n: int) -> np.ndarray:
     if not np.all(np.isfinite(v)):
         raise SurfaceError(f"{name} must be finite, got {list(value)}")
     return v
+
+
+def _check_range(name: str, value) -> float:
+    """hi − lo of a [lo, hi] range with lo < hi, or a SurfaceError naming it."""
+    lo, hi = _check_vector(name, value, 2)
+    if not lo < hi:
+        raise SurfaceError(f"{name} must be [lo, hi] with lo < hi, got {list(value)}")
+    return float(hi - lo)
 
 
 def _require_rigid(where: str, material: SurfaceMaterial) -> None:

@@ -1,8 +1,9 @@
 """Making meshes: triangle meshes, the generated slabs and shells, mesh file reading and writing.
 
-The parabolic cylinder (thesis §5.4) and the hollow sphere (§5.5) are closed
-triangle meshes generated here (:func:`parabolic_slab_mesh`,
-:func:`spherical_shell_mesh`); a :class:`~drake_hfp.surfaces.descriptions.UserMesh`
+The parabolic cylinder (thesis §5.4), the hollow sphere (§5.5) and the
+height fields are closed triangle meshes generated here
+(:func:`parabolic_slab_mesh`, :func:`spherical_shell_mesh`,
+:func:`heightfield_slab_mesh`); a :class:`~drake_hfp.surfaces.descriptions.UserMesh`
 file is read and checked here (:func:`make_surface_mesh`: closed, consistently
 oriented, faces pointing out). Generated meshes are handed to Drake in memory
 (:mod:`~drake_hfp.surfaces.registration`); :func:`write_obj` exports one when
@@ -21,6 +22,7 @@ from pydrake.math import RigidTransform
 from drake_hfp.resources import PACKAGE_DIR, PACKAGE_NAME
 from drake_hfp.surfaces.descriptions import (
     Box,
+    HeightField,
     HollowSphere,
     ParabolicCylinder,
     Plane,
@@ -31,8 +33,9 @@ from drake_hfp.surfaces.descriptions import (
     UserMesh,
 )
 
-__all__ = ["TriangleMesh", "parabolic_slab_mesh", "spherical_shell_mesh", "grid_slab_mesh", "obj_text", "write_obj",
-           "read_obj", "read_mesh", "check_closed_outward", "resolve_mesh_path", "make_surface_mesh"]
+__all__ = ["TriangleMesh", "parabolic_slab_mesh", "spherical_shell_mesh", "heightfield_slab_mesh", "grid_slab_mesh",
+           "obj_text", "write_obj", "read_obj", "read_mesh", "check_closed_outward", "resolve_mesh_path",
+           "make_surface_mesh"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -174,6 +177,23 @@ def spherical_shell_mesh(surface: HollowSphere) -> TriangleMesh:
     vi, fi = _sphere_grid(surface.radius, surface.n_longitude, surface.n_latitude, surface.center)
     faces = np.concatenate([fo, fi[:, ::-1] + vo.shape[0]])
     return TriangleMesh(vertices=np.concatenate([vo, vi]), faces=faces)
+
+
+def heightfield_slab_mesh(surface: HeightField) -> TriangleMesh:
+    """The closed slab of a :class:`HeightField`, in its own frame S (:func:`grid_slab_mesh`).
+
+    The top's vertices are the relief h on :meth:`HeightField.grid`, plus,
+    when ``noise_std`` > 0, a normal draw N(0, noise_std²) along z for each
+    (``numpy.random.default_rng(noise_seed)``, the same for the same seed).
+    The bottom is ``thickness`` below the lowest top vertex.
+    """
+    surface.validate()
+    xs, ys = surface.grid()
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    z = surface.relief.h(X, Y)
+    if surface.noise_std > 0:
+        z = z + np.random.default_rng(int(surface.noise_seed)).normal(0.0, surface.noise_std, z.shape)
+    return grid_slab_mesh(xs, ys, z, float(z.min()) - surface.thickness)
 
 
 def grid_slab_mesh(xs: np.ndarray, ys: np.ndarray, z_top: np.ndarray, z_bottom: float) -> TriangleMesh:
@@ -411,6 +431,8 @@ def make_surface_mesh(surface: Surface, *, base_dir=None) -> TriangleMesh | None
         return parabolic_slab_mesh(surface)
     if isinstance(surface, HollowSphere):
         return spherical_shell_mesh(surface)
+    if isinstance(surface, HeightField):
+        return heightfield_slab_mesh(surface)
     if isinstance(surface, UserMesh):
         surface.validate()
         path = resolve_mesh_path(surface.file, base_dir)

@@ -6,10 +6,11 @@ object with ``signed_distance(p_T)`` (m, positive outside the material, i.e.
 on the tool's side) and ``normal(p_T)`` (unit outward normal of the surface
 nearest p, pointing from the material toward the tool), both in T, for one
 point (3,) or many (N, 3); ``signed_distance_and_normal(p_T)`` gives both
-from one closest-point query. They are exact for the box, plane, parabola and
-sphere, and exact for a user mesh through the vectorised closest-point
-queries of :mod:`~drake_hfp.surfaces.proximity`. They are for
-metrics and tests only; no controller may use them.
+from one closest-point query. They are exact for the box, plane, parabola,
+sphere and height field (its analytic relief), and for a user mesh or a noisy
+height field's mesh through the vectorised closest-point queries of
+:mod:`~drake_hfp.surfaces.proximity`. They are for metrics and tests only; no
+controller may use them.
 """
 
 
@@ -20,6 +21,7 @@ from pydrake.math import RigidTransform
 
 from drake_hfp.surfaces.descriptions import (
     Box,
+    HeightField,
     HollowSphere,
     ParabolicCylinder,
     Plane,
@@ -30,9 +32,10 @@ from drake_hfp.surfaces.descriptions import (
 )
 from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh
 from drake_hfp.surfaces.proximity import MeshDistance
+from drake_hfp.surfaces.reliefs import Dome
 
 __all__ = ["SurfaceGeometry", "BoxGeometry", "PlaneGeometry", "ParabolicCylinderGeometry", "HollowSphereGeometry",
-           "MeshGeometry", "make_surface_geometry"]
+           "HeightFieldGeometry", "MeshGeometry", "make_surface_geometry"]
 
 
 class SurfaceGeometry:
@@ -195,6 +198,111 @@ class ParabolicCylinderGeometry(_PosedGeometry):
         return n / np.linalg.norm(n, axis=1, keepdims=True)
 
 
+class HeightFieldGeometry(_PosedGeometry):
+    """Exact distance to the graph z = h(x, y) of a HeightField's frame S (its relief, not its facets).
+
+    The closest point (u, h(u)) minimises F(u) = ½ |(u, h(u)) − p|² over
+    u = (x, y), by damped Newton from the vertical projection u = (p_x, p_y):
+    ∇F = u − p_xy + (h − p_z) ∇h, ∇²F = 1 + ∇h ∇hᵀ + (h − p_z) ∇²h, shifted
+    by μ 1 where it is not positive definite (Levenberg–Marquardt), with a
+    backtracking line search on F. The outward normal there is
+    (−h_x, −h_y, 1) / ‖·‖ (analytic: the metrics do not see the facets);
+    the distance is positive above the graph (outside the material). The
+    slab's extent is ignored, as for the parabolic cylinder. A noisy height
+    field is measured against its mesh instead (:class:`MeshGeometry`).
+    """
+
+    def __init__(self, surface: HeightField):
+        super().__init__(X_TS_from_pose(surface.pose))
+        self.relief = surface.relief
+
+    def closest_xy(self, p_S: np.ndarray) -> np.ndarray:
+        """(x, y) of the point of the graph nearest each p (in S), (N, 2)."""
+        target, z = p_S[:, :2], p_S[:, 2]
+        u = self._into_domain(target.copy())
+        f = self._cost(u, target, z)
+        active = np.arange(len(u))
+        for _ in range(_NEWTON_ITERATIONS):
+            ua, ta, za, fa = u[active], target[active], z[active], f[active]
+            step, slope = self._newton_step(ua, ta, za)
+            t = np.ones(len(ua))
+            for _ in range(_LINE_SEARCH_HALVINGS):  # Armijo backtracking on F, inside the relief's domain
+                trial = ua + t[:, None] * step
+                ok = self._in_domain(trial)
+                f_new = np.where(ok, self._cost(np.where(ok[:, None], trial, ua), ta, za), np.inf)
+                fail = f_new > fa + 1e-4 * t * slope
+                if not fail.any():
+                    break
+                t = np.where(fail, 0.5 * t, t)
+            # Near the minimum F is flat to rounding: there the full Newton step is taken as it is.
+            polish = np.linalg.norm(step, axis=1) <= 1e-9 * (1.0 + np.linalg.norm(ua, axis=1))
+            t = np.where(polish, 1.0, t)
+            moved = (f_new <= fa) | polish
+            u[active[moved]] = ua[moved] + t[moved, None] * step[moved]
+            f[active[moved]] = self._cost(u[active[moved]], ta[moved], za[moved])
+            small = np.linalg.norm(t[:, None] * step, axis=1) <= 1e-15 * (1.0 + np.linalg.norm(ua, axis=1))
+            active = active[moved & ~small]
+            if active.size == 0:
+                break
+        return u
+
+    def _cost(self, u, target, z):
+        """F(u) = ½ |(u, h(u)) − p|²."""
+        return 0.5 * (np.sum((u - target) ** 2, axis=1) + (self.relief.h(u[:, 0], u[:, 1]) - z) ** 2)
+
+    def _newton_step(self, u, target, z):
+        """The (shifted) Newton step of F at u and the directional derivative ∇F · step."""
+        h = self.relief.h(u[:, 0], u[:, 1])
+        g = self.relief.gradient(u[:, 0], u[:, 1])
+        r = h - z
+        grad = u - target + r[:, None] * g
+        A = np.eye(2) + g[:, :, None] * g[:, None, :] + r[:, None, None] * self.relief.hessian(u[:, 0], u[:, 1])
+        tr, det = A[:, 0, 0] + A[:, 1, 1], A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        lam_min = 0.5 * tr - np.sqrt(np.maximum(0.25 * tr * tr - det, 0.0))
+        mu = np.where(lam_min < 1e-3, 1e-3 - lam_min, 0.0)
+        A = A + mu[:, None, None] * np.eye(2)
+        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        step = -np.stack([A[:, 1, 1] * grad[:, 0] - A[:, 0, 1] * grad[:, 1],
+                          A[:, 0, 0] * grad[:, 1] - A[:, 1, 0] * grad[:, 0]], axis=1) / det[:, None]
+        return step, np.einsum("ij,ij->i", grad, step)
+
+    def _in_domain(self, u):
+        inside = getattr(self.relief, "inside", None)
+        return np.ones(len(u), dtype=bool) if inside is None else inside(u[:, 0], u[:, 1])
+
+    def _into_domain(self, u):
+        """Starting points moved into the relief's domain (the dome's disc) where they are not."""
+        if isinstance(self.relief, Dome):
+            r = np.linalg.norm(u, axis=1, keepdims=True)
+            limit = 0.999 * self.relief.radius
+            u = np.where(r > limit, u * limit / np.maximum(r, 1e-300), u)
+        return u
+
+    def _sd_n_S(self, p):
+        u = self.closest_xy(p)
+        g = self.relief.gradient(u[:, 0], u[:, 1])
+        n = np.column_stack([-g, np.ones(len(u))])
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        offset = p - np.column_stack([u, self.relief.h(u[:, 0], u[:, 1])])
+        dist = np.linalg.norm(offset, axis=1)
+        return np.where(np.einsum("ij,ij->i", offset, n) >= 0.0, dist, -dist), n
+
+    def _sd_S(self, p):
+        return self._sd_n_S(p)[0]
+
+    def _n_S(self, p):
+        return self._sd_n_S(p)[1]
+
+    def _signed_distance_and_normal(self, p):
+        d, n_S = self._sd_n_S(self._to_S(p))
+        return d, n_S @ self._R.T
+
+
+# Damped Newton of HeightFieldGeometry: iterations, and halvings of a step in its line search.
+_NEWTON_ITERATIONS = 60
+_LINE_SEARCH_HALVINGS = 40
+
+
 class HollowSphereGeometry(SurfaceGeometry):
     """The inner face of the shell: distance r − |p − c|, normal (c − p)/|c − p| (toward the centre)."""
 
@@ -242,8 +350,11 @@ class MeshGeometry(SurfaceGeometry):
         return answer.signed_distance, answer.normal
 
 
-def make_surface_geometry(surface: Surface, *, base_dir=None) -> SurfaceGeometry:
+def make_surface_geometry(surface: Surface, *, base_dir=None, mesh: TriangleMesh | None = None) -> SurfaceGeometry:
     """The metrics geometry of a surface, in T (see :class:`SurfaceGeometry`).
+
+    ``mesh``: the surface's mesh in S when the caller has made it already
+    (a user mesh, a noisy height field), so it is not made twice.
 
     Raises:
         SurfaceError: the description is invalid.
@@ -258,9 +369,11 @@ def make_surface_geometry(surface: Surface, *, base_dir=None) -> SurfaceGeometry
         return ParabolicCylinderGeometry(surface)
     if isinstance(surface, HollowSphere):
         return HollowSphereGeometry(surface)
-    if isinstance(surface, UserMesh):
-        mesh = make_surface_mesh(surface, base_dir=base_dir)
+    if isinstance(surface, HeightField) and surface.noise_std == 0:
+        return HeightFieldGeometry(surface)
+    if isinstance(surface, (UserMesh, HeightField)):  # a noisy height field: its mesh is the truth
+        mesh = make_surface_mesh(surface, base_dir=base_dir) if mesh is None else mesh
         if mesh is None:
-            raise SurfaceError(f"UserMesh.file {surface.file!r}: distance metrics need an OBJ surface mesh")
+            raise SurfaceError(f"UserMesh.file {surface.file!r}: distance metrics need a surface mesh (OBJ, STL, PLY)")
         return MeshGeometry(mesh.transformed(X_TS_from_pose(surface.pose)))
     raise SurfaceError(f"unknown surface kind {type(surface).__name__}")

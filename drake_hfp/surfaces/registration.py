@@ -8,7 +8,7 @@ collision and visual geometry of the world body, and returns a
 Contact. Rigid (default) surfaces get Drake's rigid hydroelastic
 representation; the robot's ball tip is compliant hydroelastic, so with the
 plant's ``hydroelastic_with_fallback`` model the ball–surface contact is
-hydroelastic. Generated meshes (parabola, sphere) and STL or PLY user
+hydroelastic. Generated meshes (parabola, sphere, height fields) and STL or PLY user
 meshes are handed to Drake in memory as OBJ text (``InMemoryMesh``; nothing
 is written to disk): Drake 1.51 makes rigid hydroelastic geometry from OBJ
 (or VTK) meshes, which it reads from the user's file itself. Which kinds may be
@@ -43,6 +43,7 @@ from pydrake.multibody.plant import ContactResults, CoulombFriction, MultibodyPl
 from drake_hfp.contact import contacts_on
 from drake_hfp.surfaces.descriptions import (
     Box,
+    HeightField,
     HollowSphere,
     ParabolicCylinder,
     Plane,
@@ -53,7 +54,7 @@ from drake_hfp.surfaces.descriptions import (
     X_TS_from_pose,
 )
 from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh, obj_text, resolve_mesh_path
-from drake_hfp.surfaces.queries import MeshGeometry, PlaneGeometry, SurfaceGeometry, make_surface_geometry
+from drake_hfp.surfaces.queries import PlaneGeometry, SurfaceGeometry, make_surface_geometry
 
 __all__ = ["SurfaceHandle", "add_surface"]
 
@@ -186,9 +187,9 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
         visual_thickness = 1e-3
         visual_shape = _DrakeBox(surface.visual_size, surface.visual_size, visual_thickness)
         X_WV = X_WG @ RigidTransform([0.0, 0.0, -0.5 * visual_thickness])
-    elif isinstance(surface, (ParabolicCylinder, HollowSphere)):
+    elif isinstance(surface, (ParabolicCylinder, HollowSphere, HeightField)):
         mesh = make_surface_mesh(surface)
-        X_TS = X_TS_from_pose(surface.pose) if isinstance(surface, ParabolicCylinder) else RigidTransform()
+        X_TS = RigidTransform() if isinstance(surface, HollowSphere) else X_TS_from_pose(surface.pose)
         X_WG = X_WT @ X_TS
         shape = _in_memory_mesh(mesh, f"{name}-{type(surface).__name__}")
         props = _proximity_properties(material, tessellated=False)
@@ -208,9 +209,9 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
 
     collision_id = plant.RegisterCollisionGeometry(world, X_WG, shape, f"{name}_collision", props)
     visual_id = plant.RegisterVisualGeometry(world, X_WV, visual_shape, f"{name}_visual", rgba)
-    if isinstance(surface, UserMesh):
-        geometry = MeshGeometry(mesh.transformed(X_TS_from_pose(surface.pose))) if mesh is not None else None
+    if isinstance(surface, UserMesh) and mesh is None:  # a tetrahedral VTK: no metrics geometry
+        geometry = None
     else:
-        geometry = make_surface_geometry(surface)
+        geometry = make_surface_geometry(surface, base_dir=base_dir, mesh=mesh)
     return SurfaceHandle(name=name, surface=surface, X_WT=X_WT, collision_ids=(collision_id,),
                          visual_ids=(visual_id,), geometry=geometry, mesh=mesh)
