@@ -40,6 +40,7 @@ import os
 import pathlib
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -96,17 +97,24 @@ class Timers:
     """Wall time accumulated in named functions while a run is inside :meth:`wrapping`."""
 
     def __init__(self):
-        self.totals = {}
+        self.totals = {}  # name -> s; also "name in outer" for a call made inside another timed call
+        self._stack = []
 
     def wrap(self, owner, attribute: str, name: str):
         original = getattr(owner, attribute)
 
         def timed(*args, **kwargs):
             start = time.perf_counter()
+            self._stack.append(name)
             try:
                 return original(*args, **kwargs)
             finally:
-                self.totals[name] = self.totals.get(name, 0.0) + time.perf_counter() - start
+                self._stack.pop()
+                elapsed = time.perf_counter() - start
+                self.totals[name] = self.totals.get(name, 0.0) + elapsed
+                for outer in self._stack:
+                    key = f"{name} in {outer}"
+                    self.totals[key] = self.totals.get(key, 0.0) + elapsed
 
         setattr(owner, attribute, timed)
         return original
@@ -115,7 +123,6 @@ class Timers:
     def wrapping(self):
         import drake_hfp.metrics
         import drake_hfp.simulate
-        import drake_hfp.surfaces.meshes
         import drake_hfp.surfaces.proximity
         import drake_hfp.surfaces.registration
 
@@ -123,8 +130,8 @@ class Timers:
                    (drake_hfp.simulate, "run_simulation", "simulate"),
                    (drake_hfp.simulate, "make_log", "log"),
                    (drake_hfp.metrics, "compute_metrics", "metrics"),
-                   (drake_hfp.surfaces.meshes, "read_mesh", "build: read and check the mesh (ours)"),
-                   (drake_hfp.surfaces.registration, "_in_memory_mesh", "build: OBJ text for Drake (ours)"),
+                   (drake_hfp.surfaces.registration, "make_surface_mesh", "read and check the mesh (ours)"),
+                   (drake_hfp.surfaces.registration, "_in_memory_mesh", "OBJ text for Drake (ours)"),
                    (drake_hfp.surfaces.proximity.MeshDistance, "__init__", "query structures (ours)")]
         originals = [(owner, attribute, self.wrap(owner, attribute, name)) for owner, attribute, name in targets]
         try:
@@ -145,10 +152,13 @@ def one_run(scenario_path: pathlib.Path, out: pathlib.Path) -> dict:
         result = simulate(scenario, out, overwrite=True, quiet=True)
     total = time.perf_counter() - start
     t = timers.totals
+    ours_in_build = sum(t.get(f"{name} in build", 0.0) for name in (
+        "read and check the mesh (ours)", "OBJ text for Drake (ours)", "query structures (ours)"))
     return {"total_s": total, "build_s": t["build"], "simulate_s": t["simulate"],
             "log_metrics_s": t["log"] + t["metrics"], "query_structures_s": t.get("query structures (ours)", 0.0),
-            "read_check_s": t.get("build: read and check the mesh (ours)", 0.0),
-            "obj_text_s": t.get("build: OBJ text for Drake (ours)", 0.0),
+            "read_check_s": t.get("read and check the mesh (ours)", 0.0),
+            "obj_text_s": t.get("OBJ text for Drake (ours)", 0.0),
+            "drake_build_s": t["build"] - ours_in_build,
             "outputs_s": total - t["build"] - t["simulate"] - t["log"] - t["metrics"],
             "status": result.status, "force_error_rms_N": result.metrics.get("force_error_rms_N"),
             "misalignment_rms_deg": result.metrics.get("misalignment_rms_deg"),
@@ -179,6 +189,42 @@ def query_cost(stl: pathlib.Path, run_dir: pathlib.Path, reps: int = 3) -> dict:
     return out
 
 
+def drake_contact_cost(scenario_path: pathlib.Path, run_dir: pathlib.Path, samples: int = 40) -> dict:
+    """Drake's own hydroelastic query at logged contact configurations: µs per query and contact polygons.
+
+    ``QueryObject.ComputeContactSurfacesWithFallback`` (what the plant asks
+    SceneGraph for each step; polygon representation) at ``samples`` logged
+    joint configurations in contact, each set into the plant's context.
+    """
+    from pydrake.geometry import HydroelasticContactRepresentation
+
+    from drake_hfp.diagram import build_diagram
+    from drake_hfp.scenario import load_scenario
+
+    log = np.load(run_dir / "log.npz")
+    rows = np.flatnonzero(log["in_contact"])
+    rows = rows[np.linspace(0, len(rows) - 1, samples).astype(int)]
+    built = build_diagram(load_scenario(scenario_path))
+    context = built.diagram.CreateDefaultContext()
+    plant_context = built.plant.GetMyMutableContextFromRoot(context)
+    port = built.plant.get_geometry_query_input_port()
+    times, faces = [], []
+    for row in rows:
+        built.plant.SetPositions(plant_context, built.robot.instance, log["q"][row])
+        query = port.Eval(plant_context)
+        start = time.perf_counter()
+        surfaces, _ = query.ComputeContactSurfacesWithFallback(HydroelasticContactRepresentation.kPolygon)
+        times.append(time.perf_counter() - start)
+        faces.append(sum(s.num_faces() for s in surfaces))
+    return {"us_per_query": 1e6 * statistics.median(times), "contact_polygons": statistics.median(faces)}
+
+
+def cold_import_s(module: str) -> float:
+    """Seconds to import a module in a fresh interpreter (this one has it imported already)."""
+    code = f"import time; t = time.perf_counter(); import {module}; print(time.perf_counter() - t)"
+    return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+
+
 def _median(runs: list[dict], key: str) -> float:
     return statistics.median(r[key] for r in runs)
 
@@ -195,6 +241,7 @@ def report(results: dict) -> str:
     s = results["summary"]
     fine = results["runs"]["fine"]
     q = results["query_cost"]
+    dc = results["drake_contact"]
     lines = [
         f"Whole-run wall time, fine / coarse: **{s['ratio_total']:.3f}** (median of {len(fine)} per-repetition "
         f"ratios; target ≤ {TARGET_RATIO}: {'met' if s['ratio_total'] <= TARGET_RATIO else 'not met'}).",
@@ -205,8 +252,12 @@ def report(results: dict) -> str:
         "",
         f"* ours (metrics queries, their structures, reading/checking the STL, OBJ text for Drake): "
         f"{s['extra_ours_s']:+.2f} s = {100 * s['extra_ours_fraction']:+.1f} % of the coarse run",
-        f"* Drake's load and hydroelastic BVH build (build − ours): {s['extra_drake_build_s']:+.2f} s",
-        f"* the simulation (Drake's contact with more triangles in the patch): {s['extra_simulate_s']:+.2f} s",
+        f"* Drake's load and hydroelastic BVH build (build_diagram minus ours): {s['extra_drake_build_s']:+.2f} s",
+        f"* the simulation (Drake's contact with more triangles in the patch): {s['extra_simulate_s']:+.2f} s; "
+        f"Drake's hydroelastic query alone (ComputeContactSurfacesWithFallback at logged contact poses) "
+        f"{dc['coarse']['us_per_query']:.0f} µs → {dc['fine']['us_per_query']:.0f} µs per step, contact polygons "
+        f"{dc['coarse']['contact_polygons']:.0f} → {dc['fine']['contact_polygons']:.0f} (each one a SAP contact "
+        f"constraint)",
         f"* outputs (log, figures, Meshcat recording with the mesh): {s['extra_outputs_s']:+.2f} s",
         "",
         f"Fine mesh, in each run: reading and checking the STL {_median(fine, 'read_check_s'):.2f} s, OBJ text "
@@ -218,6 +269,9 @@ def report(results: dict) -> str:
         f"(1 cm off the surface; {q['ball_centres']['points']} points); structures built in "
         f"{q['query_structures_s']:.2f} s.",
         "",
+        f"Once per process, not in the runs above: importing trimesh (the STL reader) took "
+        f"{results['trimesh_import_s']:.2f} s, and one 0.2 s warm-up run loaded the rest.",
+        "",
         f"Machine: {results['machine']['processor'] or results['machine']['platform']}, "
         f"{results['machine']['cpus']} CPUs; load averages before/after: {results['load_before']} / "
         f"{results['load_after']}.",
@@ -228,13 +282,11 @@ def report(results: dict) -> str:
 def summarise(results: dict) -> dict:
     coarse, fine = results["runs"]["coarse"], results["runs"]["fine"]
     diff = lambda key: statistics.median(f[key] - c[key] for c, f in zip(coarse, fine))  # noqa: E731
-    ours = lambda r: r["log_metrics_s"] + r["read_check_s"] + r["obj_text_s"]  # noqa: E731  (structures: in log)
+    ours = lambda r: r["total_s"] - r["drake_build_s"] - r["simulate_s"] - r["outputs_s"]  # noqa: E731
     extra_ours = statistics.median(ours(f) - ours(c) for c, f in zip(coarse, fine))
-    drake_build = statistics.median((f["build_s"] - f["read_check_s"] - f["obj_text_s"])
-                                    - (c["build_s"] - c["read_check_s"] - c["obj_text_s"]) for c, f in zip(coarse, fine))
     return {"ratio_total": statistics.median(f["total_s"] / c["total_s"] for c, f in zip(coarse, fine)),
             "extra_ours_s": extra_ours, "extra_ours_fraction": extra_ours / _median(coarse, "total_s"),
-            "extra_drake_build_s": drake_build, "extra_simulate_s": diff("simulate_s"),
+            "extra_drake_build_s": diff("drake_build_s"), "extra_simulate_s": diff("simulate_s"),
             "extra_outputs_s": diff("outputs_s")}
 
 
@@ -254,6 +306,10 @@ def main(argv=None) -> int:
         for name, (path, _) in meshes.items():
             scenarios[name] = folder / f"{name}.yaml"
             scenarios[name].write_text(SCENARIO.format(file=path.name))
+        results["trimesh_import_s"] = cold_import_s("trimesh")  # once per process: timed apart
+        warm_up = folder / "warm_up.yaml"  # imports and first-use costs of the process, not measured
+        warm_up.write_text(SCENARIO.format(file=meshes["coarse"][0].name).replace("duration: 8.0", "duration: 0.2"))
+        one_run(warm_up, folder / "run_warm_up")
         for rep in range(args.reps):
             for name in (FACETS if rep % 2 == 0 else reversed(list(FACETS))):
                 run = one_run(scenarios[name], folder / f"run_{name}")
@@ -262,6 +318,8 @@ def main(argv=None) -> int:
                       f"simulate {run['simulate_s']:.1f}, log+metrics {run['log_metrics_s']:.2f}, outputs "
                       f"{run['outputs_s']:.2f}) {run['status']}", file=sys.stderr, flush=True)
         results["query_cost"] = query_cost(meshes["fine"][0], folder / "run_fine")
+        results["drake_contact"] = {name: drake_contact_cost(scenarios[name], folder / f"run_{name}")
+                                    for name in FACETS}
     results["load_after"] = [round(x, 2) for x in os.getloadavg()]
     results["summary"] = summarise(results)
     args.out.mkdir(parents=True, exist_ok=True)

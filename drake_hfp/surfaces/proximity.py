@@ -5,20 +5,26 @@ mesh and which way the surface faces there. Brute force over every triangle
 costs points × triangles; here a mesh's query structures are built once and
 each query is vectorised over the points:
 
-1. Candidates. The triangles are put in a few size classes (by ρ, the largest
-   distance from a triangle's centroid to its vertices; within a class ρ
-   varies by at most a factor of 2). Each class has a k-d tree over its
-   centroids (``scipy.spatial.cKDTree``); the k nearest centroids of each
-   point are its candidates.
-2. Exact closest point on the candidates (Ericson, *Real-Time Collision
-   Detection*, §5.1.5, vectorised by Voronoi regions), which also names the
+1. Samples. Each triangle is covered by search samples: its centroid, with
+   ρ the largest centroid-to-vertex distance; or, for a triangle larger than
+   twice the median, a grid of cells, each with its centre and covering
+   radius (so a few large faces — a flat bottom, a long side, a CAD
+   export's slivers — do not weaken the bound below for every point). Every
+   point of a triangle lies within ρ of one of its samples. The samples are
+   put in size classes (ρ varies by at most 2× within one), each with a k-d
+   tree (``scipy.spatial.cKDTree``).
+2. Candidates: the triangles of each point's k nearest samples in each
+   class, and their exact closest points (Ericson, *Real-Time Collision
+   Detection*, §5.1.5, vectorised by Voronoi regions), which also name the
    closest feature: the face, one of its edges or one of its vertices.
-3. Exactness. Every point of a triangle lies within ρ of its centroid, so a
-   triangle of class c that is not a candidate is at least d_k − ρ_c away,
-   with d_k the distance to the k-th nearest centroid of that class. The
-   result is exact when d_k − ρ_c ≥ d_best for every class; for the points
-   where it is not, every triangle of the class whose centroid lies within
-   d_best + ρ_c (``query_ball_point``) is tested too.
+3. Exactness. A triangle of class c none of whose samples is among the k
+   nearest is at least d_k − ρ_c away, with d_k the distance to the k-th
+   nearest sample of that class. The result is exact when d_k − ρ_c ≥ d_best
+   for every class. For the points where it is not, every triangle with a
+   sample within d_best + ρ_c (``query_ball_point``) is tested too, unless
+   its sample's finer bound √(h² + max(r − ρ_s, 0)²) (h: distance to the
+   triangle's plane, r: in-plane distance to the sample) already exceeds
+   d_best.
 4. Sign from the angle-weighted pseudo-normal of the closest feature
    (Bærentzen & Aanæs, "Signed distance computation using the angle weighted
    pseudonormal", IEEE TVCG 11(3), 2005): the face normal for a face, the sum
@@ -45,7 +51,7 @@ __all__ = ["MeshDistance", "MeshQuery", "closest_point_on_triangles"]
 # Features of a triangle (a, b, c) named by closest_point_on_triangles.
 FACE, VERTEX_A, VERTEX_B, VERTEX_C, EDGE_AB, EDGE_BC, EDGE_CA = range(7)
 
-# Candidates per point and size class (the k nearest centroids).
+# Candidates per point and size class (the k nearest samples).
 _K_NEAREST = 16
 
 # Points per chunk of a query (memory ∝ chunk × k).
