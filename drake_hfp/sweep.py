@@ -157,6 +157,10 @@ class SweepFigure:
     y: str = ""
     # A varied column: one line per value (None: one set of points).
     group_by: str | None = None
+    # More varied columns that split the lines too: one line per combination of values.
+    group_by_also: list[str] = dataclasses.field(default_factory=list)
+    # Only the points whose varied columns have these values, e.g. {"trajectory[3].max_speed": 0.05}.
+    where: dict[str, int | float | bool | str] = dataclasses.field(default_factory=dict)
     # File name without .png (None: "<y>_vs_<x>").
     name: str | None = None
     # Logarithmic axes.
@@ -420,9 +424,15 @@ def _check_figures(spec: SweepSpec, varied_columns: list[str]) -> None:
                              f"varied: {', '.join(varied_columns) or 'none'}")
         if fig.y not in spec.metrics:
             raise ValueError(f"figures[{i}].y: {fig.y!r} is not one of the sweep's metrics: {', '.join(spec.metrics)}")
-        if fig.group_by is not None and fig.group_by not in varied_columns:
-            raise ValueError(f"figures[{i}].group_by: {fig.group_by!r} is not a varied column; "
-                             f"varied: {', '.join(varied_columns) or 'none'}")
+        named = [("group_by", fig.group_by)] if fig.group_by is not None else []
+        named += [(f"group_by_also[{j}]", c) for j, c in enumerate(fig.group_by_also)]
+        named += [(f"where.{c}", c) for c in fig.where]
+        for field, column in named:
+            if column not in varied_columns:
+                raise ValueError(f"figures[{i}].{field}: {column!r} is not a varied column; "
+                                 f"varied: {', '.join(varied_columns) or 'none'}")
+        if fig.group_by_also and fig.group_by is None:
+            raise ValueError(f"figures[{i}].group_by_also: needs group_by")
     names = [_figure_name(fig) for fig in spec.figures]
     if len(set(names)) != len(names):
         raise ValueError(f"figures: two figures have the same file name; give them a name: {names}")
@@ -652,14 +662,16 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
     fig = Figure(figsize=(6.4, 4.2))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    groups = list(dict.fromkeys(row.get(fig_spec.group_by) for row in rows)) if fig_spec.group_by else [None]
+    rows = [r for r in rows if all(r.get(key) == value for key, value in fig_spec.where.items())]
+    keys = ([fig_spec.group_by] if fig_spec.group_by else []) + list(fig_spec.group_by_also)
+    groups = list(dict.fromkeys(tuple(row.get(k) for k in keys) for row in rows))
     for group in groups:
-        members = [r for r in rows if fig_spec.group_by is None or r.get(fig_spec.group_by) == group]
+        members = [r for r in rows if tuple(r.get(k) for k in keys) == group]
         members.sort(key=lambda r: _as_float(r.get(fig_spec.x)))
         done = [r for r in members if r["status"] == "completed"]
         x = [_as_float(r.get(fig_spec.x)) for r in done]
         y = [_as_float(r.get(fig_spec.y)) for r in done]
-        label = f"{fig_spec.group_by} = {group}" if fig_spec.group_by else None
+        label = ", ".join(f"{k} = {v}" for k, v in zip(keys, group)) if keys else None
         style = "o-" if joined and len(set(x)) == len(x) else "o"
         line, = ax.plot(x, y, style, ms=4, label=label)
         aborted = [r for r in members if r["status"] == "aborted"]
@@ -672,7 +684,8 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
         ax.set_yscale("log")
     ax.set_xlabel(fig_spec.x)
     ax.set_ylabel(fig_spec.y)
-    ax.set_title(textwrap.fill(title, 90), fontsize=9)
+    where = ", ".join(f"{k} = {v}" for k, v in fig_spec.where.items())
+    ax.set_title(textwrap.fill(title + (f" ({where})" if where else ""), 90), fontsize=9)
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)

@@ -56,6 +56,10 @@ def load_error(tmp_path, text) -> str:
      "figures[0].x: 'ball.radius' is not a varied column"),
     ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: nothing}]\n",
      "figures[0].y: 'nothing' is not one of the sweep's metrics"),
+    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: force_error_rms_N, "
+     "where: {ball.radius: 0.01}}]\n", "figures[0].where.ball.radius: 'ball.radius' is not a varied column"),
+    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: force_error_rms_N, "
+     "group_by_also: [ball.friction]}]\n", "figures[0].group_by_also: needs group_by"),
     ("scenario: table_tool_hybrid\nmetrics: [status, real_time_factor]\n", "metrics[1]: real_time_factor is timing"),
     ("grid: {ball.friction: [0.0]}\n", "scenario: give a scenario name"),
     ("scenario: table_tool_hybrid\ngrid: {ball: [1.0]\n", "malformed YAML"),
@@ -155,6 +159,20 @@ def test_monte_carlo_draws_deterministic_in_bounds_and_per_draw(tmp_path):
     assert abs(np.mean(kpf) - 0.3) < 0.01 and 0.005 < np.std(kpf) < 0.02
     assert sweep.points[0].values["controller_model.link_mass_scale"] == list(
         np.random.default_rng([3, 0]).uniform(0.8, 1.2, 6))
+
+
+def test_summary_figure_lines_per_combination_of_the_grouping_columns_where_selected():
+    """group_by + group_by_also: one line per combination, in x order; where: only the matching points."""
+    from drake_hfp.sweep import SweepFigure, summary_figure
+
+    rows = [{"a": a, "s": s, "f": f, "m": 10 * a + s + 100 * f, "status": "completed"}
+            for a in (3.0, 1.0, 2.0) for s in (0.01, 0.05) for f in (False, True)]
+    fig = summary_figure(rows, SweepFigure(x="a", y="m", group_by="f", group_by_also=["s"], where={"s": 0.05}), "t")
+    lines = {line.get_label(): line for line in fig.axes[0].get_lines()}
+    assert set(lines) == {"f = False, s = 0.05", "f = True, s = 0.05"}
+    np.testing.assert_array_equal(lines["f = True, s = 0.05"].get_xdata(), [1.0, 2.0, 3.0])
+    np.testing.assert_allclose(lines["f = True, s = 0.05"].get_ydata(), [110.05, 120.05, 130.05])
+    assert "s = 0.05" in fig.axes[0].get_title()
 
 
 def test_the_three_studies_load():
