@@ -304,7 +304,7 @@ def _check(data, schema, path: str) -> None:
             _check(value, item, f"{path}[{i}]")
         return
     if schema is float:
-        if isinstance(data, bool) or not isinstance(data, (int, float)):
+        if not is_number_text(data) and (isinstance(data, bool) or not isinstance(data, (int, float))):
             raise ValueError(f"{path}: expected a number; got {data!r}")
     elif schema is int:
         if isinstance(data, bool) or not isinstance(data, int):
@@ -315,6 +315,22 @@ def _check(data, schema, path: str) -> None:
     elif schema is str:
         if not isinstance(data, str):
             raise ValueError(f"{path}: expected a string; got {data!r}")
+
+
+def is_number_text(data) -> bool:
+    """True for a string Python's float() reads (``1e9``, ``2e4``, ``-3E-2``, ``.5``).
+
+    YAML 1.1 resolves such plain scalars as strings, not floats; Drake's
+    ``yaml_load_typed`` (like Drake's C++ loader) reads a scalar by the field's
+    type, so a float field takes them as numbers.
+    """
+    if not isinstance(data, str):
+        return False
+    try:
+        float(data)
+    except ValueError:
+        return False
+    return True
 
 
 def _find_scenario_file(name_or_path: str) -> pathlib.Path:
@@ -428,29 +444,37 @@ def _typed_value(schema, text: str):
     return yaml_load_typed(schema=wrapper, data=f"v: {text}").v
 
 
-def _set_path(obj, key: str, value, text: str) -> None:
+def field_parent(obj, key: str) -> tuple[object, str]:
+    """(the object holding the field, its last name or list index) of a dotted key with list indices."""
     parts = key.replace("]", "").replace("[", ".").split(".")
     target = obj
     for part in parts[:-1]:
         target = target[int(part)] if part.isdigit() else _get_field(target, part, key)
-    last = parts[-1]
+    return target, parts[-1]
+
+
+def takes_float(obj, key: str) -> bool:
+    """True when the field at ``key`` (dotted, list indices) is a float, or an optional float."""
+    target, last = field_parent(obj, key)
+    if last.isdigit():
+        return isinstance(target[int(last)], float)
+    _get_field(target, last, key)
+    schema = _struct_fields(type(target))[last]
+    return schema is float or float in _union_members(schema)
+
+
+def _set_path(obj, key: str, value, text: str) -> None:
+    target, last = field_parent(obj, key)
     if last.isdigit():
         target[int(last)] = float(value)
         return
-    current = _get_field(target, last, key)
-    schema = typing.get_type_hints(type(target))[last] if dataclasses.is_dataclass(target) else type(current)
+    _get_field(target, last, key)
+    schema = _struct_fields(type(target))[last]
     try:
         _check(value, schema, key)
     except ValueError as error:
         raise ScenarioError(f"--set {error}") from None
-    structured = isinstance(value, dict) or (isinstance(value, list) and any(isinstance(v, dict) for v in value))
-    if dataclasses.is_dataclass(current) or _union_members(schema) or structured:
-        value = _typed_value(schema, text)
-    if isinstance(current, float) and isinstance(value, int):
-        value = float(value)
-    if isinstance(value, list):
-        value = [float(v) if isinstance(v, int) else v for v in value]
-    setattr(target, last, value)
+    setattr(target, last, _typed_value(schema, text))
 
 
 def _field_names(obj) -> list[str]:

@@ -10,7 +10,7 @@ file and the field)::
     overrides: [duration=13.0]         # applied to every point
     seed: 0                            # the sweep seed (each point's seed derives from it)
     grid:                              # the Cartesian product of these lists
-      ball.hydroelastic_modulus: [1.0e+5, 1.0e+6, 1.0e+7]
+      ball.hydroelastic_modulus: [1e5, 1e6, 1e7]
       controller.force.kpf: [0.1, 0.2]
     monte_carlo:                       # and/or random draws
       points: 50
@@ -27,7 +27,8 @@ as well, every grid point is repeated for the ``points`` draws (draw j varies
 fastest). Point i is named ``point_{i:04d}``. Grid values are numbers, booleans
 or strings; a string is YAML text given verbatim to the override, so a list
 value is written as a string: ``sensor.noise_std: ["[0.1, 0.1, 0.2, 0, 0, 0]"]``.
-YAML 1.1 needs a dot and a signed exponent for a float: ``1.0e+5``, not ``1e5``.
+Numbers are written as Python's float() reads them (``1e5``, ``2.5e-3``) for a
+float field.
 A grid key ``a+b`` links keys: each value is given to both (e.g.
 ``ball.friction+surfaces[0].material.friction: [0.1, 0.3]``, so that Drake's
 combined friction 2 μ₁μ₂ / (μ₁ + μ₂) is the value itself).
@@ -83,7 +84,8 @@ from pydrake.common.yaml import yaml_dump, yaml_load_data, yaml_load_typed
 
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.resources import PACKAGE_DIR, find_named_yaml
-from drake_hfp.scenario import ScenarioError, _check, _get_field, load_scenario, read_yaml_file
+from drake_hfp.scenario import (ScenarioError, _check, _get_field, field_parent, is_number_text, load_scenario,
+                                read_yaml_file, takes_float)
 
 __all__ = [
     "SweepError", "Distribution", "MonteCarloConfig", "SweepFigure", "SweepSpec", "SweepPoint", "Sweep",
@@ -323,10 +325,8 @@ def _yaml_text(value) -> str:
 
 def _current_value(scenario, key: str):
     """The scenario's value at a dotted key with list indices (as ``apply_overrides`` reads it)."""
-    target = scenario
-    for part in key.replace("]", "").replace("[", ".").split("."):
-        target = target[int(part)] if part.isdigit() else _get_field(target, part, key)
-    return target
+    target, last = field_parent(scenario, key)
+    return target[int(last)] if last.isdigit() else _get_field(target, last, key)
 
 
 def point_seed(sweep_seed: int, index: int) -> int:
@@ -334,8 +334,13 @@ def point_seed(sweep_seed: int, index: int) -> int:
     return int(np.random.SeedSequence([sweep_seed, index]).generate_state(1)[0])
 
 
-def _grid_values(grid: dict) -> list[list[tuple[str, object, str]]]:
-    """The grid's points: lists of (key, value, override text), last key fastest."""
+def _grid_values(grid: dict, base_scenario) -> list[list[tuple[str, object, str]]]:
+    """The grid's points: lists of (key, value, override text), last key fastest.
+
+    A string is YAML text given verbatim to the override; for a float field, a
+    string Python's float() reads (``1e5``, which YAML 1.1 leaves a string) is
+    the number in the summary too.
+    """
     axes = []
     for key, values in grid.items():
         axis = []
@@ -346,6 +351,8 @@ def _grid_values(grid: dict) -> list[list[tuple[str, object, str]]]:
                 except Exception as error:  # the parser's message names the column
                     detail = " ".join(str(error).split())
                     raise ValueError(f"grid.{key}: malformed YAML value {value!r}: {detail}") from None
+                if is_number_text(parsed) and takes_float(base_scenario, key.split("+")[0].strip()):
+                    parsed = float(parsed)
                 axis.append((key, parsed, value))
             else:
                 axis.append((key, value, _yaml_text(value)))
@@ -399,7 +406,7 @@ def _point_overrides(spec: SweepSpec, seed: int, varied: list[tuple[str, object,
 
 def expand_points(spec: SweepSpec, base_scenario) -> list[SweepPoint]:
     """Every point of the sweep, in order (module docstring), with its seed and overrides."""
-    grid = _grid_values(spec.grid)
+    grid = _grid_values(spec.grid, base_scenario)
     mc = spec.monte_carlo
     draws = [[]] if mc is None else monte_carlo_values(mc, spec.seed if mc.seed is None else mc.seed,
                                                        base_scenario)

@@ -12,7 +12,7 @@ overrides:
   - outputs.metrics.windows=[[3.6, 7.0], [8.0, 13.0]]   # window_0: hold, window_1: slide
 seed: 0
 grid:
-  ball.hydroelastic_modulus: [1.0e+5, 1.0e+6, 1.0e+7, 1.0e+8]
+  ball.hydroelastic_modulus: [1e5, 1e6, 1e7, 1e8]
   controller.force.kpf: [0.15, 0.3, 0.6]
 metrics:
   - force_error_rms_N

@@ -11,7 +11,7 @@ overrides:
   - outputs.metrics.windows=[]
 seed: 0
 grid:
-  ball.hydroelastic_modulus: [3.0e+5, 1.0e+6, 3.0e+6, 1.0e+7]
+  ball.hydroelastic_modulus: [3e5, 1e6, 3e6, 1e7]
   controller.approach.enabled: [false, true]
 metrics:
   - impact_overshoot_N
