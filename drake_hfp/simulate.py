@@ -15,10 +15,10 @@ import dataclasses
 import hashlib
 import json
 import logging
+import math
 import os
 import pathlib
 import shutil
-import sys
 import time
 
 import numpy as np
@@ -30,6 +30,7 @@ from pydrake.systems.framework import EventStatus
 import drake_hfp
 from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
 from drake_hfp.oat import Phi_inv, oat_from_R
@@ -145,6 +146,20 @@ def _make_monitor(built: BuiltDiagram, scenario: Scenario):
     return monitor, reason
 
 
+def advance_times(duration: float, max_chunk: float = 0.5) -> list[float]:
+    """The times the simulator advances to: at most ``max_chunk`` s apart, landing on every tenth of the run."""
+    per_tenth = math.ceil(duration / 10 / max_chunk - 1e-9)
+    steps = 10 * per_tenth
+    return [duration * k / steps for k in range(1, steps)] + [duration]
+
+
+def run_progress_text(t: float, duration: float, wall: float) -> str:
+    """The run's progress line: simulated and wall time, the real-time factor and the wall time left."""
+    left = time_left(t, duration, wall)
+    return (f"  t = {t:6.2f} / {duration:.2f} s   wall {wall:6.1f} s   ({t / max(wall, 1e-9):.2f}x real time)"
+            + (f"   about {format_duration(left)} left" if left is not None and t < duration else ""))
+
+
 def run_simulation(built: BuiltDiagram, scenario: Scenario, *, quiet: bool = False) -> tuple[str, str, float]:
     """Runs the simulator to the scenario's duration; returns (status, reason, wall time)."""
     simulator = Simulator(built.diagram)
@@ -160,22 +175,17 @@ def run_simulation(built: BuiltDiagram, scenario: Scenario, *, quiet: bool = Fal
     start = time.perf_counter()
     simulator.Initialize()
     duration = scenario.duration
-    chunk = 0.5
-    show = scenario.outputs.progress and not quiet
+    progress = Progress(duration) if scenario.outputs.progress and not quiet else None
     status = "completed"
-    t = 0.0
-    while t < duration - 1e-12:
-        t = min(t + chunk, duration)
+    for t in advance_times(duration):
         result = simulator.AdvanceTo(t)
-        if show:
-            wall = time.perf_counter() - start
-            print(f"\r  t = {context.get_time():6.2f} / {duration:.2f} s   wall {wall:6.1f} s   "
-                  f"({context.get_time() / max(wall, 1e-9):.2f}x real time)", end="", file=sys.stderr, flush=True)
+        if progress is not None:
+            progress.update(context.get_time(), run_progress_text(context.get_time(), duration, progress.elapsed()))
         if result.reason() == result.ReturnReason.kReachedTerminationCondition or reason:
             status = "aborted"
             break
-    if show:
-        print(file=sys.stderr)
+    if progress is not None:
+        progress.close()
     wall = time.perf_counter() - start
     if built.meshcat is not None:
         built.meshcat.StopRecording()

@@ -83,6 +83,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load_data, yaml_load_typed
 
 from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.resources import PACKAGE_DIR, find_named_yaml
 from drake_hfp.scenario import (ScenarioError, _check, _get_field, field_parent, is_number_text, load_scenario,
                                 read_yaml_file, takes_float)
@@ -718,6 +719,24 @@ def format_table(columns: list[str], rows: list[dict]) -> str:
 # ----------------------------------------------------------------------------
 # The sweep.
 
+def sweep_progress_text(results: dict, total: int, elapsed: float) -> str:
+    """The sweep's progress line: points done of the total, how many failed, wall time so far and left."""
+    done = len(results)
+    failed = {status: sum(r["status"] == status for r in results.values()) for status in ("aborted", "error")}
+    counts = ", ".join(f"{n} {status}" for status, n in failed.items() if n)
+    left = time_left(done, total, elapsed)
+    return (f"  {done}/{total} points done{f' ({counts})' if counts else ''}   wall {format_duration(elapsed)}"
+            + (f"   about {format_duration(left)} left" if left is not None and done < total else ""))
+
+
+def show_point_done(progress: Progress, results: dict, name: str) -> None:
+    """Updates the sweep's progress; an aborted or failed point also gets a line of its own."""
+    result = results[name]
+    if result["status"] != "completed":
+        progress.note(f"  {name} {result['status']}: {' '.join(str(result['reason']).split())}")
+    progress.update(len(results), sweep_progress_text(results, progress.total, progress.elapsed()))
+
+
 def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None = None,
               scheduler: str | None = None, overwrite: bool = False, quiet: bool = False) -> SweepResult:
     """Runs every point of a sweep and writes the sweep folder (module docstring).
@@ -745,12 +764,12 @@ def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None
         _import_distributed()
     out_dir = pathlib.Path(out_dir)
     results: dict[str, dict] = {}
+    progress = None if quiet else Progress(len(sweep.points))
 
     def on_done(name: str, result: dict) -> None:
         results[name] = result
-        if not quiet:
-            print(f"  [{len(results)}/{len(sweep.points)}] {name} {result['status']}"
-                  + (f" ({result['reason']})" if result["reason"] else ""), file=sys.stderr, flush=True)
+        if progress is not None:
+            show_point_done(progress, results, name)
 
     start = time.perf_counter()
     with atomic_output_folder(out_dir, overwrite) as folder:
@@ -763,6 +782,8 @@ def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None
             executor = _run_local(jobs, workers, on_done)
         else:
             executor = _run_dask(jobs, scheduler, workers, on_done)
+        if progress is not None:
+            progress.close()
         rows = _write_sweep_outputs(tmp, sweep, results, executor, time.perf_counter() - start)
     if not quiet:
         print(format_table(sweep.columns, rows))

@@ -1,6 +1,8 @@
 """drake-hfp sweep: spec loading and its errors, point expansion, local pool vs Dask, failing points, CLI."""
 
+import contextlib
 import csv
+import io
 import sys
 import textwrap
 
@@ -188,10 +190,13 @@ TINY = f"""\
 
 @pytest.fixture(scope="module")
 def tiny_runs(tmp_path_factory):
-    """The tiny sweep through the CLI (local pool, 2 workers) and on a Dask LocalCluster of 2 processes."""
+    """The tiny sweep through the CLI (local pool, 2 workers; its console output kept) and on a Dask LocalCluster."""
     folder = tmp_path_factory.mktemp("sweeps")
     path = write(folder, TINY, "tiny.yaml")
-    status = main(["sweep", str(path), "--workers", "2", "--out", str(folder / "pool"), "--quiet"])
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        status = main(["sweep", str(path), "--workers", "2", "--out", str(folder / "pool")])
+    (folder / "console.err").write_text(err.getvalue())
     dask = run_sweep(path, folder / "dask", workers=2, scheduler="local", quiet=True)
     return folder, status, dask
 
@@ -229,6 +234,18 @@ def test_a_failing_point_is_an_error_row_and_the_sweep_goes_on(tiny_runs):
         assert "Traceback" in (folder / "pool" / "points" / row["point"] / "error.txt").read_text()
     timing = (folder / "pool" / "timing.csv").read_text().splitlines()
     assert timing[0] == "point,wall_time_s,sim_wall_time_s,real_time_factor" and len(timing) == 5
+
+
+def test_sweep_progress_off_a_terminal(tiny_runs):
+    """Not a terminal: plain lines of points done and total, each failed point named once; no carriage return."""
+    folder, _, _ = tiny_runs
+    err = (folder / "console.err").read_text()
+    assert "\r" not in err
+    done = [line for line in err.splitlines() if "points done" in line]
+    assert [line.split()[0] for line in done] == ["1/4", "2/4", "3/4", "4/4"]
+    assert "left" in done[0] and "left" not in done[-1] and done[-1].startswith("  4/4 points done (2 error)")
+    failed = [line for line in err.splitlines() if " error: " in line]
+    assert sorted(line.split()[0] for line in failed) == ["point_0001", "point_0003"]
 
 
 # ----------------------------------------------------------------------------

@@ -1,0 +1,133 @@
+"""Progress that reads well everywhere: in place on a terminal, ten plain lines in a file; silent when quiet."""
+
+import io
+import re
+
+import pytest
+
+from drake_hfp.diagram import build_diagram
+from drake_hfp.progress import Progress, format_duration, time_left
+from drake_hfp.scenario import load_scenario
+from drake_hfp.simulate import advance_times, run_simulation
+from drake_hfp.sweep import show_point_done, sweep_progress_text
+
+
+class FakeTerminal(io.StringIO):
+    """A text stream that says it is a terminal."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+def test_file_gets_one_plain_line_per_tenth():
+    """Not a terminal: 37 updates give exactly the 10 lines of the tenths passed, without carriage returns."""
+    stream = io.StringIO()
+    progress = Progress(37, stream=stream)
+    for done in range(1, 38):
+        progress.update(done, f"done {done}")
+    progress.close()
+    lines = stream.getvalue().splitlines()
+    assert "\r" not in stream.getvalue()
+    assert lines == [f"done {d}" for d in (4, 8, 12, 15, 19, 23, 26, 30, 34, 37)]
+
+
+def test_file_gets_one_line_when_one_update_passes_several_tenths():
+    """Coarse updates (3 points): one line each, the last at the end."""
+    stream = io.StringIO()
+    progress = Progress(3, stream=stream)
+    for done in (1, 2, 3):
+        progress.update(done, f"{done}/3")
+    assert stream.getvalue().splitlines() == ["1/3", "2/3", "3/3"]
+
+
+def test_terminal_line_is_rewritten_in_place():
+    """A terminal: every update rewrites one line (\\r, blanks over a longer earlier text), one newline at close."""
+    stream = FakeTerminal()
+    progress = Progress(4, stream=stream)
+    progress.update(1, "first, a long text")
+    progress.update(2, "short")
+    progress.note("a line that stays")
+    progress.update(3, "third")
+    progress.close()
+    assert stream.getvalue() == ("\rfirst, a long text" + "\rshort" + " " * 13
+                                 + "\ra line that stays\n" + "\rthird\n")
+
+
+def test_durations_and_time_left():
+    assert [format_duration(s) for s in (0.4, 42, 185, 3720)] == ["0 s", "42 s", "3 min 05 s", "1 h 02 min"]
+    assert time_left(0, 10, 5.0) is None and time_left(2, 10, 5.0) == pytest.approx(20.0)
+
+
+@pytest.mark.parametrize("duration", [0.3, 2.7, 20.0, 72.0, 13.0])
+def test_advance_times_land_on_every_tenth(duration):
+    """The simulator stops at most 0.5 s apart and on every tenth of the run, the last exactly at the end."""
+    times = advance_times(duration)
+    assert times[-1] == duration and all(b > a for a, b in zip([0.0, *times], times))
+    assert max(b - a for a, b in zip([0.0, *times], times)) <= 0.5 + 1e-12
+    for k in range(1, 11):
+        assert min(abs(t - duration * k / 10) for t in times) < 1e-12
+
+
+@pytest.fixture(scope="module")
+def short_table():
+    scenario = load_scenario("table_tool_hybrid", ["duration=0.3", "outputs.figures=false"])
+    return scenario, build_diagram(scenario)
+
+
+def test_run_progress_in_a_file_is_ten_lines(short_table, capsys):
+    """A run whose stderr is not a terminal prints one line at each tenth: 0.03, 0.06, ... 0.30 s."""
+    scenario, built = short_table
+    status, _, _ = run_simulation(built, scenario)
+    err = capsys.readouterr().err
+    assert status == "completed" and "\r" not in err
+    lines = err.splitlines()
+    assert len(lines) == 10, err
+    times = [float(re.match(r"\s+t =\s+([\d.]+) / 0\.30 s\s+wall", line).group(1)) for line in lines]
+    assert times == pytest.approx([0.03 * k for k in range(1, 11)])
+    assert "left" not in lines[-1] and "x real time" in lines[-1]
+
+
+def test_run_progress_on_a_terminal_is_one_line(short_table, monkeypatch):
+    """On a terminal the run rewrites its line in place and ends it with one newline."""
+    scenario, built = short_table
+    terminal = FakeTerminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    run_simulation(built, scenario)
+    text = terminal.getvalue()
+    assert text.count("\r") == len(advance_times(0.3)) and text.count("\n") == 1 and text.endswith("\n")
+
+
+def test_quiet_run_is_silent(short_table, capsys):
+    """--quiet (and outputs.progress: false) print nothing."""
+    scenario, built = short_table
+    run_simulation(built, scenario, quiet=True)
+    scenario.outputs.progress = False
+    run_simulation(built, scenario)
+    scenario.outputs.progress = True
+    captured = capsys.readouterr()
+    assert captured.err == "" and captured.out == ""
+
+
+def test_sweep_progress_counts_points_and_estimates_the_time_left():
+    """The sweep's line: points done of the total, failures counted, the wall time left at the rate so far."""
+    results = {"point_0000": {"status": "completed"}, "point_0001": {"status": "error"}}
+    assert sweep_progress_text(results, 8, 30.0) == "  2/8 points done (1 error)   wall 30 s   about 1 min 30 s left"
+    results.update({f"point_{i:04d}": {"status": "completed"} for i in range(2, 8)})
+    assert sweep_progress_text(results, 8, 61.0) == "  8/8 points done (1 error)   wall 1 min 01 s"
+
+
+def test_sweep_progress_in_a_file_notes_failures():
+    """Not a terminal: a failed point gets its own line, the progress one line per tenth (here per point)."""
+    stream = io.StringIO()
+    progress = Progress(4, stream=stream)
+    results = {}
+    for i, status in enumerate(["completed", "error", "completed", "aborted"]):
+        results[f"point_{i:04d}"] = {"status": status, "reason": "" if status == "completed" else f"why {i}\n(more)"}
+        show_point_done(progress, results, f"point_{i:04d}")
+    lines = stream.getvalue().splitlines()
+    assert lines[0].startswith("  1/4 points done   wall ") and "left" in lines[0]
+    assert lines[1] == "  point_0001 error: why 1 (more)"
+    assert lines[2].startswith("  2/4 points done (1 error)")
+    assert lines[4] == "  point_0003 aborted: why 3 (more)"
+    assert lines[5].startswith("  4/4 points done (1 aborted, 1 error)   wall ") and "left" not in lines[5]
+    assert len(lines) == 6
