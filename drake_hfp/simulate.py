@@ -10,6 +10,7 @@ interrupted one (Ctrl-C) is renamed to ``<out>.incomplete`` with what was
 logged.
 """
 
+import concurrent.futures
 import contextlib
 import dataclasses
 import hashlib
@@ -20,6 +21,7 @@ import os
 import pathlib
 import shutil
 import time
+import zipfile
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -36,37 +38,44 @@ from drake_hfp.systems.tool_hybrid_options import force_axis_of
 from drake_hfp.oat import Phi_inv, oat_from_R
 from drake_hfp.scenario import Scenario
 
-__all__ = ["LOG_KEYS", "RunResult", "simulate", "run_simulation", "make_log"]
+__all__ = ["LOG_KEYS", "LOG_STORED_DTYPES", "RunResult", "simulate", "run_simulation", "make_log", "save_log"]
 
 LOG_KEYS = {
-    "t": "(N,) sample times, s (every control period)",
-    "q": "(N, 6) joint angles, rad",
-    "v": "(N, 6) joint rates, rad/s",
-    "tau": "(N, 6) commanded joint torques (held, clipped), N m",
-    "torque_clipped": "(N,) 1 where the controller clipped a torque",
-    "p_TC": "(N, 3) tool_tip position in the task frame, m",
-    "R_TC": "(N, 3, 3) tool_tip orientation in the task frame",
-    "y": "(N, 6) tool pose (x, y, z, O, A, T) in T, m and rad (OAT on the branch nearest y_des)",
-    "y_des": "(N, 6) desired tool pose in T",
-    "ydot": "(N, 6) tool rates (v, O', A', T') in T",
-    "ydot_des": "(N, 6) desired tool rates",
-    "f_C": "(N, 3) measured force of the environment on the tool, in the tool frame C, N (pressing: f_z < 0)",
-    "tau_C": "(N, 3) measured moment about C, in C, N m",
-    "f_T": "(N, 3) the measured force expressed in the task frame, N",
-    "wrench_S": "(N, 6) raw sensor output (f, tau) at S in S",
-    "f_des": "(N,) desired push of the tool along tool z (or the push direction), N, >= 0",
-    "push": "(N,) measured push along the controlled axis (-f_C,z for tool-frame control), N",
-    "push_true": "(N,) ground-truth push along the controlled axis (from the plant's contact results), N",
-    "mode": "(N,) controller mode: 0 free, 1 contact, 2 contact lost (0 for non-hybrid controllers)",
-    "contact_force_T": "(N, 3) ground truth: total contact force on the ball from the plant, in T, N",
-    "contact_point_T": "(N, 3) ground truth: force-weighted contact centroid, in T, m (NaN without contact)",
-    "in_contact": "(N,) ground truth: the ball touches a surface",
-    "surface_normal_T": "(N, 3) analytic outward surface normal at the contact point, in T (NaN without contact)",
-    "tool_z_T": "(N, 3) tool z axis (approach vector a) in T",
-    "force_axis_T": "(N, 3) the tool's force-controlled axis d in T (= tool_z_T unless force_axis is set)",
-    "f_des_T": "(N, 3) desired push of the tool on the environment in T: f_des along the controlled axis "
+    "t": "(N,) float64 sample times, s (every control period)",
+    "q": "(N, 6) float32 joint angles, rad",
+    "v": "(N, 6) float32 joint rates, rad/s",
+    "tau": "(N, 6) float32 commanded joint torques (held, clipped), N m",
+    "torque_clipped": "(N,) bool: True where the controller clipped a torque",
+    "p_TC": "(N, 3) float32 tool_tip position in the task frame, m",
+    "R_TC": "(N, 3, 3) float32 tool_tip orientation in the task frame",
+    "y": "(N, 6) float32 tool pose (x, y, z, O, A, T) in T, m and rad (OAT on the branch nearest y_des)",
+    "y_des": "(N, 6) float32 desired tool pose in T",
+    "ydot": "(N, 6) float32 tool rates (v, O', A', T') in T",
+    "ydot_des": "(N, 6) float32 desired tool rates",
+    "f_C": "(N, 3) float32 measured force of the environment on the tool, in the tool frame C, N "
+           "(pressing: f_z < 0)",
+    "tau_C": "(N, 3) float32 measured moment about C, in C, N m",
+    "f_T": "(N, 3) float32 the measured force expressed in the task frame, N",
+    "wrench_S": "(N, 6) float32 raw sensor output (f, tau) at S in S",
+    "f_des": "(N,) float32 desired push of the tool along tool z (or the push direction), N, >= 0",
+    "push": "(N,) float32 measured push along the controlled axis (-f_C,z for tool-frame control), N",
+    "push_true": "(N,) float32 ground-truth push along the controlled axis (from the plant's contact results), N",
+    "mode": "(N,) int8 controller mode: 0 free, 1 contact, 2 contact lost (0 for non-hybrid controllers)",
+    "contact_force_T": "(N, 3) float32 ground truth: total contact force on the ball from the plant, in T, N",
+    "contact_point_T": "(N, 3) float32 ground truth: force-weighted contact centroid, in T, m (NaN without contact)",
+    "in_contact": "(N,) bool ground truth: the ball touches a surface",
+    "surface_normal_T": "(N, 3) float32 analytic outward surface normal at the contact point, in T "
+                        "(NaN without contact)",
+    "tool_z_T": "(N, 3) float32 tool z axis (approach vector a) in T",
+    "force_axis_T": "(N, 3) float32 the tool's force-controlled axis d in T (= tool_z_T unless force_axis is set)",
+    "f_des_T": "(N, 3) float32 desired push of the tool on the environment in T: f_des along the controlled axis "
                "(the push direction or force_axis_T), N (NaN for controllers without force control)",
 }
+
+#: How log.npz stores the keys that are not float32 (see LOG_KEYS). float32 keeps 7 significant
+#: digits (0.06 µm at 1 m, 0.2 µrad at π, 1 µN at 10 N), below what a figure shows; metrics.json
+#: is computed from the full-precision signals before they are stored. Sample times stay exact.
+LOG_STORED_DTYPES = {"t": np.float64, "torque_clipped": np.bool_, "mode": np.int8, "in_contact": np.bool_}
 
 
 @dataclasses.dataclass
@@ -281,6 +290,41 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
     }
 
 
+def stored_log(log: dict) -> dict:
+    """Copies of the arrays as log.npz stores them: float32, unless :data:`LOG_STORED_DTYPES` names another type."""
+    return {key: np.array(value, dtype=LOG_STORED_DTYPES.get(key, np.float32), order="C")
+            for key, value in log.items()}
+
+
+def save_log(path: pathlib.Path, log: dict) -> None:
+    """Writes ``log.npz`` as :func:`numpy.savez_compressed` does, with LZMA-compressed members.
+
+    ``np.load`` reads it as any ``.npz`` (Python's zipfile reads LZMA). LZMA
+    packs these signals ≈ 1.5× tighter than deflate. Every member has the same
+    fixed timestamp, so the same log gives the same bytes.
+    """
+    _write_npz(path, stored_log(log))
+
+
+def _write_npz(path: pathlib.Path, arrays: dict) -> None:
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_LZMA) as archive:
+        for key, array in arrays.items():
+            member = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            member.compress_type = zipfile.ZIP_LZMA
+            with archive.open(member, "w", force_zip64=True) as stream:
+                np.lib.format.write_array(stream, array, allow_pickle=False)
+
+
+@contextlib.contextmanager
+def saving_log(path: pathlib.Path, log: dict):
+    """Runs :func:`save_log` in a thread while the block runs (LZMA works without the GIL); waits for it."""
+    arrays = stored_log(log)  # copies: the block may go on using the log
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as writer:
+        saved = writer.submit(_write_npz, path, arrays)
+        yield
+        saved.result()
+
+
 def _versions() -> dict:
     import pydrake
 
@@ -376,21 +420,21 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
     from drake_hfp.metrics import compute_metrics
 
     log = make_log(built, scenario)
-    np.savez_compressed(tmp / "log.npz", **log)
-    resolved = _resolved_yaml(scenario)
-    (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
-    metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
-               str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
-               "seed": scenario.seed, "versions": _versions(),
-               **compute_metrics(log, scenario, built.surfaces, wall_time=wall)}
-    (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    if scenario.outputs.figures:
-        from drake_hfp.plots import make_figures
+    with saving_log(tmp / "log.npz", log):
+        resolved = _resolved_yaml(scenario)
+        (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
+        metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
+                   str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
+                   "seed": scenario.seed, "versions": _versions(),
+                   **compute_metrics(log, scenario, built.surfaces, wall_time=wall)}
+        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        if scenario.outputs.figures:
+            from drake_hfp.plots import make_figures
 
-        surface = scenario.surfaces[0] if scenario.surfaces else None
-        make_figures(log, tmp, title=title, surface=surface)
-    if built.meshcat is not None:
-        (tmp / "meshcat.html").write_text(built.meshcat.StaticHtml())
+            surface = scenario.surfaces[0] if scenario.surfaces else None
+            make_figures(log, tmp, title=title, surface=surface)
+        if built.meshcat is not None:
+            (tmp / "meshcat.html").write_text(built.meshcat.StaticHtml())
     return metrics
 
 

@@ -256,6 +256,7 @@ def test_same_scenario_same_log(tmp_path):
     assert logs[0].files == logs[1].files
     for key in logs[0].files:
         assert np.array_equal(logs[0][key], logs[1][key], equal_nan=True), key
+    assert (tmp_path / "a" / "log.npz").read_bytes() == (tmp_path / "b" / "log.npz").read_bytes()
 
 
 def test_scenario_seed_drives_the_sensor_noise():

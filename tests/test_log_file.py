@@ -1,0 +1,89 @@
+"""log.npz: every key, float32 where the precision is not needed, np.load reads it, same log same bytes."""
+
+import io
+import zipfile
+
+import numpy as np
+import pytest
+
+from drake_hfp.diagram import build_diagram
+from drake_hfp.metrics import compute_metrics
+from drake_hfp.scenario import load_scenario
+from drake_hfp.simulate import LOG_KEYS, LOG_STORED_DTYPES, make_log, run_simulation, save_log
+
+
+@pytest.fixture(scope="module")
+def table_log():
+    """The in-memory log of 1.5 s of the table press (approach, impact at ≈ 1.06 s, press)."""
+    scenario = load_scenario("table_tool_hybrid", ["duration=1.5", "outputs.figures=false"])
+    built = build_diagram(scenario)
+    run_simulation(built, scenario, quiet=True)
+    return scenario, built, make_log(built, scenario)
+
+
+def stored_dtype(key: str) -> np.dtype:
+    return np.dtype(LOG_STORED_DTYPES.get(key, np.float32))
+
+
+def test_every_key_documents_how_it_is_stored():
+    """Each LOG_KEYS entry names the type log.npz stores it as (float32 unless exact times or flags)."""
+    for key, doc in LOG_KEYS.items():
+        assert f" {stored_dtype(key).name} " in f" {doc.replace(':', ' ')} ", (key, doc)
+    assert {stored_dtype(k).name for k in ("t", "mode", "in_contact", "torque_clipped", "q")} == {
+        "float64", "int8", "bool", "float32"}
+
+
+def test_saved_log_loads_with_np_load_as_documented(table_log, tmp_path):
+    """np.load gives every key with its shape, the documented type, and the float32 rounding of each value."""
+    _, _, log = table_log
+    assert set(log) == set(LOG_KEYS)
+    save_log(tmp_path / "log.npz", log)
+    with np.load(tmp_path / "log.npz") as saved:
+        assert sorted(saved.files) == sorted(LOG_KEYS)
+        for key, full in log.items():
+            value = saved[key]
+            assert value.shape == full.shape and value.dtype == stored_dtype(key), key
+            expected = full.astype(stored_dtype(key))
+            assert np.array_equal(value, expected, equal_nan=value.dtype.kind == "f"), key
+        assert np.array_equal(saved["t"], log["t"])  # exact sample times
+        assert set(np.unique(saved["mode"])) <= {0, 1, 2} and saved["in_contact"].any()
+        assert np.array_equal(saved["mode"], log["mode"]) and np.array_equal(saved["torque_clipped"],
+                                                                              log["torque_clipped"] > 0.5)
+
+
+def test_same_log_same_bytes_and_smaller_than_float64(table_log, tmp_path):
+    """Saving twice gives the same bytes; the file is under 40 % of the float64 savez_compressed one."""
+    _, _, log = table_log
+    save_log(tmp_path / "a.npz", log)
+    save_log(tmp_path / "b.npz", {key: value.copy() for key, value in log.items()})
+    data = (tmp_path / "a.npz").read_bytes()
+    assert data == (tmp_path / "b.npz").read_bytes()
+    assert {info.compress_type for info in zipfile.ZipFile(io.BytesIO(data)).infolist()} == {zipfile.ZIP_LZMA}
+    np.savez_compressed(tmp_path / "float64.npz", **log)
+    assert len(data) < 0.4 * (tmp_path / "float64.npz").stat().st_size
+
+
+def test_metrics_from_the_stored_log_agree(table_log, tmp_path):
+    """The metrics are computed from the full-precision log; from the stored file they agree to float32 resolution."""
+    scenario, built, log = table_log
+    save_log(tmp_path / "log.npz", log)
+    with np.load(tmp_path / "log.npz") as saved:
+        stored = {key: saved[key] for key in saved.files}
+    full = compute_metrics(log, scenario, built.surfaces, wall_time=1.0)
+    assert_close(compute_metrics(stored, scenario, built.surfaces, wall_time=1.0), full, "metrics")
+
+
+def assert_close(got, expected, path):
+    """Same structure; numbers within float32 rounding of the signals (1e-3 relative, 2e-5 absolute)."""
+    if isinstance(expected, dict):
+        assert got.keys() == expected.keys(), path
+        for key in expected:
+            assert_close(got[key], expected[key], f"{path}.{key}")
+    elif isinstance(expected, list):
+        assert len(got) == len(expected), path
+        for i, (a, b) in enumerate(zip(got, expected)):
+            assert_close(a, b, f"{path}[{i}]")
+    elif isinstance(expected, float) and not isinstance(expected, bool):
+        assert got == pytest.approx(expected, rel=1e-3, abs=2e-5, nan_ok=True), path
+    else:
+        assert got == expected, path
