@@ -8,7 +8,8 @@
   (ForceProfileSource), ``ft_sensor`` (ForceTorqueSensor), ``controller`` (one
   of the five, with its own robot-only model), ``contact_truth`` (ground
   truth for logs only);
-* VectorLogSinks sampled every control period, and optionally Meshcat.
+* VectorLogSinks sampled every control period, and optionally Meshcat (its
+  camera framed on the robot and the surfaces, drake_hfp.meshcat_view).
 
 For the joint computed-torque controller the task trajectory is converted to
 a joint trajectory by IK at 100 Hz (a C2 spline through the IK solutions).
@@ -31,6 +32,7 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.meshcat_view import frame_work_cell
 from drake_hfp.puma_kinematics import DH_TABLE, geometric_jacobian
 from drake_hfp.resources import PACKAGE_DIR
 from drake_hfp.robot import Puma560, RobotKinematics, add_puma560, pose_to_y
@@ -294,5 +296,8 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
 
     diagram = builder.Build()
     diagram.set_name("drake_hfp")
-    return BuiltDiagram(diagram, plant, scene_graph, robot, controller, q0, y0, X_WT, surfaces, loggers,
-                        meshcat, trajectory)
+    built = BuiltDiagram(diagram, plant, scene_graph, robot, controller, q0, y0, X_WT, surfaces, loggers,
+                         meshcat, trajectory)
+    if meshcat is not None:
+        frame_work_cell(meshcat, built)  # the view opens on the robot and the surfaces
+    return built
