@@ -35,7 +35,7 @@ from drake_hfp.systems.task_hybrid import TaskHybridConfig
 from drake_hfp.systems.tool_ct import ToolComputedTorqueConfig
 from drake_hfp.systems.tool_hybrid import ToolHybridConfig
 from drake_hfp.systems.trajectory_source import Hold, Line, Sampled, ThesisCircle
-from drake_hfp.surfaces import Box, HollowSphere, ParabolicCylinder, Plane, UserMesh
+from drake_hfp.surfaces import Box, HeightField, HollowSphere, ParabolicCylinder, Plane, UserMesh
 
 __all__ = [
     "ScenarioError", "TaskFrameConfig", "StartConfig", "SafetyConfig", "MetricsConfig", "OutputsConfig", "Scenario",
@@ -44,7 +44,7 @@ __all__ = [
 
 ControllerConfig = (JointComputedTorqueConfig | TaskComputedTorqueConfig | ToolComputedTorqueConfig
                     | TaskHybridConfig | ToolHybridConfig)
-SurfaceConfig = Box | Plane | ParabolicCylinder | HollowSphere | UserMesh
+SurfaceConfig = Box | Plane | ParabolicCylinder | HollowSphere | UserMesh | HeightField
 SegmentConfig = Hold | Line | ThesisCircle | Sampled
 ForceConfig = Constant | Ramp | Sine | Sum | Piecewise
 
@@ -111,9 +111,12 @@ class SafetyConfig:
     # s (> 0). Brief saturation at an impact is normal (the parabola's wrist
     # saturates ≈ 46 ms as the tool turns onto the slope).
     max_torque_saturation_time: float = 0.2
+    # Stop when a joint comes within 1° of a position limit (off: the run goes
+    # on, and metrics.json lists each such stretch in joint_limit_events).
+    stop_at_joint_limit: bool = False
 
     def validate(self) -> None:
-        require_positive(self, (field.name for field in dataclasses.fields(self)))
+        require_positive(self, (field.name for field in dataclasses.fields(self) if field.type is float))
 
 
 @dataclasses.dataclass
@@ -132,6 +135,9 @@ class MetricsConfig:
     settle_band: float = 0.5
     # Drift (tool-plane position error while pressing) bound checked by drift_within_bound, m (> 0).
     drift_bound: float = 0.002
+    # Trajectory segments (indices into trajectory) whose span is reported separately as segment_i,
+    # with the windows' metrics (e.g. the slide, whatever its duration).
+    segments: list[int] = dataclasses.field(default_factory=list)
 
     def validate(self) -> None:
         if not (self.settle_time >= 0 and self.position_settle_time >= 0):
@@ -196,6 +202,10 @@ class Scenario:
     def validate(self) -> None:
         if not (math.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"duration must be > 0 s; got {self.duration}")
+        for j, i in enumerate(self.outputs.metrics.segments):
+            if not 0 <= i < len(self.trajectory):
+                raise ValueError(f"outputs.metrics.segments[{j}]: no trajectory segment {i} "
+                                 f"(trajectory has {len(self.trajectory)})")
         check_plant_config(self.plant, "plant")
         check_simulator_config(self.simulator, "simulator")
         self.force.check_nonnegative("force")

@@ -32,6 +32,7 @@ from pydrake.systems.framework import EventStatus
 import drake_hfp
 from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.joint_limits import JointLimitWatch, describe_event, joint_limit_events
 from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
@@ -39,6 +40,10 @@ from drake_hfp.oat import Phi_inv, oat_from_R
 from drake_hfp.scenario import Scenario
 
 __all__ = ["LOG_KEYS", "LOG_STORED_DTYPES", "RunResult", "simulate", "run_simulation", "make_log", "save_log"]
+
+#: Where a run's warnings go (the reach check before it, the joint-limit events after it);
+#: ``drake-hfp`` prints them to stderr as ``drake-hfp: warning: ...``.
+LOGGER = logging.getLogger("drake_hfp")
 
 LOG_KEYS = {
     "t": "(N,) float64 sample times, s (every control period)",
@@ -122,6 +127,7 @@ def _make_monitor(built: BuiltDiagram, scenario: Scenario):
     source = built.diagram.GetSubsystemByName("trajectory")
     controller = built.diagram.GetSubsystemByName("controller")
     saturation = TorqueSaturationWatch(controller.model.effort_limits, limits.max_torque_saturation_time)
+    at_limit = _joint_limit_watch(plant) if limits.stop_at_joint_limit else None
     reason = []
 
     def monitor(root_context):
@@ -130,6 +136,9 @@ def _make_monitor(built: BuiltDiagram, scenario: Scenario):
         saturated = saturation.update(root_context.get_time(), tau)
         if saturated:
             reason.append(saturated)
+        limit_reason = at_limit.update(plant.GetPositions(pc, robot.instance)) if at_limit else None
+        if limit_reason:
+            reason.append(limit_reason)
         v = plant.GetVelocities(pc, robot.instance)
         bad = np.flatnonzero(np.abs(v) > v_max)
         if bad.size:
@@ -153,6 +162,26 @@ def _make_monitor(built: BuiltDiagram, scenario: Scenario):
         return EventStatus.DidNothing()
 
     return monitor, reason
+
+
+def _joint_limits(plant) -> tuple[np.ndarray, np.ndarray]:
+    """The robot's position limits in the plant (its six joints come first, as for the velocity limits)."""
+    return plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
+
+
+def _joint_limit_watch(plant) -> JointLimitWatch:
+    return JointLimitWatch(*_joint_limits(plant))
+
+
+def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
+    """metrics.json's ``joint_limit_events`` and ``warnings`` (the build's, then one line per event)."""
+    events = joint_limit_events(log["t"], log["q"], *_joint_limits(built.plant))
+    return {"joint_limit_events": events, "warnings": list(built.warnings) + [describe_event(e) for e in events]}
+
+
+def _warn(lines, quiet: bool) -> None:
+    for line in [] if quiet else lines:
+        LOGGER.warning(line)
 
 
 def advance_times(duration: float, max_chunk: float = 0.5) -> list[float]:
@@ -275,10 +304,9 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
     if built.surfaces:
         pts = contact_point_T[located]
         if len(pts):
-            dist = np.array([np.abs(s.geometry.signed_distance(pts)) for s in built.surfaces])
-            best = np.argmin(dist, axis=0)
-            normals = np.array([s.geometry.normal(pts) for s in built.surfaces])
-            normal[located] = normals[best, np.arange(len(pts))]
+            answers = [s.geometry.signed_distance_and_normal(pts) for s in built.surfaces]  # one query per surface
+            best = np.argmin(np.abs([d for d, _ in answers]), axis=0)
+            normal[located] = np.array([n for _, n in answers])[best, np.arange(len(pts))]
     return {
         "t": t, "q": q, "v": v, "tau": get("tau"), "torque_clipped": get("clipped")[:, 0],
         "p_TC": p, "R_TC": R, "y": y, "y_des": y_des, "ydot": ydot, "ydot_des": ydot_des,
@@ -426,7 +454,9 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
         metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
                    str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
                    "seed": scenario.seed, "versions": _versions(),
-                   **compute_metrics(log, scenario, built.surfaces, wall_time=wall)}
+                   **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
+                                     segment_times=built.trajectory.segment_times)}
+        metrics.update(_limit_events_and_warnings(built, log))
         (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         if scenario.outputs.figures:
             from drake_hfp.plots import make_figures
@@ -457,7 +487,8 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         scenario: a loaded scenario (:func:`drake_hfp.scenario.load_scenario`).
         out_dir: the run folder to create.
         overwrite: replace an existing folder.
-        quiet: no progress output.
+        quiet: no progress output, and no warnings (they are in metrics.json's ``warnings`` all the same;
+            otherwise they go to the ``drake_hfp`` logger).
         meshcat: record Meshcat (None: the scenario's ``outputs.meshcat``).
 
     Returns:
@@ -468,6 +499,7 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
     with atomic_output_folder(out_dir, overwrite) as folder:
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=_headless_meshcat() if use_meshcat else None)
+        _warn(built.warnings, quiet)
         try:
             status, reason, wall = run_simulation(built, scenario, quiet=quiet)
         except KeyboardInterrupt:
@@ -475,4 +507,5 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
             folder.keep_if_interrupted = True
             raise
         metrics = _write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name)
+    _warn(metrics["warnings"][len(built.warnings):], quiet)  # the joint-limit events, once the run is done
     return RunResult(out_dir, status, reason, metrics)
