@@ -115,7 +115,9 @@ def test_run_records_the_wrist_at_its_limit(wrist_run):
     assert np.all(np.diff(near) == 1)  # one unbroken stretch
     assert event["t_start_s"] == pytest.approx(log["t"][near[0]])
     assert event["duration_s"] == pytest.approx(len(near) * 1e-3)
-    assert event["closest_deg"] == pytest.approx(np.degrees(np.min(log["q"][near, 4]) - LOWER[4]))
+    # metrics.json comes from the full-precision q; log.npz keeps q as float32 (one ulp ≈ 1.2e-7 rad here)
+    float32_ulp_deg = float(np.degrees(np.spacing(np.float32(abs(LOWER[4])))))
+    assert event["closest_deg"] == pytest.approx(np.degrees(np.min(log["q"][near, 4]) - LOWER[4]), abs=float32_ulp_deg)
     others = np.delete(log["q"], 4, axis=1)
     assert np.all(np.minimum(others - np.delete(LOWER, 4), np.delete(UPPER, 4) - others) >= JOINT_LIMIT_BAND)
 
