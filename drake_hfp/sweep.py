@@ -10,7 +10,7 @@ file and the field)::
     overrides: [duration=13.0]         # applied to every point
     seed: 0                            # the sweep seed (each point's seed derives from it)
     grid:                              # the Cartesian product of these lists
-      ball.hydroelastic_modulus: [1.0e+5, 1.0e+6, 1.0e+7]
+      ball.hydroelastic_modulus: [1e5, 1e6, 1e7]
       controller.force.kpf: [0.1, 0.2]
     monte_carlo:                       # and/or random draws
       points: 50
@@ -27,7 +27,8 @@ as well, every grid point is repeated for the ``points`` draws (draw j varies
 fastest). Point i is named ``point_{i:04d}``. Grid values are numbers, booleans
 or strings; a string is YAML text given verbatim to the override, so a list
 value is written as a string: ``sensor.noise_std: ["[0.1, 0.1, 0.2, 0, 0, 0]"]``.
-YAML 1.1 needs a dot and a signed exponent for a float: ``1.0e+5``, not ``1e5``.
+Numbers are written as Python's float() reads them (``1e5``, ``2.5e-3``) for a
+float field.
 A grid key ``a+b`` links keys: each value is given to both (e.g.
 ``ball.friction+surfaces[0].material.friction: [0.1, 0.3]``, so that Drake's
 combined friction 2 μ₁μ₂ / (μ₁ + μ₂) is the value itself).
@@ -82,8 +83,10 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load_data, yaml_load_typed
 
 from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.resources import PACKAGE_DIR, find_named_yaml
-from drake_hfp.scenario import ScenarioError, _check, _get_field, load_scenario, read_yaml_file
+from drake_hfp.scenario import (ScenarioError, _check, _get_field, field_parent, is_number_text, load_scenario,
+                                read_yaml_file, takes_float)
 
 __all__ = [
     "SweepError", "Distribution", "MonteCarloConfig", "SweepFigure", "SweepSpec", "SweepPoint", "Sweep",
@@ -327,10 +330,8 @@ def _yaml_text(value) -> str:
 
 def _current_value(scenario, key: str):
     """The scenario's value at a dotted key with list indices (as ``apply_overrides`` reads it)."""
-    target = scenario
-    for part in key.replace("]", "").replace("[", ".").split("."):
-        target = target[int(part)] if part.isdigit() else _get_field(target, part, key)
-    return target
+    target, last = field_parent(scenario, key)
+    return target[int(last)] if last.isdigit() else _get_field(target, last, key)
 
 
 def point_seed(sweep_seed: int, index: int) -> int:
@@ -338,8 +339,13 @@ def point_seed(sweep_seed: int, index: int) -> int:
     return int(np.random.SeedSequence([sweep_seed, index]).generate_state(1)[0])
 
 
-def _grid_values(grid: dict) -> list[list[tuple[str, object, str]]]:
-    """The grid's points: lists of (key, value, override text), last key fastest."""
+def _grid_values(grid: dict, base_scenario) -> list[list[tuple[str, object, str]]]:
+    """The grid's points: lists of (key, value, override text), last key fastest.
+
+    A string is YAML text given verbatim to the override; for a float field, a
+    string Python's float() reads (``1e5``, which YAML 1.1 leaves a string) is
+    the number in the summary too.
+    """
     axes = []
     for key, values in grid.items():
         axis = []
@@ -350,6 +356,8 @@ def _grid_values(grid: dict) -> list[list[tuple[str, object, str]]]:
                 except Exception as error:  # the parser's message names the column
                     detail = " ".join(str(error).split())
                     raise ValueError(f"grid.{key}: malformed YAML value {value!r}: {detail}") from None
+                if is_number_text(parsed) and takes_float(base_scenario, key.split("+")[0].strip()):
+                    parsed = float(parsed)
                 axis.append((key, parsed, value))
             else:
                 axis.append((key, value, _yaml_text(value)))
@@ -403,7 +411,7 @@ def _point_overrides(spec: SweepSpec, seed: int, varied: list[tuple[str, object,
 
 def expand_points(spec: SweepSpec, base_scenario) -> list[SweepPoint]:
     """Every point of the sweep, in order (module docstring), with its seed and overrides."""
-    grid = _grid_values(spec.grid)
+    grid = _grid_values(spec.grid, base_scenario)
     mc = spec.monte_carlo
     draws = [[]] if mc is None else monte_carlo_values(mc, spec.seed if mc.seed is None else mc.seed,
                                                        base_scenario)
@@ -724,6 +732,24 @@ def format_table(columns: list[str], rows: list[dict]) -> str:
 # ----------------------------------------------------------------------------
 # The sweep.
 
+def sweep_progress_text(results: dict, total: int, elapsed: float) -> str:
+    """The sweep's progress line: points done of the total, how many failed, wall time so far and left."""
+    done = len(results)
+    failed = {status: sum(r["status"] == status for r in results.values()) for status in ("aborted", "error")}
+    counts = ", ".join(f"{n} {status}" for status, n in failed.items() if n)
+    left = time_left(done, total, elapsed)
+    return (f"  {done}/{total} points done{f' ({counts})' if counts else ''}   wall {format_duration(elapsed)}"
+            + (f"   about {format_duration(left)} left" if left is not None and done < total else ""))
+
+
+def show_point_done(progress: Progress, results: dict, name: str) -> None:
+    """Updates the sweep's progress; an aborted or failed point also gets a line of its own."""
+    result = results[name]
+    if result["status"] != "completed":
+        progress.note(f"  {name} {result['status']}: {' '.join(str(result['reason']).split())}")
+    progress.update(len(results), sweep_progress_text(results, progress.total, progress.elapsed()))
+
+
 def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None = None,
               scheduler: str | None = None, overwrite: bool = False, quiet: bool = False) -> SweepResult:
     """Runs every point of a sweep and writes the sweep folder (module docstring).
@@ -751,12 +777,12 @@ def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None
         _import_distributed()
     out_dir = pathlib.Path(out_dir)
     results: dict[str, dict] = {}
+    progress = None if quiet else Progress(len(sweep.points))
 
     def on_done(name: str, result: dict) -> None:
         results[name] = result
-        if not quiet:
-            print(f"  [{len(results)}/{len(sweep.points)}] {name} {result['status']}"
-                  + (f" ({result['reason']})" if result["reason"] else ""), file=sys.stderr, flush=True)
+        if progress is not None:
+            show_point_done(progress, results, name)
 
     start = time.perf_counter()
     with atomic_output_folder(out_dir, overwrite) as folder:
@@ -769,6 +795,8 @@ def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None
             executor = _run_local(jobs, workers, on_done)
         else:
             executor = _run_dask(jobs, scheduler, workers, on_done)
+        if progress is not None:
+            progress.close()
         rows = _write_sweep_outputs(tmp, sweep, results, executor, time.perf_counter() - start)
     if not quiet:
         print(format_table(sweep.columns, rows))
