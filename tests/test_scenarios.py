@@ -152,11 +152,31 @@ def test_friction_estimator_on_the_parabola_slope(tmp_path):
     assert 15.0 < np.median(lean) < 18.5
 
 
+UNKNOWN_SURFACES = ["waves", "dome", "saddle", "ridge", "tilted_plane", "scanned", "user_mesh"]
+
+
+@pytest.mark.parametrize("name", UNKNOWN_SURFACES)
+def test_unknown_surface_scenarios_trace_the_path(tmp_path, name):
+    """The generated surfaces and the user STL, hold shortened, into 1.5 s of the slide: no loss, force error
+    RMS < 0.3 N / max < 1.5 N, task-plane path error RMS < 0.5 mm / max < 2 mm, misalignment RMS < 1.5° /
+    max < 4° (the noisy scan: RMS < 6°, measured against its own facets, which tilt by about 3°)."""
+    scenario = load_scenario(name)
+    start = sum(s.duration for s in scenario.trajectory[:2])
+    m, _ = short_run(name, tmp_path, start + 2.0, "trajectory[2].duration=0.5", "outputs.metrics.settle_time=1.0")
+    assert m["contact_losses"] == 0 and m["joint_limit_events"] == [] and m["warnings"] == []
+    assert m["force_error_rms_N"] < 0.3 and m["force_error_max_N"] < 1.5
+    assert m["path_error_rms_m"] < 5e-4 and m["path_error_max_m"] < 2e-3
+    if name == "scanned":
+        assert m["misalignment_rms_deg"] < 6.0
+    else:
+        assert m["misalignment_rms_deg"] < 1.5 and m["misalignment_max_deg"] < 4.0
+
+
 def test_every_named_scenario_has_a_short_run():
     """The scenarios the short-run tests above cover are exactly those of diagrams/ (a new one needs a test)."""
     covered = {"circle_task_ct", "circle_tool_ct", "table_task_hybrid", "table_tool_hybrid", "parabola",
                "parabola_sine", "sphere", "parabola_task_hybrid", "table_friction", "parabola_friction",
-               "table_tilted_force", "table_soft_landing"}
+               "table_tilted_force", "table_soft_landing", *UNKNOWN_SURFACES}
     assert set(NAMES) == covered
 
 

@@ -177,6 +177,16 @@ def test_summary_figure_lines_per_combination_of_the_grouping_columns_where_sele
     assert "s = 0.05" in fig.axes[0].get_title()
 
 
+def test_the_surfaces_study_crosses_curvature_speed_and_both_options():
+    """studies/surfaces.yaml: 4 amplitudes x 3 slide speeds x surface following x feed-forward, slide metrics."""
+    sweep = load_sweep("surfaces")
+    assert len(sweep.points) == 4 * 3 * 2 * 2
+    combos = {(p.values["controller.surface_following.enabled"], p.values["controller.alignment.feedforward"])
+              for p in sweep.points}
+    assert combos == {(False, False), (False, True), (True, False), (True, True)}
+    assert all(metric.startswith(("segment_3.", "contact_losses")) for metric in sweep.spec.metrics)
+
+
 def test_the_three_studies_load():
     stiffness, noise, model_error = (load_sweep(n) for n in ("stiffness", "noise", "model_error"))
     moduli = {p.values["ball.hydroelastic_modulus"] for p in stiffness.points}

@@ -15,7 +15,7 @@ from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConf
                                                    approach_speed, normal_force_estimate, rotation_to_axis,
                                                    contact_point_velocity, sliding_weight)
 from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, normal_filter_coefficients,
-                                                   normal_rate, update_normal_filter)
+                                                   normal_rate, update_normal_filter, without_roll)
 
 __all__ = ["AlignmentConfig", "ContactLossConfig", "ToolHybridConfig", "ToolHybrid", "alignment_error",
            "ApproachConfig", "ForceAxisConfig", "FrictionEstimatorConfig", "SurfaceFollowingConfig"]
@@ -220,7 +220,7 @@ class ToolHybrid(ToolComputedTorque):
         if x[HybridState.MODE] != FREE:
             switched = self._update_contact_loss(x, force_magnitude, dt) or switched
             f_ctrl = self._controlled_force(terms, wrench)
-            self._contact_nu(context, terms, f_ctrl, R_TF, x, dt, nu, advance=not switched)
+            self._contact_nu(context, terms, f_ctrl, wrench[:3], R_TF, x, dt, nu, advance=not switched)
         if dt > 0:
             x[HybridState.F_PREV.start] = -wrench[Z]
         return self.torque_from_nu(terms_C, self._to_tool_frame(nu), wrench_C)
@@ -288,8 +288,11 @@ class ToolHybrid(ToolComputedTorque):
             return True
         return False
 
-    def _contact_nu(self, context, terms: ToolSpaceTerms, f, R_TF, x, dt, nu, advance: bool) -> None:
-        """Overwrites ν's z, rx, ry, rz entries in the contact modes (in place); f: the controlled force."""
+    def _contact_nu(self, context, terms: ToolSpaceTerms, f, f_sensed, R_TF, x, dt, nu, advance: bool) -> None:
+        """Overwrites ν's z, rx, ry, rz entries in the contact modes (in place).
+
+        f: the controlled force (sensed, or its normal-force estimate); f_sensed: the sensed force (in F).
+        """
         cfg = self.hybrid_config
         roll_error = twist_angle_about_z(terms.R_err)
         nu[5] = (terms.hddot_des[5] + self._kv[5] * (terms.hdot_des[5] - terms.hdot[5])
@@ -309,16 +312,24 @@ class ToolHybrid(ToolComputedTorque):
                                               x[i], dt, advance)
         else:
             nu[Z] = self._impedance_nu(phase, f_des, f_des_dot, -f[Z], x[HybridState.F_SWITCH], terms.hdot[Z])
-        nu[3:5] = self._tilt_nu(f, R_TF, terms, x, dt, reset=not advance)
+        nu[3:5] = self._tilt_nu(f, f_sensed, R_TF, terms, x, dt, reset=not advance)
 
-    def _tilt_nu(self, f, R_TF, terms: ToolSpaceTerms, x, dt, reset: bool) -> np.ndarray:
-        """ν_rx,ry = Kp e_align + Kv (ω_n − ω) (§4.3 alignment; ω_n = 0 without the feed-forward)."""
+    def _tilt_nu(self, f, f_sensed, R_TF, terms: ToolSpaceTerms, x, dt, reset: bool) -> np.ndarray:
+        """ν_rx,ry = Kp e_align + Kv (ω_n − ω) (§4.3 alignment toward f; ω_n = 0 without the feed-forward).
+
+        ω_n is the rate of the *sensed* force direction, weighted by the sliding speed; with the friction
+        estimator on, its roll part about the sliding direction is left out
+        (:func:`drake_hfp.systems.tool_hybrid_surface.without_roll`).
+        """
         align, threshold = self.hybrid_config.alignment, self.hybrid_config.contact_loss.force_threshold
         e_align = alignment_error(f, threshold)
         rate = _ZERO3
         if align.feedforward:
-            v4 = (terms.hdot[0] ** 2 + terms.hdot[1] ** 2) ** 2
-            rate = self._normal_feedforward(f, R_TF, x, dt, reset) * (v4 / (v4 + align.feedforward_half_speed ** 4))
+            v2 = terms.hdot[0] ** 2 + terms.hdot[1] ** 2
+            weight = v2 * v2 / (v2 * v2 + align.feedforward_half_speed ** 4)
+            rate = self._normal_feedforward(f_sensed, R_TF, x, dt, reset) * weight
+            if self.hybrid_config.friction_estimator.enabled:
+                rate = without_roll(rate, terms.hdot[0], terms.hdot[1], v2)
         return align.kp * e_align[:2] + align.kv * (rate[:2] - terms.hdot[3:5])
 
     def _normal_feedforward(self, f, R_TF, x, dt, reset: bool) -> np.ndarray:

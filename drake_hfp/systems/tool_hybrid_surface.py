@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 __all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "normal_filter_coefficients",
-           "update_normal_filter", "normal_rate"]
+           "update_normal_filter", "normal_rate", "without_roll"]
 
 
 @dataclasses.dataclass
@@ -121,3 +121,20 @@ def normal_rate(d_f: np.ndarray, d_rate: np.ndarray, max_rate: float) -> np.ndar
                   d_f[0] * d_rate[1] - d_f[1] * d_rate[0]]) / n2
     norm = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     return w * (max_rate / norm) if norm > max_rate else w
+
+
+def without_roll(w: np.ndarray, vx: float, vy: float, v2: float) -> np.ndarray:
+    """w without its component along the sliding direction (vx, vy, 0) (all in F; v2 = vx² + vy²).
+
+    With friction, a tool rolling about the sliding direction at ω makes the ball's contact point slip
+    sideways at ω r, which turns the sensed friction, and so the sensed force direction, by μ ω r / v the
+    same way: fed forward, that roll rate adds Kv μ r / v times the roll acceleration to the tilt loop,
+    positive feedback that destabilises it below a sliding speed of Kv μ r (6 cm/s for μ = 0.3, r = 1 cm,
+    Kv = 20 1/s; measured). The normal's roll rate (the geodesic torsion of the path) is therefore not
+    fed forward with friction; its pitch rate (the normal curvature along the path), whose slip only
+    changes the slip speed, not the friction's direction, is.
+    """
+    if v2 <= 0.0:
+        return w
+    k = (w[0] * vx + w[1] * vy) / v2
+    return np.array([w[0] - k * vx, w[1] - k * vy, w[2]])
