@@ -30,8 +30,8 @@ from drake_hfp.systems.joint_ct import JointComputedTorque, JointComputedTorqueC
 from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 from drake_hfp.systems.task_hybrid import TaskHybrid, TaskHybridConfig
 from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
-from drake_hfp.systems.tool_hybrid import (AlignmentConfig, ContactLossConfig, ToolHybrid, ToolHybridConfig,
-                                           alignment_error)
+from drake_hfp.systems.tool_hybrid import (AlignmentConfig, ContactLossConfig, SurfaceFollowingConfig, ToolHybrid,
+                                           ToolHybridConfig, alignment_error)
 
 KP, KV = 400.0, 40.0  # default PDGains
 ALL = ("joint_ct", "task_ct", "tool_ct", "task_hybrid", "tool_hybrid")
@@ -551,9 +551,11 @@ def test_alignment_turns_tool_z_toward_sensed_force(ref):
     y_des = np.concatenate((p + R @ dp, oat_of(R_d, np.zeros(3))))
     F = np.array([3.0, -2.0, -9.0])
     wrench = np.concatenate((F, np.zeros(3)))
-    align = AlignmentConfig(kp=150.0, kv=25.0)
+    align = AlignmentConfig(kp=150.0, kv=25.0, feedforward=False)
     force = ForceLoopConfig()
-    controller = make("tool_hybrid", GAINS, alignment=align, force=force)
+    # the thesis's law (eq. 4.3.2 on x, y): surface following off
+    controller = make("tool_hybrid", GAINS, alignment=align, force=force,
+                      surface_following=SurfaceFollowingConfig(enabled=False))
     _, ctx = drive_to_contact(controller, ref, q, np.zeros(6), wrench, f_des=10.0, y_des=y_des)
     tau, copy = reevaluate(controller, ctx)
     h_dd = ref.tool_accel(q, np.zeros(6), ref.implied_qddot(q, np.zeros(6), tau, wrench))

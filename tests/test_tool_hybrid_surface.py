@@ -226,7 +226,7 @@ def test_surface_following_commands_the_task_plane_target(ref):
     h_dd = commanded_h_dd(ref, q, np.zeros(6), tau, PRESS)
     e_star = R.T @ target_error_T(e_T, R[:, 2], np.array([0.0, 0.0, 1.0]))
     np.testing.assert_allclose(h_dd[:2], GAINS.kp_array[:2] * e_star[:2], atol=1e-8)
-    plain = make()  # the thesis law: R_TCᵀ e_T
+    plain = make(surface_following=SurfaceFollowingConfig(enabled=False))  # the thesis law: R_TCᵀ e_T
     _, ctx = in_contact(plain, ref, q, np.zeros(6), PRESS, y_des)
     h_dd = commanded_h_dd(ref, q, np.zeros(6), reevaluate(plain, ctx)[0], PRESS)
     np.testing.assert_allclose(h_dd[:2], GAINS.kp_array[:2] * (R.T @ e_T)[:2], atol=1e-8)

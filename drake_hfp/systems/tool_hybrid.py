@@ -41,8 +41,8 @@ class AlignmentConfig:
     kp: float = 100.0
     # Alignment damping, 1/s (>= 0).
     kv: float = 20.0
-    # Feed-forward of the sensed normal's angular velocity ω_n.
-    feedforward: bool = False
+    # Feed-forward of the sensed normal's angular velocity ω_n (on by default; false: the thesis's loop).
+    feedforward: bool = True
     # Bandwidth ω_f of the critically damped filter that differentiates the force direction, rad/s (> 0).
     feedforward_bandwidth: float = 30.0
     # Largest |ω_n| fed forward, rad/s (> 0).
@@ -108,15 +108,16 @@ class ToolHybridConfig:
     alignment: AlignmentConfig = dataclasses.field(default_factory=AlignmentConfig)
     # Behaviour when the force vanishes after the switch.
     contact_loss: ContactLossConfig = dataclasses.field(default_factory=ContactLossConfig)
-    # Beyond the thesis (drake_hfp.systems.tool_hybrid_options), all off by default:
+    # Beyond the thesis (drake_hfp.systems.tool_hybrid_options), these three off by default:
     # the normal-force estimate while sliding with friction,
     friction_estimator: FrictionEstimatorConfig = dataclasses.field(default_factory=FrictionEstimatorConfig)
     # the force-controlled axis in the tool frame (default tool z),
     force_axis: ForceAxisConfig = dataclasses.field(default_factory=ForceAxisConfig)
     # and the soft contact transition (speed-limited approach, impedance phase).
     approach: ApproachConfig = dataclasses.field(default_factory=ApproachConfig)
-    # For unknown surfaces (drake_hfp.systems.tool_hybrid_surface): trace the path's projection
-    # along the approach axis (alignment.feedforward is the other one).
+    # For unknown surfaces (drake_hfp.systems.tool_hybrid_surface), on by default: trace the path's
+    # projection along the approach axis (alignment.feedforward is the other one). Both off is the
+    # thesis's §4.3 law.
     surface_following: SurfaceFollowingConfig = dataclasses.field(default_factory=SurfaceFollowingConfig)
 
 

@@ -1,7 +1,8 @@
 """Beyond the thesis (ch. 6 limits): friction, a force axis at an angle, a soft contact transition.
 
 Options of :class:`drake_hfp.systems.tool_hybrid.ToolHybrid`, each off by
-default so that the default controller is the thesis's (§4.3):
+default (the surface-following and feed-forward options of
+:mod:`drake_hfp.systems.tool_hybrid_surface` are on by default):
 
 * :class:`FrictionEstimatorConfig` / :func:`normal_force_estimate` — on a
   surface with Coulomb friction the sensed force while sliding is

@@ -36,7 +36,8 @@ class SurfaceFollowingConfig:
     """Surface following: the tool traces the path's projection along the approach axis onto the surface."""
 
     # Project the position error and the desired rates along the approach axis (after the impact switch).
-    enabled: bool = False
+    # On by default; false gives eq. 4.3.2 as the thesis writes it.
+    enabled: bool = True
     # The approach axis u in the task frame T (normalised): the path is projected along it.
     axis: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 1.0])
     # Largest angle between the force axis and the approach axis the projection follows, ° (0, 89]:
