@@ -52,8 +52,9 @@ def slide_at(z):
 def tilted_plane_runs(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp("tilted")
     follow = "controller.surface_following.enabled=true"
+    thesis = ["controller.surface_following.enabled=false", "controller.alignment.feedforward=false"]
     return {
-        "thesis": run_tilted_plane(tmp_path, "thesis", []),
+        "thesis": run_tilted_plane(tmp_path, "thesis", thesis),
         "below": run_tilted_plane(tmp_path, "below", [follow, slide_at(0.205)]),  # 3 cm under the surface
         "above": run_tilted_plane(tmp_path, "above", [follow, slide_at(0.265)]),  # 3 cm over it
     }

@@ -15,9 +15,8 @@ surfaces:
     y_range: [-0.06, 0.06]
     # the ridge's crest runs across the slide, (0.436, 0.473) -> (0.564, 0.377) in T
     pose: [0.5, 0.425, 0.155, 0.0, 0.0, -0.6435011087932844]
-controller: !ToolHybridConfig
-  surface_following: {enabled: true}
-  alignment: {feedforward: true}
+# the tool-space hybrid at its defaults: surface following and the alignment feed-forward on
+controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}
   - !Line {target: [0.436, 0.473, 0.14, -1.6, 0.0, 0.0], duration: 2.0}

@@ -15,9 +15,8 @@ surfaces:
     x_range: [-0.045, 0.045]
     y_range: [-0.045, 0.045]
     pose: [0.5, 0.425, 0.18, 0.0, 0.0, 0.0]
-controller: !ToolHybridConfig
-  surface_following: {enabled: true}
-  alignment: {feedforward: true}
+# the tool-space hybrid at its defaults: surface following and the alignment feed-forward on
+controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}
   - !Line {target: [0.472, 0.397, 0.16, -1.6, 0.0, 0.0], duration: 2.0}

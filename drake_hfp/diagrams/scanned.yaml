@@ -18,9 +18,8 @@ surfaces:
     noise_std: 0.0001
     noise_seed: 7
     pose: [0.5, 0.425, 0.165, 0.0, 0.0, -0.6435011087932844]
-controller: !ToolHybridConfig
-  surface_following: {enabled: true}
-  alignment: {feedforward: true}
+# the tool-space hybrid at its defaults: surface following and the alignment feed-forward on
+controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}
   - !Line {target: [0.4, 0.5, 0.16, -1.6, 0.1, -0.1], duration: 2.5}

@@ -15,9 +15,8 @@ surfaces:
     x_range: [-0.15, 0.15]
     y_range: [-0.15, 0.15]
     pose: [0.5, 0.4, 0.175, 0.0, 0.0, 0.0]
-controller: !ToolHybridConfig
-  surface_following: {enabled: true}
-  alignment: {feedforward: true}
+# the tool-space hybrid at its defaults: surface following and the alignment feed-forward on
+controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}
   - !Line {target: [0.45, 0.45, 0.14, -1.6, 0.1, -0.1], duration: 2.0}

@@ -15,9 +15,8 @@ surfaces:
     file: package://drake_hfp/models/surfaces/waves_200mm.stl
     scale: 0.001
     pose: [0.5, 0.4, 0.174, 0.0, 0.0, 0.0]
-controller: !ToolHybridConfig
-  surface_following: {enabled: true}
-  alignment: {feedforward: true}
+# the tool-space hybrid at its defaults: surface following and the alignment feed-forward on
+controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}
   - !Line {target: [0.42, 0.33, 0.17, -1.6, 0.0, 0.0], duration: 2.0}

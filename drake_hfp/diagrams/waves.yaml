@@ -17,9 +17,8 @@ surfaces:
     y_range: [-0.1, 0.1]
     # the waves run along the slide, (0.4, 0.5) -> (0.6, 0.35) in T
     pose: [0.5, 0.425, 0.165, 0.0, 0.0, -0.6435011087932844]
-controller: !ToolHybridConfig
-  surface_following: {enabled: true}
-  alignment: {feedforward: true}
+# the tool-space hybrid at its defaults: surface following and the alignment feed-forward on
+controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}
   # approach: down to 2 cm under the surface at the start point (the impact switches to force control)
