@@ -35,7 +35,7 @@ from drake_hfp.systems.task_hybrid import TaskHybridConfig
 from drake_hfp.systems.tool_ct import ToolComputedTorqueConfig
 from drake_hfp.systems.tool_hybrid import ToolHybridConfig
 from drake_hfp.systems.trajectory_source import Hold, Line, Sampled, ThesisCircle
-from drake_hfp.surfaces import Box, HollowSphere, ParabolicCylinder, Plane, UserMesh
+from drake_hfp.surfaces import Box, HeightField, HollowSphere, ParabolicCylinder, Plane, UserMesh
 
 __all__ = [
     "ScenarioError", "TaskFrameConfig", "StartConfig", "SafetyConfig", "MetricsConfig", "OutputsConfig", "Scenario",
@@ -44,7 +44,7 @@ __all__ = [
 
 ControllerConfig = (JointComputedTorqueConfig | TaskComputedTorqueConfig | ToolComputedTorqueConfig
                     | TaskHybridConfig | ToolHybridConfig)
-SurfaceConfig = Box | Plane | ParabolicCylinder | HollowSphere | UserMesh
+SurfaceConfig = Box | Plane | ParabolicCylinder | HollowSphere | UserMesh | HeightField
 SegmentConfig = Hold | Line | ThesisCircle | Sampled
 ForceConfig = Constant | Ramp | Sine | Sum | Piecewise
 
@@ -111,9 +111,12 @@ class SafetyConfig:
     # s (> 0). Brief saturation at an impact is normal (the parabola's wrist
     # saturates ≈ 46 ms as the tool turns onto the slope).
     max_torque_saturation_time: float = 0.2
+    # Stop when a joint comes within 1° of a position limit (off: the run goes
+    # on, and metrics.json lists each such stretch in joint_limit_events).
+    stop_at_joint_limit: bool = False
 
     def validate(self) -> None:
-        require_positive(self, (field.name for field in dataclasses.fields(self)))
+        require_positive(self, (field.name for field in dataclasses.fields(self) if field.type is float))
 
 
 @dataclasses.dataclass
@@ -132,6 +135,9 @@ class MetricsConfig:
     settle_band: float = 0.5
     # Drift (tool-plane position error while pressing) bound checked by drift_within_bound, m (> 0).
     drift_bound: float = 0.002
+    # Trajectory segments (indices into trajectory) whose span is reported separately as segment_i,
+    # with the windows' metrics (e.g. the slide, whatever its duration).
+    segments: list[int] = dataclasses.field(default_factory=list)
 
     def validate(self) -> None:
         if not (self.settle_time >= 0 and self.position_settle_time >= 0):
@@ -196,6 +202,10 @@ class Scenario:
     def validate(self) -> None:
         if not (math.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"duration must be > 0 s; got {self.duration}")
+        for j, i in enumerate(self.outputs.metrics.segments):
+            if not 0 <= i < len(self.trajectory):
+                raise ValueError(f"outputs.metrics.segments[{j}]: no trajectory segment {i} "
+                                 f"(trajectory has {len(self.trajectory)})")
         check_plant_config(self.plant, "plant")
         check_simulator_config(self.simulator, "simulator")
         self.force.check_nonnegative("force")
@@ -304,7 +314,7 @@ def _check(data, schema, path: str) -> None:
             _check(value, item, f"{path}[{i}]")
         return
     if schema is float:
-        if isinstance(data, bool) or not isinstance(data, (int, float)):
+        if not is_number_text(data) and (isinstance(data, bool) or not isinstance(data, (int, float))):
             raise ValueError(f"{path}: expected a number; got {data!r}")
     elif schema is int:
         if isinstance(data, bool) or not isinstance(data, int):
@@ -315,6 +325,22 @@ def _check(data, schema, path: str) -> None:
     elif schema is str:
         if not isinstance(data, str):
             raise ValueError(f"{path}: expected a string; got {data!r}")
+
+
+def is_number_text(data) -> bool:
+    """True for a string Python's float() reads (``1e9``, ``2e4``, ``-3E-2``, ``.5``).
+
+    YAML 1.1 resolves such plain scalars as strings, not floats; Drake's
+    ``yaml_load_typed`` (like Drake's C++ loader) reads a scalar by the field's
+    type, so a float field takes them as numbers.
+    """
+    if not isinstance(data, str):
+        return False
+    try:
+        float(data)
+    except ValueError:
+        return False
+    return True
 
 
 def _find_scenario_file(name_or_path: str) -> pathlib.Path:
@@ -428,29 +454,37 @@ def _typed_value(schema, text: str):
     return yaml_load_typed(schema=wrapper, data=f"v: {text}").v
 
 
-def _set_path(obj, key: str, value, text: str) -> None:
+def field_parent(obj, key: str) -> tuple[object, str]:
+    """(the object holding the field, its last name or list index) of a dotted key with list indices."""
     parts = key.replace("]", "").replace("[", ".").split(".")
     target = obj
     for part in parts[:-1]:
         target = target[int(part)] if part.isdigit() else _get_field(target, part, key)
-    last = parts[-1]
+    return target, parts[-1]
+
+
+def takes_float(obj, key: str) -> bool:
+    """True when the field at ``key`` (dotted, list indices) is a float, or an optional float."""
+    target, last = field_parent(obj, key)
+    if last.isdigit():
+        return isinstance(target[int(last)], float)
+    _get_field(target, last, key)
+    schema = _struct_fields(type(target))[last]
+    return schema is float or float in _union_members(schema)
+
+
+def _set_path(obj, key: str, value, text: str) -> None:
+    target, last = field_parent(obj, key)
     if last.isdigit():
         target[int(last)] = float(value)
         return
-    current = _get_field(target, last, key)
-    schema = typing.get_type_hints(type(target))[last] if dataclasses.is_dataclass(target) else type(current)
+    _get_field(target, last, key)
+    schema = _struct_fields(type(target))[last]
     try:
         _check(value, schema, key)
     except ValueError as error:
         raise ScenarioError(f"--set {error}") from None
-    structured = isinstance(value, dict) or (isinstance(value, list) and any(isinstance(v, dict) for v in value))
-    if dataclasses.is_dataclass(current) or _union_members(schema) or structured:
-        value = _typed_value(schema, text)
-    if isinstance(current, float) and isinstance(value, int):
-        value = float(value)
-    if isinstance(value, list):
-        value = [float(v) if isinstance(v, int) else v for v in value]
-    setattr(target, last, value)
+    setattr(target, last, _typed_value(schema, text))
 
 
 def _field_names(obj) -> list[str]:

@@ -10,7 +10,7 @@ file and the field)::
     overrides: [duration=13.0]         # applied to every point
     seed: 0                            # the sweep seed (each point's seed derives from it)
     grid:                              # the Cartesian product of these lists
-      ball.hydroelastic_modulus: [1.0e+5, 1.0e+6, 1.0e+7]
+      ball.hydroelastic_modulus: [1e5, 1e6, 1e7]
       controller.force.kpf: [0.1, 0.2]
     monte_carlo:                       # and/or random draws
       points: 50
@@ -27,7 +27,8 @@ as well, every grid point is repeated for the ``points`` draws (draw j varies
 fastest). Point i is named ``point_{i:04d}``. Grid values are numbers, booleans
 or strings; a string is YAML text given verbatim to the override, so a list
 value is written as a string: ``sensor.noise_std: ["[0.1, 0.1, 0.2, 0, 0, 0]"]``.
-YAML 1.1 needs a dot and a signed exponent for a float: ``1.0e+5``, not ``1e5``.
+Numbers are written as Python's float() reads them (``1e5``, ``2.5e-3``) for a
+float field.
 A grid key ``a+b`` links keys: each value is given to both (e.g.
 ``ball.friction+surfaces[0].material.friction: [0.1, 0.3]``, so that Drake's
 combined friction 2 μ₁μ₂ / (μ₁ + μ₂) is the value itself).
@@ -82,8 +83,10 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load_data, yaml_load_typed
 
 from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.resources import PACKAGE_DIR, find_named_yaml
-from drake_hfp.scenario import ScenarioError, _check, _get_field, load_scenario, read_yaml_file
+from drake_hfp.scenario import (ScenarioError, _check, _get_field, field_parent, is_number_text, load_scenario,
+                                read_yaml_file, takes_float)
 
 __all__ = [
     "SweepError", "Distribution", "MonteCarloConfig", "SweepFigure", "SweepSpec", "SweepPoint", "Sweep",
@@ -157,6 +160,10 @@ class SweepFigure:
     y: str = ""
     # A varied column: one line per value (None: one set of points).
     group_by: str | None = None
+    # More varied columns that split the lines too: one line per combination of values.
+    group_by_also: list[str] = dataclasses.field(default_factory=list)
+    # Only the points whose varied columns have these values, e.g. {"trajectory[3].max_speed": 0.05}.
+    where: dict[str, int | float | bool | str] = dataclasses.field(default_factory=dict)
     # File name without .png (None: "<y>_vs_<x>").
     name: str | None = None
     # Logarithmic axes.
@@ -323,10 +330,8 @@ def _yaml_text(value) -> str:
 
 def _current_value(scenario, key: str):
     """The scenario's value at a dotted key with list indices (as ``apply_overrides`` reads it)."""
-    target = scenario
-    for part in key.replace("]", "").replace("[", ".").split("."):
-        target = target[int(part)] if part.isdigit() else _get_field(target, part, key)
-    return target
+    target, last = field_parent(scenario, key)
+    return target[int(last)] if last.isdigit() else _get_field(target, last, key)
 
 
 def point_seed(sweep_seed: int, index: int) -> int:
@@ -334,8 +339,13 @@ def point_seed(sweep_seed: int, index: int) -> int:
     return int(np.random.SeedSequence([sweep_seed, index]).generate_state(1)[0])
 
 
-def _grid_values(grid: dict) -> list[list[tuple[str, object, str]]]:
-    """The grid's points: lists of (key, value, override text), last key fastest."""
+def _grid_values(grid: dict, base_scenario) -> list[list[tuple[str, object, str]]]:
+    """The grid's points: lists of (key, value, override text), last key fastest.
+
+    A string is YAML text given verbatim to the override; for a float field, a
+    string Python's float() reads (``1e5``, which YAML 1.1 leaves a string) is
+    the number in the summary too.
+    """
     axes = []
     for key, values in grid.items():
         axis = []
@@ -346,6 +356,8 @@ def _grid_values(grid: dict) -> list[list[tuple[str, object, str]]]:
                 except Exception as error:  # the parser's message names the column
                     detail = " ".join(str(error).split())
                     raise ValueError(f"grid.{key}: malformed YAML value {value!r}: {detail}") from None
+                if is_number_text(parsed) and takes_float(base_scenario, key.split("+")[0].strip()):
+                    parsed = float(parsed)
                 axis.append((key, parsed, value))
             else:
                 axis.append((key, value, _yaml_text(value)))
@@ -399,7 +411,7 @@ def _point_overrides(spec: SweepSpec, seed: int, varied: list[tuple[str, object,
 
 def expand_points(spec: SweepSpec, base_scenario) -> list[SweepPoint]:
     """Every point of the sweep, in order (module docstring), with its seed and overrides."""
-    grid = _grid_values(spec.grid)
+    grid = _grid_values(spec.grid, base_scenario)
     mc = spec.monte_carlo
     draws = [[]] if mc is None else monte_carlo_values(mc, spec.seed if mc.seed is None else mc.seed,
                                                        base_scenario)
@@ -420,9 +432,15 @@ def _check_figures(spec: SweepSpec, varied_columns: list[str]) -> None:
                              f"varied: {', '.join(varied_columns) or 'none'}")
         if fig.y not in spec.metrics:
             raise ValueError(f"figures[{i}].y: {fig.y!r} is not one of the sweep's metrics: {', '.join(spec.metrics)}")
-        if fig.group_by is not None and fig.group_by not in varied_columns:
-            raise ValueError(f"figures[{i}].group_by: {fig.group_by!r} is not a varied column; "
-                             f"varied: {', '.join(varied_columns) or 'none'}")
+        named = [("group_by", fig.group_by)] if fig.group_by is not None else []
+        named += [(f"group_by_also[{j}]", c) for j, c in enumerate(fig.group_by_also)]
+        named += [(f"where.{c}", c) for c in fig.where]
+        for field, column in named:
+            if column not in varied_columns:
+                raise ValueError(f"figures[{i}].{field}: {column!r} is not a varied column; "
+                                 f"varied: {', '.join(varied_columns) or 'none'}")
+        if fig.group_by_also and fig.group_by is None:
+            raise ValueError(f"figures[{i}].group_by_also: needs group_by")
     names = [_figure_name(fig) for fig in spec.figures]
     if len(set(names)) != len(names):
         raise ValueError(f"figures: two figures have the same file name; give them a name: {names}")
@@ -652,14 +670,16 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
     fig = Figure(figsize=(6.4, 4.2))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    groups = list(dict.fromkeys(row.get(fig_spec.group_by) for row in rows)) if fig_spec.group_by else [None]
+    rows = [r for r in rows if all(r.get(key) == value for key, value in fig_spec.where.items())]
+    keys = ([fig_spec.group_by] if fig_spec.group_by else []) + list(fig_spec.group_by_also)
+    groups = list(dict.fromkeys(tuple(row.get(k) for k in keys) for row in rows))
     for group in groups:
-        members = [r for r in rows if fig_spec.group_by is None or r.get(fig_spec.group_by) == group]
+        members = [r for r in rows if tuple(r.get(k) for k in keys) == group]
         members.sort(key=lambda r: _as_float(r.get(fig_spec.x)))
         done = [r for r in members if r["status"] == "completed"]
         x = [_as_float(r.get(fig_spec.x)) for r in done]
         y = [_as_float(r.get(fig_spec.y)) for r in done]
-        label = f"{fig_spec.group_by} = {group}" if fig_spec.group_by else None
+        label = ", ".join(f"{k} = {v}" for k, v in zip(keys, group)) if keys else None
         style = "o-" if joined and len(set(x)) == len(x) else "o"
         line, = ax.plot(x, y, style, ms=4, label=label)
         aborted = [r for r in members if r["status"] == "aborted"]
@@ -672,7 +692,8 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
         ax.set_yscale("log")
     ax.set_xlabel(fig_spec.x)
     ax.set_ylabel(fig_spec.y)
-    ax.set_title(textwrap.fill(title, 90), fontsize=9)
+    where = ", ".join(f"{k} = {v}" for k, v in fig_spec.where.items())
+    ax.set_title(textwrap.fill(title + (f" ({where})" if where else ""), 90), fontsize=9)
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
@@ -711,6 +732,24 @@ def format_table(columns: list[str], rows: list[dict]) -> str:
 # ----------------------------------------------------------------------------
 # The sweep.
 
+def sweep_progress_text(results: dict, total: int, elapsed: float) -> str:
+    """The sweep's progress line: points done of the total, how many failed, wall time so far and left."""
+    done = len(results)
+    failed = {status: sum(r["status"] == status for r in results.values()) for status in ("aborted", "error")}
+    counts = ", ".join(f"{n} {status}" for status, n in failed.items() if n)
+    left = time_left(done, total, elapsed)
+    return (f"  {done}/{total} points done{f' ({counts})' if counts else ''}   wall {format_duration(elapsed)}"
+            + (f"   about {format_duration(left)} left" if left is not None and done < total else ""))
+
+
+def show_point_done(progress: Progress, results: dict, name: str) -> None:
+    """Updates the sweep's progress; an aborted or failed point also gets a line of its own."""
+    result = results[name]
+    if result["status"] != "completed":
+        progress.note(f"  {name} {result['status']}: {' '.join(str(result['reason']).split())}")
+    progress.update(len(results), sweep_progress_text(results, progress.total, progress.elapsed()))
+
+
 def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None = None,
               scheduler: str | None = None, overwrite: bool = False, quiet: bool = False) -> SweepResult:
     """Runs every point of a sweep and writes the sweep folder (module docstring).
@@ -738,12 +777,12 @@ def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None
         _import_distributed()
     out_dir = pathlib.Path(out_dir)
     results: dict[str, dict] = {}
+    progress = None if quiet else Progress(len(sweep.points))
 
     def on_done(name: str, result: dict) -> None:
         results[name] = result
-        if not quiet:
-            print(f"  [{len(results)}/{len(sweep.points)}] {name} {result['status']}"
-                  + (f" ({result['reason']})" if result["reason"] else ""), file=sys.stderr, flush=True)
+        if progress is not None:
+            show_point_done(progress, results, name)
 
     start = time.perf_counter()
     with atomic_output_folder(out_dir, overwrite) as folder:
@@ -756,6 +795,8 @@ def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None
             executor = _run_local(jobs, workers, on_done)
         else:
             executor = _run_dask(jobs, scheduler, workers, on_done)
+        if progress is not None:
+            progress.close()
         rows = _write_sweep_outputs(tmp, sweep, results, executor, time.perf_counter() - start)
     if not quiet:
         print(format_table(sweep.columns, rows))

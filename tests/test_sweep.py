@@ -1,6 +1,8 @@
 """drake-hfp sweep: spec loading and its errors, point expansion, local pool vs Dask, failing points, CLI."""
 
+import contextlib
 import csv
+import io
 import sys
 import textwrap
 
@@ -56,6 +58,10 @@ def load_error(tmp_path, text) -> str:
      "figures[0].x: 'ball.radius' is not a varied column"),
     ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: nothing}]\n",
      "figures[0].y: 'nothing' is not one of the sweep's metrics"),
+    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: force_error_rms_N, "
+     "where: {ball.radius: 0.01}}]\n", "figures[0].where.ball.radius: 'ball.radius' is not a varied column"),
+    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: force_error_rms_N, "
+     "group_by_also: [ball.friction]}]\n", "figures[0].group_by_also: needs group_by"),
     ("scenario: table_tool_hybrid\nmetrics: [status, real_time_factor]\n", "metrics[1]: real_time_factor is timing"),
     ("grid: {ball.friction: [0.0]}\n", "scenario: give a scenario name"),
     ("scenario: table_tool_hybrid\ngrid: {ball: [1.0]\n", "malformed YAML"),
@@ -157,6 +163,30 @@ def test_monte_carlo_draws_deterministic_in_bounds_and_per_draw(tmp_path):
         np.random.default_rng([3, 0]).uniform(0.8, 1.2, 6))
 
 
+def test_summary_figure_lines_per_combination_of_the_grouping_columns_where_selected():
+    """group_by + group_by_also: one line per combination, in x order; where: only the matching points."""
+    from drake_hfp.sweep import SweepFigure, summary_figure
+
+    rows = [{"a": a, "s": s, "f": f, "m": 10 * a + s + 100 * f, "status": "completed"}
+            for a in (3.0, 1.0, 2.0) for s in (0.01, 0.05) for f in (False, True)]
+    fig = summary_figure(rows, SweepFigure(x="a", y="m", group_by="f", group_by_also=["s"], where={"s": 0.05}), "t")
+    lines = {line.get_label(): line for line in fig.axes[0].get_lines()}
+    assert set(lines) == {"f = False, s = 0.05", "f = True, s = 0.05"}
+    np.testing.assert_array_equal(lines["f = True, s = 0.05"].get_xdata(), [1.0, 2.0, 3.0])
+    np.testing.assert_allclose(lines["f = True, s = 0.05"].get_ydata(), [110.05, 120.05, 130.05])
+    assert "s = 0.05" in fig.axes[0].get_title()
+
+
+def test_the_surfaces_study_crosses_curvature_speed_and_both_options():
+    """studies/surfaces.yaml: 4 amplitudes x 3 slide speeds x surface following x feed-forward, slide metrics."""
+    sweep = load_sweep("surfaces")
+    assert len(sweep.points) == 4 * 3 * 2 * 2
+    combos = {(p.values["controller.surface_following.enabled"], p.values["controller.alignment.feedforward"])
+              for p in sweep.points}
+    assert combos == {(False, False), (False, True), (True, False), (True, True)}
+    assert all(metric.startswith(("segment_3.", "contact_losses")) for metric in sweep.spec.metrics)
+
+
 def test_the_three_studies_load():
     stiffness, noise, model_error = (load_sweep(n) for n in ("stiffness", "noise", "model_error"))
     moduli = {p.values["ball.hydroelastic_modulus"] for p in stiffness.points}
@@ -188,10 +218,13 @@ TINY = f"""\
 
 @pytest.fixture(scope="module")
 def tiny_runs(tmp_path_factory):
-    """The tiny sweep through the CLI (local pool, 2 workers) and on a Dask LocalCluster of 2 processes."""
+    """The tiny sweep through the CLI (local pool, 2 workers; its console output kept) and on a Dask LocalCluster."""
     folder = tmp_path_factory.mktemp("sweeps")
     path = write(folder, TINY, "tiny.yaml")
-    status = main(["sweep", str(path), "--workers", "2", "--out", str(folder / "pool"), "--quiet"])
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        status = main(["sweep", str(path), "--workers", "2", "--out", str(folder / "pool")])
+    (folder / "console.err").write_text(err.getvalue())
     dask = run_sweep(path, folder / "dask", workers=2, scheduler="local", quiet=True)
     return folder, status, dask
 
@@ -229,6 +262,18 @@ def test_a_failing_point_is_an_error_row_and_the_sweep_goes_on(tiny_runs):
         assert "Traceback" in (folder / "pool" / "points" / row["point"] / "error.txt").read_text()
     timing = (folder / "pool" / "timing.csv").read_text().splitlines()
     assert timing[0] == "point,wall_time_s,sim_wall_time_s,real_time_factor" and len(timing) == 5
+
+
+def test_sweep_progress_off_a_terminal(tiny_runs):
+    """Not a terminal: plain lines of points done and total, each failed point named once; no carriage return."""
+    folder, _, _ = tiny_runs
+    err = (folder / "console.err").read_text()
+    assert "\r" not in err
+    done = [line for line in err.splitlines() if "points done" in line]
+    assert [line.split()[0] for line in done] == ["1/4", "2/4", "3/4", "4/4"]
+    assert "left" in done[0] and "left" not in done[-1] and done[-1].startswith("  4/4 points done (2 error)")
+    failed = [line for line in err.splitlines() if " error: " in line]
+    assert sorted(line.split()[0] for line in failed) == ["point_0001", "point_0003"]
 
 
 # ----------------------------------------------------------------------------
