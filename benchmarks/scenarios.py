@@ -116,7 +116,7 @@ def add_torque_replay(builder, plant, robot, log, period: float) -> None:
     logged ``tau`` sample k (computed by the controller at t_(k−1): one sample
     of delay, TorqueController); a zero-order hold of the samples, each from
     half a period before its time, gives the same. From the run's initial
-    state the plant then takes the run's steps (the same state to 1e-16 rad),
+    state the plant then takes the run's steps (to the log's float32 precision),
     and the PD on (q, q̇) of the log (first-order hold), Kp = 400 and Kd = 40
     times the diagonal of D(q0), only acts if the two ever part. Drake
     primitives, no continuous state.
