@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from drake_hfp.oat import Phi, Phi_dot, angular_acceleration, omega_from_oat_rates
@@ -221,24 +222,35 @@ def rotation_vector_from_R(R) -> np.ndarray:
     Returns:
         u·θ in rad, shape (3,).
     """
-    R = np.asarray(R, dtype=float)
-    v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    out = np.empty(3)
+    rotation_vector_into(np.ascontiguousarray(R, dtype=float), out)
+    return out
+
+
+@numba.njit(cache=True)
+def rotation_vector_into(R: np.ndarray, out: np.ndarray) -> None:
+    """out ← the rotation vector of R (:func:`rotation_vector_from_R`, compiled)."""
+    v0, v1, v2 = 0.5 * (R[2, 1] - R[1, 2]), 0.5 * (R[0, 2] - R[2, 0]), 0.5 * (R[1, 0] - R[0, 1])
     c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-    s = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     theta = math.atan2(s, c)
     if c >= 0.0:
         # theta <= pi/2: axis from the skew part.
         factor = 1.0 + theta * theta / 6.0 if theta < 1e-4 else theta / s
-        return factor * v
-    B = 0.5 * (R + R.T)
-    B[0, 0] -= c
-    B[1, 1] -= c
-    B[2, 2] -= c
-    k = int(np.argmax(np.diag(B)))
-    u = B[:, k] / math.sqrt(B[k, k] * (1.0 - c))
-    if u @ v < 0.0:
-        u = -u
-    return theta * u
+        out[0], out[1], out[2] = factor * v0, factor * v1, factor * v2
+        return
+    # theta > pi/2: the axis from the symmetric part B = (R + Rᵀ)/2 − cos θ I = (1 − cos θ) u uᵀ.
+    k, best = 0, -1e300
+    for i in range(3):
+        if R[i, i] - c > best:
+            k, best = i, R[i, i] - c
+    scale = 1.0 / math.sqrt(best * (1.0 - c))
+    u0 = (0.5 * (R[0, k] + R[k, 0]) - (c if k == 0 else 0.0)) * scale
+    u1 = (0.5 * (R[1, k] + R[k, 1]) - (c if k == 1 else 0.0)) * scale
+    u2 = (0.5 * (R[2, k] + R[k, 2]) - (c if k == 2 else 0.0)) * scale
+    if u0 * v0 + u1 * v1 + u2 * v2 < 0.0:
+        u0, u1, u2 = -u0, -u1, -u2
+    out[0], out[1], out[2] = theta * u0, theta * u1, theta * u2
 
 
 def twist_angle_about_z(R) -> float:
@@ -256,7 +268,12 @@ def twist_angle_about_z(R) -> float:
         θ in rad (0 where the twist is undefined, a half-turn about an axis
         in the xy plane).
     """
-    R = np.asarray(R, dtype=float)
+    return twist_angle_z(np.ascontiguousarray(R, dtype=float))
+
+
+@numba.njit(cache=True)
+def twist_angle_z(R: np.ndarray) -> float:
+    """:func:`twist_angle_about_z` of a (3, 3) array, compiled."""
     num = R[1, 0] - R[0, 1]
     den = 1.0 + R[0, 0] + R[1, 1] + R[2, 2]
     if abs(num) < 1e-15 and abs(den) < 1e-15:

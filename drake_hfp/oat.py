@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from drake_hfp.exceptions import OatSingularityError
@@ -129,17 +130,21 @@ def R_from_oat(oat) -> np.ndarray:
         R_TC, shape (3, 3): columns n, s, a of the tool frame, expressed in T.
     """
     o, a, t = _as_oat(oat)
+    R = np.empty((3, 3))
+    oat_rotation_into(o, a, t, R)
+    return R
+
+
+@numba.njit(cache=True)
+def oat_rotation_into(o: float, a: float, t: float, R: np.ndarray) -> None:
+    """R ← R_TC(O, A, T) (:func:`R_from_oat`, compiled: the controllers call it at 1 kHz)."""
     so, co = math.sin(o), math.cos(o)
     sa, ca = math.sin(a), math.cos(a)
     st, ct = math.sin(t), math.cos(t)
     # M = Rz(O) Rx(-A) Ry(T), then R = M diag(1, -1, -1).
-    return np.array(
-        [
-            [co * ct + so * sa * st, so * ca, so * sa * ct - co * st],
-            [so * ct - co * sa * st, -co * ca, -co * sa * ct - so * st],
-            [-ca * st, sa, -ca * ct],
-        ]
-    )
+    R[0, 0], R[0, 1], R[0, 2] = co * ct + so * sa * st, so * ca, so * sa * ct - co * st
+    R[1, 0], R[1, 1], R[1, 2] = so * ct - co * sa * st, -co * ca, -co * sa * ct - so * st
+    R[2, 0], R[2, 1], R[2, 2] = -ca * st, sa, -ca * ct
 
 
 def _singularity_error(cos_a: float, a_value: float, what: str) -> OatSingularityError:
@@ -156,16 +161,47 @@ def _principal_oat(R, tol: float) -> np.ndarray:
     R = np.asarray(R, dtype=float)
     if R.shape != (3, 3):
         raise ValueError(f"R must have shape (3, 3), got {R.shape}")
+    out = np.empty(3)
+    cos_a = principal_oat_into(R, out)
+    if cos_a < tol:
+        raise _singularity_error(cos_a, out[1], "oat_from_R")
+    return out
+
+
+@numba.njit(cache=True)
+def principal_oat_into(R: np.ndarray, out: np.ndarray) -> float:
+    """out ← the principal OAT angles of R (A ∈ [−π/2, π/2]); returns |cos A| (singular when ≈ 0)."""
     # M = R Rx(pi)^T: column 1 and 2 of R negated.
     m01, m11, m21 = -R[0, 1], -R[1, 1], -R[2, 1]
     m20, m22 = R[2, 0], -R[2, 2]
     cos_a = math.hypot(m01, m11)
-    a = math.atan2(-m21, cos_a)
-    if cos_a < tol:
-        raise _singularity_error(cos_a, a, "oat_from_R")
-    o = math.atan2(-m01, m11)
-    t = math.atan2(-m20, m22)
-    return np.array([o, a, t])
+    out[0] = math.atan2(-m01, m11)
+    out[1] = math.atan2(-m21, cos_a)
+    out[2] = math.atan2(-m20, m22)
+    return cos_a
+
+
+@numba.njit(cache=True)
+def oat_near_into(R: np.ndarray, near: np.ndarray, out: np.ndarray) -> float:
+    """out ← the OAT angles of R on the branch and 2π shifts nearest ``near``; returns |cos A|.
+
+    The compiled form of :func:`oat_from_R` with ``near`` (the task-space controllers, at 1 kHz):
+    both branches (O, A, T) and (O + π, π − A, T + π), each angle shifted by the multiple of 2π
+    nearest ``near``, the nearer candidate (Euclidean) kept.
+    """
+    cos_a = principal_oat_into(R, out)
+    o, a, t = out[0], out[1], out[2]
+    best = 1e300
+    for branch in range(2):
+        c0, c1, c2 = (o, a, t) if branch == 0 else (o + math.pi, math.pi - a, t + math.pi)
+        c0 += _TWO_PI * np.round((near[0] - c0) / _TWO_PI)
+        c1 += _TWO_PI * np.round((near[1] - c1) / _TWO_PI)
+        c2 += _TWO_PI * np.round((near[2] - c2) / _TWO_PI)
+        dist = (c0 - near[0]) ** 2 + (c1 - near[1]) ** 2 + (c2 - near[2]) ** 2
+        if dist < best:
+            best = dist
+            out[0], out[1], out[2] = c0, c1, c2
+    return cos_a
 
 
 def oat_branches(R, tol: float = 1e-6) -> np.ndarray:
@@ -324,11 +360,19 @@ def Phi_inv(oat, tol: float = 1e-6) -> np.ndarray:
     ca = math.cos(a)
     if abs(ca) < tol:
         raise _singularity_error(ca, a, "Phi_inv")
-    so, co = math.sin(o), math.cos(o)
+    P = np.empty((3, 3))
+    phi_inv_into(o, a, P)
+    return P
+
+
+@numba.njit(cache=True)
+def phi_inv_into(o: float, a: float, P: np.ndarray) -> None:
+    """P ← Phi_inv(O, A) (:func:`Phi_inv`, compiled; cos A ≠ 0 is the caller's check)."""
+    so, co, ca = math.sin(o), math.cos(o), math.cos(a)
     ta = math.sin(a) / ca
-    return np.array(
-        [[-ta * so, ta * co, 1.0], [-co, -so, 0.0], [-so / ca, co / ca, 0.0]]
-    )
+    P[0, 0], P[0, 1], P[0, 2] = -ta * so, ta * co, 1.0
+    P[1, 0], P[1, 1], P[1, 2] = -co, -so, 0.0
+    P[2, 0], P[2, 1], P[2, 2] = -so / ca, co / ca, 0.0
 
 
 def Phi_dot(oat, oat_dot) -> np.ndarray:
@@ -343,23 +387,25 @@ def Phi_dot(oat, oat_dot) -> np.ndarray:
     """
     o, a, _ = _as_oat(oat)
     od, ad, _ = _as_oat(oat_dot)
-    so, co = math.sin(o), math.cos(o)
-    sa, ca = math.sin(a), math.cos(a)
-    return np.array(
-        [
-            [0.0, so * od, -co * ca * od + so * sa * ad],
-            [0.0, -co * od, -so * ca * od - co * sa * ad],
-            [0.0, 0.0, -ca * ad],
-        ]
-    )
+    P = np.empty((3, 3))
+    phi_dot_into(o, a, od, ad, P)
+    return P
+
+
+@numba.njit(cache=True)
+def phi_dot_into(o: float, a: float, od: float, ad: float, P: np.ndarray) -> None:
+    """P ← Phi_dot(O, A; Ȯ, Ȧ) (:func:`Phi_dot`, compiled)."""
+    so, co, sa, ca = math.sin(o), math.cos(o), math.sin(a), math.cos(a)
+    P[0, 0], P[0, 1], P[0, 2] = 0.0, so * od, -co * ca * od + so * sa * ad
+    P[1, 0], P[1, 1], P[1, 2] = 0.0, -co * od, -so * ca * od - co * sa * ad
+    P[2, 0], P[2, 1], P[2, 2] = 0.0, 0.0, -ca * ad
 
 
 def oat_kinematics(oat, oat_dot, oat_ddot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """R_TC(oat), ω = Phi·ȯ and α = Phi·ö + Phi_dot·ȯ in one pass.
 
     The same as :func:`R_from_oat`, :func:`omega_from_oat_rates` and
-    :func:`angular_acceleration` together, with the trigonometry done once in
-    scalar arithmetic (the controllers call it at 1 kHz).
+    :func:`angular_acceleration` together (compiled: :func:`oat_rates_into`).
 
     Args:
         oat, oat_dot, oat_ddot: (O, A, T) in rad and its first and second
@@ -369,17 +415,24 @@ def oat_kinematics(oat, oat_dot, oat_ddot) -> tuple[np.ndarray, np.ndarray, np.n
         (R, ω, α): shape (3, 3), and (3,) in rad/s and rad/s², ω and α
         expressed in T.
     """
-    o, a, _ = _as_oat(oat)
+    o, a, t = _as_oat(oat)
     od, ad, td = _as_oat(oat_dot)
     odd, add, tdd = _as_oat(oat_ddot)
-    so, co, sa, ca = math.sin(o), math.cos(o), math.sin(a), math.cos(a)
-    omega = np.array([-co * ad - so * ca * td, -so * ad + co * ca * td, od - sa * td])
-    alpha = np.array([
-        -co * add - so * ca * tdd + so * od * ad + (so * sa * ad - co * ca * od) * td,
-        -so * add + co * ca * tdd - co * od * ad - (so * ca * od + co * sa * ad) * td,
-        odd - sa * tdd - ca * ad * td,
-    ])
+    omega, alpha = np.empty(3), np.empty(3)
+    oat_rates_into(o, a, od, ad, td, odd, add, tdd, omega, alpha)
     return R_from_oat(oat), omega, alpha
+
+
+@numba.njit(cache=True)
+def oat_rates_into(o, a, od, ad, td, odd, add, tdd, omega, alpha) -> None:
+    """ω ← Phi(O, A)·ȯ (eq. 3.5.3) and α ← Phi·ö + Phi_dot·ȯ, written out (the controllers call it at 1 kHz)."""
+    so, co, sa, ca = math.sin(o), math.cos(o), math.sin(a), math.cos(a)
+    omega[0] = -co * ad - so * ca * td
+    omega[1] = -so * ad + co * ca * td
+    omega[2] = od - sa * td
+    alpha[0] = -co * add - so * ca * tdd + so * od * ad + (so * sa * ad - co * ca * od) * td
+    alpha[1] = -so * add + co * ca * tdd - co * od * ad - (so * ca * od + co * sa * ad) * td
+    alpha[2] = odd - sa * tdd - ca * ad * td
 
 
 def omega_from_oat_rates(oat, oat_dot) -> np.ndarray:
@@ -392,13 +445,7 @@ def omega_from_oat_rates(oat, oat_dot) -> np.ndarray:
     Returns:
         ω of C in T, expressed in T, rad/s, shape (3,).
     """
-    o, a, _ = _as_oat(oat)
-    od, ad, td = _as_oat(oat_dot)
-    so, co = math.sin(o), math.cos(o)
-    sa, ca = math.sin(a), math.cos(a)
-    return np.array(
-        [-co * ad - so * ca * td, -so * ad + co * ca * td, od - sa * td]
-    )
+    return oat_kinematics(oat, oat_dot, np.zeros(3))[1]
 
 
 def oat_rates_from_omega(oat, omega, tol: float = 1e-6) -> np.ndarray:
@@ -431,16 +478,4 @@ def angular_acceleration(oat, oat_dot, oat_ddot) -> np.ndarray:
     Returns:
         dω_T/dt of C in T, expressed in T, rad/s², shape (3,).
     """
-    o, a, _ = _as_oat(oat)
-    od, ad, td = _as_oat(oat_dot)
-    odd, add, tdd = _as_oat(oat_ddot)
-    so, co = math.sin(o), math.cos(o)
-    sa, ca = math.sin(a), math.cos(a)
-    # Phi @ oat_ddot + Phi_dot @ oat_dot, written out (it runs at 1 kHz).
-    return np.array(
-        [
-            -co * add - so * ca * tdd + so * od * ad + (-co * ca * od + so * sa * ad) * td,
-            -so * add + co * ca * tdd - co * od * ad + (-so * ca * od - co * sa * ad) * td,
-            odd - sa * tdd - ca * ad * td,
-        ]
-    )
+    return oat_kinematics(oat, oat_dot, oat_ddot)[2]

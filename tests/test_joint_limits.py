@@ -106,18 +106,23 @@ def wrist_run(wrist_file, tmp_path_factory):
 
 
 def test_run_records_the_wrist_at_its_limit(wrist_run):
-    """The run completes; joint_limit_events holds joint 5 at its lower limit, as the log's q5 shows."""
+    """The run completes; joint_limit_events holds joint 5 at its lower limit over exactly the stretches the
+    log's q5 spends within 1° of it (the wrist may bounce off the stop and come back: one event per stretch)."""
     status, _, metrics, log = wrist_run
     assert status == 0 and metrics["status"] == "completed"
-    (event,) = metrics["joint_limit_events"]
-    assert (event["joint"], event["limit"]) == (5, "lower")
-    near = np.flatnonzero(log["q"][:, 4] - LOWER[4] < JOINT_LIMIT_BAND)  # independent: straight from the log
-    assert np.all(np.diff(near) == 1)  # one unbroken stretch
-    assert event["t_start_s"] == pytest.approx(log["t"][near[0]])
-    assert event["duration_s"] == pytest.approx(len(near) * 1e-3)
+    events = metrics["joint_limit_events"]
+    assert events and all((e["joint"], e["limit"]) == (5, "lower") for e in events)
+    near = log["q"][:, 4] - LOWER[4] < JOINT_LIMIT_BAND  # independent: straight from the log
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], near.astype(int), [0]))))
+    stretches = list(zip(edges[::2], edges[1::2]))  # [start, stop) sample indices
+    assert len(events) == len(stretches)
     # metrics.json comes from the full-precision q; log.npz keeps q as float32 (one ulp ≈ 1.2e-7 rad here)
     float32_ulp_deg = float(np.degrees(np.spacing(np.float32(abs(LOWER[4])))))
-    assert event["closest_deg"] == pytest.approx(np.degrees(np.min(log["q"][near, 4]) - LOWER[4]), abs=float32_ulp_deg)
+    for event, (k0, k1) in zip(events, stretches):
+        assert event["t_start_s"] == pytest.approx(log["t"][k0])
+        assert event["duration_s"] == pytest.approx((k1 - k0) * 1e-3)
+        assert event["closest_deg"] == pytest.approx(np.degrees(np.min(log["q"][k0:k1, 4]) - LOWER[4]),
+                                                     abs=float32_ulp_deg)
     others = np.delete(log["q"], 4, axis=1)
     assert np.all(np.minimum(others - np.delete(LOWER, 4), np.delete(UPPER, 4) - others) >= JOINT_LIMIT_BAND)
 
@@ -125,13 +130,13 @@ def test_run_records_the_wrist_at_its_limit(wrist_run):
 def test_run_warns_before_and_after(wrist_run):
     """One reach warning before the run (joint 5, and when) and one line per event after it, on stderr and in metrics."""
     _, err, metrics, _ = wrist_run
-    reach, event_line = metrics["warnings"]
+    reach, *event_lines = metrics["warnings"]
     assert reach.startswith("reach: on the start's IK branch the predicted poses bring joint 5 within 1° of its "
                             "limit at t = 0.")
     assert "4.0° beyond its limit -100.0°" in reach
-    assert event_line == describe_event(metrics["joint_limit_events"][0])
+    assert event_lines == [describe_event(event) for event in metrics["joint_limit_events"]]
     lines = [line for line in err.splitlines() if line.startswith("drake-hfp: warning: ")]
-    assert lines == [f"drake-hfp: warning: {reach}", f"drake-hfp: warning: {event_line}"]
+    assert lines == [f"drake-hfp: warning: {line}" for line in (reach, *event_lines)]
 
 
 def test_stop_at_joint_limit_aborts_with_status_3_and_keeps_the_log(wrist_file, wrist_run, tmp_path, capsys):

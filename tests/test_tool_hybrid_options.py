@@ -18,6 +18,11 @@ from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConf
 RNG = np.random.default_rng(7)
 
 
+def WEIGHT_ARGS(config):
+    """sliding_weight's parameters from a FrictionEstimatorConfig."""
+    return config.half_speed, config.max_velocity_tilt_deg
+
+
 def unit(v):
     v = np.asarray(v, dtype=float)
     return v / np.linalg.norm(v)
@@ -57,15 +62,15 @@ def test_estimate_keeps_the_force_at_rest_and_against_an_impact():
 def test_sliding_weight_speed_and_tangency():
     config = FrictionEstimatorConfig(enabled=True, half_speed=0.002, max_velocity_tilt_deg=30.0)
     axis = np.array([0.0, 0.0, 1.0])
-    assert sliding_weight(np.array([0.002, 0.0, 0.0]), axis, config) == pytest.approx(0.5)  # |v| = v_half
-    assert sliding_weight(np.zeros(3), axis, config) == 0.0
-    assert sliding_weight(np.array([0.0, 0.0, -0.05]), axis, config) == 0.0  # approach along the axis
+    assert sliding_weight(np.array([0.002, 0.0, 0.0]), axis, *WEIGHT_ARGS(config)) == pytest.approx(0.5)  # |v| = v_half
+    assert sliding_weight(np.zeros(3), axis, *WEIGHT_ARGS(config)) == 0.0
+    assert sliding_weight(np.array([0.0, 0.0, -0.05]), axis, *WEIGHT_ARGS(config)) == 0.0  # approach along the axis
     speed = 0.05
     speed_weight = speed**2 / (speed**2 + 0.002**2)
     for beta, ramp in ((10.0, 1.0), (15.0, 1.0), (22.5, 0.5), (30.0, 0.0), (45.0, 0.0)):
         b = math.radians(beta)
         v = speed * np.array([math.cos(b), 0.0, math.sin(b)])
-        assert sliding_weight(v, axis, config) == pytest.approx(speed_weight * ramp, abs=1e-12), beta
+        assert sliding_weight(v, axis, *WEIGHT_ARGS(config)) == pytest.approx(speed_weight * ramp, abs=1e-12), beta
 
 
 @pytest.mark.parametrize("d", [[0.258819, 0.0, 0.965926], [0.1, -0.3, 0.9], [-0.5, 0.5, 0.3]])

@@ -38,6 +38,8 @@ from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from drake_hfp import kernel
+from drake_hfp.systems import control_step
+from drake_hfp.systems.hybrid_common import HybridState
 from drake_hfp.frames import cross3
 from drake_hfp.robot import NUM_JOINTS, Puma560, make_robot_plant
 
@@ -57,6 +59,7 @@ __all__ = [
 ]
 
 CONTROL_PERIOD = 1e-3
+HYBRID_STATE_SIZE = HybridState.SIZE
 
 
 def validate_config(config, path: str = "") -> None:
@@ -166,17 +169,17 @@ class DampedLeastSquaresConfig:
 
 
 def damped_solve(J: np.ndarray, b: np.ndarray, config: DampedLeastSquaresConfig) -> tuple[np.ndarray, float]:
-    """Solves J x = b, damped near singular J (eqs. 3.3.4–3.3.6).
+    """Solves J x = b, damped near singular J (eqs. 3.3.4–3.3.6; :func:`control_step.damped_solve_into`).
 
     Returns:
         (x, λ²): the solution and the damping used (0 for the exact solve).
     """
-    w = abs(np.linalg.det(J))
-    w0 = config.manipulability_threshold
-    if w >= w0:
-        return np.linalg.solve(J, b), 0.0
-    lam2 = config.max_damping**2 * (1.0 - w / w0) ** 2
-    return J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(J.shape[0]), b), lam2
+    J = np.ascontiguousarray(J, dtype=float)
+    n = J.shape[0]
+    x = np.empty(n)
+    lam2 = control_step.damped_solve_into(J, np.ascontiguousarray(b, dtype=float), config.manipulability_threshold,
+                                          config.max_damping, x, np.empty((n, n)), np.empty((n, n)), np.empty(n))
+    return x, lam2
 
 
 @dataclasses.dataclass
@@ -367,11 +370,14 @@ class ControllerModel:
 
 
 class TorqueController(LeafSystem):
-    """Skeleton of a 1 kHz computed-torque controller with held output.
+    """Skeleton of a 1 kHz computed-torque controller with held output, on the compiled control step.
 
-    Subclasses implement :meth:`_control` and may declare more input ports and
-    a vector of extra discrete state (``extra_state_size``), read and written
-    through :meth:`_extra`.
+    A subclass gives its step function (``STEP``: one of :mod:`drake_hfp.systems.control_step`), fills
+    the constant parameter vector ``self._params`` from its config, declares its input ports and copies
+    them into the input vector in :meth:`_fill_inputs`; it may declare a vector of extra discrete
+    state (``extra_state_size``), read and written through :meth:`_extra`. Each update copies the
+    ports into one vector, calls the step once (kinematics, dynamics and the law, compiled) and writes
+    the held torque: the LeafSystem is a thin adapter.
 
     Input ports:
         estimated_state: (12,) q (rad) then q̇ (rad/s), joints 1–6.
@@ -380,6 +386,8 @@ class TorqueController(LeafSystem):
             limits, held between updates.
         torque_clipped: (1,) 1.0 if the last update clipped any joint, else 0.0.
     """
+
+    STEP = None  # the control_step function: step(model, data, p, u, [x,] work, tau) -> status
 
     def __init__(self, model: ControllerModel, *, period: float = CONTROL_PERIOD, extra_state_size: int = 0,
                  extra_state_initial: np.ndarray | None = None):
@@ -399,6 +407,12 @@ class TorqueController(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(update=self._on_initialize)
         self.DeclareStateOutputPort("actuation", self._tau_index)
         self.DeclareStateOutputPort("torque_clipped", self._clip_index)
+        # The step's arrays, allocated once: its own kernel workspace, inputs, work buffer, parameters.
+        self._kernel_data = kernel.make_data(model.kernel_model)
+        self._u = np.zeros(control_step.U_SIZE)
+        self._work = np.zeros(control_step.WORK_SIZE)
+        self._params = base_params(model.effort_limits)
+        self._no_state = np.zeros(HYBRID_STATE_SIZE)
 
     @property
     def model(self) -> ControllerModel:
@@ -417,18 +431,41 @@ class TorqueController(LeafSystem):
         self._update(context, discrete_state, dt=self.period)
 
     def _update(self, context: Context, discrete_state: DiscreteValues, dt: float) -> None:
-        x = self._state_port.Eval(context)
-        self._model.set_state(x)
-        tau = self._control(context, x[:NUM_JOINTS], x[NUM_JOINTS:], discrete_state, dt)
-        limit = self._model.effort_limits
-        clipped = bool(np.any(np.abs(tau) > limit))
-        discrete_state.get_mutable_vector(self._tau_index).SetFromVector(np.clip(tau, -limit, limit))
-        discrete_state.get_mutable_vector(self._clip_index).SetAtIndex(0, float(clipped))
+        u = self._u
+        u[:12] = self._state_port.Eval(context)
+        u[control_step.U_T], u[control_step.U_DT] = context.get_time(), dt
+        self._fill_inputs(context, u)
+        x = self._extra(discrete_state) if self._extra_index is not None else self._no_state
+        tau = discrete_state.get_mutable_vector(self._tau_index).get_mutable_value()
+        status = self._run_step(u, x, tau)
+        if status == control_step.STEP_SINGULAR:
+            raise self._singular_error(u)
+        discrete_state.get_mutable_vector(self._clip_index).SetAtIndex(0, status)
 
-    def _control(self, context: Context, q: np.ndarray, v: np.ndarray, discrete_state: DiscreteValues,
-                 dt: float) -> np.ndarray:
-        """Returns the unclipped joint torque; dt is 0 at initialisation."""
+    def _run_step(self, u, x, tau) -> float:
+        return type(self).STEP(self._model.kernel_model, self._kernel_data, self._params, u, x, self._work, tau)
+
+    def _fill_inputs(self, context: Context, u: np.ndarray) -> None:
+        """Copies the subclass's input ports into the step's input vector (``control_step.U_*`` slots)."""
         raise NotImplementedError
+
+    def _singular_error(self, u) -> Exception:
+        return RuntimeError("the control step reported a singular configuration")
+
+
+def base_params(effort_limits: np.ndarray) -> np.ndarray:
+    """The parameter vector of a control step with the effort limits set (``control_step.P_*`` slots)."""
+    p = np.zeros(control_step.P_SIZE)
+    p[control_step.P_EFFORT:control_step.P_EFFORT + NUM_JOINTS] = effort_limits
+    return p
+
+
+def set_gains(p: np.ndarray, gains: PDGains, dls: DampedLeastSquaresConfig | None = None) -> None:
+    """The PD gains (eqs. 3.2.4, 3.3.9, 3.4.9) and the damped inverse's parameters into a step's parameters."""
+    cs = control_step
+    p[cs.P_KP:cs.P_KP + 6], p[cs.P_KV:cs.P_KV + 6] = gains.kp_array, gains.kv_array
+    if dls is not None:
+        p[cs.P_DLS_W0], p[cs.P_DLS_LMAX] = dls.manipulability_threshold, dls.max_damping
 
 
 class PoseReferenceController(TorqueController):
@@ -453,7 +490,7 @@ class PoseReferenceController(TorqueController):
         config = config or self.CONFIG()
         validate_config(config)
         self.config = config
-        self._kp, self._kv = config.gains.kp_array, config.gains.kv_array
+        set_gains(self._params, config.gains, config.dls)
         self._y_des = self.DeclareVectorInputPort("y_des", 6)
         self._yd_des = self.DeclareVectorInputPort("ydot_des", 6)
         self._ydd_des = self.DeclareVectorInputPort("yddot_des", 6)
@@ -461,3 +498,9 @@ class PoseReferenceController(TorqueController):
     def desired(self, context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y_des, ẏ_des, ÿ_des) from the input ports."""
         return self._y_des.Eval(context), self._yd_des.Eval(context), self._ydd_des.Eval(context)
+
+    def _fill_inputs(self, context, u) -> None:
+        r = control_step.U_REF
+        u[r:r + 6] = self._y_des.Eval(context)
+        u[r + 6:r + 12] = self._yd_des.Eval(context)
+        u[r + 12:r + 18] = self._ydd_des.Eval(context)

@@ -20,13 +20,14 @@ normal_dt  3     its rate ḋ_f in T, 1/s
 import dataclasses
 import math
 
+import numba
 import numpy as np
 
 from drake_hfp.checks import require_nonnegative
 
 __all__ = [
-    "FREE", "CONTACT", "LOST", "HybridState", "ImpactDetectionConfig", "ForceLoopConfig", "ForceLoop",
-    "update_impact_mode", "HYBRID_STATE", "setup_hybrid", "declare_hybrid_ports", "is_hybrid_config",
+    "FREE", "CONTACT", "LOST", "HybridState", "ImpactDetectionConfig", "ForceLoopConfig", "force_loop_nu",
+    "impact_switch", "HYBRID_STATE", "setup_hybrid", "declare_hybrid_ports", "is_hybrid_config",
 ]
 
 FREE, CONTACT, LOST = 0.0, 1.0, 2.0
@@ -48,6 +49,11 @@ class HybridState:
         x = np.zeros(cls.SIZE)
         x[cls.T_SWITCH] = math.nan
         return x
+
+
+# The slots as plain module constants, for compiled code.
+_MODE, _T_SWITCH, _IMPACTS, _LOSSES = HybridState.MODE, HybridState.T_SWITCH, HybridState.IMPACTS, HybridState.LOSSES
+_INTEGRAL0, _INTEGRAL1 = HybridState.INTEGRAL.start, HybridState.INTEGRAL.stop
 
 
 @dataclasses.dataclass
@@ -118,34 +124,32 @@ def is_hybrid_config(config) -> bool:
     return isinstance(getattr(config, "force", None), ForceLoopConfig)
 
 
-class ForceLoop:
-    """Evaluates :class:`ForceLoopConfig`'s law and advances its integral."""
+@numba.njit(cache=True)
+def force_loop_nu(kpf, kvf, kif, kdv, integral_limit, f_des, fdot_des, f, f_prev, rate, integral, dt,
+                  advance) -> tuple[float, float]:
+    """(ν_c, updated integral) of the explicit force PID of one axis (eqs. 4.2.7, 4.3.5) plus damping.
 
-    def __init__(self, config: ForceLoopConfig):
-        self.config = config
+    ν_c = Kpf (f_d − f) + Kvf (ḟ_d − ḟ) + Kif ∫_{t_sw} (f_d − f) dt − Kdv ḣ_c.
 
-    def nu(self, f_des, fdot_des, f, f_prev, rate, integral, dt, advance: bool = True) -> tuple[float, float]:
-        """Returns (ν_c, updated integral) for one axis (eq. 4.3.5).
-
-        Args:
-            f_des, fdot_des: desired push (N) and its rate (N/s).
-            f, f_prev: measured push now and one sample ago (N).
-            rate: velocity along the axis, ḣ_c (m/s).
-            integral: ∫(f_d − f) dt so far (N·s).
-            dt: sample time (s); 0 at initialisation (nothing advances).
-            advance: False at the switching sample t_sw, so that the integral
-                ∫_{t_sw}^{t} is exactly zero there.
-        """
-        c = self.config
-        error = f_des - f
-        if advance:
-            integral = min(max(integral + error * dt, -c.integral_limit), c.integral_limit)
-        fdot = (f - f_prev) / dt if dt > 0 else 0.0
-        return c.kpf * error + c.kvf * (fdot_des - fdot) + c.kif * integral - c.kdv * rate, integral
+    Args:
+        f_des, fdot_des: desired push (N) and its rate (N/s).
+        f, f_prev: measured push now and one sample ago (N).
+        rate: velocity along the axis, ḣ_c (m/s).
+        integral: ∫(f_d − f) dt so far (N·s), clamped to ±integral_limit.
+        dt: sample time (s); 0 at initialisation (nothing advances).
+        advance: False at the switching sample t_sw, so that the integral
+            ∫_{t_sw}^{t} is exactly zero there.
+    """
+    error = f_des - f
+    if advance:
+        integral = min(max(integral + error * dt, -integral_limit), integral_limit)
+    fdot = (f - f_prev) / dt if dt > 0 else 0.0
+    return kpf * error + kvf * (fdot_des - fdot) + kif * integral - kdv * rate, integral
 
 
-def update_impact_mode(x: np.ndarray, force_magnitude: float, t: float, config: ImpactDetectionConfig,
-                       dt: float) -> bool:
+@numba.njit(cache=True)
+def impact_switch(x: np.ndarray, force_magnitude: float, t: float, threshold: float, samples: float,
+                  dt: float) -> bool:
     """Counts samples over the threshold in free motion and switches once (t_sw).
 
     On the switch the mode becomes CONTACT, t_switch = t and the force
@@ -154,13 +158,13 @@ def update_impact_mode(x: np.ndarray, force_magnitude: float, t: float, config: 
     Returns:
         True when the switch happened at this sample.
     """
-    if dt <= 0 or x[HybridState.MODE] != FREE:
+    if dt <= 0 or x[_MODE] != FREE:
         return False
-    x[HybridState.IMPACTS] = x[HybridState.IMPACTS] + 1 if force_magnitude > config.force_threshold else 0
-    if x[HybridState.IMPACTS] >= config.samples:
-        x[HybridState.MODE] = CONTACT
-        x[HybridState.T_SWITCH] = t
-        x[HybridState.INTEGRAL] = 0.0
+    x[_IMPACTS] = x[_IMPACTS] + 1.0 if force_magnitude > threshold else 0.0
+    if x[_IMPACTS] >= samples:
+        x[_MODE] = CONTACT
+        x[_T_SWITCH] = t
+        x[_INTEGRAL0:_INTEGRAL1] = 0.0
         return True
     return False
 
@@ -169,9 +173,15 @@ HYBRID_STATE = {"extra_state_size": HybridState.SIZE, "extra_state_initial": Hyb
 
 
 def setup_hybrid(system, config) -> None:
-    """What both hybrid constructors do after their base: config, force loop, ports."""
+    """What both hybrid constructors do after their base: config, force-loop and impact parameters, ports."""
+    from drake_hfp.systems import control_step as cs
+
     system.hybrid_config = config
-    system._force_loop = ForceLoop(config.force)
+    p, force, impact = system._params, config.force, config.impact
+    p[cs.P_HYBRID] = 1.0
+    p[cs.P_KPF], p[cs.P_KVF], p[cs.P_KIF], p[cs.P_KDV] = force.kpf, force.kvf, force.kif, force.kdv
+    p[cs.P_ILIM] = force.integral_limit
+    p[cs.P_IMPACT_F], p[cs.P_IMPACT_N] = impact.force_threshold, impact.samples
     system._f_des, system._f_des_dot = declare_hybrid_ports(system)
 
 

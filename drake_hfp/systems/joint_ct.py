@@ -2,10 +2,9 @@
 
 import dataclasses
 
-import numpy as np
-
 from drake_hfp.robot import NUM_JOINTS
-from drake_hfp.systems.controller_base import (CONTROL_PERIOD, ControllerModel, PDGains, TorqueController,
+from drake_hfp.systems import control_step
+from drake_hfp.systems.controller_base import (CONTROL_PERIOD, ControllerModel, PDGains, TorqueController, set_gains,
                                                validate_config)
 
 __all__ = ["JointComputedTorqueConfig", "JointComputedTorque"]
@@ -37,16 +36,16 @@ class JointComputedTorque(TorqueController):
         super().__init__(model, period=period)
         self.config = config or JointComputedTorqueConfig()
         validate_config(self.config)
-        self._kp, self._kv = self.config.gains.kp_array, self.config.gains.kv_array
+        set_gains(self._params, self.config.gains)
         self._q_des = self.DeclareVectorInputPort("q_des", NUM_JOINTS)
         self._qd_des = self.DeclareVectorInputPort("qdot_des", NUM_JOINTS)
         self._qdd_des = self.DeclareVectorInputPort("qddot_des", NUM_JOINTS)
 
-    def commanded_acceleration(self, q, v, q_des, qd_des, qdd_des) -> np.ndarray:
-        """The auxiliary input v of eq. 3.2.2."""
-        return qdd_des + self._kv * (qd_des - v) + self._kp * (q_des - q)
+    def _fill_inputs(self, context, u) -> None:
+        r = control_step.U_REF
+        u[r:r + 6] = self._q_des.Eval(context)
+        u[r + 6:r + 12] = self._qd_des.Eval(context)
+        u[r + 12:r + 18] = self._qdd_des.Eval(context)
 
-    def _control(self, context, q, v, discrete_state, dt):
-        qddot = self.commanded_acceleration(
-            q, v, self._q_des.Eval(context), self._qd_des.Eval(context), self._qdd_des.Eval(context))
-        return self.model.torque(qddot)
+    def _run_step(self, u, x, tau) -> float:
+        return control_step.joint_step(self._model.kernel_model, self._kernel_data, self._params, u, self._work, tau)

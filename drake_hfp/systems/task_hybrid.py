@@ -4,10 +4,10 @@ import dataclasses
 
 import numpy as np
 
+from drake_hfp.systems import control_step
 from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, validate_config
-from drake_hfp.systems.hybrid_common import (FREE, HYBRID_STATE, ForceLoopConfig, HybridState, ImpactDetectionConfig,
-                                             setup_hybrid, update_impact_mode)
-from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig, task_space_terms
+from drake_hfp.systems.hybrid_common import HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig, setup_hybrid
+from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 
 __all__ = ["TaskHybridConfig", "TaskHybrid"]
 
@@ -77,34 +77,14 @@ class TaskHybrid(TaskComputedTorque):
         config = config or TaskHybridConfig()
         validate_config(config)
         super().__init__(model, config.position, period=period, **HYBRID_STATE)
-        self._selected_axes = config.selected_axes
-        self._push_direction = np.asarray(config.push_direction, dtype=float)
         self._wrench = self.DeclareVectorInputPort("wrench_C", 6)
         setup_hybrid(self, config)
+        cs = control_step
+        self._params[cs.P_SELECT:cs.P_SELECT + 3] = np.asarray(config.selection, dtype=float)
+        self._params[cs.P_PUSH:cs.P_PUSH + 3] = np.asarray(config.push_direction, dtype=float)
 
-    def _control(self, context, q, v, discrete_state, dt):
-        y_des, yd_des, ydd_des = self.desired(context)
-        kin = self.model.task_kinematics()
-        terms = task_space_terms(kin, y_des[3:])
-        wrench = self._wrench.Eval(context)
-        wrench_T = np.concatenate((kin.R_TC @ wrench[:3], kin.R_TC @ wrench[3:]))
-        push_T = -wrench_T[:3]
-        x = self._extra(discrete_state)
-        switched = update_impact_mode(x, float(np.linalg.norm(wrench[:3])), context.get_time(),
-                                      self.hybrid_config.impact, dt)
-        nu = self.position_nu(terms, y_des, yd_des, ydd_des)
-        if x[HybridState.MODE] != FREE:
-            self._force_nu(context, terms.ydot, push_T, x, dt, nu, advance=not switched)
-        if dt > 0:
-            x[HybridState.F_PREV.start:HybridState.F_PREV.start + 3] = push_T
-        qddot = self.acceleration_from_nu(terms, nu)
-        return self.model.torque(qddot, wrench_T, kin.J_T)
-
-    def _force_nu(self, context, ydot, push_T, x, dt, nu, advance: bool) -> None:
-        """Overwrites ν on the selected axes with the force law (eq. 4.2.7), in place."""
-        f_des, fd_des = self._f_des.Eval(context)[0], self._f_des_dot.Eval(context)[0]
-        d = self._push_direction
-        for axis in self._selected_axes:
-            i, p = HybridState.INTEGRAL.start + axis, HybridState.F_PREV.start + axis
-            nu[axis], x[i] = self._force_loop.nu(
-                f_des * d[axis], fd_des * d[axis], push_T[axis], x[p], ydot[axis], x[i], dt, advance)
+    def _fill_inputs(self, context, u) -> None:
+        super()._fill_inputs(context, u)
+        u[control_step.U_WRENCH:control_step.U_WRENCH + 6] = self._wrench.Eval(context)
+        u[control_step.U_FDES] = self._f_des.Eval(context)[0]
+        u[control_step.U_FDES_DOT] = self._f_des_dot.Eval(context)[0]

@@ -6,24 +6,17 @@ import math
 import numpy as np
 
 from drake_hfp.checks import require_positive
-from drake_hfp.frames import twist_angle_about_z
-from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, validate_config
-from drake_hfp.systems.hybrid_common import (CONTACT, FREE, HYBRID_STATE, LOST, ForceLoopConfig, HybridState,
-                                             ImpactDetectionConfig, setup_hybrid, update_impact_mode)
-from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig, ToolSpaceTerms
+from drake_hfp.systems import control_step as cs
+from drake_hfp.systems.control_step import alignment_error
+from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, PoseReferenceController, validate_config
+from drake_hfp.systems.hybrid_common import HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig, setup_hybrid
+from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
 from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConfig, FrictionEstimatorConfig,
-                                                   approach_speed, normal_force_estimate, rotation_to_axis,
-                                                   contact_point_velocity, sliding_weight)
-from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, normal_filter_coefficients,
-                                                   normal_rate, update_normal_filter, without_roll)
+                                                   approach_speed, rotation_to_axis)
+from drake_hfp.systems.tool_hybrid_surface import SurfaceFollowingConfig, normal_filter_coefficients
 
 __all__ = ["AlignmentConfig", "ContactLossConfig", "ToolHybridConfig", "ToolHybrid", "alignment_error",
            "ApproachConfig", "ForceAxisConfig", "FrictionEstimatorConfig", "SurfaceFollowingConfig"]
-
-Z = 2  # the force-controlled tool axis
-_AXIS = np.array([0.0, 0.0, 1.0])  # the force axis in the force frame F
-_ZERO3 = np.zeros(3)
-
 
 @dataclasses.dataclass
 class AlignmentConfig:
@@ -121,29 +114,6 @@ class ToolHybridConfig:
     surface_following: SurfaceFollowingConfig = dataclasses.field(default_factory=SurfaceFollowingConfig)
 
 
-def _rotate_pairs(R: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """diag(R, R) u: a 6-vector (or 6-row matrix) of two 3-vector halves re-expressed by R."""
-    return np.concatenate((R @ u[:3], R @ u[3:]))
-
-
-def alignment_error(f_C: np.ndarray, min_force: float) -> np.ndarray:
-    """Rotation vector (in C) that turns tool z onto the push direction −f_C/|f_C|.
-
-    f_C is the environment's force on the tool; the tool pushes along −f_C,
-    so aligning z with −f_C puts the whole contact force on the controlled
-    axis. Only its x, y components are non-zero. Zero when |f_C| < min_force.
-    """
-    norm = math.sqrt(f_C[0] ** 2 + f_C[1] ** 2 + f_C[2] ** 2)
-    if norm < min_force:
-        return np.zeros(3)
-    d = -f_C / norm
-    s = math.hypot(d[0], d[1])  # |z × d|
-    angle = math.atan2(s, d[2])
-    if s < 1e-12:
-        return np.zeros(3) if d[2] > 0 else np.array([math.pi, 0.0, 0.0])
-    return np.array([-d[1] / s * angle, d[0] / s * angle, 0.0])
-
-
 class ToolHybrid(ToolComputedTorque):
     """Tool-space hybrid force/position controller (§4.3, eqs. 4.3.1–4.3.5, 4.4.7–4.4.8).
 
@@ -196,179 +166,35 @@ class ToolHybrid(ToolComputedTorque):
         validate_config(config)
         super().__init__(model, config.position, period=period, **HYBRID_STATE)
         setup_hybrid(self, config)
-        self._R_CF = rotation_to_axis(config.force_axis.unit())
-        self._approach_axis_T = config.surface_following.unit_axis()
-        self._cos_max_tilt = math.cos(math.radians(config.surface_following.max_tilt_deg))
-        self._normal_filter = normal_filter_coefficients(config.alignment.feedforward_bandwidth, period)
         self.approach_speed = approach_speed(config.approach, config.force.kpf, config.approach.impedance_damping,
                                              config.force.kvf) if config.approach.enabled else None
+        set_tool_hybrid_params(self._params, config, period, self.approach_speed)
 
-    def _control(self, context, q, v, discrete_state, dt):
-        kin, terms_C = self.terms(context)
-        wrench_C = self._wrench.Eval(context)
-        terms, wrench = self._in_force_frame(terms_C, wrench_C)
-        R_TF = kin.R_TC if self._R_CF is None else kin.R_TC @ self._R_CF
-        x = self._extra(discrete_state)
-        force_magnitude = float(np.linalg.norm(wrench[:3]))
-        switched = update_impact_mode(x, force_magnitude, context.get_time(), self.hybrid_config.impact, dt)
-        if switched:
-            x[HybridState.F_SWITCH] = -wrench[Z]
-        if x[HybridState.MODE] != FREE and self.hybrid_config.surface_following.enabled:
-            self._follow_surface(terms, R_TF)
-        nu = self.position_nu(terms)
-        if x[HybridState.MODE] == FREE and self.approach_speed is not None:
-            self._limit_approach_speed(terms, nu)
-        if x[HybridState.MODE] != FREE:
-            switched = self._update_contact_loss(x, force_magnitude, dt) or switched
-            f_ctrl = self._controlled_force(terms, wrench)
-            self._contact_nu(context, terms, f_ctrl, wrench[:3], R_TF, x, dt, nu, advance=not switched)
-        if dt > 0:
-            x[HybridState.F_PREV.start] = -wrench[Z]
-        return self.torque_from_nu(terms_C, self._to_tool_frame(nu), wrench_C)
+    def _fill_inputs(self, context, u) -> None:
+        PoseReferenceController._fill_inputs(self, context, u)
+        u[cs.U_WRENCH:cs.U_WRENCH + 6] = self._wrench.Eval(context)
+        u[cs.U_FDES] = self._f_des.Eval(context)[0]
+        u[cs.U_FDES_DOT] = self._f_des_dot.Eval(context)[0]
 
-    def _follow_surface(self, terms: ToolSpaceTerms, R_TF: np.ndarray) -> None:
-        """Surface following: the translational error and desired rates projected along the approach axis.
 
-        Replaces eq. 4.3.2's h_des − h, ḣ_des, ḧ_des on tool x, y by their projections
-        (:func:`drake_hfp.systems.tool_hybrid_surface.follow_surface`); the z entries are the force loop's.
-        """
-        follow_surface(terms.e, terms.hdot_des, terms.hddot_des, R_TF.T @ self._approach_axis_T, terms.hdot[3:],
-                       self._cos_max_tilt)
-
-    def _in_force_frame(self, terms: ToolSpaceTerms, wrench: np.ndarray) -> tuple[ToolSpaceTerms, np.ndarray]:
-        """Terms and wrench expressed in F = C·R_CF (unchanged when the force axis is tool z)."""
-        R_CF = self._R_CF
-        if R_CF is None:
-            return terms, wrench
-        R_FC = R_CF.T
-
-        def rot(u):
-            return _rotate_pairs(R_FC, u)
-
-        return ToolSpaceTerms(rot(terms.e), rot(terms.hdot_des), rot(terms.hddot_des), rot(terms.hdot),
-                              rot(terms.J), rot(terms.Jdot_v), R_FC @ terms.R_err @ R_CF), rot(wrench)
-
-    def _to_tool_frame(self, nu_F: np.ndarray) -> np.ndarray:
-        return nu_F if self._R_CF is None else _rotate_pairs(self._R_CF, nu_F)
-
-    def _controlled_force(self, terms: ToolSpaceTerms, wrench: np.ndarray) -> np.ndarray:
-        """The force the alignment and the force loop use: sensed, or its normal-force estimate."""
-        estimator = self.hybrid_config.friction_estimator
-        if not estimator.enabled:
-            return wrench[:3]
-        v = contact_point_velocity(terms.hdot[:3], terms.hdot[3:], estimator.contact_radius)
-        return normal_force_estimate(wrench[:3], v, sliding_weight(v, _AXIS, estimator), estimator.max_friction)
-
-    def _limit_approach_speed(self, terms: ToolSpaceTerms, nu: np.ndarray) -> None:
-        """Free motion: the speed toward the surface along the force axis stays ≤ the approach speed.
-
-        The position loop along z asks for the speed ḣ_d,z + (Kp/Kv) e_z; when that
-        exceeds v_app the axis is velocity-controlled at v_app, ν_z = Kv (v_app − ḣ_z).
-        """
-        kp, kv = self._kp[Z], self._kv[Z]
-        if kv > 0 and terms.hdot_des[Z] + kp / kv * terms.e[Z] > self.approach_speed:
-            nu[Z] = kv * (self.approach_speed - terms.hdot[Z])
-
-    def _update_contact_loss(self, x, force_magnitude, dt) -> bool:
-        """CONTACT → LOST after too many weak samples; LOST → CONTACT on the next impact.
-
-        Returns:
-            True when contact was regained at this sample.
-        """
-        loss, impact = self.hybrid_config.contact_loss, self.hybrid_config.impact
-        if dt <= 0:
-            return False
-        if x[HybridState.MODE] == CONTACT:
-            x[HybridState.LOSSES] = x[HybridState.LOSSES] + 1 if force_magnitude < loss.force_threshold else 0
-            if x[HybridState.LOSSES] >= loss.samples:
-                x[HybridState.MODE], x[HybridState.IMPACTS] = LOST, 0
-            return False
-        x[HybridState.IMPACTS] = x[HybridState.IMPACTS] + 1 if force_magnitude > impact.force_threshold else 0
-        if x[HybridState.IMPACTS] >= impact.samples:
-            x[HybridState.MODE], x[HybridState.LOSSES] = CONTACT, 0
-            return True
-        return False
-
-    def _contact_nu(self, context, terms: ToolSpaceTerms, f, f_sensed, R_TF, x, dt, nu, advance: bool) -> None:
-        """Overwrites ν's z, rx, ry, rz entries in the contact modes (in place).
-
-        f: the controlled force (sensed, or its normal-force estimate); f_sensed: the sensed force (in F).
-        """
-        cfg = self.hybrid_config
-        roll_error = twist_angle_about_z(terms.R_err)
-        nu[5] = (terms.hddot_des[5] + self._kv[5] * (terms.hdot_des[5] - terms.hdot[5])
-                 + self._kp[5] * roll_error)
-        if x[HybridState.MODE] == LOST:
-            speed = cfg.contact_loss.approach_speed
-            if self.approach_speed is not None:  # soft transition: re-approach no faster than the approach
-                speed = min(speed, self.approach_speed)
-            nu[Z] = cfg.contact_loss.kv * (speed - terms.hdot[Z])
-            nu[3:5] = -cfg.alignment.kv * terms.hdot[3:5]
-            return
-        i = HybridState.INTEGRAL.start
-        f_des, f_des_dot = self._f_des.Eval(context)[0], self._f_des_dot.Eval(context)[0]
-        phase = self._impedance_phase(context.get_time(), x)
-        if phase is None:
-            nu[Z], x[i] = self._force_loop.nu(f_des, f_des_dot, -f[Z], x[HybridState.F_PREV.start], terms.hdot[Z],
-                                              x[i], dt, advance)
-        else:
-            nu[Z] = self._impedance_nu(phase, f_des, f_des_dot, -f[Z], x[HybridState.F_SWITCH], terms.hdot[Z])
-        nu[3:5] = self._tilt_nu(f, f_sensed, R_TF, terms, x, dt, reset=not advance)
-
-    def _tilt_nu(self, f, f_sensed, R_TF, terms: ToolSpaceTerms, x, dt, reset: bool) -> np.ndarray:
-        """ν_rx,ry = Kp e_align + Kv (ω_n − ω) (§4.3 alignment toward f; ω_n = 0 without the feed-forward).
-
-        ω_n is the rate of the *sensed* force direction, weighted by the sliding speed; with the friction
-        estimator on, its roll part about the sliding direction is left out
-        (:func:`drake_hfp.systems.tool_hybrid_surface.without_roll`).
-        """
-        align, threshold = self.hybrid_config.alignment, self.hybrid_config.contact_loss.force_threshold
-        e_align = alignment_error(f, threshold)
-        rate = _ZERO3
-        if align.feedforward:
-            v2 = terms.hdot[0] ** 2 + terms.hdot[1] ** 2
-            weight = v2 * v2 / (v2 * v2 + align.feedforward_half_speed ** 4)
-            rate = self._normal_feedforward(f_sensed, R_TF, x, dt, reset) * weight
-            if self.hybrid_config.friction_estimator.enabled:
-                rate = without_roll(rate, terms.hdot[0], terms.hdot[1], v2)
-        return align.kp * e_align[:2] + align.kv * (rate[:2] - terms.hdot[3:5])
-
-    def _normal_feedforward(self, f, R_TF, x, dt, reset: bool) -> np.ndarray:
-        """ω_n in F: the filtered push direction's angular velocity (0 below the loss threshold).
-
-        The filter (state in T) restarts at the measured direction at the switch and when contact
-        is regained (``reset``); it advances once per period.
-        """
-        align = self.hybrid_config.alignment
-        norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
-        if norm < self.hybrid_config.contact_loss.force_threshold:
-            return _ZERO3
-        d = R_TF @ (-f / norm)
-        d_f, d_rate = x[HybridState.NORMAL], x[HybridState.NORMAL_RATE]
-        if reset or not d_f.any():
-            d_f[:], d_rate[:] = d, 0.0
-        elif dt > 0:
-            update_normal_filter(d_f, d_rate, d, self._normal_filter)
-        return R_TF.T @ normal_rate(d_f, d_rate, align.max_feedforward_rate)
-
-    def _impedance_phase(self, t: float, x: np.ndarray) -> float | None:
-        """τ ∈ [0, 1) within the impedance phase after t_sw, else None (no soft transition, or after it)."""
-        approach = self.hybrid_config.approach
-        if not approach.enabled:
-            return None
-        tau = (t - x[HybridState.T_SWITCH]) / approach.impedance_time
-        return tau if 0.0 <= tau < 1.0 else None
-
-    def _impedance_nu(self, tau: float, f_des: float, f_des_dot: float, f: float, f_switch: float,
-                      rate: float) -> float:
-        """ν_z = Kpf (f_r − f) − D_imp ḣ_z (+ Kvf ḟ_r) on f_r ramped from f(t_sw) to f_des (quintic in τ).
-
-        No integral in this phase (it starts at zero at its end, so ∫_{t_sw} of
-        eq. 4.3.5 becomes ∫ from the end of the phase).
-        """
-        approach, force = self.hybrid_config.approach, self.hybrid_config.force
-        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
-        ds = 30.0 * tau * tau * (1.0 - tau) ** 2 / approach.impedance_time
-        f_ref = f_switch + (f_des - f_switch) * s
-        f_ref_dot = f_des_dot * s + (f_des - f_switch) * ds
-        return force.kpf * (f_ref - f) + force.kvf * f_ref_dot - approach.impedance_damping * rate
+def set_tool_hybrid_params(p: np.ndarray, config: ToolHybridConfig, period: float, speed: float | None) -> None:
+    """The tool hybrid's own parameters into its step's parameter vector (``control_step.P_*`` slots)."""
+    align, loss, est = config.alignment, config.contact_loss, config.friction_estimator
+    R_CF = rotation_to_axis(config.force_axis.unit())
+    if R_CF is not None:
+        p[cs.P_HAS_RCF], p[cs.P_RCF:cs.P_RCF + 9] = 1.0, R_CF.ravel()
+    p[cs.P_AL_KP], p[cs.P_AL_KV] = align.kp, align.kv
+    p[cs.P_FF] = float(align.feedforward)
+    p[cs.P_FF_COEF:cs.P_FF_COEF + 6] = normal_filter_coefficients(align.feedforward_bandwidth, period)
+    p[cs.P_FF_MAX], p[cs.P_FF_VHALF] = align.max_feedforward_rate, align.feedforward_half_speed
+    p[cs.P_LOSS_F], p[cs.P_LOSS_N] = loss.force_threshold, loss.samples
+    p[cs.P_LOSS_SPEED], p[cs.P_LOSS_KV] = loss.approach_speed, loss.kv
+    p[cs.P_EST], p[cs.P_EST_VHALF], p[cs.P_EST_MU] = float(est.enabled), est.half_speed, est.max_friction
+    p[cs.P_EST_TILT], p[cs.P_EST_R] = est.max_velocity_tilt_deg, est.contact_radius
+    if speed is not None:
+        p[cs.P_APP], p[cs.P_APP_SPEED] = 1.0, speed
+    p[cs.P_IMP_T], p[cs.P_IMP_D] = config.approach.impedance_time, config.approach.impedance_damping
+    follow = config.surface_following
+    p[cs.P_SF] = float(follow.enabled)
+    p[cs.P_SF_AXIS:cs.P_SF_AXIS + 3] = follow.unit_axis()
+    p[cs.P_SF_COSMIN] = math.cos(math.radians(follow.max_tilt_deg))

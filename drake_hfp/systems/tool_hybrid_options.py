@@ -29,6 +29,7 @@ default (the surface-following and feed-forward options of
 import dataclasses
 import math
 
+import numba
 import numpy as np
 
 from drake_hfp.checks import require_positive
@@ -70,6 +71,7 @@ class FrictionEstimatorConfig:
             raise ValueError(f"max_velocity_tilt_deg must be in (0, 90]; got {self.max_velocity_tilt_deg}")
 
 
+@numba.njit(cache=True)
 def contact_point_velocity(v: np.ndarray, omega: np.ndarray, radius: float) -> np.ndarray:
     """v + ω × (r·z): velocity of the ball's contact point, r along the force axis z (frame F).
 
@@ -79,22 +81,25 @@ def contact_point_velocity(v: np.ndarray, omega: np.ndarray, radius: float) -> n
     return np.array([v[0] + radius * omega[1], v[1] - radius * omega[0], v[2]])
 
 
-def sliding_weight(v: np.ndarray, axis: np.ndarray, config: FrictionEstimatorConfig) -> float:
+@numba.njit(cache=True)
+def sliding_weight(v: np.ndarray, axis: np.ndarray, half_speed: float, max_tilt_deg: float) -> float:
     """How much the motion looks like sliding: speed weight |v|²/(|v|² + v_half²) times the tangency ramp.
 
     Tangency: the angle β of v out of the plane normal to the force axis
     (the tool stands on the estimated normal); 1 for β ≤ β_max/2, 0 for
-    β ≥ β_max, linear between.
+    β ≥ β_max, linear between (β_max = ``max_tilt_deg``, v_half = ``half_speed``,
+    the :class:`FrictionEstimatorConfig` fields).
     """
-    speed2 = float(v @ v)
+    speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
     if speed2 == 0.0:
         return 0.0
-    beta = math.degrees(math.asin(min(1.0, abs(float(v @ axis)) / math.sqrt(speed2))))
-    limit = config.max_velocity_tilt_deg
-    tangency = min(1.0, max(0.0, 2.0 * (limit - beta) / limit))
-    return speed2 / (speed2 + config.half_speed**2) * tangency
+    along = abs(v[0] * axis[0] + v[1] * axis[1] + v[2] * axis[2]) / math.sqrt(speed2)
+    beta = math.degrees(math.asin(min(1.0, along)))
+    tangency = min(1.0, max(0.0, 2.0 * (max_tilt_deg - beta) / max_tilt_deg))
+    return speed2 / (speed2 + half_speed * half_speed) * tangency
 
 
+@numba.njit(cache=True)
 def normal_force_estimate(f: np.ndarray, v: np.ndarray, weight: float, max_friction: float) -> np.ndarray:
     """f without its friction part along the sliding direction (f, v in one frame).
 
@@ -110,11 +115,13 @@ def normal_force_estimate(f: np.ndarray, v: np.ndarray, weight: float, max_frict
     speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
     if speed2 == 0.0 or weight == 0.0:
         return f.copy()
-    a = (f[0] * v[0] + f[1] * v[1] + f[2] * v[2]) / math.sqrt(speed2)
-    v_hat = v / math.sqrt(speed2)
-    f_perp = f - a * v_hat
-    a_friction = min(0.0, max(a, -max_friction * math.sqrt(f_perp @ f_perp)))
-    return f - weight * a_friction * v_hat
+    speed = math.sqrt(speed2)
+    u0, u1, u2 = v[0] / speed, v[1] / speed, v[2] / speed
+    a = f[0] * u0 + f[1] * u1 + f[2] * u2
+    p0, p1, p2 = f[0] - a * u0, f[1] - a * u1, f[2] - a * u2
+    a_friction = min(0.0, max(a, -max_friction * math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)))
+    k = weight * a_friction
+    return np.array([f[0] - k * u0, f[1] - k * u1, f[2] - k * u2])
 
 
 @dataclasses.dataclass

@@ -25,6 +25,7 @@ Vectors are in the force frame F (the tool frame C when the force axis is tool z
 import dataclasses
 import math
 
+import numba
 import numpy as np
 
 __all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "normal_filter_coefficients",
@@ -60,12 +61,14 @@ class SurfaceFollowingConfig:
         return u / np.linalg.norm(u)
 
 
+@numba.njit(cache=True)
 def project_along(w: np.ndarray, u: np.ndarray, uz: float) -> np.ndarray:
     """w − (w_z / u_z) u: w moved along u onto the plane z = 0 (3-vectors in F)."""
     s = w[2] / uz
     return np.array([w[0] - s * u[0], w[1] - s * u[1], w[2] - s * u[2]])
 
 
+@numba.njit(cache=True)
 def follow_surface(e: np.ndarray, hdot_des: np.ndarray, hddot_des: np.ndarray, u: np.ndarray,
                    omega: np.ndarray, cos_min: float) -> None:
     """Projects the translational error and desired rates along u onto the plane normal to the force axis.
@@ -106,6 +109,7 @@ def normal_filter_coefficients(bandwidth: float, dt: float) -> tuple[float, floa
     return (E * (1.0 + w * dt), E * dt, -E * w * w * dt, E * (1.0 - w * dt), 1.0 - E * (1.0 + w * dt), E * w * w * dt)
 
 
+@numba.njit(cache=True)
 def update_normal_filter(d_f: np.ndarray, d_rate: np.ndarray, d: np.ndarray, coefficients) -> None:
     """One period of the direction filter (:func:`normal_filter_coefficients`), in place, per component."""
     a11, a12, a21, a22, b1, b2 = coefficients
@@ -115,15 +119,19 @@ def update_normal_filter(d_f: np.ndarray, d_rate: np.ndarray, d: np.ndarray, coe
         d_rate[i] = a21 * x + a22 * xd + b2 * d[i]
 
 
+@numba.njit(cache=True)
 def normal_rate(d_f: np.ndarray, d_rate: np.ndarray, max_rate: float) -> np.ndarray:
     """ω_n = d_f × ḋ_f / |d_f|²: the angular velocity of the filtered direction, its norm clipped to max_rate."""
     n2 = d_f[0] * d_f[0] + d_f[1] * d_f[1] + d_f[2] * d_f[2]
+    if n2 == 0.0:
+        return np.zeros(3)
     w = np.array([d_f[1] * d_rate[2] - d_f[2] * d_rate[1], d_f[2] * d_rate[0] - d_f[0] * d_rate[2],
                   d_f[0] * d_rate[1] - d_f[1] * d_rate[0]]) / n2
     norm = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     return w * (max_rate / norm) if norm > max_rate else w
 
 
+@numba.njit(cache=True)
 def without_roll(w: np.ndarray, vx: float, vy: float, v2: float) -> np.ndarray:
     """w without its component along the sliding direction (vx, vy, 0) (all in F; v2 = vx² + vy²).
 

@@ -1,0 +1,554 @@
+"""The compiled control step: each controller's whole 1 kHz update as one numba call over flat arrays.
+
+The five LeafSystems (joint, task and tool computed torque, task and tool hybrid) are thin adapters:
+they copy their input ports into one input vector ``u``, call one of the steps below with the constant
+parameter vector ``p`` built from their config, their discrete state ``x`` (HybridState) and a work
+buffer, and write the torque. The kinematics and dynamics come from the kernel of
+:mod:`drake_hfp.kernel` (built from the controller's own plant); nothing here allocates on the hot path
+but small numba arrays. The laws, with the thesis equations:
+
+* :func:`joint_step` — eqs. 3.2.1–3.2.2;
+* :func:`task_step` — eqs. 3.3.1–3.3.6 (and §4.2, eqs. 4.2.1–4.2.7, with ``P_HYBRID``);
+* :func:`tool_step` — eqs. 3.4.5–3.4.6 with the task → tool conversion of §3.5 (eqs. 3.5.4, 3.5.6)
+  and App. B (B.5–B.6); with ``P_HYBRID`` the tool-space hybrid of §4.3 (eqs. 4.3.1–4.3.5, 4.4.7–4.4.8)
+  and its options (:mod:`~drake_hfp.systems.tool_hybrid_options`,
+  :mod:`~drake_hfp.systems.tool_hybrid_surface`).
+
+The Python classes' docstrings describe each law in full; this module is their only implementation.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+from drake_hfp.frames import rotation_vector_into, twist_angle_z
+from drake_hfp.kernel.algorithms import (_frame_kinematics, _inverse_dynamics, _update_kinematics, data_views,
+                                         model_views)
+from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into
+from drake_hfp.systems.hybrid_common import CONTACT, FREE, LOST, HybridState, force_loop_nu, impact_switch
+from drake_hfp.systems.tool_hybrid_options import contact_point_velocity, normal_force_estimate, sliding_weight
+from drake_hfp.systems.tool_hybrid_surface import follow_surface, normal_rate, update_normal_filter, without_roll
+
+__all__ = ["joint_step", "task_step", "tool_step", "damped_solve_into", "alignment_error", "WORK_SIZE",
+           "U_SIZE", "P_SIZE", "STEP_SINGULAR"]
+
+# --- the input vector u -------------------------------------------------------------------------
+U_Q, U_V = 0, 6           # q, q̇ (rad, rad/s)
+U_REF = 12                # y_des, ẏ_des, ÿ_des (task/tool: 3 × 6) or q_des, q̇_des, q̈_des (joint)
+U_WRENCH = 30             # sensed wrench at C in C, (f, τ)
+U_FDES, U_FDES_DOT = 36, 37
+U_T, U_DT = 38, 39        # time of the update, its period (0 at initialisation)
+U_HAS_WRENCH = 40         # 1 when the wrench port is connected (computed torque: the Jᵀf feed-forward)
+U_SIZE = 41
+
+# --- the parameter vector p ---------------------------------------------------------------------
+P_KP, P_KV = 0, 6                 # PD gains (6 each)
+P_EFFORT = 12                     # effort limits (6)
+P_DLS_W0, P_DLS_LMAX = 18, 19     # damped least squares: threshold on |det J|, λ at w = 0
+P_HYBRID = 20                     # 1 for the hybrid controllers
+P_KPF, P_KVF, P_KIF, P_KDV, P_ILIM = 21, 22, 23, 24, 25  # force loop (eqs. 4.2.7, 4.3.5)
+P_IMPACT_F, P_IMPACT_N = 26, 27   # impact detection
+# tool hybrid
+P_HAS_RCF, P_RCF = 28, 29         # force axis: R_CF (9, row-major) when ≠ I
+P_AL_KP, P_AL_KV = 38, 39         # alignment loop
+P_FF, P_FF_COEF, P_FF_MAX, P_FF_VHALF = 40, 41, 47, 48  # feed-forward: on, filter coefficients (6), max rate, v½
+P_LOSS_F, P_LOSS_N, P_LOSS_SPEED, P_LOSS_KV = 49, 50, 51, 52  # contact loss
+P_EST, P_EST_VHALF, P_EST_MU, P_EST_TILT, P_EST_R = 53, 54, 55, 56, 57  # friction estimator
+P_APP, P_APP_SPEED, P_IMP_T, P_IMP_D = 58, 59, 60, 61  # soft transition
+P_SF, P_SF_AXIS, P_SF_COSMIN = 62, 63, 66  # surface following: on, approach axis in T (3), cos of the largest tilt
+# task hybrid
+P_SELECT, P_PUSH = 67, 70         # selected task axes (3 of 0/1), push direction in T (3)
+P_SIZE = 73
+
+# --- the work buffer ----------------------------------------------------------------------------
+W_J, W_JDV, W_V = 0, 36, 42       # Jacobian (6×6), J̇q̇ (6), twist (6)
+W_E, W_HD, W_HDD = 48, 54, 60     # pose error, desired rates (6 each)
+W_RERR, W_RDES, W_R = 66, 75, 84  # 3×3 each
+W_WD, W_AD = 93, 96               # desired ω, α (3 each)
+W_NU, W_RHS, W_QDD = 99, 105, 111  # 6 each
+W_A, W_LU = 117, 153              # 6×6 scratch matrices
+W_Y, W_B = 189, 195               # 6 each
+W_WR = 201                        # wrench in the law's frame (6)
+W_OAT, W_PINV, W_PDOT = 207, 210, 219  # task step: OAT (3), Φ⁻¹ (3×3), Φ̇ (3×3)
+WORK_SIZE = 228
+
+_X_MODE, _X_T_SWITCH, _X_IMPACTS, _X_LOSSES = HybridState.MODE, HybridState.T_SWITCH, HybridState.IMPACTS, \
+    HybridState.LOSSES
+_X_INT, _X_FPREV, _X_FSWITCH = HybridState.INTEGRAL.start, HybridState.F_PREV.start, HybridState.F_SWITCH
+_X_N0, _X_N1 = HybridState.NORMAL.start, HybridState.NORMAL.stop
+_X_NR0, _X_NR1 = HybridState.NORMAL_RATE.start, HybridState.NORMAL_RATE.stop
+
+STEP_SINGULAR = -1.0  # task_step's return value at the OAT singularity A = ±π/2
+_OAT_TOL = 1e-6
+
+
+# --- small linear algebra -------------------------------------------------------------------------
+
+@numba.njit(cache=True)
+def _lu_factor(A, n):
+    """In-place LU with partial pivoting of A[:n, :n]; returns (det, piv) (piv[i]: the row swapped with i)."""
+    piv = np.empty(n, dtype=np.int64)
+    det = 1.0
+    for k in range(n):
+        r, big = k, abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                r, big = i, abs(A[i, k])
+        piv[k] = r
+        if r != k:
+            for j in range(n):
+                A[k, j], A[r, j] = A[r, j], A[k, j]
+            det = -det
+        det *= A[k, k]
+        if A[k, k] != 0.0:
+            for i in range(k + 1, n):
+                A[i, k] /= A[k, k]
+                for j in range(k + 1, n):
+                    A[i, j] -= A[i, k] * A[k, j]
+    return det, piv
+
+
+@numba.njit(cache=True)
+def _lu_solve(LU, piv, b, x, n):
+    """x ← A⁻¹ b from :func:`_lu_factor`'s factors."""
+    for i in range(n):
+        x[i] = b[i]
+    for k in range(n):
+        r = piv[k]
+        if r != k:
+            x[k], x[r] = x[r], x[k]
+    for i in range(n):
+        for j in range(i):
+            x[i] -= LU[i, j] * x[j]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            x[i] -= LU[i, j] * x[j]
+        x[i] /= LU[i, i]
+
+
+@numba.njit(cache=True)
+def damped_solve_into(J, b, w0, lam_max, x, A, LU, y) -> float:
+    """x ← J⁻¹ b, damped near singular J (eqs. 3.3.4–3.3.6); returns λ² (0 for the exact solve).
+
+    The manipulability w = |det J| (Nakamura & Hanafusa 1986): for w ≥ w0 the exact solve, else
+    x = Jᵀ (J Jᵀ + λ² I)⁻¹ b with λ² = λ_max² (1 − w/w0)². ``A``, ``LU`` (6×6) and ``y`` (6) are scratch.
+    """
+    n = J.shape[0]
+    for i in range(n):
+        for j in range(n):
+            LU[i, j] = J[i, j]
+    det, piv = _lu_factor(LU, n)
+    w = abs(det)
+    if w >= w0:
+        _lu_solve(LU, piv, b, x, n)
+        return 0.0
+    lam2 = lam_max * lam_max * (1.0 - w / w0) ** 2
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += J[i, k] * J[j, k]
+            A[i, j] = s + (lam2 if i == j else 0.0)
+    det, piv = _lu_factor(A, n)
+    _lu_solve(A, piv, b, y, n)
+    for i in range(n):
+        s = 0.0
+        for k in range(n):
+            s += J[k, i] * y[k]
+        x[i] = s
+    return lam2
+
+
+@numba.njit(cache=True)
+def _rotate_pairs_into(R, u, out):
+    """out ← diag(R, R) u for a 6-vector u (R 3×3; out may not alias u)."""
+    for h in (0, 3):
+        for i in range(3):
+            out[h + i] = R[i, 0] * u[h] + R[i, 1] * u[h + 1] + R[i, 2] * u[h + 2]
+
+
+@numba.njit(cache=True)
+def _torque_out(m, d, qdd, J, wrench, has_wrench, effort, tau) -> float:
+    """τ ← D q̈ + C q̇ − τ_g − Jᵀ F (eqs. 3.2.1, 3.3.4, 3.4.5), clipped to the effort limits; returns 1 if clipped."""
+    t = _inverse_dynamics(m, d, qdd, True)
+    clipped = 0.0
+    for i in range(6):
+        value = t[i]
+        if has_wrench:
+            for k in range(6):
+                value -= J[k, i] * wrench[k]
+        if value > effort[i]:
+            value, clipped = effort[i], 1.0
+        elif value < -effort[i]:
+            value, clipped = -effort[i], 1.0
+        tau[i] = value
+    return clipped
+
+
+# --- joint space ------------------------------------------------------------------------------------
+
+@numba.njit(cache=True)
+def joint_step(model, data, p, u, w, tau) -> float:
+    """τ = D(q̈_d + Kv ė + Kp e) + C + G, e = q_d − q (eqs. 3.2.1–3.2.2); returns 1 when a torque was clipped."""
+    m, d = model_views(model), data_views(model, data)
+    q, v = u[U_Q:U_Q + 6], u[U_V:U_V + 6]
+    _update_kinematics(m, d, q, v)
+    qdd = w[W_QDD:W_QDD + 6]
+    for i in range(6):
+        qdd[i] = u[U_REF + 12 + i] + p[P_KV + i] * (u[U_REF + 6 + i] - v[i]) + p[P_KP + i] * (u[U_REF + i] - q[i])
+    return _torque_out(m, d, qdd, d.J_T, u[U_WRENCH:U_WRENCH + 6], False, p[P_EFFORT:P_EFFORT + 6], tau)
+
+
+# --- task space (OAT) -------------------------------------------------------------------------------
+
+@numba.njit(cache=True)
+def _wrap(a):
+    """a wrapped to (−π, π]."""
+    return math.pi - (math.pi - a) % (2.0 * math.pi)
+
+
+@numba.njit(cache=True)
+def task_step(model, data, p, u, x, w, tau) -> float:
+    """Task computed torque (eqs. 3.3.1–3.3.6), or the task-space hybrid (§4.2) with ``p[P_HYBRID]``.
+
+    y = (p_TC, OAT on the branch nearest y_des), ẏ = J0 q̇ with J0 = [Jv; Φ⁻¹ Jω] and
+    J̇0 q̇ = [J̇v q̇; Φ⁻¹ (J̇ω q̇ − Φ̇ Φ⁻¹ ω)]; ν = ÿ_d + Kv(ẏ_d − ẏ) + Kp(y_d − y) with the angle
+    errors wrapped; after the impact switch the selected task axes run the force PID of eq. 4.2.7 on the
+    push along them; q̈ = J0*(ν − J̇0 q̇) (damped); τ = D q̈ + C − τ_g (− J_Tᵀ F_T for the hybrid).
+    Returns 1 when a torque was clipped, 0 otherwise, :data:`STEP_SINGULAR` at A = ±π/2.
+    """
+    m, d = model_views(model), data_views(model, data)
+    q, v = u[U_Q:U_Q + 6], u[U_V:U_V + 6]
+    y_d, yd_d, ydd_d = u[U_REF:U_REF + 6], u[U_REF + 6:U_REF + 12], u[U_REF + 12:U_REF + 18]
+    _update_kinematics(m, d, q, v)
+    _frame_kinematics(m, d)
+    J0, J0dv, V = w[W_J:W_J + 36].reshape((6, 6)), w[W_JDV:W_JDV + 6], w[W_V:W_V + 6]
+    oat, P, Pd = w[W_OAT:W_OAT + 3], w[W_PINV:W_PINV + 9].reshape((3, 3)), w[W_PDOT:W_PDOT + 9].reshape((3, 3))
+    for i in range(6):
+        V[i] = 0.0
+        for j in range(6):
+            V[i] += d.J_T[i, j] * v[j]
+    if oat_near_into(d.R_TC, y_d[3:], oat) < _OAT_TOL:
+        return STEP_SINGULAR
+    phi_inv_into(oat[0], oat[1], P)
+    ydot, e = w[W_Y:W_Y + 6], w[W_E:W_E + 6]
+    for i in range(3):
+        ydot[i] = V[i]
+        ydot[3 + i] = P[i, 0] * V[3] + P[i, 1] * V[4] + P[i, 2] * V[5]
+    phi_dot_into(oat[0], oat[1], ydot[3], ydot[4], Pd)
+    for i in range(3):
+        for j in range(6):
+            J0[i, j] = d.J_T[i, j]
+            J0[3 + i, j] = P[i, 0] * d.J_T[3, j] + P[i, 1] * d.J_T[4, j] + P[i, 2] * d.J_T[5, j]
+    c = w[W_B:W_B + 6]
+    for i in range(3):
+        c[i] = d.Jdotv_T[3 + i] - (Pd[i, 0] * ydot[3] + Pd[i, 1] * ydot[4] + Pd[i, 2] * ydot[5])
+    for i in range(3):
+        J0dv[i] = d.Jdotv_T[i]
+        J0dv[3 + i] = P[i, 0] * c[0] + P[i, 1] * c[1] + P[i, 2] * c[2]
+    nu = w[W_NU:W_NU + 6]
+    for i in range(3):
+        e[i] = y_d[i] - d.p_TC[i]
+        e[3 + i] = _wrap(y_d[3 + i] - oat[i])
+    for i in range(6):
+        nu[i] = ydd_d[i] + p[P_KV + i] * (yd_d[i] - ydot[i]) + p[P_KP + i] * e[i]
+    wrench_T = w[W_WR:W_WR + 6]
+    hybrid = p[P_HYBRID] > 0.0
+    if hybrid:
+        _rotate_pairs_into(d.R_TC, u[U_WRENCH:U_WRENCH + 6], wrench_T)
+        _task_force_nu(p, u, x, ydot, wrench_T, nu)
+    rhs, qdd = w[W_RHS:W_RHS + 6], w[W_QDD:W_QDD + 6]
+    for i in range(6):
+        rhs[i] = nu[i] - J0dv[i]
+    damped_solve_into(J0, rhs, p[P_DLS_W0], p[P_DLS_LMAX], qdd, w[W_A:W_A + 36].reshape((6, 6)),
+                      w[W_LU:W_LU + 36].reshape((6, 6)), w[W_B:W_B + 6])
+    return _torque_out(m, d, qdd, d.J_T, wrench_T, hybrid, p[P_EFFORT:P_EFFORT + 6], tau)
+
+
+@numba.njit(cache=True)
+def _task_force_nu(p, u, x, ydot, wrench_T, nu) -> None:
+    """Impact switch, then ν on the selected task axes from the force law (eq. 4.2.7), in place."""
+    dt, t = u[U_DT], u[U_T]
+    f = u[U_WRENCH:U_WRENCH + 3]
+    magnitude = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    switched = impact_switch(x, magnitude, t, p[P_IMPACT_F], p[P_IMPACT_N], dt)
+    if x[_X_MODE] != FREE:
+        f_des, fd_des = u[U_FDES], u[U_FDES_DOT]
+        for axis in range(3):
+            if p[P_SELECT + axis] > 0.0:
+                push = p[P_PUSH + axis]
+                nu[axis], x[_X_INT + axis] = force_loop_nu(
+                    p[P_KPF], p[P_KVF], p[P_KIF], p[P_KDV], p[P_ILIM], f_des * push, fd_des * push,
+                    -wrench_T[axis], x[_X_FPREV + axis], ydot[axis], x[_X_INT + axis], dt, not switched)
+    if dt > 0:
+        for axis in range(3):
+            x[_X_FPREV + axis] = -wrench_T[axis]
+
+
+# --- tool space -------------------------------------------------------------------------------------
+
+@numba.njit(cache=True)
+def alignment_error(f_C: np.ndarray, min_force: float) -> np.ndarray:
+    """Rotation vector (in C) that turns tool z onto the push direction −f_C/|f_C| (§4.3).
+
+    f_C is the environment's force on the tool; the tool pushes along −f_C,
+    so aligning z with −f_C puts the whole contact force on the controlled
+    axis. Only its x, y components are non-zero. Zero when |f_C| < min_force.
+    """
+    norm = math.sqrt(f_C[0] ** 2 + f_C[1] ** 2 + f_C[2] ** 2)
+    if norm < min_force:
+        return np.zeros(3)
+    d0, d1, d2 = -f_C[0] / norm, -f_C[1] / norm, -f_C[2] / norm
+    s = math.hypot(d0, d1)  # |z × d|
+    angle = math.atan2(s, d2)
+    if s < 1e-12:
+        return np.zeros(3) if d2 > 0 else np.array([math.pi, 0.0, 0.0])
+    return np.array([-d1 / s * angle, d0 / s * angle, 0.0])
+
+
+@numba.njit(cache=True)
+def _tool_terms(d, u, w) -> None:
+    """The desired trajectory converted to the actual tool frame C, and the actual rates (§3.5, App. B).
+
+    Into the work buffer: 𝔍 = λJ (eq. B.5), ḣ = 𝔍 q̇ (eq. 3.4.2), 𝔍̇q̇ = λJ̇q̇ + λ̇Jq̇ = λJ̇q̇ − (ω_C × v_C, 0)
+    (eq. B.6), e = (R_TCᵀ(p_d − p), rotation vector of R_err = R_TCᵀ R_d), ḣ_d = Λẏ_d (eq. 3.5.4) and
+    ḧ_d = Λÿ_d + Λ̇ẏ_d (eq. 3.5.6) as (R_TCᵀ p̈_d − ω_C × R_TCᵀ ṗ_d, R_TCᵀ α_d − ω_C × R_TCᵀ ω_d).
+    """
+    v = u[U_V:U_V + 6]
+    y_d, yd_d, ydd_d = u[U_REF:U_REF + 6], u[U_REF + 6:U_REF + 12], u[U_REF + 12:U_REF + 18]
+    J, Jdv, V = w[W_J:W_J + 36].reshape((6, 6)), w[W_JDV:W_JDV + 6], w[W_V:W_V + 6]
+    e, hd, hdd = w[W_E:W_E + 6], w[W_HD:W_HD + 6], w[W_HDD:W_HDD + 6]
+    R_err, R_des = w[W_RERR:W_RERR + 9].reshape((3, 3)), w[W_RDES:W_RDES + 9].reshape((3, 3))
+    wd, ad = w[W_WD:W_WD + 3], w[W_AD:W_AD + 3]
+    R = d.R_TC
+    for i in range(6):
+        V[i] = 0.0
+        for j in range(6):
+            J[i, j] = d.J_C[i, j]
+            V[i] += J[i, j] * v[j]
+        Jdv[i] = d.Jdotv_C[i]
+    Jdv[0] -= V[4] * V[2] - V[5] * V[1]
+    Jdv[1] -= V[5] * V[0] - V[3] * V[2]
+    Jdv[2] -= V[3] * V[1] - V[4] * V[0]
+    oat_rotation_into(y_d[3], y_d[4], y_d[5], R_des)
+    oat_rates_into(y_d[3], y_d[4], yd_d[3], yd_d[4], yd_d[5], ydd_d[3], ydd_d[4], ydd_d[5], wd, ad)
+    for i in range(3):
+        e[i] = hd[i] = hdd[i] = hd[3 + i] = hdd[3 + i] = 0.0
+        for k in range(3):
+            e[i] += R[k, i] * (y_d[k] - d.p_TC[k])
+            hd[i] += R[k, i] * yd_d[k]
+            hdd[i] += R[k, i] * ydd_d[k]
+            hd[3 + i] += R[k, i] * wd[k]
+            hdd[3 + i] += R[k, i] * ad[k]
+        for j in range(3):
+            R_err[i, j] = R[0, i] * R_des[0, j] + R[1, i] * R_des[1, j] + R[2, i] * R_des[2, j]
+    wx, wy, wz = V[3], V[4], V[5]
+    for h in (0, 3):  # ḧ_d −= ω_C × ḣ_d, translational and rotational halves
+        a0, a1, a2 = hd[h], hd[h + 1], hd[h + 2]
+        hdd[h] -= wy * a2 - wz * a1
+        hdd[h + 1] -= wz * a0 - wx * a2
+        hdd[h + 2] -= wx * a1 - wy * a0
+    rotation_vector_into(R_err, e[3:])
+
+
+@numba.njit(cache=True)
+def _to_force_frame(p, w) -> None:
+    """Re-expresses e, ḣ_d, ḧ_d, ḣ (in place), R_err (as R_FC R_err R_CF) and the wrench in F = C·R_CF."""
+    R_CF = p[P_RCF:P_RCF + 9].reshape((3, 3))
+    R_FC = R_CF.T
+    tmp = w[W_Y:W_Y + 6]
+    for o in (W_E, W_HD, W_HDD, W_V, W_WR):
+        _rotate_pairs_into(R_FC, w[o:o + 6], tmp)
+        w[o:o + 6] = tmp
+    R_err, M = w[W_RERR:W_RERR + 9].reshape((3, 3)), w[W_A:W_A + 9].reshape((3, 3))
+    M[:, :] = R_FC @ R_err @ R_CF
+    R_err[:, :] = M
+
+
+@numba.njit(cache=True)
+def tool_step(model, data, p, u, x, w, tau) -> float:
+    """Tool computed torque (eqs. 3.4.5–3.4.6), or the tool-space hybrid (§4.3) with ``p[P_HYBRID]``.
+
+    ν = ḧ_d + Kv(ḣ_d − ḣ) + Kp e in C (or in the force frame F); the hybrid overwrites the force axis,
+    the tilt and the roll after the impact switch (:class:`~drake_hfp.systems.tool_hybrid.ToolHybrid`);
+    q̈ = 𝔍*(ν − 𝔍̇ q̇) (damped); τ = D q̈ + C − τ_g − 𝔍ᵀ F_C with the sensed wrench fed forward
+    (eq. 4.4.7). ``x`` is the hybrid state (unused by the computed-torque law). Returns 1 when a torque
+    was clipped.
+    """
+    m, d = model_views(model), data_views(model, data)
+    q, v = u[U_Q:U_Q + 6], u[U_V:U_V + 6]
+    _update_kinematics(m, d, q, v)
+    _frame_kinematics(m, d)
+    _tool_terms(d, u, w)
+    wrench_C, wrench = u[U_WRENCH:U_WRENCH + 6], w[W_WR:W_WR + 6]
+    wrench[:] = wrench_C
+    J_C = w[W_J:W_J + 36].reshape((6, 6))
+    hybrid = p[P_HYBRID] > 0.0
+    nu = w[W_NU:W_NU + 6]
+    if not hybrid:
+        _position_nu(p, w, nu)
+    else:
+        _tool_hybrid_nu(p, u, x, w, d.R_TC, nu)
+    rhs, qdd = w[W_RHS:W_RHS + 6], w[W_QDD:W_QDD + 6]
+    for i in range(6):
+        rhs[i] = nu[i] - w[W_JDV + i]
+    damped_solve_into(J_C, rhs, p[P_DLS_W0], p[P_DLS_LMAX], qdd, w[W_A:W_A + 36].reshape((6, 6)),
+                      w[W_LU:W_LU + 36].reshape((6, 6)), w[W_B:W_B + 6])
+    has_wrench = hybrid or u[U_HAS_WRENCH] > 0.0
+    return _torque_out(m, d, qdd, J_C, wrench_C, has_wrench, p[P_EFFORT:P_EFFORT + 6], tau)
+
+
+@numba.njit(cache=True)
+def _position_nu(p, w, nu) -> None:
+    """ν = ḧ_d + Kv(ḣ_d − ḣ) + Kp e (eq. 3.4.6), from the work buffer's terms."""
+    for i in range(6):
+        nu[i] = w[W_HDD + i] + p[P_KV + i] * (w[W_HD + i] - w[W_V + i]) + p[P_KP + i] * w[W_E + i]
+
+
+@numba.njit(cache=True)
+def _tool_hybrid_nu(p, u, x, w, R_TC, nu) -> None:
+    """The tool-space hybrid's ν in C (§4.3): the position law, then the contact modes' overwrites."""
+    has_rcf = p[P_HAS_RCF] > 0.0
+    if has_rcf:
+        _to_force_frame(p, w)
+    R_TF = w[W_R:W_R + 9].reshape((3, 3))
+    if has_rcf:
+        R_TF[:, :] = R_TC @ p[P_RCF:P_RCF + 9].reshape((3, 3))
+    else:
+        R_TF[:, :] = R_TC
+    e, hd, hdd, hdot, wrench = w[W_E:W_E + 6], w[W_HD:W_HD + 6], w[W_HDD:W_HDD + 6], w[W_V:W_V + 6], w[W_WR:W_WR + 6]
+    dt, t = u[U_DT], u[U_T]
+    magnitude = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
+    switched = impact_switch(x, magnitude, t, p[P_IMPACT_F], p[P_IMPACT_N], dt)
+    if switched:
+        x[_X_FSWITCH] = -wrench[2]
+    if x[_X_MODE] != FREE and p[P_SF] > 0.0:
+        axis = p[P_SF_AXIS:P_SF_AXIS + 3]
+        follow_surface(e, hd, hdd, R_TF.T @ axis, hdot[3:], p[P_SF_COSMIN])
+    _position_nu(p, w, nu)
+    if x[_X_MODE] == FREE and p[P_APP] > 0.0:
+        kp, kv = p[P_KP + 2], p[P_KV + 2]
+        if kv > 0 and hd[2] + kp / kv * e[2] > p[P_APP_SPEED]:
+            nu[2] = kv * (p[P_APP_SPEED] - hdot[2])
+    if x[_X_MODE] != FREE:
+        switched = _update_contact_loss(p, x, magnitude, dt) or switched
+        f = _controlled_force(p, w)
+        _contact_nu(p, u, x, w, f, R_TF, nu, not switched)
+    if dt > 0:
+        x[_X_FPREV] = -wrench[2]
+    if has_rcf:  # ν back to C
+        tmp = w[W_Y:W_Y + 6]
+        _rotate_pairs_into(p[P_RCF:P_RCF + 9].reshape((3, 3)), nu, tmp)
+        nu[:] = tmp
+
+
+@numba.njit(cache=True)
+def _update_contact_loss(p, x, magnitude, dt) -> bool:
+    """CONTACT → LOST after too many weak samples; LOST → CONTACT on the next impact (True then)."""
+    if dt <= 0:
+        return False
+    if x[_X_MODE] == CONTACT:
+        x[_X_LOSSES] = x[_X_LOSSES] + 1.0 if magnitude < p[P_LOSS_F] else 0.0
+        if x[_X_LOSSES] >= p[P_LOSS_N]:
+            x[_X_MODE], x[_X_IMPACTS] = LOST, 0.0
+        return False
+    x[_X_IMPACTS] = x[_X_IMPACTS] + 1.0 if magnitude > p[P_IMPACT_F] else 0.0
+    if x[_X_IMPACTS] >= p[P_IMPACT_N]:
+        x[_X_MODE], x[_X_LOSSES] = CONTACT, 0.0
+        return True
+    return False
+
+
+@numba.njit(cache=True)
+def _controlled_force(p, w) -> np.ndarray:
+    """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction)."""
+    wrench, hdot = w[W_WR:W_WR + 6], w[W_V:W_V + 6]
+    if p[P_EST] <= 0.0:
+        return wrench[:3].copy()
+    v = contact_point_velocity(hdot[:3], hdot[3:], p[P_EST_R])
+    weight = sliding_weight(v, np.array([0.0, 0.0, 1.0]), p[P_EST_VHALF], p[P_EST_TILT])
+    return normal_force_estimate(wrench[:3], v, weight, p[P_EST_MU])
+
+
+@numba.njit(cache=True)
+def _contact_nu(p, u, x, w, f, R_TF, nu, advance) -> None:
+    """Overwrites ν's z, rx, ry, rz entries in the contact modes (in place); f: the controlled force."""
+    e, hd, hdd, hdot = w[W_E:W_E + 6], w[W_HD:W_HD + 6], w[W_HDD:W_HDD + 6], w[W_V:W_V + 6]
+    roll_error = twist_angle_z(w[W_RERR:W_RERR + 9].reshape((3, 3)))
+    nu[5] = hdd[5] + p[P_KV + 5] * (hd[5] - hdot[5]) + p[P_KP + 5] * roll_error
+    if x[_X_MODE] == LOST:
+        speed = p[P_LOSS_SPEED]
+        if p[P_APP] > 0.0:  # soft transition: re-approach no faster than the approach
+            speed = min(speed, p[P_APP_SPEED])
+        nu[2] = p[P_LOSS_KV] * (speed - hdot[2])
+        nu[3] = -p[P_AL_KV] * hdot[3]
+        nu[4] = -p[P_AL_KV] * hdot[4]
+        return
+    dt, t = u[U_DT], u[U_T]
+    f_des, f_des_dot = u[U_FDES], u[U_FDES_DOT]
+    phase = (t - x[_X_T_SWITCH]) / p[P_IMP_T] if p[P_APP] > 0.0 else -1.0
+    if 0.0 <= phase < 1.0:
+        nu[2] = _impedance_nu(p, phase, f_des, f_des_dot, -f[2], x[_X_FSWITCH], hdot[2])
+    else:
+        nu[2], x[_X_INT] = force_loop_nu(p[P_KPF], p[P_KVF], p[P_KIF], p[P_KDV], p[P_ILIM], f_des, f_des_dot,
+                                         -f[2], x[_X_FPREV], hdot[2], x[_X_INT], dt, advance)
+    _tilt_nu(p, x, w, f, R_TF, dt, not advance, nu)
+
+
+@numba.njit(cache=True)
+def _impedance_nu(p, tau, f_des, f_des_dot, f, f_switch, rate) -> float:
+    """ν_z = Kpf (f_r − f) − D_imp ḣ_z (+ Kvf ḟ_r) on f_r ramped from f(t_sw) to f_des (quintic in τ).
+
+    No integral in this phase (it starts at zero at its end, so ∫_{t_sw} of eq. 4.3.5 becomes ∫ from
+    the end of the phase).
+    """
+    s = tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+    ds = 30.0 * tau * tau * (1.0 - tau) ** 2 / p[P_IMP_T]
+    f_ref = f_switch + (f_des - f_switch) * s
+    f_ref_dot = f_des_dot * s + (f_des - f_switch) * ds
+    return p[P_KPF] * (f_ref - f) + p[P_KVF] * f_ref_dot - p[P_IMP_D] * rate
+
+
+@numba.njit(cache=True)
+def _tilt_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
+    """ν_rx,ry = Kp e_align + Kv (w_v ω_n − ω) (§4.3 alignment toward f; ω_n = 0 without the feed-forward).
+
+    ω_n is the rate of the *sensed* force direction, weighted by the sliding speed
+    w_v = |v|⁴/(|v|⁴ + v½⁴); with the friction estimator on, its roll part about the sliding direction is
+    left out (:func:`~drake_hfp.systems.tool_hybrid_surface.without_roll`).
+    """
+    hdot = w[W_V:W_V + 6]
+    e_align = alignment_error(f, p[P_LOSS_F])
+    r0, r1 = 0.0, 0.0
+    if p[P_FF] > 0.0:
+        v2 = hdot[0] * hdot[0] + hdot[1] * hdot[1]
+        vh2 = p[P_FF_VHALF] * p[P_FF_VHALF]
+        weight = v2 * v2 / (v2 * v2 + vh2 * vh2)
+        rate = _normal_feedforward(p, x, w[W_WR:W_WR + 3], R_TF, dt, reset) * weight
+        if p[P_EST] > 0.0:
+            rate = without_roll(rate, hdot[0], hdot[1], v2)
+        r0, r1 = rate[0], rate[1]
+    nu[3] = p[P_AL_KP] * e_align[0] + p[P_AL_KV] * (r0 - hdot[3])
+    nu[4] = p[P_AL_KP] * e_align[1] + p[P_AL_KV] * (r1 - hdot[4])
+
+
+@numba.njit(cache=True)
+def _normal_feedforward(p, x, f, R_TF, dt, reset) -> np.ndarray:
+    """ω_n in F: the filtered push direction's angular velocity (0 below the loss threshold).
+
+    The filter (state in T) restarts at the measured direction at the switch and when contact is
+    regained (``reset``); it advances once per period.
+    """
+    norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    if norm < p[P_LOSS_F]:
+        return np.zeros(3)
+    d = R_TF @ (-f / norm)
+    d_f, d_rate = x[_X_N0:_X_N1], x[_X_NR0:_X_NR1]
+    if reset or (d_f[0] == 0.0 and d_f[1] == 0.0 and d_f[2] == 0.0):
+        d_f[:] = d
+        d_rate[:] = 0.0
+    elif dt > 0:
+        c = p[P_FF_COEF:P_FF_COEF + 6]
+        update_normal_filter(d_f, d_rate, d, (c[0], c[1], c[2], c[3], c[4], c[5]))
+    return R_TF.T @ normal_rate(d_f, d_rate, p[P_FF_MAX])
