@@ -92,3 +92,48 @@ def test_segment_metrics_cover_the_slide(tilted_plane_runs):
     assert (slide["t0_s"], slide["t1_s"]) == (3.0, 4.5)
     assert 0 < slide["path_error_max_m"] <= metrics["path_error_max_m"]
     assert slide["misalignment_max_deg"] <= metrics["misalignment_max_deg"] + 1e-12
+
+
+# The waves scenario (slopes ±30°, 6 cm crests), hold shortened, 3 s into its 5 cm/s slide, with the slide
+# given 3 cm under or over the waves' mean height: the path is then 1 to 5 cm off the surface.
+WAVES_SLIDE = ["duration=7.5", "trajectory[2].duration=0.5", "trajectory[3].max_speed=null",
+               "trajectory[3].duration=9.375", "outputs.figures=false", "outputs.meshcat=false",
+               "outputs.progress=false", "outputs.metrics.settle_time=1.0"]
+
+
+def run_waves(tmp_path, name, overrides):
+    result = simulate(load_scenario("waves", WAVES_SLIDE + overrides), tmp_path / name)
+    assert result.status == "completed", result.reason
+    with np.load(tmp_path / name / "log.npz") as log:
+        return result.metrics, log["p_TC"].copy()
+
+
+@pytest.fixture(scope="module")
+def waves_runs(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("waves")
+    return {z: run_waves(tmp_path, f"z{z}", [f"trajectory[3].target=[0.6, 0.35, {z}, -1.6, 0.1, -0.1]"])
+            for z in (0.145, 0.205)}
+
+
+def test_waves_at_either_path_height_meet_the_unknown_surface_limits(waves_runs):
+    """Both options on (the defaults): no loss, force RMS < 0.3 N / max < 1.5 N, misalignment RMS < 1.5° /
+    max < 4°, task-plane path error RMS < 0.5 mm / max < 2 mm, with the path 3 cm under or over."""
+    for metrics, _ in waves_runs.values():
+        assert metrics["contact_losses"] == 0
+        assert metrics["force_error_rms_N"] < 0.3 and metrics["force_error_max_N"] < 1.5
+        assert metrics["misalignment_rms_deg"] < 1.5 and metrics["misalignment_max_deg"] < 4.0
+        assert metrics["path_error_rms_m"] < 5e-4 and metrics["path_error_max_m"] < 2e-3
+
+
+def test_waves_give_the_same_task_plane_motion_for_any_path_height(waves_runs):
+    """On a curved surface too, the ball's x–y in T does not depend on the path's height (to rounding)."""
+    (_, low), (_, high) = waves_runs.values()
+    np.testing.assert_allclose(high[:, :2], low[:, :2], rtol=0, atol=1e-9)
+
+
+def test_feedforward_holds_with_the_noise_studys_largest_sensor_noise(tmp_path):
+    """Sensor noise (fx, fy, fz) = (0.2, 0.2, 0.4) N, torques 0.01 N m, unfiltered: the filtered normal rate keeps
+    the tool within 4° of the normal on the waves (misalignment RMS < 1.5°), no loss, force RMS < 0.3 N."""
+    metrics, _ = run_waves(tmp_path, "noisy", ["sensor.noise_std=[0.2, 0.2, 0.4, 0.01, 0.01, 0.01]"])
+    assert metrics["contact_losses"] == 0 and metrics["force_error_rms_N"] < 0.3
+    assert metrics["misalignment_rms_deg"] < 1.5 and metrics["misalignment_max_deg"] < 4.0
