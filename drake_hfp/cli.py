@@ -28,10 +28,10 @@ def _cmd_model_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from drake_hfp.resources import PACKAGE_DIR
+    from drake_hfp.resources import DIAGRAMS_DIR
     from drake_hfp.scenario import load_scenario
 
-    for path in sorted((PACKAGE_DIR / "diagrams").glob("*.yaml")):
+    for path in sorted(DIAGRAMS_DIR.glob("*.yaml")):
         print(f"{path.stem:24s} {load_scenario(path).description}")
     return 0
 
@@ -170,7 +170,7 @@ def make_parser() -> argparse.ArgumentParser:
     info = _add_subparser(sub, "model-info", help="print the robot's joints, limits, masses and tool frames")
     info.set_defaults(func=_cmd_model_info)
     sweep = _add_subparser(sub, "sweep", help="run a sweep or study and write its summary table")
-    sweep.add_argument("sweep", help="a study name (drake_hfp/diagrams/studies/NAME.yaml) or a sweep YAML file")
+    sweep.add_argument("sweep", help="a study name (diagrams/studies/NAME.yaml) or a sweep YAML file")
     sweep.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
     sweep.add_argument("--scheduler", metavar="ADDRESS|local",
                        help="run the points on a Dask cluster (its scheduler address), or 'local' for a Dask "

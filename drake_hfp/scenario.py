@@ -344,9 +344,9 @@ def is_number_text(data) -> bool:
 
 
 def _find_scenario_file(name_or_path: str) -> pathlib.Path:
-    from drake_hfp.resources import PACKAGE_DIR, find_named_yaml
+    from drake_hfp.resources import DIAGRAMS_DIR, find_named_yaml
 
-    return find_named_yaml(name_or_path, PACKAGE_DIR / "diagrams", "scenario", "scenarios", ScenarioError)
+    return find_named_yaml(name_or_path, DIAGRAMS_DIR, "scenario", "scenarios", ScenarioError)
 
 
 def read_yaml_file(path: pathlib.Path, what: str, error: type[Exception]) -> tuple[str, object]:
@@ -389,7 +389,7 @@ def _duplicate_key(node, path: str) -> str | None:
 
 
 def load_scenario(name_or_path: str | pathlib.Path, overrides: list[str] | None = None) -> Scenario:
-    """Loads and checks a scenario by name (drake_hfp/diagrams/NAME.yaml) or path.
+    """Loads and checks a scenario by name (diagrams/NAME.yaml) or path.
 
     Args:
         name_or_path: a scenario name or a YAML file path.

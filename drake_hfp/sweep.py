@@ -84,7 +84,7 @@ from pydrake.common.yaml import yaml_dump, yaml_load_data, yaml_load_typed
 
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.progress import Progress, format_duration, time_left
-from drake_hfp.resources import PACKAGE_DIR, find_named_yaml
+from drake_hfp.resources import STUDIES_DIR, find_named_yaml
 from drake_hfp.scenario import (ScenarioError, _check, _get_field, field_parent, is_number_text, load_scenario,
                                 read_yaml_file, takes_float)
 
@@ -92,9 +92,6 @@ __all__ = [
     "SweepError", "Distribution", "MonteCarloConfig", "SweepFigure", "SweepSpec", "SweepPoint", "Sweep",
     "DEFAULT_METRICS", "TIMING_METRICS", "STUDIES_DIR", "load_sweep", "run_sweep", "run_point", "SweepResult",
 ]
-
-#: Where named sweeps live (``drake-hfp sweep NAME``).
-STUDIES_DIR = PACKAGE_DIR / "diagrams" / "studies"
 
 #: The summary's metric columns when a sweep does not choose them (``status`` is always a column).
 DEFAULT_METRICS = ("force_error_rms_N", "force_error_max_N", "misalignment_rms_deg", "misalignment_max_deg",
@@ -447,7 +444,7 @@ def _check_figures(spec: SweepSpec, varied_columns: list[str]) -> None:
 
 
 def load_sweep(name_or_path: str | pathlib.Path) -> Sweep:
-    """Loads a sweep by name (drake_hfp/diagrams/studies/NAME.yaml) or path, and checks every point.
+    """Loads a sweep by name (diagrams/studies/NAME.yaml) or path, and checks every point.
 
     Raises:
         SweepError: naming the sweep file and the field (or the point and the

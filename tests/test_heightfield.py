@@ -1,6 +1,7 @@
 """HeightField surfaces: reliefs (h, ∇h, ∇²h), the slab mesh, the analytic metrics, YAML, and a press on each."""
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -284,10 +285,10 @@ def test_shipped_example_stl_is_what_the_tool_writes():
     """models/surfaces/waves_200mm.stl is tools/make_surface_example.py's output, byte for byte."""
     import runpy
 
-    from drake_hfp.resources import PACKAGE_DIR
+    from drake_hfp.resources import MODELS_DIR
 
-    tool = runpy.run_path(str(PACKAGE_DIR.parent / "tools" / "make_surface_example.py"))
-    assert (PACKAGE_DIR / "models" / "surfaces" / "waves_200mm.stl").read_bytes() == tool["stl_bytes"]()
+    tool = runpy.run_path(str(pathlib.Path(__file__).resolve().parents[1] / "tools" / "make_surface_example.py"))
+    assert (MODELS_DIR / "surfaces" / "waves_200mm.stl").read_bytes() == tool["stl_bytes"]()
     assert tool["SURFACE"].max_slope_deg() < 30.0 and tool["SURFACE"].min_radius_of_curvature() > 0.06
 
 

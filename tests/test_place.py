@@ -11,7 +11,7 @@ from drake_hfp.diagram import build_diagram
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.place import current_reach, plan_placement, write_task_frame
 from drake_hfp.placement import Placement
-from drake_hfp.resources import PACKAGE_DIR
+from drake_hfp.resources import DIAGRAMS_DIR
 from drake_hfp.scenario import load_scenario
 
 # A user's surface: a convex ridge z = -4 x² (slopes to 50°) crossed by the tool-space hybrid at the table
@@ -151,7 +151,7 @@ def test_write_handles_every_way_of_giving_task_frame(tmp_path, text):
 
 def test_write_keeps_the_thesis_files_drake_tags_and_layout(tmp_path):
     """Every shipped scenario with a pose start: writing its own placement back leaves the file byte for byte."""
-    for source in sorted((PACKAGE_DIR / "diagrams").glob("*.yaml")):
+    for source in sorted(DIAGRAMS_DIR.glob("*.yaml")):
         path = tmp_path / source.name
         path.write_text(source.read_text())
         scenario = load_scenario(path)

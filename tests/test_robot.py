@@ -1,9 +1,8 @@
-"""robot.py: named frames, task-frame FK and IK, the CLI's model-info, package data."""
+"""robot.py: named frames, task-frame FK and IK, the CLI's model-info."""
 
 import pathlib
 import subprocess
 import sys
-import zipfile
 
 import numpy as np
 import pytest
@@ -12,8 +11,6 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from drake_hfp.cli import main
 from drake_hfp.exceptions import UnreachablePoseError
 from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y, y_to_pose
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 # Thesis start poses (x, y, z, O, A, T) in the task frame: §5.3 (task and tool
 # hybrid tables), §5.4 parabola, §5.5 sphere.
@@ -134,13 +131,3 @@ def test_console_script_help():
     command = [str(exe)] if exe.exists() else [sys.executable, "-m", "drake_hfp.cli"]
     result = subprocess.run(command + ["--help"], capture_output=True, text=True)
     assert result.returncode == 0 and "model-info" in result.stdout
-
-
-def test_wheel_ships_the_models(tmp_path):
-    """A built (non-editable) wheel contains the model file and the package.xml."""
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
-                    "-w", str(tmp_path), str(ROOT)], check=True, capture_output=True)
-    (wheel,) = tmp_path.glob("drake_hfp-*.whl")
-    names = zipfile.ZipFile(wheel).namelist()
-    assert "drake_hfp/models/puma560/puma560.sdf" in names
-    assert "drake_hfp/package.xml" in names

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import drake_hfp
-from drake_hfp.resources import PACKAGE_DIR
+from drake_hfp.resources import DIAGRAMS_DIR
 from drake_hfp.scenario import ScenarioError, load_scenario
 from drake_hfp.simulate import LOG_KEYS, scenario_sha256, simulate
 
-NAMES = sorted(p.stem for p in (PACKAGE_DIR / "diagrams").glob("*.yaml"))
+NAMES = sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml"))
 
 
 def test_the_thesis_experiments_are_there():
@@ -245,7 +245,7 @@ def test_run_command_writes_every_output(tmp_path):
 
 def test_scenario_hash_is_the_resolved_scenario():
     """The SHA-256 in metrics.json names what was run: the same by name or by path, another for another value."""
-    path = PACKAGE_DIR / "diagrams" / "table_tool_hybrid.yaml"
+    path = DIAGRAMS_DIR / "table_tool_hybrid.yaml"
     by_name, by_path = load_scenario("table_tool_hybrid"), load_scenario(str(path))
     assert scenario_sha256(by_name) == scenario_sha256(by_path) == scenario_sha256(load_scenario(str(path)))
     assert scenario_sha256(load_scenario("table_tool_hybrid", ["duration=20.0"])) == scenario_sha256(by_name)
@@ -257,7 +257,7 @@ def test_custom_diagram_example_runs():
     """diagrams/custom_diagram.py (a diagram wired by hand, no scenario): impact detected, 10 N held while sliding."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("custom_diagram", PACKAGE_DIR / "diagrams" / "custom_diagram.py")
+    spec = importlib.util.spec_from_file_location("custom_diagram", DIAGRAMS_DIR / "custom_diagram.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     switch, push = module.run()

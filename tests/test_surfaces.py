@@ -27,6 +27,7 @@ from mesh_reference import winding_number
 from drake_hfp.exceptions import DrakeHfpError, ModelError
 from drake_hfp.oat import R_from_oat
 from drake_hfp.robot import RobotKinematics, add_puma560, make_robot_plant
+from drake_hfp.resources import MODELS_DIR
 from drake_hfp.surfaces import (
     Box,
     HollowSphere,
@@ -47,7 +48,7 @@ from drake_hfp.surfaces import (
     write_obj,
 )
 
-SURFACE_MODELS = pathlib.Path(__file__).resolve().parents[1] / "drake_hfp" / "models" / "surfaces"
+SURFACE_MODELS = MODELS_DIR / "surfaces"
 BALL_RADIUS = 0.01  # m, models/puma560/README.md
 DEPTH = 0.003  # m, how far the ball is pushed into the surface
 MAX_ANGLE_DEG = 2.0  # facets

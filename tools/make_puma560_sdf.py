@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes drake_hfp/models/puma560/puma560.sdf from the parameter tables below.
+"""Writes models/puma560/puma560.sdf from the parameter tables below.
 
 Run from the repository root after changing a number:
 
@@ -7,7 +7,7 @@ Run from the repository root after changing a number:
 
 The model file is committed; `tests/test_model.py` checks that it is what this
 script writes. Every number here has its source in
-`drake_hfp/models/puma560/README.md`.
+`models/puma560/README.md`.
 
 Frames: each link's frame *is* the standard Denavit-Hartenberg frame of that
 link (SDFormat lets a joint's frame sit on the parent while the child's pose is
@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 from drake_hfp.puma_kinematics import DH_TABLE, QLIM_DEG  # noqa: E402
 
-OUT = ROOT / "drake_hfp" / "models" / "puma560" / "puma560.sdf"
+OUT = ROOT / "models" / "puma560" / "puma560.sdf"
 
 # Link dynamics after Armstrong, Khatib & Burdick (1986), as collected by
 # Corke & Armstrong-Helouvry (1994) and Corke's Robotics Toolbox `Puma560`:

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes drake_hfp/models/surfaces/waves_200mm.stl, the example user mesh, from the HeightField below.
+"""Writes models/surfaces/waves_200mm.stl, the example user mesh, from the HeightField below.
 
 A closed slab 200 × 200 mm whose top is an egg-crate of waves (6 mm high,
 150 mm wavelength along x, 200 mm along y: slopes ≤ 14.1°, radius of
@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))
 
 from drake_hfp.surfaces import HeightField, Waves, heightfield_slab_mesh  # noqa: E402
 
-OUT = ROOT / "drake_hfp" / "models" / "surfaces" / "waves_200mm.stl"
+OUT = ROOT / "models" / "surfaces" / "waves_200mm.stl"
 
 SURFACE = HeightField(relief=Waves(amplitude=0.006, wavelength=0.15, wavelength_y=0.2),
                       x_range=[-0.1, 0.1], y_range=[-0.1, 0.1], thickness=0.03, facet=0.0025)

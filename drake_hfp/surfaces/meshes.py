@@ -19,7 +19,7 @@ import pathlib
 import numpy as np
 from pydrake.math import RigidTransform
 
-from drake_hfp.resources import PACKAGE_DIR, PACKAGE_NAME
+from drake_hfp.resources import MODELS_DIR, PACKAGE_NAME, package_url_path
 from drake_hfp.surfaces.descriptions import (
     Box,
     HeightField,
@@ -380,7 +380,7 @@ def check_closed_outward(mesh: TriangleMesh, what: str) -> TriangleMesh:
 def resolve_mesh_path(file: str, base_dir: os.PathLike | str | None = None) -> pathlib.Path:
     """Absolute path of a :class:`UserMesh` file.
 
-    ``package://drake_hfp/...`` is resolved inside this package; a relative
+    ``package://drake_hfp/models/...`` is resolved in the package's ``models/``; a relative
     path against ``base_dir`` (the scenario file's folder; default: the
     current directory).
 
@@ -388,12 +388,12 @@ def resolve_mesh_path(file: str, base_dir: os.PathLike | str | None = None) -> p
         SurfaceMeshError: the file does not exist (the message names the path
             tried and, for a relative one, the folder it was resolved in).
     """
-    prefix = f"package://{PACKAGE_NAME}/"
-    if file.startswith(prefix):
-        path = PACKAGE_DIR / file[len(prefix):]
-        how = f", package {PACKAGE_NAME} at {PACKAGE_DIR}"
-    elif file.startswith("package://"):
-        raise SurfaceMeshError(f"mesh file {file!r}: only package://{PACKAGE_NAME}/... URLs are supported")
+    if file.startswith("package://"):
+        try:
+            path = package_url_path(file)
+        except ValueError as err:
+            raise SurfaceMeshError(f"mesh file {err}") from None
+        how = f", package {PACKAGE_NAME}'s models at {MODELS_DIR}"
     else:
         path = pathlib.Path(os.path.expanduser(file))
         how = ""

@@ -1,5 +1,5 @@
 # Bring your own surface: a closed STL mesh in millimetres, as a CAD or scanning tool writes it
-# (drake_hfp/models/surfaces/waves_200mm.stl: a 200 x 200 mm slab with an egg-crate top, 6 mm
+# (models/surfaces/waves_200mm.stl: a 200 x 200 mm slab with an egg-crate top, 6 mm
 # high, slopes up to 14°). Copy this file, point surfaces[0].file at your mesh (relative to the
 # scenario file, or absolute), set scale and pose, give the path in T at roughly the surface's
 # height, then: drake-hfp place FILE --write; drake-hfp run FILE; look at contact.png.

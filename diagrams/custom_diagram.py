@@ -4,7 +4,7 @@
 A PUMA 560 presses its ball tip on a tilted table it knows nothing about with
 the tool-space hybrid controller, then slides along it. Run:
 
-    python drake_hfp/diagrams/custom_diagram.py
+    python diagrams/custom_diagram.py
 """
 
 import numpy as np
