@@ -71,7 +71,8 @@ def run(duration: float = 4.0) -> tuple[float | None, float]:
 
 def main():
     switch, push = run()
-    print(f"impact switch at t = {switch} s; push over the last second: {push:.3f} N (desired 10 N)")
+    when = "no impact" if switch is None else f"impact switch at t = {switch:.3f} s"
+    print(f"{when}; push over the last second: {push:.3f} N (desired 10 N)")
 
 
 if __name__ == "__main__":

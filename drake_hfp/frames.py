@@ -14,6 +14,17 @@ Definitions
   (m/s, rad/s) — no OAT angles in the tool frame, so App. A's tool-frame
   singularity cannot occur; only the task-side Phi(oat) is singular (A = ±π/2).
 
+Where the thesis's equations are
+---------------------------------
+* Eqs. 3.5.4 and 3.5.6 (ḣ_d = Λ ẏ_d, ḧ_d = Λ ÿ_d + Λ̇ ẏ_d) have one
+  implementation, :func:`tool_rates_and_accel`, the form the controllers use
+  (from ω and α; :func:`tool_rates_from_task_rates` and
+  :func:`tool_accel_from_task_rates` call it with OAT rates).
+  :func:`Lambda` and :func:`Lambda_dot` are the thesis's matrices written out
+  (with :func:`Gamma`, eq. B.3), the reference the tests check it against.
+* The pose error in the tool frame (§3.5.1, eqs. 3.4.1 and 3.5.1):
+  :func:`tool_frame_errors`.
+
 Vector order everywhere: translational first, then rotational.
 """
 
@@ -141,12 +152,9 @@ def tool_rates_from_task_rates(R_TE, oat, ydot) -> np.ndarray:
     Returns:
         ḣ = (R_TEᵀ ṗ, R_TEᵀ ω_T), shape (6,): twist of C expressed in E.
     """
-    Rt = np.asarray(R_TE, dtype=float).T
     ydot = np.asarray(ydot, dtype=float)
-    h = np.empty(6)
-    h[:3] = Rt @ ydot[:3]
-    h[3:] = Rt @ omega_from_oat_rates(oat, ydot[3:])
-    return h
+    zero = np.zeros(3)
+    return tool_rates_and_accel(R_TE, zero, ydot[:3], zero, omega_from_oat_rates(oat, ydot[3:]), zero)[0]
 
 
 def tool_accel_from_task_rates(R_TE, omega_TE_T, oat, ydot, yddot) -> np.ndarray:
@@ -285,7 +293,15 @@ def pose_error_in_tool_frame(p_TC, R_TC, p_des, R_des) -> np.ndarray:
 
 
 def tool_frame_errors(p_TC, R_TC, p_des, R_des) -> tuple[np.ndarray, np.ndarray]:
-    """(e, R_err): :func:`pose_error_in_tool_frame` and the rotation R_err = R_TCᵀ R_des it came from."""
+    """(e, R_err): the pose error in the tool frame (thesis §3.5.1) and the rotation R_err = R_TCᵀ R_des.
+
+    The thesis takes the desired pose into the actual tool frame, h_α = T y_α
+    (eqs. 3.4.1, 3.5.1), and subtracts OAT angles there, e = h_des − h; here
+    the desired pose in C is (R_TCᵀ (p_des − p_TC), R_TCᵀ R_des) and its
+    orientation part is the rotation vector of R_err (DESIGN §4), so no OAT
+    angles are taken in the tool frame. :func:`pose_error_in_tool_frame` is
+    e alone.
+    """
     Rt = np.asarray(R_TC, dtype=float).T
     R_err = Rt @ np.asarray(R_des, dtype=float)
     e = np.empty(6)

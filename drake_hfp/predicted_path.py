@@ -22,7 +22,8 @@ desired path y_des(t):
     tangent plane).
 
   The tool-space hybrid turns its force axis d (tool z, or
-  ``controller.force_axis``) onto the inward normal −n (eq. 4.4.8): the desired
+  ``controller.force_axis``) onto the inward normal −n (§4.3: the orientation
+  loop turns the force axis onto the sensed force): the desired
   orientation turned by the smallest rotation taking R_des·d onto −n. The
   task-space hybrid keeps the desired orientation (§4.2).
   A path sample with no crossing within ``max_gap`` (no surface under the

@@ -220,7 +220,12 @@ def frame_poses(q: Sequence[float]) -> list[np.ndarray]:
 
 
 def forward_kinematics(q: Sequence[float], X_6C: np.ndarray | None = None) -> np.ndarray:
-    """Return the pose of the tool frame C in the base frame.
+    """Return the pose of the tool frame C in the base frame (thesis App. B eq. B.2).
+
+    The thesis writes ⁰A₆ out term by term; here it is the product of the DH
+    transforms of :data:`DH_TABLE` (tests/test_puma_kinematics.py checks it
+    against an independent DH product, tests/test_model.py the model file
+    against the same product).
 
     Args:
         q: (6,) joint angles, rad.
@@ -235,7 +240,7 @@ def forward_kinematics(q: Sequence[float], X_6C: np.ndarray | None = None) -> np
 
 
 def geometric_jacobian(q: Sequence[float], X_6C: np.ndarray | None = None) -> np.ndarray:
-    """Return the geometric Jacobian of the tool frame C, in frame 0.
+    """Return the geometric Jacobian of the tool frame C, in frame 0 (thesis App. B eq. B.1).
 
     Column i maps qdot_i to the spatial velocity of frame C: translational
     velocity of the point C (origin of frame C) on top, angular velocity

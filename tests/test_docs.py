@@ -110,3 +110,86 @@ def test_docs_name_every_scenario_and_study():
     studies = (ROOT / "docs" / "sweeps.md").read_text()
     assert [p.stem for p in DIAGRAMS_DIR.glob("*.yaml") if f"| `{p.stem}` |" not in scenarios] == []
     assert [p.stem for p in STUDIES_DIR.glob("*.yaml") if f"| `{p.stem}` |" not in studies] == []
+
+
+# The thesis's equation numbers (3.4.5, B.6) where the text cites them: "eq. 3.4.5", "eqs. 3.3.4–3.3.6",
+# "eqs. 3.2.1, 3.3.4 and 3.4.5", "(B.5)".
+EQUATION = r"(?:[0-9]\.[0-9]\.[0-9]+|[AB]\.[0-9]+)"
+CITATION = re.compile(r"(?:\b(?:eqs?|Eqs?)\.|\bequations?\b|\()\s*(" + EQUATION
+                      + r"(?:\s*(?:[–-]|,|and|/)\s*" + EQUATION + r")*)")
+THESIS_TABLE = ROOT / "docs" / "thesis_in_code.md"
+TABLE_LINK = re.compile(r"\[`[^`]+`\]\(([^)]+)\)")
+
+
+def cited_equations(text: str) -> set[str]:
+    """Every equation number a text cites, ranges such as 3.3.4–3.3.6 expanded."""
+    cited = set()
+    for match in CITATION.finditer(text):
+        for part in re.split(r"\s*(?:,|and|/)\s*", match.group(1)):
+            ends = re.split(r"\s*[–-]\s*", part)
+            first, last = ends[0], ends[-1]
+            stem, start = first.rsplit(".", 1)
+            if stem != last.rsplit(".", 1)[0]:
+                cited |= {first, last}
+                continue
+            cited |= {f"{stem}.{i}" for i in range(int(start), int(last.rsplit(".", 1)[1]) + 1)}
+    return cited
+
+
+def thesis_table_rows() -> list[tuple[str, list[tuple[pathlib.Path, list[str]]]]]:
+    """(thesis cell, [(linked file, the names in backticks after its link)]) per row of the table."""
+    rows = []
+    for line in THESIS_TABLE.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 2 or cells[0] in ("thesis", "---"):
+            continue
+        pieces = TABLE_LINK.split(cells[1])  # [text, target, text, target, text, ...]
+        files = [((THESIS_TABLE.parent / target).resolve(), re.findall(r"`([A-Za-z_][\w.]*)`", after))
+                 for target, after in zip(pieces[1::2], pieces[2::2])]
+        rows.append((cells[0], files))
+    return rows
+
+
+def python_files(path: pathlib.Path) -> list[pathlib.Path]:
+    """The .py files a table link stands for (a package's __init__.py stands for its folder)."""
+    if path.suffix == ".py" and path.name != "__init__.py":
+        return [path]
+    folder = path.parent if path.is_file() else path
+    return sorted(folder.glob("*.py"))
+
+
+def defines(files: list[pathlib.Path], name: str) -> bool:
+    """Whether a class, function or module-level name (or Class.method) is defined in one of the files."""
+    *owner, leaf = name.split(".")
+    pattern = re.compile(rf"^\s*(?:class|def)\s+{leaf}\b|^{leaf}\s*[:=]", re.MULTILINE)
+    return any(pattern.search(f.read_text()) and (not owner or re.search(rf"^class {owner[0]}\b", f.read_text(),
+                                                                         re.MULTILINE)) for f in files)
+
+
+def test_citation_parser():
+    """Single equations, ranges, lists and appendix equations are read; section numbers are not."""
+    assert cited_equations("eq. 3.1.1; eqs. 3.3.4–3.3.6 and (B.5); §5.1.5; Eqs. 4.2.1, 4.2.7 and 4.3.5") == {
+        "3.1.1", "3.3.4", "3.3.5", "3.3.6", "B.5", "4.2.1", "4.2.7", "4.3.5"}
+
+
+def test_thesis_table_names_exist():
+    """Every name in parentheses in the thesis table is defined in the file linked before it."""
+    missing = [f"{path.name}: {name}" for _, files in thesis_table_rows() for path, names in files
+               for name in names if not name.endswith(".py") and not defines(python_files(path), name)]
+    assert missing == []
+
+
+def test_thesis_table_equations_are_cited_where_it_says():
+    """Each row's equations are cited in the docstrings or comments of the row's files."""
+    uncited = []
+    for thesis, files in thesis_table_rows():
+        cited = set().union(*(cited_equations(f.read_text()) for path, _ in files for f in python_files(path)))
+        uncited += [f"{eq} ({thesis[:40]})" for eq in sorted(cited_equations(thesis) - cited)]
+    assert uncited == []
+
+
+def test_every_cited_equation_has_a_row():
+    """Every equation the package cites is in the thesis table."""
+    in_table = set().union(*(cited_equations(thesis) for thesis, _ in thesis_table_rows()))
+    in_code = {eq: path for path in (ROOT / "drake_hfp").rglob("*.py") for eq in cited_equations(path.read_text())}
+    assert {eq: str(path.relative_to(ROOT)) for eq, path in in_code.items() if eq not in in_table} == {}
