@@ -16,14 +16,17 @@ Definitions
 
 Where the thesis's equations are
 ---------------------------------
-* Eqs. 3.5.4 and 3.5.6 (ḣ_d = Λ ẏ_d, ḧ_d = Λ ÿ_d + Λ̇ ẏ_d) have one
-  implementation, :func:`tool_rates_and_accel`, the form the controllers use
-  (from ω and α; :func:`tool_rates_from_task_rates` and
-  :func:`tool_accel_from_task_rates` call it with OAT rates).
-  :func:`Lambda` and :func:`Lambda_dot` are the thesis's matrices written out
-  (with :func:`Gamma`, eq. B.3), the reference the tests check it against.
+* Eqs. 3.5.4 and 3.5.6 (ḣ_d = Λ ẏ_d, ḧ_d = Λ ÿ_d + Λ̇ ẏ_d): the controllers
+  compute them inline in the compiled step
+  (:func:`drake_hfp.systems.control_step._tool_terms`); here they have one numpy
+  implementation, :func:`tool_rates_and_accel` (from ω and α;
+  :func:`tool_rates_from_task_rates` and :func:`tool_accel_from_task_rates`
+  call it with OAT rates), which tests/test_control_step.py checks the step
+  against. :func:`Lambda` and :func:`Lambda_dot` are the thesis's matrices
+  written out (with :func:`Gamma`, eq. B.3), the reference tests/test_frames.py
+  checks it against.
 * The pose error in the tool frame (§3.5.1, eqs. 3.4.1 and 3.5.1):
-  :func:`tool_frame_errors`.
+  :func:`tool_frame_errors` (in the step: the same, inline).
 
 Vector order everywhere: translational first, then rotational.
 """
