@@ -5,7 +5,7 @@
 # 2, 3.5, 5 cm/s, and surface following and the alignment feed-forward each off and on (the thesis
 # law is off/off). Metrics over the slide (segment_3, whatever its duration); the run lasts as long
 # as the slowest slide, the others hold at the end.
-description: "waves: slide metrics vs curvature and speed, surface following and feed-forward each off/on"
+description: "waves: slide metrics vs amplitude and speed, both options off/on"
 scenario: waves
 overrides:
   - duration=29.0
