@@ -6,7 +6,7 @@ description: "dome (8 cm radius, slopes to 30°), tool-space hybrid: slide acros
 duration: 7.5
 task_frame:
   offset: [0.382, -0.223, -0.4222]
-  yaw: -3.2289  # drake-hfp place: margin 0.696 rad
+  yaw: -3.2289  # drake-hfp place: margin 0.717 rad
 start:
   pose: [0.465, 0.41, 0.22, -1.6, 0.0, 0.0]
 surfaces:

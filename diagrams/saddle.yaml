@@ -6,7 +6,7 @@ description: "saddle (8 cm radii) crossed diagonally, tool-space hybrid: the nor
 duration: 7.6
 task_frame:
   offset: [-0.1281, -0.0861, -0.4222]
-  yaw: 1.6341  # drake-hfp place: margin 0.825 rad
+  yaw: 1.6341  # drake-hfp place: margin 0.871 rad
 start:
   pose: [0.472, 0.397, 0.21, -1.6, 0.0, 0.0]
 surfaces:

@@ -7,7 +7,7 @@ description: "scanned waves (0.1 mm vertex noise), tool-space hybrid: slide at 5
 duration: 15.0
 task_frame:
   offset: [-0.1712, -0.1255, -0.4222]
-  yaw: 1.381  # drake-hfp place: margin 0.822 rad
+  yaw: 1.381  # drake-hfp place: margin 0.843 rad
 start:
   pose: [0.4, 0.5, 0.22, -1.6, 0.1, -0.1]
 surfaces:

@@ -7,8 +7,10 @@
 description: "§5.5 inside a hollow sphere, tool-space hybrid: 3-D contour at 10 N"
 duration: 28.0
 # Placement from the task-frame search (largest joint-limit margin over the
-# path, tool along the inward normal): 1.18 rad (`drake-hfp place sphere`:
-# 1.168 rad). The sphere stays centred at the task origin.
+# path, tool along the inward normal): 1.18 rad for the contact poses of the
+# thesis's law; with surface following (the default: the ball traces the
+# path's projection along task z) `drake-hfp place sphere` reports 1.020 rad.
+# The sphere stays centred at the task origin.
 task_frame:
   offset: [0.317, -0.3, 0.089]
   yaw: -1.9635

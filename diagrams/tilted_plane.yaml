@@ -6,7 +6,7 @@ description: "plane tilted 20°, path 2 cm under it, tool-space hybrid: the tool
 duration: 9.0
 task_frame:
   offset: [-0.0745, -0.0315, -0.4222]
-  yaw: 1.693  # drake-hfp place: margin 0.856 rad
+  yaw: 1.693  # drake-hfp place: margin 0.858 rad
 start:
   pose: [0.45, 0.45, 0.22, -1.6, 0.1, -0.1]
 surfaces:

@@ -7,7 +7,7 @@ description: "bring your own surface: a user STL mesh (mm), tool-space hybrid sl
 duration: 13.7
 task_frame:
   offset: [0.4065, -0.3256, -0.4222]
-  yaw: -3.2289  # drake-hfp place: margin 0.802 rad
+  yaw: -3.2289  # drake-hfp place: margin 0.795 rad
 start:
   pose: [0.42, 0.33, 0.21, -1.6, 0.0, 0.0]
 surfaces:

@@ -13,13 +13,21 @@ desired path y_des(t):
 * In contact (hybrid controllers, from that first touch on): the ball rests
   on the surface, its centre where the surface's signed distance is r.
 
-  - *Along task z*: the desired position moved along the task's approach
-    axis to the crossing sd = r nearest it (found by sphere tracing: from a
-    point at level f = sd − r a step of |f| never passes the crossing, since
-    sd is 1-Lipschitz).
-  - *Closest point* (tool-space hybrid): p − (sd(p) − r)·n(p), where the
-    thesis law tends to on a sphere (force along the normal, position on the
-    tangent plane).
+  - *Along task z*: the desired position moved along the approach axis u
+    (task z, or ``controller.surface_following.axis``) to where a ball coming
+    from the start's side of the surface first touches it: the crossing
+    sd = r met marching from ``reach`` beyond the path point on that side
+    back along u (found by sphere tracing: from a point at level f = sd − r a
+    step of |f| never passes the crossing, since sd is 1-Lipschitz). Marching
+    from the free side keeps the ball on the side it came from where the path
+    runs inside the material near an edge (the nearest crossing there can be
+    the slab's bottom or a side wall).
+  - *Closest point* (tool-space hybrid without surface following, the
+    thesis's law): p − (sd(p) − r)·n(p), where that law tends to on a sphere
+    (force along the normal, position on the tangent plane); for a path point
+    inside the material the along-axis pose instead (its closest point is on
+    whatever face is nearest, not where the ball rests). With surface
+    following the controller traces the along-axis projection, the only chain.
 
   The tool-space hybrid turns its force axis d (tool z, or
   ``controller.force_axis``) onto the inward normal −n (§4.3: the orientation
@@ -34,12 +42,11 @@ import numpy as np
 
 from drake_hfp.oat import R_from_oat
 from drake_hfp.placement import PoseChain, aligned_rotations
+from drake_hfp.metrics import approach_axis_of
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
 
 __all__ = ["predict_poses", "crossing_along", "sample_times"]
-
-_TASK_Z = np.array([0.0, 0.0, 1.0])
 
 
 def sample_times(end_time: float, duration: float, step: float) -> np.ndarray:
@@ -81,33 +88,43 @@ def crossing_along(geometry, p: np.ndarray, direction: np.ndarray, level: float,
     return np.where(found, s, np.nan)
 
 
-def _along_z(geometries, p, gaps, radius, max_gap):
-    """(centre, normal, ok) of the ball on the surfaces along task z: the crossing nearest each point.
+def _free_side(geometry, start, axis, radius, reach) -> float:
+    """+1 when the start is on the +axis side of the surface (a crossing below it along −axis), else −1."""
+    below = crossing_along(geometry, start[None, :], -axis, radius, reach)[0]
+    above = crossing_along(geometry, start[None, :], axis, radius, reach)[0]
+    return 1.0 if np.nan_to_num(below, nan=np.inf) <= np.nan_to_num(above, nan=np.inf) else -1.0
 
-    ``gaps[i]``: sd − r of surface i at p; a surface farther than max_gap has no crossing within it.
+
+def _along_axis(geometries, p, gaps, radius, max_gap, axis, start, reach):
+    """(centre, normal, ok) of the ball on the surfaces along the approach axis, touched from the free side.
+
+    ``gaps[i]``: sd − r of surface i at p; a surface farther than max_gap has no crossing. For each
+    surface the march starts ``reach`` beyond p on the start's side and runs back along the axis to the
+    first crossing, within reach + max_gap; the crossing nearest p over the surfaces is kept.
     """
     best = np.full(len(p), np.inf)
     centre, normal = np.full((len(p), 3), np.nan), np.full((len(p), 3), np.nan)
     for geometry, gap in zip(geometries, gaps):
         near = np.flatnonzero(np.abs(gap) <= max_gap)
-        up = crossing_along(geometry, p[near], _TASK_Z, radius, max_gap)
-        down = crossing_along(geometry, p[near], -_TASK_Z, radius, max_gap)
-        s = np.where(np.nan_to_num(up, nan=np.inf) <= np.nan_to_num(down, nan=np.inf), up, -down)
-        nearer = np.abs(np.nan_to_num(s, nan=np.inf)) < best[near]
+        side = _free_side(geometry, start, axis, radius, reach + max_gap)
+        origin = p[near] + side * reach * axis
+        s = crossing_along(geometry, origin, -side * axis, radius, reach + max_gap)
+        offset = side * (reach - s)  # the crossing's position along the axis, relative to p
+        nearer = np.abs(np.nan_to_num(offset, nan=np.inf)) < best[near]
         if nearer.any():
             index = near[nearer]
-            c = p[index] + s[nearer, None] * _TASK_Z
+            c = p[index] + offset[nearer, None] * axis
             centre[index], normal[index] = c, geometry.normal(c)
-            best[index] = np.abs(s[nearer])
+            best[index] = np.abs(offset[nearer])
     return centre, normal, np.isfinite(best)
 
 
 def _closest(geometries, p, gaps, radius, max_gap):
-    """(centre, normal, ok): p moved along the normal of the nearest surface to where sd = r."""
+    """(centre, normal, ok): p moved along the normal of the nearest surface to where sd = r (p outside it)."""
     best = np.full(len(p), np.inf)
     centre, normal = np.full((len(p), 3), np.nan), np.full((len(p), 3), np.nan)
     for geometry, gap in zip(geometries, gaps):
-        near = np.flatnonzero((np.abs(gap) <= max_gap) & (np.abs(gap) < best))
+        near = np.flatnonzero((np.abs(gap) <= max_gap) & (np.abs(gap) < best) & (gap > -radius))
         n = geometry.normal(p[near])
         ok = np.all(np.isfinite(n), axis=1)
         index = near[ok]
@@ -123,12 +140,13 @@ def _poses(p, R) -> np.ndarray:
 
 
 def predict_poses(trajectory, controller, geometries: list, radius: float, *, duration: float,
-                  step: float = 0.05, max_gap: float = 0.15) -> list[PoseChain]:
+                  step: float = 0.05, max_gap: float = 0.15, reach: float = 0.3) -> list[PoseChain]:
     """The pose chains a run goes through (module docstring).
 
     ``path`` alone in free motion; for a hybrid controller whose path touches a
     surface, ``along task z`` (the contact poses from the projection along
-    task z) and, for the tool-space hybrid, ``closest point``.
+    the approach axis) and, for the tool-space hybrid without surface
+    following, ``closest point``.
 
     Args:
         trajectory: the scenario's :class:`~drake_hfp.systems.trajectory_source.TaskTrajectory`.
@@ -138,6 +156,7 @@ def predict_poses(trajectory, controller, geometries: list, radius: float, *, du
         duration: the run's length, s (the path is sampled up to it).
         step: the sampling period, s.
         max_gap: how far from the path a surface still counts as under it, m.
+        reach: how far beyond the path point, on the start's side, the march along the axis begins, m.
 
     Returns:
         One chain per contact model; each pose labelled ``free`` or ``contact``.
@@ -155,10 +174,18 @@ def predict_poses(trajectory, controller, geometries: list, radius: float, *, du
     after = np.arange(len(times)) >= max(int(touch[0]), 1)  # from the first touch on; the first pose is the start
     gaps = [np.where(after, gap, np.inf) for gap in gaps]  # no contact poses needed before it
     tool_space = getattr(controller, "push_direction", None) is None
+    follow = getattr(controller, "surface_following", None)
+    thesis_law = tool_space and not (follow is not None and follow.enabled)
     d_C = force_axis_of(controller)
+    along = _along_axis(geometries, p, gaps, radius, max_gap, approach_axis_of(controller), p[0], reach)
+    projections = [("along task z", along)]
+    if thesis_law:  # the closest point where the path is outside the material, else along the axis
+        centre, normal, ok = _closest(geometries, p, gaps, radius, max_gap)
+        inside = ~ok
+        centre[inside], normal[inside] = along[0][inside], along[1][inside]
+        projections.append(("closest point", (centre, normal, ok | along[2])))
     chains = []
-    for name, project in (("along task z", _along_z), ("closest point", _closest))[:2 if tool_space else 1]:
-        centre, normal, ok = project(geometries, p, gaps, radius, max_gap)
+    for name, (centre, normal, ok) in projections:
         use = after & ok
         X = free.copy()
         R_contact = aligned_rotations(R[use], -normal[use], d_C) if tool_space else R[use]

@@ -47,7 +47,7 @@ sensor:
 
 
 @pytest.mark.parametrize("name,claimed", [("circle_tool_ct", 0.24), ("table_tool_hybrid", 0.55),
-                                          ("parabola", 0.52), ("sphere", 1.18)])
+                                          ("parabola", 0.52), ("sphere", 1.02)])
 def test_thesis_placements_keep_the_margin_their_yaml_states(name, claimed):
     """At each thesis scenario's own placement every predicted pose is within the limits, by about the stated margin."""
     report = current_reach(load_scenario(name))
@@ -72,7 +72,7 @@ def test_place_on_a_thesis_scenario_finds_no_worse_placement(capsys):
     out = capsys.readouterr().out
     assert "current placement: offset [0.1000, 0.1000, -0.2000] m, yaw 2.1363 rad" in out
     assert f"margin {result.current.margin:.3f} rad ({math.degrees(result.current.margin):.1f}°)" in out
-    assert "closest point:" in out and "along task z:" in out
+    assert "along task z:" in out  # surface following (the default): the projection along the approach axis only
     assert "--write puts the best placement into" in out
 
 

@@ -10,7 +10,7 @@ from drake_hfp.predicted_path import crossing_along, predict_poses, sample_times
 from drake_hfp.surfaces import Box, HollowSphere, Plane, make_surface_geometry
 from drake_hfp.systems.task_ct import TaskComputedTorqueConfig
 from drake_hfp.systems.task_hybrid import TaskHybridConfig
-from drake_hfp.systems.tool_hybrid import ToolHybridConfig
+from drake_hfp.systems.tool_hybrid import SurfaceFollowingConfig, ToolHybridConfig
 from drake_hfp.systems.tool_hybrid_options import ForceAxisConfig
 from drake_hfp.systems.trajectory_source import Hold, Line, TaskTrajectory
 
@@ -66,9 +66,11 @@ def test_free_motion_controllers_keep_the_desired_path():
 
 @pytest.mark.parametrize("axis", [None, [math.sin(0.26), 0.0, math.cos(0.26)]])
 def test_tool_hybrid_on_a_tilted_plane(axis):
-    """Until the first touch the path; then the ball on the plane along task z and by the closest point,
-    the force axis d on the inward normal, the roll kept."""
-    controller = ToolHybridConfig() if axis is None else ToolHybridConfig(force_axis=ForceAxisConfig(direction=axis))
+    """The thesis's law (surface following off): until the first touch the path; then the ball on the plane
+    along task z and by the closest point, the force axis d on the inward normal, the roll kept."""
+    thesis_law = SurfaceFollowingConfig(enabled=False)
+    controller = ToolHybridConfig(surface_following=thesis_law) if axis is None else ToolHybridConfig(
+        force_axis=ForceAxisConfig(direction=axis), surface_following=thesis_law)
     d_C = np.array([0.0, 0.0, 1.0]) if axis is None else np.asarray(axis)
     trajectory = _slide([0.5, 0.4, 0.25, -1.6, 0.1, -0.1], [0.65, 0.45])
     geometry = make_surface_geometry(PLANE)
@@ -86,6 +88,32 @@ def test_tool_hybrid_on_a_tilted_plane(axis):
             assert np.allclose(X[:3, :3] @ d_C, -N_PLANE, atol=1e-9)
             turn = np.arccos(np.clip((np.trace(X[:3, :3] @ R_des.T) - 1) / 2, -1, 1))
             assert turn == pytest.approx(np.arccos(np.clip(-(R_des @ d_C) @ N_PLANE, -1, 1)), abs=1e-7)
+
+
+def test_surface_following_has_the_projection_along_the_approach_axis_only():
+    """With surface following (the default) the controller traces the path's projection along task z: one
+    contact chain, the same as the thesis law's along-axis chain."""
+    trajectory = _slide([0.5, 0.4, 0.25, -1.6, 0.1, -0.1], [0.65, 0.45])
+    geometry = make_surface_geometry(PLANE)
+    (following,) = predict_poses(trajectory, ToolHybridConfig(), [geometry], R_BALL, duration=5.0, step=0.05)
+    thesis = predict_poses(trajectory, ToolHybridConfig(surface_following=SurfaceFollowingConfig(enabled=False)),
+                           [geometry], R_BALL, duration=5.0, step=0.05)
+    assert following.name == "along task z"
+    np.testing.assert_array_equal(following.X_TC, thesis[0].X_TC)
+
+
+def test_along_the_axis_keeps_the_ball_on_the_side_it_came_from():
+    """A path 2 cm inside a slab, 5 mm from its side wall: the ball rests on the top (where it came down),
+    not on the wall or the bottom that are nearer the path point."""
+    slab = Box(size=[0.2, 0.2, 0.1], pose=[0.5, 0.4, 0.135, 0.0, 0.0, 0.0])  # top at 0.185, wall at x = 0.6
+    trajectory = _slide([0.595, 0.4, 0.22, -1.6, 0.1, -0.1], [0.595, 0.45])  # down to z = 0.16
+    (along,) = predict_poses(trajectory, ToolHybridConfig(), [make_surface_geometry(slab)], R_BALL,
+                             duration=5.0, step=0.05)
+    contact = along.kinds == "contact"
+    assert contact.any()
+    np.testing.assert_allclose(along.X_TC[contact][:, 2, 3], 0.185 + R_BALL, atol=1e-6)  # on the top
+    np.testing.assert_allclose(along.X_TC[contact][:, :3, 2], np.tile([0.0, 0.0, -1.0], (contact.sum(), 1)),
+                               atol=1e-9)  # tool z into the top
 
 
 def test_task_hybrid_keeps_the_desired_orientation_and_leaves_the_table_free():
