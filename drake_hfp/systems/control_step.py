@@ -80,6 +80,7 @@ _X_N0, _X_N1 = HybridState.NORMAL.start, HybridState.NORMAL.stop
 _X_NR0, _X_NR1 = HybridState.NORMAL_RATE.start, HybridState.NORMAL_RATE.stop
 
 STEP_SINGULAR = -1.0  # task_step's return value at the OAT singularity A = ±π/2
+_Z_AXIS = np.array([0.0, 0.0, 1.0])  # the force axis in the force frame F
 _OAT_TOL = 1e-6
 
 
@@ -161,6 +162,22 @@ def damped_solve_into(J, b, w0, lam_max, x, A, LU, y) -> float:
 
 
 @numba.njit(cache=True)
+def _mul3(R, v, out):
+    """out ← R v for a 3×3 R (numba's @ on such small arrays goes through BLAS: slower than this)."""
+    for i in range(3):
+        out[i] = R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2]
+    return out
+
+
+@numba.njit(cache=True)
+def _mul3t(R, v, out):
+    """out ← Rᵀ v for a 3×3 R."""
+    for i in range(3):
+        out[i] = R[0, i] * v[0] + R[1, i] * v[1] + R[2, i] * v[2]
+    return out
+
+
+@numba.njit(cache=True)
 def _rotate_pairs_into(R, u, out):
     """out ← diag(R, R) u for a 6-vector u (R 3×3; out may not alias u)."""
     for h in (0, 3):
@@ -189,8 +206,11 @@ def _torque_out(m, d, qdd, J, wrench, has_wrench, effort, tau) -> float:
 # --- joint space ------------------------------------------------------------------------------------
 
 @numba.njit(cache=True)
-def joint_step(model, data, p, u, w, tau) -> float:
-    """τ = D(q̈_d + Kv ė + Kp e) + C + G, e = q_d − q (eqs. 3.2.1–3.2.2); returns 1 when a torque was clipped."""
+def joint_step(model, data, p, u, x, w, tau) -> float:
+    """τ = D(q̈_d + Kv ė + Kp e) + C + G, e = q_d − q (eqs. 3.2.1–3.2.2); returns 1 when a torque was clipped.
+
+    ``x`` (no state) is unused: every step takes the same arguments.
+    """
     m, d = model_views(model), data_views(model, data)
     q, v = u[U_Q:U_Q + 6], u[U_V:U_V + 6]
     _update_kinematics(m, d, q, v)
@@ -414,7 +434,10 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, nu) -> None:
         _to_force_frame(p, w)
     R_TF = w[W_R:W_R + 9].reshape((3, 3))
     if has_rcf:
-        R_TF[:, :] = R_TC @ p[P_RCF:P_RCF + 9].reshape((3, 3))
+        R_CF = p[P_RCF:P_RCF + 9].reshape((3, 3))
+        for i in range(3):
+            for j in range(3):
+                R_TF[i, j] = R_TC[i, 0] * R_CF[0, j] + R_TC[i, 1] * R_CF[1, j] + R_TC[i, 2] * R_CF[2, j]
     else:
         R_TF[:, :] = R_TC
     e, hd, hdd, hdot, wrench = w[W_E:W_E + 6], w[W_HD:W_HD + 6], w[W_HDD:W_HDD + 6], w[W_V:W_V + 6], w[W_WR:W_WR + 6]
@@ -425,7 +448,7 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, nu) -> None:
         x[_X_FSWITCH] = -wrench[2]
     if x[_X_MODE] != FREE and p[P_SF] > 0.0:
         axis = p[P_SF_AXIS:P_SF_AXIS + 3]
-        follow_surface(e, hd, hdd, R_TF.T @ axis, hdot[3:], p[P_SF_COSMIN])
+        follow_surface(e, hd, hdd, _mul3t(R_TF, axis, w[W_B:W_B + 3]), hdot[3:], p[P_SF_COSMIN])
     _position_nu(p, w, nu)
     if x[_X_MODE] == FREE and p[P_APP] > 0.0:
         kp, kv = p[P_KP + 2], p[P_KV + 2]
@@ -467,7 +490,7 @@ def _controlled_force(p, w) -> np.ndarray:
     if p[P_EST] <= 0.0:
         return wrench[:3].copy()
     v = contact_point_velocity(hdot[:3], hdot[3:], p[P_EST_R])
-    weight = sliding_weight(v, np.array([0.0, 0.0, 1.0]), p[P_EST_VHALF], p[P_EST_TILT])
+    weight = sliding_weight(v, _Z_AXIS, p[P_EST_VHALF], p[P_EST_TILT])
     return normal_force_estimate(wrench[:3], v, weight, p[P_EST_MU])
 
 
@@ -543,7 +566,10 @@ def _normal_feedforward(p, x, f, R_TF, dt, reset) -> np.ndarray:
     norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
     if norm < p[P_LOSS_F]:
         return np.zeros(3)
-    d = R_TF @ (-f / norm)
+    push = np.empty(3)
+    for i in range(3):
+        push[i] = -f[i] / norm
+    d = _mul3(R_TF, push, np.empty(3))
     d_f, d_rate = x[_X_N0:_X_N1], x[_X_NR0:_X_NR1]
     if reset or (d_f[0] == 0.0 and d_f[1] == 0.0 and d_f[2] == 0.0):
         d_f[:] = d
@@ -551,4 +577,4 @@ def _normal_feedforward(p, x, f, R_TF, dt, reset) -> np.ndarray:
     elif dt > 0:
         c = p[P_FF_COEF:P_FF_COEF + 6]
         update_normal_filter(d_f, d_rate, d, (c[0], c[1], c[2], c[3], c[4], c[5]))
-    return R_TF.T @ normal_rate(d_f, d_rate, p[P_FF_MAX])
+    return _mul3t(R_TF, normal_rate(d_f, d_rate, p[P_FF_MAX]), np.empty(3))

@@ -35,7 +35,8 @@ import math
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import SpatialInertia
-from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, DiscreteValues, LeafSystem
+from pydrake.systems.primitives import Multiplexer
 
 from drake_hfp import kernel
 from drake_hfp.systems import control_step
@@ -55,6 +56,7 @@ __all__ = [
     "ToolKinematics",
     "TaskKinematics",
     "TorqueController",
+    "ControllerCore",
     "PoseReferenceController",
 ]
 
@@ -369,34 +371,30 @@ class ControllerModel:
         return tau
 
 
-class TorqueController(LeafSystem):
-    """Skeleton of a 1 kHz computed-torque controller with held output, on the compiled control step.
+class ControllerCore(LeafSystem):
+    """The LeafSystem inside every controller: a 1 kHz update of held torque on the compiled control step.
 
-    A subclass gives its step function (``STEP``: one of :mod:`drake_hfp.systems.control_step`), fills
-    the constant parameter vector ``self._params`` from its config, declares its input ports and copies
-    them into the input vector in :meth:`_fill_inputs`; it may declare a vector of extra discrete
-    state (``extra_state_size``), read and written through :meth:`_extra`. Each update copies the
-    ports into one vector, calls the step once (kinematics, dynamics and the law, compiled) and writes
-    the held torque: the LeafSystem is a thin adapter.
+    Its one input port ``inputs`` is the step's input vector (``control_step.U_*`` layout, filled by the
+    :class:`TorqueController` diagram's Multiplexer); each update copies it, calls the step once
+    (kinematics, dynamics and the law, compiled) and writes the held torque. ``extra_state_size``
+    declares a vector of extra discrete state (the hybrids' HybridState), read with :meth:`_extra`.
+    ``wrench_port``: an optional input ``wrench_C`` (6) outside the Multiplexer, fed forward when
+    connected (the tool computed torque's Jᵀf).
 
-    Input ports:
-        estimated_state: (12,) q (rad) then q̇ (rad/s), joints 1–6.
-    Output ports:
-        actuation: (6,) joint torques, N·m, clipped to the model's effort
-            limits, held between updates.
-        torque_clipped: (1,) 1.0 if the last update clipped any joint, else 0.0.
+    Output ports: ``actuation`` (6, N·m, held, clipped to the effort limits) and ``torque_clipped``
+    (1: 1.0 when the last update clipped).
     """
 
-    STEP = None  # the control_step function: step(model, data, p, u, [x,] work, tau) -> status
-
-    def __init__(self, model: ControllerModel, *, period: float = CONTROL_PERIOD, extra_state_size: int = 0,
-                 extra_state_initial: np.ndarray | None = None):
+    def __init__(self, model: ControllerModel, step, num_inputs: int, params: np.ndarray, *, period: float,
+                 extra_state_size: int = 0, extra_state_initial: np.ndarray | None = None,
+                 wrench_port: bool = False, singular_error=None):
         super().__init__()
         if not period > 0:
             raise ValueError(f"control period must be > 0 s; got {period}")
-        self._model = model
-        self.period = period
-        self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * NUM_JOINTS)
+        self._model, self.period, self._step, self._params = model, period, step, params
+        self._num_inputs = num_inputs
+        self._inputs = self.DeclareVectorInputPort("inputs", num_inputs)
+        self._wrench = self.DeclareVectorInputPort("wrench_C", 6) if wrench_port else None
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
         self._clip_index = self.DeclareDiscreteState(1)
         self._extra_index = None
@@ -407,12 +405,12 @@ class TorqueController(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(update=self._on_initialize)
         self.DeclareStateOutputPort("actuation", self._tau_index)
         self.DeclareStateOutputPort("torque_clipped", self._clip_index)
-        # The step's arrays, allocated once: its own kernel workspace, inputs, work buffer, parameters.
+        # The step's arrays, allocated once: its own kernel workspace, inputs, work buffer.
         self._kernel_data = kernel.make_data(model.kernel_model)
         self._u = np.zeros(control_step.U_SIZE)
         self._work = np.zeros(control_step.WORK_SIZE)
-        self._params = base_params(model.effort_limits)
-        self._no_state = np.zeros(HYBRID_STATE_SIZE)
+        self._x_none = np.zeros(HYBRID_STATE_SIZE)
+        self._singular_error = singular_error
 
     @property
     def model(self) -> ControllerModel:
@@ -425,32 +423,83 @@ class TorqueController(LeafSystem):
         return state.get_discrete_state(self._extra_index).get_value()
 
     def _on_initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
-        self._update(context, discrete_state, dt=0.0)
+        self._update(context, discrete_state, 0.0)
 
     def _on_periodic(self, context: Context, discrete_state: DiscreteValues) -> None:
-        self._update(context, discrete_state, dt=self.period)
+        self._update(context, discrete_state, self.period)
 
     def _update(self, context: Context, discrete_state: DiscreteValues, dt: float) -> None:
         u = self._u
-        u[:12] = self._state_port.Eval(context)
+        u[:self._num_inputs] = self._inputs.Eval(context)
         u[control_step.U_T], u[control_step.U_DT] = context.get_time(), dt
-        self._fill_inputs(context, u)
-        x = self._extra(discrete_state) if self._extra_index is not None else self._no_state
+        if self._wrench is not None:
+            connected = self._wrench.HasValue(context)
+            u[control_step.U_HAS_WRENCH] = 1.0 if connected else 0.0
+            if connected:
+                u[control_step.U_WRENCH:control_step.U_WRENCH + 6] = self._wrench.Eval(context)
+        x = self._extra(discrete_state) if self._extra_index is not None else self._x_none
         tau = discrete_state.get_mutable_vector(self._tau_index).get_mutable_value()
-        status = self._run_step(u, x, tau)
+        status = self._step(self._model.kernel_model, self._kernel_data, self._params, u, x, self._work, tau)
         if status == control_step.STEP_SINGULAR:
-            raise self._singular_error(u)
+            raise self._singular_error(self)
         discrete_state.get_mutable_vector(self._clip_index).SetAtIndex(0, status)
 
-    def _run_step(self, u, x, tau) -> float:
-        return type(self).STEP(self._model.kernel_model, self._kernel_data, self._params, u, x, self._work, tau)
 
-    def _fill_inputs(self, context: Context, u: np.ndarray) -> None:
-        """Copies the subclass's input ports into the step's input vector (``control_step.U_*`` slots)."""
-        raise NotImplementedError
+class TorqueController(Diagram):
+    """A controller: a C++ Multiplexer that gathers the input ports into one vector, and its :class:`ControllerCore`.
 
-    def _singular_error(self, u) -> Exception:
-        return RuntimeError("the control step reported a singular configuration")
+    The compiled step reads one input vector; gathering the ports in C++ costs one port read in Python
+    per update instead of one per port. The diagram exports the Multiplexer's inputs under the
+    controller's port names (``INPUTS``, in the step's input layout) and every output of the core, so
+    it is used like a LeafSystem (FixValue on its ports, ``GetOutputPort("actuation")``); attributes it
+    does not have (``model``, ``period``, ...) are the core's.
+
+    Input ports:
+        estimated_state: (12,) q (rad) then q̇ (rad/s), joints 1–6 (and the subclass's, ``INPUTS``).
+    Output ports:
+        actuation: (6,) joint torques, N·m, clipped to the model's effort
+            limits, held between updates.
+        torque_clipped: (1,) 1.0 if the last update clipped any joint, else 0.0.
+    """
+
+    INPUTS: tuple = (("estimated_state", 2 * NUM_JOINTS),)
+
+    def __init__(self, model: ControllerModel, step, params: np.ndarray, *, period: float = CONTROL_PERIOD,
+                 extra_state_size: int = 0, extra_state_initial: np.ndarray | None = None,
+                 wrench_port: bool = False, singular_error=None, declare=None):
+        super().__init__()
+        sizes = [size for _, size in self.INPUTS]
+        builder = DiagramBuilder()
+        mux = builder.AddNamedSystem("inputs", Multiplexer(sizes))
+        core = builder.AddNamedSystem("core", ControllerCore(
+            model, step, sum(sizes), params, period=period, extra_state_size=extra_state_size,
+            extra_state_initial=extra_state_initial, wrench_port=wrench_port, singular_error=singular_error))
+        if declare is not None:  # more output ports on the core (the hybrids' mode and t_switch)
+            declare(core)
+        builder.Connect(mux.get_output_port(0), core.get_input_port(0))
+        for i, (name, _) in enumerate(self.INPUTS):
+            builder.ExportInput(mux.get_input_port(i), name)
+        if wrench_port:
+            builder.ExportInput(core.GetInputPort("wrench_C"), "wrench_C")
+        for i in range(core.num_output_ports()):
+            port = core.get_output_port(i)
+            builder.ExportOutput(port, port.get_name())
+        builder.BuildInto(self)
+        self.core = core
+
+    def __getattr__(self, name):
+        core = self.__dict__.get("core")
+        if core is None or name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(core, name)
+
+    @property
+    def model(self) -> ControllerModel:
+        return self.core.model
+
+    @property
+    def period(self) -> float:
+        return self.core.period
 
 
 def base_params(effort_limits: np.ndarray) -> np.ndarray:
@@ -471,9 +520,8 @@ def set_gains(p: np.ndarray, gains: PDGains, dls: DampedLeastSquaresConfig | Non
 class PoseReferenceController(TorqueController):
     """A :class:`TorqueController` following a desired task-frame pose.
 
-    Declares the three reference ports of the task and tool computed-torque
-    controllers and holds their :class:`CartesianGainsConfig`; a subclass
-    names its config type in ``CONFIG`` (the default when none is given).
+    Holds the task and tool computed-torque controllers' :class:`CartesianGainsConfig`; a subclass
+    names its config type in ``CONFIG`` (the default when none is given) and its step in ``STEP``.
 
     Input ports (besides ``estimated_state``):
         y_des: (6,) desired tool pose (x, y, z, O, A, T) in T, m and rad.
@@ -482,25 +530,22 @@ class PoseReferenceController(TorqueController):
     """
 
     CONFIG = CartesianGainsConfig
+    STEP = None
+    SINGULAR_ERROR = None  # f(core) -> Exception, when the step can report a singular configuration
+    WRENCH_PORT = False    # an optional wrench_C input outside the Multiplexer (fed forward when connected)
+    INPUTS = (("estimated_state", 2 * NUM_JOINTS), ("y_des", 6), ("ydot_des", 6), ("yddot_des", 6))
 
     def __init__(self, model: ControllerModel, config: CartesianGainsConfig | None = None, *,
-                 period: float = CONTROL_PERIOD, extra_state_size: int = 0, extra_state_initial=None):
-        super().__init__(model, period=period, extra_state_size=extra_state_size,
-                         extra_state_initial=extra_state_initial)
+                 period: float = CONTROL_PERIOD):
+        self._build(model, config, period)
+
+    def _build(self, model: ControllerModel, config, period: float, params: np.ndarray | None = None,
+               **core) -> None:
+        """The constructor's work; the hybrids call it with their parameters, output ports and state."""
         config = config or self.CONFIG()
         validate_config(config)
+        params = base_params(model.effort_limits) if params is None else params
+        set_gains(params, config.gains, config.dls)
+        TorqueController.__init__(self, model, type(self).STEP, params, period=period, wrench_port=self.WRENCH_PORT,
+                                  singular_error=type(self).SINGULAR_ERROR, **core)
         self.config = config
-        set_gains(self._params, config.gains, config.dls)
-        self._y_des = self.DeclareVectorInputPort("y_des", 6)
-        self._yd_des = self.DeclareVectorInputPort("ydot_des", 6)
-        self._ydd_des = self.DeclareVectorInputPort("yddot_des", 6)
-
-    def desired(self, context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(y_des, ẏ_des, ÿ_des) from the input ports."""
-        return self._y_des.Eval(context), self._yd_des.Eval(context), self._ydd_des.Eval(context)
-
-    def _fill_inputs(self, context, u) -> None:
-        r = control_step.U_REF
-        u[r:r + 6] = self._y_des.Eval(context)
-        u[r + 6:r + 12] = self._yd_des.Eval(context)
-        u[r + 12:r + 18] = self._ydd_des.Eval(context)

@@ -27,7 +27,7 @@ from drake_hfp.checks import require_nonnegative
 
 __all__ = [
     "FREE", "CONTACT", "LOST", "HybridState", "ImpactDetectionConfig", "ForceLoopConfig", "force_loop_nu",
-    "impact_switch", "HYBRID_STATE", "setup_hybrid", "declare_hybrid_ports", "is_hybrid_config",
+    "impact_switch", "HYBRID_STATE", "HYBRID_INPUTS", "hybrid_params", "declare_mode_ports", "is_hybrid_config",
 ]
 
 FREE, CONTACT, LOST = 0.0, 1.0, 2.0
@@ -172,38 +172,32 @@ def impact_switch(x: np.ndarray, force_magnitude: float, t: float, threshold: fl
 HYBRID_STATE = {"extra_state_size": HybridState.SIZE, "extra_state_initial": HybridState.initial()}
 
 
-def setup_hybrid(system, config) -> None:
-    """What both hybrid constructors do after their base: config, force-loop and impact parameters, ports."""
+#: The hybrids' input ports after the reference ones, in the control step's input layout.
+HYBRID_INPUTS = (("wrench_C", 6), ("f_des", 1), ("f_des_dot", 1))
+
+
+def hybrid_params(p: np.ndarray, config) -> np.ndarray:
+    """The force-loop and impact parameters both hybrids have, into a control step's parameters; returns p."""
     from drake_hfp.systems import control_step as cs
 
-    system.hybrid_config = config
-    p, force, impact = system._params, config.force, config.impact
+    force, impact = config.force, config.impact
     p[cs.P_HYBRID] = 1.0
     p[cs.P_KPF], p[cs.P_KVF], p[cs.P_KIF], p[cs.P_KDV] = force.kpf, force.kvf, force.kif, force.kdv
     p[cs.P_ILIM] = force.integral_limit
     p[cs.P_IMPACT_F], p[cs.P_IMPACT_N] = impact.force_threshold, impact.samples
-    system._f_des, system._f_des_dot = declare_hybrid_ports(system)
+    return p
 
 
-def declare_hybrid_ports(system) -> tuple:
-    """Declares the ports both hybrid controllers have; returns (f_des, f_des_dot) inputs.
-
-    Input ports ``f_des`` (1, N, desired push, >= 0) and ``f_des_dot`` (1, N/s);
-    output ports ``mode`` (1: 0 free, 1 contact, 2 contact lost) and
-    ``t_switch`` (1: t_sw in s, NaN before the impact), both read from the
-    held discrete state. ``system`` is a TorqueController with HybridState as
-    its extra state.
-    """
-    f_des = system.DeclareVectorInputPort("f_des", 1)
-    f_des_dot = system.DeclareVectorInputPort("f_des_dot", 1)
-    ticket = {system.all_state_ticket()}
+def declare_mode_ports(core) -> None:
+    """The output ports ``mode`` (1: 0 free, 1 contact, 2 contact lost) and ``t_switch`` (1: t_sw in s, NaN
+    before the impact), read from the held HybridState of a controller core (its extra state)."""
+    ticket = {core.all_state_ticket()}
 
     def calc_mode(context, output):
-        output.SetAtIndex(0, system._extra(context)[HybridState.MODE])
+        output.SetAtIndex(0, core._extra(context)[HybridState.MODE])
 
     def calc_t_switch(context, output):
-        output.SetAtIndex(0, system._extra(context)[HybridState.T_SWITCH])
+        output.SetAtIndex(0, core._extra(context)[HybridState.T_SWITCH])
 
-    system.DeclareVectorOutputPort("mode", 1, calc_mode, ticket)
-    system.DeclareVectorOutputPort("t_switch", 1, calc_t_switch, ticket)
-    return f_des, f_des_dot
+    core.DeclareVectorOutputPort("mode", 1, calc_mode, ticket)
+    core.DeclareVectorOutputPort("t_switch", 1, calc_t_switch, ticket)

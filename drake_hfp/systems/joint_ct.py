@@ -4,8 +4,8 @@ import dataclasses
 
 from drake_hfp.robot import NUM_JOINTS
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import (CONTROL_PERIOD, ControllerModel, PDGains, TorqueController, set_gains,
-                                               validate_config)
+from drake_hfp.systems.controller_base import (CONTROL_PERIOD, ControllerModel, PDGains, TorqueController,
+                                               base_params, set_gains, validate_config)
 
 __all__ = ["JointComputedTorqueConfig", "JointComputedTorque"]
 
@@ -31,21 +31,14 @@ class JointComputedTorque(TorqueController):
         torque_clipped: (1,) 1 when the last update clipped.
     """
 
+    INPUTS = (("estimated_state", 2 * NUM_JOINTS), ("q_des", NUM_JOINTS), ("qdot_des", NUM_JOINTS),
+              ("qddot_des", NUM_JOINTS))
+
     def __init__(self, model: ControllerModel, config: JointComputedTorqueConfig | None = None,
                  *, period: float = CONTROL_PERIOD):
-        super().__init__(model, period=period)
-        self.config = config or JointComputedTorqueConfig()
-        validate_config(self.config)
-        set_gains(self._params, self.config.gains)
-        self._q_des = self.DeclareVectorInputPort("q_des", NUM_JOINTS)
-        self._qd_des = self.DeclareVectorInputPort("qdot_des", NUM_JOINTS)
-        self._qdd_des = self.DeclareVectorInputPort("qddot_des", NUM_JOINTS)
-
-    def _fill_inputs(self, context, u) -> None:
-        r = control_step.U_REF
-        u[r:r + 6] = self._q_des.Eval(context)
-        u[r + 6:r + 12] = self._qd_des.Eval(context)
-        u[r + 12:r + 18] = self._qdd_des.Eval(context)
-
-    def _run_step(self, u, x, tau) -> float:
-        return control_step.joint_step(self._model.kernel_model, self._kernel_data, self._params, u, self._work, tau)
+        config = config or JointComputedTorqueConfig()
+        validate_config(config)
+        params = base_params(model.effort_limits)
+        set_gains(params, config.gains)
+        super().__init__(model, control_step.joint_step, params, period=period)
+        self.config = config

@@ -39,11 +39,13 @@ class TaskComputedTorque(PoseReferenceController):
 
     CONFIG = TaskComputedTorqueConfig
     STEP = staticmethod(control_step.task_step)
+    SINGULAR_ERROR = staticmethod(lambda core: _singular_error(core))
 
-    def _singular_error(self, u) -> Exception:
-        """At A = ±π/2 the OAT rates and the task-space law do not exist (§3.3, §4.4): oat_from_R's error."""
-        try:
-            oat_from_R(kernel.data_views(self._model.kernel_model, self._kernel_data).R_TC)
-        except OatSingularityError as error:
-            return error
-        return OatSingularityError("the task-space controller's orientation is at the OAT singularity A = ±pi/2")
+
+def _singular_error(core) -> Exception:
+    """At A = ±π/2 the OAT rates and the task-space law do not exist (§3.3, §4.4): oat_from_R's error."""
+    try:
+        oat_from_R(kernel.data_views(core.model.kernel_model, core._kernel_data).R_TC)
+    except OatSingularityError as error:
+        return error
+    return OatSingularityError("the task-space controller's orientation is at the OAT singularity A = ±pi/2")

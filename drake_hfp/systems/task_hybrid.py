@@ -5,8 +5,9 @@ import dataclasses
 import numpy as np
 
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, validate_config
-from drake_hfp.systems.hybrid_common import HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig, setup_hybrid
+from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, base_params, validate_config
+from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
+                                             declare_mode_ports, hybrid_params)
 from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 
 __all__ = ["TaskHybridConfig", "TaskHybrid"]
@@ -72,19 +73,14 @@ class TaskHybrid(TaskComputedTorque):
         t_switch: (1,) time of the impact switch, s (NaN before it).
     """
 
+    INPUTS = TaskComputedTorque.INPUTS + HYBRID_INPUTS
+
     def __init__(self, model: ControllerModel, config: TaskHybridConfig | None = None,
                  *, period: float = CONTROL_PERIOD):
         config = config or TaskHybridConfig()
         validate_config(config)
-        super().__init__(model, config.position, period=period, **HYBRID_STATE)
-        self._wrench = self.DeclareVectorInputPort("wrench_C", 6)
-        setup_hybrid(self, config)
-        cs = control_step
-        self._params[cs.P_SELECT:cs.P_SELECT + 3] = np.asarray(config.selection, dtype=float)
-        self._params[cs.P_PUSH:cs.P_PUSH + 3] = np.asarray(config.push_direction, dtype=float)
-
-    def _fill_inputs(self, context, u) -> None:
-        super()._fill_inputs(context, u)
-        u[control_step.U_WRENCH:control_step.U_WRENCH + 6] = self._wrench.Eval(context)
-        u[control_step.U_FDES] = self._f_des.Eval(context)[0]
-        u[control_step.U_FDES_DOT] = self._f_des_dot.Eval(context)[0]
+        params = hybrid_params(base_params(model.effort_limits), config)
+        params[control_step.P_SELECT:control_step.P_SELECT + 3] = np.asarray(config.selection, dtype=float)
+        params[control_step.P_PUSH:control_step.P_PUSH + 3] = np.asarray(config.push_direction, dtype=float)
+        self._build(model, config.position, period, params=params, declare=declare_mode_ports, **HYBRID_STATE)
+        self.hybrid_config = config

@@ -3,8 +3,7 @@
 import dataclasses
 
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import (CONTROL_PERIOD, CartesianGainsConfig, ControllerModel,
-                                               PoseReferenceController)
+from drake_hfp.systems.controller_base import CartesianGainsConfig, PoseReferenceController
 
 __all__ = ["ToolComputedTorqueConfig", "ToolComputedTorque"]
 
@@ -40,16 +39,4 @@ class ToolComputedTorque(PoseReferenceController):
 
     CONFIG = ToolComputedTorqueConfig
     STEP = staticmethod(control_step.tool_step)
-
-    def __init__(self, model: ControllerModel, config: ToolComputedTorqueConfig | None = None,
-                 *, period: float = CONTROL_PERIOD, extra_state_size: int = 0, extra_state_initial=None):
-        super().__init__(model, config, period=period, extra_state_size=extra_state_size,
-                         extra_state_initial=extra_state_initial)
-        self._wrench = self.DeclareVectorInputPort("wrench_C", 6)
-
-    def _fill_inputs(self, context, u) -> None:
-        super()._fill_inputs(context, u)
-        connected = self._wrench.HasValue(context)
-        u[control_step.U_HAS_WRENCH] = 1.0 if connected else 0.0
-        if connected:
-            u[control_step.U_WRENCH:control_step.U_WRENCH + 6] = self._wrench.Eval(context)
+    WRENCH_PORT = True

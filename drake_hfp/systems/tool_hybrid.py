@@ -8,8 +8,9 @@ import numpy as np
 from drake_hfp.checks import require_positive
 from drake_hfp.systems import control_step as cs
 from drake_hfp.systems.control_step import alignment_error
-from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, PoseReferenceController, validate_config
-from drake_hfp.systems.hybrid_common import HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig, setup_hybrid
+from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, base_params, validate_config
+from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
+                                             declare_mode_ports, hybrid_params)
 from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
 from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConfig, FrictionEstimatorConfig,
                                                    approach_speed, rotation_to_axis)
@@ -160,21 +161,20 @@ class ToolHybrid(ToolComputedTorque):
         t_switch: (1,) impact switch time t_sw, s (NaN before).
     """
 
+    INPUTS = ToolComputedTorque.INPUTS + HYBRID_INPUTS
+    WRENCH_PORT = False  # the sensed wrench is one of INPUTS (required)
+
     def __init__(self, model: ControllerModel, config: ToolHybridConfig | None = None,
                  *, period: float = CONTROL_PERIOD):
         config = config or ToolHybridConfig()
         validate_config(config)
-        super().__init__(model, config.position, period=period, **HYBRID_STATE)
-        setup_hybrid(self, config)
-        self.approach_speed = approach_speed(config.approach, config.force.kpf, config.approach.impedance_damping,
-                                             config.force.kvf) if config.approach.enabled else None
-        set_tool_hybrid_params(self._params, config, period, self.approach_speed)
-
-    def _fill_inputs(self, context, u) -> None:
-        PoseReferenceController._fill_inputs(self, context, u)
-        u[cs.U_WRENCH:cs.U_WRENCH + 6] = self._wrench.Eval(context)
-        u[cs.U_FDES] = self._f_des.Eval(context)[0]
-        u[cs.U_FDES_DOT] = self._f_des_dot.Eval(context)[0]
+        speed = approach_speed(config.approach, config.force.kpf, config.approach.impedance_damping,
+                               config.force.kvf) if config.approach.enabled else None
+        params = hybrid_params(base_params(model.effort_limits), config)
+        set_tool_hybrid_params(params, config, period, speed)
+        self._build(model, config.position, period, params=params, declare=declare_mode_ports, **HYBRID_STATE)
+        self.hybrid_config = config
+        self.approach_speed = speed
 
 
 def set_tool_hybrid_params(p: np.ndarray, config: ToolHybridConfig, period: float, speed: float | None) -> None:
