@@ -37,20 +37,27 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    import time
+
+    start = time.perf_counter()
     from drake_hfp.scenario import load_scenario
     from drake_hfp.simulate import simulate
+
+    imports = time.perf_counter() - start
 
     overrides = list(args.set or [])
     if args.duration is not None:
         if not (math.isfinite(args.duration) and args.duration > 0):
             raise DrakeHfpError(f"--duration: the simulated time must be a finite number > 0 s; got {args.duration}")
         overrides.append(f"duration={args.duration}")
+    clock = time.perf_counter()
     scenario = load_scenario(args.scenario, overrides)
+    loaded = time.perf_counter() - clock
     name = pathlib.Path(args.scenario).stem
     out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / name
     try:
         result = simulate(scenario, out, overwrite=args.overwrite, quiet=args.quiet,
-                          meshcat=False if args.no_meshcat else None)
+                          meshcat=False if args.no_meshcat else None, timing={"imports_s": imports, "load_s": loaded})
     except DrakeHfpError as error:  # with --debug the traceback shows where it was raised
         raise DrakeHfpError(f"{scenario.source_path}: {error}") from error
     if not args.quiet:

@@ -91,6 +91,8 @@ class RunResult:
     status: str
     reason: str
     metrics: dict
+    # Wall time of the run's parts, s (as metrics.json's "timing_s"; see :func:`simulate`).
+    timing: dict = dataclasses.field(default_factory=dict)
 
 
 class SafetyStop(Exception):
@@ -344,11 +346,21 @@ def _write_npz(path: pathlib.Path, arrays: dict) -> None:
 
 
 @contextlib.contextmanager
-def saving_log(path: pathlib.Path, log: dict):
-    """Runs :func:`save_log` in a thread while the block runs (LZMA works without the GIL); waits for it."""
+def saving_log(path: pathlib.Path, log: dict, timing: dict | None = None):
+    """Runs :func:`save_log` in a thread while the block runs (LZMA works without the GIL); waits for it.
+
+    ``timing``: if given, gets ``log_write_s``, the thread's own wall time.
+    """
     arrays = stored_log(log)  # copies: the block may go on using the log
+
+    def write():
+        start = time.perf_counter()
+        _write_npz(path, arrays)
+        if timing is not None:
+            timing["log_write_s"] = time.perf_counter() - start
+
     with concurrent.futures.ThreadPoolExecutor(max_workers=1) as writer:
-        saved = writer.submit(_write_npz, path, arrays)
+        saved = writer.submit(write)
         yield
         saved.result()
 
@@ -444,11 +456,15 @@ def atomic_output_folder(out_dir, overwrite: bool):
 
 
 def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, status: str, reason: str,
-                   wall: float, title: str) -> dict:
+                   wall: float, title: str, timing: dict) -> dict:
+    """Writes the run folder's files; adds the wall time of each part to ``timing`` (see :func:`simulate`)."""
     from drake_hfp.metrics import compute_metrics
 
+    start = time.perf_counter()
     log = make_log(built, scenario)
-    with saving_log(tmp / "log.npz", log):
+    timing["log_s"] = time.perf_counter() - start
+    with saving_log(tmp / "log.npz", log, timing):
+        clock = time.perf_counter()
         resolved = _resolved_yaml(scenario)
         (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
         metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
@@ -457,15 +473,28 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
                    **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
                                      segment_times=built.trajectory.segment_times)}
         metrics.update(_limit_events_and_warnings(built, log))
-        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        timing["metrics_s"] = time.perf_counter() - clock
         if scenario.outputs.figures:
             from drake_hfp.plots import make_figures
 
+            clock = time.perf_counter()
             surface = scenario.surfaces[0] if scenario.surfaces else None
             make_figures(log, tmp, title=title, surface=surface)
+            timing["figures_s"] = time.perf_counter() - clock
         if built.meshcat is not None:
+            clock = time.perf_counter()
             (tmp / "meshcat.html").write_text(built.meshcat.StaticHtml())
+            timing["meshcat_html_s"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+    timing["log_wait_s"] = time.perf_counter() - clock
+    timing["outputs_s"] = time.perf_counter() - start
     return metrics
+
+
+def _write_metrics(tmp: pathlib.Path, metrics: dict, timing: dict) -> None:
+    """metrics.json, written last so that it holds the timing of every part (``timing_s``)."""
+    metrics["timing_s"] = dict(timing)
+    (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
 
 
 def _headless_meshcat() -> Meshcat:
@@ -480,7 +509,7 @@ def _headless_meshcat() -> Meshcat:
 
 
 def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: bool = False,
-             meshcat: bool | None = None) -> RunResult:
+             meshcat: bool | None = None, timing: dict | None = None) -> RunResult:
     """Simulates a scenario and writes its run folder (see the module docstring).
 
     Args:
@@ -490,22 +519,39 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         quiet: no progress output, and no warnings (they are in metrics.json's ``warnings`` all the same;
             otherwise they go to the ``drake_hfp`` logger).
         meshcat: record Meshcat (None: the scenario's ``outputs.meshcat``).
+        timing: the caller's own timings to record with the run's (``drake-hfp run`` gives its
+            ``imports_s``); not changed.
 
     Returns:
         The folder, the status ("completed" or "aborted" by a safety limit),
-        the reason, and the metrics.
+        the reason, the metrics, and the wall time of the run's parts, s
+        (``timing``, also metrics.json's ``timing_s``): ``build_s`` (the
+        diagram), ``simulation_s``, ``log_s`` (the log's arrays from the
+        loggers), ``metrics_s``, ``figures_s``, ``meshcat_html_s``,
+        ``log_write_s`` (compressing log.npz, in a thread beside the metrics
+        and figures), ``log_wait_s`` (waiting for that thread at the end),
+        ``outputs_s`` (from the log's arrays to the last file) and ``total_s``
+        (this call); the caller's entries first.
     """
+    start = time.perf_counter()
+    timing = dict(timing or {})
     out_dir = pathlib.Path(out_dir)
     with atomic_output_folder(out_dir, overwrite) as folder:
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=_headless_meshcat() if use_meshcat else None)
+        timing["build_s"] = time.perf_counter() - start
         _warn(built.warnings, quiet)
         try:
             status, reason, wall = run_simulation(built, scenario, quiet=quiet)
         except KeyboardInterrupt:
-            _write_outputs(folder.tmp, built, scenario, "interrupted", "interrupted by the user", 0.0, out_dir.name)
+            metrics = _write_outputs(folder.tmp, built, scenario, "interrupted", "interrupted by the user", 0.0,
+                                     out_dir.name, timing)
+            _write_metrics(folder.tmp, metrics, timing)
             folder.keep_if_interrupted = True
             raise
-        metrics = _write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name)
+        timing["simulation_s"] = wall
+        metrics = _write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name, timing)
+        timing["total_s"] = time.perf_counter() - start
+        _write_metrics(folder.tmp, metrics, timing)
     _warn(metrics["warnings"][len(built.warnings):], quiet)  # the joint-limit events, once the run is done
-    return RunResult(out_dir, status, reason, metrics)
+    return RunResult(out_dir, status, reason, metrics, timing)

@@ -101,7 +101,7 @@ DEFAULT_METRICS = ("force_error_rms_N", "force_error_max_N", "misalignment_rms_d
                    "contact_losses", "position_error_rms_m")
 
 #: Machine-dependent metrics: in ``timing.csv``, never in ``summary.csv``.
-TIMING_METRICS = ("wall_time_s", "real_time_factor")
+TIMING_METRICS = ("wall_time_s", "real_time_factor", "timing_s")
 
 _FIXED_COLUMNS = ("status", "reason")
 
