@@ -33,7 +33,8 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Joint
-from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, DiscreteValues, LeafSystem
+from pydrake.systems.primitives import Adder, AffineSystem, Demultiplexer, Multiplexer, Saturation
 
 from drake_hfp.robot import Puma560
 
@@ -183,7 +184,7 @@ def _bodies_beyond(plant: MultibodyPlant, weld: Joint) -> list:
     return [plant.get_body(index) for index in sorted(seen)]
 
 
-class ForceTorqueSensor(LeafSystem):
+class ForceTorqueSensor(Diagram):
     """A wrist six-axis force/torque sensor, sampled every ``config.period``.
 
     .. pydrake_system::
@@ -202,8 +203,8 @@ class ForceTorqueSensor(LeafSystem):
     ``reaction_forces``  ``plant.get_reaction_forces_output_port()``: list of
                          SpatialForce F_CJc_Jc, indexed by JointIndex.
     ``body_poses``       ``plant.get_body_poses_output_port()``: list of X_WB by
-                         BodyIndex; evaluated only with gravity compensation
-                         (may stay unconnected otherwise).
+                         BodyIndex; evaluated at initialisation and, with gravity
+                         compensation, at every sample.
     ===================  =============================================================
 
     Output ports (held discrete state, updated every ``period`` from t = 0):
@@ -232,14 +233,27 @@ class ForceTorqueSensor(LeafSystem):
        beyond the weld and, in motion, their inertial forces);
     2. + bias + noise, noise sample k = noise_std ⊙ z_k with z_k standard
        normals of a counter-based stream: block b = k // 4096 of 4096 × 6
-       draws from ``np.random.default_rng([seed, b])`` (the counter k is
-       discrete state, so contexts are independent and a run is repeatable);
+       draws from ``np.random.default_rng([seed, b])``, k = round(t_k / period)
+       (a function of the time alone, so contexts are independent and a run
+       is repeatable);
     3. saturation: per-axis clip to ±saturation (the transducer range);
     4. low-pass filter y_k = y_{k-1} + α (x_k − y_{k-1}), α = 1 − exp(−2π f_c T),
-       y_{-1} = 0 (no filter: y_k = x_k);
+       y_{-1} = the initial load (no filter: y_k = x_k);
     5. gravity compensation (software): y_k − W_S(R_WS), with R_WS from the
        body poses at t_k;
     6. outputs: ``wrench_S``, and ``wrench_C`` moved from it.
+
+    Structure (Drake C++ wherever Drake has the piece): a small Python system
+    (``reader``) reads the two abstract ports — the weld's reaction and, with
+    compensation, the child body's pose have no vector form in Drake — and
+    adds the noise; a ``Saturation`` clips the reading when a range is set;
+    one discrete ``AffineSystem`` (period T) holds the filter and the held
+    outputs, with the frame changes Jc → S → C, the bias and the weight
+    wrench as constant matrices. The filter runs on the deviation from the
+    initial load, which the reader records at initialisation, so the sensor
+    starts as one that has been running (the filter holds the initial load, the
+    compensated output starts at zero) and an impact detector sees no start-up
+    transient.
 
     Timing (measured with drake 1.51, discrete plant, sampled output ports —
     Drake's default): the plant takes its step x_k -> x_{k+1} in an
@@ -247,12 +261,13 @@ class ForceTorqueSensor(LeafSystem):
     discrete updates at the same time. The sensor's update at t_k therefore
     reads the reaction forces of the step [t_k, t_{k+1}) and the body poses of
     x_{k+1}: the data of time t_k + T. A load applied from t = 0 is seen by
-    the very first sample (k = 0), and through the filter (state starting at
-    0) the output of update k is exactly (1 − exp(−2π f_c (t_k + T))) times
-    the final value — the continuous filter's step response at the time of the
-    data. A controller updated at the same instants reads this held output one
-    period later, together with plant state x_{k+2}: the sensor data it uses
-    are one period older than its q, v.
+    the very first sample (k = 0), and through the filter (starting at the
+    initial load, 0 without gravity) the output of update k is exactly
+    (1 − exp(−2π f_c (t_k + T))) times the final value — the continuous
+    filter's step response at the time of the data. A controller updated at
+    the same instants reads this held output one period later, together with
+    plant state x_{k+2}: the sensor data it uses are one period older than
+    its q, v.
     """
 
     def __init__(self, plant: MultibodyPlant, robot: Puma560, config: ForceTorqueSensorConfig | None = None):
@@ -304,58 +319,24 @@ class ForceTorqueSensor(LeafSystem):
         self._g_W = np.array(plant.gravity_field().gravity_vector(), dtype=float)
 
         # Fixed poses (all frames are on the rigid load, so any context will do).
-        Jc = weld.frame_on_child()
-        X_SJc = plant.CalcRelativeTransform(context, S, Jc)
+        X_SJc = plant.CalcRelativeTransform(context, S, weld.frame_on_child())
         self._X_SC = plant.CalcRelativeTransform(context, S, C)
         child = weld.child_body()
         self._R_BS = plant.CalcRelativeTransform(context, child.body_frame(), S).rotation().matrix()
-        self._child_body_index = int(child.index())
-        self._weld_index = int(weld.index())
-
-        # Drake coefficients [τ; f] of F_CJc_Jc -> true wrench_S (f, τ) = −F at S, in S.
-        R_SJc = X_SJc.rotation().matrix()
-        p_SJc = X_SJc.translation()
-        self._A = -np.block([[np.zeros((3, 3)), R_SJc], [R_SJc, _skew(p_SJc) @ R_SJc]])
-        # wrench_S (f, τ) -> wrench_C: f_C = R_CS f_S, τ_C = R_CS (τ_S + p_CS × f_S).
-        R_CS = self._X_SC.rotation().matrix().T
-        p_CS_S = -self._X_SC.translation()
-        self._B = np.block([[R_CS, np.zeros((3, 3))], [R_CS @ _skew(p_CS_S), R_CS]])
-        # g_B (gravity expressed in the child body B) -> weight wrench W_S (f, τ);
-        # _G4 takes g_Wᵀ [R_WB | p_WB] = (R_WBᵀ g_W, g_W·p_WB) and ignores the 4th entry.
         R_SB = self._R_BS.T
+        # g_B (gravity expressed in the child body B) -> weight wrench W_S (f, τ).
         self._G = mass * np.vstack([R_SB, _skew(self._p_SCm_S) @ R_SB])
-        self._G4 = np.hstack([self._G, np.zeros((6, 1))])
 
-        # Processing constants.
-        self._bias = np.asarray(config.bias, dtype=float)
-        self._use_bias = bool(np.any(self._bias != 0))
-        self._std = np.asarray(config.noise_std, dtype=float)
-        self._use_noise = bool(np.any(self._std != 0))
-        limits = np.asarray(config.saturation, dtype=float)
-        self._limits = np.where(limits == 0, np.inf, limits)
-        self._neg_limits = -self._limits
-        self._use_saturation = bool(np.any(np.isfinite(self._limits)))
-        self._use_filter = config.cutoff_hz > 0
-        self._alpha = -math.expm1(-2.0 * math.pi * config.cutoff_hz * config.period)
-        self._compensate = bool(config.gravity_compensation)
-        self._seed = int(config.seed)
-        self._noise_blocks: collections.OrderedDict[int, np.ndarray] = collections.OrderedDict()
-        self._outliers = {int(round(row[0] / config.period)): np.asarray(row[1:], dtype=float)
-                          for row in config.outliers}
-
-        # Ports and state.
-        self._reaction_forces_port = self.DeclareAbstractInputPort(
-            name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate())
-        self._body_poses_port = self.DeclareAbstractInputPort(
-            name="body_poses", model_value=plant.get_body_poses_output_port().Allocate())
-        self._wrench_S_index = self.DeclareDiscreteState(6)
-        self._wrench_C_index = self.DeclareDiscreteState(6)
-        # Filter state y (6; unused without a filter) and the sample counter k (1).
-        self._internal_index = self.DeclareDiscreteState(7)
-        self._wrench_S_port = self.DeclareStateOutputPort("wrench_S", self._wrench_S_index)
-        self._wrench_C_port = self.DeclareStateOutputPort("wrench_C", self._wrench_C_index)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=config.period, offset_sec=0.0, update=self._update)
-        self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
+        parts = _SensorMatrices(X_SJc, self._X_SC, self._G, self._g_W)
+        self._noise = _NoiseStream(config)
+        builder = DiagramBuilder()
+        reader = builder.AddNamedSystem("reader", _WeldReader(
+            plant, config, parts, weld_index=int(weld.index()), child_body_index=int(child.index()),
+            noise=self._noise))
+        _add_filter_and_hold(builder, reader, config, parts)
+        builder.ExportInput(reader.GetInputPort("reaction_forces"), "reaction_forces")
+        builder.ExportInput(reader.GetInputPort("body_poses"), "body_poses")
+        builder.BuildInto(self)
 
     # ----------------------------------------------------------------- API
 
@@ -401,76 +382,205 @@ class ForceTorqueSensor(LeafSystem):
 
     def noise_sample(self, k: int) -> np.ndarray:
         """The noise (6,) added at sample k (N, N·m); a pure function of (seed, k)."""
-        return self._std * self._standard_normals(int(k))
+        return self._noise.sample(int(k))
 
     def get_reaction_forces_input_port(self):
-        return self._reaction_forces_port
+        return self.GetInputPort("reaction_forces")
 
     def get_body_poses_input_port(self):
-        return self._body_poses_port
+        return self.GetInputPort("body_poses")
 
     def get_wrench_S_output_port(self):
-        return self._wrench_S_port
+        return self.GetOutputPort("wrench_S")
 
     def get_wrench_C_output_port(self):
-        return self._wrench_C_port
+        return self.GetOutputPort("wrench_C")
 
-    # ------------------------------------------------------------ internals
+
+class _SensorMatrices:
+    """The sensor's constant maps (all from the plant's fixed poses and the load's mass)."""
+
+    def __init__(self, X_SJc: RigidTransform, X_SC: RigidTransform, G: np.ndarray, g_W: np.ndarray):
+        # Drake coefficients [τ; f] of F_CJc_Jc -> true wrench_S (f, τ) = −F at S, in S.
+        R_SJc, p_SJc = X_SJc.rotation().matrix(), X_SJc.translation()
+        self.A = -np.block([[np.zeros((3, 3)), R_SJc], [R_SJc, _skew(p_SJc) @ R_SJc]])
+        # wrench_S (f, τ) -> wrench_C: f_C = R_CS f_S, τ_C = R_CS (τ_S + p_CS × f_S).
+        R_CS = X_SC.rotation().matrix().T
+        p_CS_S = -X_SC.translation()
+        self.B = np.block([[R_CS, np.zeros((3, 3))], [R_CS @ _skew(p_CS_S), R_CS]])
+        # The child body's pose read as X_WB.GetAsMatrix34() (row-major [R_WB | p_WB]) -> weight
+        # wrench W_S = G g_B with g_B = R_WBᵀ g_W: g_B[j] = Σ_i g_W[i] R_WB[i, j].
+        g_B_of_X34 = np.zeros((3, 12))
+        for i in range(3):
+            for j in range(3):
+                g_B_of_X34[j, 4 * i + j] = g_W[i]
+        self.W = G @ g_B_of_X34
+        self.g_W = g_W
+
+
+class _NoiseStream:
+    """The sensor's noise: sample k = noise_std ⊙ z_k, z_k from counter-based blocks of standard normals."""
+
+    def __init__(self, config: ForceTorqueSensorConfig):
+        self.std = np.asarray(config.noise_std, dtype=float)
+        self.seed = int(config.seed)
+        self._blocks: collections.OrderedDict[int, np.ndarray] = collections.OrderedDict()
+
+    @property
+    def active(self) -> bool:
+        return bool(np.any(self.std != 0))
+
+    def sample(self, k: int) -> np.ndarray:
+        """noise_std ⊙ z_k (6,), N and N·m."""
+        return self.std * self._standard_normals(k)
 
     def _standard_normals(self, k: int) -> np.ndarray:
         block, row = divmod(k, _NOISE_BLOCK_ROWS)
-        draws = self._noise_blocks.get(block)
+        draws = self._blocks.get(block)
         if draws is None:
-            draws = np.random.default_rng([self._seed, block]).standard_normal((_NOISE_BLOCK_ROWS, 6))
-            self._noise_blocks[block] = draws
-            if len(self._noise_blocks) > _NOISE_CACHE_BLOCKS:
-                self._noise_blocks.popitem(last=False)
+            draws = np.random.default_rng([self.seed, block]).standard_normal((_NOISE_BLOCK_ROWS, 6))
+            self._blocks[block] = draws
+            if len(self._blocks) > _NOISE_CACHE_BLOCKS:
+                self._blocks.popitem(last=False)
         return draws[row]
+
+
+class _WeldReader(LeafSystem):
+    """The sensor's reading of the plant: the weld's reaction, the child body's pose, the noise.
+
+    Output ``reading`` (computed when the sampling system reads it, once per
+    sample): [F (6): Drake's coefficients [τ; f] of F_CJc_Jc; X_WB (12, with
+    compensation): the child body's pose, ``GetAsMatrix34()`` row-major;
+    n (6, with noise or outliers): the noise and outlier of sample
+    k = round(t / period), in S]. Discrete state, set once at initialisation
+    (Simulator.Initialize) and held: ``filter_start`` (12) = [y_init; c] and
+    ``start_offset`` (12) = [c; B c] with y_init = sat(W_S(R_WS) + bias) the
+    initial load (the static weight, before the plant's first step its
+    reaction forces are not yet computed) and c = y_init − W_S (compensated)
+    or y_init the output the sensor holds until its first sample.
+    """
+
+    def __init__(self, plant: MultibodyPlant, config: ForceTorqueSensorConfig, parts: _SensorMatrices, *,
+                 weld_index: int, child_body_index: int, noise: _NoiseStream):
+        super().__init__()
+        self._parts = parts
+        self._weld_index = weld_index
+        self._child_body_index = child_body_index
+        self._compensate = bool(config.gravity_compensation)
+        self._period = float(config.period)
+        self._noise = noise if noise.active else None
+        self._outliers = {int(round(row[0] / config.period)): np.asarray(row[1:], dtype=float)
+                          for row in config.outliers}
+        self._bias = np.asarray(config.bias, dtype=float)
+        limits = np.asarray(config.saturation, dtype=float)
+        self._limits = np.where(limits == 0, np.inf, limits)
+        self.adds_noise = self._noise is not None or bool(self._outliers)
+        size = 6 + (12 if self._compensate else 0) + (6 if self.adds_noise else 0)
+        self._buffer = np.zeros(size)
+        self._reaction_forces_port = self.DeclareAbstractInputPort(
+            name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate())
+        self._body_poses_port = self.DeclareAbstractInputPort(
+            name="body_poses", model_value=plant.get_body_poses_output_port().Allocate())
+        self.DeclareVectorOutputPort("reading", size, self._calc_reading)
+        self._filter_start_index = self.DeclareDiscreteState(12)
+        self._start_offset_index = self.DeclareDiscreteState(12)
+        self.DeclareStateOutputPort("filter_start", self._filter_start_index)
+        self.DeclareStateOutputPort("start_offset", self._start_offset_index)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
+
+    def _calc_reading(self, context: Context, output: BasicVector) -> None:
+        buffer = self._buffer
+        buffer[:6] = self._reaction_forces_port.Eval(context)[self._weld_index].get_coeffs()
+        if self._compensate:
+            buffer[6:18] = self._body_poses_port.Eval(context)[self._child_body_index].GetAsMatrix34().ravel()
+        if self.adds_noise:
+            k = int(round(context.get_time() / self._period))
+            n = self._noise.sample(k) if self._noise is not None else np.zeros(6)
+            outlier = self._outliers.get(k)
+            buffer[-6:] = n if outlier is None else n + outlier
+        output.SetFromVector(buffer)
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
         """Starts as a sensor that has been running: the filter holds the initial load.
 
         Before the plant's first step its reaction forces are not yet computed
         (they read zero), so the initial load is taken as the static weight of
-        the bodies beyond the weld in the initial orientation (plus bias): the
-        filter starts there, the compensated output starts at zero, and an
-        impact detector sees no start-up transient. No noise sample is drawn
-        and the counter stays at 0.
+        the bodies beyond the weld in the initial orientation (plus bias,
+        saturated): the filter starts there, the compensated output starts at
+        zero. No noise sample is drawn.
         """
-        self._update(context, discrete_state, initializing=True)
+        X_WB = self._body_poses_port.Eval(context)[self._child_body_index].GetAsMatrix34().ravel()
+        weight = self._parts.W @ X_WB
+        y_init = np.clip(weight + self._bias, -self._limits, self._limits)
+        c = y_init - weight if self._compensate else y_init
+        discrete_state.get_mutable_value(self._filter_start_index)[:] = np.concatenate([y_init, c])
+        discrete_state.get_mutable_value(self._start_offset_index)[:] = np.concatenate([c, self._parts.B @ c])
 
-    def _update(self, context: Context, discrete_state: DiscreteValues, initializing: bool = False) -> None:
-        # On entry discrete_state holds a copy of the current state (Drake's
-        # contract for discrete updates), so y_{k-1} and k are read from it.
-        internal = discrete_state.get_mutable_value(self._internal_index)
-        if initializing:
-            X_WB = self._body_poses_port.Eval(context)[self._child_body_index]
-            x = self._G4.dot(self._g_W.dot(X_WB.GetAsMatrix34()))
-        else:
-            x = self._A.dot(self._reaction_forces_port.Eval(context)[self._weld_index].get_coeffs())
-        if self._use_bias:
-            x += self._bias
-        k = internal[6]
-        if not initializing:
-            internal[6] = k + 1.0
-        if self._outliers and not initializing and int(k) in self._outliers:
-            x = x + self._outliers[int(k)]
-        if self._use_noise and not initializing:
-            x += self._std * self._standard_normals(int(k))
-        if self._use_saturation:
-            np.minimum(x, self._limits, out=x)
-            np.maximum(x, self._neg_limits, out=x)
-        if self._use_filter:
-            y = internal[:6]
-            if initializing:
-                y[:] = x
-            else:
-                y += self._alpha * (x - y)
-        else:
-            y = x
-        if self._compensate:
-            X_WB = self._body_poses_port.Eval(context)[self._child_body_index]
-            # GetAsMatrix34 is the cheapest read of R_WB (RotationMatrix.matrix() costs ~5 µs).
-            y = y - self._G4.dot(self._g_W.dot(X_WB.GetAsMatrix34()))
-        discrete_state.get_mutable_value(self._wrench_S_index)[:] = y
-        discrete_state.get_mutable_value(self._wrench_C_index)[:] = self._B.dot(y)
+
+def _add_filter_and_hold(builder: DiagramBuilder, reader: _WeldReader, config: ForceTorqueSensorConfig,
+                         parts: _SensorMatrices) -> None:
+    """The C++ part of the sensor: [Saturation], the sampled filter with its held outputs, the start offset.
+
+    The discrete ``AffineSystem`` (period T) holds z = [e; o] (with a filter)
+    or z = o, and outputs [o; B o]; the outputs are those plus the start
+    offset [c; B c]:
+
+        e_k = (1 − α) e_{k−1} + α x_k − α y_init        (filter deviation y_k − y_init, e_{−1} = 0)
+        o_k = (1 − α) e_{k−1} + α x_k + (1 − α) y_init − W X_k − c
+            = y_k − W_S(X_k) − c                        (compensated; without compensation no W term)
+
+    so that y_k = y_{k−1} + α (x_k − y_{k−1}) from y_{−1} = y_init, and the
+    held ``wrench_S`` = o + c (= c before the first sample).
+    """
+    n_F = 6
+    n_X = 12 if config.gravity_compensation else 0
+    n_n = 6 if reader.adds_noise else 0
+    n_read = n_F + n_X + n_n
+    limits = np.asarray(config.saturation, dtype=float)
+    limits = np.where(limits == 0, np.inf, limits)
+    bias = np.asarray(config.bias, dtype=float)
+    x_of_reading = np.hstack([parts.A, np.zeros((6, n_X)), np.eye(6)[:, :n_n]])  # x = A F + n (+ bias)
+    W_of_reading = np.hstack([np.zeros((6, n_F)), parts.W if n_X else np.zeros((6, 0)), np.zeros((6, n_n))])
+    reading = reader.GetOutputPort("reading")
+    if np.any(np.isfinite(limits)):
+        front = builder.AddNamedSystem("reading_in_S", AffineSystem(D=x_of_reading, y0=bias))
+        clip = builder.AddNamedSystem("saturation", Saturation(-limits, limits))
+        builder.Connect(reading, front.get_input_port())
+        builder.Connect(front.get_output_port(), clip.get_input_port())
+        sources = [clip.get_output_port(), reading]  # the clipped x, and the reading for the pose
+        X_of_u = np.hstack([np.eye(6), np.zeros((6, n_read))])
+        W_of_u = np.hstack([np.zeros((6, 6)), W_of_reading])
+        x_bias = np.zeros(6)
+    else:
+        sources = [reading]
+        X_of_u, W_of_u, x_bias = x_of_reading, W_of_reading, bias
+    inputs = builder.AddNamedSystem("filter_inputs", Multiplexer([port.size() for port in sources] + [12]))
+    for i, port in enumerate(sources):
+        builder.Connect(port, inputs.get_input_port(i))
+    builder.Connect(reader.GetOutputPort("filter_start"), inputs.get_input_port(len(sources)))
+    n_u = X_of_u.shape[1]
+    I6, Z6 = np.eye(6), np.zeros((6, 6))
+    y_init_of_s, c_of_s = np.hstack([I6, Z6]), np.hstack([Z6, I6])
+    if config.cutoff_hz > 0:
+        alpha = -math.expm1(-2.0 * math.pi * config.cutoff_hz * config.period)
+        A = np.block([[(1 - alpha) * I6, Z6], [(1 - alpha) * I6, Z6]])
+        B = np.vstack([np.hstack([alpha * X_of_u, -alpha * y_init_of_s]),
+                       np.hstack([alpha * X_of_u - W_of_u, (1 - alpha) * y_init_of_s - c_of_s])])
+        f0 = np.concatenate([alpha * x_bias, alpha * x_bias])
+        C = np.block([[Z6, I6], [Z6, parts.B]])
+    else:
+        A = np.zeros((6, 6))
+        B = np.hstack([X_of_u - W_of_u, -c_of_s])
+        f0 = x_bias
+        C = np.vstack([I6, parts.B])
+    assert B.shape[1] == n_u + 12
+    held = builder.AddNamedSystem("filter_and_hold", AffineSystem(A=A, B=B, f0=f0, C=C,
+                                                                  time_period=config.period))
+    builder.Connect(inputs.get_output_port(), held.get_input_port())
+    offset = builder.AddNamedSystem("start_offset", Adder(2, 12))
+    builder.Connect(held.get_output_port(), offset.get_input_port(0))
+    builder.Connect(reader.GetOutputPort("start_offset"), offset.get_input_port(1))
+    split = builder.AddNamedSystem("wrenches", Demultiplexer([6, 6]))
+    builder.Connect(offset.get_output_port(), split.get_input_port())
+    builder.ExportOutput(split.get_output_port(0), "wrench_S")
+    builder.ExportOutput(split.get_output_port(1), "wrench_C")
