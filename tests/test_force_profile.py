@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from drake_hfp.systems.force_profile import (Constant, ForceProfileSource, Piecewise, Ramp, Sine, Sum)
+from drake_hfp.systems.exact_trajectory import after
+from drake_hfp.systems.force_profile import (Constant, ForceProfile, ForceProfileSource, Piecewise, Ramp, Sine, Sum)
 
 
 def evaluate(profile, times):
@@ -79,3 +80,60 @@ def test_negative_force_is_refused():
         ForceProfileSource(Sine(offset=0.5, amplitude=1.0, omega=1.0))
     with pytest.raises(ValueError, match="duration"):
         Ramp(start=0, end=1, t_start=0, duration=0)
+
+
+@pytest.mark.parametrize("profile", [
+    Constant(10.0),
+    Sum([Constant(10.0), Ramp(start=0.0, end=3.0, t_start=12.0, duration=1.0)]),
+    Ramp(start=2.0, end=7.0, t_start=1.5, duration=2.0, smooth=True),
+    Sine(offset=10.0, amplitude=1.0, omega=0.2),
+    Sine(offset=5.0, amplitude=-2.0, omega=3.1, phase=0.7),
+    Sum([Constant(3.0), Sine(offset=5.0, amplitude=1.0, omega=2.0, phase=0.3),
+         Ramp(start=1.0, end=4.0, t_start=0.5, duration=0.3),
+         Ramp(start=0.0, end=2.0, t_start=0.6, duration=1.0, smooth=True)]),
+    Piecewise(times=[0.0, 2.0, 5.0], pieces=[Constant(4.0), Sum([Constant(4.0), Ramp(start=0.0, end=2.0, t_start=1.0,
+                                                                                      duration=2.5)]),
+                                             Sine(offset=8.0, amplitude=1.0, omega=1.0)]),
+], ids=["constant", "thesis-ramp", "smooth-ramp", "thesis-sine", "fast-sine", "sum", "piecewise"])
+def test_compiled_source_equals_the_profile(profile):
+    """The C++ source equals the profile's value() and rate() to 1e-12, on a grid and at every break.
+
+    The one exception, by construction: a linear ramp's rate is 0 at t_start itself and the slope
+    from the next time Drake can break at (2.2e-16 s later); a double strictly between is skipped.
+    """
+    source = ForceProfileSource(profile, horizon=80.0)
+    assert source.compiled
+    context = source.CreateDefaultContext()
+    breaks = np.array(profile.breaks())
+    times = np.concatenate([np.linspace(-3.0, 80.0, 8001), breaks, np.nextafter(breaks, -np.inf),
+                            [after(b) for b in breaks], np.arange(0.0, 20.0, 1e-3)])
+    ramp_starts = [b for b in breaks if after(b) > np.nextafter(b, np.inf)]
+    worst = [0.0, 0.0]
+    for t in times:
+        t = float(t)
+        if any(b < t < after(b) for b in ramp_starts):
+            continue
+        context.SetTime(t)
+        worst[0] = max(worst[0], abs(source.GetOutputPort("f_des").Eval(context)[0] - profile.value(t)))
+        worst[1] = max(worst[1], abs(source.GetOutputPort("f_des_dot").Eval(context)[0] - profile.rate(t)))
+    assert max(worst) <= 1e-12, worst
+
+
+def test_a_profile_without_an_exact_form_is_evaluated_in_python():
+    """A user's own ForceProfile (value and rate only) is output as it computes them."""
+
+    class Wobble(ForceProfile):
+        def value(self, t):
+            return 5.0 + math.tanh(t)
+
+        def rate(self, t):
+            return 1.0 - math.tanh(t) ** 2
+
+        def lower_bound(self):
+            return 4.0
+
+    source = ForceProfileSource(Wobble())
+    assert not source.compiled
+    f, fdot = evaluate(Wobble(), [0.0, 0.5, 3.0])
+    assert np.array_equal(f, [5.0 + math.tanh(t) for t in (0.0, 0.5, 3.0)])
+    assert np.array_equal(fdot, [1.0 - math.tanh(t) ** 2 for t in (0.0, 0.5, 3.0)])

@@ -246,22 +246,61 @@ def test_thesis_start_orientations_are_regular():
 
 
 def test_source_ports_match_eval_and_hold():
-    """The ports return TaskTrajectory.eval, and hold y0 / the end pose with zero rates outside [0, end]."""
+    """The ports return TaskTrajectory.eval (to rounding), and hold y0 / the end pose with zero rates outside [0, end]."""
     start = circle_5_2(0.0)[0]
     traj = TaskTrajectory(start, [ThesisCircle(duration=2.0), Hold(0.5), Line(target=list(Y1), duration=1.0)])
     source = TaskSpaceTrajectorySource(traj)
+    assert source.compiled  # these segments are evaluated in C++
     assert [source.get_output_port(i).get_name() for i in range(3)] == list(PORTS)
     assert all(source.GetOutputPort(name).size() == 6 for name in PORTS)
     context = source.CreateDefaultContext()
     for t in [-1.0, 0.0, 0.3, 0.5, 1.7, 2.5, 3.2, 3.5, 50.0]:
         for got, expected in zip(source_eval(source, context, t), traj.eval(t)):
-            assert np.array_equal(got, expected)
+            assert np.max(np.abs(got - expected)) <= 1e-12
     for t, pose in [(-1.0, start), (3.5, Y1), (50.0, Y1)]:
         y, yd, ydd = source_eval(source, context, t)
         assert np.allclose(y, pose, atol=1e-12) and not yd.any() and not ydd.any()
     ends_moving = TaskSpaceTrajectorySource(TaskTrajectory(start, [ThesisCircle(duration=2.0)]))
     y, yd, ydd = source_eval(ends_moving, ends_moving.CreateDefaultContext(), 2.5)
     assert np.allclose(y, circle_5_2(2.0)[0], atol=1e-14) and not yd.any() and not ydd.any()
+
+
+@pytest.mark.parametrize("y0, segments", [
+    (Y0, [Hold(0.5), Line(target=list(Y1), duration=2.0), Hold(1.0), Line(target=list(Y0), duration=0.7)]),
+    (circle_5_2(0.0)[0], [ThesisCircle(duration=16.0)]),
+    (circle_5_2(0.0)[0], [ThesisCircle(duration=2.0), Hold(0.5), Line(target=list(Y1), duration=1.0), SAMPLED,
+                          Line(target=list(circle_5_2(0.0)[0]), duration=1.0),
+                          ThesisCircle(duration=3.0, radius=0.25, omega=math.pi / 8)]),
+    (circle_5_2(0.0, R=0.1, w=1.3, c=(0.3, 0.2, 0.1))[0],
+     [ThesisCircle(duration=5.0, radius=0.1, omega=1.3, center=[0.3, 0.2, 0.1])]),
+], ids=["hold-line", "circle", "all-kinds", "other-circle"])
+def test_compiled_ports_equal_the_python_evaluation(y0, segments):
+    """Without Analytic segments the ports are one C++ trajectory; it equals TaskTrajectory.eval to 1e-12.
+
+    Dense grid, every segment boundary exactly and just before it, and outside [0, end].
+    """
+    traj = TaskTrajectory(y0, segments)
+    source = TaskSpaceTrajectorySource(traj)
+    assert source.compiled
+    context = source.CreateDefaultContext()
+    times = np.concatenate([np.linspace(-1.5, traj.end_time + 1.5, 3001), traj.segment_times,
+                            np.nextafter(traj.segment_times, -np.inf), [-1.0, traj.end_time + 1.0, 1e4]])
+    worst = 0.0
+    for t in times:
+        for got, expected in zip(source_eval(source, context, float(t)), traj.eval(float(t))):
+            worst = max(worst, float(np.max(np.abs(got - expected))))
+    assert worst <= 1e-12, worst
+
+
+def test_analytic_segments_keep_the_python_evaluation():
+    """With an Analytic segment the ports are TaskTrajectory.eval itself (bit for bit)."""
+    traj = TaskTrajectory(Y1, [Hold(0.2), Analytic(duration=1.0, function=wiggle)], check_step=0.1)
+    source = TaskSpaceTrajectorySource(traj)
+    assert not source.compiled
+    context = source.CreateDefaultContext()
+    for t in [-1.0, 0.0, 0.1, 0.2, 0.7, 1.2, 5.0]:
+        for got, expected in zip(source_eval(source, context, t), traj.eval(t)):
+            assert np.array_equal(got, expected)
 
 
 def test_three_ports_cost_one_evaluation():

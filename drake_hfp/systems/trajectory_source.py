@@ -45,10 +45,12 @@ import math
 from typing import Callable, Sequence
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer, TrajectorySource
 from pydrake.trajectories import BezierCurve, PathParameterizedTrajectory, PiecewisePolynomial
 
 from drake_hfp.exceptions import DrakeHfpError, OatSingularityError
+from drake_hfp.systems.exact_trajectory import Piece, Wave, exact_trajectory, wave_rates
 
 __all__ = [
     "TrajectoryError",
@@ -252,6 +254,14 @@ class _Piece:
         """A angle (rad) at local times taus, for the singularity check."""
         raise NotImplementedError
 
+    def exact_pieces(self) -> list[Piece] | None:
+        """The segment as pieces of rows [y; ẏ; ÿ] (18) in absolute time, or None when it has no exact form."""
+        return None
+
+
+def _hold_rows(start: float, pose) -> Piece:
+    return Piece(start, np.concatenate([np.asarray(pose, dtype=float), np.zeros(12)])[:, None])
+
 
 class _HoldPiece(_Piece):
     kind = "Hold"
@@ -262,6 +272,9 @@ class _HoldPiece(_Piece):
 
     def eval(self, tau):
         return self._out
+
+    def exact_pieces(self):
+        return [_hold_rows(self.start, self._out[0])]
 
 
 class _LinePiece(_Piece):
@@ -280,13 +293,37 @@ class _LinePiece(_Piece):
         return (traj.value(tau).reshape(6), traj.EvalDerivative(tau, 1).reshape(6),
                 traj.EvalDerivative(tau, 2).reshape(6))
 
+    def exact_pieces(self):
+        """y = y_start + (10 u³ − 15 u⁴ + 6 u⁵) Δ, u = τ / duration, as a quintic in τ, and its derivatives."""
+        d = self.target - self.y_start
+        T = self.duration
+        c3, c4, c5 = 10.0 * d / T**3, -15.0 * d / T**4, 6.0 * d / T**5
+        z = np.zeros(6)
+        rows = np.vstack([np.column_stack([self.y_start, z, z, c3, c4, c5]),
+                          np.column_stack([z, z, 3 * c3, 4 * c4, 5 * c5, z]),
+                          np.column_stack([z, 6 * c3, 12 * c4, 20 * c5, z, z])])
+        return [Piece(self.start, rows)]
+
 
 class _AnalyticPiece(_Piece):
-    def __init__(self, index, start, duration, kind, function, vectorized=False):
+    def __init__(self, index, start, duration, kind, function, vectorized=False, circle=None):
         super().__init__(index, start, duration)
         self.kind = kind
         self._function = function
         self._vectorized = vectorized
+        self._circle = circle  # a ThesisCircle: it has an exact form
+
+    def exact_pieces(self):
+        """The §5.2 circle: constants plus K e^{A_ω τ} [1, 0] = K [cos ωτ, −sin ωτ] (None for Analytic)."""
+        c = self._circle
+        if c is None:
+            return None
+        r, w = float(c.radius), float(c.omega)
+        k = 0.707 * r
+        K = np.array([[k, 0.0], [0.0, -r], [k, 0.0], [0.0, 0.5], [0.0, 0.5], [0.0, 0.5]])
+        constants = np.concatenate([np.asarray(c.center, dtype=float), [0.5, 0.5, 0.5], np.zeros(12)])
+        K_rows = np.vstack([K, wave_rates(K, w, 1), wave_rates(K, w, 2)])
+        return [Piece(self.start, constants[:, None], (Wave(w, K_rows, np.array([1.0, 0.0])),))]
 
     def eval(self, tau):
         y, yd, ydd = self._function(tau)
@@ -320,6 +357,20 @@ class _SampledPiece(_Piece):
 
     def eval(self, tau):
         return self._pp.value(tau).reshape(6), self._pp_d.value(tau).reshape(6), self._pp_dd.value(tau).reshape(6)
+
+    def exact_pieces(self):
+        """The spline's own cubic pieces (value, derivative and second derivative rows)."""
+        pieces = []
+        times = self._pp.get_segment_times()
+        for i in range(self._pp.get_number_of_segments()):
+            rows = np.zeros((18, 4))
+            for block, pp in enumerate((self._pp, self._pp_d, self._pp_dd)):
+                matrix = pp.getPolynomialMatrix(i)
+                for r in range(6):
+                    c = matrix[r, 0].GetCoefficients()
+                    rows[6 * block + r, :len(c)] = c
+            pieces.append(Piece(self.start + times[i], rows))
+        return pieces
 
     def sample_A(self, taus):
         return self._pp.vector_values(list(taus))[_A_INDEX]
@@ -481,6 +532,22 @@ class TaskTrajectory:
         tau = t - piece.start
         return piece.eval(tau if tau < piece.duration else piece.duration)
 
+    def exact_trajectory(self):
+        """The whole trajectory as one Drake trajectory of rows [y; ẏ; ÿ] (18), or None (an Analytic segment).
+
+        A hold of y0 from t = −1 s and of the final pose after the end, so
+        that it holds both with zero rates outside [0, end_time]
+        (:mod:`drake_hfp.systems.exact_trajectory`).
+        """
+        pieces = [_hold_rows(-1.0, self._y0)]
+        for piece in self._pieces:
+            exact = piece.exact_pieces()
+            if exact is None:
+                return None
+            pieces += exact
+        pieces.append(_hold_rows(self._end, self._y_end))
+        return exact_trajectory(pieces, self._end + 1.0)
+
     # ----- building
 
     def _compile(self, index: int, start: float, segment, y_prev: np.ndarray) -> _Piece:
@@ -507,7 +574,7 @@ class TaskTrajectory:
                                   radius=self._finite(label, "radius (m)", segment.radius, nonneg=True),
                                   omega=self._finite(label, "omega (rad/s)", segment.omega),
                                   center=_vector(label, "center (m)", segment.center, 3).tolist())
-            piece = _AnalyticPiece(index, start, duration, kind, circle.evaluate, vectorized=True)
+            piece = _AnalyticPiece(index, start, duration, kind, circle.evaluate, vectorized=True, circle=circle)
 
         elif isinstance(segment, Analytic):
             duration = _positive(label, "duration (s)", segment.duration)
@@ -629,7 +696,7 @@ class TaskTrajectory:
 # --------------------------------------------------------------------------
 
 
-class TaskSpaceTrajectorySource(LeafSystem):
+class TaskSpaceTrajectorySource(Diagram):
     """Outputs the desired task-space pose of ``tool_tip`` and its rates at the context time.
 
     Output ports (all depend on time only):
@@ -645,9 +712,14 @@ class TaskSpaceTrajectorySource(LeafSystem):
     Before t = 0 and after the trajectory's end the outputs hold the first /
     last pose with zero rates (:class:`TaskTrajectory`).
 
-    The last evaluation (t → y, ẏ, ÿ) is memoised, so the three ports at one
-    time cost one trajectory evaluation. This is context-independent and safe:
-    the outputs are a pure function of time and the trajectory is immutable.
+    Hold, Line, ThesisCircle and Sampled segments are exact polynomials plus
+    sinusoids of time: the trajectory is then one Drake trajectory
+    (:meth:`TaskTrajectory.exact_trajectory`) in a C++ ``TrajectorySource``
+    whose 18 rows a ``Demultiplexer`` splits into the three ports — no Python
+    per step; it equals :meth:`TaskTrajectory.eval` to rounding (≤ 1e-12,
+    tested). With an Analytic segment (a Python function) the ports are one
+    Python system calling :meth:`TaskTrajectory.eval` (memoised: the three
+    ports at one time cost one evaluation).
 
     Args:
         trajectory: The :class:`TaskTrajectory` to output.
@@ -659,19 +731,43 @@ class TaskSpaceTrajectorySource(LeafSystem):
             raise TrajectoryError(
                 f"TaskSpaceTrajectorySource needs a TaskTrajectory; got {type(trajectory).__name__}")
         self._trajectory = trajectory
-        self._memo = (math.nan, trajectory.eval(0.0))
-        ticket = {self.time_ticket()}
-        self._y_port = self.DeclareVectorOutputPort(
-            name="y_des", size=6, calc=self._calc_y, prerequisites_of_calc=ticket)
-        self._ydot_port = self.DeclareVectorOutputPort(
-            name="ydot_des", size=6, calc=self._calc_ydot, prerequisites_of_calc=ticket)
-        self._yddot_port = self.DeclareVectorOutputPort(
-            name="yddot_des", size=6, calc=self._calc_yddot, prerequisites_of_calc=ticket)
+        builder = DiagramBuilder()
+        exact = trajectory.exact_trajectory()
+        if exact is not None:
+            source = builder.AddNamedSystem("trajectory", TrajectorySource(exact))
+            split = builder.AddNamedSystem("rates", Demultiplexer([6, 6, 6]))
+            builder.Connect(source.get_output_port(), split.get_input_port())
+            ports = [split.get_output_port(i) for i in range(3)]
+        else:
+            leaf = builder.AddNamedSystem("trajectory", _TrajectoryLeaf(trajectory))
+            ports = [leaf.get_output_port(i) for i in range(3)]
+        self.compiled = exact is not None  # evaluated in C++
+        for port, name in zip(ports, ("y_des", "ydot_des", "yddot_des")):
+            builder.ExportOutput(port, name)
+        builder.BuildInto(self)
 
     @property
     def trajectory(self) -> TaskTrajectory:
         """The trajectory this source outputs."""
         return self._trajectory
+
+
+class _TrajectoryLeaf(LeafSystem):
+    """The three ports from :meth:`TaskTrajectory.eval` in Python (for trajectories with an Analytic segment).
+
+    The last evaluation (t → y, ẏ, ÿ) is memoised, so the three ports at one
+    time cost one trajectory evaluation. This is context-independent and safe:
+    the outputs are a pure function of time and the trajectory is immutable.
+    """
+
+    def __init__(self, trajectory: TaskTrajectory):
+        super().__init__()
+        self._trajectory = trajectory
+        self._memo = (math.nan, trajectory.eval(0.0))
+        ticket = {self.time_ticket()}
+        self.DeclareVectorOutputPort(name="y_des", size=6, calc=self._calc_y, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(name="ydot_des", size=6, calc=self._calc_ydot, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(name="yddot_des", size=6, calc=self._calc_yddot, prerequisites_of_calc=ticket)
 
     def _eval(self, t: float):
         memo = self._memo  # one tuple: read and replaced atomically
