@@ -1,5 +1,7 @@
 """Ground-truth contact on the ball from the plant's contact results (for logs and metrics only)."""
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
@@ -7,12 +9,17 @@ from drake_hfp.contact import contacts_on
 
 __all__ = ["ContactGroundTruth"]
 
+_NO_CONTACT = np.array([0.0, 0.0, 0.0, math.nan, math.nan, math.nan, 0.0])
+
 
 class ContactGroundTruth(LeafSystem):
     """Total contact force on the ball and where it acts, from ContactResults.
 
     Never connected to a controller: it reads the simulation's contact
-    solution, which a real robot does not have.
+    solution, which a real robot does not have. The loggers read it once per
+    logged sample (the control period) and the run's safety monitor reads the
+    same cached value; without any contact in the results it costs one port
+    read.
 
     Input ports:
         contact_results: (abstract) the plant's ContactResults.
@@ -27,18 +34,26 @@ class ContactGroundTruth(LeafSystem):
         super().__init__()
         self._ball_geometry = ball_geometry_id
         self._results = self.DeclareAbstractInputPort("contact_results", plant.get_contact_results_output_port().Allocate())
+        self._value = np.empty(7)
         self.DeclareVectorOutputPort("contact", 7, self._calc)
 
     def _calc(self, context: Context, output: BasicVector) -> None:
-        force = np.zeros(3)
-        moment_arm = np.zeros(3)
-        weight = 0.0
+        results = self._results.Eval(context)
+        if results.num_hydroelastic_contacts() == 0 and results.num_point_pair_contacts() == 0:
+            output.SetFromVector(_NO_CONTACT)
+            return
+        fx = fy = fz = px = py = pz = weight = 0.0
         touching = False
-        for f, point in contacts_on(self._results.Eval(context), self._ball_geometry):
-            force += f
-            w = float(np.linalg.norm(f))
-            moment_arm += w * point
+        for f, point in contacts_on(results, self._ball_geometry):
+            x, y, z = f.tolist()
+            fx, fy, fz = fx + x, fy + y, fz + z
+            w = math.sqrt(x * x + y * y + z * z)
+            cx, cy, cz = point.tolist()
+            px, py, pz = px + w * cx, py + w * cy, pz + w * cz
             weight += w
             touching = True
-        p = moment_arm / weight if weight > 0 else np.full(3, np.nan)
-        output.SetFromVector(np.concatenate((force, p, [1.0 if touching else 0.0])))
+        value = self._value
+        value[:3] = fx, fy, fz
+        value[3:6] = (px / weight, py / weight, pz / weight) if weight > 0 else (math.nan,) * 3
+        value[6] = 1.0 if touching else 0.0
+        output.SetFromVector(value)
