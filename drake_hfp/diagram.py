@@ -7,7 +7,8 @@
 * ``trajectory`` (TaskSpaceTrajectorySource), ``force_profile``
   (ForceProfileSource), ``ft_sensor`` (ForceTorqueSensor), ``controller`` (one
   of the five, with its own robot-only model), ``contact_truth`` (ground
-  truth for logs only);
+  truth for logs only), ``safety_screen`` (the linear safety limits in C++,
+  read by the run's monitor, drake_hfp.safety);
 * VectorLogSinks sampled every control period, and optionally Meshcat (its
   camera framed on the robot and the surfaces, drake_hfp.meshcat_view).
 
@@ -36,6 +37,7 @@ from drake_hfp.meshcat_view import frame_work_cell
 from drake_hfp.puma_kinematics import DH_TABLE, geometric_jacobian
 from drake_hfp.resources import PACKAGE_DIR
 from drake_hfp.robot import Puma560, RobotKinematics, add_puma560, pose_to_y
+from drake_hfp.safety import add_safety_screen
 from drake_hfp.scenario import Scenario, ScenarioError
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, UserMesh, add_surface
 from drake_hfp.systems.contact_truth import ContactGroundTruth
@@ -275,7 +277,7 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     model = ControllerModel(X_ST, scenario.controller_model)
     controller = builder.AddNamedSystem("controller", make_controller(scenario.controller, model))
     sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(plant, robot, sensor_config(scenario)))
-    force = builder.AddNamedSystem("force_profile", ForceProfileSource(scenario.force))
+    force = builder.AddNamedSystem("force_profile", ForceProfileSource(scenario.force, horizon=scenario.duration + 1.0))
     source = builder.AddNamedSystem("trajectory", TaskSpaceTrajectorySource(trajectory))
     (ball_geometry,) = plant.GetCollisionGeometriesForBody(robot.tool_tip.body())
     truth = builder.AddNamedSystem("contact_truth", ContactGroundTruth(plant, ball_geometry))
@@ -286,6 +288,7 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
     builder.Connect(plant.get_contact_results_output_port(), truth.GetInputPort("contact_results"))
+    add_safety_screen(builder, plant, robot, controller, truth, scenario.safety)  # read by the run's monitor
     if isinstance(controller, JointComputedTorque):
         q_traj = joint_trajectory_by_ik(trajectory, kinematics, q0)
         for k, name in enumerate(("q_des", "qdot_des", "qddot_des")):

@@ -27,13 +27,13 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import EventStatus
 
 import drake_hfp
 from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
-from drake_hfp.joint_limits import JointLimitWatch, describe_event, joint_limit_events
+from drake_hfp.joint_limits import describe_event, joint_limit_events
 from drake_hfp.progress import Progress, format_duration, time_left
+from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
 from drake_hfp.oat import Phi_inv, oat_from_R
@@ -95,84 +95,9 @@ class RunResult:
     timing: dict = dataclasses.field(default_factory=dict)
 
 
-class SafetyStop(Exception):
-    pass
-
-
-class TorqueSaturationWatch:
-    """How long each joint's torque has stayed clipped at its effort limit without a break."""
-
-    def __init__(self, effort_limits: np.ndarray, max_time: float):
-        self.limits = np.asarray(effort_limits, dtype=float)
-        self.max_time = max_time
-        self._since = np.full(self.limits.shape, np.nan)  # start time of each joint's current saturation
-
-    def update(self, t: float, tau: np.ndarray) -> str | None:
-        """Records τ at time t; returns a stop reason once a joint has been saturated > max_time."""
-        at_limit = np.abs(tau) >= self.limits * (1.0 - 1e-12)
-        self._since[~at_limit] = np.nan
-        self._since[at_limit & np.isnan(self._since)] = t
-        held = np.where(at_limit, t - self._since, 0.0)
-        j = int(np.argmax(held))
-        if held[j] > self.max_time:
-            return (f"joint {j + 1} torque saturated at its effort limit {self.limits[j]:g} N m for "
-                    f"{held[j]:.3f} s (max_torque_saturation_time {self.max_time} s)")
-        return None
-
-
-def _make_monitor(built: BuiltDiagram, scenario: Scenario):
-    """A simulator monitor that stops the run when a safety limit is exceeded."""
-    plant, robot = built.plant, built.robot
-    limits = scenario.safety
-    v_max = limits.joint_velocity_factor * plant.GetVelocityUpperLimits()[:6]
-    truth = built.diagram.GetSubsystemByName("contact_truth")
-    source = built.diagram.GetSubsystemByName("trajectory")
-    controller = built.diagram.GetSubsystemByName("controller")
-    saturation = TorqueSaturationWatch(controller.model.effort_limits, limits.max_torque_saturation_time)
-    at_limit = _joint_limit_watch(plant) if limits.stop_at_joint_limit else None
-    reason = []
-
-    def monitor(root_context):
-        pc = plant.GetMyContextFromRoot(root_context)
-        tau = controller.GetOutputPort("actuation").Eval(controller.GetMyContextFromRoot(root_context))
-        saturated = saturation.update(root_context.get_time(), tau)
-        if saturated:
-            reason.append(saturated)
-        limit_reason = at_limit.update(plant.GetPositions(pc, robot.instance)) if at_limit else None
-        if limit_reason:
-            reason.append(limit_reason)
-        v = plant.GetVelocities(pc, robot.instance)
-        bad = np.flatnonzero(np.abs(v) > v_max)
-        if bad.size:
-            reason.append(f"joint {bad[0] + 1} speed {abs(v[bad[0]]):.2f} rad/s exceeds "
-                          f"{limits.joint_velocity_factor} x its limit")
-        contact = truth.GetOutputPort("contact").Eval(truth.GetMyContextFromRoot(root_context))
-        force = float(np.linalg.norm(contact[:3]))
-        if force > limits.max_contact_force:
-            reason.append(f"contact force {force:.1f} N exceeds max_contact_force {limits.max_contact_force} N")
-        X_TC = plant.CalcRelativeTransform(pc, robot.task, robot.tool_tip)
-        y_des = source.GetOutputPort("y_des").Eval(source.GetMyContextFromRoot(root_context))
-        err = float(np.linalg.norm(X_TC.translation() - y_des[:3]))
-        if err > limits.max_position_error:
-            reason.append(f"position error {err:.3f} m exceeds max_position_error {limits.max_position_error} m")
-        v_tool = plant.EvalBodySpatialVelocityInWorld(pc, robot.tool_tip.body()).translational()
-        if np.linalg.norm(v_tool) > limits.max_tool_speed:
-            reason.append(f"tool speed {np.linalg.norm(v_tool):.2f} m/s exceeds max_tool_speed "
-                          f"{limits.max_tool_speed} m/s")
-        if reason:
-            return EventStatus.ReachedTermination(built.diagram, reason[0])
-        return EventStatus.DidNothing()
-
-    return monitor, reason
-
-
 def _joint_limits(plant) -> tuple[np.ndarray, np.ndarray]:
     """The robot's position limits in the plant (its six joints come first, as for the velocity limits)."""
     return plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
-
-
-def _joint_limit_watch(plant) -> JointLimitWatch:
-    return JointLimitWatch(*_joint_limits(plant))
 
 
 def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
@@ -208,7 +133,8 @@ def run_simulation(built: BuiltDiagram, scenario: Scenario, *, quiet: bool = Fal
     built.context = context  # the loggers' data live here, also when the run is interrupted
     plant_context = built.plant.GetMyContextFromRoot(context)
     built.plant.SetPositions(plant_context, built.robot.instance, built.q0)
-    monitor, reason = _make_monitor(built, scenario)
+    monitor = RunMonitor(built, scenario.safety)
+    reason = monitor.reasons
     simulator.set_monitor(monitor)
     if built.meshcat is not None:
         built.meshcat.StartRecording(frames_per_second=32.0, set_visualizations_while_recording=False)

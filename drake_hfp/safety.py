@@ -1,0 +1,231 @@
+"""The run's safety limits (``scenario.safety``), checked after every simulation step.
+
+A run stops cleanly (status "aborted", exit status 3, the log kept) at the
+first step where a limit is exceeded; the reason names the limit. The checks
+are those of :class:`~drake_hfp.scenario.SafetyConfig`: joint speed, torque
+saturation held too long, a joint at a position limit (if asked), contact
+force, position tracking error, tool speed.
+
+Cost: the simulator calls the monitor after every step (1 kHz). The linear
+limits are screened in Drake C++ by one ``AffineSystem`` in the diagram
+(:func:`add_safety_screen`): every entry of its output is negative while the
+joint speeds, the torques, the contact force, the joint angles and a bound of
+the tool speed are clear of their limits, so a step costs one read of that
+vector and the tool pose for the position error; the exact checks (and the
+reason texts) run only when an entry is not negative. The screen is
+conservative (an entry can be non-negative without a limit being exceeded)
+and the exact checks are the same as without it, so a run stops at the same
+step with the same reason.
+"""
+
+import itertools
+import math
+
+import numpy as np
+from pydrake.systems.framework import EventStatus
+from pydrake.systems.primitives import AffineSystem, Demultiplexer, Multiplexer
+
+from drake_hfp.joint_limits import JOINT_LIMIT_BAND, JointLimitWatch
+
+__all__ = ["TorqueSaturationWatch", "RunMonitor", "add_safety_screen", "tool_speed_arms"]
+
+# Torques at or above this fraction of the effort limit count as clipped at it.
+_AT_LIMIT = 1.0 - 1e-12
+# The screen's margin for limits compared in a different arithmetic than the exact check.
+_MARGIN = 1e-9
+
+
+class TorqueSaturationWatch:
+    """How long each joint's torque has stayed clipped at its effort limit without a break."""
+
+    def __init__(self, effort_limits: np.ndarray, max_time: float):
+        self.limits = np.asarray(effort_limits, dtype=float)
+        self.max_time = max_time
+        self.thresholds = self.limits * _AT_LIMIT  # |τ| at or above: at the limit
+        self._since = np.full(self.limits.shape, np.nan)  # start time of each joint's current saturation
+        self._any = False  # some joint is at its limit (some _since is set)
+
+    def update(self, t: float, tau: np.ndarray) -> str | None:
+        """Records τ at time t; returns a stop reason once a joint has been saturated > max_time."""
+        at_limit = np.abs(tau) >= self.thresholds
+        return self._record(t, at_limit) if at_limit.any() else self.clear()
+
+    def clear(self) -> None:
+        """Records a step with no joint at its limit (what :meth:`update` does for such τ); returns None."""
+        if self._any:
+            self._since[:] = np.nan
+            self._any = False
+        return None
+
+    def _record(self, t: float, at_limit: np.ndarray) -> str | None:
+        self._since[~at_limit] = np.nan
+        self._since[at_limit & np.isnan(self._since)] = t
+        self._any = True
+        held = np.where(at_limit, t - self._since, 0.0)
+        j = int(np.argmax(held))
+        if held[j] > self.max_time:
+            return (f"joint {j + 1} torque saturated at its effort limit {self.limits[j]:g} N m for "
+                    f"{held[j]:.3f} s (max_torque_saturation_time {self.max_time} s)")
+        return None
+
+
+def tool_speed_arms(plant, robot) -> np.ndarray:
+    """r_i ≥ the distance from joint i's axis to the tool body's origin, in every configuration, m.
+
+    Each joint's frame origins lie on its axis and are fixed in the link
+    between it and the next joint, so the distance between consecutive joint
+    origins (and from joint 6 to the tool body's origin, welded to link 6) is
+    constant; r_i is the sum of those distances from joint i on (triangle
+    inequality). Then |v_tool| = |Σ q̇_i a_i × (p_tool − p_i)| ≤ Σ r_i |q̇_i|.
+    """
+    context = plant.CreateDefaultContext()
+    joints = [plant.GetJointByName(f"joint{i}", robot.instance) for i in range(1, 7)]
+    points = [joint.frame_on_child() for joint in joints] + [robot.tool_tip.body().body_frame()]
+    world = plant.world_frame()
+    p = [plant.CalcRelativeTransform(context, world, frame).translation() for frame in points]
+    gaps = [float(np.linalg.norm(b - a)) for a, b in zip(p, p[1:])]
+    return np.array([sum(gaps[i:]) for i in range(6)])
+
+
+def add_safety_screen(builder, plant, robot, controller, truth, safety):
+    """The C++ screen of the linear limits: one vector whose entries are all < 0 while they are clear.
+
+    Entries (rows of one feedthrough ``AffineSystem`` on [x (12), τ (6), F_W (3)]):
+
+    * ±v_i − joint_velocity_factor · v_max,i (exact: > 0 iff |v_i| exceeds it);
+    * ±τ_i − (1 − 1e-12) τ_max,i (≥ 0 iff joint i is clipped at its effort limit; the
+      saturation watch then counts);
+    * ±F_i − max_contact_force / √3 (1 − 1e-9): clear means |F| < max_contact_force;
+    * Σ_i s_i r_i v_i − max_tool_speed (1 − 1e-9) for every sign pattern s: clear means
+      Σ r_i |v_i| < max_tool_speed, a bound of the tool speed (:func:`tool_speed_arms`);
+    * with ``stop_at_joint_limit``: lower_i + band + 1e-9 − q_i and q_i − (upper_i − band − 1e-9).
+
+    Returns the system (its output port is the screen).
+    """
+    v_max = safety.joint_velocity_factor * plant.GetVelocityUpperLimits()[:6]
+    tau_max = np.asarray(controller.model.effort_limits, dtype=float) * _AT_LIMIT
+    f_max = safety.max_contact_force / math.sqrt(3.0) * (1.0 - _MARGIN)
+    arms = tool_speed_arms(plant, robot)
+    I6, Z = np.eye(6), np.zeros
+    rows, offsets = [], []
+
+    def add(block_q, block_v, block_tau, block_f, offset):
+        rows.append(np.hstack([block_q, block_v, block_tau, block_f]))
+        offsets.append(offset)
+
+    for sign in (1.0, -1.0):
+        add(Z((6, 6)), sign * I6, Z((6, 6)), Z((6, 3)), -v_max)
+        add(Z((6, 6)), Z((6, 6)), sign * I6, Z((6, 3)), -tau_max)
+        add(Z((3, 6)), Z((3, 6)), Z((3, 6)), sign * np.eye(3), np.full(3, -f_max))
+    signs = np.array(list(itertools.product((1.0, -1.0), repeat=6)))
+    add(Z((64, 6)), signs * arms, Z((64, 6)), Z((64, 3)), np.full(64, -safety.max_tool_speed * (1.0 - _MARGIN)))
+    if safety.stop_at_joint_limit:
+        lower, upper = plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
+        add(-I6, Z((6, 6)), Z((6, 6)), Z((6, 3)), lower + JOINT_LIMIT_BAND + _MARGIN)
+        add(I6, Z((6, 6)), Z((6, 6)), Z((6, 3)), -(upper - JOINT_LIMIT_BAND - _MARGIN))
+    force = builder.AddNamedSystem("safety_contact_force", Demultiplexer([3, 4]))  # F_W only: p_W may be NaN
+    inputs = builder.AddNamedSystem("safety_inputs", Multiplexer([12, 6, 3]))
+    screen = builder.AddNamedSystem("safety_screen", AffineSystem(D=np.vstack(rows), y0=np.concatenate(offsets)))
+    builder.Connect(truth.GetOutputPort("contact"), force.get_input_port())
+    builder.Connect(plant.get_state_output_port(robot.instance), inputs.get_input_port(0))
+    builder.Connect(controller.GetOutputPort("actuation"), inputs.get_input_port(1))
+    builder.Connect(force.get_output_port(0), inputs.get_input_port(2))
+    builder.Connect(inputs.get_output_port(), screen.get_input_port())
+    return screen
+
+
+class RunMonitor:
+    """The simulator monitor of a run (``Simulator.set_monitor``): stops at the first limit exceeded.
+
+    ``reasons`` collects the stop reasons of that step, in the order joint torque
+    saturation, joint position limit, joint speed, contact force, position error,
+    tool speed; the run's reason is the first.
+
+    Args:
+        built: the BuiltDiagram (its subsystems ``controller``, ``contact_truth``,
+            ``trajectory`` and, if present, ``safety_screen``).
+        safety: the scenario's SafetyConfig.
+    """
+
+    def __init__(self, built, safety):
+        self._built = built
+        self.limits = safety
+        plant, robot, diagram = built.plant, built.robot, built.diagram
+        self._v_max = safety.joint_velocity_factor * plant.GetVelocityUpperLimits()[:6]
+        self._controller = diagram.GetSubsystemByName("controller")
+        self._truth = diagram.GetSubsystemByName("contact_truth")
+        self._source = diagram.GetSubsystemByName("trajectory")
+        self._screen = diagram.GetSubsystemByName("safety_screen") if diagram.HasSubsystemNamed("safety_screen") \
+            else None
+        self.saturation = TorqueSaturationWatch(self._controller.model.effort_limits,
+                                                safety.max_torque_saturation_time)
+        self._at_limit = (JointLimitWatch(plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6])
+                          if safety.stop_at_joint_limit else None)
+        self._error_screen = safety.max_position_error ** 2 * (1.0 - _MARGIN)  # of the squared error
+        self._ports = (self._controller.GetOutputPort("actuation"), self._truth.GetOutputPort("contact"),
+                       self._source.GetOutputPort("y_des"),
+                       self._screen.get_output_port() if self._screen is not None else None)
+        self._root = None
+        self.reasons: list[str] = []
+
+    def _bind(self, root_context) -> None:
+        """The subsystem contexts of this root context (looked up once per simulator context)."""
+        built = self._built
+        self._root = root_context
+        self._plant_context = built.plant.GetMyContextFromRoot(root_context)
+        self._controller_context = self._controller.GetMyContextFromRoot(root_context)
+        self._truth_context = self._truth.GetMyContextFromRoot(root_context)
+        self._source_context = self._source.GetMyContextFromRoot(root_context)
+        self._screen_context = (self._screen.GetMyContextFromRoot(root_context) if self._screen is not None
+                                else None)
+
+    def __call__(self, root_context):
+        if root_context is not self._root:
+            self._bind(root_context)
+        screen = self._ports[3]
+        if screen is None or not screen.Eval(self._screen_context).max() < 0.0:  # NaN: check too
+            self._check_all(root_context.get_time())
+        else:  # every screened limit is clear; the torques too, so no joint is saturated
+            self.saturation.clear()
+            self._check_position_error()
+        if self.reasons:
+            return EventStatus.ReachedTermination(self._built.diagram, self.reasons[0])
+        return EventStatus.DidNothing()
+
+    def _check_all(self, t: float) -> None:
+        """Every limit, exactly, appending the reasons in the order of :attr:`reasons`."""
+        plant, robot, limits, reasons = self._built.plant, self._built.robot, self.limits, self.reasons
+        pc = self._plant_context
+        saturated = self.saturation.update(t, self._ports[0].Eval(self._controller_context))
+        if saturated:
+            reasons.append(saturated)
+        limit_reason = self._at_limit.update(plant.GetPositions(pc, robot.instance)) if self._at_limit else None
+        if limit_reason:
+            reasons.append(limit_reason)
+        v = plant.GetVelocities(pc, robot.instance)
+        bad = np.flatnonzero(np.abs(v) > self._v_max)
+        if bad.size:
+            reasons.append(f"joint {bad[0] + 1} speed {abs(v[bad[0]]):.2f} rad/s exceeds "
+                           f"{limits.joint_velocity_factor} x its limit")
+        contact = self._ports[1].Eval(self._truth_context)
+        force = float(np.linalg.norm(contact[:3]))
+        if force > limits.max_contact_force:
+            reasons.append(f"contact force {force:.1f} N exceeds max_contact_force {limits.max_contact_force} N")
+        self._check_position_error()
+        v_tool = plant.EvalBodySpatialVelocityInWorld(pc, robot.tool_tip.body()).translational()
+        if np.linalg.norm(v_tool) > limits.max_tool_speed:
+            reasons.append(f"tool speed {np.linalg.norm(v_tool):.2f} m/s exceeds max_tool_speed "
+                           f"{limits.max_tool_speed} m/s")
+
+    def _check_position_error(self) -> None:
+        """|p_TC − y_des[:3]| against max_position_error; the exact norm only when the squares come near it."""
+        plant, robot, limits = self._built.plant, self._built.robot, self.limits
+        p_TC = plant.CalcRelativeTransform(self._plant_context, robot.task, robot.tool_tip).translation()
+        y_des = self._ports[2].Eval(self._source_context)
+        x, y, z = p_TC.tolist()
+        xd, yd, zd = y_des[:3].tolist()
+        if (x - xd) ** 2 + (y - yd) ** 2 + (z - zd) ** 2 >= self._error_screen:
+            err = float(np.linalg.norm(p_TC - y_des[:3]))
+            if err > limits.max_position_error:
+                self.reasons.append(f"position error {err:.3f} m exceeds max_position_error "
+                                    f"{limits.max_position_error} m")
