@@ -145,9 +145,11 @@ class RunMonitor:
         built: the BuiltDiagram (its subsystems ``controller``, ``contact_truth``,
             ``trajectory`` and, if present, ``safety_screen``).
         safety: the scenario's SafetyConfig.
+        use_screen: read the diagram's ``safety_screen`` (False: the exact checks at every step, the
+            reference the screen is tested against).
     """
 
-    def __init__(self, built, safety):
+    def __init__(self, built, safety, *, use_screen: bool = True):
         self._built = built
         self.limits = safety
         plant, robot, diagram = built.plant, built.robot, built.diagram
@@ -155,8 +157,8 @@ class RunMonitor:
         self._controller = diagram.GetSubsystemByName("controller")
         self._truth = diagram.GetSubsystemByName("contact_truth")
         self._source = diagram.GetSubsystemByName("trajectory")
-        self._screen = diagram.GetSubsystemByName("safety_screen") if diagram.HasSubsystemNamed("safety_screen") \
-            else None
+        self._screen = (diagram.GetSubsystemByName("safety_screen")
+                        if use_screen and diagram.HasSubsystemNamed("safety_screen") else None)
         self.saturation = TorqueSaturationWatch(self._controller.model.effort_limits,
                                                 safety.max_torque_saturation_time)
         self._at_limit = (JointLimitWatch(plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6])
