@@ -21,7 +21,6 @@ import os
 import pathlib
 import shutil
 import time
-import zipfile
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -32,6 +31,7 @@ import drake_hfp
 from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.joint_limits import describe_event, joint_limit_events
+from drake_hfp.log_file import write_npz
 from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
 from drake_hfp.systems.hybrid_common import is_hybrid_config
@@ -253,22 +253,11 @@ def stored_log(log: dict) -> dict:
 
 
 def save_log(path: pathlib.Path, log: dict) -> None:
-    """Writes ``log.npz`` as :func:`numpy.savez_compressed` does, with LZMA-compressed members.
+    """Writes ``log.npz``: the arrays of :func:`stored_log` as LZMA ``.npz`` members (:mod:`drake_hfp.log_file`).
 
-    ``np.load`` reads it as any ``.npz`` (Python's zipfile reads LZMA). LZMA
-    packs these signals ≈ 1.5× tighter than deflate. Every member has the same
-    fixed timestamp, so the same log gives the same bytes.
+    ``np.load`` reads it as any ``.npz``; the same log gives the same bytes.
     """
-    _write_npz(path, stored_log(log))
-
-
-def _write_npz(path: pathlib.Path, arrays: dict) -> None:
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_LZMA) as archive:
-        for key, array in arrays.items():
-            member = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            member.compress_type = zipfile.ZIP_LZMA
-            with archive.open(member, "w", force_zip64=True) as stream:
-                np.lib.format.write_array(stream, array, allow_pickle=False)
+    write_npz(path, stored_log(log))
 
 
 @contextlib.contextmanager
@@ -281,7 +270,7 @@ def saving_log(path: pathlib.Path, log: dict, timing: dict | None = None):
 
     def write():
         start = time.perf_counter()
-        _write_npz(path, arrays)
+        write_npz(path, arrays)
         if timing is not None:
             timing["log_write_s"] = time.perf_counter() - start
 

@@ -87,3 +87,26 @@ def assert_close(got, expected, path):
         assert got == pytest.approx(expected, rel=1e-3, abs=2e-5, nan_ok=True), path
     else:
         assert got == expected, path
+
+
+def test_writer_matches_what_zipfile_writes_and_reads(table_log, tmp_path):
+    """The fast-LZMA archive passes zipfile's CRC check, holds the members np.savez names, and is within 5 % of
+    the size zipfile's own LZMA (preset 6) gives the same arrays."""
+    from drake_hfp.log_file import write_npz
+    from drake_hfp.simulate import stored_log
+
+    arrays = stored_log(table_log[2])
+    write_npz(tmp_path / "fast.npz", arrays)
+    with zipfile.ZipFile(tmp_path / "fast.npz") as archive:
+        assert archive.testzip() is None  # every member decompresses with its CRC
+        assert archive.namelist() == [f"{key}.npy" for key in arrays]
+        assert {(i.compress_type, i.date_time) for i in archive.infolist()} == {(zipfile.ZIP_LZMA, (1980, 1, 1, 0, 0, 0))}
+    with zipfile.ZipFile(tmp_path / "preset6.npz", "w", compression=zipfile.ZIP_LZMA) as archive:
+        for key, array in arrays.items():
+            with archive.open(f"{key}.npy", "w") as stream:
+                np.lib.format.write_array(stream, array, allow_pickle=False)
+    with np.load(tmp_path / "fast.npz") as fast, np.load(tmp_path / "preset6.npz") as reference:
+        for key in arrays:
+            assert np.array_equal(fast[key], reference[key], equal_nan=fast[key].dtype.kind == "f")
+            assert fast[key].dtype == reference[key].dtype
+    assert (tmp_path / "fast.npz").stat().st_size < 1.05 * (tmp_path / "preset6.npz").stat().st_size
