@@ -24,7 +24,6 @@ import time
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 import drake_hfp
@@ -36,7 +35,7 @@ from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
-from drake_hfp.oat import Phi_inv, oat_from_R
+from drake_hfp.oat import oat_rates_from_omega_along, oat_track
 from drake_hfp.scenario import Scenario
 
 __all__ = ["LOG_KEYS", "LOG_STORED_DTYPES", "RunResult", "simulate", "run_simulation", "make_log", "save_log"]
@@ -164,31 +163,28 @@ def _logged(built: BuiltDiagram, name: str) -> tuple[np.ndarray, np.ndarray]:
     return log.sample_times(), log.data().T
 
 
-def _task_pose_and_rates(built: BuiltDiagram, q, v, y_des):
-    """FK of every sample: p_TC, R_TC, y (OAT nearest y_des), ydot = (v, Φ⁻¹ω)."""
+def _task_pose_and_rates(built: BuiltDiagram, state, y_des):
+    """FK of every sample: p_TC, R_TC, y (OAT nearest y_des), ydot = (v, Φ⁻¹ω).
+
+    The plant gives each sample's pose and spatial velocity of the tool tip in
+    T; the OAT angles (each on the branch nearest the previous sample's, the
+    first nearest y_des) and their rates are computed for all samples at once
+    (:func:`drake_hfp.oat.oat_track`); NaN at the OAT singularity.
+    """
     plant, robot = built.plant, built.robot
     ctx = plant.CreateDefaultContext()
-    n = len(q)
-    p = np.empty((n, 3))
-    R = np.empty((n, 3, 3))
-    y = np.full((n, 6), np.nan)
-    ydot = np.full((n, 6), np.nan)
-    near = y_des[0, 3:] if n else None
+    n = len(state)
+    poses = np.empty((n, 12))  # X_TC as GetAsMatrix34, row-major
+    twists = np.empty((n, 6))  # V_TC_T as [ω; v]
     for k in range(n):
-        plant.SetPositionsAndVelocities(ctx, robot.instance, np.concatenate((q[k], v[k])))
-        X = plant.CalcRelativeTransform(ctx, robot.task, robot.tool_tip)
-        J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3),
-                                              robot.task, robot.task)
-        V = J @ v[k]
-        p[k], R[k] = X.translation(), X.rotation().matrix()
-        y[k, :3], ydot[k, :3] = p[k], V[3:]
-        try:
-            oat = oat_from_R(R[k], near=y_des[k, 3:] if near is None else near)
-            y[k, 3:] = oat
-            ydot[k, 3:] = Phi_inv(oat) @ V[:3]
-            near = oat
-        except DrakeHfpError:
-            pass  # at the OAT singularity the angles are undefined (NaN in the log)
+        plant.SetPositionsAndVelocities(ctx, robot.instance, state[k])
+        poses[k] = plant.CalcRelativeTransform(ctx, robot.task, robot.tool_tip).GetAsMatrix34().ravel()
+        twists[k] = robot.tool_tip.CalcSpatialVelocity(ctx, robot.task, robot.task).get_coeffs()
+    X = poses.reshape(n, 3, 4)
+    p, R = X[:, :, 3].copy(), X[:, :, :3].copy()
+    oat = oat_track(R, y_des[0, 3:]) if n else np.empty((0, 3))
+    y = np.concatenate([p, oat], axis=1)
+    ydot = np.concatenate([twists[:, 3:], oat_rates_from_omega_along(oat, twists[:, :3])], axis=1)
     return p, R, y, ydot
 
 
@@ -204,7 +200,7 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
 
     q, v = state[:, :6], state[:, 6:]
     y_des, ydot_des = get("y_des"), get("ydot_des")
-    p, R, y, ydot = _task_pose_and_rates(built, q, v, y_des)
+    p, R, y, ydot = _task_pose_and_rates(built, state, y_des)
     wrench_C = get("wrench_C")
     f_C = wrench_C[:, :3]
     f_T = np.einsum("nij,nj->ni", R, f_C)

@@ -336,3 +336,44 @@ def test_oat_kinematics_matches_the_separate_functions():
         assert np.allclose(R, R_from_oat(oat), atol=1e-15)
         assert np.allclose(w, Phi(oat) @ od, atol=1e-14)
         assert np.allclose(a, Phi(oat) @ odd + Phi_dot(oat, od) @ od, atol=1e-13)
+
+
+def test_oat_track_equals_oat_from_R_sample_by_sample():
+    """oat_track: each sample as oat_from_R(near=previous), through 2π wraps, a branch flip and a singular sample."""
+    from drake_hfp.oat import oat_track
+
+    t = np.linspace(0.0, 1.0, 400)
+    oats = np.stack([3.0 * np.sin(7 * t) + 4 * t, 1.2 * np.sin(3 * t), -2.5 + 9 * t], axis=1)  # O and T wrap
+    oats[150] = [0.3, math.pi / 2, 0.2]  # at the singularity: NaN, and the next is nearest the one before
+    Rs = np.array([R_from_oat(o) for o in oats])
+    near = oats[0] + np.array([0.0, 0.0, 2 * math.pi])  # start on another 2π shift of T
+    got = oat_track(Rs, near)
+    prev = near
+    for k, R in enumerate(Rs):
+        if k == 150:
+            assert np.all(np.isnan(got[k]))
+            continue
+        expected = oat_from_R(R, near=prev)
+        assert np.allclose(got[k], expected, rtol=0, atol=1e-12), k
+        prev = expected
+    assert np.allclose(got[0], oats[0] + [0, 0, 2 * math.pi], atol=1e-9)  # the start's shift is kept
+    second = oat_track(Rs[200:210], [oats[200, 0] + math.pi, math.pi - oats[200, 1], oats[200, 2] + math.pi])
+    assert np.allclose(second[0], [oats[200, 0] + math.pi, math.pi - oats[200, 1], oats[200, 2] + math.pi],
+                       atol=1e-9)  # the other branch when near it
+
+
+def test_oat_rates_along_equal_the_single_sample_map():
+    """oat_rates_from_omega_along equals oat_rates_from_omega row by row; NaN at the singularity."""
+    from drake_hfp.oat import oat_rates_from_omega, oat_rates_from_omega_along
+
+    rng = np.random.default_rng(5)
+    oats = rng.uniform(-3, 3, size=(200, 3))
+    oats[:, 1] = rng.uniform(-1.5, 1.5, 200)
+    oats[7, 1] = math.pi / 2
+    omega = rng.normal(size=(200, 3))
+    got = oat_rates_from_omega_along(oats, omega)
+    for k in range(200):
+        if k == 7:
+            assert np.all(np.isnan(got[k]))
+        else:
+            assert np.allclose(got[k], oat_rates_from_omega(oats[k], omega[k]), rtol=1e-12, atol=1e-12), k
