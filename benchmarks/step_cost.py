@@ -34,16 +34,17 @@ shared, and a process waiting for a CPU is not what a system costs.
 ``parts`` — the whole ``drake-hfp run NAME --no-meshcat`` command in fresh
 processes (default ``table_tool_hybrid``, full length): the process's wall
 time from outside, and the parts the run records in metrics.json
-``timing_s`` (imports, load, build, simulation, log arrays, metrics, figures,
-the log's compression in its thread and the wait for it); the output share is
-(log arrays + metrics + figures + the wait) / the process.
+``timing_s`` (imports, load, build, simulation, log arrays, and side by side
+the figures in their processes, the log's compression in its thread and the
+metrics, then the waits); the output share is the run's ``outputs_s`` (from
+the log's arrays to the last file) over the process.
 
 ``circle`` — the whole ``drake-hfp run circle_tool_ct --no-meshcat`` process
 against a C++ process for the same 16 s on the same model: Drake's
-InverseDynamicsController on the IK joint path of the circle
-(``python -m benchmarks.step_cost idc-process``, the benchmark's contender
-(b)), run in turn A B A B, the ratio per pair and its median, and the parts
-of both.
+InverseDynamicsController (kp 400, kd 40) driving the project's PUMA 560
+along the circle run's logged joint path (``step_cost.py idc-process --log
+LOG``; it imports pydrake and ``drake_hfp.robot`` only), run in turn
+A B A B, the ratio per pair and its median, and the parts of both.
 
     python -m benchmarks.step_cost systems [--scenario NAME] [--reps 5]
     python -m benchmarks.step_cost parts [--scenario NAME] [--reps 3]
@@ -413,11 +414,10 @@ def run_process(command: list[str], metrics_path: pathlib.Path | None = None) ->
 
 
 def output_share(timing: dict, process_wall: float) -> float | None:
-    """(log arrays + metrics + figures + meshcat.html + the wait for the log thread) / the whole process."""
-    if not timing:
+    """The run's outputs (from the log's arrays to the last file written: ``outputs_s``) / the whole process."""
+    if not timing or timing.get("outputs_s") is None:
         return None
-    keys = ("log_s", "metrics_s", "figures_s", "meshcat_html_s", "log_wait_s")
-    return sum(timing.get(k, 0.0) for k in keys) / process_wall
+    return timing["outputs_s"] / process_wall
 
 
 def run_scenario_process(name: str, folder: pathlib.Path, extra=()) -> dict:
@@ -451,7 +451,7 @@ def bench_parts(name: str, reps: int, extra=()) -> dict:
 def parts_markdown(result: dict) -> str:
     t = result["timing_s"]
     order = ["imports_s", "load_s", "build_s", "simulation_s", "log_s", "metrics_s", "figures_s",
-             "log_write_s", "log_wait_s", "outputs_s", "total_s"]
+             "log_write_s", "log_wait_s", "figures_wait_s", "outputs_s", "total_s"]
     cells = " | ".join(f"{t[k]:.2f}" if t.get(k) is not None else "–" for k in order)
     share = result["output_share"]
     return "\n".join([
@@ -462,30 +462,56 @@ def parts_markdown(result: dict) -> str:
         f"| {result['wall_s']:.2f} | {cells} | – |"])
 
 
-def idc_process(duration: float) -> dict:
-    """The C++ process: imports, the circle's IK joint path, Drake's InverseDynamicsController, duration s."""
+def idc_process(log_path: pathlib.Path) -> dict:
+    """The C++ process: Drake's InverseDynamicsController driving the same robot model along a run's joint path.
+
+    The joint path is the run's logged q every 10 ms as a C2 spline (q, q̇ and
+    the reference acceleration q̈ from it), kp = 400, kd = 40, ki = 0: Drake
+    primitives on a plant built with the project's model (``add_puma560``,
+    the default ball), for the run's simulated time. Only pydrake and
+    ``drake_hfp.robot`` are imported (no scenario loader, no controllers).
+    """
     clock = time.perf_counter
     start = clock()
-    try:
-        from benchmarks.contenders import build_idc, make_free_setup
-    except ImportError:  # before the benchmark was split
-        from benchmarks.run import build_idc, make_free_setup
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.systems.analysis import Simulator
+    from pydrake.systems.controllers import InverseDynamicsController
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from drake_hfp.robot import add_puma560, make_robot_plant
     imports = clock() - start
-    clock_setup = clock()
-    setup = make_free_setup()
-    setup_s = clock() - clock_setup
+    clock_path = clock()
+    with np.load(log_path) as log:
+        t, q = np.asarray(log["t"], dtype=float), np.asarray(log["q"], dtype=float)
+    every = max(1, int(round(0.01 / float(np.median(np.diff(t))))))
+    path = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(t[::every], q[::every].T, np.zeros(6), np.zeros(6))
+    path_s = clock() - clock_path
     clock_build = clock()
-    contender = build_idc(setup)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap",
+                                                      contact_model="hydroelastic_with_fallback"), builder)
+    robot = add_puma560(plant)
+    plant.Finalize()
+    model = make_robot_plant()
+    idc = builder.AddSystem(InverseDynamicsController(model.plant, kp=np.full(6, 400.0), ki=np.zeros(6),
+                                                      kd=np.full(6, 40.0), has_reference_acceleration=True))
+    desired = builder.AddSystem(TrajectorySource(path, output_derivative_order=1))
+    acceleration = builder.AddSystem(TrajectorySource(path.MakeDerivative(2)))
+    builder.Connect(plant.get_state_output_port(robot.instance), idc.get_input_port_estimated_state())
+    builder.Connect(desired.get_output_port(), idc.get_input_port_desired_state())
+    builder.Connect(acceleration.get_output_port(), idc.get_input_port_desired_acceleration())
+    builder.Connect(idc.get_output_port_generalized_force(), plant.get_actuation_input_port(robot.instance))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    plant.SetPositions(plant.GetMyContextFromRoot(simulator.get_mutable_context()), robot.instance, q[0])
     build_s = clock() - clock_build
-    simulator = Simulator(contender.diagram)
-    context = simulator.get_mutable_context()
-    contender.plant.SetPositions(contender.plant.GetMyContextFromRoot(context), contender.robot.instance, setup.q0)
     clock_sim = clock()
     simulator.Initialize()
-    simulator.AdvanceTo(duration)
-    return {"imports_s": imports, "setup_ik_s": setup_s, "build_s": build_s, "simulation_s": clock() - clock_sim,
-            "total_s": clock() - start}
+    simulator.AdvanceTo(float(t[-1]))
+    return {"imports_s": imports, "path_s": path_s, "build_s": build_s, "simulation_s": clock() - clock_sim,
+            "total_s": clock() - start, "simulated_s": float(t[-1])}
 
 
 def bench_circle(reps: int) -> dict:
@@ -493,9 +519,13 @@ def bench_circle(reps: int) -> dict:
     pairs = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = pathlib.Path(tmp)
-        idc = [sys.executable, "-m", "benchmarks.step_cost", "idc-process", "--duration", "16"]
-        run_process(idc)  # warm-up: the file cache, numba's cache
-        run_scenario_process("circle_tool_ct", folder)
+        first = run_scenario_process("circle_tool_ct", folder)  # warm-up (file cache, numba's cache); its log
+        if first["returncode"] != 0:
+            raise RuntimeError(f"drake-hfp run circle_tool_ct failed: {first.get('stderr')}")
+        replay_log = folder / "idc_path.npz"
+        (folder / "circle_tool_ct" / "log.npz").rename(replay_log)
+        idc = [sys.executable, str(pathlib.Path(__file__).resolve()), "idc-process", "--log", str(replay_log)]
+        run_process(idc)  # warm-up
         for rep in range(reps):
             note(f"circle: the whole command and the C++ process, pair {rep + 1}/{reps}")
             a = run_scenario_process("circle_tool_ct", folder)
@@ -503,7 +533,7 @@ def bench_circle(reps: int) -> dict:
             pairs.append({"circle": a, "idc": b, "ratio": a["wall_s"] / b["wall_s"]})
     circle = _parts_summary([p["circle"] for p in pairs])
     idc_parts = {k: median([(p["idc"].get("timing_s") or {}).get(k) for p in pairs])
-                 for k in ("imports_s", "setup_ik_s", "build_s", "simulation_s", "total_s")}
+                 for k in ("imports_s", "path_s", "build_s", "simulation_s", "total_s")}
     return {"reps": reps, "load": load_average(), "ratio": median([p["ratio"] for p in pairs]),
             "ratios": [p["ratio"] for p in pairs], "circle": circle,
             "idc": {"wall_s": median([p["idc"]["wall_s"] for p in pairs]), "timing_s": idc_parts}}
@@ -517,12 +547,12 @@ def circle_markdown(result: dict) -> str:
     return "\n".join([
         f"**`drake-hfp run circle_tool_ct --no-meshcat` against the C++ IDC process** (16 s simulated, "
         f"{result['reps']} pairs A B, medians)", "",
-        "| | process s | imports | build (+ IK) | simulation | outputs | rest |", "|---|---:|---:|---:|---:|---:|---:|",
+        "| | process s | imports | build (+ path) | simulation | outputs | rest |", "|---|---:|---:|---:|---:|---:|---:|",
         f"| circle_tool_ct | {c['wall_s']:.2f} | {ct.get('imports_s', 0):.2f} | {ct.get('build_s', 0):.2f} | "
         f"{sim:.2f} | {ct.get('outputs_s', 0):.2f} | "
         f"{c['wall_s'] - sum(ct.get(k, 0) for k in ('imports_s', 'build_s', 'simulation_s', 'outputs_s')):.2f} |",
         f"| C++ IDC | {i['wall_s']:.2f} | {it.get('imports_s', 0):.2f} | "
-        f"{(it.get('build_s') or 0) + (it.get('setup_ik_s') or 0):.2f} | {it.get('simulation_s', 0):.2f} | – | "
+        f"{(it.get('build_s') or 0) + (it.get('path_s') or 0):.2f} | {it.get('simulation_s', 0):.2f} | – | "
         f"{i['wall_s'] - (it.get('total_s') or 0):.2f} |", "",
         f"Ratio (per pair, median): **{result['ratio']:.2f}** (pairs: "
         f"{', '.join(f'{r:.2f}' for r in result['ratios'])}); of the circle's {c['wall_s']:.2f} s, "
@@ -538,7 +568,7 @@ def make_parser() -> argparse.ArgumentParser:
     parser.add_argument("--scenario", default="table_tool_hybrid")
     parser.add_argument("--window", type=float, nargs=2, default=[1.5, 3.5], metavar=("START", "STOP"))
     parser.add_argument("--reps", type=int, default=None)
-    parser.add_argument("--duration", type=float, default=16.0, help="idc-process: simulated time, s")
+    parser.add_argument("--log", type=pathlib.Path, help="idc-process: the log.npz whose joint path to follow")
     parser.add_argument("--set", action="append", default=[], help="parts: --set overrides for the run")
     parser.add_argument("--out", type=pathlib.Path, default=DEFAULT_OUT)
     return parser
@@ -547,7 +577,7 @@ def make_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = make_parser().parse_args(argv)
     if args.what == "idc-process":
-        print(json.dumps(idc_process(args.duration)))
+        print(json.dumps(idc_process(args.log)))
         return 0
     results, text = {}, []
     if args.what in ("systems", "all"):

@@ -36,12 +36,21 @@ Figures (file name: content):
 Only the object-oriented matplotlib API is used (``Figure`` with an Agg
 canvas, never pyplot), so the module changes no global matplotlib state and
 runs headless. Lines are decimated to at most :data:`MAX_POINTS` points.
+
+Drawing a figure is mostly matplotlib's ticks and text (≈ 0.2 s each, the
+lines little); :func:`drawing_figures` draws them in forked processes while
+the caller goes on (a run: its metrics and the log's compression), on the
+platforms that fork.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import multiprocessing
+import os
 import pathlib
+import sys
 import warnings
 from collections.abc import Mapping
 
@@ -49,7 +58,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["make_figures", "build_figures", "wrap_angle", "KINDS", "MAX_POINTS", "FIGURE_NAMES"]
+__all__ = ["make_figures", "build_figures", "drawing_figures", "wrap_angle", "KINDS", "MAX_POINTS", "FIGURE_NAMES"]
 
 #: Accepted values of ``kind``: "auto" decides from ``surface``; "none" adds no surface figure.
 KINDS = ("auto", "parabola", "sphere", "none")
@@ -77,7 +86,7 @@ _ACTUAL = dict(linestyle="-", color="tab:blue", linewidth=1.0)
 
 
 def make_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, kind: str = "auto",
-                 title: str = "", surface=None) -> list[pathlib.Path]:
+                 title: str = "", surface=None, only=None) -> list[pathlib.Path]:
     """Write the thesis-style figures of a run as PNG files; returns their paths.
 
     Args:
@@ -95,11 +104,12 @@ def make_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, kind: 
             or ``X_TS``); sphere-like ones ``radius`` and ``center``. Without
             one, an explicit kind uses the thesis surface (z = 6x² − 3x; r = 0.5 m
             at the origin).
+        only: if given, the figure names to write (of :data:`FIGURE_NAMES`); the others are skipped.
 
     Raises:
         ValueError: ``kind`` is not one of :data:`KINDS`.
     """
-    figures = build_figures(log, kind=kind, title=title, surface=surface)
+    figures = build_figures(log, kind=kind, title=title, surface=surface, only=only)
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -110,8 +120,71 @@ def make_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, kind: 
     return paths
 
 
+def _fork_context():
+    """multiprocessing's fork context where forking is the platform's way (Linux), else None."""
+    if not sys.platform.startswith("linux") or "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    return multiprocessing.get_context("fork")
+
+
+def _available_cpus() -> int:
+    with contextlib.suppress(AttributeError, OSError):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def drawing_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, processes: int | None = None,
+                    **kwargs):
+    """Writes the figures of :func:`make_figures` while the ``with`` block runs; waits for them at its end.
+
+    The figures are split over ``processes`` forked processes (default: the
+    CPUs this process may use, at most 2), which inherit the log without a
+    copy; where the platform does not fork, or with one CPU, they are drawn
+    in this process when the block ends. A figure whose process failed is
+    drawn again here, so its error is raised here. The files are the same
+    either way. Fork before starting threads of your own: only the forking
+    thread lives on in the children.
+
+    Args:
+        log, out_dir, **kwargs: as :func:`make_figures` (``kind``, ``title``, ``surface``).
+        processes: how many processes draw.
+    """
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    context = _fork_context()
+    n = min(2, _available_cpus()) if processes is None else processes
+    if context is None or n < 2:
+        yield
+        make_figures(log, out_dir, **kwargs)
+        return
+    groups = [FIGURE_NAMES[i::n] for i in range(n)]  # the heavy 2×3 figures land in different groups
+    children = [context.Process(target=_draw_group, args=(log, out_dir, kwargs, group), daemon=True)
+                for group in groups]
+    for child in children:
+        child.start()
+    try:
+        yield
+    finally:
+        for child in children:
+            child.join()
+    failed = [name for child, group in zip(children, groups) if child.exitcode != 0 for name in group]
+    if failed:
+        make_figures(log, out_dir, only=set(failed), **kwargs)
+
+
+def _draw_group(log, out_dir, kwargs, names) -> None:
+    """A drawing process: the figures ``names`` (exit status 1 on any error, the parent draws them again)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the parent's own drawing of a failed group warns once
+            make_figures(log, out_dir, only=set(names), **kwargs)
+    except BaseException:
+        os._exit(1)
+
+
 def build_figures(log: Mapping[str, np.ndarray], *, kind: str = "auto", title: str = "",
-                  surface=None) -> dict[str, Figure]:
+                  surface=None, only=None) -> dict[str, Figure]:
     """The figures :func:`make_figures` writes, by name (without ``.png``), unsaved.
 
     Same arguments as :func:`make_figures`. Each figure has an Agg canvas.
@@ -134,6 +207,8 @@ def build_figures(log: Mapping[str, np.ndarray], *, kind: str = "auto", title: s
         builders.append(("profile", ("p_TC",), lambda d, t: _fig_profile(d, t, parabola)))
     if sphere is not None:
         builders.append(("sphere_metric", (), lambda d, t: _fig_sphere(d, t, sphere)))
+    if only is not None:
+        builders = [b for b in builders if b[0] in only]
     figures = {}
     for name, required, build in builders:
         missing = [k for k in required if not data.has(k)]

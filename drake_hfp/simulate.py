@@ -374,32 +374,48 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
     start = time.perf_counter()
     log = make_log(built, scenario)
     timing["log_s"] = time.perf_counter() - start
-    with saving_log(tmp / "log.npz", log, timing):
-        clock = time.perf_counter()
-        resolved = _resolved_yaml(scenario)
-        (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
-        metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
-                   str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
-                   "seed": scenario.seed, "versions": _versions(),
-                   **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
-                                     segment_times=built.trajectory.segment_times)}
-        metrics.update(_limit_events_and_warnings(built, log))
-        timing["metrics_s"] = time.perf_counter() - clock
-        if scenario.outputs.figures:
-            from drake_hfp.plots import make_figures
-
+    with _drawing_figures(log, tmp, built, scenario, title, timing):  # forks first: before the log's thread
+        with saving_log(tmp / "log.npz", log, timing):
             clock = time.perf_counter()
-            surface = scenario.surfaces[0] if scenario.surfaces else None
-            make_figures(log, tmp, title=title, surface=surface)
-            timing["figures_s"] = time.perf_counter() - clock
-        if built.meshcat is not None:
+            resolved = _resolved_yaml(scenario)
+            (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
+            metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
+                       str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
+                       "seed": scenario.seed, "versions": _versions(),
+                       **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
+                                         segment_times=built.trajectory.segment_times)}
+            metrics.update(_limit_events_and_warnings(built, log))
+            timing["metrics_s"] = time.perf_counter() - clock
+            if built.meshcat is not None:
+                clock = time.perf_counter()
+                (tmp / "meshcat.html").write_text(built.meshcat.StaticHtml())
+                timing["meshcat_html_s"] = time.perf_counter() - clock
             clock = time.perf_counter()
-            (tmp / "meshcat.html").write_text(built.meshcat.StaticHtml())
-            timing["meshcat_html_s"] = time.perf_counter() - clock
+        timing["log_wait_s"] = time.perf_counter() - clock
         clock = time.perf_counter()
-    timing["log_wait_s"] = time.perf_counter() - clock
+    if scenario.outputs.figures:
+        timing["figures_wait_s"] = time.perf_counter() - clock
     timing["outputs_s"] = time.perf_counter() - start
     return metrics
+
+
+@contextlib.contextmanager
+def _drawing_figures(log: dict, tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, title: str,
+                     timing: dict):
+    """The figures drawn in other processes while the block runs (none without ``outputs.figures``).
+
+    ``timing`` gets ``figures_s``: from the start of the drawing to the last figure written.
+    """
+    if not scenario.outputs.figures:
+        yield
+        return
+    from drake_hfp.plots import drawing_figures
+
+    start = time.perf_counter()
+    surface = scenario.surfaces[0] if scenario.surfaces else None
+    with drawing_figures(log, tmp, title=title, surface=surface):
+        yield
+    timing["figures_s"] = time.perf_counter() - start
 
 
 def _write_metrics(tmp: pathlib.Path, metrics: dict, timing: dict) -> None:
@@ -438,11 +454,13 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         the reason, the metrics, and the wall time of the run's parts, s
         (``timing``, also metrics.json's ``timing_s``): ``build_s`` (the
         diagram), ``simulation_s``, ``log_s`` (the log's arrays from the
-        loggers), ``metrics_s``, ``figures_s``, ``meshcat_html_s``,
-        ``log_write_s`` (compressing log.npz, in a thread beside the metrics
-        and figures), ``log_wait_s`` (waiting for that thread at the end),
-        ``outputs_s`` (from the log's arrays to the last file) and ``total_s``
-        (this call); the caller's entries first.
+        loggers), then, side by side, ``figures_s`` (drawn in other processes
+        where the platform forks, :func:`drake_hfp.plots.drawing_figures`),
+        ``log_write_s`` (compressing log.npz, in a thread), ``metrics_s`` and
+        ``meshcat_html_s`` (here); ``log_wait_s`` and ``figures_wait_s`` (the
+        waits for the thread and the figures at the end), ``outputs_s`` (from
+        the log's arrays to the last file) and ``total_s`` (this call); the
+        caller's entries first.
     """
     start = time.perf_counter()
     timing = dict(timing or {})

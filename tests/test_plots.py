@@ -317,3 +317,26 @@ def test_contact_figure_normal_force_angles_and_path_error():
         line = _line(fig.axes[2], f"path error along task {axis}")
         np.testing.assert_allclose(line[touching], 1e3 * e_T[touching, k], atol=1e-9)
         assert np.all(np.isnan(line[~touching]))
+
+
+def test_drawing_in_processes_writes_the_same_files(tmp_path):
+    """drawing_figures (forked processes where the platform forks) writes the files make_figures writes, byte for byte."""
+    log = synthetic_log()
+    serial = plots.make_figures(log, tmp_path / "serial", title="run", kind="parabola")
+    with plots.drawing_figures(log, tmp_path / "forked", processes=2, title="run", kind="parabola"):
+        pass
+    forked = sorted((tmp_path / "forked").iterdir())
+    assert [p.name for p in forked] == sorted(p.name for p in serial)
+    for path in forked:
+        assert path.read_bytes() == (tmp_path / "serial" / path.name).read_bytes(), path.name
+
+
+def test_a_failed_drawing_process_is_drawn_again_here(tmp_path, monkeypatch):
+    """A figure whose process fails is drawn in the calling process, which raises its error."""
+    def broken(*args, **kwargs):
+        raise RuntimeError("no canvas")
+
+    monkeypatch.setattr(plots, "_fig_torques", broken)
+    with pytest.raises(RuntimeError, match="no canvas"):
+        with plots.drawing_figures(synthetic_log(), tmp_path, processes=2, title="run"):
+            pass
