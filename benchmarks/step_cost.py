@@ -547,7 +547,8 @@ def circle_markdown(result: dict) -> str:
     return "\n".join([
         f"**`drake-hfp run circle_tool_ct --no-meshcat` against the C++ IDC process** (16 s simulated, "
         f"{result['reps']} pairs A B, medians)", "",
-        "| | process s | imports | build (+ path) | simulation | outputs | rest |", "|---|---:|---:|---:|---:|---:|---:|",
+        "| | process s | imports | build (+ path) | simulation | outputs | rest |",
+        "|---|---:|---:|---:|---:|---:|---:|",
         f"| circle_tool_ct | {c['wall_s']:.2f} | {ct.get('imports_s', 0):.2f} | {ct.get('build_s', 0):.2f} | "
         f"{sim:.2f} | {ct.get('outputs_s', 0):.2f} | "
         f"{c['wall_s'] - sum(ct.get(k, 0) for k in ('imports_s', 'build_s', 'simulation_s', 'outputs_s')):.2f} |",

@@ -367,14 +367,14 @@ def atomic_output_folder(out_dir, overwrite: bool):
 
 
 def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, status: str, reason: str,
-                   wall: float, title: str, timing: dict) -> dict:
+                   wall: float, title: str, timing: dict, figure_processes=None) -> dict:
     """Writes the run folder's files; adds the wall time of each part to ``timing`` (see :func:`simulate`)."""
     from drake_hfp.metrics import compute_metrics
 
     start = time.perf_counter()
     log = make_log(built, scenario)
     timing["log_s"] = time.perf_counter() - start
-    with _drawing_figures(log, tmp, built, scenario, title, timing):  # forks first: before the log's thread
+    with _drawing_figures(log, tmp, scenario, title, timing, figure_processes):  # before the log's thread
         with saving_log(tmp / "log.npz", log, timing):
             clock = time.perf_counter()
             resolved = _resolved_yaml(scenario)
@@ -400,10 +400,10 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
 
 
 @contextlib.contextmanager
-def _drawing_figures(log: dict, tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, title: str,
-                     timing: dict):
+def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: str, timing: dict, workers):
     """The figures drawn in other processes while the block runs (none without ``outputs.figures``).
 
+    ``workers``: :class:`drake_hfp.plots.FigureProcesses` started before the simulation (or None).
     ``timing`` gets ``figures_s``: from the start of the drawing to the last figure written.
     """
     if not scenario.outputs.figures:
@@ -413,7 +413,7 @@ def _drawing_figures(log: dict, tmp: pathlib.Path, built: BuiltDiagram, scenario
 
     start = time.perf_counter()
     surface = scenario.surfaces[0] if scenario.surfaces else None
-    with drawing_figures(log, tmp, title=title, surface=surface):
+    with drawing_figures(log, tmp, workers=workers, title=title, surface=surface):
         yield
     timing["figures_s"] = time.perf_counter() - start
 
@@ -422,6 +422,24 @@ def _write_metrics(tmp: pathlib.Path, metrics: dict, timing: dict) -> None:
     """metrics.json, written last so that it holds the timing of every part (``timing_s``)."""
     metrics["timing_s"] = dict(timing)
     (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+
+
+@contextlib.contextmanager
+def _figure_processes(scenario: Scenario):
+    """The processes that will draw the figures, started now so that matplotlib's import overlaps the run.
+
+    None without ``outputs.figures``; ended at the exit if unused (an error before the outputs).
+    """
+    if not scenario.outputs.figures:
+        yield None
+        return
+    from drake_hfp.plots import FigureProcesses
+
+    processes = FigureProcesses()
+    try:
+        yield processes
+    finally:
+        processes.close()
 
 
 def _headless_meshcat() -> Meshcat:
@@ -465,7 +483,7 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
     start = time.perf_counter()
     timing = dict(timing or {})
     out_dir = pathlib.Path(out_dir)
-    with atomic_output_folder(out_dir, overwrite) as folder:
+    with atomic_output_folder(out_dir, overwrite) as folder, _figure_processes(scenario) as figures:
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=_headless_meshcat() if use_meshcat else None)
         timing["build_s"] = time.perf_counter() - start
@@ -474,12 +492,12 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
             status, reason, wall = run_simulation(built, scenario, quiet=quiet)
         except KeyboardInterrupt:
             metrics = _write_outputs(folder.tmp, built, scenario, "interrupted", "interrupted by the user", 0.0,
-                                     out_dir.name, timing)
+                                     out_dir.name, timing, figures)
             _write_metrics(folder.tmp, metrics, timing)
             folder.keep_if_interrupted = True
             raise
         timing["simulation_s"] = wall
-        metrics = _write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name, timing)
+        metrics = _write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name, timing, figures)
         timing["total_s"] = time.perf_counter() - start
         _write_metrics(folder.tmp, metrics, timing)
     _warn(metrics["warnings"][len(built.warnings):], quiet)  # the joint-limit events, once the run is done

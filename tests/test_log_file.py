@@ -100,7 +100,8 @@ def test_writer_matches_what_zipfile_writes_and_reads(table_log, tmp_path):
     with zipfile.ZipFile(tmp_path / "fast.npz") as archive:
         assert archive.testzip() is None  # every member decompresses with its CRC
         assert archive.namelist() == [f"{key}.npy" for key in arrays]
-        assert {(i.compress_type, i.date_time) for i in archive.infolist()} == {(zipfile.ZIP_LZMA, (1980, 1, 1, 0, 0, 0))}
+        members = {(info.compress_type, info.date_time) for info in archive.infolist()}
+        assert members == {(zipfile.ZIP_LZMA, (1980, 1, 1, 0, 0, 0))}
     with zipfile.ZipFile(tmp_path / "preset6.npz", "w", compression=zipfile.ZIP_LZMA) as archive:
         for key, array in arrays.items():
             with archive.open(f"{key}.npy", "w") as stream:

@@ -320,7 +320,7 @@ def test_contact_figure_normal_force_angles_and_path_error():
 
 
 def test_drawing_in_processes_writes_the_same_files(tmp_path):
-    """drawing_figures (forked processes where the platform forks) writes the files make_figures writes, byte for byte."""
+    """drawing_figures (processes forked where the platform forks) writes make_figures's files, byte for byte."""
     log = synthetic_log()
     serial = plots.make_figures(log, tmp_path / "serial", title="run", kind="parabola")
     with plots.drawing_figures(log, tmp_path / "forked", processes=2, title="run", kind="parabola"):
@@ -340,3 +340,31 @@ def test_a_failed_drawing_process_is_drawn_again_here(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="no canvas"):
         with plots.drawing_figures(synthetic_log(), tmp_path, processes=2, title="run"):
             pass
+
+
+def test_processes_started_early_write_the_same_files(tmp_path):
+    """FigureProcesses (started before the log exists) draw the files make_figures writes; unused ones close."""
+    log = synthetic_log()
+    serial = plots.make_figures(log, tmp_path / "serial", title="run", kind="sphere")
+    workers = plots.FigureProcesses(processes=2)
+    with plots.drawing_figures(log, tmp_path / "early", workers=workers, title="run", kind="sphere"):
+        pass
+    early = sorted((tmp_path / "early").iterdir())
+    assert [p.name for p in early] == sorted(p.name for p in serial)
+    assert all(p.read_bytes() == (tmp_path / "serial" / p.name).read_bytes() for p in early)
+    unused = plots.FigureProcesses(processes=2)
+    unused.close()
+    assert not unused
+
+
+def test_a_failed_early_process_is_drawn_again_here(tmp_path, monkeypatch):
+    """A figure whose early process fails is drawn in the calling process, which raises its error."""
+    def broken(*args, **kwargs):
+        raise RuntimeError("no canvas")
+
+    monkeypatch.setattr(plots, "_fig_pose_error", broken)
+    workers = plots.FigureProcesses(processes=2)
+    with pytest.raises(RuntimeError, match="no canvas"):
+        with plots.drawing_figures(synthetic_log(), tmp_path, workers=workers, title="run"):
+            pass
+    assert (tmp_path / "pose.png").is_file()  # the other figures were written

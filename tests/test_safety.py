@@ -151,8 +151,8 @@ def test_screen_entries_from_the_state_torque_and_force(tight_run):
         assert np.isclose(bound.max(), np.sum(arms * np.abs(v)) - limits.max_tool_speed * (1 - 1e-9), atol=1e-12)
         assert tool_speed <= np.sum(arms * np.abs(v)) + 1e-12  # the bound holds
         joint = screen[len(expected) + 64:]
-        assert np.allclose(joint, np.concatenate([lower + JOINT_LIMIT_BAND + 1e-9 - q, q - upper + JOINT_LIMIT_BAND + 1e-9]),
-                           rtol=0, atol=1e-12)
+        band = JOINT_LIMIT_BAND + 1e-9
+        assert np.allclose(joint, np.concatenate([lower + band - q, q - upper + band]), rtol=0, atol=1e-12)
 
 
 def test_tool_speed_bound_holds_at_random_states():

@@ -246,7 +246,7 @@ def test_thesis_start_orientations_are_regular():
 
 
 def test_source_ports_match_eval_and_hold():
-    """The ports return TaskTrajectory.eval (to rounding), and hold y0 / the end pose with zero rates outside [0, end]."""
+    """The ports return TaskTrajectory.eval (to rounding); y0 / the end pose held with zero rates outside [0, end]."""
     start = circle_5_2(0.0)[0]
     traj = TaskTrajectory(start, [ThesisCircle(duration=2.0), Hold(0.5), Line(target=list(Y1), duration=1.0)])
     source = TaskSpaceTrajectorySource(traj)

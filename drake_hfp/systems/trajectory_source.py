@@ -294,7 +294,7 @@ class _LinePiece(_Piece):
                 traj.EvalDerivative(tau, 2).reshape(6))
 
     def exact_pieces(self):
-        """y = y_start + (10 u³ − 15 u⁴ + 6 u⁵) Δ, u = τ / duration, as a quintic in τ, and its derivatives."""
+        """y = y_start + (10 u³ − 15 u⁴ + 6 u⁵) Δ, u = τ / duration, as a quintic in τ; its derivatives."""
         d = self.target - self.y_start
         T = self.duration
         c3, c4, c5 = 10.0 * d / T**3, -15.0 * d / T**4, 6.0 * d / T**5
