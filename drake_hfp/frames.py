@@ -14,6 +14,20 @@ Definitions
   (m/s, rad/s) — no OAT angles in the tool frame, so App. A's tool-frame
   singularity cannot occur; only the task-side Phi(oat) is singular (A = ±π/2).
 
+Where the thesis's equations are
+---------------------------------
+* Eqs. 3.5.4 and 3.5.6 (ḣ_d = Λ ẏ_d, ḧ_d = Λ ÿ_d + Λ̇ ẏ_d): the controllers
+  compute them inline in the compiled step
+  (:func:`drake_hfp.systems.control_step._tool_terms`); here they have one numpy
+  implementation, :func:`tool_rates_and_accel` (from ω and α;
+  :func:`tool_rates_from_task_rates` and :func:`tool_accel_from_task_rates`
+  call it with OAT rates), which tests/test_control_step.py checks the step
+  against. :func:`Lambda` and :func:`Lambda_dot` are the thesis's matrices
+  written out (with :func:`Gamma`, eq. B.3), the reference tests/test_frames.py
+  checks it against.
+* The pose error in the tool frame (§3.5.1, eqs. 3.4.1 and 3.5.1):
+  :func:`tool_frame_errors` (in the step: the same, inline).
+
 Vector order everywhere: translational first, then rotational.
 """
 
@@ -21,6 +35,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from drake_hfp.oat import Phi, Phi_dot, angular_acceleration, omega_from_oat_rates
@@ -141,12 +156,9 @@ def tool_rates_from_task_rates(R_TE, oat, ydot) -> np.ndarray:
     Returns:
         ḣ = (R_TEᵀ ṗ, R_TEᵀ ω_T), shape (6,): twist of C expressed in E.
     """
-    Rt = np.asarray(R_TE, dtype=float).T
     ydot = np.asarray(ydot, dtype=float)
-    h = np.empty(6)
-    h[:3] = Rt @ ydot[:3]
-    h[3:] = Rt @ omega_from_oat_rates(oat, ydot[3:])
-    return h
+    zero = np.zeros(3)
+    return tool_rates_and_accel(R_TE, zero, ydot[:3], zero, omega_from_oat_rates(oat, ydot[3:]), zero)[0]
 
 
 def tool_accel_from_task_rates(R_TE, omega_TE_T, oat, ydot, yddot) -> np.ndarray:
@@ -221,24 +233,35 @@ def rotation_vector_from_R(R) -> np.ndarray:
     Returns:
         u·θ in rad, shape (3,).
     """
-    R = np.asarray(R, dtype=float)
-    v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    out = np.empty(3)
+    rotation_vector_into(np.ascontiguousarray(R, dtype=float), out)
+    return out
+
+
+@numba.njit(cache=True)
+def rotation_vector_into(R: np.ndarray, out: np.ndarray) -> None:
+    """out ← the rotation vector of R (:func:`rotation_vector_from_R`, compiled)."""
+    v0, v1, v2 = 0.5 * (R[2, 1] - R[1, 2]), 0.5 * (R[0, 2] - R[2, 0]), 0.5 * (R[1, 0] - R[0, 1])
     c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-    s = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     theta = math.atan2(s, c)
     if c >= 0.0:
         # theta <= pi/2: axis from the skew part.
         factor = 1.0 + theta * theta / 6.0 if theta < 1e-4 else theta / s
-        return factor * v
-    B = 0.5 * (R + R.T)
-    B[0, 0] -= c
-    B[1, 1] -= c
-    B[2, 2] -= c
-    k = int(np.argmax(np.diag(B)))
-    u = B[:, k] / math.sqrt(B[k, k] * (1.0 - c))
-    if u @ v < 0.0:
-        u = -u
-    return theta * u
+        out[0], out[1], out[2] = factor * v0, factor * v1, factor * v2
+        return
+    # theta > pi/2: the axis from the symmetric part B = (R + Rᵀ)/2 − cos θ I = (1 − cos θ) u uᵀ.
+    k, best = 0, -1e300
+    for i in range(3):
+        if R[i, i] - c > best:
+            k, best = i, R[i, i] - c
+    scale = 1.0 / math.sqrt(best * (1.0 - c))
+    u0 = (0.5 * (R[0, k] + R[k, 0]) - (c if k == 0 else 0.0)) * scale
+    u1 = (0.5 * (R[1, k] + R[k, 1]) - (c if k == 1 else 0.0)) * scale
+    u2 = (0.5 * (R[2, k] + R[k, 2]) - (c if k == 2 else 0.0)) * scale
+    if u0 * v0 + u1 * v1 + u2 * v2 < 0.0:
+        u0, u1, u2 = -u0, -u1, -u2
+    out[0], out[1], out[2] = theta * u0, theta * u1, theta * u2
 
 
 def twist_angle_about_z(R) -> float:
@@ -256,7 +279,12 @@ def twist_angle_about_z(R) -> float:
         θ in rad (0 where the twist is undefined, a half-turn about an axis
         in the xy plane).
     """
-    R = np.asarray(R, dtype=float)
+    return twist_angle_z(np.ascontiguousarray(R, dtype=float))
+
+
+@numba.njit(cache=True)
+def twist_angle_z(R: np.ndarray) -> float:
+    """:func:`twist_angle_about_z` of a (3, 3) array, compiled."""
     num = R[1, 0] - R[0, 1]
     den = 1.0 + R[0, 0] + R[1, 1] + R[2, 2]
     if abs(num) < 1e-15 and abs(den) < 1e-15:
@@ -285,7 +313,15 @@ def pose_error_in_tool_frame(p_TC, R_TC, p_des, R_des) -> np.ndarray:
 
 
 def tool_frame_errors(p_TC, R_TC, p_des, R_des) -> tuple[np.ndarray, np.ndarray]:
-    """(e, R_err): :func:`pose_error_in_tool_frame` and the rotation R_err = R_TCᵀ R_des it came from."""
+    """(e, R_err): the pose error in the tool frame (thesis §3.5.1) and the rotation R_err = R_TCᵀ R_des.
+
+    The thesis takes the desired pose into the actual tool frame, h_α = T y_α
+    (eqs. 3.4.1, 3.5.1), and subtracts OAT angles there, e = h_des − h; here
+    the desired pose in C is (R_TCᵀ (p_des − p_TC), R_TCᵀ R_des) and its
+    orientation part is the rotation vector of R_err (DESIGN §4), so no OAT
+    angles are taken in the tool frame. :func:`pose_error_in_tool_frame` is
+    e alone.
+    """
     Rt = np.asarray(R_TC, dtype=float).T
     R_err = Rt @ np.asarray(R_des, dtype=float)
     e = np.empty(6)

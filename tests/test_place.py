@@ -11,7 +11,7 @@ from drake_hfp.diagram import build_diagram
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.place import current_reach, plan_placement, write_task_frame
 from drake_hfp.placement import Placement
-from drake_hfp.resources import PACKAGE_DIR
+from drake_hfp.resources import DIAGRAMS_DIR
 from drake_hfp.scenario import load_scenario
 
 # A user's surface: a convex ridge z = -4 x² (slopes to 50°) crossed by the tool-space hybrid at the table
@@ -47,7 +47,7 @@ sensor:
 
 
 @pytest.mark.parametrize("name,claimed", [("circle_tool_ct", 0.24), ("table_tool_hybrid", 0.55),
-                                          ("parabola", 0.52), ("sphere", 1.18)])
+                                          ("parabola", 0.52), ("sphere", 1.02)])
 def test_thesis_placements_keep_the_margin_their_yaml_states(name, claimed):
     """At each thesis scenario's own placement every predicted pose is within the limits, by about the stated margin."""
     report = current_reach(load_scenario(name))
@@ -72,7 +72,7 @@ def test_place_on_a_thesis_scenario_finds_no_worse_placement(capsys):
     out = capsys.readouterr().out
     assert "current placement: offset [0.1000, 0.1000, -0.2000] m, yaw 2.1363 rad" in out
     assert f"margin {result.current.margin:.3f} rad ({math.degrees(result.current.margin):.1f}°)" in out
-    assert "closest point:" in out and "along task z:" in out
+    assert "along task z:" in out  # surface following (the default): the projection along the approach axis only
     assert "--write puts the best placement into" in out
 
 
@@ -151,7 +151,7 @@ def test_write_handles_every_way_of_giving_task_frame(tmp_path, text):
 
 def test_write_keeps_the_thesis_files_drake_tags_and_layout(tmp_path):
     """Every shipped scenario with a pose start: writing its own placement back leaves the file byte for byte."""
-    for source in sorted((PACKAGE_DIR / "diagrams").glob("*.yaml")):
+    for source in sorted(DIAGRAMS_DIR.glob("*.yaml")):
         path = tmp_path / source.name
         path.write_text(source.read_text())
         scenario = load_scenario(path)

@@ -1,5 +1,5 @@
 # Bring your own surface: a closed STL mesh in millimetres, as a CAD or scanning tool writes it
-# (drake_hfp/models/surfaces/waves_200mm.stl: a 200 x 200 mm slab with an egg-crate top, 6 mm
+# (models/surfaces/waves_200mm.stl: a 200 x 200 mm slab with an egg-crate top, 6 mm
 # high, slopes up to 14°). Copy this file, point surfaces[0].file at your mesh (relative to the
 # scenario file, or absolute), set scale and pose, give the path in T at roughly the surface's
 # height, then: drake-hfp place FILE --write; drake-hfp run FILE; look at contact.png.
@@ -7,7 +7,7 @@ description: "bring your own surface: a user STL mesh (mm), tool-space hybrid sl
 duration: 13.7
 task_frame:
   offset: [0.4065, -0.3256, -0.4222]
-  yaw: -3.2289  # drake-hfp place: margin 0.802 rad
+  yaw: -3.2289  # drake-hfp place: margin 0.795 rad
 start:
   pose: [0.42, 0.33, 0.21, -1.6, 0.0, 0.0]
 surfaces:
