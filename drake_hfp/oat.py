@@ -258,9 +258,8 @@ def oat_track(R, near, tol: float = 1e-6) -> np.ndarray:
     """OAT angles of a sequence of rotations, each as :func:`oat_from_R` with ``near`` = the previous result.
 
     The first is nearest ``near``; a sample at the singularity (|cos A| <
-    tol) gets NaN and the next one is nearest the last defined angles. The
-    principal angles are computed for all samples at once; only the choice of
-    branch and 2π shift, which depends on the previous choice, is a loop.
+    tol) gets NaN and the next one is nearest the last defined angles. One
+    compiled loop of :func:`oat_near_into`.
 
     Args:
         R: (N, 3, 3) rotations R_TC.
@@ -270,50 +269,46 @@ def oat_track(R, near, tol: float = 1e-6) -> np.ndarray:
     Returns:
         (N, 3) (O, A, T) in rad (NaN at the singular samples).
     """
-    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
-    m01, m11, m21 = -R[:, 0, 1], -R[:, 1, 1], -R[:, 2, 1]
-    m20, m22 = R[:, 2, 0], -R[:, 2, 2]
-    cos_a = np.hypot(m01, m11)
-    first = np.stack([np.arctan2(-m01, m11), np.arctan2(-m21, cos_a), np.arctan2(-m20, m22)], axis=1)
-    second = first + np.array([math.pi, 0.0, math.pi])
-    second[:, 1] = math.pi - first[:, 1]
-    second = wrap_angle(second)
-    out = np.full_like(first, np.nan)
-    regular = (cos_a >= tol).tolist()
-    po, pa, pt = (float(x) for x in np.asarray(near, dtype=float).reshape(3))
-    for k, (c1, c2) in enumerate(zip(first.tolist(), second.tolist())):
-        if not regular[k]:
-            continue
-        best, best_d = None, math.inf
-        for o, a, t in (c1, c2):  # each angle shifted by the 2π multiple nearest the previous one
-            o += _TWO_PI * round((po - o) / _TWO_PI)
-            a += _TWO_PI * round((pa - a) / _TWO_PI)
-            t += _TWO_PI * round((pt - t) / _TWO_PI)
-            d = math.sqrt((o - po) ** 2 + (a - pa) ** 2 + (t - pt) ** 2)
-            if d < best_d:
-                best, best_d = (o, a, t), d
-        out[k] = best
-        po, pa, pt = best
+    R = np.ascontiguousarray(R, dtype=float).reshape(-1, 3, 3)
+    out = np.empty((R.shape[0], 3))
+    _oat_track_into(R, np.array(near, dtype=float).reshape(3), float(tol), out)
     return out
 
 
+@numba.njit(cache=True)
+def _oat_track_into(R: np.ndarray, near: np.ndarray, tol: float, out: np.ndarray) -> None:
+    angles = np.empty(3)
+    for k in range(R.shape[0]):
+        if oat_near_into(R[k], near, angles) < tol:
+            out[k, :] = np.nan
+        else:
+            out[k, :] = angles
+            near[:] = angles
+
+
 def oat_rates_from_omega_along(oat, omega, tol: float = 1e-6) -> np.ndarray:
-    """:func:`oat_rates_from_omega` for N samples at once (rows of ``oat`` and ``omega``).
+    """:func:`oat_rates_from_omega` for N samples at once (rows of ``oat`` and ``omega``), compiled.
 
     Returns:
         (N, 3) (Ȯ, Ȧ, Ṫ) in rad/s; NaN where |cos A| < tol or an input is NaN.
     """
-    oat = np.asarray(oat, dtype=float).reshape(-1, 3)
-    w = np.asarray(omega, dtype=float).reshape(-1, 3)
-    so, co = np.sin(oat[:, 0]), np.cos(oat[:, 0])
-    sa, ca = np.sin(oat[:, 1]), np.cos(oat[:, 1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ta = sa / ca
-        rates = np.stack([-ta * so * w[:, 0] + ta * co * w[:, 1] + w[:, 2],
-                          -co * w[:, 0] - so * w[:, 1],
-                          -so / ca * w[:, 0] + co / ca * w[:, 1]], axis=1)
-    rates[~(np.abs(ca) >= tol)] = np.nan
-    return rates
+    oat = np.ascontiguousarray(oat, dtype=float).reshape(-1, 3)
+    omega = np.ascontiguousarray(omega, dtype=float).reshape(-1, 3)
+    out = np.empty_like(oat)
+    _oat_rates_along_into(oat, omega, float(tol), out)
+    return out
+
+
+@numba.njit(cache=True)
+def _oat_rates_along_into(oat: np.ndarray, omega: np.ndarray, tol: float, out: np.ndarray) -> None:
+    P = np.empty((3, 3))
+    for k in range(oat.shape[0]):
+        if not abs(math.cos(oat[k, 1])) >= tol:  # the singularity, or NaN angles
+            out[k, :] = np.nan
+            continue
+        phi_inv_into(oat[k, 0], oat[k, 1], P)
+        for i in range(3):
+            out[k, i] = P[i, 0] * omega[k, 0] + P[i, 1] * omega[k, 1] + P[i, 2] * omega[k, 2]
 
 
 def relocate(R) -> np.ndarray:
