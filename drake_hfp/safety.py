@@ -11,11 +11,14 @@ limits are screened in Drake C++ by one ``AffineSystem`` in the diagram
 (:func:`add_safety_screen`): every entry of its output is negative while the
 joint speeds, the torques, the contact force, the joint angles and a bound of
 the tool speed are clear of their limits, so a step costs one read of that
-vector and the tool pose for the position error; the exact checks (and the
-reason texts) run only when an entry is not negative. The screen is
-conservative (an entry can be non-negative without a limit being exceeded)
-and the exact checks are the same as without it, so a run stops at the same
-step with the same reason.
+vector; the exact checks (and the reason texts) run only when an entry is not
+negative. The position error needs the tool pose (a query of the plant); it
+is checked exactly, and then not again while it cannot have reached its
+limit: while the screen is clear the tool tip moves less than
+max_tool_speed · Δt per step, and the desired position less than the
+trajectory's speed bound · Δt. The screen is conservative (an entry can be
+non-negative without a limit being exceeded) and the exact checks are the
+same as without it, so a run stops at the same step with the same reason.
 """
 
 import itertools
@@ -70,20 +73,23 @@ class TorqueSaturationWatch:
 
 
 def tool_speed_arms(plant, robot) -> np.ndarray:
-    """r_i ≥ the distance from joint i's axis to the tool body's origin, in every configuration, m.
+    """r_i ≥ the distance from joint i's axis to the tool body's origin and to the tool tip C, always, m.
 
     Each joint's frame origins lie on its axis and are fixed in the link
     between it and the next joint, so the distance between consecutive joint
-    origins (and from joint 6 to the tool body's origin, welded to link 6) is
-    constant; r_i is the sum of those distances from joint i on (triangle
-    inequality). Then |v_tool| = |Σ q̇_i a_i × (p_tool − p_i)| ≤ Σ r_i |q̇_i|.
+    origins (and from joint 6 to the tool body's origin or to C, welded to
+    link 6) is constant; r_i is the sum of those distances from joint i on
+    (triangle inequality). Then for either point |v| = |Σ q̇_i a_i × (p − p_i)|
+    ≤ Σ r_i |q̇_i|, and a step Δq moves it by at most Σ r_i |Δq_i|.
     """
     context = plant.CreateDefaultContext()
     joints = [plant.GetJointByName(f"joint{i}", robot.instance) for i in range(1, 7)]
-    points = [joint.frame_on_child() for joint in joints] + [robot.tool_tip.body().body_frame()]
     world = plant.world_frame()
-    p = [plant.CalcRelativeTransform(context, world, frame).translation() for frame in points]
+    p = [plant.CalcRelativeTransform(context, world, joint.frame_on_child()).translation() for joint in joints]
     gaps = [float(np.linalg.norm(b - a)) for a, b in zip(p, p[1:])]
+    last = max(float(np.linalg.norm(plant.CalcRelativeTransform(context, world, frame).translation() - p[-1]))
+               for frame in (robot.tool_tip.body().body_frame(), robot.tool_tip))
+    gaps.append(last)
     return np.array([sum(gaps[i:]) for i in range(6)])
 
 
@@ -164,6 +170,12 @@ class RunMonitor:
         self._at_limit = (JointLimitWatch(plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6])
                           if safety.stop_at_joint_limit else None)
         self._error_screen = safety.max_position_error ** 2 * (1.0 - _MARGIN)  # of the squared error
+        # How fast the position error can grow while the screen is clear (the tip's bound and the
+        # desired speed's), m/s; None: no skipping (a trajectory without a speed bound, or no screen).
+        desired = built.trajectory.speed_bound() if self._screen is not None else None
+        self._error_rate = None if desired is None else safety.max_tool_speed + desired
+        self._budget = -1.0  # how much the error may still grow before it could exceed the limit, m
+        self._t_previous = -math.inf
         self._ports = (self._controller.GetOutputPort("actuation"), self._truth.GetOutputPort("contact"),
                        self._source.GetOutputPort("y_des"),
                        self._screen.get_output_port() if self._screen is not None else None)
@@ -184,12 +196,17 @@ class RunMonitor:
     def __call__(self, root_context):
         if root_context is not self._root:
             self._bind(root_context)
+        t = root_context.get_time()
         screen = self._ports[3]
         if screen is None or not screen.Eval(self._screen_context).max() < 0.0:  # NaN: check too
-            self._check_all(root_context.get_time())
+            self._check_all(t)
         else:  # every screened limit is clear; the torques too, so no joint is saturated
             self.saturation.clear()
-            self._check_position_error()
+            if self._error_rate is not None:
+                self._budget -= (t - self._t_previous) * self._error_rate
+            if not self._budget > 0.0:
+                self._check_position_error()
+        self._t_previous = t
         if self.reasons:
             return EventStatus.ReachedTermination(self._built.diagram, self.reasons[0])
         return EventStatus.DidNothing()
@@ -226,8 +243,11 @@ class RunMonitor:
         y_des = self._ports[2].Eval(self._source_context)
         x, y, z = p_TC.tolist()
         xd, yd, zd = y_des[:3].tolist()
-        if (x - xd) ** 2 + (y - yd) ** 2 + (z - zd) ** 2 >= self._error_screen:
+        squared = (x - xd) ** 2 + (y - yd) ** 2 + (z - zd) ** 2
+        if squared >= self._error_screen:
             err = float(np.linalg.norm(p_TC - y_des[:3]))
             if err > limits.max_position_error:
                 self.reasons.append(f"position error {err:.3f} m exceeds max_position_error "
                                     f"{limits.max_position_error} m")
+        if self._error_rate is not None:  # the growth left before the next exact check (with a margin)
+            self._budget = limits.max_position_error * (1.0 - _MARGIN) - math.sqrt(squared)

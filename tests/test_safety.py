@@ -156,7 +156,7 @@ def test_screen_entries_from_the_state_torque_and_force(tight_run):
 
 
 def test_tool_speed_bound_holds_at_random_states():
-    """|v of the tool body's origin| <= sum r_i |v_i| for random joint angles and rates (the plant's own velocity)."""
+    """|v| of the tool body's origin and of the tool tip <= sum r_i |v_i| at random states (the plant's velocities)."""
     from drake_hfp.robot import make_robot_plant
     from drake_hfp.safety import tool_speed_arms
 
@@ -171,6 +171,33 @@ def test_tool_speed_bound_holds_at_random_states():
         plant.SetPositions(context, robot.instance, q)
         plant.SetVelocities(context, robot.instance, v)
         speed = np.linalg.norm(plant.EvalBodySpatialVelocityInWorld(context, robot.tool_tip.body()).translational())
-        assert speed <= np.sum(arms * np.abs(v)) * (1 + 1e-12)
+        tip = np.linalg.norm(robot.tool_tip.CalcSpatialVelocityInWorld(context).translational())
+        assert max(speed, tip) <= np.sum(arms * np.abs(v)) * (1 + 1e-12)
         tight = max(tight, speed / np.sum(arms * np.abs(v)))
     assert tight > 0.5  # a bound, not a wild over-estimate
+
+
+def test_position_checks_skipped_while_they_cannot_fail():
+    """Default limits: the screened monitor queries the tool pose on a few steps only, and stops nowhere."""
+    from drake_hfp.diagram import build_diagram
+    from drake_hfp.safety import RunMonitor
+    from drake_hfp.scenario import load_scenario
+    from drake_hfp.simulate import run_simulation
+
+    scenario = load_scenario("table_tool_hybrid", ["duration=2.0", "outputs.figures=false"])
+    built = build_diagram(scenario)
+    assert 0 < built.trajectory.speed_bound() < 0.5
+    calls = []
+    original = RunMonitor._check_position_error
+
+    def counted(self):
+        calls.append(1)
+        return original(self)
+
+    RunMonitor._check_position_error = counted
+    try:
+        status, reason, _ = run_simulation(built, scenario, quiet=True)
+    finally:
+        RunMonitor._check_position_error = original
+    assert status == "completed" and reason == ""
+    assert 0 < len(calls) < 200  # of 2000 steps

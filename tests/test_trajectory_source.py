@@ -340,3 +340,21 @@ def test_messages_use_the_callers_names():
         TaskTrajectory(Y0, [Sampled(times=[0.0, 1.0], values=[list(Y1), list(Y1)])], **names)
     with pytest.raises(OatSingularityError, match=r"^start: at t = 0 s"):
         TaskTrajectory(Y0 + np.array([0, 0, 0, 0, math.pi / 2 - 0.1, 0]), [], **names)
+
+
+@pytest.mark.parametrize("y0, segments", [
+    (Y0, [Hold(0.5), Line(target=list(Y1), duration=2.0), Hold(1.0)]),
+    (circle_5_2(0.0)[0], [ThesisCircle(duration=16.0)]),
+    (circle_5_2(0.0)[0], [ThesisCircle(duration=2.0), Hold(0.5), Line(target=list(Y1), duration=1.0), SAMPLED]),
+], ids=["line", "circle", "all-kinds"])
+def test_speed_bound_holds_and_is_close(y0, segments):
+    """speed_bound() >= |ẏ_des[:3]| everywhere (dense grid), and within 10 % of the largest value found."""
+    traj = TaskTrajectory(y0, segments)
+    times = np.linspace(-0.5, traj.end_time + 0.5, 40001)
+    peak = max(np.linalg.norm(traj.eval(float(t))[1][:3]) for t in times)
+    assert peak <= traj.speed_bound() <= 1.1 * peak + 1e-12
+
+
+def test_no_speed_bound_with_an_analytic_segment():
+    """An Analytic segment's speed is unknown: no bound (the safety monitor then checks every step)."""
+    assert TaskTrajectory(Y1, [Analytic(duration=1.0, function=wiggle)], check_step=0.1).speed_bound() is None

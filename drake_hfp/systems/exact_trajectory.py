@@ -36,7 +36,7 @@ import numpy as np
 from pydrake.polynomial import Polynomial
 from pydrake.trajectories import ExponentialPlusPiecewisePolynomial, PiecewisePolynomial
 
-__all__ = ["Wave", "Piece", "exact_trajectory", "rebased", "wave_rates", "after"]
+__all__ = ["Wave", "Piece", "exact_trajectory", "rebased", "wave_rates", "after", "norm_bound"]
 
 _EPSILON_TIME = np.finfo(float).eps  # Drake's smallest piece duration (PiecewiseTrajectory)
 
@@ -146,3 +146,32 @@ def _short_waves(pieces: list[Piece], end: float) -> list[Piece]:
 def wave_rates(K: np.ndarray, omega: float, order: int) -> np.ndarray:
     """K A_ω^order: the amplitudes of the order-th time derivative of K e^{A_ω τ} α."""
     return K @ np.linalg.matrix_power(_rotation_generator(omega), order)
+
+
+def _values(piece: Piece, taus: np.ndarray) -> np.ndarray:
+    """(rows, n): the piece's rows at local times taus (polynomials by Horner, sinusoids in closed form)."""
+    c = np.asarray(piece.coefficients, dtype=float)
+    out = np.zeros((c.shape[0], len(taus)))
+    for i in range(c.shape[1] - 1, -1, -1):
+        out = out * taus + c[:, i:i + 1]
+    for wave in piece.waves:
+        cs, sn = np.cos(wave.omega * taus), np.sin(wave.omega * taus)
+        a0, a1 = wave.alpha
+        out += np.outer(wave.K[:, 0], cs * a0 + sn * a1) + np.outer(wave.K[:, 1], -sn * a0 + cs * a1)
+    return out
+
+
+def norm_bound(piece: Piece, rows, rate_rows, length: float, grid: int = 1025) -> float:
+    """An upper bound of |x(τ)| (the Euclidean norm of ``rows``) for τ in [0, length].
+
+    The largest value on a grid of ``grid`` times plus half the grid step times a
+    bound of |ẋ| (``rate_rows``, their time derivatives): |Σ c_i τ^i| ≤ Σ |c_i|
+    length^i and |K e^{Aτ} α| ≤ |K| |α| (the mean value theorem between grid times).
+    """
+    taus = np.linspace(0.0, length, grid)
+    peak = float(np.max(np.linalg.norm(_values(piece, taus)[list(rows)], axis=0)))
+    c = np.abs(np.asarray(piece.coefficients, dtype=float)[list(rate_rows)])
+    rate = c @ (length ** np.arange(c.shape[1]))
+    for wave in piece.waves:
+        rate = rate + np.linalg.norm(wave.K[list(rate_rows)], axis=1) * float(np.linalg.norm(wave.alpha))
+    return peak + float(np.linalg.norm(rate)) * length / (2 * (grid - 1))

@@ -50,7 +50,7 @@ from pydrake.systems.primitives import Demultiplexer, TrajectorySource
 from pydrake.trajectories import BezierCurve, PathParameterizedTrajectory, PiecewisePolynomial
 
 from drake_hfp.exceptions import DrakeHfpError, OatSingularityError
-from drake_hfp.systems.exact_trajectory import Piece, Wave, exact_trajectory, wave_rates
+from drake_hfp.systems.exact_trajectory import Piece, Wave, exact_trajectory, norm_bound, wave_rates
 
 __all__ = [
     "TrajectoryError",
@@ -547,6 +547,23 @@ class TaskTrajectory:
             pieces += exact
         pieces.append(_hold_rows(self._end, self._y_end))
         return exact_trajectory(pieces, self._end + 1.0)
+
+    def speed_bound(self) -> float | None:
+        """An upper bound of the desired tool-tip speed |ẏ_des[:3]| at any time, m/s (None: an Analytic segment).
+
+        From the exact form of each segment (:func:`~drake_hfp.systems.exact_trajectory.norm_bound`);
+        zero outside [0, end_time]. The run's safety monitor uses it to skip position-error checks
+        that cannot fail.
+        """
+        pieces = []
+        for piece in self._pieces:
+            exact = piece.exact_pieces()
+            if exact is None:
+                return None
+            pieces += exact
+        ends = [p.start for p in pieces[1:]] + [self._end]
+        return max((norm_bound(p, range(6, 9), range(12, 15), end - p.start) for p, end in zip(pieces, ends)),
+                   default=0.0)
 
     # ----- building
 
