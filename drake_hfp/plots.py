@@ -127,8 +127,13 @@ def make_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, kind: 
 
 
 def _fork_context():
-    """multiprocessing's fork context where forking is the platform's way (Linux), else None."""
+    """multiprocessing's fork context where forking is the platform's way (Linux), else None.
+
+    None also in a daemonic process (a pool's or a cluster's worker), which may not have children.
+    """
     if not sys.platform.startswith("linux") or "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    if multiprocessing.current_process().daemon:
         return None
     return multiprocessing.get_context("fork")
 

@@ -368,3 +368,15 @@ def test_a_failed_early_process_is_drawn_again_here(tmp_path, monkeypatch):
         with plots.drawing_figures(synthetic_log(), tmp_path, workers=workers, title="run"):
             pass
     assert (tmp_path / "pose.png").is_file()  # the other figures were written
+
+
+def _processes_in_a_daemon(_):
+    return bool(plots.FigureProcesses(processes=2))
+
+
+def test_no_drawing_processes_inside_a_daemonic_worker():
+    """A pool's worker (daemonic: it may not have children) draws in itself."""
+    import multiprocessing
+
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        assert pool.map(_processes_in_a_daemon, [0]) == [False]
