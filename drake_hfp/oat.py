@@ -66,6 +66,8 @@ __all__ = [
     "R_from_oat",
     "oat_from_R",
     "oat_branches",
+    "oat_track",
+    "oat_rates_from_omega_along",
     "relocate",
     "relocated_oat_from_R",
     "R_from_relocated_oat",
@@ -250,6 +252,63 @@ def oat_from_R(R, *, near=None, tol: float = 1e-6) -> np.ndarray:
     candidates = candidates + _TWO_PI * np.round((prev - candidates) / _TWO_PI)
     distances = np.linalg.norm(candidates - prev, axis=1)
     return candidates[int(np.argmin(distances))]
+
+
+def oat_track(R, near, tol: float = 1e-6) -> np.ndarray:
+    """OAT angles of a sequence of rotations, each as :func:`oat_from_R` with ``near`` = the previous result.
+
+    The first is nearest ``near``; a sample at the singularity (|cos A| <
+    tol) gets NaN and the next one is nearest the last defined angles. One
+    compiled loop of :func:`oat_near_into`.
+
+    Args:
+        R: (N, 3, 3) rotations R_TC.
+        near: (O, A, T) the first sample is to be nearest, rad.
+        tol: Singularity threshold on |cos A|.
+
+    Returns:
+        (N, 3) (O, A, T) in rad (NaN at the singular samples).
+    """
+    R = np.ascontiguousarray(R, dtype=float).reshape(-1, 3, 3)
+    out = np.empty((R.shape[0], 3))
+    _oat_track_into(R, np.array(near, dtype=float).reshape(3), float(tol), out)
+    return out
+
+
+@numba.njit(cache=True)
+def _oat_track_into(R: np.ndarray, near: np.ndarray, tol: float, out: np.ndarray) -> None:
+    angles = np.empty(3)
+    for k in range(R.shape[0]):
+        if oat_near_into(R[k], near, angles) < tol:
+            out[k, :] = np.nan
+        else:
+            out[k, :] = angles
+            near[:] = angles
+
+
+def oat_rates_from_omega_along(oat, omega, tol: float = 1e-6) -> np.ndarray:
+    """:func:`oat_rates_from_omega` for N samples at once (rows of ``oat`` and ``omega``), compiled.
+
+    Returns:
+        (N, 3) (Ȯ, Ȧ, Ṫ) in rad/s; NaN where |cos A| < tol or an input is NaN.
+    """
+    oat = np.ascontiguousarray(oat, dtype=float).reshape(-1, 3)
+    omega = np.ascontiguousarray(omega, dtype=float).reshape(-1, 3)
+    out = np.empty_like(oat)
+    _oat_rates_along_into(oat, omega, float(tol), out)
+    return out
+
+
+@numba.njit(cache=True)
+def _oat_rates_along_into(oat: np.ndarray, omega: np.ndarray, tol: float, out: np.ndarray) -> None:
+    P = np.empty((3, 3))
+    for k in range(oat.shape[0]):
+        if not abs(math.cos(oat[k, 1])) >= tol:  # the singularity, or NaN angles
+            out[k, :] = np.nan
+            continue
+        phi_inv_into(oat[k, 0], oat[k, 1], P)
+        for i in range(3):
+            out[k, i] = P[i, 0] * omega[k, 0] + P[i, 1] * omega[k, 1] + P[i, 2] * omega[k, 2]
 
 
 def relocate(R) -> np.ndarray:

@@ -21,22 +21,21 @@ import os
 import pathlib
 import shutil
 import time
-import zipfile
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import EventStatus
 
 import drake_hfp
 from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
-from drake_hfp.joint_limits import JointLimitWatch, describe_event, joint_limit_events
+from drake_hfp.joint_limits import describe_event, joint_limit_events
+from drake_hfp.log_file import write_npz
 from drake_hfp.progress import Progress, format_duration, time_left
+from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
-from drake_hfp.oat import Phi_inv, oat_from_R
+from drake_hfp.oat import oat_rates_from_omega_along, oat_track
 from drake_hfp.scenario import Scenario
 
 __all__ = ["LOG_KEYS", "LOG_STORED_DTYPES", "RunResult", "simulate", "run_simulation", "make_log", "save_log"]
@@ -91,86 +90,13 @@ class RunResult:
     status: str
     reason: str
     metrics: dict
-
-
-class SafetyStop(Exception):
-    pass
-
-
-class TorqueSaturationWatch:
-    """How long each joint's torque has stayed clipped at its effort limit without a break."""
-
-    def __init__(self, effort_limits: np.ndarray, max_time: float):
-        self.limits = np.asarray(effort_limits, dtype=float)
-        self.max_time = max_time
-        self._since = np.full(self.limits.shape, np.nan)  # start time of each joint's current saturation
-
-    def update(self, t: float, tau: np.ndarray) -> str | None:
-        """Records τ at time t; returns a stop reason once a joint has been saturated > max_time."""
-        at_limit = np.abs(tau) >= self.limits * (1.0 - 1e-12)
-        self._since[~at_limit] = np.nan
-        self._since[at_limit & np.isnan(self._since)] = t
-        held = np.where(at_limit, t - self._since, 0.0)
-        j = int(np.argmax(held))
-        if held[j] > self.max_time:
-            return (f"joint {j + 1} torque saturated at its effort limit {self.limits[j]:g} N m for "
-                    f"{held[j]:.3f} s (max_torque_saturation_time {self.max_time} s)")
-        return None
-
-
-def _make_monitor(built: BuiltDiagram, scenario: Scenario):
-    """A simulator monitor that stops the run when a safety limit is exceeded."""
-    plant, robot = built.plant, built.robot
-    limits = scenario.safety
-    v_max = limits.joint_velocity_factor * plant.GetVelocityUpperLimits()[:6]
-    truth = built.diagram.GetSubsystemByName("contact_truth")
-    source = built.diagram.GetSubsystemByName("trajectory")
-    controller = built.diagram.GetSubsystemByName("controller")
-    saturation = TorqueSaturationWatch(controller.model.effort_limits, limits.max_torque_saturation_time)
-    at_limit = _joint_limit_watch(plant) if limits.stop_at_joint_limit else None
-    reason = []
-
-    def monitor(root_context):
-        pc = plant.GetMyContextFromRoot(root_context)
-        tau = controller.GetOutputPort("actuation").Eval(controller.GetMyContextFromRoot(root_context))
-        saturated = saturation.update(root_context.get_time(), tau)
-        if saturated:
-            reason.append(saturated)
-        limit_reason = at_limit.update(plant.GetPositions(pc, robot.instance)) if at_limit else None
-        if limit_reason:
-            reason.append(limit_reason)
-        v = plant.GetVelocities(pc, robot.instance)
-        bad = np.flatnonzero(np.abs(v) > v_max)
-        if bad.size:
-            reason.append(f"joint {bad[0] + 1} speed {abs(v[bad[0]]):.2f} rad/s exceeds "
-                          f"{limits.joint_velocity_factor} x its limit")
-        contact = truth.GetOutputPort("contact").Eval(truth.GetMyContextFromRoot(root_context))
-        force = float(np.linalg.norm(contact[:3]))
-        if force > limits.max_contact_force:
-            reason.append(f"contact force {force:.1f} N exceeds max_contact_force {limits.max_contact_force} N")
-        X_TC = plant.CalcRelativeTransform(pc, robot.task, robot.tool_tip)
-        y_des = source.GetOutputPort("y_des").Eval(source.GetMyContextFromRoot(root_context))
-        err = float(np.linalg.norm(X_TC.translation() - y_des[:3]))
-        if err > limits.max_position_error:
-            reason.append(f"position error {err:.3f} m exceeds max_position_error {limits.max_position_error} m")
-        v_tool = plant.EvalBodySpatialVelocityInWorld(pc, robot.tool_tip.body()).translational()
-        if np.linalg.norm(v_tool) > limits.max_tool_speed:
-            reason.append(f"tool speed {np.linalg.norm(v_tool):.2f} m/s exceeds max_tool_speed "
-                          f"{limits.max_tool_speed} m/s")
-        if reason:
-            return EventStatus.ReachedTermination(built.diagram, reason[0])
-        return EventStatus.DidNothing()
-
-    return monitor, reason
+    # Wall time of the run's parts, s (as metrics.json's "timing_s"; see :func:`simulate`).
+    timing: dict = dataclasses.field(default_factory=dict)
 
 
 def _joint_limits(plant) -> tuple[np.ndarray, np.ndarray]:
     """The robot's position limits in the plant (its six joints come first, as for the velocity limits)."""
     return plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
-
-
-def _joint_limit_watch(plant) -> JointLimitWatch:
-    return JointLimitWatch(*_joint_limits(plant))
 
 
 def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
@@ -206,7 +132,8 @@ def run_simulation(built: BuiltDiagram, scenario: Scenario, *, quiet: bool = Fal
     built.context = context  # the loggers' data live here, also when the run is interrupted
     plant_context = built.plant.GetMyContextFromRoot(context)
     built.plant.SetPositions(plant_context, built.robot.instance, built.q0)
-    monitor, reason = _make_monitor(built, scenario)
+    monitor = RunMonitor(built, scenario.safety)
+    reason = monitor.reasons
     simulator.set_monitor(monitor)
     if built.meshcat is not None:
         built.meshcat.StartRecording(frames_per_second=32.0, set_visualizations_while_recording=False)
@@ -236,31 +163,28 @@ def _logged(built: BuiltDiagram, name: str) -> tuple[np.ndarray, np.ndarray]:
     return log.sample_times(), log.data().T
 
 
-def _task_pose_and_rates(built: BuiltDiagram, q, v, y_des):
-    """FK of every sample: p_TC, R_TC, y (OAT nearest y_des), ydot = (v, Φ⁻¹ω)."""
+def _task_pose_and_rates(built: BuiltDiagram, state, y_des):
+    """FK of every sample: p_TC, R_TC, y (OAT nearest y_des), ydot = (v, Φ⁻¹ω).
+
+    The plant gives each sample's pose and spatial velocity of the tool tip in
+    T; the OAT angles (each on the branch nearest the previous sample's, the
+    first nearest y_des) and their rates are computed for all samples at once
+    (:func:`drake_hfp.oat.oat_track`); NaN at the OAT singularity.
+    """
     plant, robot = built.plant, built.robot
     ctx = plant.CreateDefaultContext()
-    n = len(q)
-    p = np.empty((n, 3))
-    R = np.empty((n, 3, 3))
-    y = np.full((n, 6), np.nan)
-    ydot = np.full((n, 6), np.nan)
-    near = y_des[0, 3:] if n else None
+    n = len(state)
+    poses = np.empty((n, 12))  # X_TC as GetAsMatrix34, row-major
+    twists = np.empty((n, 6))  # V_TC_T as [ω; v]
     for k in range(n):
-        plant.SetPositionsAndVelocities(ctx, robot.instance, np.concatenate((q[k], v[k])))
-        X = plant.CalcRelativeTransform(ctx, robot.task, robot.tool_tip)
-        J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3),
-                                              robot.task, robot.task)
-        V = J @ v[k]
-        p[k], R[k] = X.translation(), X.rotation().matrix()
-        y[k, :3], ydot[k, :3] = p[k], V[3:]
-        try:
-            oat = oat_from_R(R[k], near=y_des[k, 3:] if near is None else near)
-            y[k, 3:] = oat
-            ydot[k, 3:] = Phi_inv(oat) @ V[:3]
-            near = oat
-        except DrakeHfpError:
-            pass  # at the OAT singularity the angles are undefined (NaN in the log)
+        plant.SetPositionsAndVelocities(ctx, robot.instance, state[k])
+        poses[k] = plant.CalcRelativeTransform(ctx, robot.task, robot.tool_tip).GetAsMatrix34().ravel()
+        twists[k] = robot.tool_tip.CalcSpatialVelocity(ctx, robot.task, robot.task).get_coeffs()
+    X = poses.reshape(n, 3, 4)
+    p, R = X[:, :, 3].copy(), X[:, :, :3].copy()
+    oat = oat_track(R, y_des[0, 3:]) if n else np.empty((0, 3))
+    y = np.concatenate([p, oat], axis=1)
+    ydot = np.concatenate([twists[:, 3:], oat_rates_from_omega_along(oat, twists[:, :3])], axis=1)
     return p, R, y, ydot
 
 
@@ -276,7 +200,7 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
 
     q, v = state[:, :6], state[:, 6:]
     y_des, ydot_des = get("y_des"), get("ydot_des")
-    p, R, y, ydot = _task_pose_and_rates(built, q, v, y_des)
+    p, R, y, ydot = _task_pose_and_rates(built, state, y_des)
     wrench_C = get("wrench_C")
     f_C = wrench_C[:, :3]
     f_T = np.einsum("nij,nj->ni", R, f_C)
@@ -325,30 +249,29 @@ def stored_log(log: dict) -> dict:
 
 
 def save_log(path: pathlib.Path, log: dict) -> None:
-    """Writes ``log.npz`` as :func:`numpy.savez_compressed` does, with LZMA-compressed members.
+    """Writes ``log.npz``: the arrays of :func:`stored_log` as LZMA ``.npz`` members (:mod:`drake_hfp.log_file`).
 
-    ``np.load`` reads it as any ``.npz`` (Python's zipfile reads LZMA). LZMA
-    packs these signals ≈ 1.5× tighter than deflate. Every member has the same
-    fixed timestamp, so the same log gives the same bytes.
+    ``np.load`` reads it as any ``.npz``; the same log gives the same bytes.
     """
-    _write_npz(path, stored_log(log))
-
-
-def _write_npz(path: pathlib.Path, arrays: dict) -> None:
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_LZMA) as archive:
-        for key, array in arrays.items():
-            member = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            member.compress_type = zipfile.ZIP_LZMA
-            with archive.open(member, "w", force_zip64=True) as stream:
-                np.lib.format.write_array(stream, array, allow_pickle=False)
+    write_npz(path, stored_log(log))
 
 
 @contextlib.contextmanager
-def saving_log(path: pathlib.Path, log: dict):
-    """Runs :func:`save_log` in a thread while the block runs (LZMA works without the GIL); waits for it."""
+def saving_log(path: pathlib.Path, log: dict, timing: dict | None = None):
+    """Runs :func:`save_log` in a thread while the block runs (LZMA works without the GIL); waits for it.
+
+    ``timing``: if given, gets ``log_write_s``, the thread's own wall time.
+    """
     arrays = stored_log(log)  # copies: the block may go on using the log
+
+    def write():
+        start = time.perf_counter()
+        write_npz(path, arrays)
+        if timing is not None:
+            timing["log_write_s"] = time.perf_counter() - start
+
     with concurrent.futures.ThreadPoolExecutor(max_workers=1) as writer:
-        saved = writer.submit(_write_npz, path, arrays)
+        saved = writer.submit(write)
         yield
         saved.result()
 
@@ -444,28 +367,79 @@ def atomic_output_folder(out_dir, overwrite: bool):
 
 
 def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, status: str, reason: str,
-                   wall: float, title: str) -> dict:
+                   wall: float, title: str, timing: dict, figure_processes=None) -> dict:
+    """Writes the run folder's files; adds the wall time of each part to ``timing`` (see :func:`simulate`)."""
     from drake_hfp.metrics import compute_metrics
 
+    start = time.perf_counter()
     log = make_log(built, scenario)
-    with saving_log(tmp / "log.npz", log):
-        resolved = _resolved_yaml(scenario)
-        (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
-        metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
-                   str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
-                   "seed": scenario.seed, "versions": _versions(),
-                   **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
-                                     segment_times=built.trajectory.segment_times)}
-        metrics.update(_limit_events_and_warnings(built, log))
-        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-        if scenario.outputs.figures:
-            from drake_hfp.plots import make_figures
-
-            surface = scenario.surfaces[0] if scenario.surfaces else None
-            make_figures(log, tmp, title=title, surface=surface)
-        if built.meshcat is not None:
-            (tmp / "meshcat.html").write_text(built.meshcat.StaticHtml())
+    timing["log_s"] = time.perf_counter() - start
+    with _drawing_figures(log, tmp, scenario, title, timing, figure_processes):  # before the log's thread
+        with saving_log(tmp / "log.npz", log, timing):
+            clock = time.perf_counter()
+            resolved = _resolved_yaml(scenario)
+            (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
+            metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
+                       str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
+                       "seed": scenario.seed, "versions": _versions(),
+                       **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
+                                         segment_times=built.trajectory.segment_times)}
+            metrics.update(_limit_events_and_warnings(built, log))
+            timing["metrics_s"] = time.perf_counter() - clock
+            if built.meshcat is not None:
+                clock = time.perf_counter()
+                (tmp / "meshcat.html").write_text(built.meshcat.StaticHtml())
+                timing["meshcat_html_s"] = time.perf_counter() - clock
+            clock = time.perf_counter()
+        timing["log_wait_s"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+    if scenario.outputs.figures:
+        timing["figures_wait_s"] = time.perf_counter() - clock
+    timing["outputs_s"] = time.perf_counter() - start
     return metrics
+
+
+@contextlib.contextmanager
+def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: str, timing: dict, workers):
+    """The figures drawn in other processes while the block runs (none without ``outputs.figures``).
+
+    ``workers``: :class:`drake_hfp.plots.FigureProcesses` started before the simulation (or None).
+    ``timing`` gets ``figures_s``: from the start of the drawing to the last figure written.
+    """
+    if not scenario.outputs.figures:
+        yield
+        return
+    from drake_hfp.plots import drawing_figures
+
+    start = time.perf_counter()
+    surface = scenario.surfaces[0] if scenario.surfaces else None
+    with drawing_figures(log, tmp, workers=workers, title=title, surface=surface):
+        yield
+    timing["figures_s"] = time.perf_counter() - start
+
+
+def _write_metrics(tmp: pathlib.Path, metrics: dict, timing: dict) -> None:
+    """metrics.json, written last so that it holds the timing of every part (``timing_s``)."""
+    metrics["timing_s"] = dict(timing)
+    (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+
+
+@contextlib.contextmanager
+def _figure_processes(scenario: Scenario):
+    """The processes that will draw the figures, started now so that matplotlib's import overlaps the run.
+
+    None without ``outputs.figures``; ended at the exit if unused (an error before the outputs).
+    """
+    if not scenario.outputs.figures:
+        yield None
+        return
+    from drake_hfp.plots import FigureProcesses
+
+    processes = FigureProcesses()
+    try:
+        yield processes
+    finally:
+        processes.close()
 
 
 def _headless_meshcat() -> Meshcat:
@@ -480,7 +454,7 @@ def _headless_meshcat() -> Meshcat:
 
 
 def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: bool = False,
-             meshcat: bool | None = None) -> RunResult:
+             meshcat: bool | None = None, timing: dict | None = None) -> RunResult:
     """Simulates a scenario and writes its run folder (see the module docstring).
 
     Args:
@@ -490,22 +464,41 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         quiet: no progress output, and no warnings (they are in metrics.json's ``warnings`` all the same;
             otherwise they go to the ``drake_hfp`` logger).
         meshcat: record Meshcat (None: the scenario's ``outputs.meshcat``).
+        timing: the caller's own timings to record with the run's (``drake-hfp run`` gives its
+            ``imports_s``); not changed.
 
     Returns:
         The folder, the status ("completed" or "aborted" by a safety limit),
-        the reason, and the metrics.
+        the reason, the metrics, and the wall time of the run's parts, s
+        (``timing``, also metrics.json's ``timing_s``): ``build_s`` (the
+        diagram), ``simulation_s``, ``log_s`` (the log's arrays from the
+        loggers), then, side by side, ``figures_s`` (drawn in other processes
+        where the platform forks, :func:`drake_hfp.plots.drawing_figures`),
+        ``log_write_s`` (compressing log.npz, in a thread), ``metrics_s`` and
+        ``meshcat_html_s`` (here); ``log_wait_s`` and ``figures_wait_s`` (the
+        waits for the thread and the figures at the end), ``outputs_s`` (from
+        the log's arrays to the last file) and ``total_s`` (this call); the
+        caller's entries first.
     """
+    start = time.perf_counter()
+    timing = dict(timing or {})
     out_dir = pathlib.Path(out_dir)
-    with atomic_output_folder(out_dir, overwrite) as folder:
+    with atomic_output_folder(out_dir, overwrite) as folder, _figure_processes(scenario) as figures:
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=_headless_meshcat() if use_meshcat else None)
+        timing["build_s"] = time.perf_counter() - start
         _warn(built.warnings, quiet)
         try:
             status, reason, wall = run_simulation(built, scenario, quiet=quiet)
         except KeyboardInterrupt:
-            _write_outputs(folder.tmp, built, scenario, "interrupted", "interrupted by the user", 0.0, out_dir.name)
+            metrics = _write_outputs(folder.tmp, built, scenario, "interrupted", "interrupted by the user", 0.0,
+                                     out_dir.name, timing, figures)
+            _write_metrics(folder.tmp, metrics, timing)
             folder.keep_if_interrupted = True
             raise
-        metrics = _write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name)
+        timing["simulation_s"] = wall
+        metrics = _write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name, timing, figures)
+        timing["total_s"] = time.perf_counter() - start
+        _write_metrics(folder.tmp, metrics, timing)
     _warn(metrics["warnings"][len(built.warnings):], quiet)  # the joint-limit events, once the run is done
-    return RunResult(out_dir, status, reason, metrics)
+    return RunResult(out_dir, status, reason, metrics, timing)

@@ -317,3 +317,66 @@ def test_contact_figure_normal_force_angles_and_path_error():
         line = _line(fig.axes[2], f"path error along task {axis}")
         np.testing.assert_allclose(line[touching], 1e3 * e_T[touching, k], atol=1e-9)
         assert np.all(np.isnan(line[~touching]))
+
+
+def test_drawing_in_processes_writes_the_same_files(tmp_path):
+    """drawing_figures (processes forked where the platform forks) writes make_figures's files, byte for byte."""
+    log = synthetic_log()
+    serial = plots.make_figures(log, tmp_path / "serial", title="run", kind="parabola")
+    with plots.drawing_figures(log, tmp_path / "forked", processes=2, title="run", kind="parabola"):
+        pass
+    forked = sorted((tmp_path / "forked").iterdir())
+    assert [p.name for p in forked] == sorted(p.name for p in serial)
+    for path in forked:
+        assert path.read_bytes() == (tmp_path / "serial" / path.name).read_bytes(), path.name
+
+
+def test_a_failed_drawing_process_is_drawn_again_here(tmp_path, monkeypatch):
+    """A figure whose process fails is drawn in the calling process, which raises its error."""
+    def broken(*args, **kwargs):
+        raise RuntimeError("no canvas")
+
+    monkeypatch.setattr(plots, "_fig_torques", broken)
+    with pytest.raises(RuntimeError, match="no canvas"):
+        with plots.drawing_figures(synthetic_log(), tmp_path, processes=2, title="run"):
+            pass
+
+
+def test_processes_started_early_write_the_same_files(tmp_path):
+    """FigureProcesses (started before the log exists) draw the files make_figures writes; unused ones close."""
+    log = synthetic_log()
+    serial = plots.make_figures(log, tmp_path / "serial", title="run", kind="sphere")
+    workers = plots.FigureProcesses(processes=2)
+    with plots.drawing_figures(log, tmp_path / "early", workers=workers, title="run", kind="sphere"):
+        pass
+    early = sorted((tmp_path / "early").iterdir())
+    assert [p.name for p in early] == sorted(p.name for p in serial)
+    assert all(p.read_bytes() == (tmp_path / "serial" / p.name).read_bytes() for p in early)
+    unused = plots.FigureProcesses(processes=2)
+    unused.close()
+    assert not unused
+
+
+def test_a_failed_early_process_is_drawn_again_here(tmp_path, monkeypatch):
+    """A figure whose early process fails is drawn in the calling process, which raises its error."""
+    def broken(*args, **kwargs):
+        raise RuntimeError("no canvas")
+
+    monkeypatch.setattr(plots, "_fig_pose_error", broken)
+    workers = plots.FigureProcesses(processes=2)
+    with pytest.raises(RuntimeError, match="no canvas"):
+        with plots.drawing_figures(synthetic_log(), tmp_path, workers=workers, title="run"):
+            pass
+    assert (tmp_path / "pose.png").is_file()  # the other figures were written
+
+
+def _processes_in_a_daemon(_):
+    return bool(plots.FigureProcesses(processes=2))
+
+
+def test_no_drawing_processes_inside_a_daemonic_worker():
+    """A pool's worker (daemonic: it may not have children) draws in itself."""
+    import multiprocessing
+
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        assert pool.map(_processes_in_a_daemon, [0]) == [False]
