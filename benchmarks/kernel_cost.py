@@ -11,8 +11,9 @@ does it: ``set_state(x)``, ``tool_kinematics()``, ``torque(q̈, F_C, J_C)``.
 * kernel calls alone — the two numba calls per update without the Python
   wrapper (what a compiled control step pays).
 
-Then the whole ToolHybrid update in a simulation: the free-motion contender
-(e) with either model, alternated, each update timed (UpdateTimer).
+The controllers' compiled control step calls the kernel directly (no model
+object in between), so the whole update in a simulation is timed with the
+contenders (UpdateTimer), not here.
 
 The paths alternate over the same random states (each update a new state), and
 the reported ratio is the median of the per-repetition ratios. The compile
@@ -133,27 +134,6 @@ def bench_update(updates: int, reps: int, quiet: bool) -> dict:
     return result
 
 
-def bench_controller_update(duration: float, reps: int, quiet: bool) -> dict:
-    """ToolHybrid's whole update in free motion on either model, alternated; medians and paired ratios."""
-    from benchmarks.contenders import build_tool_hybrid, make_free_setup, run_free
-
-    setup = make_free_setup(joint_trajectory=False)
-    contenders = {"kernel": build_tool_hybrid(setup), "drake": build_tool_hybrid(setup, DrakeQueries(setup.X_ST))}
-    medians = {name: [] for name in contenders}
-    walls = {name: [] for name in contenders}
-    for _ in range(reps):
-        for name, contender in contenders.items():
-            run = run_free(contender, setup, duration, timer=True)
-            medians[name].append(run["controller_update"]["median_us"])
-            walls[name].append(run["wall_s"])
-    ratios = [a / b for a, b in zip(medians["kernel"], medians["drake"])]
-    wall_ratios = [a / b for a, b in zip(walls["kernel"], walls["drake"])]
-    note(f"  ToolHybrid update: kernel {statistics.median(medians['kernel']):.1f} us, Drake's queries "
-         f"{statistics.median(medians['drake']):.1f} us median; ratio {statistics.median(ratios):.3f}", quiet)
-    return {"duration_s": duration, "reps": reps, "update_median_us": {k: stats(v) for k, v in medians.items()},
-            "ratio": stats(ratios), "wall_ratio": stats(wall_ratios)}
-
-
 _COMPILE_PROBE = """
 import time
 t0 = time.perf_counter()
@@ -192,7 +172,6 @@ def bench_kernel(quick: bool, quiet: bool) -> dict:
     """The per-update comparison, then the compile times."""
     load_before = load_average()
     result = {"update": bench_update(500 if quick else 2000, 1 if quick else 7, quiet),
-              "controller_update": bench_controller_update(1.0 if quick else 4.0, 1 if quick else 5, quiet),
               "compile": bench_compile(quiet)}
     result["load_before"], result["load_after"] = load_before, load_average()
     return result

@@ -12,10 +12,13 @@ DEFAULT_OUT = BENCH_DIR / "results"
 README = BENCH_DIR / "README.md"
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
-# Targets of issue 5.
-TARGET_TOOL_HYBRID_VS_IDC = 1.3  # (e) wall time <= 1.3 x (b)
+# Targets of issue 12.
+TARGET_TOOL_HYBRID_VS_IDC = 1.5  # (e) wall time <= 1.5 x (b)
 TARGET_JOINT_CT_VS_IDC = 1.2  # (c) wall time <= 1.2 x (b)
-TARGET_CONTACT_RTF = 2.0  # table_tool_hybrid and parabola, full length: >= 2x real time
+TARGET_JOINT_CT_UPDATE_US = 15.0  # JointComputedTorque's update, median, free motion
+TARGET_TOOL_HYBRID_CONTACT_UPDATE_US = 40.0  # ToolHybrid's update, median, in contact (table, parabola)
+TARGET_COMMAND_OVER_FLOOR = 0.7  # whole command's real-time factor >= 0.7 x its C++ replay floor's
+TARGET_CONTACT_RTF = 2.0  # the sweep figure's reference line: 2x real time
 def plot_sweep(sweep: dict, path: pathlib.Path) -> pathlib.Path | None:
     """Wall time (and the accuracy metrics) against the resolution, one panel per sweep."""
     if not sweep:
@@ -80,15 +83,24 @@ def evaluate_targets(results: dict) -> list[dict]:
                 TARGET_TOOL_HYBRID_VS_IDC, "<=", note),
         _target("(c) JointComputedTorque / (b) IDC, wall time", free.get("c", {}).get("ratio_to_b_median"),
                 TARGET_JOINT_CT_VS_IDC, "<=", note),
+        _target("JointComputedTorque update, median µs (free motion)",
+                free.get("c", {}).get("controller_update", {}).get("median_us"), TARGET_JOINT_CT_UPDATE_US, "<=", note),
     ]
     for name in CONTACT_SCENARIOS:
         entry = contact.get(name, {})
+        if not entry:
+            continue
         full = bench_scenario(name, []).duration
         scen_note = note
         if entry.get("duration_s") is not None and entry["duration_s"] < full:
             scen_note = f"shortened to {entry['duration_s']:g} s of {full:g} s: indicative only"
-        targets.append(_target(f"{name} full length, real-time factor", entry.get("rtf_median"),
-                               TARGET_CONTACT_RTF, ">=", scen_note))
+        if name in ("table_tool_hybrid", "parabola"):
+            targets.append(_target(f"{name}: ToolHybrid update in the run, median µs",
+                                   entry.get("controller_update", {}).get("median_us"),
+                                   TARGET_TOOL_HYBRID_CONTACT_UPDATE_US, "<=", scen_note))
+        targets.append(_target(f"{name} full length: whole command's real-time factor / its floor's",
+                               entry.get("command_over_floor", {}).get("median"), TARGET_COMMAND_OVER_FLOOR, ">=",
+                               scen_note))
     return targets
 
 
@@ -170,23 +182,26 @@ def make_markdown(results: dict) -> str:
     lines += _kernel_lines(results.get("kernel"))
     contact = results.get("contact")
     if contact:
-        lines += ["**Contact scenarios** (through `simulate`, no figures, no Meshcat)", "",
-                  "| scenario | simulated s | runs | sim wall median (min–max) s | real-time factor | "
-                  "floor: C++ replay, real-time factor (in contact) | total wall s | "
+        lines += ["**Contact scenarios** (the whole `drake-hfp run NAME --no-meshcat` command in a fresh process, "
+                  "figures and log included, each paired with its floor: the plant replaying the run's torque, "
+                  "no Python)", "",
+                  "| scenario | simulated s | pairs | whole command s, median (min–max) | its real-time factor | "
+                  "simulation s | floor: real-time factor (in contact) | command / floor, median (min–max) | "
                   "probe µs/step | controller µs/update mean (median) | force err RMS / max N | "
                   "misalign. RMS / max ° | losses | accuracy (provisional limits) |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for name, e in contact.items():
             if not e.get("runs"):
-                lines.append(f"| {name} | | 0 | error: {e.get('error')} | | | | | | | | | |")
+                lines.append(f"| {name} | | 0 | error: {e.get('error')} | | | | | | | | | | |")
                 continue
             m, cu = e["metrics"], e.get("controller_update", {})
-            acc = e["acceptance"]
+            acc, ratio = e["acceptance"], e.get("command_over_floor", {})
             lines.append(
-                f"| {name} | {e['duration_s']:g} | {e['reps']} | {fmt(e['wall_sim']['median'])} "
-                f"({fmt(e['wall_sim']['min'])}–{fmt(e['wall_sim']['max'])}) | {fmt(e['rtf_median'])} | "
-                f"{_floor_text(e.get('floor', {}))} | {fmt(e['wall_total']['median'])} | {fmt(e.get('probe_us_per_step'), '.1f')} | "
-                f"{_cost(cu)} | "
+                f"| {name} | {e['duration_s']:g} | {e['reps']} | {fmt(e['wall_total']['median'])} "
+                f"({fmt(e['wall_total']['min'])}–{fmt(e['wall_total']['max'])}) | {fmt(e.get('rtf_command_median'))} | "
+                f"{fmt(e['wall_sim']['median'])} | {_floor_text(e.get('floor', {}))} | "
+                f"{fmt(ratio.get('median'), '.3f')} ({fmt(ratio.get('min'), '.3f')}–{fmt(ratio.get('max'), '.3f')}) | "
+                f"{fmt(e.get('probe_us_per_step'), '.1f')} | {_cost(cu)} | "
                 f"{fmt(m.get('force_error_rms_N'), '.3f')} / {fmt(m.get('force_error_max_N'), '.3f')} | "
                 f"{fmt(m.get('misalignment_rms_deg'), '.2f')} / {fmt(m.get('misalignment_max_deg'), '.2f')} | "
                 f"{m.get('contact_losses')} | {_acceptance_text(acc)} |")
@@ -259,14 +274,6 @@ def _kernel_lines(kernel: dict | None) -> list[str]:
         lines.append(f"| {names.get(key, key)} | {fmt(w['median'], '.2f')} ({fmt(w['min'], '.2f')}–"
                      f"{fmt(w['max'], '.2f')}) | {fmt(p['cpu_us']['median'], '.2f')} | "
                      f"{fmt(p['ratio_to_drake']['median'], '.3f')} |")
-    cu = kernel.get("controller_update")
-    if cu:
-        med = cu["update_median_us"]
-        lines += ["", f"ToolHybrid's whole update in free motion ({cu['duration_s']:g} s, {cu['reps']} alternated "
-                  f"run(s) per model, median µs per update): {fmt(med['kernel']['median'], '.1f')} on the kernel, "
-                  f"{fmt(med['drake']['median'], '.1f')} on Drake's queries — ratio {fmt(cu['ratio']['median'], '.3f')} "
-                  f"({fmt(cu['ratio']['min'], '.3f')}–{fmt(cu['ratio']['max'], '.3f')}); run wall time ratio "
-                  f"{fmt(cu['wall_ratio']['median'], '.3f')}."]
     runs = {r["run"]: r for r in kernel["compile"]["runs"]}
     first, second = runs.get("first"), runs.get("second")
     if first and second:

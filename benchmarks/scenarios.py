@@ -1,9 +1,10 @@
 """Scenario runs through ``drake_hfp.simulate``: contact, output size, resolution sweeps.
 
-* contact — ``table_tool_hybrid`` and ``parabola``, full length (no figures,
-  no Meshcat), with the force and alignment metrics next to the time, and the
-  contact floor: the same plant and surfaces driven by Drake's C++ controller
-  along the run's logged joint path.
+* contact — ``table_tool_hybrid``, ``parabola`` and ``sphere``, full length:
+  the whole ``drake-hfp run NAME --no-meshcat`` command in a fresh process
+  (figures and log included), with the force and alignment metrics next to the
+  time, each paired with its contact floor: the same plant and surfaces
+  replaying the run's logged torque, no Python.
 * output — log.npz bytes per simulated second, and the cost of the Meshcat
   recording (the same short run with and without it).
 * sweep — wall time against the ball's hydroelastic resolution hint (table)
@@ -14,6 +15,8 @@ import gc
 import math
 import pathlib
 import statistics
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -29,6 +32,8 @@ ACCEPTANCE = {
                           "contact_losses": ("==", 0), "switch_delay_s": ("<=", 0.05)},
     "parabola": {"force_error_rms_N": ("<", 0.5), "misalignment_rms_deg": ("<", 2.0),
                  "contact_losses": ("==", 0)},
+    "sphere": {"force_error_rms_N": ("<", 0.5), "misalignment_rms_deg": ("<", 2.0),
+               "contact_losses": ("==", 0)},
 }
 
 # Metrics copied next to the times.
@@ -36,7 +41,7 @@ METRIC_KEYS = ("status", "t_switch_s", "switch_delay_s", "force_error_rms_N", "f
                "force_error_mean_abs_N", "misalignment_rms_deg", "misalignment_max_deg", "contact_losses",
                "contact_lost_time_s", "position_error_rms_m", "torque_clipped_samples")
 
-CONTACT_SCENARIOS = ("table_tool_hybrid", "parabola")
+CONTACT_SCENARIOS = ("table_tool_hybrid", "parabola", "sphere")
 class MachineProbe:
     """The machine's speed right now: µs per step of the floor contender (a) over 1 s simulated.
 
@@ -86,6 +91,42 @@ def run_scenario(name: str, overrides: list[str], out_dir: pathlib.Path, *, mesh
     html = out_dir / "meshcat.html"
     if html.is_file():
         out["meshcat_html_bytes"] = html.stat().st_size
+    return out
+
+
+COMMAND = [sys.executable, "-c", "import sys; from drake_hfp.cli import main; sys.exit(main())"]
+
+
+def run_command(name: str, overrides: list[str], out_dir: pathlib.Path) -> dict:
+    """The whole ``drake-hfp run NAME --no-meshcat`` command in a fresh process (figures and log included).
+
+    Returns the process's wall time from outside (``wall_total_s``), the
+    simulation's wall time from the run's ``metrics.json`` (``wall_sim_s``),
+    the real-time factor of the whole command (``rtf_command``: simulated time
+    over the process's wall time) and the run's metrics.
+    """
+    import json
+
+    args = [*COMMAND, "run", name, "--no-meshcat", "--quiet", "--overwrite", "--out", str(out_dir)]
+    for item in overrides:
+        args += ["--set", item]
+    probe = PROBE.measure()
+    start = time.perf_counter()
+    done = subprocess.run(args, capture_output=True, text=True, cwd=pathlib.Path(__file__).resolve().parent.parent)
+    wall = time.perf_counter() - start
+    metrics_file = out_dir / "metrics.json"
+    if not metrics_file.is_file():
+        raise RuntimeError(f"drake-hfp run {name} exited {done.returncode}: {done.stderr.strip()[-500:]}")
+    m = json.loads(metrics_file.read_text())
+    duration = float(m["duration_s"])
+    out = {"status": m.get("status"), "reason": m.get("reason"), "duration_s": duration, "simulated_s": duration,
+           "exit_code": done.returncode, "wall_sim_s": m["wall_time_s"], "wall_total_s": wall,
+           "rtf": m.get("real_time_factor"), "rtf_command": duration / wall, "probe_us_per_step": probe,
+           "timing_s": m.get("timing_s"), "metrics": {k: m.get(k) for k in METRIC_KEYS}}
+    log = out_dir / "log.npz"
+    if log.is_file():
+        out["log_npz_bytes"] = log.stat().st_size
+        out["log_npz_bytes_per_s"] = log.stat().st_size / max(duration, 1e-9)
     return out
 
 
@@ -219,18 +260,31 @@ def check_acceptance(name: str, metrics: dict) -> dict:
 
 def bench_contact(names: list[str], duration: float | None, reps: int, out: pathlib.Path, timing: bool,
                   quiet: bool) -> dict:
+    """Each scenario: ``reps`` pairs of the whole command (a fresh process) and its C++ replay floor.
+
+    The floor replays the log of the command run just before it, so each pair
+    sees the machine at about the same speed; the ratio of the command's
+    real-time factor to the floor's is taken per pair and its median reported.
+    """
     results = {}
     for name in names:
         load_before = load_average()
         t_group = time.perf_counter()
         overrides = [f"duration={duration}"] if duration else []
-        runs, error = [], None
+        runs, floors, ratios, error = [], [], [], None
         try:
             for rep in range(reps):
-                run = run_scenario(name, overrides, out / "runs" / f"{name}-{rep}")
+                run_dir = out / "runs" / f"{name}-{rep}"
+                run = run_command(name, overrides, run_dir)
                 runs.append(run)
-                note(f"  {name} rep {rep + 1}: {run['simulated_s']:.1f} s simulated, sim {run['wall_sim_s']:.2f} s "
-                     f"({run['rtf']:.2f}x real time), total {run['wall_total_s']:.2f} s, {run['status']}", quiet)
+                floor = contact_floor(name, overrides, run_dir / "log.npz")
+                floors.append(floor)
+                ratios.append(run["rtf_command"] / floor["rtf"])
+                note(f"  {name} rep {rep + 1}: {run['simulated_s']:.1f} s simulated, whole command "
+                     f"{run['wall_total_s']:.2f} s ({run['rtf_command']:.2f}x real time; simulation "
+                     f"{run['wall_sim_s']:.2f} s), {run['status']}; floor {floor['rtf']:.2f}x real time "
+                     f"(in contact {floor['in_contact_fraction']:.0%}, run {floor['run_in_contact_fraction']:.0%}); "
+                     f"ratio {ratios[-1]:.3f}", quiet)
         except Exception as error_:
             error = f"{type(error_).__name__}: {error_}"
             note(f"  {name} failed: {error}", quiet)
@@ -241,23 +295,15 @@ def bench_contact(names: list[str], duration: float | None, reps: int, out: path
             entry["wall_sim"] = stats(sims)
             entry["wall_total"] = stats([r["wall_total_s"] for r in runs])
             entry["rtf_median"] = runs[0]["duration_s"] / statistics.median(sims)
+            entry["rtf_command_median"] = runs[0]["duration_s"] / statistics.median([r["wall_total_s"] for r in runs])
             entry["probe_us_per_step"] = median([r.get("probe_us_per_step") for r in runs])
             entry["metrics"] = runs[-1]["metrics"]
             entry["acceptance"] = check_acceptance(name, runs[-1]["metrics"])
             entry["log_npz_bytes_per_s"] = runs[-1].get("log_npz_bytes_per_s")
-        if runs and error is None:
-            floors = []
-            try:
-                for rep in range(reps):
-                    floors.append(contact_floor(name, overrides, out / "runs" / f"{name}-{rep}" / "log.npz"))
-                entry["floor"] = {**floors[-1], "wall": stats([f["wall_s"] for f in floors]),
-                                  "rtf_median": floors[-1]["duration_s"] / statistics.median(
-                                      [f["wall_s"] for f in floors])}
-                note(f"  {name} floor (C++ replay, same contact): {entry['floor']['rtf_median']:.2f}x real time, "
-                     f"in contact {entry['floor']['in_contact_fraction']:.0%} (run "
-                     f"{entry['floor']['run_in_contact_fraction']:.0%})", quiet)
-            except Exception as error_:
-                entry["floor"] = {"error": f"{type(error_).__name__}: {error_}"}
+        if floors:
+            entry["floor"] = {**floors[-1], "wall": stats([f["wall_s"] for f in floors]),
+                              "rtf_median": floors[-1]["duration_s"] / statistics.median([f["wall_s"] for f in floors])}
+            entry["command_over_floor"] = stats(ratios)
         if timing and error is None:
             try:
                 entry["controller_update"] = time_scenario_controller(name, overrides)
