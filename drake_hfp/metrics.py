@@ -145,8 +145,9 @@ def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float,
         m.update(_stats(force_err[after], "force_error", "N"))
         m.update(_stats((log["f_des"] - log["push"])[after], "sensed_force_error", "N"))
         spans = {f"window_{i}": (t0, t1) for i, (t0, t1) in enumerate(cfg.windows)}
-        if segment_times is not None:
-            spans.update({f"segment_{i}": (float(segment_times[i]), float(segment_times[i + 1])) for i in cfg.segments})
+        if segment_times is not None:  # a segment the run did not finish ends with the run
+            spans.update({f"segment_{i}": (float(segment_times[i]), min(float(segment_times[i + 1]), float(t[-1])))
+                          for i in cfg.segments})
         for name, (t0, t1) in spans.items():
             m[name] = _span_stats(log, scenario, force_err, (t >= t0) & (t <= t1), t0, t1)
         m.update(_alignment_stats(log, after & log["in_contact"]))

@@ -125,6 +125,13 @@ def test_waves_at_either_path_height_meet_the_unknown_surface_limits(waves_runs)
         assert metrics["path_error_rms_m"] < 5e-4 and metrics["path_error_max_m"] < 2e-3
 
 
+def test_a_segment_the_run_did_not_finish_ends_with_the_run(waves_runs):
+    """The runs stop 4 s into the slide (trajectory[3], 3.5 s to 12.875 s as planned): segment_3 spans 3.5–7.5 s."""
+    for metrics, _ in waves_runs.values():
+        assert metrics["segment_3"]["t0_s"] == pytest.approx(3.5, abs=1e-12)
+        assert metrics["segment_3"]["t1_s"] == pytest.approx(7.5, abs=1e-9)
+
+
 def test_waves_give_the_same_task_plane_motion_for_any_path_height(waves_runs):
     """On a curved surface too, the ball's x–y in T does not depend on the path's height (to rounding)."""
     (_, low), (_, high) = waves_runs.values()
