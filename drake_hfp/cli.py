@@ -88,10 +88,15 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from drake_hfp.sweep import load_sweep, run_sweep
+    from drake_hfp.sweep import load_sweep, redraw_figures, run_sweep
 
     sweep = load_sweep(args.sweep)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("sweeps") / sweep.name
+    if args.figures_only:
+        paths = redraw_figures(sweep, out)
+        if not args.quiet:
+            print(f"{len(paths)} figures drawn from {out / 'summary.csv'}")
+        return 0
     result = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler, overwrite=args.overwrite,
                        quiet=args.quiet)
     if not args.quiet:
@@ -185,6 +190,8 @@ def make_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", help="sweep folder (default sweeps/NAME)")
     sweep.add_argument("--overwrite", action="store_true", help="replace an existing sweep folder")
     sweep.add_argument("--quiet", action="store_true", help="no progress output and no table")
+    sweep.add_argument("--figures-only", action="store_true",
+                       help="draw the figures again from the sweep folder's summary.csv (runs nothing)")
     sweep.set_defaults(func=_cmd_sweep)
     place = _add_subparser(sub, "place", help="the task-frame placement with the largest joint-limit margin")
     place.add_argument("scenario", help="a scenario name (drake-hfp list) or a YAML file")

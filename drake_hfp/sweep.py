@@ -692,10 +692,44 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
     where = ", ".join(f"{k} = {v}" for k, v in fig_spec.where.items())
     ax.set_title(textwrap.fill(title + (f" ({where})" if where else ""), 90), fontsize=9)
     ax.grid(True, alpha=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8)
-    fig.subplots_adjust(left=0.14, right=0.97, bottom=0.13, top=0.9)
+    handles, labels = ax.get_legend_handles_labels()
+    height = 4.2 + LEGEND_LINE_IN * len(labels)  # the legend below the axes, one line per entry: it covers no point
+    fig.set_size_inches(6.4, height)
+    if handles:
+        fig.legend(handles, labels, loc="lower center", fontsize=8, frameon=False)
+    fig.subplots_adjust(left=0.14, right=0.97, bottom=(0.55 + LEGEND_LINE_IN * len(labels)) / height,
+                        top=1.0 - 0.42 / height)
     return fig
+
+
+LEGEND_LINE_IN = 0.2  # height of one legend entry below a summary figure, inches
+
+
+def _parse_cell(text: str):
+    """A summary.csv cell back to its value (the inverse of :func:`_cell`): None, bool, number, list, text."""
+    if text == "":
+        return None
+    try:
+        return json.loads(text)
+    except ValueError:
+        try:
+            return float(text)  # nan, inf
+        except ValueError:
+            return text
+
+
+def read_summary(path: pathlib.Path) -> list[dict]:
+    """The rows of a sweep folder's summary.csv, each value as it was written (see :func:`_cell`)."""
+    with open(path, newline="") as file:
+        return [{key: _parse_cell(value) for key, value in row.items()} for row in csv.DictReader(file)]
+
+
+def redraw_figures(sweep: "Sweep", folder: pathlib.Path) -> list[pathlib.Path]:
+    """The sweep's figures drawn again from ``folder/summary.csv`` (no point is run)."""
+    summary = folder / "summary.csv"
+    if not summary.is_file():
+        raise SweepError(f"{folder}: no summary.csv to draw the figures from (run the sweep first)")
+    return _write_figures(folder, sweep, read_summary(summary))
 
 
 def _write_figures(folder: pathlib.Path, sweep: Sweep, rows: list[dict]) -> list[pathlib.Path]:

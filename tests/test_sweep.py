@@ -3,6 +3,7 @@
 import contextlib
 import csv
 import io
+import pathlib
 import sys
 import textwrap
 
@@ -175,6 +176,51 @@ def test_summary_figure_lines_per_combination_of_the_grouping_columns_where_sele
     np.testing.assert_array_equal(lines["f = True, s = 0.05"].get_xdata(), [1.0, 2.0, 3.0])
     np.testing.assert_allclose(lines["f = True, s = 0.05"].get_ydata(), [110.05, 120.05, 130.05])
     assert "s = 0.05" in fig.axes[0].get_title()
+
+
+def test_summary_figure_legend_sits_below_the_axes():
+    """The legend is drawn under the plot (one line per entry), so it covers no point whatever the data."""
+    from drake_hfp.sweep import SweepFigure, summary_figure
+
+    rows = [{"a": a, "f": f, "m": a * (1 + f), "status": "completed"} for a in (1.0, 2.0) for f in (0, 1, 2, 3)]
+    fig = summary_figure(rows, SweepFigure(x="a", y="m", group_by="f"), "t")
+    fig.canvas.draw()
+    legend, axes = fig.legends[0].get_window_extent(), fig.axes[0].get_tightbbox()
+    assert len(fig.legends[0].get_texts()) == 4
+    assert legend.y1 <= axes.y0 + 1e-6  # entirely below the axes and their tick labels
+
+
+def test_summary_csv_reads_back_as_written(tmp_path):
+    """read_summary inverts the summary's cells: None, bools, ints, floats (repr, nan), lists, text."""
+    from drake_hfp.sweep import _write_csv, read_summary
+
+    rows = [{"point": 0, "status": "completed", "a": 0.1, "flag": True, "m": None, "v": [1.0, 2.5], "x": float("nan"),
+             "reason": "joint 4 speed 8.01 rad/s"},
+            {"point": 1, "status": "aborted", "a": 1e-7, "flag": False, "m": 3, "v": [], "x": float("inf"),
+             "reason": ""}]
+    _write_csv(tmp_path / "summary.csv", list(rows[0]), rows)
+    back = read_summary(tmp_path / "summary.csv")
+    assert [{k: v for k, v in r.items() if k != "x"} for r in back] == [
+        {**{k: v for k, v in r.items() if k != "x"}, "reason": r["reason"] or None} for r in rows]
+    assert np.isnan(back[0]["x"]) and back[1]["x"] == float("inf")
+    assert type(back[0]["point"]) is int and type(back[0]["flag"]) is bool
+
+
+def test_figures_only_draws_a_studys_figures_from_its_summary(tmp_path):
+    """drake-hfp sweep NAME --figures-only: the study's figures from the folder's summary.csv, nothing run."""
+    import shutil
+
+    from drake_hfp.sweep import _figure_name
+
+    sweep = load_sweep("friction")
+    shutil.copy(pathlib.Path(__file__).parent.parent / "docs" / "studies" / "friction" / "summary.csv", tmp_path)
+    assert main(["sweep", "friction", "--figures-only", "--out", str(tmp_path), "--quiet"]) == 0
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(
+        f"{_figure_name(f)}.png" for f in sweep.spec.figures)
+    with pytest.raises(SweepError, match="no summary.csv"):
+        from drake_hfp.sweep import redraw_figures
+
+        redraw_figures(sweep, tmp_path / "empty")
 
 
 def test_the_surfaces_study_crosses_curvature_speed_and_both_options():
