@@ -13,6 +13,7 @@ Commands:
 import argparse
 import logging
 import math
+import os
 import pathlib
 import sys
 
@@ -234,7 +235,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's last flush
+        return status
     except DrakeHfpError as error:
         if args.debug:
             raise
@@ -243,6 +246,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("drake-hfp: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (drake-hfp list | head): stop quietly, as a Unix tool does
+        _silence_stdout()
+        return 141
+
+
+def _silence_stdout() -> None:
+    """Points stdout at /dev/null, so the interpreter's final flush of a closed pipe raises nothing."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
 
 
 if __name__ == "__main__":

@@ -388,3 +388,26 @@ def test_missed_check_still_gives_one_message_on_the_command_line(tmp_path, caps
     status, err = run_cli(["run", str(path), "--out", str(tmp_path / "out"), "--no-meshcat", "--quiet"], capsys)
     assert status == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert f"{path}: building the diagram: RuntimeError: " in err and "hydro" in err, err
+
+
+@pytest.mark.parametrize("unbuffered", ["1", ""])
+def test_a_reader_that_stops_early_gets_no_traceback(unbuffered):
+    """`drake-hfp list | head -1`: the reader has gone; the command stops quietly (status 141, as SIGPIPE),
+    whether stdout is buffered (the last flush meets the closed pipe) or not (the first print does)."""
+    import os
+    import subprocess
+    import sys
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # the reader is gone before anything is written
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    if unbuffered:
+        env["PYTHONUNBUFFERED"] = unbuffered
+    try:
+        done = subprocess.run([sys.executable, "-c", "import sys; from drake_hfp.cli import main; sys.exit(main())",
+                               "list"], stdout=write_end, stderr=subprocess.PIPE, env=env, timeout=120)
+    finally:
+        os.close(write_end)
+    stderr = done.stderr.decode()
+    assert done.returncode == 141, stderr
+    assert "Traceback" not in stderr and "BrokenPipe" not in stderr
