@@ -6,6 +6,7 @@ import numpy as np
 
 from benchmarks.measure import bench_scenario, fmt
 from benchmarks.scenarios import CONTACT_SCENARIOS
+from benchmarks.step_cost import python_systems_us, steps_markdown
 
 BENCH_DIR = pathlib.Path(__file__).resolve().parent
 DEFAULT_OUT = BENCH_DIR / "results"
@@ -18,6 +19,9 @@ TARGET_JOINT_CT_VS_IDC = 1.2  # (c) wall time <= 1.2 x (b)
 TARGET_JOINT_CT_UPDATE_US = 15.0  # JointComputedTorque's update, median, free motion
 TARGET_TOOL_HYBRID_CONTACT_UPDATE_US = 40.0  # ToolHybrid's update, median, in contact (table, parabola)
 TARGET_COMMAND_OVER_FLOOR = 0.7  # whole command's real-time factor >= 0.7 x its C++ replay floor's
+TARGET_PYTHON_SYSTEMS_US = 60.0  # all the Python systems of a step together (table press, parabola)
+TARGET_CIRCLE_COMMAND_VS_IDC = 4.0  # drake-hfp run circle_tool_ct process <= 4 x a C++ IDC process
+TARGET_OUTPUT_SHARE = 0.15  # figures and log <= 15 % of a full-length table run
 TARGET_CONTACT_RTF = 2.0  # the sweep figure's reference line: 2x real time
 def plot_sweep(sweep: dict, path: pathlib.Path) -> pathlib.Path | None:
     """Wall time (and the accuracy metrics) against the resolution, one panel per sweep."""
@@ -101,6 +105,17 @@ def evaluate_targets(results: dict) -> list[dict]:
         targets.append(_target(f"{name} full length: whole command's real-time factor / its floor's",
                                entry.get("command_over_floor", {}).get("median"), TARGET_COMMAND_OVER_FLOOR, ">=",
                                scen_note))
+    steps = results.get("steps", {})
+    for name, systems in steps.get("systems", {}).items():
+        targets.append(_target(f"{name} press: all the Python systems together, µs a step",
+                               python_systems_us(systems), TARGET_PYTHON_SYSTEMS_US, "<=", note))
+    if "circle" in steps:
+        targets.append(_target("drake-hfp run circle_tool_ct / a C++ IDC process, whole process",
+                               steps["circle"]["ratio"], TARGET_CIRCLE_COMMAND_VS_IDC, "<=", note))
+    if "parts" in steps:
+        parts_note = note or ("" if not results["settings"]["quick"] else "2 s run: indicative only")
+        targets.append(_target("table_tool_hybrid: figures and log, share of the whole command",
+                               steps["parts"]["output_share"], TARGET_OUTPUT_SHARE, "<=", parts_note))
     return targets
 
 
@@ -206,6 +221,9 @@ def make_markdown(results: dict) -> str:
                 f"{fmt(m.get('misalignment_rms_deg'), '.2f')} / {fmt(m.get('misalignment_max_deg'), '.2f')} | "
                 f"{m.get('contact_losses')} | {_acceptance_text(acc)} |")
         lines.append("")
+    if results.get("steps"):
+        lines += ["**Steps** (`step_cost.py`: the systems per step in CPU time, the circle command against a C++ "
+                  "process, the parts of a run)", "", steps_markdown(results["steps"])]
     output = results.get("output")
     if output:
         a, b = output["without_meshcat"], output["with_meshcat"]

@@ -41,9 +41,10 @@ from benchmarks.report import DEFAULT_OUT, README, README_END, README_START, eva
 from benchmarks.report import make_markdown, plot_sweep, update_readme  # noqa: E402
 from benchmarks.scenarios import ACCEPTANCE, CONTACT_SCENARIOS, SWEEPS, bench_contact, bench_output  # noqa: E402
 from benchmarks.scenarios import bench_sweep  # noqa: E402
+from benchmarks.step_cost import bench_steps  # noqa: E402
 
 GROUPS = {"free": list(FREE_CONTENDERS), "kernel": ["kernel"], "contact": list(CONTACT_SCENARIOS),
-          "output": ["output"], "sweep": list(SWEEPS)}
+          "output": ["output"], "steps": ["systems", "circle", "parts"], "sweep": list(SWEEPS)}
 
 
 def _selection(args) -> list[str]:
@@ -56,14 +57,15 @@ def _selection(args) -> list[str]:
             item = aliases.get(item, item)
             if item in GROUPS:
                 chosen += GROUPS[item]
-            elif item in FREE_CONTENDERS or item in CONTACT_SCENARIOS or item in ("output", "kernel") or item in SWEEPS:
+            elif (item in FREE_CONTENDERS or item in CONTACT_SCENARIOS or item in ("output", "kernel")
+                  or item in SWEEPS or item in GROUPS["steps"]):
                 chosen.append(item)
             else:
                 raise SystemExit(f"--only: unknown name {item!r}; use groups {', '.join(GROUPS)} or "
                                  f"a-e ({', '.join(aliases)}), {', '.join(CONTACT_SCENARIOS)}, output, "
-                                 "sweep_table, sweep_parabola")
+                                 "systems, circle, parts, sweep_table, sweep_parabola")
         return list(dict.fromkeys(chosen))
-    chosen = GROUPS["free"] + GROUPS["kernel"] + GROUPS["contact"] + GROUPS["output"]
+    chosen = GROUPS["free"] + GROUPS["kernel"] + GROUPS["contact"] + GROUPS["output"] + GROUPS["steps"]
     if args.sweep:
         chosen += GROUPS["sweep"]
     return chosen
@@ -76,9 +78,9 @@ def make_parser() -> argparse.ArgumentParser:
                         help="smoke version: 2 s simulated everywhere, 1 repetition (well under a minute)")
     parser.add_argument("--out", type=pathlib.Path, default=DEFAULT_OUT, help="results folder (default %(default)s)")
     parser.add_argument("--only", metavar="NAMES",
-                        help="comma-separated groups (free, kernel, contact, output, sweep) or items (a-e or floor, idc, "
-                             "joint_ct, tool_ct, tool_hybrid; table_tool_hybrid, parabola; output; sweep_table, "
-                             "sweep_parabola)")
+                        help="comma-separated groups (free, kernel, contact, output, steps, sweep) or items (a-e or "
+                             "floor, idc, joint_ct, tool_ct, tool_hybrid; table_tool_hybrid, parabola, sphere; output; "
+                             "systems, circle, parts; sweep_table, sweep_parabola)")
     parser.add_argument("--reps", type=int, default=3, help="repetitions of each free-motion contender (>= 3 for "
                         "the report; default %(default)s)")
     parser.add_argument("--contact-reps", type=int, default=None,
@@ -140,6 +142,11 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as error:
             failures.append("output")
             note(f"  output failed: {type(error).__name__}: {error}", args.quiet)
+    steps_items = [s for s in GROUPS["steps"] if s in selection]
+    if steps_items:
+        note("steps:", args.quiet)
+        results["steps"] = bench_steps(steps_items, args.quick, reps)
+        failures += [f"steps {item}" for item in results["steps"]["errors"]]
     sweep_items = [s for s in GROUPS["sweep"] if s in selection]
     if sweep_items:
         note("sweep:", args.quiet)

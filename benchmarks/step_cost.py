@@ -152,9 +152,10 @@ class CallbackTimers:
     def _wrap_mode_port(self):
         """The hybrid controllers' ``mode`` output (a Python calc the mode logger reads every step)."""
         module = importlib.import_module("drake_hfp.systems.hybrid_common")
-        original = getattr(module, "declare_hybrid_ports", None)
-        if original is None:  # the mode is a state output of the controller's core (no Python calc)
+        name = next((n for n in ("declare_mode_ports", "declare_hybrid_ports") if hasattr(module, n)), None)
+        if name is None:  # no Python mode port in this version
             return
+        original = getattr(module, name)
         timers = self
 
         def declare(system):
@@ -173,14 +174,14 @@ class CallbackTimers:
             finally:
                 del system.DeclareVectorOutputPort
 
-        module.declare_hybrid_ports = declare
-        self._patched.append((module, "declare_hybrid_ports", original))
-        for name in ("drake_hfp.systems.hybrid_common", "drake_hfp.systems.tool_hybrid",
-                     "drake_hfp.systems.task_hybrid"):
-            other = importlib.import_module(name)
-            if getattr(other, "declare_hybrid_ports", None) is original and other is not module:
-                setattr(other, "declare_hybrid_ports", declare)
-                self._patched.append((other, "declare_hybrid_ports", original))
+        setattr(module, name, declare)
+        self._patched.append((module, name, original))
+        for other_name in ("drake_hfp.systems.controller_base", "drake_hfp.systems.tool_hybrid",
+                           "drake_hfp.systems.task_hybrid"):
+            other = importlib.import_module(other_name)
+            if getattr(other, name, None) is original and other is not module:
+                setattr(other, name, declare)
+                self._patched.append((other, name, original))
 
     def reset(self):
         for key in self.totals:
@@ -563,6 +564,43 @@ def circle_markdown(result: dict) -> str:
 
 
 # ---------------------------------------------------------------------------
+
+
+# The windows of the systems measurement in `run.py`'s `steps` group: pressing after the impact.
+STEP_WINDOWS = {"table_tool_hybrid": (1.5, 3.5), "parabola": (10.0, 12.0)}
+
+
+def python_systems_us(result: dict) -> float:
+    """All the Python systems of a step together (every row but the C++ loggers), µs, with the calls."""
+    return sum(row["with_dispatch_us"] for key, row in result["systems"].items() if key != "loggers")
+
+
+def bench_steps(items: list[str], quick: bool, reps: int) -> dict:
+    """``run.py``'s ``steps`` group: the systems per step, the circle command against C++, the run's parts."""
+    out, errors = {}, {}
+    parts = {"systems": lambda: {name: bench_systems(name, start, start + 0.5 if quick else stop, reps)
+                                 for name, (start, stop) in STEP_WINDOWS.items()
+                                 if not quick or name == "table_tool_hybrid"},
+             "circle": lambda: bench_circle(reps),
+             "parts": lambda: bench_parts("table_tool_hybrid", reps, ["--duration", "2"] if quick else [])}
+    for item in items:
+        try:
+            out[item] = parts[item]()
+        except Exception as error:  # reported; the other measurements go on
+            errors[item] = f"{type(error).__name__}: {error}"
+            note(f"  steps {item} failed: {errors[item]}")
+    return {**out, "errors": errors}
+
+
+def steps_markdown(result: dict) -> str:
+    text = [systems_markdown(r) + f" All the Python systems together: **{python_systems_us(r):.1f} µs** per step."
+            for r in result.get("systems", {}).values()]
+    if "circle" in result:
+        text.append(circle_markdown(result["circle"]))
+    if "parts" in result:
+        text.append(parts_markdown(result["parts"]))
+    text += [f"steps {item} failed: {error}" for item, error in result.get("errors", {}).items()]
+    return "\n\n".join(text) + "\n"
 
 
 def make_parser() -> argparse.ArgumentParser:
