@@ -229,7 +229,8 @@ def clipped(controller, context):
 
 def hybrid_state(controller, context):
     """The hybrid controllers' extra discrete state vector (HybridState layout), a copy."""
-    return context.get_discrete_state(controller.num_discrete_state_groups() - 1).get_value().copy()
+    core = controller.core
+    return core._extra(core.GetMyContextFromRoot(context)).copy()
 
 
 def step_once(simulator):

@@ -398,8 +398,11 @@ class ControllerCore(LeafSystem):
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
         self._clip_index = self.DeclareDiscreteState(1)
         self._extra_index = None
+        self._extra_initial = None
+        self._mirror = None  # (group, entry): one extra-state entry also held as a group of its own
         if extra_state_size:
             initial = np.zeros(extra_state_size) if extra_state_initial is None else extra_state_initial
+            self._extra_initial = np.array(initial, dtype=float)
             self._extra_index = self.DeclareDiscreteState(BasicVector(initial))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0, update=self._on_periodic)
         self.DeclareInitializationDiscreteUpdateEvent(update=self._on_initialize)
@@ -415,6 +418,18 @@ class ControllerCore(LeafSystem):
     @property
     def model(self) -> ControllerModel:
         return self._model
+
+    def declare_state_output(self, name: str, entry: int) -> None:
+        """An output port ``name`` (1) holding entry ``entry`` of the extra state, as a state output port.
+
+        The entry is copied into a discrete group of its own at every update, so a C++ logger reads it
+        without a call into Python (the hybrids' ``mode``, logged every step). One per core.
+        """
+        if self._extra_index is None or self._mirror is not None:
+            raise ValueError("declare_state_output: needs extra state, and is declared once")
+        group = self.DeclareDiscreteState(BasicVector([self._extra_initial[entry]]))
+        self.DeclareStateOutputPort(name, group)
+        self._mirror = (group, entry)
 
     def _extra(self, state) -> np.ndarray:
         """The extra discrete state vector (a writable view) of a DiscreteValues or Context."""
@@ -443,6 +458,9 @@ class ControllerCore(LeafSystem):
         if status == control_step.STEP_SINGULAR:
             raise self._singular_error(self)
         discrete_state.get_mutable_vector(self._clip_index).SetAtIndex(0, status)
+        if self._mirror is not None:
+            group, entry = self._mirror
+            discrete_state.get_mutable_vector(group).SetAtIndex(0, x[entry])
 
 
 class TorqueController(Diagram):

@@ -190,14 +190,14 @@ def hybrid_params(p: np.ndarray, config) -> np.ndarray:
 
 def declare_mode_ports(core) -> None:
     """The output ports ``mode`` (1: 0 free, 1 contact, 2 contact lost) and ``t_switch`` (1: t_sw in s, NaN
-    before the impact), read from the held HybridState of a controller core (its extra state)."""
-    ticket = {core.all_state_ticket()}
+    before the impact), from the held HybridState of a controller core (its extra state).
 
-    def calc_mode(context, output):
-        output.SetAtIndex(0, core._extra(context)[HybridState.MODE])
+    ``mode``, which a logger reads every step, is a state output port (the core copies it at each update:
+    no call into Python); ``t_switch``, read only on demand, is computed from the HybridState.
+    """
+    core.declare_state_output("mode", HybridState.MODE)
 
     def calc_t_switch(context, output):
         output.SetAtIndex(0, core._extra(context)[HybridState.T_SWITCH])
 
-    core.DeclareVectorOutputPort("mode", 1, calc_mode, ticket)
-    core.DeclareVectorOutputPort("t_switch", 1, calc_t_switch, ticket)
+    core.DeclareVectorOutputPort("t_switch", 1, calc_t_switch, {core.all_state_ticket()})
