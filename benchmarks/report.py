@@ -107,7 +107,8 @@ def evaluate_targets(results: dict) -> list[dict]:
                                scen_note))
     steps = results.get("steps", {})
     for name, systems in steps.get("systems", {}).items():
-        targets.append(_target(f"{name} press: all the Python systems together, µs a step",
+        window = "–".join(f"{w:g}" for w in systems["window_s"])
+        targets.append(_target(f"{name} ({window} s): all the Python systems together, µs a step",
                                python_systems_us(systems), TARGET_PYTHON_SYSTEMS_US, "<=", note))
     if "circle" in steps:
         targets.append(_target("drake-hfp run circle_tool_ct / a C++ IDC process, whole process",
