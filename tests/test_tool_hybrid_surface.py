@@ -327,3 +327,15 @@ def test_feedforward_is_off_at_rest(ref):
             step_once(simulator)
         taus.append(actuation(controller, ctx))
     np.testing.assert_allclose(taus[1], taus[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("bad", [[0.0, 0.0, 0.0], [1.0, 0.0], [float("nan"), 0.0, 1.0], [0.0, float("inf"), 1.0]])
+def test_axis_and_force_direction_share_one_check(bad):
+    """surface_following.axis and force_axis.direction: a 3-vector, finite, not zero, named in the error."""
+    from drake_hfp.systems.tool_hybrid_options import ForceAxisConfig
+
+    with pytest.raises(ValueError, match=r"^axis needs 3 finite entries, not all 0"):
+        SurfaceFollowingConfig(axis=bad)
+    with pytest.raises(ValueError, match=r"^direction needs 3 finite entries, not all 0"):
+        ForceAxisConfig(direction=bad)
+    np.testing.assert_allclose(ForceAxisConfig(direction=[0.0, 0.6, 0.8]).unit(), [0.0, 0.6, 0.8], atol=1e-15)

@@ -32,7 +32,7 @@ import math
 import numba
 import numpy as np
 
-from drake_hfp.checks import require_positive
+from drake_hfp.checks import require_positive, unit_direction
 
 __all__ = ["FrictionEstimatorConfig", "contact_point_velocity", "sliding_weight", "normal_force_estimate", "ForceAxisConfig", "rotation_to_axis", "force_axis_of",
            "ApproachConfig", "approach_speed", "peak_factor"]
@@ -136,15 +136,11 @@ class ForceAxisConfig:
 
     def validate(self) -> None:
         """Raises ValueError naming the field when the direction is unusable."""
-        d = np.asarray(self.direction, dtype=float)
-        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-9:
-            raise ValueError(f"direction needs 3 finite entries, not all 0; got {self.direction}")
-        if d[2] / np.linalg.norm(d) <= math.cos(math.radians(80.0)):
+        if unit_direction(self, "direction")[2] <= math.cos(math.radians(80.0)):
             raise ValueError(f"direction must be within 80° of tool z (pushing out of the tool); got {self.direction}")
 
     def unit(self) -> np.ndarray:
-        d = np.asarray(self.direction, dtype=float)
-        return d / np.linalg.norm(d)
+        return unit_direction(self, "direction")
 
     def angle_deg(self) -> float:
         """Angle between d and tool z, °."""

@@ -28,6 +28,8 @@ import math
 import numba
 import numpy as np
 
+from drake_hfp.checks import unit_direction
+
 __all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "normal_filter_coefficients",
            "update_normal_filter", "normal_rate", "without_roll"]
 
@@ -50,15 +52,12 @@ class SurfaceFollowingConfig:
 
     def validate(self) -> None:
         """Raises ValueError naming the field when a value is out of range."""
-        u = np.asarray(self.axis, dtype=float)
-        if u.shape != (3,) or not np.all(np.isfinite(u)) or np.linalg.norm(u) < 1e-9:
-            raise ValueError(f"axis needs 3 finite entries, not all 0; got {self.axis}")
+        unit_direction(self, "axis")
         if not 0.0 < self.max_tilt_deg <= 89.0:
             raise ValueError(f"max_tilt_deg must be in (0, 89]; got {self.max_tilt_deg}")
 
     def unit_axis(self) -> np.ndarray:
-        u = np.asarray(self.axis, dtype=float)
-        return u / np.linalg.norm(u)
+        return unit_direction(self, "axis")
 
 
 @numba.njit(cache=True)
