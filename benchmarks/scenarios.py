@@ -15,14 +15,13 @@ import gc
 import math
 import pathlib
 import statistics
-import subprocess
-import sys
 import time
 
 import numpy as np
 
 from benchmarks.contenders import build_floor, make_free_setup, run_free
 from benchmarks.measure import UpdateTimer, bench_scenario, fmt, load_average, median, note, stats
+from benchmarks.step_cost import cli_command, run_process
 
 # Accuracy limits a speed-up must keep. Provisional: the limits the scenario
 # smoke tests assert (tests/test_scenarios.py, short runs); replace them with
@@ -94,33 +93,27 @@ def run_scenario(name: str, overrides: list[str], out_dir: pathlib.Path, *, mesh
     return out
 
 
-COMMAND = [sys.executable, "-c", "import sys; from drake_hfp.cli import main; sys.exit(main())"]
-
-
 def run_command(name: str, overrides: list[str], out_dir: pathlib.Path) -> dict:
     """The whole ``drake-hfp run NAME --no-meshcat`` command in a fresh process (figures and log included).
 
-    Returns the process's wall time from outside (``wall_total_s``), the
-    simulation's wall time from the run's ``metrics.json`` (``wall_sim_s``),
-    the real-time factor of the whole command (``rtf_command``: simulated time
-    over the process's wall time) and the run's metrics.
+    Returns the process's wall time from outside (``wall_total_s``, :func:`step_cost.run_process`), the
+    simulation's wall time from the run's ``metrics.json`` (``wall_sim_s``), the real-time factor of the
+    whole command (``rtf_command``: simulated time over the process's wall time) and the run's metrics.
     """
     import json
 
-    args = [*COMMAND, "run", name, "--no-meshcat", "--quiet", "--overwrite", "--out", str(out_dir)]
+    args = cli_command() + ["run", name, "--no-meshcat", "--quiet", "--overwrite", "--out", str(out_dir)]
     for item in overrides:
         args += ["--set", item]
     probe = PROBE.measure()
-    start = time.perf_counter()
-    done = subprocess.run(args, capture_output=True, text=True, cwd=pathlib.Path(__file__).resolve().parent.parent)
-    wall = time.perf_counter() - start
+    done = run_process(args)
     metrics_file = out_dir / "metrics.json"
     if not metrics_file.is_file():
-        raise RuntimeError(f"drake-hfp run {name} exited {done.returncode}: {done.stderr.strip()[-500:]}")
+        raise RuntimeError(f"drake-hfp run {name} exited {done['returncode']}: {done.get('stderr', '')[-500:]}")
     m = json.loads(metrics_file.read_text())
-    duration = float(m["duration_s"])
+    duration, wall = float(m["duration_s"]), done["wall_s"]
     out = {"status": m.get("status"), "reason": m.get("reason"), "duration_s": duration, "simulated_s": duration,
-           "exit_code": done.returncode, "wall_sim_s": m["wall_time_s"], "wall_total_s": wall,
+           "exit_code": done["returncode"], "wall_sim_s": m["wall_time_s"], "wall_total_s": wall,
            "rtf": m.get("real_time_factor"), "rtf_command": duration / wall, "probe_us_per_step": probe,
            "timing_s": m.get("timing_s"), "metrics": {k: m.get(k) for k in METRIC_KEYS}}
     log = out_dir / "log.npz"

@@ -395,7 +395,8 @@ def systems_markdown(result: dict) -> str:
 # parts and circle: whole processes
 
 
-def _cli() -> list[str]:
+def cli_command() -> list[str]:
+    """The drake-hfp command as this interpreter runs it (a fresh process)."""
     return [sys.executable, "-m", "drake_hfp.cli"]
 
 
@@ -425,7 +426,7 @@ def output_share(timing: dict, process_wall: float) -> float | None:
 
 def run_scenario_process(name: str, folder: pathlib.Path, extra=()) -> dict:
     out = folder / name
-    result = run_process(_cli() + ["run", name, "--no-meshcat", "--quiet", "--overwrite", "--out", str(out),
+    result = run_process(cli_command() + ["run", name, "--no-meshcat", "--quiet", "--overwrite", "--out", str(out),
                                    *extra], out / "metrics.json")
     result["output_share"] = output_share(result.get("timing_s"), result["wall_s"])
     return result
