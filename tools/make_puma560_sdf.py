@@ -24,7 +24,10 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from drake_hfp.arms.tool import (  # noqa: E402
+    DARK, GREY, BallToolConfig, FtSensorBodyConfig, cylinder, end_effector_links, fmt, inertial, num, sphere, visual)
 from drake_hfp.puma_kinematics import DH_TABLE, QLIM_DEG  # noqa: E402
+from drake_hfp.robot import ToolBallConfig  # noqa: E402
 
 OUT = ROOT / "models" / "puma560" / "puma560.sdf"
 
@@ -52,100 +55,17 @@ VELOCITY_LIMITS = (1.92, 1.51, 2.40, 5.34, 5.09, 5.74)
 # Wrist: wrist centre (DH frame 6 origin) to the tool flange, along z6 (m).
 FLANGE_OFFSET = 0.05625
 
-# F/T sensor (JR3-like): aluminium cylinder on the flange.
-SENSOR_RADIUS = 0.0335
-SENSOR_LENGTH = 0.025
-ALUMINIUM = 2700.0  # kg/m^3
-STEEL = 7850.0  # kg/m^3
+# The F/T sensor and the tool: drake_hfp.arms.tool's defaults (the same for every arm).
+SENSOR = FtSensorBodyConfig()
+TOOL = BallToolConfig()
+# Ball centre 0.12 m from the wrist centre.
+assert abs(FLANGE_OFFSET + SENSOR.length + TOOL.length - 0.12) < 1e-15
 
-# Tool: aluminium adapter disc + aluminium rod + steel ball. The tool frame C
-# is at the ball centre, TOOL_LENGTH beyond the sensor's tool-side face.
-ADAPTER_RADIUS = 0.03
-ADAPTER_LENGTH = 0.008
-ROD_RADIUS = 0.008
-BALL_RADIUS = 0.01
-TOOL_LENGTH = 0.12 - FLANGE_OFFSET - SENSOR_LENGTH  # ball centre 0.12 m from the wrist centre
-
-# Compliant hydroelastic ball (scenarios may override): modulus (Pa),
-# Hunt-Crossley dissipation (s/m), mesh resolution hint (m), friction 0.
-BALL_MODULUS = 1.0e6
-BALL_DISSIPATION = 1.0
-BALL_RESOLUTION_HINT = BALL_RADIUS
-
-GREY = "0.70 0.70 0.68 1"
-DARK = "0.25 0.25 0.27 1"
 BEIGE = "0.86 0.83 0.74 1"
-RED = "0.80 0.15 0.10 1"
-
-
-def num(value: float) -> str:
-    """Shortest text that reads back as exactly the same float."""
-    return repr(float(value))
-
-
-def fmt(*values: float) -> str:
-    return " ".join(num(v) for v in values)
-
-
-def cylinder_inertia_z(m: float, r: float, h: float) -> tuple[float, float, float]:
-    """Principal inertia (Ixx, Iyy, Izz) of a solid cylinder along z about its centre."""
-    ixx = m * (3 * r * r + h * h) / 12.0
-    return ixx, ixx, 0.5 * m * r * r
-
-
-def tool_inertial() -> tuple[float, float, tuple[float, float, float]]:
-    """Mass, centre-of-mass z and principal inertia of adapter + rod + ball.
-
-    The tool body frame is at the sensor's tool-side face, z along the tool.
-    """
-    rod_len = TOOL_LENGTH - ADAPTER_LENGTH
-    parts = []  # (mass, z of centre, (Ixx, Iyy, Izz) about own centre)
-    m = ALUMINIUM * math.pi * ADAPTER_RADIUS**2 * ADAPTER_LENGTH
-    parts.append((m, ADAPTER_LENGTH / 2, cylinder_inertia_z(m, ADAPTER_RADIUS, ADAPTER_LENGTH)))
-    m = ALUMINIUM * math.pi * ROD_RADIUS**2 * rod_len
-    parts.append((m, ADAPTER_LENGTH + rod_len / 2, cylinder_inertia_z(m, ROD_RADIUS, rod_len)))
-    m = STEEL * 4.0 / 3.0 * math.pi * BALL_RADIUS**3
-    i = 0.4 * m * BALL_RADIUS**2
-    parts.append((m, TOOL_LENGTH, (i, i, i)))
-    mass = sum(p[0] for p in parts)
-    zc = sum(p[0] * p[1] for p in parts) / mass
-    ixx = sum(p[2][0] + p[0] * (p[1] - zc) ** 2 for p in parts)
-    izz = sum(p[2][2] for p in parts)
-    return mass, zc, (ixx, ixx, izz)
-
-
-def inertial(mass: float, com, moments) -> str:
-    ixx, iyy, izz = moments
-    return f"""      <inertial>
-        <pose>{fmt(*com)} 0 0 0</pose>
-        <mass>{num(mass)}</mass>
-        <inertia>
-          <ixx>{num(ixx)}</ixx><iyy>{num(iyy)}</iyy><izz>{num(izz)}</izz>
-          <ixy>0</ixy><ixz>0</ixz><iyz>0</iyz>
-        </inertia>
-      </inertial>
-"""
-
-
-def visual(name: str, pose, geometry: str, rgba: str) -> str:
-    return f"""      <visual name="{name}">
-        <pose>{fmt(*pose)}</pose>
-        <geometry>{geometry}</geometry>
-        <material><diffuse>{rgba}</diffuse></material>
-      </visual>
-"""
-
-
-def cylinder(r: float, length: float) -> str:
-    return f"<cylinder><radius>{num(r)}</radius><length>{num(length)}</length></cylinder>"
 
 
 def box(x: float, y: float, z: float) -> str:
     return f"<box><size>{fmt(x, y, z)}</size></box>"
-
-
-def sphere(r: float) -> str:
-    return f"<sphere><radius>{num(r)}</radius></sphere>"
 
 
 HALF_PI = math.pi / 2
@@ -217,48 +137,10 @@ def arm_joints() -> str:
 
 
 def end_effector() -> str:
-    sensor_mass = ALUMINIUM * math.pi * SENSOR_RADIUS**2 * SENSOR_LENGTH
-    s_moments = cylinder_inertia_z(sensor_mass, SENSOR_RADIUS, SENSOR_LENGTH)
-    tool_mass, tool_zc, t_moments = tool_inertial()
-    rod_len = TOOL_LENGTH - ADAPTER_LENGTH
-    half = SENSOR_LENGTH / 2
     return f"""    <frame name="flange" attached_to="link6">
       <pose>0 0 {num(FLANGE_OFFSET)} 0 0 0</pose>
     </frame>
-    <link name="ft_sensor_body">
-      <pose relative_to="flange">0 0 0 0 0 0</pose>
-{inertial(sensor_mass, (0, 0, half), s_moments)}{visual("sensor", (0, 0, half, 0, 0, 0), cylinder(SENSOR_RADIUS, SENSOR_LENGTH), DARK)}    </link>
-    <frame name="ft_sensor" attached_to="ft_sensor_body">
-      <pose>0 0 {num(half)} 0 0 0</pose>
-    </frame>
-    <joint name="ft_sensor_weld" type="fixed">
-      <parent>link6</parent>
-      <child>ft_sensor_body</child>
-      <pose relative_to="ft_sensor">0 0 0 0 0 0</pose>
-    </joint>
-    <link name="tool">
-      <pose relative_to="ft_sensor_body">0 0 {num(SENSOR_LENGTH)} 0 0 0</pose>
-{inertial(tool_mass, (0, 0, tool_zc), t_moments)}{visual("adapter", (0, 0, ADAPTER_LENGTH / 2, 0, 0, 0), cylinder(ADAPTER_RADIUS, ADAPTER_LENGTH), GREY)}{visual("rod", (0, 0, ADAPTER_LENGTH + rod_len / 2, 0, 0, 0), cylinder(ROD_RADIUS, rod_len), GREY)}{visual("ball", (0, 0, TOOL_LENGTH, 0, 0, 0), sphere(BALL_RADIUS), RED)}      <collision name="ball">
-        <pose>0 0 {num(TOOL_LENGTH)} 0 0 0</pose>
-        <geometry>{sphere(BALL_RADIUS)}</geometry>
-        <drake:proximity_properties>
-          <drake:compliant_hydroelastic/>
-          <drake:hydroelastic_modulus>{num(BALL_MODULUS)}</drake:hydroelastic_modulus>
-          <drake:hunt_crossley_dissipation>{num(BALL_DISSIPATION)}</drake:hunt_crossley_dissipation>
-          <drake:mesh_resolution_hint>{num(BALL_RESOLUTION_HINT)}</drake:mesh_resolution_hint>
-          <drake:mu_dynamic>0</drake:mu_dynamic>
-          <drake:mu_static>0</drake:mu_static>
-        </drake:proximity_properties>
-      </collision>
-    </link>
-    <joint name="tool_weld" type="fixed">
-      <parent>ft_sensor_body</parent>
-      <child>tool</child>
-    </joint>
-    <frame name="tool_tip" attached_to="tool">
-      <pose>0 0 {num(TOOL_LENGTH)} 0 0 0</pose>
-    </frame>
-"""
+""" + end_effector_links(SENSOR, TOOL, ToolBallConfig(), mount_link="link6", mount_frame="flange")
 
 
 def model_sdf() -> str:

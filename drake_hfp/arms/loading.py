@@ -1,0 +1,416 @@
+"""Any arm in a MultibodyPlant: the user's URDF or SDFormat file, its chain, the F/T sensor and the tool.
+
+:func:`add_user_arm` loads a :class:`drake_hfp.arms.config.UserArm` (docs/arms.md):
+
+* the file through Drake's Parser, with a PackageMap holding ``drake_hfp``, the
+  section's ``packages:`` and, when the ``example-robot-data`` wheel is
+  installed, its share folder as the package ``example-robot-data``;
+* ``base`` welded to the world (a weld to the world in the model itself, as in
+  the UR5's URDF, is replaced by this one);
+* the arm's joints: the revolute joints on the chain from ``base`` to
+  ``flange``; every other movable joint (a gripper's fingers) is replaced by a
+  weld at its default position, so the plant's positions are the arm's alone;
+* an actuator on each arm joint: the model's, or one added with the effort
+  limit of the URDF's ``<limit effort>`` (Drake makes actuators only from
+  ``<transmission>`` elements), or none given (unlimited, reported as missing);
+* the F/T sensor body and the ball tool of :mod:`drake_hfp.arms.tool`, the
+  sensor welded to the flange along its +z by the joint ``ft_sensor_weld``.
+
+:func:`arm_from_puma` gives the same handles for the PUMA's model, so the IK and
+model-info are one code for every arm.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import math
+import pathlib
+import xml.etree.ElementTree as ET
+
+import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame, Joint, ModelInstanceIndex, WeldJoint
+
+from drake_hfp.arms.config import Puma560 as Puma560Config
+from drake_hfp.arms.config import UserArm
+from drake_hfp.arms.tool import tool_model_sdf
+from drake_hfp.exceptions import ModelError
+from drake_hfp.resources import register_package
+
+__all__ = ["Arm", "JointData", "add_user_arm", "arm_from_puma", "make_arm_plant", "example_robot_data_dir"]
+
+EXAMPLE_ROBOT_DATA = "example-robot-data"
+
+
+@dataclasses.dataclass(frozen=True)
+class JointData:
+    """What the model gives for one arm joint; None where it gives nothing.
+
+    Attributes:
+        name: the joint's name in the model.
+        lower, upper: position limits, rad (+-inf when the model has none).
+        velocity: speed limit, rad/s (inf when none).
+        effort: torque limit, N m (None: none in the model).
+        effort_source: where ``effort`` came from ("actuator", "URDF <limit effort>").
+        rotor_inertia, gear_ratio: the actuator's (None: no rotor inertia in the model).
+        damping: viscous damping, N m s/rad.
+    """
+
+    name: str
+    lower: float
+    upper: float
+    velocity: float
+    effort: float | None
+    effort_source: str | None
+    rotor_inertia: float | None
+    gear_ratio: float | None
+    damping: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Arm:
+    """Handles to an arm inside a plant (finalised or not).
+
+    Attributes:
+        plant: the plant holding it.
+        name: a readable name (the model file's, or "PUMA 560").
+        instance: the arm's model instance.
+        tool_instance: the sensor body's and tool's (the arm's own for the PUMA).
+        base: the base body's frame, welded to the world.
+        flange: the frame the sensor mounts on.
+        ft_sensor: the sensor's measuring point, the frame of ``ft_sensor_weld``.
+        tool_tip: the ball centre, z out of the tool.
+        ft_sensor_weld: the weld the sensor reads.
+        joints: the arm's joints, base to flange.
+        locked: the names of the model's other movable joints, now welds.
+        joint_data: what the model gives for each of ``joints``.
+    """
+
+    plant: MultibodyPlant
+    name: str
+    instance: ModelInstanceIndex
+    tool_instance: ModelInstanceIndex
+    base: Frame
+    flange: Frame
+    ft_sensor: Frame
+    tool_tip: Frame
+    ft_sensor_weld: Joint
+    joints: tuple[Joint, ...]
+    locked: tuple[str, ...]
+    joint_data: tuple[JointData, ...]
+
+    @property
+    def num_joints(self) -> int:
+        return len(self.joints)
+
+    def q_indices(self) -> np.ndarray:
+        """Indices of the arm's joint angles in the plant's positions (the plant must be finalised)."""
+        return np.array([j.position_start() for j in self.joints])
+
+
+# ----------------------------------------------------------------------------
+# Files and packages.
+
+def example_robot_data_dir() -> pathlib.Path | None:
+    """The share folder of the installed ``example-robot-data`` wheel (its package:// root), or None."""
+    try:
+        dist = importlib.metadata.distribution(EXAMPLE_ROBOT_DATA)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    folder = pathlib.Path(str(dist.locate_file(f"cmeel.prefix/share/{EXAMPLE_ROBOT_DATA}")))
+    return folder if (folder / "robots").is_dir() else None
+
+
+def _fill_package_map(package_map, config: UserArm, source_dir: pathlib.Path) -> None:
+    register_package(package_map)
+    for name, folder in config.packages.items():
+        path = (source_dir / folder).resolve()
+        if not path.is_dir():
+            raise ModelError(f"robot.packages.{name}: no folder {path}")
+        if package_map.Contains(name):
+            package_map.Remove(name)
+        package_map.Add(name, str(path))
+    found = example_robot_data_dir()
+    if found is not None and not package_map.Contains(EXAMPLE_ROBOT_DATA):
+        package_map.Add(EXAMPLE_ROBOT_DATA, str(found))
+
+
+def _model_file(package_map, config: UserArm, source_dir: pathlib.Path) -> pathlib.Path:
+    """The file ``robot.file`` names (checked to exist and to be URDF or SDFormat)."""
+    url = config.file.strip()
+    if url.startswith("package://"):
+        name = url.removeprefix("package://").split("/", 1)[0]
+        if not package_map.Contains(name):
+            hint = (" (pip install 'drake_hfp[arms]' installs it)" if name == EXAMPLE_ROBOT_DATA else "")
+            raise ModelError(f"robot.file: {url}: unknown package {name!r}{hint}; give its folder in robot.packages "
+                             f"(known: {', '.join(sorted(package_map.GetPackageNames()))})")
+        path = pathlib.Path(package_map.ResolveUrl(url))
+    elif "://" in url:
+        raise ModelError(f"robot.file: {url}: give a path or a package:// URL")
+    else:
+        path = (source_dir / url).resolve()
+    if not path.is_file():
+        raise ModelError(f"robot.file: no file {path}" + (f" ({url})" if url != str(path) else ""))
+    if path.suffix.lower() not in (".urdf", ".sdf"):
+        raise ModelError(f"robot.file: {path.name}: a model file is URDF (.urdf) or SDFormat (.sdf)")
+    return path
+
+
+def _parse(parser: Parser, path: pathlib.Path) -> ModelInstanceIndex:
+    try:
+        instances = parser.AddModels(str(path))
+    except RuntimeError as error:
+        raise ModelError(f"robot.file: Drake cannot load {path}: {error}".replace("\n", " ")) from None
+    if len(instances) != 1:
+        raise ModelError(f"robot.file: {path.name} holds {len(instances)} models; an arm file holds one")
+    return instances[0]
+
+
+# ----------------------------------------------------------------------------
+# The chain, the locked joints.
+
+def _named_list(names, limit: int = 12) -> str:
+    names = list(names)
+    more = f", ... ({len(names)} in all)" if len(names) > limit else ""
+    return ", ".join(names[:limit]) + more
+
+
+def _movable_joints(plant, instance) -> list[Joint]:
+    return [plant.get_joint(i) for i in plant.GetJointIndices(instance) if plant.get_joint(i).num_positions() > 0]
+
+
+def _base_body(plant, instance, name: str, file_name: str):
+    if not plant.HasBodyNamed(name, instance):
+        bodies = [plant.get_body(i).name() for i in plant.GetBodyIndices(instance)]
+        raise ModelError(f"robot.base: no body {name!r} in {file_name}; its bodies: {_named_list(bodies)}")
+    body = plant.GetBodyByName(name, instance)
+    for index in plant.GetJointIndices(instance):
+        joint = plant.get_joint(index)
+        if joint.child_body().index() == body.index() and joint.parent_body().index() != plant.world_body().index():
+            raise ModelError(f"robot.base: {name!r} hangs on the joint {joint.name()!r} from "
+                             f"{joint.parent_body().name()!r}; name the model's root body")
+    return body
+
+
+def _flange_frame(plant, instance, name: str, file_name: str) -> Frame:
+    if not plant.HasFrameNamed(name, instance):
+        frames = [plant.get_frame(i).name() for i in plant.GetFrameIndices(instance)
+                  if not plant.get_frame(i).name().endswith("_parent")]
+        raise ModelError(f"robot.flange: no body or frame {name!r} in {file_name}; "
+                         f"its bodies and frames: {_named_list(frames, 20)}")
+    return plant.GetFrameByName(name, instance)
+
+
+def _chain(plant, instance, base, flange: Frame, config: UserArm) -> list[Joint]:
+    """The joints from ``base`` out to the flange's body (welds included), base first."""
+    inboard = {plant.get_joint(i).child_body().index(): plant.get_joint(i) for i in plant.GetJointIndices(instance)}
+    body, chain = flange.body(), []
+    while body.index() != base.index():
+        joint = inboard.get(body.index())
+        if joint is None or joint.parent_body().index() == plant.world_body().index():
+            raise ModelError(f"robot.flange: {config.flange!r} is not outboard of the base {config.base!r} "
+                             f"(no chain of joints leads from the base to it)")
+        chain.append(joint)
+        body = joint.parent_body()
+    chain.reverse()
+    if not any(j.num_positions() for j in chain):
+        raise ModelError(f"robot.flange: {config.flange!r} is welded to the base {config.base!r}: no joints between")
+    for joint in chain:
+        if joint.num_positions() and joint.type_name() != "revolute":
+            raise ModelError(f"robot.flange: the chain from {config.base!r} to {config.flange!r} has the "
+                             f"{joint.type_name()} joint {joint.name()!r}; an arm's chain is revolute joints (and welds)")
+    return [j for j in chain if j.num_positions()]
+
+
+def _mimic_pairs(path: pathlib.Path) -> list[tuple[str, str]]:
+    """(joint, joint it mimics) of the file's ``<mimic>`` elements (URDF and SDFormat)."""
+    pairs = []
+    for joint in ET.parse(path).getroot().iter("joint"):
+        for mimic in joint.iter("mimic"):
+            pairs.append((joint.get("name"), mimic.get("joint")))
+    return pairs
+
+
+def _default_pose(joint: Joint) -> RigidTransform:
+    """X_FM of a revolute or prismatic joint at its default position (Drake's GetDefaultPose covers neither all types)."""
+    (q,) = joint.default_positions()
+    if joint.type_name() == "revolute":
+        return RigidTransform(RotationMatrix(AngleAxis(q, joint.revolute_axis())), np.zeros(3))
+    if joint.type_name() == "prismatic":
+        return RigidTransform(q * joint.translation_axis())
+    raise ModelError(f"robot.flange: the joint {joint.name()!r} off the arm's chain is {joint.type_name()}; "
+                     f"only revolute and prismatic joints off the chain can be locked")
+
+
+def _lock(plant, joint: Joint) -> None:
+    """Replaces a movable joint by a weld of the same frames at its default position."""
+    frame_F, frame_M, name = joint.frame_on_parent(), joint.frame_on_child(), joint.name()
+    X_FM = _default_pose(joint)
+    actuator = _actuator_of(plant, joint)
+    if actuator is not None:
+        plant.RemoveJointActuator(actuator)
+    plant.RemoveJoint(joint)
+    plant.AddJoint(WeldJoint(name, frame_F, frame_M, X_FM))
+
+
+def _lock_off_chain(plant, instance, chain: list[Joint], path: pathlib.Path, new_constraints) -> tuple[str, ...]:
+    on_chain = {j.name() for j in chain}
+    others = [j for j in _movable_joints(plant, instance) if j.name() not in on_chain]
+    if not others:
+        return ()
+    for joint, leader in _mimic_pairs(path):
+        if joint in on_chain or leader in on_chain:
+            raise ModelError(f"robot.flange: the arm joint {joint if joint in on_chain else leader!r} is coupled by "
+                             f"<mimic> to {leader if joint in on_chain else joint!r}; the arm's joints must be independent")
+    for constraint in new_constraints:  # the <mimic> couplers of the locked joints
+        plant.RemoveConstraint(constraint)
+    names = tuple(j.name() for j in others)
+    for joint in others:
+        _lock(plant, joint)
+    return names
+
+
+# ----------------------------------------------------------------------------
+# Limits, efforts, rotor inertia.
+
+def _urdf_efforts(path: pathlib.Path) -> dict[str, float]:
+    """{joint: effort} of a URDF's ``<limit effort>`` (> 0 only)."""
+    if path.suffix.lower() != ".urdf":
+        return {}
+    efforts = {}
+    for joint in ET.parse(path).getroot().iter("joint"):
+        limit = joint.find("limit")
+        if limit is not None and limit.get("effort") is not None:
+            try:
+                value = float(limit.get("effort"))
+            except ValueError:
+                continue
+            if math.isfinite(value) and value > 0:
+                efforts[joint.get("name")] = value
+    return efforts
+
+
+def _actuator_of(plant, joint: Joint):
+    # All of the plant's: before Finalize, Drake 1.51 lists none per model instance.
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        if actuator.joint().index() == joint.index():
+            return actuator
+    return None
+
+
+def _actuate(plant, chain: list[Joint], path: pathlib.Path) -> tuple[JointData, ...]:
+    """An actuator on every arm joint (added where the model has none); what the model gives per joint."""
+    efforts = _urdf_efforts(path)
+    data = []
+    for joint in chain:
+        actuator, source = _actuator_of(plant, joint), None
+        if actuator is not None and math.isfinite(actuator.effort_limit()):
+            source = "actuator"
+        elif actuator is None:
+            effort = efforts.get(joint.name(), math.inf)
+            actuator = plant.AddJointActuator(joint.name(), joint, effort)
+            source = "URDF <limit effort>" if math.isfinite(effort) else None
+        data.append(joint_data(joint, actuator, source))
+    return tuple(data)
+
+
+def joint_data(joint: Joint, actuator, effort_source: str | None) -> JointData:
+    """The limits and actuator data of one joint (rotor inertia None when the model gives 0)."""
+    rotor = actuator.default_rotor_inertia() if actuator is not None else 0.0
+    effort = actuator.effort_limit() if actuator is not None else math.inf
+    return JointData(
+        name=joint.name(), lower=float(joint.position_lower_limits()[0]),
+        upper=float(joint.position_upper_limits()[0]), velocity=float(joint.velocity_upper_limits()[0]),
+        effort=effort if math.isfinite(effort) else None, effort_source=effort_source if math.isfinite(effort) else None,
+        rotor_inertia=rotor if rotor > 0 else None, gear_ratio=actuator.default_gear_ratio() if rotor > 0 else None,
+        damping=float(joint.default_damping_vector()[0]))
+
+
+# ----------------------------------------------------------------------------
+# The tool.
+
+def _add_tool(plant, flange: Frame, config: UserArm, ball):
+    from drake_hfp.robot import ToolBallConfig
+
+    parser = Parser(plant)
+    (instance,) = parser.AddModelsFromString(
+        tool_model_sdf(config.ft_sensor_body, config.tool, ball if ball is not None else ToolBallConfig()), "sdf")
+    ft_sensor = plant.GetFrameByName("ft_sensor", instance)
+    X_FS = RigidTransform([0.0, 0.0, config.ft_sensor_body.length / 2])
+    weld = plant.AddJoint(WeldJoint("ft_sensor_weld", flange, ft_sensor, X_FS))
+    return instance, ft_sensor, plant.GetFrameByName("tool_tip", instance), weld
+
+
+# ----------------------------------------------------------------------------
+
+def add_user_arm(plant: MultibodyPlant, config: UserArm, *, ball=None, X_WB: RigidTransform | None = None,
+                 source_dir: pathlib.Path | None = None) -> Arm:
+    """Adds a user's arm, its F/T sensor body and its ball tool to ``plant`` (not finalised).
+
+    Args:
+        plant: a plant that is not finalised yet.
+        config: the ``robot: !UserArm`` section.
+        ball: the contact ball (:class:`drake_hfp.robot.ToolBallConfig`); None = the PUMA's.
+        X_WB: pose of ``base`` in the world; None = the origin.
+        source_dir: the folder relative paths are relative to; None = the
+            section's file's folder (``config.source_dir``), else the working folder.
+
+    Raises:
+        ModelError: naming the field (``robot.file``, ``robot.packages.NAME``,
+            ``robot.base``, ``robot.flange``) and what to change.
+    """
+    try:
+        config.validate()
+    except ValueError as error:
+        raise ModelError(f"robot.{error}") from None
+    source_dir = pathlib.Path(source_dir or getattr(config, "source_dir", None) or pathlib.Path.cwd())
+    parser = Parser(plant)
+    _fill_package_map(parser.package_map(), config, source_dir)
+    path = _model_file(parser.package_map(), config, source_dir)
+    constraints_before = set(plant.GetConstraintIds())
+    instance = _parse(parser, path)
+    new_constraints = [c for c in plant.GetConstraintIds() if c not in constraints_before]
+    base = _base_body(plant, instance, config.base, path.name)
+    flange = _flange_frame(plant, instance, config.flange, path.name)
+    chain = _chain(plant, instance, base, flange, config)
+    locked = _lock_off_chain(plant, instance, chain, path, new_constraints)
+    for index in plant.GetJointIndices(instance):  # the model's own weld to the world (the UR5's world_joint)
+        joint = plant.get_joint(index)
+        if joint.parent_body().index() == plant.world_body().index():
+            plant.RemoveJoint(joint)
+    plant.WeldFrames(plant.world_frame(), base.body_frame(), X_WB if X_WB is not None else RigidTransform())
+    joint_data_ = _actuate(plant, chain, path)
+    tool_instance, ft_sensor, tool_tip, weld = _add_tool(plant, flange, config, ball)
+    return Arm(plant=plant, name=path.name, instance=instance, tool_instance=tool_instance,
+               base=base.body_frame(), flange=flange, ft_sensor=ft_sensor, tool_tip=tool_tip,
+               ft_sensor_weld=weld, joints=tuple(chain), locked=locked, joint_data=joint_data_)
+
+
+def arm_from_puma(robot) -> Arm:
+    """The :class:`Arm` handles of the PUMA's model (:class:`drake_hfp.robot.Puma560`)."""
+    from drake_hfp.robot import JOINT_NAMES
+
+    plant = robot.plant
+    joints = tuple(plant.GetJointByName(name, robot.instance) for name in JOINT_NAMES)
+    data = tuple(joint_data(j, _actuator_of(plant, j), "actuator") for j in joints)
+    return Arm(plant=plant, name="PUMA 560", instance=robot.instance, tool_instance=robot.instance,
+               base=robot.base, flange=robot.flange, ft_sensor=robot.ft_sensor, tool_tip=robot.tool_tip,
+               ft_sensor_weld=robot.ft_sensor_weld, joints=joints, locked=(), joint_data=data)
+
+
+def make_arm_plant(config: Puma560Config | UserArm, *, time_step: float = 0.0, ball=None,
+                   source_dir: pathlib.Path | None = None) -> Arm:
+    """A finalised plant holding the arm alone (a controller's own model, model-info, the IK)."""
+    if isinstance(config, Puma560Config):
+        from drake_hfp.robot import make_robot_plant
+
+        return arm_from_puma(make_robot_plant(time_step=time_step))
+    plant = MultibodyPlant(time_step)
+    arm = add_user_arm(plant, config, ball=ball, source_dir=source_dir)
+    plant.Finalize()
+    return arm
