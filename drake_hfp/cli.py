@@ -4,7 +4,7 @@ Commands:
   run NAME|FILE.yaml   simulate a scenario and write its run folder
   list                 the named scenarios with one-line descriptions
   plot DIR             draw the figures of a run folder again from its log
-  model-info           print the robot's joints, limits, masses and tool frames
+  model-info [NAME]    print the robot's joints, limits, masses and tool frames (--robot FILE.yaml: any arm)
   sweep NAME|FILE.yaml run a sweep or study (many points, one summary table)
   place NAME|FILE.yaml the task-frame placement with the largest joint-limit margin (--write: into the YAML)
   bench [ARGS]         the performance benchmark (benchmarks/run.py of a source checkout)
@@ -22,6 +22,19 @@ from drake_hfp.exceptions import DrakeHfpError
 
 
 def _cmd_model_info(args: argparse.Namespace) -> int:
+    if args.robot and args.scenario:
+        raise DrakeHfpError("model-info: give a scenario or --robot FILE.yaml, not both")
+    if args.robot or args.scenario:
+        from drake_hfp.arms.info import describe_robot_file
+        from drake_hfp.resources import DIAGRAMS_DIR, find_named_yaml
+        from drake_hfp.scenario import ScenarioError
+
+        path = (pathlib.Path(args.robot) if args.robot else
+                find_named_yaml(args.scenario, DIAGRAMS_DIR, "scenario", "scenarios", ScenarioError))
+        if args.robot and not path.is_file():
+            raise ScenarioError(f"--robot: robot file {path} not found")
+        print(describe_robot_file(path, scenario=not args.robot))
+        return 0
     from drake_hfp.robot import make_robot_plant, model_info
 
     print(model_info(make_robot_plant()))
@@ -181,6 +194,9 @@ def make_parser() -> argparse.ArgumentParser:
     plot.add_argument("dir", help="a run folder")
     plot.set_defaults(func=_cmd_plot)
     info = _add_subparser(sub, "model-info", help="print the robot's joints, limits, masses and tool frames")
+    info.add_argument("scenario", nargs="?", help="a scenario name or YAML file: describe its robot: section's arm")
+    info.add_argument("--robot", metavar="FILE.yaml",
+                      help="a robot file (a robot: section alone, docs/arms.md): describe that arm")
     info.set_defaults(func=_cmd_model_info)
     sweep = _add_subparser(sub, "sweep", help="run a sweep or study and write its summary table")
     sweep.add_argument("sweep", help="a study name (diagrams/studies/NAME.yaml) or a sweep YAML file")

@@ -16,8 +16,6 @@ The section is read from a robot file or a scenario file by
 ``robot`` field yet.
 """
 
-from __future__ import annotations
-
 import dataclasses
 import pathlib
 

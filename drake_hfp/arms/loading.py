@@ -13,6 +13,9 @@
 * an actuator on each arm joint: the model's, or one added with the effort
   limit of the URDF's ``<limit effort>`` (Drake makes actuators only from
   ``<transmission>`` elements), or none given (unlimited, reported as missing);
+* the model's collision geometry left out: the tool's ball is the arm's only
+  one, as on the PUMA (Drake 1.51 also cannot make convex hulls of the STL
+  collision meshes some models ship, the Panda's among them);
 * the F/T sensor body and the ball tool of :mod:`drake_hfp.arms.tool`, the
   sensor welded to the flange along its +z by the joint ``ft_sensor_weld``.
 
@@ -22,10 +25,12 @@ model-info are one code for every arm.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import importlib.metadata
 import math
 import pathlib
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -160,9 +165,43 @@ def _model_file(package_map, config: UserArm, source_dir: pathlib.Path) -> pathl
     return path
 
 
-def _parse(parser: Parser, path: pathlib.Path) -> ModelInstanceIndex:
+DRAKE_NS = "http://drake.mit.edu"
+
+
+def _read_xml(path: pathlib.Path) -> ET.Element:
+    """The file's XML tree; ``drake:`` elements keep their prefix (Drake reads them by it)."""
+    text = path.read_text()
+    if "xmlns:drake" not in text:  # Drake's parser takes drake: tags without the declaration
+        text = re.sub(r"<(robot|sdf)\b", rf'<\1 xmlns:drake="{DRAKE_NS}"', text, count=1)
     try:
-        instances = parser.AddModels(str(path))
+        return ET.fromstring(text)
+    except ET.ParseError as error:
+        raise ModelError(f"robot.file: {path} is not readable XML ({error})") from None
+
+
+def _without_collisions(root: ET.Element, path: pathlib.Path) -> str:
+    """The model's text without its collision geometry, its relative mesh paths made absolute.
+
+    The ball is the only collision geometry, as on the PUMA (and Drake 1.51
+    cannot make the convex hulls of STL collision meshes such as the Panda's).
+    """
+    root = copy.deepcopy(root)
+    for link in root.iter("link"):
+        for collision in link.findall("collision"):
+            link.remove(collision)
+    for mesh in root.iter("mesh"):
+        if mesh.get("filename") and "://" not in mesh.get("filename"):  # URDF
+            mesh.set("filename", str((path.parent / mesh.get("filename")).resolve()))
+        uri = mesh.find("uri")  # SDFormat
+        if uri is not None and uri.text and "://" not in uri.text:
+            uri.text = str((path.parent / uri.text.strip()).resolve())
+    ET.register_namespace("drake", DRAKE_NS)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _parse(parser: Parser, path: pathlib.Path, root: ET.Element) -> ModelInstanceIndex:
+    try:
+        instances = parser.AddModelsFromString(_without_collisions(root, path), path.suffix.lower().lstrip("."))
     except RuntimeError as error:
         raise ModelError(f"robot.file: Drake cannot load {path}: {error}".replace("\n", " ")) from None
     if len(instances) != 1:
@@ -226,10 +265,10 @@ def _chain(plant, instance, base, flange: Frame, config: UserArm) -> list[Joint]
     return [j for j in chain if j.num_positions()]
 
 
-def _mimic_pairs(path: pathlib.Path) -> list[tuple[str, str]]:
+def _mimic_pairs(root: ET.Element) -> list[tuple[str, str]]:
     """(joint, joint it mimics) of the file's ``<mimic>`` elements (URDF and SDFormat)."""
     pairs = []
-    for joint in ET.parse(path).getroot().iter("joint"):
+    for joint in root.iter("joint"):
         for mimic in joint.iter("mimic"):
             pairs.append((joint.get("name"), mimic.get("joint")))
     return pairs
@@ -257,12 +296,12 @@ def _lock(plant, joint: Joint) -> None:
     plant.AddJoint(WeldJoint(name, frame_F, frame_M, X_FM))
 
 
-def _lock_off_chain(plant, instance, chain: list[Joint], path: pathlib.Path, new_constraints) -> tuple[str, ...]:
+def _lock_off_chain(plant, instance, chain: list[Joint], root: ET.Element, new_constraints) -> tuple[str, ...]:
     on_chain = {j.name() for j in chain}
     others = [j for j in _movable_joints(plant, instance) if j.name() not in on_chain]
     if not others:
         return ()
-    for joint, leader in _mimic_pairs(path):
+    for joint, leader in _mimic_pairs(root):
         if joint in on_chain or leader in on_chain:
             raise ModelError(f"robot.flange: the arm joint {joint if joint in on_chain else leader!r} is coupled by "
                              f"<mimic> to {leader if joint in on_chain else joint!r}; the arm's joints must be independent")
@@ -277,12 +316,12 @@ def _lock_off_chain(plant, instance, chain: list[Joint], path: pathlib.Path, new
 # ----------------------------------------------------------------------------
 # Limits, efforts, rotor inertia.
 
-def _urdf_efforts(path: pathlib.Path) -> dict[str, float]:
+def _urdf_efforts(root: ET.Element) -> dict[str, float]:
     """{joint: effort} of a URDF's ``<limit effort>`` (> 0 only)."""
-    if path.suffix.lower() != ".urdf":
+    if root.tag != "robot":
         return {}
     efforts = {}
-    for joint in ET.parse(path).getroot().iter("joint"):
+    for joint in root.iter("joint"):
         limit = joint.find("limit")
         if limit is not None and limit.get("effort") is not None:
             try:
@@ -303,9 +342,9 @@ def _actuator_of(plant, joint: Joint):
     return None
 
 
-def _actuate(plant, chain: list[Joint], path: pathlib.Path) -> tuple[JointData, ...]:
+def _actuate(plant, chain: list[Joint], root: ET.Element) -> tuple[JointData, ...]:
     """An actuator on every arm joint (added where the model has none); what the model gives per joint."""
-    efforts = _urdf_efforts(path)
+    efforts = _urdf_efforts(root)
     data = []
     for joint in chain:
         actuator, source = _actuator_of(plant, joint), None
@@ -373,18 +412,19 @@ def add_user_arm(plant: MultibodyPlant, config: UserArm, *, ball=None, X_WB: Rig
     _fill_package_map(parser.package_map(), config, source_dir)
     path = _model_file(parser.package_map(), config, source_dir)
     constraints_before = set(plant.GetConstraintIds())
-    instance = _parse(parser, path)
+    root = _read_xml(path)
+    instance = _parse(parser, path, root)
     new_constraints = [c for c in plant.GetConstraintIds() if c not in constraints_before]
     base = _base_body(plant, instance, config.base, path.name)
     flange = _flange_frame(plant, instance, config.flange, path.name)
     chain = _chain(plant, instance, base, flange, config)
-    locked = _lock_off_chain(plant, instance, chain, path, new_constraints)
+    locked = _lock_off_chain(plant, instance, chain, root, new_constraints)
     for index in plant.GetJointIndices(instance):  # the model's own weld to the world (the UR5's world_joint)
         joint = plant.get_joint(index)
         if joint.parent_body().index() == plant.world_body().index():
             plant.RemoveJoint(joint)
     plant.WeldFrames(plant.world_frame(), base.body_frame(), X_WB if X_WB is not None else RigidTransform())
-    joint_data_ = _actuate(plant, chain, path)
+    joint_data_ = _actuate(plant, chain, root)
     tool_instance, ft_sensor, tool_tip, weld = _add_tool(plant, flange, config, ball)
     return Arm(plant=plant, name=path.name, instance=instance, tool_instance=tool_instance,
                base=base.body_frame(), flange=flange, ft_sensor=ft_sensor, tool_tip=tool_tip,

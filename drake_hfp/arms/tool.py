@@ -15,8 +15,6 @@ Frames of the links (z along the tool, out of the arm):
 * ``tool_tip``: the ball centre, ``tool.length`` beyond that face.
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 
