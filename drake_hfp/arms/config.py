@@ -104,7 +104,8 @@ def load_robot_section(path: str | pathlib.Path, *, other_keys: bool = False) ->
         if extra and not other_keys:
             raise ValueError(f"{extra[0]}: unknown field; a robot file holds robot: alone")
         _check(data.get("robot", {}), RobotConfig, "robot")
-        section = yaml_load_typed(schema=RobotSection, data=text, allow_yaml_with_no_schema=other_keys)
+        section = (yaml_load_typed(schema=RobotSection, data=text, allow_yaml_with_no_schema=other_keys)
+                   if "robot" in data else RobotSection())
         try:
             section.robot.validate()
         except ValueError as error:
