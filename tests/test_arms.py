@@ -15,16 +15,25 @@ from pydrake.geometry import Role
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_hfp import puma_kinematics
 from drake_hfp.arms import (
-    ArmIK, BallToolConfig, FtSensorBodyConfig, Puma560, UserArm, arm_from_puma, arm_info, example_robot_data_dir,
-    load_robot_section, make_arm_plant)
+    ArmIK,
+    BallToolConfig,
+    FtSensorBodyConfig,
+    Puma560,
+    UserArm,
+    arm_from_puma,
+    arm_info,
+    example_robot_data_dir,
+    load_robot_section,
+    make_arm_plant,
+)
 from drake_hfp.arms.loading import add_user_arm
 from drake_hfp.cli import main
 from drake_hfp.exceptions import ModelError, UnreachablePoseError
 from drake_hfp.resources import DIAGRAMS_DIR
 from drake_hfp.robot import RobotKinematics, make_robot_plant, model_info, y_to_pose
 from drake_hfp.scenario import ScenarioError
-from drake_hfp import puma_kinematics
 
 PANDA = "package://example-robot-data/robots/panda_description/urdf/panda.urdf"
 UR5 = "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
@@ -236,7 +245,7 @@ def test_panda_with_a_scene_graph_has_the_ball_as_only_collision_geometry(share)
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 1e-3)
     arm = add_user_arm(plant, UserArm(file=PANDA, base="panda_link0", flange="panda_link8"))
     plant.Finalize()
-    (ball,) = plant.GetCollisionGeometriesForBody(plant.GetBodyByName("tool", arm.tool_instance))
+    assert len(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("tool", arm.tool_instance))) == 1
     assert plant.num_collision_geometries() == 1
     assert scene_graph.model_inspector().NumGeometriesWithRole(Role.kIllustration) > 10  # its own meshes are kept
 

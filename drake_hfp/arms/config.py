@@ -92,8 +92,9 @@ def load_robot_section(path: str | pathlib.Path, *, other_keys: bool = False) ->
     Raises:
         ScenarioError: naming the file and the field (``robot.base: ...``).
     """
-    from drake_hfp.scenario import ScenarioError, _check, read_yaml_file
     from pydrake.common.yaml import yaml_load_typed
+
+    from drake_hfp.scenario import ScenarioError, _check, read_yaml_file
 
     path = pathlib.Path(path)
     text, data = read_yaml_file(path, "robot", ScenarioError)

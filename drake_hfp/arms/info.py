@@ -58,8 +58,8 @@ def arm_info(arm: Arm) -> str:
     plant = arm.plant
     context = plant.CreateDefaultContext()
     lines = [f"{arm.name}: base {arm.base.name()} welded to the world at the origin, flange {arm.flange.name()}",
-             "", f"arm joints ({arm.num_joints}, base to flange; position limits rad, velocity rad/s, effort N m,"
-             " rotor inertia kg m^2, gear ratio):"]
+             "", (f"arm joints ({arm.num_joints}, base to flange; position limits rad, velocity rad/s, effort N m,"
+                  " rotor inertia kg m^2, gear ratio):")]
     lines += [_joint_line(d) for d in arm.joint_data]
     lines.append("locked joints (welded at their default position): "
                  + (", ".join(arm.locked) if arm.locked else "none"))

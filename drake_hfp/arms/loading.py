@@ -313,6 +313,18 @@ def _lock_off_chain(plant, instance, chain: list[Joint], root: ET.Element, new_c
     return names
 
 
+def _remove_world_joints(plant, instance, config: UserArm) -> None:
+    """Removes the model's own joint to the world (the UR5's world_joint); the base weld replaces it."""
+    for index in plant.GetJointIndices(instance):
+        joint = plant.get_joint(index)
+        if joint.parent_body().index() == plant.world_body().index():
+            try:
+                plant.RemoveJoint(joint)
+            except RuntimeError as error:  # Drake refuses while the plant holds constraints
+                raise ModelError(f"robot.base: the model joins {config.base!r} to the world by {joint.name()!r}, "
+                                 f"which cannot be replaced by the base weld: {error}".replace("\n", " ")) from None
+
+
 # ----------------------------------------------------------------------------
 # Limits, efforts, rotor inertia.
 
@@ -419,10 +431,7 @@ def add_user_arm(plant: MultibodyPlant, config: UserArm, *, ball=None, X_WB: Rig
     flange = _flange_frame(plant, instance, config.flange, path.name)
     chain = _chain(plant, instance, base, flange, config)
     locked = _lock_off_chain(plant, instance, chain, root, new_constraints)
-    for index in plant.GetJointIndices(instance):  # the model's own weld to the world (the UR5's world_joint)
-        joint = plant.get_joint(index)
-        if joint.parent_body().index() == plant.world_body().index():
-            plant.RemoveJoint(joint)
+    _remove_world_joints(plant, instance, config)
     plant.WeldFrames(plant.world_frame(), base.body_frame(), X_WB if X_WB is not None else RigidTransform())
     joint_data_ = _actuate(plant, chain, root)
     tool_instance, ft_sensor, tool_tip, weld = _add_tool(plant, flange, config, ball)
