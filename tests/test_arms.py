@@ -392,3 +392,60 @@ def test_arm_info_names_the_sdf_arms_rotor_inertia(puma_as_user_arm):
     """arm_info of an arm whose model gives everything says nothing is missing."""
     text = arm_info(puma_as_user_arm)
     assert "not in the model: nothing" in text and "Jm*G^2 = 0.0002 x 107.8^2" in text
+
+
+# ----------------------------------------------------------------------------
+# A small URDF written here: relative mesh paths, collisions, <mimic>, a continuous joint.
+
+def _link(name: str, mesh: str = "") -> str:
+    visual = f'<visual><geometry><mesh filename="{mesh}"/></geometry></visual>' if mesh else ""
+    return (f'<link name="{name}"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
+            f'ixz="0" iyz="0"/></inertial>{visual}\n<collision>\n<geometry><box size="0.1 0.1 0.1"/></geometry>\n'
+            f'</collision></link>\n')
+
+
+def _joint(name: str, kind: str, parent: str, child: str, extra: str = "") -> str:
+    limit = '<limit lower="-1" upper="1" velocity="2" effort="5"/>' if kind != "continuous" else ""
+    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="0 0 0.3" rpy="0 0.2 0"/><axis xyz="0 1 0"/>{limit}{extra}</joint>\n')
+
+
+def write_small_urdf(folder: pathlib.Path, *, mimic_on_chain: bool = False) -> pathlib.Path:
+    (folder / "meshes").mkdir(exist_ok=True)
+    (folder / "meshes" / "wedge.obj").write_bytes((DIAGRAMS_DIR.parent / "models/surfaces/wedge.obj").read_bytes())
+    (folder / "urdf").mkdir(exist_ok=True)
+    mimic = '<mimic joint="j1"/>' if mimic_on_chain else ""
+    text = ('<?xml version="1.0"?>\n<robot name="small">\n' + _link("base") + _link("a", "../meshes/wedge.obj")
+            + _link("b") + _link("finger") + _joint("j1", "revolute", "base", "a")
+            + _joint("j2", "continuous", "a", "b", mimic) + _joint("slide", "prismatic", "b", "finger")
+            + "</robot>\n")
+    path = folder / "urdf" / "small.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_small_urdf_relative_mesh_collisions_and_a_continuous_joint(tmp_path):
+    """A relative mesh path loads, the collisions go, a continuous joint is revolute without limits, the slide is locked."""
+    path = write_small_urdf(tmp_path)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 1e-3)
+    arm = add_user_arm(plant, UserArm(file=str(path), base="base", flange="b"))
+    plant.Finalize()
+    assert [j.name() for j in arm.joints] == ["j1", "j2"] and arm.locked == ("slide",)
+    assert plant.num_collision_geometries() == 1
+    assert scene_graph.model_inspector().NumGeometriesWithRole(Role.kIllustration) >= 2  # the mesh and the tool
+    (j1, j2) = arm.joint_data
+    assert (j1.lower, j1.upper, j1.velocity, j1.effort) == (-1.0, 1.0, 2.0, 5.0)
+    assert (j2.lower, j2.upper, j2.effort) == (-np.inf, np.inf, None)
+    context = plant.CreateDefaultContext()
+    q = {"j1": 0.4, "j2": -0.7}
+    plant.SetPositions(context, list(q.values()))
+    X = plant.CalcRelativeTransform(context, arm.base, arm.tool_tip).GetAsMatrix4()
+    np.testing.assert_allclose(X, tool_tip_from_flange(urdf_fk(path, "base", "b", q)), atol=1e-14)
+
+
+def test_mimic_on_the_chain_is_refused(tmp_path):
+    """An arm joint coupled by <mimic> is one robot.flange error (the arm's joints must be independent)."""
+    path = write_small_urdf(tmp_path, mimic_on_chain=True)
+    with pytest.raises(ModelError, match="robot.flange: the arm joint 'j2' is coupled by <mimic> to 'j1'"):
+        add_user_arm(MultibodyPlant(0.0), UserArm(file=str(path), base="base", flange="b"))

@@ -25,9 +25,9 @@ model-info are one code for every arm.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import importlib.metadata
+import logging
 import math
 import pathlib
 import re
@@ -179,31 +179,52 @@ def _read_xml(path: pathlib.Path) -> ET.Element:
         raise ModelError(f"robot.file: {path} is not readable XML ({error})") from None
 
 
-def _without_collisions(root: ET.Element, path: pathlib.Path) -> str:
-    """The model's text without its collision geometry, its relative mesh paths made absolute.
+_COLLISION = re.compile(r"<collision\b(?:[^>]*/>|.*?</collision\s*>)", re.S)
+_URDF_MESH_FILE = re.compile(r"""(<mesh\b[^>]*?\bfilename\s*=\s*)(["'])(.*?)\2""", re.S)
+_SDF_URI = re.compile(r"(<uri>\s*)(.*?)(\s*</uri>)", re.S)
+
+
+def _without_collisions(text: str, path: pathlib.Path) -> str:
+    """The model's text without its collision geometry, its relative mesh paths made file:// URLs.
 
     The ball is the only collision geometry, as on the PUMA (and Drake 1.51
     cannot make the convex hulls of STL collision meshes such as the Panda's).
+    Each removed element leaves its line breaks, so Drake's messages give the
+    file's own line numbers.
     """
-    root = copy.deepcopy(root)
-    for link in root.iter("link"):
-        for collision in link.findall("collision"):
-            link.remove(collision)
-    for mesh in root.iter("mesh"):
-        if mesh.get("filename") and "://" not in mesh.get("filename"):  # URDF
-            mesh.set("filename", str((path.parent / mesh.get("filename")).resolve()))
-        uri = mesh.find("uri")  # SDFormat
-        if uri is not None and uri.text and "://" not in uri.text:
-            uri.text = str((path.parent / uri.text.strip()).resolve())
-    ET.register_namespace("drake", DRAKE_NS)
-    return ET.tostring(root, encoding="unicode")
+    def absolute(name: str) -> str:
+        # file:// (Drake takes no plain paths in a model given as text)
+        return name if "://" in name or not name.strip() else (path.parent / name.strip()).resolve().as_uri()
+
+    text = _COLLISION.sub(lambda m: "\n" * m.group(0).count("\n"), text)
+    text = _URDF_MESH_FILE.sub(lambda m: f"{m.group(1)}{m.group(2)}{absolute(m.group(3))}{m.group(2)}", text)
+    return _SDF_URI.sub(lambda m: f"{m.group(1)}{absolute(m.group(2))}{m.group(3)}", text)
 
 
-def _parse(parser: Parser, path: pathlib.Path, root: ET.Element) -> ModelInstanceIndex:
+class _NameTheFile(logging.Filter):
+    """Puts the file's path into Drake's parser messages about the text it was given."""
+
+    def __init__(self, path: pathlib.Path):
+        super().__init__()
+        self._literal, self._path = f"<literal-string>{path.suffix.lower()}", str(path)
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if isinstance(record.msg, str):
+            record.msg = record.msg.replace(self._literal, self._path)
+        return True
+
+
+def _parse(parser: Parser, path: pathlib.Path) -> ModelInstanceIndex:
+    text = _without_collisions(path.read_text(), path)
+    drake_log, name_the_file = logging.getLogger("drake"), _NameTheFile(path)
+    drake_log.addFilter(name_the_file)
     try:
-        instances = parser.AddModelsFromString(_without_collisions(root, path), path.suffix.lower().lstrip("."))
+        instances = parser.AddModelsFromString(text, path.suffix.lower().lstrip("."))
     except RuntimeError as error:
-        raise ModelError(f"robot.file: Drake cannot load {path}: {error}".replace("\n", " ")) from None
+        message = str(error).replace(name_the_file._literal, str(path)).replace("\n", " ")
+        raise ModelError(f"robot.file: Drake cannot load {path}: {message}") from None
+    finally:
+        drake_log.removeFilter(name_the_file)
     if len(instances) != 1:
         raise ModelError(f"robot.file: {path.name} holds {len(instances)} models; an arm file holds one")
     return instances[0]
@@ -425,7 +446,7 @@ def add_user_arm(plant: MultibodyPlant, config: UserArm, *, ball=None, X_WB: Rig
     path = _model_file(parser.package_map(), config, source_dir)
     constraints_before = set(plant.GetConstraintIds())
     root = _read_xml(path)
-    instance = _parse(parser, path, root)
+    instance = _parse(parser, path)
     new_constraints = [c for c in plant.GetConstraintIds() if c not in constraints_before]
     base = _base_body(plant, instance, config.base, path.name)
     flange = _flange_frame(plant, instance, config.flange, path.name)
