@@ -296,7 +296,7 @@ def _mimic_pairs(root: ET.Element) -> list[tuple[str, str]]:
 
 
 def _default_pose(joint: Joint) -> RigidTransform:
-    """X_FM of a revolute or prismatic joint at its default position (Drake's GetDefaultPose covers neither all types)."""
+    """X_FM of a revolute or prismatic joint at its default position (Drake 1.51's GetDefaultPose has no prismatic)."""
     (q,) = joint.default_positions()
     if joint.type_name() == "revolute":
         return RigidTransform(RotationMatrix(AngleAxis(q, joint.revolute_axis())), np.zeros(3))
@@ -319,13 +319,14 @@ def _lock(plant, joint: Joint) -> None:
 
 def _lock_off_chain(plant, instance, chain: list[Joint], root: ET.Element, new_constraints) -> tuple[str, ...]:
     on_chain = {j.name() for j in chain}
+    for joint, leader in _mimic_pairs(root):
+        if joint in on_chain or leader in on_chain:
+            arm_joint, other = (joint, leader) if joint in on_chain else (leader, joint)
+            raise ModelError(f"robot.flange: the arm joint {arm_joint!r} is coupled by <mimic> to {other!r}; "
+                             f"the arm's joints must be independent")
     others = [j for j in _movable_joints(plant, instance) if j.name() not in on_chain]
     if not others:
         return ()
-    for joint, leader in _mimic_pairs(root):
-        if joint in on_chain or leader in on_chain:
-            raise ModelError(f"robot.flange: the arm joint {joint if joint in on_chain else leader!r} is coupled by "
-                             f"<mimic> to {leader if joint in on_chain else joint!r}; the arm's joints must be independent")
     for constraint in new_constraints:  # the <mimic> couplers of the locked joints
         plant.RemoveConstraint(constraint)
     names = tuple(j.name() for j in others)
