@@ -9,7 +9,10 @@ The surfaces are what the robot touches and the controller never sees (DESIGN
   :mod:`~drake_hfp.surfaces.reliefs` — a height field's reliefs (``!Waves``,
   ``!Ridge``, ``!Saddle``, ``!Dome``, ``!TiltedPlane``: h, ∇h, ∇²h).
 * :mod:`~drake_hfp.surfaces.meshes` — the making of meshes: the generated
-  slabs and shell, mesh file reading (OBJ, STL, PLY) and writing.
+  slabs and shell, mesh file reading (OBJ, STL, PLY) and writing;
+  :mod:`~drake_hfp.surfaces.repairs` — a user's mesh file as it comes: each
+  defect mended with a note or refused naming the file, an open height-field
+  sheet closed into a slab.
 * :mod:`~drake_hfp.surfaces.queries` — the metrics geometry: signed distance
   and outward normal in T (metrics and tests only, never a controller);
   :mod:`~drake_hfp.surfaces.proximity` — exact, vectorised closest points on
@@ -56,6 +59,7 @@ from drake_hfp.surfaces.queries import (
     make_surface_geometry,
 )
 from drake_hfp.surfaces.registration import SurfaceHandle, add_surface
+from drake_hfp.surfaces.repairs import UserMeshFile, close_open_sheet, load_user_mesh, prepare_mesh
 from drake_hfp.surfaces.reliefs import Dome, Relief, Ridge, Saddle, TiltedPlane, Waves
 
 __all__ = [
@@ -94,5 +98,9 @@ __all__ = [
     "write_obj",
     "obj_text",
     "resolve_mesh_path",
+    "UserMeshFile",
+    "load_user_mesh",
+    "prepare_mesh",
+    "close_open_sheet",
     "X_TS_from_pose",
 ]

@@ -12,7 +12,10 @@ picks the kind (``!Box {...}``, ``!ParabolicCylinder {...}``; see
   triangle-mesh slab made in :mod:`~drake_hfp.surfaces.meshes`.
 * :class:`HollowSphere` — a spherical shell; the contact face is the inner
   one (thesis §5.5, the robot inside). A closed triangle mesh made there too.
-* :class:`UserMesh` — any closed OBJ, STL or PLY file with a pose and a scale.
+* :class:`UserMesh` — an OBJ, STL or PLY file with a pose and a scale: a closed
+  mesh, or an open height-field sheet (a scan of a part's top) closed into a
+  slab below it; defects are mended or refused in
+  :mod:`~drake_hfp.surfaces.repairs`.
 * :class:`HeightField` — z = h(x, y) over a rectangle of its own frame, the
   relief h picked by a tag (:mod:`~drake_hfp.surfaces.reliefs`: waves, an
   egg-crate, a ridge, a saddle, a dome, a tilted plane), optionally with
@@ -263,7 +266,12 @@ SURFACE_MESH_SUFFIXES = (".obj", ".stl", ".ply")
 
 @dataclasses.dataclass
 class UserMesh:
-    """Any closed mesh file (OBJ, STL or PLY; or a tetrahedral VTK for a compliant surface) with a pose."""
+    """A mesh file (OBJ, STL or PLY; or a tetrahedral VTK for a compliant surface) with a pose.
+
+    Closed, or an open height-field sheet (closed into a slab ``thickness``
+    below it); see :mod:`~drake_hfp.surfaces.repairs` for what is mended and
+    what is refused.
+    """
 
     # The mesh file: absolute, relative to the scenario file's folder
     # (``base_dir``), or ``package://drake_hfp/models/...``.
@@ -276,6 +284,11 @@ class UserMesh:
     # Uniform scale applied to the file's coordinates (> 0; e.g. 0.001 for
     # a file in millimetres).
     scale: float = 1.0
+
+    # For an open sheet only (a scan of a part's top surface): the slab it is
+    # closed into has its flat base this far below the sheet's lowest point,
+    # m (> 0; after scale). Unused for a closed mesh.
+    thickness: float = 0.05
 
     # Contact and visual properties.
     material: SurfaceMaterial = dataclasses.field(default_factory=SurfaceMaterial)
@@ -290,6 +303,7 @@ class UserMesh:
                                f"file, got {self.file!r}")
         _check_vector(f"{where}.pose", self.pose, 6)
         _check_positive(f"{where}.scale", self.scale)
+        _check_positive(f"{where}.thickness", self.thickness)
         self.material.validate(f"{where}.material")
         if self.material.compliance == "compliant" and suffix != ".vtk":
             raise SurfaceError(

@@ -4,8 +4,9 @@ The parabolic cylinder (thesis §5.4), the hollow sphere (§5.5) and the
 height fields are closed triangle meshes generated here
 (:func:`parabolic_slab_mesh`, :func:`spherical_shell_mesh`,
 :func:`heightfield_slab_mesh`); a :class:`~drake_hfp.surfaces.descriptions.UserMesh`
-file is read and checked here (:func:`make_surface_mesh`: closed, consistently
-oriented, faces pointing out). Generated meshes are handed to Drake in memory
+file is read here (:func:`read_mesh`) and mended or refused in
+:mod:`~drake_hfp.surfaces.repairs` (:func:`make_surface_mesh`: closed,
+consistently oriented, faces pointing out). Generated meshes are handed to Drake in memory
 (:mod:`~drake_hfp.surfaces.registration`); :func:`write_obj` exports one when
 wanted.
 """
@@ -260,8 +261,9 @@ def read_obj(path: os.PathLike | str, *, scale: float = 1.0) -> TriangleMesh:
     negative (relative) indices.
 
     Raises:
-        SurfaceMeshError: the file is missing, unreadable, or has no faces or
-            a bad index; the message names the file (and the line).
+        SurfaceMeshError: the file is missing, unreadable, or has no faces, a
+            bad index or a non-finite coordinate; the message names the file
+            (and the line).
     """
     path = pathlib.Path(path)
     _check_mesh_file(path, f"mesh file {path}")
@@ -283,6 +285,8 @@ def read_obj(path: os.PathLike | str, *, scale: float = 1.0) -> TriangleMesh:
                 vertices.append([float(s) for s in parts[1:4]])
                 if len(vertices[-1]) != 3:
                     raise ValueError("a vertex needs 3 coordinates")
+                if not all(math.isfinite(x) for x in vertices[-1]):
+                    raise ValueError(f"vertex {len(vertices)} has a non-finite coordinate (NaN or infinity)")
             elif parts[0] == "f":
                 idx = []
                 for s in parts[1:]:
@@ -305,14 +309,16 @@ def read_obj(path: os.PathLike | str, *, scale: float = 1.0) -> TriangleMesh:
 def read_mesh(path: os.PathLike | str, *, scale: float = 1.0) -> TriangleMesh:
     """Reads a triangle surface mesh file: OBJ (:func:`read_obj`), STL (binary or ASCII) or PLY (with trimesh).
 
-    STL stores every triangle with its own three vertices: coincident
+    STL stores every triangle with its own three vertices: its coincident
     vertices are merged (trimesh's ``merge_vertices``, in file units) so that
     closedness can be checked. Polygons are triangulated. The vertices are
-    multiplied by ``scale``.
+    multiplied by ``scale``. Nothing else is mended here
+    (:func:`~drake_hfp.surfaces.repairs.prepare_mesh` does that).
 
     Raises:
         SurfaceMeshError: the file is missing, a folder, unreadable, of an
-            unknown format or has no faces; the message names the file.
+            unknown format, has no faces or a non-finite vertex; the message
+            names the file.
     """
     path = pathlib.Path(path)
     suffix = path.suffix.lower()
@@ -349,13 +355,16 @@ def _read_with_trimesh(path: pathlib.Path, kind: str, scale: float) -> TriangleM
     if faces.min() < 0 or faces.max() >= vertices.shape[0]:
         raise SurfaceMeshError(f"mesh file {path}: a face refers to vertex {int(faces.max())} (0-based) but the "
                                f"file has {vertices.shape[0]} vertices")
-    if not np.all(np.isfinite(vertices)):
-        raise SurfaceMeshError(f"mesh file {path} has non-finite vertex coordinates (NaN or infinity): "
-                               f"{_FORMAT_HINT[kind]}?")
-    merged = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
-    merged.merge_vertices()
-    return TriangleMesh(vertices=scale * np.asarray(merged.vertices, dtype=float),
-                        faces=np.asarray(merged.faces, dtype=np.int64))
+    bad = np.flatnonzero(~np.all(np.isfinite(vertices), axis=1))
+    if bad.size:
+        raise SurfaceMeshError(f"mesh file {path} has {bad.size} vertices with a non-finite coordinate (NaN or "
+                               f"infinity), the first vertex {bad[0] + 1} of {vertices.shape[0]}: "
+                               f"{tuple(float(x) for x in vertices[bad[0]])}")
+    if kind == "stl":
+        merged = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
+        merged.merge_vertices()
+        vertices, faces = merged.vertices, merged.faces
+    return TriangleMesh(vertices=scale * np.asarray(vertices, dtype=float), faces=np.asarray(faces, dtype=np.int64))
 
 
 def check_closed_outward(mesh: TriangleMesh, what: str) -> TriangleMesh:
@@ -420,12 +429,14 @@ def make_surface_mesh(surface: Surface, *, base_dir=None) -> TriangleMesh | None
     """The triangle mesh of a mesh kind in its own frame S (T for the sphere); None for Box/Plane.
 
     For a :class:`UserMesh` the file (OBJ, STL or PLY; :func:`read_mesh`) is
-    read and checked: it must be closed and its faces must point out (signed
-    volume > 0; :func:`check_closed_outward`). None for a ``.vtk`` file.
+    read, mended or refused, and an open height-field sheet closed into a
+    slab (:func:`~drake_hfp.surfaces.repairs.load_user_mesh`, which also
+    gives the notes of what was repaired): the mesh is closed and its faces
+    point out. None for a ``.vtk`` file.
 
     Raises:
-        SurfaceMeshError: a user mesh file is missing, unreadable or not
-            closed, naming the file.
+        SurfaceMeshError: a user mesh file is missing, unreadable or refused,
+            naming the file.
     """
     if isinstance(surface, ParabolicCylinder):
         return parabolic_slab_mesh(surface)
@@ -434,11 +445,9 @@ def make_surface_mesh(surface: Surface, *, base_dir=None) -> TriangleMesh | None
     if isinstance(surface, HeightField):
         return heightfield_slab_mesh(surface)
     if isinstance(surface, UserMesh):
-        surface.validate()
-        path = resolve_mesh_path(surface.file, base_dir)
-        if path.suffix.lower() == ".vtk":
-            return None
-        return check_closed_outward(read_mesh(path, scale=surface.scale), f"mesh file {path}")
+        from drake_hfp.surfaces.repairs import load_user_mesh  # repairs builds on this module
+
+        return load_user_mesh(surface, base_dir=base_dir).mesh
     if isinstance(surface, (Box, Plane)):
         return None
     raise SurfaceError(f"unknown surface kind {type(surface).__name__}")

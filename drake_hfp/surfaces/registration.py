@@ -8,10 +8,12 @@ collision and visual geometry of the world body, and returns a
 Contact. Rigid (default) surfaces get Drake's rigid hydroelastic
 representation; the robot's ball tip is compliant hydroelastic, so with the
 plant's ``hydroelastic_with_fallback`` model the ball–surface contact is
-hydroelastic. Generated meshes (parabola, sphere, height fields) and STL or PLY user
-meshes are handed to Drake in memory as OBJ text (``InMemoryMesh``; nothing
-is written to disk): Drake 1.51 makes rigid hydroelastic geometry from OBJ
-(or VTK) meshes, which it reads from the user's file itself. Which kinds may be
+hydroelastic. Generated meshes (parabola, sphere, height fields), STL or PLY user
+meshes and user meshes that were mended (:mod:`~drake_hfp.surfaces.repairs`:
+an open sheet closed into a slab, merged vertices, ...) are handed to Drake in
+memory as OBJ text (``InMemoryMesh``; nothing is written to disk): Drake 1.51
+makes rigid hydroelastic geometry from OBJ (or VTK) meshes, which it reads
+from the user's file itself when the file is used as it is. Which kinds may be
 compliant is said in :mod:`~drake_hfp.surfaces.descriptions`.
 
 Forces. :meth:`SurfaceHandle.contact_force_W` sums, from the plant's
@@ -53,8 +55,9 @@ from drake_hfp.surfaces.descriptions import (
     UserMesh,
     X_TS_from_pose,
 )
-from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh, obj_text, resolve_mesh_path
+from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh, obj_text
 from drake_hfp.surfaces.queries import PlaneGeometry, SurfaceGeometry, make_surface_geometry
+from drake_hfp.surfaces.repairs import load_user_mesh
 
 __all__ = ["SurfaceHandle", "add_surface"]
 
@@ -72,6 +75,9 @@ class SurfaceHandle:
         geometry: signed distance and normal in T (:class:`SurfaceGeometry`).
         mesh: the triangle mesh given to Drake, in its geometry frame, or None
             (Box, Plane, VTK user mesh).
+        repairs: for a user mesh, one note per repair made to its file (each
+            naming the file; :mod:`~drake_hfp.surfaces.repairs`), to be shown
+            as warnings; empty otherwise.
     """
 
     name: str
@@ -81,6 +87,7 @@ class SurfaceHandle:
     visual_ids: tuple[GeometryId, ...]
     geometry: SurfaceGeometry
     mesh: TriangleMesh | None = None
+    repairs: tuple[str, ...] = ()
 
     def signed_distance_W(self, p_W):
         """Signed distance (m) of world points, see :meth:`SurfaceGeometry.signed_distance`."""
@@ -160,8 +167,8 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
 
     Raises:
         SurfaceError: the description is invalid (naming the field).
-        SurfaceMeshError: a user mesh file is missing, unreadable or not
-            closed (naming the file).
+        SurfaceMeshError: a user mesh file is missing, unreadable or refused
+            (naming the file).
     """
     where = f"{type(surface).__name__} {name!r}"
     surface.validate(where)
@@ -172,7 +179,7 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
     material = surface.material
     world = plant.world_body()
     rgba = np.asarray(material.rgba, dtype=float)
-    mesh = None
+    mesh, repairs = None, ()
     if isinstance(surface, Box):
         X_WG = X_WT @ X_TS_from_pose(surface.pose)
         shape = _DrakeBox(*surface.size)
@@ -195,12 +202,12 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
         props = _proximity_properties(material, tessellated=False)
         visual_shape, X_WV = shape, X_WG
     elif isinstance(surface, UserMesh):
-        path = resolve_mesh_path(surface.file, base_dir)
-        mesh = make_surface_mesh(surface, base_dir=base_dir)  # checks closedness (OBJ, STL, PLY)
+        loaded = load_user_mesh(surface, base_dir=base_dir)  # mended or refused (OBJ, STL, PLY)
+        mesh, repairs, path = loaded.mesh, loaded.repairs, loaded.path
         X_WG = X_WT @ X_TS_from_pose(surface.pose)
-        if path.suffix.lower() in (".obj", ".vtk"):  # Drake reads these itself
+        if path.suffix.lower() == ".vtk" or (path.suffix.lower() == ".obj" and not repairs):  # Drake reads these
             shape = _DrakeMesh(str(path), surface.scale)
-        else:  # STL, PLY: handed to Drake as OBJ text (scale applied), as rigid hydroelastic meshes need
+        else:  # STL, PLY, a mended mesh: handed to Drake as OBJ text (scale applied), as rigid hydroelastic needs
             shape = _in_memory_mesh(mesh, f"{name}-{path.stem}")
         props = _proximity_properties(material, tessellated=False)
         visual_shape, X_WV = shape, X_WG
@@ -214,4 +221,4 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
     else:
         geometry = make_surface_geometry(surface, base_dir=base_dir, mesh=mesh)
     return SurfaceHandle(name=name, surface=surface, X_WT=X_WT, collision_ids=(collision_id,),
-                         visual_ids=(visual_id,), geometry=geometry, mesh=mesh)
+                         visual_ids=(visual_id,), geometry=geometry, mesh=mesh, repairs=repairs)
