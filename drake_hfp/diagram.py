@@ -83,7 +83,7 @@ class BuiltDiagram:
     trajectory: TaskTrajectory
     # The simulator's root context, once a run has started (drake_hfp.simulate).
     context: object = None
-    # Warnings found while building (the reach check of a hybrid path).
+    # Warnings found while building (the user meshes' repairs, the reach check of a hybrid path).
     warnings: list = dataclasses.field(default_factory=list)
 
 
@@ -268,7 +268,8 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     y0 = pose_to_y(kinematics.X_TC(q0), near=scenario.start.pose[3:] if scenario.start.pose else None)
     trajectory = TaskTrajectory(y0, scenario.trajectory, segments_name="trajectory", y0_name="start")
     check_free_motion_path(trajectory, kinematics, q0, scenario.controller)
-    warnings = check_hybrid_path_reach(scenario, trajectory, kinematics, q0, surfaces)
+    warnings = [f"surfaces[{i}].file: {note}" for i, handle in enumerate(surfaces) for note in handle.repairs]
+    warnings += check_hybrid_path_reach(scenario, trajectory, kinematics, q0, surfaces)
 
     hybrid = is_hybrid_config(scenario.controller)
     if hybrid and not scenario.sensor.gravity_compensation:

@@ -357,9 +357,11 @@ def _read_with_trimesh(path: pathlib.Path, kind: str, scale: float) -> TriangleM
                                f"file has {vertices.shape[0]} vertices")
     bad = np.flatnonzero(~np.all(np.isfinite(vertices), axis=1))
     if bad.size:
-        raise SurfaceMeshError(f"mesh file {path} has {bad.size} vertices with a non-finite coordinate (NaN or "
-                               f"infinity), the first vertex {bad[0] + 1} of {vertices.shape[0]}: "
-                               f"{tuple(float(x) for x in vertices[bad[0]])}")
+        k = int(bad[0])
+        where = f"corner {k % 3 + 1} of triangle {k // 3 + 1}" if kind == "stl" else f"vertex {k + 1}"
+        raise SurfaceMeshError(f"mesh file {path}: {bad.size} of its {vertices.shape[0]} vertices have a non-finite "
+                               f"coordinate (NaN or infinity); the first, {where}, is "
+                               f"({', '.join(f'{x:.6g}' for x in vertices[k])})")
     if kind == "stl":
         merged = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
         merged.merge_vertices()

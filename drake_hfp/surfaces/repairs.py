@@ -128,18 +128,19 @@ def prepare_mesh(mesh: TriangleMesh, what: str, *, scale: float = 1.0, thickness
     n_vertices = len(tm.vertices)
     tm.merge_vertices()
     if note_merges and len(tm.vertices) < n_vertices:
-        notes.append(f"{what}: merged {n_vertices - len(tm.vertices)} duplicate vertices (coincident with another)")
+        notes.append(f"{what}: merged {_count(n_vertices - len(tm.vertices), 'duplicate vertex', 'duplicate vertices')}"
+                     " (coincident with another)")
     for mask, kind in ((tm.nondegenerate_faces(), "degenerate (zero-area)"), (tm.unique_faces(), "duplicate")):
         if not mask.all():
-            notes.append(f"{what}: removed {int((~mask).sum())} {kind} triangles of {len(mask)}")
+            notes.append(f"{what}: removed {_count(int((~mask).sum()), f'{kind} triangle')} of {len(mask)}")
             tm.update_faces(mask)
     tm.remove_unreferenced_vertices()
     if len(tm.faces) == 0:
         raise SurfaceMeshError(f"{what} has no faces once its degenerate triangles are removed")
     _check_manifold_edges(tm, what, scale)
     if not tm.is_winding_consistent:
-        notes.append(f"{what}: {_fix_winding(tm)} triangles of {len(tm.faces)} ran against their neighbours; "
-                     "reversed")
+        notes.append(f"{what}: {_count(_fix_winding(tm), 'triangle')} of {len(tm.faces)} ran against their "
+                     "neighbours; reversed")
     vertices, faces = scale * np.asarray(tm.vertices, dtype=float), np.asarray(tm.faces, dtype=np.int64)
     boundary = _boundary_edge_count(faces)
     if boundary:
@@ -171,19 +172,17 @@ def close_open_sheet(sheet: TriangleMesh, what: str, thickness: float) -> tuple[
     total = area_normals.sum(axis=0)
     u_edge, v_edge = _boundary_edges(f)
     norm = float(np.linalg.norm(total))
-    if norm > 0:
-        n = total / norm
-        cos = area_normals @ n / np.linalg.norm(area_normals, axis=1)
-        off = int(np.sum(cos <= math.cos(math.radians(_SHEET_MAX_TILT_DEG))))
-    else:
-        n, off = np.array([0.0, 0.0, 1.0]), f.shape[0]
-    if off:
+    n = total / max(norm, 1e-300)
+    cos = area_normals @ n / np.linalg.norm(area_normals, axis=1)
+    off = int(np.sum(cos <= math.cos(math.radians(_SHEET_MAX_TILT_DEG))))
+    if off or norm == 0:
+        why = (f"{_count(off, 'triangle')} of its {f.shape[0]} face more than {_SHEET_MAX_TILT_DEG:.0f}° away from "
+               "its mean normal" if norm > 0 else "its triangles face every way: their mean normal is zero")
         raise SurfaceMeshError(
-            f"{what} is not a closed surface: {u_edge.size} edges belong to one face only (the mesh has holes), and "
-            f"it is not an open height-field sheet either ({off} of its {f.shape[0]} triangles face more than "
-            f"{_SHEET_MAX_TILT_DEG:.0f}° away from its mean normal). A rigid hydroelastic surface needs a closed, "
-            "consistently oriented (watertight) mesh, or an open sheet that is a height field (a scan of the "
-            "top of a part)")
+            f"{what} is not a closed surface: {_count(u_edge.size, 'edge')} belong to one face only (the mesh has "
+            f"holes), and it is not an open height-field sheet either ({why}). A rigid hydroelastic surface needs "
+            "a closed, consistently oriented (watertight) mesh, or an open sheet that is a height field (a scan "
+            "of the top of a part)")
     height = v @ n
     base = float(height.min()) - thickness
     twins = v - (height - base)[:, None] * n
@@ -191,9 +190,11 @@ def close_open_sheet(sheet: TriangleMesh, what: str, thickness: float) -> tuple[
     faces = np.concatenate([f, f[:, ::-1] + m,
                             np.stack([v_edge, u_edge, u_edge + m], axis=1),
                             np.stack([v_edge, u_edge + m, v_edge + m], axis=1)])
-    note = (f"{what}: an open sheet ({u_edge.size} boundary edges), taken for the top of a part: closed into a "
-            f"slab whose flat base is {1000 * thickness:.4g} mm (UserMesh.thickness) below its lowest point, along "
-            f"−n with n = ({n[0]:.3f}, {n[1]:.3f}, {n[2]:.3f}) (the sheet's mean normal, in the file's frame)")
+    shown = np.round(n, 3) + 0.0  # no "-0.000"
+    note = (f"{what}: an open sheet ({_count(u_edge.size, 'boundary edge')}), taken for the top of a part: closed "
+            f"into a slab whose flat base is {1000 * thickness:.4g} mm (UserMesh.thickness) below its lowest point, "
+            f"along −n with n = ({shown[0]:.3f}, {shown[1]:.3f}, {shown[2]:.3f}) (the sheet's mean normal, in the "
+            "file's frame)")
     return TriangleMesh(np.concatenate([v, twins]), faces.astype(np.int64)), note
 
 
@@ -221,7 +222,7 @@ def _check_manifold_edges(tm, what: str, scale: float) -> None:
     if bad.size:
         a, b = (scale * np.asarray(tm.vertices[k]) for k in bad[0])
         raise SurfaceMeshError(
-            f"{what} has {bad.shape[0]} non-manifold edges, shared by more than two triangles (e.g. from "
+            f"{what} has {_count(bad.shape[0], 'non-manifold edge')}, shared by more than two triangles (e.g. from "
             f"({a[0]:.4g}, {a[1]:.4g}, {a[2]:.4g}) to ({b[0]:.4g}, {b[1]:.4g}, {b[2]:.4g}) m): parts that touch "
             "along an edge, or faces inside the part, leave no inside and outside. Separate the parts or "
             "remove the inner faces")
@@ -250,3 +251,8 @@ def _boundary_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _boundary_edge_count(faces: np.ndarray) -> int:
     return int(_boundary_edges(faces)[0].size)
+
+
+def _count(k: int, singular: str, plural: str | None = None) -> str:
+    """'1 triangle', '3 triangles'."""
+    return f"{k} {singular if k == 1 else plural or singular + 's'}"
