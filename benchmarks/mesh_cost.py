@@ -130,7 +130,7 @@ class Timers:
                    (drake_hfp.simulate, "run_simulation", "simulate"),
                    (drake_hfp.simulate, "make_log", "log"),
                    (drake_hfp.metrics, "compute_metrics", "metrics"),
-                   (drake_hfp.surfaces.registration, "make_surface_mesh", "read and check the mesh (ours)"),
+                   (drake_hfp.surfaces.registration, "load_user_mesh", "read and check the mesh (ours)"),
                    (drake_hfp.surfaces.registration, "_in_memory_mesh", "OBJ text for Drake (ours)"),
                    (drake_hfp.surfaces.proximity.MeshDistance, "__init__", "query structures (ours)")]
         originals = [(owner, attribute, self.wrap(owner, attribute, name)) for owner, attribute, name in targets]

@@ -217,10 +217,11 @@ def _check_extent(mesh: TriangleMesh, what: str, scale: float) -> None:
 
 def _check_manifold_edges(tm, what: str, scale: float) -> None:
     """Refuses a mesh with an edge shared by more than two triangles, naming how many and one of them."""
-    edges, counts = np.unique(tm.edges_sorted, axis=0, return_counts=True)
-    bad = edges[counts > 2]
+    n = np.int64(len(tm.vertices))
+    keys, counts = np.unique(_edge_keys(np.asarray(tm.faces, dtype=np.int64), n)[0], return_counts=True)
+    bad = keys[counts > 2]
     if bad.size:
-        a, b = (scale * np.asarray(tm.vertices[k]) for k in bad[0])
+        a, b = (scale * np.asarray(tm.vertices[k]) for k in (bad[0] // n, bad[0] % n))
         raise SurfaceMeshError(
             f"{what} has {_count(bad.shape[0], 'non-manifold edge')}, shared by more than two triangles (e.g. from "
             f"({a[0]:.4g}, {a[1]:.4g}, {a[2]:.4g}) to ({b[0]:.4g}, {b[1]:.4g}, {b[2]:.4g}) m): parts that touch "
@@ -243,10 +244,16 @@ def _fix_winding(tm) -> int:
 
 def _boundary_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The directed edges u → v (as their one triangle runs them) of the edges that belong to one triangle only."""
-    directed = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
-    _, inverse, counts = np.unique(np.sort(directed, axis=1), axis=0, return_inverse=True, return_counts=True)
+    keys, directed = _edge_keys(faces, np.int64(faces.max() + 1))
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
     once = counts[inverse.reshape(-1)] == 1
     return directed[once, 0], directed[once, 1]
+
+
+def _edge_keys(faces: np.ndarray, n: np.int64) -> tuple[np.ndarray, np.ndarray]:
+    """Each triangle side as an undirected key min · n + max (3M,), and as the directed edge it runs (3M, 2)."""
+    directed = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
+    return directed.min(axis=1) * n + directed.max(axis=1), directed
 
 
 def _boundary_edge_count(faces: np.ndarray) -> int:
