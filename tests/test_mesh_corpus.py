@@ -11,6 +11,7 @@ import pathlib
 
 import numpy as np
 import pytest
+from test_errors import GOOD_START, HYBRID
 
 from drake_hfp.cli import main
 from drake_hfp.surfaces import (
@@ -22,34 +23,33 @@ from drake_hfp.surfaces import (
     make_surface_geometry,
     prepare_mesh,
 )
-from test_errors import GOOD_START, HYBRID
 
 CORPUS = pathlib.Path(__file__).parent / "data" / "meshes"
 
 # File → (outcome, what the message says). Every file of the corpus is listed here, and only those.
 EXPECTED = {
     "nan_vertex.obj": ("refused", "line 4: vertex 3 has a non-finite coordinate (NaN or infinity)"),
-    "inf_vertex.stl": ("refused", "1 of its 36 vertices have a non-finite coordinate (NaN or infinity); the first, "
-                                  "corner 1 of triangle 1, is (inf, -0.05, -0.05)"),
+    "inf_vertex.stl": ("refused", ("1 of its 36 vertices have a non-finite coordinate (NaN or infinity); the first, "
+                                  "corner 1 of triangle 1, is (inf, -0.05, -0.05)")),
     "nan_vertex.ply": ("refused", "the first, vertex 3, is (nan, 0.05, -0.05)"),
     "degenerate_triangles.obj": ("repaired", "removed 2 degenerate (zero-area) triangles of 14"),
     "duplicate_vertices.obj": ("repaired", "merged 28 duplicate vertices"),
     "duplicate_triangles.ply": ("repaired", "removed 1 duplicate triangle of 13"),
     "flipped_triangles.obj": ("repaired", "3 triangles of 12 ran against their neighbours; reversed"),
-    "non_manifold_edge.obj": ("refused", "has 1 non-manifold edge, shared by more than two triangles (e.g. from "
-                                         "(0.05, 0.05, -0.05) to (0.05, 0.05, 0.05) m)"),
+    "non_manifold_edge.obj": ("refused", ("has 1 non-manifold edge, shared by more than two triangles (e.g. from "
+                                         "(0.05, 0.05, -0.05) to (0.05, 0.05, 0.05) m)")),
     "inner_wall.stl": ("refused", "has 4 non-manifold edges"),
     "inside_out.stl": ("refused", "its faces point inward"),
-    "millimetres.stl": ("refused", "is 200 m across at scale 1 (bounding box 200 × 200 × 200 m), far larger than the "
-                                   "robot's reach: is the file in millimetres? Set the UserMesh's scale: 0.001"),
-    "open_sheet.obj": ("repaired", "an open sheet (24 boundary edges), taken for the top of a part: closed into a "
+    "millimetres.stl": ("refused", ("is 200 m across at scale 1 (bounding box 200 × 200 × 200 m), far larger than the "
+                                   "robot's reach: is the file in millimetres? Set the UserMesh's scale: 0.001")),
+    "open_sheet.obj": ("repaired", ("an open sheet (24 boundary edges), taken for the top of a part: closed into a "
                                    "slab whose flat base is 50 mm (UserMesh.thickness) below its lowest point, along "
-                                   "−n with n = (0.000, 0.000, 1.000)"),
+                                   "−n with n = (0.000, 0.000, 1.000)")),
     "open_sheet_mixed_winding.ply": ("repaired", "3 triangles of 72 ran against their neighbours; reversed"),
     "open_sheet_with_hole.obj": ("repaired", "an open sheet (28 boundary edges)"),
-    "open_box.obj": ("refused", "is not a closed surface: 4 edges belong to one face only (the mesh has holes), and "
+    "open_box.obj": ("refused", ("is not a closed surface: 4 edges belong to one face only (the mesh has holes), and "
                                 "it is not an open height-field sheet either (8 triangles of its 10 face more than "
-                                "89° away from its mean normal)"),
+                                "89° away from its mean normal)")),
     "vertices_only.obj": ("refused", "has no faces (is it an OBJ file?)"),
     "bad_index.obj": ("refused", "line 22: vertex index 9 is out of range: 'f 1 2 9'"),
     "garbage.stl": ("refused", "is not a readable STL file"),
@@ -170,3 +170,11 @@ def test_cli_refuses_a_bad_mesh_in_one_line(tmp_path, capsys, name):
     err = capsys.readouterr().err
     assert status == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert f"{path}: surfaces[1].file: mesh file {tmp_path / name}" in err and EXPECTED[name][1] in err, err
+
+
+def test_sheet_thickness_is_checked():
+    """UserMesh.thickness must be > 0, named in the error."""
+    from drake_hfp.surfaces import SurfaceError
+
+    with pytest.raises(SurfaceError, match=r"UserMesh\.thickness must be > 0, got 0\.0"):
+        UserMesh(file="scan.stl", thickness=0.0).validate()

@@ -51,7 +51,12 @@ import pathlib
 import numpy as np
 
 from drake_hfp.surfaces.descriptions import SurfaceMeshError, UserMesh
-from drake_hfp.surfaces.meshes import TriangleMesh, check_closed_outward, read_mesh, resolve_mesh_path
+from drake_hfp.surfaces.meshes import (
+    TriangleMesh,
+    check_closed_outward,
+    read_mesh,
+    resolve_mesh_path,
+)
 
 __all__ = ["UserMeshFile", "load_user_mesh", "prepare_mesh", "close_open_sheet", "MAX_EXTENT", "MIN_EXTENT"]
 
