@@ -78,13 +78,20 @@ def test_bad_stl_or_ply_is_one_error_naming_the_field(tmp_path, capsys, fmt, mak
     """Empty, garbage, open, inward, folder or missing STL/PLY: one line naming the file and surfaces[1].file."""
     make(tmp_path / "part", fmt)
     name = "part" + FORMATS[fmt][0]
+    err = user_mesh_run_error(tmp_path, capsys, name)
+    assert f"{tmp_path / 'scenario.yaml'}: surfaces[1].file: mesh file " in err and name in err and expected in err, err
+
+
+def user_mesh_run_error(tmp_path, capsys, name: str) -> str:
+    """The stderr of `drake-hfp run` on a scenario whose surfaces[1] is the mesh file tmp_path/name, which must be
+    one error line without a traceback (exit status 1)."""
     path = tmp_path / "scenario.yaml"
     path.write_text("duration: 0.2\n" + GOOD_START
                     + f"surfaces: [!Plane {{point: [0, 0, -1.0]}}, !UserMesh {{file: {name}}}]\n")
     status = main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-meshcat"])
     err = capsys.readouterr().err
     assert status == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    assert f"{path}: surfaces[1].file: mesh file " in err and name in err and expected in err, err
+    return err
 
 
 def test_ply_face_with_a_bad_index_and_a_point_cloud(tmp_path):

@@ -15,7 +15,9 @@ from drake_hfp.scenario import load_scenario
 from drake_hfp.simulate import simulate
 from drake_hfp.surfaces import UserMesh, load_user_mesh, make_surface_geometry
 
-WAVES = MODELS_DIR / "surfaces" / "waves_200mm.stl"  # closed, mm, 30 mm thick under its lowest point
+WAVES = (
+    MODELS_DIR / "surfaces" / "waves_200mm.stl"
+)  # closed, mm, 30 mm thick under its lowest point
 POSE = [0.5, 0.4, 0.174, 0.0, 0.0, 0.0]
 
 
@@ -45,13 +47,22 @@ def test_scan_is_the_open_top_sheet(scan):
 def test_scan_distances_and_normals_are_the_closed_parts(scan):
     """Above, on and just under the top, and beside the part: the scan's distance and normal are the part's."""
     rng = np.random.default_rng(7)
-    p_T = np.column_stack([0.5 + rng.uniform(-0.12, 0.12, 3000), 0.4 + rng.uniform(-0.12, 0.12, 3000),
-                           0.174 + rng.uniform(-0.01, 0.03, 3000)])
+    p_T = np.column_stack(
+        [
+            0.5 + rng.uniform(-0.12, 0.12, 3000),
+            0.4 + rng.uniform(-0.12, 0.12, 3000),
+            0.174 + rng.uniform(-0.01, 0.03, 3000),
+        ]
+    )
     closed = make_surface_geometry(UserMesh(file=str(WAVES), scale=0.001, pose=POSE))
-    opened = make_surface_geometry(UserMesh(file=str(scan), scale=0.001, pose=POSE, thickness=0.03))
+    opened = make_surface_geometry(
+        UserMesh(file=str(scan), scale=0.001, pose=POSE, thickness=0.03)
+    )
     d_closed, n_closed = closed.signed_distance_and_normal(p_T)
     d_scan, n_scan = opened.signed_distance_and_normal(p_T)
-    assert (d_closed > 0).sum() > 1000 and (d_closed < 0).sum() > 300  # both sides of the top are tried
+    assert (d_closed > 0).sum() > 1000 and (
+        d_closed < 0
+    ).sum() > 300  # both sides of the top are tried
     np.testing.assert_allclose(d_scan, d_closed, atol=1e-12)
     np.testing.assert_allclose(n_scan, n_closed, atol=1e-9)
 
@@ -76,8 +87,13 @@ SLIDE = textwrap.dedent("""\
     outputs: {figures: false, meshcat: false, progress: false, metrics: {settle_time: 1.0, segments: [3]}}
     """)
 
-COMPARED = ["force_error_rms_N", "normal_force_error_rms_N", "misalignment_rms_deg", "misalignment_max_deg",
-            "path_error_rms_m"]
+COMPARED = [
+    "force_error_rms_N",
+    "normal_force_error_rms_N",
+    "misalignment_rms_deg",
+    "misalignment_max_deg",
+    "path_error_rms_m",
+]
 
 
 def test_closed_loop_slide_on_the_scan_gives_the_closed_parts_metrics(tmp_path, scan):
@@ -92,5 +108,8 @@ def test_closed_loop_slide_on_the_scan_gives_the_closed_parts_metrics(tmp_path, 
     assert metrics["scan"]["contact_losses"] == metrics["closed"]["contact_losses"] == 0
     assert any("an open sheet" in w for w in metrics["scan"]["warnings"])
     for key in COMPARED:
-        closed, opened = metrics["closed"]["segment_3"][key], metrics["scan"]["segment_3"][key]
+        closed, opened = (
+            metrics["closed"]["segment_3"][key],
+            metrics["scan"]["segment_3"][key],
+        )
         assert closed > 0 and opened == pytest.approx(closed, rel=0.10), key

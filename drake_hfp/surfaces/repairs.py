@@ -43,7 +43,6 @@ Each note is one sentence naming the file; the caller shows them as warnings
 ``warnings``, naming ``surfaces[i].file``).
 """
 
-
 import dataclasses
 import math
 import pathlib
@@ -58,7 +57,14 @@ from drake_hfp.surfaces.meshes import (
     resolve_mesh_path,
 )
 
-__all__ = ["UserMeshFile", "load_user_mesh", "prepare_mesh", "close_open_sheet", "MAX_EXTENT", "MIN_EXTENT"]
+__all__ = [
+    "UserMeshFile",
+    "load_user_mesh",
+    "prepare_mesh",
+    "close_open_sheet",
+    "MAX_EXTENT",
+    "MIN_EXTENT",
+]
 
 #: Largest bounding-box side of a surface, m: the PUMA 560 reaches about 0.9 m, so a larger mesh is
 #: taken for a unit mistake (a file in millimetres read without ``scale``).
@@ -99,13 +105,24 @@ def load_user_mesh(surface: UserMesh, *, base_dir=None) -> UserMeshFile:
     path = resolve_mesh_path(surface.file, base_dir)
     if path.suffix.lower() == ".vtk":
         return UserMeshFile(path, None)
-    mesh, repairs = prepare_mesh(read_mesh(path), f"mesh file {path}", scale=surface.scale,
-                                 thickness=surface.thickness, note_merges=path.suffix.lower() != ".stl")
+    mesh, repairs = prepare_mesh(
+        read_mesh(path),
+        f"mesh file {path}",
+        scale=surface.scale,
+        thickness=surface.thickness,
+        note_merges=path.suffix.lower() != ".stl",
+    )
     return UserMeshFile(path, mesh, tuple(repairs))
 
 
-def prepare_mesh(mesh: TriangleMesh, what: str, *, scale: float = 1.0, thickness: float = 0.05,
-                 note_merges: bool = True) -> tuple[TriangleMesh, list[str]]:
+def prepare_mesh(
+    mesh: TriangleMesh,
+    what: str,
+    *,
+    scale: float = 1.0,
+    thickness: float = 0.05,
+    note_merges: bool = True,
+) -> tuple[TriangleMesh, list[str]]:
     """The mesh mended and checked, scaled to metres, and the notes of what was repaired.
 
     Args:
@@ -133,20 +150,34 @@ def prepare_mesh(mesh: TriangleMesh, what: str, *, scale: float = 1.0, thickness
     n_vertices = len(tm.vertices)
     tm.merge_vertices()
     if note_merges and len(tm.vertices) < n_vertices:
-        notes.append(f"{what}: merged {_count(n_vertices - len(tm.vertices), 'duplicate vertex', 'duplicate vertices')}"
-                     " (coincident with another)")
-    for mask, kind in ((tm.nondegenerate_faces(), "degenerate (zero-area)"), (tm.unique_faces(), "duplicate")):
+        notes.append(
+            f"{what}: merged {_count(n_vertices - len(tm.vertices), 'duplicate vertex', 'duplicate vertices')}"
+            " (coincident with another)"
+        )
+    for mask, kind in (
+        (tm.nondegenerate_faces(), "degenerate (zero-area)"),
+        (tm.unique_faces(), "duplicate"),
+    ):
         if not mask.all():
-            notes.append(f"{what}: removed {_count(int((~mask).sum()), f'{kind} triangle')} of {len(mask)}")
+            notes.append(
+                f"{what}: removed {_count(int((~mask).sum()), f'{kind} triangle')} of {len(mask)}"
+            )
             tm.update_faces(mask)
     tm.remove_unreferenced_vertices()
     if len(tm.faces) == 0:
-        raise SurfaceMeshError(f"{what} has no faces once its degenerate triangles are removed")
+        raise SurfaceMeshError(
+            f"{what} has no faces once its degenerate triangles are removed"
+        )
     _check_manifold_edges(tm, what, scale)
     if not tm.is_winding_consistent:
-        notes.append(f"{what}: {_count(_fix_winding(tm), 'triangle')} of {len(tm.faces)} ran against their "
-                     "neighbours; reversed")
-    vertices, faces = scale * np.asarray(tm.vertices, dtype=float), np.asarray(tm.faces, dtype=np.int64)
+        notes.append(
+            f"{what}: {_count(_fix_winding(tm), 'triangle')} of {len(tm.faces)} ran against their "
+            "neighbours; reversed"
+        )
+    vertices, faces = (
+        scale * np.asarray(tm.vertices, dtype=float),
+        np.asarray(tm.faces, dtype=np.int64),
+    )
     boundary = _boundary_edge_count(faces)
     if boundary:
         closed, note = close_open_sheet(TriangleMesh(vertices, faces), what, thickness)
@@ -156,7 +187,9 @@ def prepare_mesh(mesh: TriangleMesh, what: str, *, scale: float = 1.0, thickness
     return check_closed_outward(closed, what), notes
 
 
-def close_open_sheet(sheet: TriangleMesh, what: str, thickness: float) -> tuple[TriangleMesh, str]:
+def close_open_sheet(
+    sheet: TriangleMesh, what: str, thickness: float
+) -> tuple[TriangleMesh, str]:
     """The closed slab an open height-field sheet is the top of, and the note that says so.
 
     n is the sheet's area-weighted mean normal; the base plane is
@@ -181,25 +214,37 @@ def close_open_sheet(sheet: TriangleMesh, what: str, thickness: float) -> tuple[
     cos = area_normals @ n / np.linalg.norm(area_normals, axis=1)
     off = int(np.sum(cos <= math.cos(math.radians(_SHEET_MAX_TILT_DEG))))
     if off or norm == 0:
-        why = (f"{_count(off, 'triangle')} of its {f.shape[0]} face more than {_SHEET_MAX_TILT_DEG:.0f}° away from "
-               "its mean normal" if norm > 0 else "its triangles face every way: their mean normal is zero")
+        why = (
+            f"{_count(off, 'triangle')} of its {f.shape[0]} face more than {_SHEET_MAX_TILT_DEG:.0f}° away from "
+            "its mean normal"
+            if norm > 0
+            else "its triangles face every way: their mean normal is zero"
+        )
         raise SurfaceMeshError(
             f"{what} is not a closed surface: {_count(u_edge.size, 'edge')} belong to one face only (the mesh has "
             f"holes), and it is not an open height-field sheet either ({why}). A rigid hydroelastic surface needs "
             "a closed, consistently oriented (watertight) mesh, or an open sheet that is a height field (a scan "
-            "of the top of a part)")
+            "of the top of a part)"
+        )
     height = v @ n
     base = float(height.min()) - thickness
     twins = v - (height - base)[:, None] * n
     m = v.shape[0]
-    faces = np.concatenate([f, f[:, ::-1] + m,
-                            np.stack([v_edge, u_edge, u_edge + m], axis=1),
-                            np.stack([v_edge, u_edge + m, v_edge + m], axis=1)])
+    faces = np.concatenate(
+        [
+            f,
+            f[:, ::-1] + m,
+            np.stack([v_edge, u_edge, u_edge + m], axis=1),
+            np.stack([v_edge, u_edge + m, v_edge + m], axis=1),
+        ]
+    )
     shown = np.round(n, 3) + 0.0  # no "-0.000"
-    note = (f"{what}: an open sheet ({_count(u_edge.size, 'boundary edge')}), taken for the top of a part: closed "
-            f"into a slab whose flat base is {1000 * thickness:.4g} mm (UserMesh.thickness) below its lowest point, "
-            f"along −n with n = ({shown[0]:.3f}, {shown[1]:.3f}, {shown[2]:.3f}) (the sheet's mean normal, in the "
-            "file's frame)")
+    note = (
+        f"{what}: an open sheet ({_count(u_edge.size, 'boundary edge')}), taken for the top of a part: closed "
+        f"into a slab whose flat base is {1000 * thickness:.4g} mm (UserMesh.thickness) below its lowest point, "
+        f"along −n with n = ({shown[0]:.3f}, {shown[1]:.3f}, {shown[2]:.3f}) (the sheet's mean normal, in the "
+        "file's frame)"
+    )
     return TriangleMesh(np.concatenate([v, twins]), faces.astype(np.int64)), note
 
 
@@ -213,17 +258,21 @@ def _check_extent(mesh: TriangleMesh, what: str, scale: float) -> None:
         raise SurfaceMeshError(
             f"{what} is {largest:.4g} m across at scale {scale:g} (bounding box {box} m), far larger than the "
             f"robot's reach: is the file in millimetres? Set the UserMesh's scale: {0.001 * scale:g} "
-            f"(inches: {0.0254 * scale:g})")
+            f"(inches: {0.0254 * scale:g})"
+        )
     if largest < MIN_EXTENT:
         raise SurfaceMeshError(
             f"{what} is {1000 * largest:.4g} mm across at scale {scale:g} (bounding box {box} m): is the file in "
-            f"metres already? Check the UserMesh's scale")
+            f"metres already? Check the UserMesh's scale"
+        )
 
 
 def _check_manifold_edges(tm, what: str, scale: float) -> None:
     """Refuses a mesh with an edge shared by more than two triangles, naming how many and one of them."""
     n = np.int64(len(tm.vertices))
-    keys, counts = np.unique(_edge_keys(np.asarray(tm.faces, dtype=np.int64), n)[0], return_counts=True)
+    keys, counts = np.unique(
+        _edge_keys(np.asarray(tm.faces, dtype=np.int64), n)[0], return_counts=True
+    )
     bad = keys[counts > 2]
     if bad.size:
         a, b = (scale * np.asarray(tm.vertices[k]) for k in (bad[0] // n, bad[0] % n))
@@ -231,7 +280,8 @@ def _check_manifold_edges(tm, what: str, scale: float) -> None:
             f"{what} has {_count(bad.shape[0], 'non-manifold edge')}, shared by more than two triangles (e.g. from "
             f"({a[0]:.4g}, {a[1]:.4g}, {a[2]:.4g}) to ({b[0]:.4g}, {b[1]:.4g}, {b[2]:.4g}) m): parts that touch "
             "along an edge, or faces inside the part, leave no inside and outside. Separate the parts or "
-            "remove the inner faces")
+            "remove the inner faces"
+        )
 
 
 def _fix_winding(tm) -> int:
