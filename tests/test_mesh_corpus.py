@@ -80,6 +80,10 @@ EXPECTED = {
         "3 triangles of 72 ran against their neighbours; reversed",
     ),
     "open_sheet_with_hole.obj": ("repaired", "an open sheet (28 boundary edges)"),
+    "open_sheet_pinched.obj": (
+        "refused",
+        "is an open sheet whose boundary touches itself at 1 vertex",
+    ),
     "open_box.obj": (
         "refused",
         (
@@ -271,3 +275,40 @@ def test_sheet_thickness_is_checked():
         SurfaceError, match=r"UserMesh\.thickness must be > 0, got 0\.0"
     ):
         UserMesh(file="scan.stl", thickness=0.0).validate()
+
+
+def test_no_mangled_mesh_gives_a_traceback():
+    """300 seeded manglings of the cube and the sheets (faces dropped, reversed, repeated or rewired; random soups):
+    each is mended into a closed outward mesh or refused with a SurfaceMeshError, never anything else."""
+    script = corpus_script()
+    bases = [(script.CUBE_V, script.CUBE_F), script.sheet(), script.sheet(hole=True)]
+    rng = np.random.default_rng(17)
+    outcomes = {"mended": 0, "refused": 0}
+    for k in range(300):
+        vertices, faces = (a.copy() for a in bases[k % 3])
+        how = k % 5
+        if how == 0:  # a random soup
+            vertices = 0.05 * rng.normal(size=(int(rng.integers(3, 12)), 3))
+            faces = rng.integers(0, len(vertices), size=(int(rng.integers(1, 15)), 3))
+        elif how == 1:  # some faces dropped
+            faces = faces[
+                rng.permutation(len(faces))[: rng.integers(1, len(faces) + 1)]
+            ]
+        elif how == 2:  # some faces reversed
+            flip = rng.random(len(faces)) < 0.3
+            faces[flip] = faces[flip, ::-1]
+        elif how == 3:  # some faces repeated
+            faces = np.concatenate([faces, faces[rng.integers(0, len(faces), 3)]])
+        else:  # one face rewired to random vertices
+            faces[rng.integers(0, len(faces))] = rng.integers(0, len(vertices), 3)
+        try:
+            mesh, _ = prepare_mesh(
+                TriangleMesh(vertices, faces), "mesh file mangled.obj"
+            )
+        except SurfaceMeshError as error:
+            assert str(error).startswith("mesh file mangled.obj"), error
+            outcomes["refused"] += 1
+            continue
+        assert mesh.closedness_problem() is None and mesh.signed_volume() > 0
+        outcomes["mended"] += 1
+    assert min(outcomes.values()) > 30, outcomes

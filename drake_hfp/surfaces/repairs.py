@@ -154,10 +154,11 @@ def prepare_mesh(
             f"{what}: merged {_count(n_vertices - len(tm.vertices), 'duplicate vertex', 'duplicate vertices')}"
             " (coincident with another)"
         )
-    for mask, kind in (
-        (tm.nondegenerate_faces(), "degenerate (zero-area)"),
-        (tm.unique_faces(), "duplicate"),
+    for find, kind in (
+        (tm.nondegenerate_faces, "degenerate (zero-area)"),
+        (tm.unique_faces, "duplicate"),
     ):
+        mask = find()  # on the faces left by the previous step
         if not mask.all():
             notes.append(
                 f"{what}: removed {_count(int((~mask).sum()), f'{kind} triangle')} of {len(mask)}"
@@ -198,12 +199,14 @@ def close_open_sheet(
     the base is the sheet's triangles on the twins, reversed; each boundary
     edge u → v (as its one triangle runs it) gets the side triangles
     (v, u, u′) and (v, u′, v′). Every edge is then shared by two triangles
-    that run it in opposite directions. Triangles: 2 M + 2 B for M triangles
-    and B boundary edges.
+    that run it in opposite directions, when every boundary vertex starts one
+    boundary edge only. Triangles: 2 M + 2 B for M triangles and B boundary
+    edges.
 
     Raises:
         SurfaceMeshError: the sheet is not a height field along n (``is not a
-            closed surface ...``), naming ``what``.
+            closed surface ...``), or its boundary touches itself at a vertex,
+            naming ``what``.
     """
     v, f = sheet.vertices, sheet.faces
     area_normals = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
@@ -225,6 +228,13 @@ def close_open_sheet(
             f"holes), and it is not an open height-field sheet either ({why}). A rigid hydroelastic surface needs "
             "a closed, consistently oriented (watertight) mesh, or an open sheet that is a height field (a scan "
             "of the top of a part)"
+        )
+    pinched = int(np.sum(np.bincount(u_edge) > 1))
+    if pinched:
+        raise SurfaceMeshError(
+            f"{what} is an open sheet whose boundary touches itself at {_count(pinched, 'vertex', 'vertices')} "
+            "(pieces of the sheet that meet at a corner only): it cannot be closed into a slab. Join the pieces "
+            "along an edge or move them apart"
         )
     height = v @ n
     base = float(height.min()) - thickness

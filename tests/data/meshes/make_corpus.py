@@ -132,6 +132,8 @@ def corpus() -> dict[str, bytes]:
     mixed_f = sheet_f.copy()
     mixed_f[[3, 17, 40]] = mixed_f[[3, 17, 40], ::-1]
     holed_v, holed_f = sheet(hole=True)
+    # Two cells of the sheet's grid that meet at one corner only (a scan's ragged edge).
+    pinched_f = sheet_f[[0, 1, 2 * 7, 2 * 7 + 1]]
     open_box_f = CUBE_F[[0, 1, 4, 5, 6, 7, 8, 9, 10, 11]]  # no top
     inf_stl = bytearray(stl(CUBE_V, CUBE_F))
     struct.pack_into(
@@ -164,6 +166,9 @@ def corpus() -> dict[str, bytes]:
         "open_sheet_mixed_winding.ply": ply(sheet_v, mixed_f),
         "open_sheet_with_hole.obj": obj(
             holed_v, holed_f, "an open sheet with a gap in the middle"
+        ),
+        "open_sheet_pinched.obj": obj(
+            sheet_v, pinched_f, "two cells of a sheet meeting at a corner only"
         ),
         "open_box.obj": obj(
             CUBE_V, open_box_f, "a cube without its top: open, and not a height field"
