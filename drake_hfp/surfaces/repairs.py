@@ -20,6 +20,7 @@ non-manifold edges         refused: an edge shared by more than two triangles (p
 inconsistent winding       the minority of triangles reversed (``trimesh.repair.fix_winding``); noted
 inside out (whole mesh)    refused: its faces point inward (it might be meant as a cavity)
 open height-field sheet    closed into a slab below it (:func:`close_open_sheet`); noted
+pinched sheet              refused: its boundary touches itself at a vertex (pieces meeting at a corner)
 other open meshes          refused: not a closed surface
 =========================  ==========================================================================
 
