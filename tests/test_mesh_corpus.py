@@ -63,8 +63,9 @@ EXPECTED = {
     "millimetres.stl": (
         "refused",
         (
-            "is 200 m across at scale 1 (bounding box 200 × 200 × 200 m), far larger than the "
-            "robot's reach: is the file in millimetres? Set the UserMesh's scale: 0.001"
+            "is 200 m across at scale 1 (bounding box 200 × 200 × 200 m, from (-100, -100, -100) to "
+            "(100, 100, 100) m), far beyond the robot's reach: is the file in millimetres? Set the UserMesh's "
+            "scale: 0.001"
         ),
     ),
     "open_sheet.obj": (
@@ -176,6 +177,13 @@ def test_millimetres_with_scale_and_a_clean_mesh_need_no_repair():
         match=r"is 0\.2 mm across at scale 1e-06 .* is the file in metres already",
     ):
         load_user_mesh(UserMesh(file="millimetres.stl", scale=1e-6), base_dir=CORPUS)
+
+
+def test_a_small_part_in_millimetres_far_from_its_origin_is_refused():
+    """A 5 mm cube written in millimetres 300 mm from its origin: 5 m across without scale, but 300 m out."""
+    script = corpus_script()
+    with pytest.raises(SurfaceMeshError, match=r"is 5 m across .* to \(302\.5, 2\.5, 2\.5\) m\), far beyond"):
+        prepare_mesh(TriangleMesh(50.0 * script.CUBE_V + [300.0, 0.0, 0.0], script.CUBE_F), "mesh file part.stl")
 
 
 def test_a_winding_fix_keeps_the_majority():

@@ -9,7 +9,8 @@ order:
 defect                     what happens
 =========================  ==========================================================================
 non-finite vertex          refused by the reader (OBJ: the line; STL, PLY: the vertex)
-bounding box > 10 m        refused: a file in millimetres without ``scale`` (the PUMA reaches 0.9 m)
+bounding box > 10 m        refused: a file in millimetres without ``scale`` (the PUMA reaches 0.9 m);
+                           so is one reaching over 10 m from the mesh's own origin
 bounding box < 1 mm        refused: a file in metres with ``scale: 0.001``
 duplicate vertices         merged (``merge_vertices``); noted, except for STL, which repeats every
                            vertex by design
@@ -67,8 +68,9 @@ __all__ = [
     "MIN_EXTENT",
 ]
 
-#: Largest bounding-box side of a surface, m: the PUMA 560 reaches about 0.9 m, so a larger mesh is
-#: taken for a unit mistake (a file in millimetres read without ``scale``).
+#: Largest bounding-box side of a surface, and farthest its vertices may lie from its own origin, m: the
+#: PUMA 560 reaches about 0.9 m, so a larger mesh is taken for a unit mistake (a file in millimetres read
+#: without ``scale``).
 MAX_EXTENT = 10.0
 
 #: Smallest bounding-box side of a surface's largest extent, m (a file in metres read with ``scale: 0.001``).
@@ -260,15 +262,17 @@ def close_open_sheet(
 
 
 def _check_extent(mesh: TriangleMesh, what: str, scale: float) -> None:
-    """Refuses a mesh whose largest bounding-box side, scaled, is beyond [MIN_EXTENT, MAX_EXTENT] m."""
-    used = mesh.vertices[np.unique(mesh.faces)]
-    size = scale * (used.max(axis=0) - used.min(axis=0))
-    largest = float(size.max())
-    box = " × ".join(f"{s:.4g}" for s in size)
-    if largest > MAX_EXTENT:
+    """Refuses a mesh, scaled, whose bounding box is over MAX_EXTENT across or reaches beyond MAX_EXTENT from the
+    mesh's own origin, or whose largest side is under MIN_EXTENT."""
+    used = scale * mesh.vertices[np.unique(mesh.faces)]
+    lo, hi = used.min(axis=0), used.max(axis=0)
+    largest, farthest = float((hi - lo).max()), float(np.abs(used).max())
+    box = " × ".join(f"{s:.4g}" for s in hi - lo)
+    if largest > MAX_EXTENT or farthest > MAX_EXTENT:
+        corners = f"from ({', '.join(f'{x:.4g}' for x in lo)}) to ({', '.join(f'{x:.4g}' for x in hi)}) m"
         raise SurfaceMeshError(
-            f"{what} is {largest:.4g} m across at scale {scale:g} (bounding box {box} m), far larger than the "
-            f"robot's reach: is the file in millimetres? Set the UserMesh's scale: {0.001 * scale:g} "
+            f"{what} is {largest:.4g} m across at scale {scale:g} (bounding box {box} m, {corners}), far beyond "
+            f"the robot's reach: is the file in millimetres? Set the UserMesh's scale: {0.001 * scale:g} "
             f"(inches: {0.0254 * scale:g})"
         )
     if largest < MIN_EXTENT:
