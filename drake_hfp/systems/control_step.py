@@ -26,6 +26,7 @@ from drake_hfp.frames import rotation_vector_into, twist_angle_z
 from drake_hfp.kernel.algorithms import (_frame_kinematics, _inverse_dynamics, _update_kinematics, data_views,
                                          model_views)
 from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into
+from drake_hfp.systems.contact_loss import count_weak, inertial_force_into, low_pass_into, search_advance
 from drake_hfp.systems.hybrid_common import CONTACT, FREE, LOST, HybridState, force_loop_nu, impact_switch
 from drake_hfp.systems.tool_hybrid_options import contact_point_velocity, normal_force_estimate, sliding_weight
 from drake_hfp.systems.tool_hybrid_surface import follow_surface, normal_rate, update_normal_filter, without_roll
@@ -59,7 +60,10 @@ P_APP, P_APP_SPEED, P_IMP_T, P_IMP_D = 58, 59, 60, 61  # soft transition
 P_SF, P_SF_AXIS, P_SF_COSMIN = 62, 63, 66  # surface following: on, approach axis in T (3), cos of the largest tilt
 # task hybrid
 P_SELECT, P_PUSH = 67, 70         # selected task axes (3 of 0/1), push direction in T (3)
-P_SIZE = 73
+# tool hybrid, contact loss (drake_hfp.systems.contact_loss): search distance, filter coefficient, load mass,
+# its centre of mass from C in F (3)
+P_LOSS_SEARCH, P_LOSS_ALPHA, P_LOAD_M, P_LOAD_R = 73, 74, 75, 76
+P_SIZE = 79
 
 # --- the work buffer ----------------------------------------------------------------------------
 W_J, W_JDV, W_V = 0, 36, 42       # Jacobian (6×6), J̇q̇ (6), twist (6)
@@ -78,6 +82,11 @@ _X_MODE, _X_T_SWITCH, _X_IMPACTS, _X_LOSSES = HybridState.MODE, HybridState.T_SW
 _X_INT, _X_FPREV, _X_FSWITCH = HybridState.INTEGRAL.start, HybridState.F_PREV.start, HybridState.F_SWITCH
 _X_N0, _X_N1 = HybridState.NORMAL.start, HybridState.NORMAL.stop
 _X_NR0, _X_NR1 = HybridState.NORMAL_RATE.start, HybridState.NORMAL_RATE.stop
+_X_FC0, _X_FC1 = HybridState.F_CONTACT.start, HybridState.F_CONTACT.stop
+_X_IN0, _X_IN1 = HybridState.INERTIAL.start, HybridState.INERTIAL.stop
+_X_LP0, _X_LP1 = HybridState.LOSS_P.start, HybridState.LOSS_P.stop
+_X_LA0, _X_LA1 = HybridState.LOSS_AXIS.start, HybridState.LOSS_AXIS.stop
+_X_SEARCH = HybridState.SEARCH
 
 STEP_SINGULAR = -1.0  # task_step's return value at the OAT singularity A = ±π/2
 _Z_AXIS = np.array([0.0, 0.0, 1.0])  # the force axis in the force frame F
@@ -409,7 +418,7 @@ def tool_step(model, data, p, u, x, w, tau) -> float:
     if not hybrid:
         _position_nu(p, w, nu)
     else:
-        _tool_hybrid_nu(p, u, x, w, d.R_TC, nu)
+        _tool_hybrid_nu(p, u, x, w, d.R_TC, d.p_TC, nu)
     rhs, qdd = w[W_RHS:W_RHS + 6], w[W_QDD:W_QDD + 6]
     for i in range(6):
         rhs[i] = nu[i] - w[W_JDV + i]
@@ -427,7 +436,7 @@ def _position_nu(p, w, nu) -> None:
 
 
 @numba.njit(cache=True)
-def _tool_hybrid_nu(p, u, x, w, R_TC, nu) -> None:
+def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, nu) -> None:
     """The tool-space hybrid's ν in C (§4.3): the position law, then the contact modes' overwrites."""
     has_rcf = p[P_HAS_RCF] > 0.0
     if has_rcf:
@@ -444,6 +453,7 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, nu) -> None:
     dt, t = u[U_DT], u[U_T]
     magnitude = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
     switched = impact_switch(x, magnitude, t, p[P_IMPACT_F], p[P_IMPACT_N], dt)
+    evidence = _contact_evidence(p, x, wrench, dt, switched)
     if switched:
         x[_X_FSWITCH] = -wrench[2]
     if x[_X_MODE] != FREE and p[P_SF] > 0.0:
@@ -455,11 +465,13 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, nu) -> None:
         if kv > 0 and hd[2] + kp / kv * e[2] > p[P_APP_SPEED]:
             nu[2] = kv * (p[P_APP_SPEED] - hdot[2])
     if x[_X_MODE] != FREE:
-        switched = _update_contact_loss(p, x, magnitude, dt) or switched
+        switched = _update_contact_loss(p, x, evidence, p_TC, R_TF, dt) or switched
         f = _controlled_force(p, w)
         _contact_nu(p, u, x, w, f, R_TF, nu, not switched)
+        _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu)
     if dt > 0:
         x[_X_FPREV] = -wrench[2]
+    _record_inertial_force(p, x, hdot, nu, dt)
     if has_rcf:  # ν back to C
         tmp = w[W_Y:W_Y + 6]
         _rotate_pairs_into(p[P_RCF:P_RCF + 9].reshape((3, 3)), nu, tmp)
@@ -467,20 +479,96 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, nu) -> None:
 
 
 @numba.njit(cache=True)
-def _update_contact_loss(p, x, magnitude, dt) -> bool:
-    """CONTACT → LOST after too many weak samples; LOST → CONTACT on the next impact (True then)."""
+def _update_contact_loss(p, x, evidence, p_TC, R_TF, dt) -> bool:
+    """CONTACT → LOST on weak contact evidence; LOST → CONTACT when it is strong again (True then).
+
+    ``evidence`` is |f̂|, the low-passed contact-force estimate (:func:`_contact_evidence`). Weak samples
+    (|f̂| < the loss threshold) count up, others down (:func:`~drake_hfp.systems.contact_loss.count_weak`);
+    at ``samples`` the loss is declared and its pose recorded (the search starts there). Contact is
+    regained after ``impact.samples`` samples with |f̂| over the impact threshold (hysteresis).
+    """
     if dt <= 0:
         return False
     if x[_X_MODE] == CONTACT:
-        x[_X_LOSSES] = x[_X_LOSSES] + 1.0 if magnitude < p[P_LOSS_F] else 0.0
-        if x[_X_LOSSES] >= p[P_LOSS_N]:
-            x[_X_MODE], x[_X_IMPACTS] = LOST, 0.0
+        x[_X_LOSSES], lost = count_weak(x[_X_LOSSES], evidence < p[P_LOSS_F], p[P_LOSS_N])
+        if lost:
+            x[_X_MODE], x[_X_IMPACTS], x[_X_SEARCH] = LOST, 0.0, 0.0
+            for i in range(3):
+                x[_X_LP0 + i], x[_X_LA0 + i] = p_TC[i], R_TF[i, 2]
         return False
-    x[_X_IMPACTS] = x[_X_IMPACTS] + 1.0 if magnitude > p[P_IMPACT_F] else 0.0
+    x[_X_IMPACTS] = x[_X_IMPACTS] + 1.0 if evidence > p[P_IMPACT_F] else 0.0
     if x[_X_IMPACTS] >= p[P_IMPACT_N]:
         x[_X_MODE], x[_X_LOSSES] = CONTACT, 0.0
         return True
     return False
+
+
+@numba.njit(cache=True)
+def _contact_evidence(p, x, wrench, dt, restart) -> float:
+    """|f̂|: the contact-force estimate f + m a_cm, low-passed (docs/contact_loss.md), updated in place.
+
+    f is the sensed force, m a_cm the tool's own inertial force predicted two updates ago (the sensor
+    reading used now was taken under the torque of that update). ``restart`` (the impact switch) sets the
+    filter to the present estimate, so the first samples of a contact are not weak by the filter's lag.
+    """
+    f_f = x[_X_FC0:_X_FC1]
+    est = np.empty(3)
+    for i in range(3):
+        est[i] = wrench[i] + x[_X_IN0 + i]
+    if restart:
+        return low_pass_into(f_f, est, 1.0)
+    if dt > 0:
+        return low_pass_into(f_f, est, p[P_LOSS_ALPHA])
+    return low_pass_into(f_f, est, 0.0)
+
+
+@numba.njit(cache=True)
+def _record_inertial_force(p, x, hdot, nu, dt) -> None:
+    """Shifts the inertial-force history and records m a_cm for this update's ν (in F)."""
+    if dt <= 0:
+        return
+    for i in range(3):
+        x[_X_IN0 + i] = x[_X_IN0 + 3 + i]
+    inertial_force_into(p[P_LOAD_M], p[P_LOAD_R:P_LOAD_R + 3], hdot[:3], hdot[3:], nu[:3], nu[3:],
+                        x[_X_IN0 + 3:_X_IN1])
+
+
+@numba.njit(cache=True)
+def _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu) -> None:
+    """Overwrites ν where the force is too weak to steer by (in place): the frozen alignment, the search.
+
+    In contact with |f̂| under the loss threshold the tilt only damps its rate (ν_tilt = −Kv ω) and the
+    feed-forward's filter restarts when the force is back. After a declared loss (mode 2) the tool holds
+    the pose of the loss and moves along the force axis of that moment at most ``search_distance``, at
+    the approach speed (the search advances only while a push is asked for), then holds there:
+    ν_xyz = (kv²/4) e + kv (ṡ a − ḣ) toward p_loss + s a (critically damped, so the speed along a stays
+    under the approach speed), and the tilt holds a (:func:`alignment_error`).
+    The roll keeps following the trajectory.
+    """
+    hdot = w[W_V:W_V + 6]
+    kv_al = p[P_AL_KV]
+    if x[_X_MODE] == CONTACT:
+        if evidence < p[P_LOSS_F]:
+            nu[3], nu[4] = -kv_al * hdot[3], -kv_al * hdot[4]
+            x[_X_N0:_X_N1] = 0.0
+        return
+    if x[_X_MODE] != LOST:
+        return
+    s, rate = x[_X_SEARCH], 0.0
+    if u[U_FDES] >= p[P_LOSS_F]:
+        speed = min(p[P_LOSS_SPEED], p[P_APP_SPEED]) if p[P_APP] > 0.0 else p[P_LOSS_SPEED]
+        s, rate = search_advance(s, speed, u[U_DT], p[P_LOSS_SEARCH])
+        x[_X_SEARCH] = s
+    axis_T, target = x[_X_LA0:_X_LA1], np.empty(3)
+    for i in range(3):
+        target[i] = x[_X_LP0 + i] + s * axis_T[i] - p_TC[i]
+    e, axis = _mul3t(R_TF, target, np.empty(3)), _mul3t(R_TF, axis_T, np.empty(3))
+    kv = p[P_LOSS_KV]
+    for i in range(3):  # critically damped: Kp = Kv² / 4
+        nu[i] = 0.25 * kv * kv * e[i] + kv * (rate * axis[i] - hdot[i])
+    tilt = alignment_error(-axis, 0.0)
+    nu[3] = p[P_AL_KP] * tilt[0] - kv_al * hdot[3]
+    nu[4] = p[P_AL_KP] * tilt[1] - kv_al * hdot[4]
 
 
 @numba.njit(cache=True)
@@ -500,13 +588,7 @@ def _contact_nu(p, u, x, w, f, R_TF, nu, advance) -> None:
     e, hd, hdd, hdot = w[W_E:W_E + 6], w[W_HD:W_HD + 6], w[W_HDD:W_HDD + 6], w[W_V:W_V + 6]
     roll_error = twist_angle_z(w[W_RERR:W_RERR + 9].reshape((3, 3)))
     nu[5] = hdd[5] + p[P_KV + 5] * (hd[5] - hdot[5]) + p[P_KP + 5] * roll_error
-    if x[_X_MODE] == LOST:
-        speed = p[P_LOSS_SPEED]
-        if p[P_APP] > 0.0:  # soft transition: re-approach no faster than the approach
-            speed = min(speed, p[P_APP_SPEED])
-        nu[2] = p[P_LOSS_KV] * (speed - hdot[2])
-        nu[3] = -p[P_AL_KV] * hdot[3]
-        nu[4] = -p[P_AL_KV] * hdot[4]
+    if x[_X_MODE] == LOST:  # the search and hold: _weak_force_nu
         return
     dt, t = u[U_DT], u[U_T]
     f_des, f_des_dot = u[U_FDES], u[U_FDES_DOT]

@@ -14,6 +14,11 @@ f_prev     6     measured push per controlled axis at the previous sample, N
 f_switch   1     measured push at the impact switch, N (soft transition)
 normal     3     filtered push direction d_f in T (tool hybrid, alignment feed-forward)
 normal_dt  3     its rate ḋ_f in T, 1/s
+f_contact  3     low-passed contact-force estimate (sensed + tool inertia) in F, N (tool hybrid, loss test)
+inertial   6     the tool's predicted inertial force m a_cm in F of the last two updates (newest last), N
+loss_p     3     tool position p_TC at the declared loss, in T, m (the search's origin)
+loss_axis  3     force axis in T at the declared loss (the search's direction)
+search     1     distance searched along loss_axis since the loss, m
 =========  ====  ==========================================================
 """
 
@@ -36,13 +41,18 @@ FREE, CONTACT, LOST = 0.0, 1.0, 2.0
 class HybridState:
     """Slices of the hybrid controllers' discrete state vector (see module docstring)."""
 
-    SIZE = 23
+    SIZE = 39
     MODE, T_SWITCH, IMPACTS, LOSSES = 0, 1, 2, 3
     INTEGRAL = slice(4, 10)
     F_PREV = slice(10, 16)
     F_SWITCH = 16
     NORMAL = slice(17, 20)
     NORMAL_RATE = slice(20, 23)
+    F_CONTACT = slice(23, 26)
+    INERTIAL = slice(26, 32)
+    LOSS_P = slice(32, 35)
+    LOSS_AXIS = slice(35, 38)
+    SEARCH = 38
 
     @classmethod
     def initial(cls) -> np.ndarray:

@@ -5,8 +5,9 @@ import math
 
 import numpy as np
 
-from drake_hfp.checks import require_positive
+from drake_hfp.checks import require_nonnegative, require_positive
 from drake_hfp.systems import control_step as cs
+from drake_hfp.systems.contact_loss import filter_coefficient, tool_load
 from drake_hfp.systems.control_step import alignment_error
 from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, base_params, validate_config
 from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
@@ -58,24 +59,34 @@ class AlignmentConfig:
 
 @dataclasses.dataclass
 class ContactLossConfig:
-    """What the controller does when the force vanishes after the switch.
+    """What the controller does when the force vanishes after the switch (docs/contact_loss.md).
 
-    After ``samples`` consecutive samples with |f| < ``force_threshold`` the mode
-    becomes 2 (contact lost): the force integral is held, the tilt is held
-    (no alignment target without a force), tool x, y and the roll keep
-    following the trajectory, and tool z approaches at ``approach_speed``
-    (ν_z = kv (v_approach − ḣ_z)), so the tool never runs away. The first
-    impact detected again returns to mode 1 with the integral as it was.
+    The test runs on the contact-force estimate f̂ = f + m a_cm: the sensed force plus the tool's own
+    inertial force predicted from the commanded acceleration (the gravity-compensated sensor reads
+    f_env − m a_cm), low-passed with time constant ``filter_time``. A sample with |f̂| <
+    ``force_threshold`` is weak: weak samples count up, others down, and at ``samples`` the mode becomes
+    2 (contact lost). Whenever |f̂| is under ``force_threshold`` the alignment is frozen (the force
+    defines no direction). After the loss the force integral is held, the tool holds the pose it had
+    and searches along the force axis of that moment, at ``approach_speed`` (no faster than the soft
+    transition's approach), at most ``search_distance``, and then holds there; it searches only while
+    f_des ≥ ``force_threshold`` (a lift-off asked by the force profile holds). ``impact.samples``
+    samples with |f̂| over the impact threshold return to mode 1 with the integral as it was.
     """
 
     # Force magnitude under which a sample counts as no contact, N (> 0).
     force_threshold: float = 0.3
-    # Consecutive samples without contact that make a loss (>= 1).
+    # Weak samples (counted up, strong ones down) that make a loss (>= 1).
     samples: int = 20
-    # Speed of the re-approach along tool z, m/s (> 0).
+    # Speed of the search along the force axis, m/s (> 0).
     approach_speed: float = 0.02
-    # Velocity gain of the re-approach, 1/s (> 0).
+    # Velocity gain of the search and hold, 1/s (> 0); the position gain is kv²/4 (critical damping).
     kv: float = 40.0
+    # Longest search along the force axis after a loss, m (>= 0); then the tool holds its pose.
+    search_distance: float = 0.02
+    # Time constant of the low-pass filter on the contact-force estimate, s (>= 0; 0: no filter).
+    filter_time: float = 0.005
+    # Add the tool's predicted inertial force m a_cm to the sensed force in the loss test.
+    inertia_compensation: bool = True
 
     def __post_init__(self):
         self.validate()
@@ -84,6 +95,7 @@ class ContactLossConfig:
         """Raises ValueError naming the field when a value is out of range."""
         if not (self.force_threshold > 0 and self.approach_speed > 0 and self.kv > 0):
             raise ValueError("contact_loss: force_threshold, approach_speed and kv must be > 0")
+        require_nonnegative(self, ("search_distance", "filter_time"))
         if int(self.samples) != self.samples or self.samples < 1:
             raise ValueError(f"contact_loss.samples must be an integer >= 1; got {self.samples}")
 
@@ -172,6 +184,7 @@ class ToolHybrid(ToolComputedTorque):
                                config.force.kvf) if config.approach.enabled else None
         params = hybrid_params(base_params(model.effort_limits), config)
         set_tool_hybrid_params(params, config, period, speed)
+        set_contact_loss_params(params, config, model, period)
         self._build(model, config.position, period, params=params, declare=declare_mode_ports, **HYBRID_STATE)
         self.hybrid_config = config
         self.approach_speed = speed
@@ -198,3 +211,17 @@ def set_tool_hybrid_params(p: np.ndarray, config: ToolHybridConfig, period: floa
     p[cs.P_SF] = float(follow.enabled)
     p[cs.P_SF_AXIS:cs.P_SF_AXIS + 3] = follow.unit_axis()
     p[cs.P_SF_COSMIN] = math.cos(math.radians(follow.max_tilt_deg))
+
+
+def set_contact_loss_params(p: np.ndarray, config: ToolHybridConfig, model: ControllerModel, period: float) -> None:
+    """The contact-loss test's and search's parameters (``control_step.P_LOSS_SEARCH`` ...): the search
+    distance, the filter coefficient, and the tool load beyond the sensor (mass, centre of mass in F) from
+    the controller's own model (:func:`~drake_hfp.systems.contact_loss.tool_load`)."""
+    loss = config.contact_loss
+    p[cs.P_LOSS_SEARCH] = loss.search_distance
+    p[cs.P_LOSS_ALPHA] = filter_coefficient(loss.filter_time, period)
+    if loss.inertia_compensation:
+        mass, r_C = tool_load(model)
+        R_CF = rotation_to_axis(config.force_axis.unit())
+        p[cs.P_LOAD_M] = mass
+        p[cs.P_LOAD_R:cs.P_LOAD_R + 3] = r_C if R_CF is None else R_CF.T @ r_C
