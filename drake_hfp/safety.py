@@ -28,6 +28,7 @@ import numpy as np
 from pydrake.systems.framework import EventStatus
 from pydrake.systems.primitives import AffineSystem, Demultiplexer, Multiplexer
 
+from drake_hfp.contact_loss_events import ContactLossWatch
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND, JointLimitWatch
 
 __all__ = ["TorqueSaturationWatch", "RunMonitor", "add_safety_screen", "tool_speed_arms"]
@@ -181,6 +182,7 @@ class RunMonitor:
                        self._screen.get_output_port() if self._screen is not None else None)
         self._root = None
         self.reasons: list[str] = []
+        self._loss = _contact_loss_stop(self._controller, safety)
 
     def _bind(self, root_context) -> None:
         """The subsystem contexts of this root context (looked up once per simulator context)."""
@@ -206,6 +208,8 @@ class RunMonitor:
                 self._budget -= (t - self._t_previous) * self._error_rate
             if not self._budget > 0.0:
                 self._check_position_error()
+        if self._loss is not None:
+            self._check_contact_loss(t)
         self._t_previous = t
         if self.reasons:
             return EventStatus.ReachedTermination(self._built.diagram, self.reasons[0])
@@ -236,6 +240,13 @@ class RunMonitor:
             reasons.append(f"tool speed {np.linalg.norm(v_tool):.2f} m/s exceeds max_tool_speed "
                            f"{limits.max_tool_speed} m/s")
 
+    def _check_contact_loss(self, t: float) -> None:
+        """``stop_on_contact_loss``: the controller's mode port against :class:`ContactLossWatch`."""
+        watch, port = self._loss
+        reason = watch.update(t, port.Eval(self._controller_context)[0])
+        if reason:
+            self.reasons.append(reason)
+
     def _check_position_error(self) -> None:
         """|p_TC − y_des[:3]| against max_position_error; the exact norm only when the squares come near it."""
         plant, robot, limits = self._built.plant, self._built.robot, self.limits
@@ -251,3 +262,10 @@ class RunMonitor:
                                     f"{limits.max_position_error} m")
         if self._error_rate is not None:  # the growth left before the next exact check (with a margin)
             self._budget = limits.max_position_error * (1.0 - _MARGIN) - math.sqrt(squared)
+
+
+def _contact_loss_stop(controller, safety):
+    """(watch, mode port) for ``safety.stop_on_contact_loss`` with a controller that has a mode, else None."""
+    if not safety.stop_on_contact_loss or not controller.HasOutputPort("mode"):
+        return None
+    return ContactLossWatch(), controller.GetOutputPort("mode")

@@ -114,6 +114,9 @@ class SafetyConfig:
     # Stop when a joint comes within 1° of a position limit (off: the run goes
     # on, and metrics.json lists each such stretch in joint_limit_events).
     stop_at_joint_limit: bool = False
+    # Stop when the tool hybrid declares a contact loss (off: the tool searches a bounded distance and
+    # holds, and metrics.json lists each loss in contact_loss_events).
+    stop_on_contact_loss: bool = False
 
     def validate(self) -> None:
         require_positive(self, (field.name for field in dataclasses.fields(self) if field.type is float))

@@ -29,6 +29,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 import drake_hfp
 from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.contact_loss_events import contact_loss_events, describe_loss
 from drake_hfp.joint_limits import describe_event, joint_limit_events
 from drake_hfp.log_file import write_npz
 from drake_hfp.progress import Progress, format_duration, time_left
@@ -103,6 +104,15 @@ def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
     """metrics.json's ``joint_limit_events`` and ``warnings`` (the build's, then one line per event)."""
     events = joint_limit_events(log["t"], log["q"], *_joint_limits(built.plant))
     return {"joint_limit_events": events, "warnings": list(built.warnings) + [describe_event(e) for e in events]}
+
+
+def _add_contact_loss_events(metrics: dict, log: dict, scenario: Scenario) -> None:
+    """metrics.json's ``contact_loss_events`` (hybrid controllers), and one warning line per event."""
+    if not is_hybrid_config(scenario.controller):
+        return
+    events = contact_loss_events(log["t"], log["mode"], log["p_TC"])
+    metrics["contact_loss_events"] = events
+    metrics["warnings"].extend(describe_loss(e) for e in events)
 
 
 def _warn(lines, quiet: bool) -> None:
@@ -385,6 +395,7 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
                        **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
                                          segment_times=built.trajectory.segment_times)}
             metrics.update(_limit_events_and_warnings(built, log))
+            _add_contact_loss_events(metrics, log, scenario)
             timing["metrics_s"] = time.perf_counter() - clock
             if built.meshcat is not None:
                 clock = time.perf_counter()

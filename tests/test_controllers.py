@@ -601,10 +601,12 @@ def test_twist_angle_about_z_random():
 
 
 def test_contact_loss_approaches_then_reacquires(ref):
-    """Weak force for `samples` → mode 2 with ν_z = kv(v_approach − ḣ_z); force back for the impact count → mode 1."""
+    """Weak force for `samples` → mode 2: hold x, y and the tilt, search along z at v_approach (ν = (kv²/4) e +
+    kv (ṡ a − ḣ)); force back for the impact count → mode 1 (filter and inertia term off: the logic alone)."""
     q = configuration(ref, "tilted")
     v = V_SMALL
-    loss = ContactLossConfig(force_threshold=0.3, samples=5, approach_speed=0.03, kv=30.0)
+    loss = ContactLossConfig(force_threshold=0.3, samples=5, approach_speed=0.03, kv=30.0, filter_time=0.0,
+                             inertia_compensation=False)
     align = AlignmentConfig(kp=100.0, kv=20.0)
     controller = make("tool_hybrid", contact_loss=loss, alignment=align,
                       impact=ImpactDetectionConfig(force_threshold=1.0, samples=2))
@@ -620,8 +622,9 @@ def test_contact_loss_approaches_then_reacquires(ref):
     assert modes == [1, 1, 1, 1, 2]
     h = ref.tool_twist(q, v)
     h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), weak))
-    expected = np.concatenate((-KV * h[:2], [loss.kv * (loss.approach_speed - h[2])], -align.kv * h[3:5],
-                               [-KV * h[5]]))  # reference = pose, at rest: x, y, roll damped; tilt held
+    s = loss.approach_speed * T_CONTROL  # searched in the declaring update
+    expected = np.concatenate((-loss.kv * h[:2], [loss.kv ** 2 / 4 * s + loss.kv * (loss.approach_speed - h[2])],
+                               -align.kv * h[3:5], [-KV * h[5]]))  # reference = pose, at rest: roll damped
     assert np.abs(h_dd - expected).max() < 1e-9
     held = hybrid_state(controller, ctx)[HybridState.INTEGRAL][0]
     for _ in range(3):  # still lost: the integral is held
@@ -640,11 +643,12 @@ def test_contact_loss_approaches_then_reacquires(ref):
 
 
 def test_contact_loss_reapproaches_at_the_soft_approach_speed(ref):
-    """With the soft transition on, mode 2 re-approaches at min(contact_loss.approach_speed, approach speed)."""
+    """With the soft transition on, mode 2 searches at min(contact_loss.approach_speed, approach speed)."""
     from drake_hfp.systems.tool_hybrid_options import ApproachConfig
 
     q, v = configuration(ref, "tilted"), V_SMALL
-    loss = ContactLossConfig(force_threshold=0.3, samples=5, approach_speed=0.03, kv=30.0)
+    loss = ContactLossConfig(force_threshold=0.3, samples=5, approach_speed=0.03, kv=30.0, filter_time=0.0,
+                             inertia_compensation=False)
     align = AlignmentConfig(kp=100.0, kv=20.0)
     controller = make("tool_hybrid", contact_loss=loss, alignment=align,
                       approach=ApproachConfig(enabled=True, speed=0.007))
@@ -656,7 +660,7 @@ def test_contact_loss_reapproaches_at_the_soft_approach_speed(ref):
     assert controller.GetOutputPort("mode").Eval(ctx)[0] == 2.0
     h = ref.tool_twist(q, v)
     h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), weak))
-    assert h_dd[2] == pytest.approx(loss.kv * (0.007 - h[2]), abs=1e-9)
+    assert h_dd[2] == pytest.approx(loss.kv ** 2 / 4 * 0.007 * T_CONTROL + loss.kv * (0.007 - h[2]), abs=1e-9)
 
 
 # --- 9. no surface information ----------------------------------------------------------------------

@@ -1,0 +1,62 @@
+"""Contact losses during a run: metrics.json's ``contact_loss_events``, their warnings, the safety stop.
+
+A loss is a stretch of the controller's mode 2 ("contact lost", declared by the tool hybrid's loss
+test, :class:`~drake_hfp.systems.tool_hybrid.ContactLossConfig`; docs/contact_loss.md). The same
+definition serves:
+
+* ``metrics.json``'s ``contact_loss_events`` (:func:`contact_loss_events`, from the log's mode and
+  tool position), with one warning line each at the end of a run (:func:`describe_loss`);
+* the safety stop ``safety.stop_on_contact_loss`` (:class:`ContactLossWatch`, in the run's monitor).
+"""
+
+import numpy as np
+
+from drake_hfp.joint_limits import _runs
+from drake_hfp.systems.hybrid_common import CONTACT, LOST
+
+__all__ = ["contact_loss_events", "describe_loss", "ContactLossWatch"]
+
+
+def contact_loss_events(t: np.ndarray, mode: np.ndarray, p_TC: np.ndarray) -> list[dict]:
+    """One event per stretch of mode 2 (contact lost), in time order.
+
+    Args:
+        t: (N,) sample times, s (evenly sampled, as the run's log).
+        mode: (N,) the controller's mode (0 free, 1 contact, 2 contact lost).
+        p_TC: (N, 3) tool position in the task frame, m.
+
+    Returns:
+        Dicts ``{t_start_s, duration_s, recovered, position_T}``: the stretch lasts from its first
+        sample to the first sample after it (to one period past the log's end when the run ends in
+        it); ``recovered`` is True when contact was regained (mode 1 after it); ``position_T`` is the
+        tool position at the stretch's first sample, m.
+    """
+    t, mode = np.asarray(t, dtype=float), np.asarray(mode)
+    if len(t) == 0:
+        return []
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    events = []
+    for start, stop in _runs(mode == LOST):
+        recovered = stop < len(t) and mode[stop] == CONTACT
+        t_stop = t[stop] if stop < len(t) else t[-1] + dt
+        events.append({"t_start_s": float(t[start]), "duration_s": float(t_stop - t[start]),
+                       "recovered": bool(recovered), "position_T": [float(v) for v in p_TC[start]]})
+    return events
+
+
+def describe_loss(event: dict) -> str:
+    """The warning line of one contact-loss event."""
+    x, y, z = event["position_T"]
+    outcome = "contact regained" if event["recovered"] else "not regained"
+    return (f"contact lost at t = {event['t_start_s']:.3f} s at ({x:.4f}, {y:.4f}, {z:.4f}) m in T for "
+            f"{event['duration_s']:.3f} s ({outcome}); the tool searched along its approach and held its pose")
+
+
+class ContactLossWatch:
+    """The safety stop ``stop_on_contact_loss``: a reason once the controller declares a contact loss."""
+
+    def update(self, t: float, mode: float) -> str | None:
+        """The stop reason at time t (s) for the controller's mode, or None while it is not 2."""
+        if mode != LOST:
+            return None
+        return f"contact lost at t = {t:.3f} s (safety.stop_on_contact_loss)"
