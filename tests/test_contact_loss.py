@@ -74,14 +74,15 @@ def test_weak_samples_count_up_and_strong_ones_down():
     assert count_weak(0.0, False, 5) == (0.0, False)
 
 
-def test_search_grows_at_the_speed_and_stops_at_the_distance():
-    """s advances speed·dt per period up to the distance; ṡ is the step's rate; nothing at dt = 0."""
+def test_search_moves_toward_its_goal_at_the_speed_and_stops_there():
+    """s moves speed·dt per period toward the goal (±distance) and stays there; ṡ is the step's rate; not at dt = 0."""
     s, rates = 0.0, []
     for _ in range(4):
         s, rate = search_advance(s, 0.02, 0.001, 0.00005)
         rates.append(rate)
-    assert s == 0.00005
+    assert s == pytest.approx(0.00005, abs=1e-18)
     np.testing.assert_allclose(rates, [0.02, 0.02, 0.01, 0.0], atol=1e-12)
+    assert search_advance(0.00001, 0.02, 0.001, -0.00005) == pytest.approx((-0.00001, -0.02))
     assert search_advance(0.01, 0.02, 0.0, 0.02) == (0.01, 0.0)
 
 
@@ -121,18 +122,19 @@ def test_search_ends_at_the_search_distance_then_holds(ref):
     np.testing.assert_allclose(x[HybridState.LOSS_AXIS], ref.pose(q)[1][:, 2], atol=1e-12)  # tool z at the loss
 
 
-def test_no_search_while_no_push_is_asked(ref):
-    """A lift-off (f_des under the loss threshold): the loss holds the pose, ν_z = −kv ḣ_z, s stays 0."""
+def test_lift_off_backs_away_while_no_push_is_asked(ref):
+    """A lift-off (f_des under the loss threshold): s moves back toward −search_distance at the approach speed."""
     loss = ContactLossConfig(samples=3, kv=30.0, filter_time=0.0, inertia_compensation=False)
     controller, simulator, ctx, q, v = lost_controller(ref, loss)
     controller.GetInputPort("f_des").FixValue(ctx, [0.0])
     for _ in range(3):
         step_once(simulator)
-    assert hybrid_state(controller, ctx)[HybridState.SEARCH] == pytest.approx(loss.approach_speed * T_CONTROL)
+    s = hybrid_state(controller, ctx)[HybridState.SEARCH]
+    step = loss.approach_speed * T_CONTROL
+    assert s == pytest.approx(step - 3 * step)  # one step on in the declaring update, then three back
     h = ref.tool_twist(q, v)
     h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), WEAK))
-    s = loss.approach_speed * T_CONTROL  # searched in the declaring update, before f_des went to 0
-    assert h_dd[2] == pytest.approx(loss.kv ** 2 / 4 * s - loss.kv * h[2], abs=1e-9)
+    assert h_dd[2] == pytest.approx(loss.kv ** 2 / 4 * s + loss.kv * (-loss.approach_speed - h[2]), abs=1e-9)
 
 
 def test_a_force_that_is_only_the_tools_inertia_counts_as_no_contact(ref):
@@ -190,3 +192,138 @@ def test_contact_loss_watch_names_the_setting():
     watch = ContactLossWatch()
     assert watch.update(1.0, 1.0) is None and watch.update(1.0, 0.0) is None
     assert "stop_on_contact_loss" in watch.update(1.25, 2.0)
+
+
+# --- closed loop: the cases a user meets ----------------------------------------------------------
+
+# plate_edge's placement and plate (top z = 0.175 m in T, edge at x = 0.55 m); the tool starts 1 cm over the
+# plate 2 cm before the edge, presses 10 N and slides along +x to SLIDE_X at up to 5 cm/s.
+PLATE = "  - !Box {size: [0.2, 0.3, 0.05], pose: [0.45, 0.45, 0.15, 0.0, 0.0, 0.0]}\n"
+# a pocket 1 cm deep and 6 cm wide beyond the same edge: a base slab (top 0.165) and the two upper parts
+POCKET = ("  - !Box {size: [0.4, 0.3, 0.05], pose: [0.55, 0.45, 0.14, 0.0, 0.0, 0.0]}\n"
+          "  - !Box {size: [0.2, 0.3, 0.01], pose: [0.45, 0.45, 0.17, 0.0, 0.0, 0.0]}\n"
+          "  - !Box {size: [0.14, 0.3, 0.01], pose: [0.68, 0.45, 0.17, 0.0, 0.0, 0.0]}\n")
+LIFT_OFF = ("!Sum {terms: [!Constant {value_N: 10.0}, !Ramp {start: 0.0, end: -10.0, t_start: 1.4, duration: 0.3}, "
+            "!Ramp {start: 0.0, end: 10.0, t_start: 2.2, duration: 0.3}]}")
+SEARCH = 0.02  # contact_loss.search_distance's default, m
+
+
+def plate_scenario(surfaces, slide_x, *, force="!Constant {value_N: 10.0}", hold=0.8, duration=3.5):
+    return ("description: \"contact loss\"\n"
+            f"duration: {duration}\n"
+            "task_frame: {offset: [-0.0745, -0.0315, -0.4222], yaw: 1.693}\n"
+            "start: {pose: [0.53, 0.45, 0.195, -1.6, 0.1, -0.1]}\n"
+            "surfaces:\n" + surfaces +
+            "controller: !ToolHybridConfig {}\n"
+            "trajectory:\n"
+            "  - !Hold {duration: 0.2}\n"
+            "  - !Line {target: [0.53, 0.45, 0.17, -1.6, 0.1, -0.1], duration: 0.6}\n"
+            "  - !Hold {duration: 0.4}\n"
+            f"  - !Line {{target: [{slide_x}, 0.45, 0.17, -1.6, 0.1, -0.1], max_speed: 0.05}}\n"
+            f"  - !Hold {{duration: {hold}}}\n"
+            f"force: {force}\n"
+            "sensor: {gravity_compensation: true}\n"
+            "outputs: {figures: false, meshcat: false, progress: false, metrics: {settle_time: 0.5}}\n")
+
+
+def loss_measures(log, metrics):
+    """Ground truth around the loss: the ball leaves (first sample out of contact after the switch), the loss
+    (first sample of mode 2), the tool's largest displacement after each, the largest joint speed / its limit."""
+    from drake_hfp.robot import add_puma560
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(0.001)
+    add_puma560(plant)
+    plant.Finalize()
+    t, mode, p = log["t"], log["mode"], log["p_TC"].astype(float)
+    switch = np.flatnonzero(mode >= 1)[0]
+    leave = switch + np.flatnonzero(~log["in_contact"][switch:])[0]
+    loss = np.flatnonzero(mode == 2)[0]
+    return {"delay": t[loss] - t[leave], "leave": leave, "loss": loss,
+            "travel_after_leave": np.linalg.norm(p[leave:] - p[leave], axis=1).max(),
+            "travel_after_loss": np.linalg.norm(p[loss:] - p[loss], axis=1).max(),
+            "joint_speed_fraction": np.max(np.abs(log["v"]) / plant.GetVelocityUpperLimits()[:6])}
+
+
+@pytest.fixture(scope="module")
+def plate_runs(tmp_path_factory):
+    from drake_hfp.scenario import load_scenario
+    from drake_hfp.simulate import simulate
+
+    tmp = tmp_path_factory.mktemp("contact_loss")
+    cases = {"edge": (plate_scenario(PLATE, 0.58), []),
+             "edge_stop": (plate_scenario(PLATE, 0.58), ["safety.stop_on_contact_loss=true"]),
+             "pocket": (plate_scenario(POCKET, 0.585), []),
+             "hold": (plate_scenario(PLATE, 0.566, hold=1.5, duration=4.0), []),
+             "lift_off": (plate_scenario(PLATE, 0.53, force=LIFT_OFF, duration=3.2), [])}
+    runs = {}
+    for name, (text, overrides) in cases.items():
+        path = tmp / f"{name}.yaml"
+        path.write_text(text)
+        result = simulate(load_scenario(path, overrides), tmp / name, quiet=True)
+        with np.load(tmp / name / "log.npz") as log:
+            runs[name] = (result, {key: log[key].copy() for key in log.files})
+    return runs
+
+
+def test_running_off_an_edge_at_5_cm_s_is_caught_and_bounded(plate_runs):
+    """Issue 17's acceptance: loss within 50 ms of the ball leaving, travel ≤ search + 5 mm, joints < ½ limit, event."""
+    result, log = plate_runs["edge"]
+    assert result.status == "completed", result.reason
+    m = loss_measures(log, result.metrics)
+    assert 0.0 <= m["delay"] <= 0.050
+    assert m["travel_after_leave"] <= SEARCH + 0.005
+    assert m["joint_speed_fraction"] < 0.5
+    assert np.max(np.abs(log["ydot"][:, :3]), axis=0)[2] < 0.1  # no dive (the issue measured 0.5 m/s)
+    [event] = result.metrics["contact_loss_events"]
+    assert event["t_start_s"] == pytest.approx(log["t"][m["loss"]]) and not event["recovered"]
+    np.testing.assert_allclose(event["position_T"], log["p_TC"][m["loss"]], atol=1e-6)
+    assert any(line.startswith("contact lost at t =") for line in result.metrics["warnings"])
+    final = log["p_TC"][-1].astype(float)
+    np.testing.assert_allclose(final, log["p_TC"][m["loss"]] + [0.0, 0.0, -SEARCH], atol=1e-3)  # searched, held
+
+
+def test_stop_on_contact_loss_ends_the_run_and_keeps_the_log(plate_runs):
+    """safety.stop_on_contact_loss: status aborted (exit 3) at the loss, the reason names it, the log is written."""
+    result, log = plate_runs["edge_stop"]
+    assert result.status == "aborted" and "stop_on_contact_loss" in result.reason
+    assert log["mode"][-1] == 2 and log["t"][-1] < 2.4
+    assert len(result.metrics["contact_loss_events"]) == 1
+
+
+def test_a_pocket_in_the_surface_is_found_again(plate_runs):
+    """Off the edge into a 1 cm deep pocket: the search meets its floor within the search distance, contact regained."""
+    result, log = plate_runs["pocket"]
+    assert result.status == "completed", result.reason
+    [event] = result.metrics["contact_loss_events"]
+    assert event["recovered"] and event["duration_s"] < 0.5
+    m = loss_measures(log, result.metrics)
+    assert m["delay"] <= 0.050
+    assert log["mode"][-1] == 1 and abs(log["push_true"][-1] - 10.0) < 0.2  # pressing on the pocket's floor
+    assert log["p_TC"][:, 2].min() > 0.165 + 0.005  # the ball centre never below floor + half the radius
+
+
+def test_a_path_that_ends_in_a_hold_past_the_edge_holds(plate_runs):
+    """The slide stops 1.6 cm past the edge: the loss is declared, the tool searches, then holds for the Hold."""
+    result, log = plate_runs["hold"]
+    assert result.status == "completed", result.reason
+    [event] = result.metrics["contact_loss_events"]
+    assert not event["recovered"]
+    m = loss_measures(log, result.metrics)
+    assert m["delay"] <= 0.050 and m["travel_after_leave"] <= SEARCH + 0.005
+    last = log["t"] > log["t"][-1] - 0.5
+    assert np.ptp(log["p_TC"][last].astype(float), axis=0).max() < 1e-5  # at rest
+
+
+def test_a_force_profile_that_goes_to_zero_lifts_off_and_comes_back(plate_runs):
+    """f_des → 0: one loss, the tool backs off along its axis (no dive), and regains contact when f_des returns."""
+    result, log = plate_runs["lift_off"]
+    assert result.status == "completed", result.reason
+    [event] = result.metrics["contact_loss_events"]
+    assert event["recovered"]
+    t, z = log["t"], log["p_TC"][:, 2].astype(float)
+    z_loss = event["position_T"][2]
+    lost = (t >= event["t_start_s"]) & (t < event["t_start_s"] + event["duration_s"])
+    assert z[lost].min() >= z_loss - 1e-4  # never toward the surface beyond where it let go
+    assert 0.005 < z[lost].max() - z_loss <= SEARCH + 0.001  # backed off, at most the search distance
+    assert log["mode"][-1] == 1 and abs(log["push_true"][-1] - 10.0) < 0.5

@@ -11,8 +11,9 @@ why the loss is tested on this estimate. The pieces, used by the compiled step
 * :func:`low_pass_into` — the first-order filter of that contact-force estimate (vector, so the
   noise averages out before the magnitude is taken).
 * :func:`count_weak` — the up/down count of weak samples that declares the loss.
-* :func:`search_advance` — the search's distance along the approach axis: it grows at the
-  approach speed up to ``search_distance``, then stays: the tool holds there.
+* :func:`search_advance` — the search's distance along the approach axis: it moves at the
+  approach speed to ``search_distance`` (or back to −``search_distance`` while no push is asked
+  for: a lift-off), then stays: the tool holds there.
 """
 
 import math
@@ -89,9 +90,9 @@ def count_weak(count: float, weak: bool, samples: float) -> tuple[float, bool]:
 
 
 @numba.njit(cache=True)
-def search_advance(s: float, speed: float, dt: float, distance: float) -> tuple[float, float]:
-    """(s, ṡ) one period on: the searched distance grows at ``speed`` up to ``distance``, then stays."""
+def search_advance(s: float, speed: float, dt: float, goal: float) -> tuple[float, float]:
+    """(s, ṡ) one period on: the distance along the approach moves toward ``goal`` at ``speed``, then stays."""
     if dt <= 0.0:
         return s, 0.0
-    s_next = min(s + speed * dt, distance)
+    s_next = s + min(max(goal - s, -speed * dt), speed * dt)
     return s_next, (s_next - s) / dt

@@ -539,8 +539,9 @@ def _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu) -> None:
 
     In contact with |f̂| under the loss threshold the tilt only damps its rate (ν_tilt = −Kv ω) and the
     feed-forward's filter restarts when the force is back. After a declared loss (mode 2) the tool holds
-    the pose of the loss and moves along the force axis of that moment at most ``search_distance``, at
-    the approach speed (the search advances only while a push is asked for), then holds there:
+    the pose of the loss and moves along the force axis a of that moment at most ``search_distance`` D,
+    at the approach speed, then holds there; while no push is asked for (f_des under the loss threshold,
+    a lift-off) it backs away instead, to −D (s moves toward ±D, :func:`search_advance`):
     ν_xyz = (kv²/4) e + kv (ṡ a − ḣ) toward p_loss + s a (critically damped, so the speed along a stays
     under the approach speed), and the tilt holds a (:func:`alignment_error`).
     The roll keeps following the trajectory.
@@ -554,11 +555,10 @@ def _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu) -> None:
         return
     if x[_X_MODE] != LOST:
         return
-    s, rate = x[_X_SEARCH], 0.0
-    if u[U_FDES] >= p[P_LOSS_F]:
-        speed = min(p[P_LOSS_SPEED], p[P_APP_SPEED]) if p[P_APP] > 0.0 else p[P_LOSS_SPEED]
-        s, rate = search_advance(s, speed, u[U_DT], p[P_LOSS_SEARCH])
-        x[_X_SEARCH] = s
+    speed = min(p[P_LOSS_SPEED], p[P_APP_SPEED]) if p[P_APP] > 0.0 else p[P_LOSS_SPEED]
+    goal = p[P_LOSS_SEARCH] if u[U_FDES] >= p[P_LOSS_F] else -p[P_LOSS_SEARCH]  # search, or lift off
+    s, rate = search_advance(x[_X_SEARCH], speed, u[U_DT], goal)
+    x[_X_SEARCH] = s
     axis_T, target = x[_X_LA0:_X_LA1], np.empty(3)
     for i in range(3):
         target[i] = x[_X_LP0 + i] + s * axis_T[i] - p_TC[i]

@@ -68,8 +68,9 @@ class ContactLossConfig:
     2 (contact lost). Whenever |f̂| is under ``force_threshold`` the alignment is frozen (the force
     defines no direction). After the loss the force integral is held, the tool holds the pose it had
     and searches along the force axis of that moment, at ``approach_speed`` (no faster than the soft
-    transition's approach), at most ``search_distance``, and then holds there; it searches only while
-    f_des ≥ ``force_threshold`` (a lift-off asked by the force profile holds). ``impact.samples``
+    transition's approach), at most ``search_distance``, and then holds there; while f_des <
+    ``force_threshold`` (a lift-off asked by the force profile) it backs away along that axis instead,
+    to ``search_distance`` behind the point of the loss, and holds there. ``impact.samples``
     samples with |f̂| over the impact threshold return to mode 1 with the integral as it was.
     """
 
