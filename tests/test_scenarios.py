@@ -172,11 +172,22 @@ def test_unknown_surface_scenarios_trace_the_path(tmp_path, name):
         assert m["misalignment_rms_deg"] < 1.5 and m["misalignment_max_deg"] < 4.0
 
 
+def test_plate_edge_declares_the_loss_and_holds(tmp_path):
+    """plate_edge, the hold before the slide shortened, to 1 s after the edge: the loss within 50 ms of the ball
+    leaving the plate (ground truth), not regained, in contact_loss_events, the tool within 2.5 cm of that point."""
+    m, log = short_run("plate_edge", tmp_path, 5.8, "trajectory[2].duration=0.3")
+    [event] = m["contact_loss_events"]
+    switch = np.flatnonzero(log["mode"] >= 1)[0]
+    leave = switch + np.flatnonzero(~log["in_contact"][switch:])[0]
+    assert 0.0 <= event["t_start_s"] - log["t"][leave] <= 0.050 and not event["recovered"]
+    assert np.linalg.norm(log["p_TC"][leave:] - log["p_TC"][leave], axis=1).max() <= 0.025
+
+
 def test_every_named_scenario_has_a_short_run():
     """The scenarios the short-run tests above cover are exactly those of diagrams/ (a new one needs a test)."""
     covered = {"circle_task_ct", "circle_tool_ct", "table_task_hybrid", "table_tool_hybrid", "parabola",
                "parabola_sine", "sphere", "parabola_task_hybrid", "table_friction", "parabola_friction",
-               "table_tilted_force", "table_soft_landing", *UNKNOWN_SURFACES}
+               "table_tilted_force", "table_soft_landing", "plate_edge", *UNKNOWN_SURFACES}
     assert set(NAMES) == covered
 
 
