@@ -48,12 +48,12 @@ def test_step_in_desired_force(tmp_path):
 
 
 def test_sliding_off_the_edge(tmp_path):
-    """The table ends under the sliding tool: contact lost (mode 2), slow re-approach, no runaway."""
+    """The table ends under the sliding tool: contact lost (mode 2), bounded search and hold, no runaway."""
     result, log = press(tmp_path, "edge", 6.0, "surfaces[0].size=[0.12, 0.3, 0.1]",
                         "surfaces[0].pose=[0.4, 0.5, 0.135, 0, 0, 0]", "trajectory[2].duration=0.5")
     assert result.status == "completed", result.reason
     lost = log["mode"] == 2
     assert np.any(lost) and result.metrics["contact_lost_time_s"] > 0.2
     speed = np.linalg.norm(log["ydot"][:, :3], axis=1)
-    assert np.max(speed[lost]) < 0.15  # re-approach at 0.02 m/s along tool z plus the x, y path
+    assert np.max(speed[lost]) < 0.15  # the slide brought to rest, the search at 0.02 m/s along tool z
     assert np.max(np.abs(log["tau"])) <= 186.4

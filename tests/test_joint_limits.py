@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from drake_hfp.cli import main
+from drake_hfp.contact_loss_events import describe_loss
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND, JointLimitWatch, describe_event, joint_limit_events
 from drake_hfp.puma_kinematics import qlim
 from drake_hfp.scenario import load_scenario
@@ -134,7 +135,10 @@ def test_run_warns_before_and_after(wrist_run):
     assert reach.startswith("reach: on the start's IK branch the predicted poses bring joint 5 within 1° of its "
                             "limit at t = 0.")
     assert "4.0° beyond its limit -100.0°" in reach
-    assert event_lines == [describe_event(event) for event in metrics["joint_limit_events"]]
+    # the wrist's stop puts a force on the sensor (the switch to contact) with no surface: the loss test then
+    # declares a contact loss, reported after the joint-limit events
+    assert event_lines == ([describe_event(event) for event in metrics["joint_limit_events"]]
+                           + [describe_loss(event) for event in metrics["contact_loss_events"]])
     lines = [line for line in err.splitlines() if line.startswith("drake-hfp: warning: ")]
     assert lines == [f"drake-hfp: warning: {line}" for line in (reach, *event_lines)]
 
