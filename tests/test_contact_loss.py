@@ -327,3 +327,20 @@ def test_a_force_profile_that_goes_to_zero_lifts_off_and_comes_back(plate_runs):
     assert z[lost].min() >= z_loss - 1e-4  # never toward the surface beyond where it let go
     assert 0.005 < z[lost].max() - z_loss <= SEARCH + 0.001  # backed off, at most the search distance
     assert log["mode"][-1] == 1 and abs(log["push_true"][-1] - 10.0) < 0.5
+
+
+def test_in_free_motion_the_sensor_reads_minus_m_a_cm(plate_runs):
+    """(CL.2) checked on the edge run after the loss, no contact: the logged sensed force (in T) equals −m a_cm with
+    a_cm the second difference of the load's centre of mass p_TC + R_TC r (one sample later: the held reading)."""
+    _, log = plate_runs["edge"]
+    mass, r_C = tool_load(ControllerModel())
+    p_cm = log["p_TC"].astype(float) + log["R_TC"].astype(float) @ r_C
+    lost = np.flatnonzero(log["mode"] == 2)
+    free = np.linalg.norm(log["contact_force_T"], axis=1) == 0
+    k = lost[10:300][free[lost[10:300]]]
+    h = 5  # samples: a central second difference over 5 ms keeps float32 rounding of p_TC under 3e-3 m/s²
+    a_cm = (p_cm[k + h] - 2 * p_cm[k] + p_cm[k - h]) / (h * T_CONTROL) ** 2
+    expected, sensed = -mass * a_cm, log["f_T"][k + 1].astype(float)
+    size = np.sqrt(np.mean(expected ** 2))
+    assert size > 0.05  # the tool decelerates and starts its search: a tenth of a newton of inertia
+    assert np.sqrt(np.mean((sensed - expected) ** 2)) < 0.03 * size
