@@ -10,7 +10,7 @@ from drake_hfp.contact_loss_events import ContactLossWatch, contact_loss_events,
 from drake_hfp.robot import add_puma560
 from drake_hfp.systems.contact_loss import (count_weak, filter_coefficient, inertial_force_into, low_pass_into,
                                             search_advance, tool_load)
-from drake_hfp.systems.controller_base import ControllerModel
+from drake_hfp.systems.controller_base import ControllerModel, ModelErrorConfig
 from drake_hfp.systems.hybrid_common import HybridState, ImpactDetectionConfig
 from drake_hfp.systems.tool_hybrid import AlignmentConfig, ContactLossConfig
 from test_controllers import PRESS, V_SMALL, configuration, drive_to_contact, make, ref  # noqa: F401 (fixture)
@@ -22,24 +22,23 @@ RNG = np.random.default_rng(17)
 
 
 def test_tool_load_is_the_mass_beyond_the_sensor_weld():
-    """m and the centre of mass from C equal the plant's own total mass and CoM of the sensor body and tool."""
+    """m and the centre of mass from C equal the model file's two bodies (sensor body, tool), summed in the world."""
     model = ControllerModel()
     mass, r_C = tool_load(model)
     plant = MultibodyPlant(0.0)
     robot = add_puma560(plant)
     plant.Finalize()
     context = plant.CreateDefaultContext()
-    bodies = [plant.GetBodyByName(name, robot.instance).index() for name in ("ft_sensor_body", "tool")]
-    m_ref = plant.CalcTotalMass(context, [robot.instance]) - sum(
-        plant.get_body(i).default_mass() for i in plant.GetBodyIndices(robot.instance) if i not in bodies)
-    p_WCm = plant.CalcCenterOfMassPositionInWorld(context, [robot.instance]) * 0  # placeholder: per body below
-    p_WCm = sum(plant.get_body(i).default_mass() * plant.EvalBodyPoseInWorld(context, plant.get_body(i)).multiply(
-        plant.get_body(i).default_com()) for i in bodies) / m_ref
-    X_WC = robot.tool_tip.CalcPoseInWorld(context)
+    bodies = [plant.GetBodyByName(name, robot.instance) for name in ("ft_sensor_body", "tool")]
+    m_ref = sum(body.default_mass() for body in bodies)
+    p_WCm = sum(body.default_mass() * body.EvalPoseInWorld(context).multiply(body.default_com())
+                for body in bodies) / m_ref
     assert mass == pytest.approx(m_ref, rel=1e-12)
     assert mass == pytest.approx(0.23798153399565236 + 0.1106477310174735, rel=1e-12)  # the model file's masses
-    np.testing.assert_allclose(r_C, X_WC.inverse().multiply(p_WCm), atol=1e-12)
+    np.testing.assert_allclose(r_C, robot.tool_tip.CalcPoseInWorld(context).inverse().multiply(p_WCm), atol=1e-12)
     assert r_C[2] < -0.03  # the load's centre of mass sits 4 cm behind the ball centre, on the tool axis
+    scaled, _ = tool_load(ControllerModel(model_error=ModelErrorConfig(tool_mass_scale=2.0)))
+    assert scaled == pytest.approx(mass + bodies[1].default_mass(), rel=1e-12)  # the controller's model, errors in
 
 
 @pytest.mark.parametrize("trial", range(3))

@@ -8,7 +8,7 @@ index      size  meaning
 mode       1     0 free motion, 1 contact (force control), 2 contact lost
 t_switch   1     time of the impact switch t_sw, s (NaN before)
 impacts    1     consecutive samples with |f| over the impact threshold
-losses     1     consecutive samples with |f| under the loss threshold
+losses     1     the loss test's count of weak samples (up when weak, down otherwise; tool hybrid)
 integral   6     ∫_{t_sw}^{t} (f_des − f) dt per controlled axis, N·s
 f_prev     6     measured push per controlled axis at the previous sample, N
 f_switch   1     measured push at the impact switch, N (soft transition)
