@@ -352,7 +352,7 @@ def _find_scenario_file(name_or_path: str) -> pathlib.Path:
 def read_yaml_file(path: pathlib.Path, what: str, error: type[Exception]) -> tuple[str, object]:
     """(text, raw data) of a YAML file ({} for an empty one); ``error`` names the file for unreadable or malformed YAML."""
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise error(f"{path}: cannot read the {what} file ({err.strerror})") from None
     try:

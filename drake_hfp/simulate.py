@@ -31,6 +31,7 @@ from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.joint_limits import describe_event, joint_limit_events
 from drake_hfp.log_file import write_npz
+from drake_hfp.run_record import copy_user_meshes, git_revision, scenario_tree, tagged_scenario_yaml
 from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
 from drake_hfp.systems.hybrid_common import is_hybrid_config
@@ -285,7 +286,11 @@ def _versions() -> dict:
         drake_version = version("drake")
     except Exception:  # not installed from a wheel
         drake_version = getattr(pydrake, "__version__", "unknown")
-    return {"drake_hfp": drake_hfp.__version__, "drake": drake_version}
+    versions = {"drake_hfp": drake_hfp.__version__, "drake": drake_version}
+    revision = git_revision()
+    if revision is not None:
+        versions["git"] = revision
+    return versions
 
 
 def _resolved_yaml(scenario: Scenario) -> str:
@@ -311,6 +316,14 @@ def _scenario_header(scenario: Scenario) -> str:
     for item in getattr(scenario, "overrides", []):
         header += f"# --set {item}\n"
     return header
+
+
+def _write_scenario_record(tmp: pathlib.Path, scenario: Scenario) -> None:
+    """The run folder's scenario.yaml, which re-runs from any folder (:mod:`drake_hfp.run_record`)."""
+    tree = scenario_tree(scenario)
+    notes = copy_user_meshes(scenario, tree, tmp)
+    text = _scenario_header(scenario) + "".join(f"{line}\n" for line in notes) + tagged_scenario_yaml(tree)
+    (tmp / "scenario.yaml").write_text(text, encoding="utf-8")
 
 
 def _prepare_out_dir(out_dir: pathlib.Path, overwrite: bool) -> pathlib.Path:
@@ -378,7 +391,7 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
         with saving_log(tmp / "log.npz", log, timing):
             clock = time.perf_counter()
             resolved = _resolved_yaml(scenario)
-            (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
+            _write_scenario_record(tmp, scenario)
             metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
                        str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
                        "seed": scenario.seed, "versions": _versions(),

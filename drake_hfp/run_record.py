@@ -1,0 +1,117 @@
+"""The run folder as the record of an experiment: a scenario.yaml that re-runs anywhere, the code's revision.
+
+The run folder's ``scenario.yaml`` is the resolved scenario (every field, the
+overrides applied) written so that ``drake-hfp run runs/X/scenario.yaml`` gives
+the same log from any folder (docs/running.md, "The run folder"):
+
+* every kind picked by a tag keeps its tag (``!Hold {...}``, also for the kind
+  an untagged value would give), and text stays UTF-8;
+* a user mesh given by a file path is copied into the run folder
+  (``surface_<i>_<name>``), the copy is what ``file`` names, and a comment
+  gives the original's absolute path and SHA-256; ``package://`` meshes are
+  part of the code, whose revision metrics.json's ``versions`` records.
+"""
+
+import dataclasses
+import hashlib
+import pathlib
+import shutil
+import subprocess
+import typing
+
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
+
+from drake_hfp.resources import PACKAGE_DIR
+from drake_hfp.surfaces import UserMesh
+from drake_hfp.surfaces.meshes import resolve_mesh_path
+
+__all__ = ["scenario_tree", "tagged_scenario_yaml", "copy_user_meshes", "git_revision", "file_sha256"]
+
+
+class _TaggedDumper(yaml.SafeDumper):
+    """PyYAML's safe dumper with Drake's layout (block mappings, flow lists of scalars) and ``_tag`` as a tag."""
+
+    def represent_tagged(self, data: dict):
+        if "_tag" not in data:
+            return self.represent_dict(data)
+        return self.represent_mapping(data["_tag"], {k: v for k, v in data.items() if k != "_tag"})
+
+    def serialize_node(self, node, parent, index):
+        if isinstance(node, yaml.MappingNode):
+            node.flow_style = len(node.value) == 0
+        return super().serialize_node(node, parent, index)
+
+
+_TaggedDumper.add_representer(dict, _TaggedDumper.represent_tagged)
+
+
+def _union_kinds(schema) -> tuple:
+    """The non-None members of a Union type (empty for any other type)."""
+    if typing.get_origin(schema) in (typing.Union, __import__("types").UnionType):
+        return tuple(m for m in typing.get_args(schema) if m is not type(None))
+    return ()
+
+
+def _add_tags(value, schema, tree) -> None:
+    """Gives every mapping of a Union field its kind's tag (Drake leaves the first kind untagged)."""
+    if isinstance(tree, dict) and dataclasses.is_dataclass(value):
+        if len(_union_kinds(schema)) > 1:
+            tree.setdefault("_tag", f"!{type(value).__name__}")
+        hints = typing.get_type_hints(type(value))
+        for field in dataclasses.fields(value):
+            if field.name in tree:
+                _add_tags(getattr(value, field.name), hints[field.name], tree[field.name])
+    elif isinstance(tree, list) and typing.get_origin(schema) is list:
+        (item,) = typing.get_args(schema)
+        for v, t in zip(value, tree):
+            _add_tags(v, item, t)
+
+
+def scenario_tree(scenario) -> dict:
+    """The resolved scenario as plain YAML data, every Union value with its tag (``_tag``)."""
+    tree = yaml_load_data(yaml_dump_typed(scenario))
+    _add_tags(scenario, type(scenario), tree)
+    return tree
+
+
+def tagged_scenario_yaml(tree: dict) -> str:
+    """YAML text of :func:`scenario_tree`'s data: tags kept, UTF-8 text unescaped, Drake's layout."""
+    return yaml.dump(tree, Dumper=_TaggedDumper, default_flow_style=None, sort_keys=False, allow_unicode=True,
+                     width=100)
+
+
+def file_sha256(path: pathlib.Path) -> str:
+    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+
+
+def copy_user_meshes(scenario, tree: dict, folder: pathlib.Path) -> list[str]:
+    """Copies each user mesh given by a file path into ``folder`` and points ``tree``'s ``file`` at the copy.
+
+    Returns a comment line per copied mesh: the original's absolute path and its SHA-256.
+    """
+    source = getattr(scenario, "source_path", None)
+    base_dir = source.parent if source is not None else None
+    notes = []
+    for i, surface in enumerate(scenario.surfaces):
+        if not isinstance(surface, UserMesh) or surface.file.startswith("package://"):
+            continue
+        original = resolve_mesh_path(surface.file, base_dir)
+        name = f"surface_{i}_{original.name}"
+        shutil.copyfile(original, folder / name)
+        tree["surfaces"][i]["file"] = name
+        notes.append(f"# surfaces[{i}].file: a copy of {original} (sha256 {file_sha256(original)})")
+    return notes
+
+
+def git_revision() -> str | None:
+    """The checkout's revision (``git describe --always --dirty``) when drake_hfp runs from one, else None."""
+    root = PACKAGE_DIR.parent
+    if not (root / ".git").exists() or not (root / "pyproject.toml").is_file():
+        return None
+    try:
+        done = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=40"],
+                              capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return done.stdout.strip() or None if done.returncode == 0 else None

@@ -1,0 +1,77 @@
+"""The run folder re-runs: its scenario.yaml, loaded from any folder, gives the first run's log array for array."""
+
+import json
+import pathlib
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from drake_hfp.resources import DIAGRAMS_DIR, MODELS_DIR, PACKAGE_DIR
+from drake_hfp.run_record import file_sha256, git_revision
+from drake_hfp.scenario import load_scenario
+from drake_hfp.simulate import simulate
+
+NAMES = sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml"))
+QUICK = ["outputs.figures=false", "outputs.progress=false", "outputs.meshcat=false"]
+
+
+def run_and_rerun(source, tmp_path, monkeypatch, duration=0.02):
+    """Runs ``source`` briefly, then runs the run folder's scenario.yaml from another folder; both logs."""
+    first = simulate(load_scenario(source, [f"duration={duration}", *QUICK]), tmp_path / "first", quiet=True)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    again = simulate(load_scenario(first.out_dir.resolve() / "scenario.yaml"), "again", quiet=True)
+    return np.load(first.out_dir / "log.npz"), np.load(again.out_dir / "log.npz")
+
+
+def assert_same_log(a, b):
+    assert a.files == b.files
+    for key in a.files:
+        assert np.array_equal(a[key], b[key], equal_nan=True), key
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_run_folder_reruns_from_another_folder(tmp_path, monkeypatch, name):
+    """Every named scenario: runs/X/scenario.yaml re-run from elsewhere gives the same log."""
+    assert_same_log(*run_and_rerun(name, tmp_path, monkeypatch))
+
+
+def test_user_mesh_is_copied_into_the_run_folder(tmp_path, monkeypatch):
+    """A mesh given by a relative path is copied (with its SHA-256); the re-run needs no original."""
+    user = tmp_path / "user"
+    user.mkdir()
+    shutil.copyfile(MODELS_DIR / "surfaces" / "waves_200mm.stl", user / "my_part.stl")
+    text = (DIAGRAMS_DIR / "user_mesh.yaml").read_text(encoding="utf-8")
+    text = text.replace("package://drake_hfp/models/surfaces/waves_200mm.stl", "my_part.stl")
+    text = text.replace('description: "', 'description: "§5.4 — ')
+    (user / "scenario.yaml").write_text(text, encoding="utf-8")
+    sha = file_sha256(user / "my_part.stl")
+    first = simulate(load_scenario(user / "scenario.yaml", ["duration=0.02", *QUICK]), tmp_path / "first",
+                     quiet=True)
+    (user / "my_part.stl").unlink()  # the record does not need the original
+    record = (first.out_dir / "scenario.yaml").read_text(encoding="utf-8")
+    assert "file: surface_0_my_part.stl" in record and sha in record
+    assert "§5.4 — " in record and "\\x" not in record  # UTF-8 kept, not escaped
+    assert "- !Hold\n" in record and "force: !Constant\n" in record  # the first kind keeps its tag too
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    again = simulate(load_scenario(first.out_dir.resolve() / "scenario.yaml"), "again", quiet=True)
+    assert_same_log(np.load(first.out_dir / "log.npz"), np.load(again.out_dir / "log.npz"))
+
+
+def test_metrics_name_the_git_revision(tmp_path):
+    """metrics.json's versions has the checkout's revision when run from one (none from an installed wheel)."""
+    checkout = PACKAGE_DIR.parent
+    if (checkout / ".git").exists():
+        head = subprocess.run(["git", "-C", str(checkout), "rev-parse", "HEAD"], capture_output=True,
+                              text=True).stdout.strip()
+        assert git_revision().removesuffix("-dirty") == head
+    else:
+        assert git_revision() is None
+    result = simulate(load_scenario("table_tool_hybrid", ["duration=0.01", *QUICK]), tmp_path / "run", quiet=True)
+    versions = json.loads((result.out_dir / "metrics.json").read_text())["versions"]
+    assert versions.get("git") == git_revision() and set(versions) >= {"drake_hfp", "drake"}
