@@ -54,6 +54,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     clock = time.perf_counter()
     scenario = load_scenario(args.scenario, overrides)
     loaded = time.perf_counter() - clock
+    if args.path:
+        return _print_path(scenario)
     name = pathlib.Path(args.scenario).stem
     out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / name
     try:
@@ -64,6 +66,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"{result.status}: {out}" + (f" ({result.reason})" if result.reason else ""))
     return 0 if result.status == "completed" else 3
+
+
+def _print_path(scenario) -> int:
+    """drake-hfp run --path: the trajectory's segments, their times, lengths and peak speeds; nothing is run."""
+    from drake_hfp.diagram import build_diagram
+    from drake_hfp.run_length import path_table
+
+    try:
+        built = build_diagram(scenario)
+    except DrakeHfpError as error:
+        raise DrakeHfpError(f"{scenario.source_path}: {error}") from error
+    print(path_table(scenario, built.trajectory))
+    return 0
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
@@ -174,6 +189,8 @@ def make_parser() -> argparse.ArgumentParser:
                      help="override a scenario field, e.g. --set controller.force.kpf=0.2 (repeatable)")
     run.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--path", action="store_true",
+                     help="print the path's segments (times, lengths, peak speeds) against the duration; run nothing")
     run.set_defaults(func=_cmd_run)
     lst = _add_subparser(sub, "list", help="the named scenarios with one-line descriptions")
     lst.set_defaults(func=_cmd_list)

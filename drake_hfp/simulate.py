@@ -31,6 +31,8 @@ from drake_hfp.diagram import BuiltDiagram, build_diagram
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.joint_limits import describe_event, joint_limit_events
 from drake_hfp.log_file import write_npz
+from drake_hfp.null_metrics import null_reasons, null_warnings
+from drake_hfp.run_length import run_length_warnings
 from drake_hfp.run_record import copy_user_meshes, git_revision, scenario_tree, tagged_scenario_yaml
 from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
@@ -394,10 +396,13 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
             _write_scenario_record(tmp, scenario)
             metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
                        str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
-                       "seed": scenario.seed, "versions": _versions(),
-                       **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
-                                         segment_times=built.trajectory.segment_times)}
+                       "seed": scenario.seed, "versions": _versions()}
+            computed = compute_metrics(log, scenario, built.surfaces, wall_time=wall,
+                                       segment_times=built.trajectory.segment_times)
+            metrics.update(computed)
             metrics.update(_limit_events_and_warnings(built, log))
+            metrics["null_reasons"] = null_reasons(computed, log, scenario)
+            metrics["warnings"] += null_warnings(metrics["null_reasons"], scenario)
             timing["metrics_s"] = time.perf_counter() - clock
             if built.meshcat is not None:
                 clock = time.perf_counter()
@@ -500,6 +505,7 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=_headless_meshcat() if use_meshcat else None)
         timing["build_s"] = time.perf_counter() - start
+        built.warnings = list(built.warnings) + run_length_warnings(scenario, built.trajectory)
         _warn(built.warnings, quiet)
         try:
             status, reason, wall = run_simulation(built, scenario, quiet=quiet)

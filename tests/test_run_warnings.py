@@ -1,0 +1,78 @@
+"""Nothing to guess: a run shorter than its path says so, and a null metric says why."""
+
+import json
+import logging
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from drake_hfp.run_length import path_table, run_length_warnings, segment_summaries
+from drake_hfp.scenario import load_scenario
+from drake_hfp.simulate import simulate
+from drake_hfp.systems.trajectory_source import QUINTIC_PEAK_RATE, TaskTrajectory
+
+
+def trajectory_of(scenario):
+    return TaskTrajectory(scenario.start.pose, scenario.trajectory, segments_name="trajectory")
+
+
+def test_a_line_given_max_speed_lasts_1875_length_over_speed():
+    """user_mesh's slide: 1.875 · L / v s long, L = |Δp|, peak speed = max_speed."""
+    scenario = load_scenario("user_mesh")
+    rows = segment_summaries(scenario, trajectory_of(scenario))
+    slide = rows[3]
+    length = np.linalg.norm(np.subtract([0.56, 0.45, 0.18], [0.42, 0.33, 0.17]))
+    assert slide["length_m"] == pytest.approx(length, rel=1e-5)
+    assert slide["t1_s"] - slide["t0_s"] == pytest.approx(QUINTIC_PEAK_RATE * length / 0.04, rel=1e-12)
+    assert slide["peak_speed_m_s"] == pytest.approx(0.04, rel=1e-4)
+    assert rows[0]["length_m"] == 0.0
+
+
+def test_a_run_shorter_than_its_path_says_where_it_is_cut():
+    """--duration 8 on user_mesh cuts the slide at L · s(τ) (the quintic), and the warning gives the path's end."""
+    scenario = load_scenario("user_mesh", ["duration=8"])
+    trajectory = trajectory_of(scenario)
+    (line,) = run_length_warnings(scenario, trajectory)
+    t0, t1 = trajectory.segment_times[3:5]
+    tau = (8.0 - t0) / (t1 - t0)
+    length = np.linalg.norm(np.subtract([0.56, 0.45, 0.18], [0.42, 0.33, 0.17]))
+    cut = length * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+    assert f"is cut at {cut:.4f} m" in line and f"ends at {trajectory.end_time:.3f} s" in line
+    assert f"trajectory[3] (Line, {length:.4f} m" in line
+    assert run_length_warnings(load_scenario("user_mesh"), trajectory) == []  # its own duration plays all of it
+    assert "path: 0.2247 m" in path_table(scenario, trajectory)
+
+
+def test_a_run_shorter_than_its_force_profile_warns():
+    scenario = load_scenario("table_tool_hybrid", ["duration=12.5"])  # the ramp runs 12 to 13 s
+    lines = run_length_warnings(scenario, trajectory_of(scenario))
+    assert any("force profile, whose last change is at 13.000 s" in line for line in lines)
+
+
+def test_short_run_warns_and_gives_each_null_metric_a_reason(tmp_path, caplog):
+    """table_tool_hybrid for 1.5 s: the switch (≈ 1.06 s) + settle_time 2 s is after the end; metrics.json says so."""
+    scenario = load_scenario("table_tool_hybrid", ["duration=1.5", "outputs.figures=false", "outputs.progress=false"])
+    with caplog.at_level(logging.WARNING, logger="drake_hfp"):
+        result = simulate(scenario, tmp_path / "run", meshcat=False)
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    start = metrics["t_switch_s"] + 2.0
+    assert metrics["force_error_rms_N"] is None
+    reason = metrics["null_reasons"]["force_error_rms_N"]
+    assert f"starts at {start:.3f} s, after the run's end at 1.500 s" in reason
+    assert "window_0.force_error_rms_N" in metrics["null_reasons"]  # the scenario's extra windows too
+    assert set(metrics["null_reasons"]) == {k for k, v in metrics.items() if v is None} | {
+        f"{k}.{s}" for k, v in metrics.items() if k.startswith(("window_", "segment_")) for s, x in v.items()
+        if x is None}
+    messages = [r.getMessage() for r in caplog.records]
+    assert any("ends before the trajectory" in m for m in messages)
+    assert any("force_error_rms_N" in m and reason in m for m in messages)
+    assert result.metrics["warnings"] == metrics["warnings"]
+
+
+def test_run_path_prints_the_segments():
+    done = subprocess.run([sys.executable, "-m", "drake_hfp.cli", "run", "user_mesh", "--path", "--duration", "8"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "[3] Line" in done.stdout and "is cut at" in done.stdout
