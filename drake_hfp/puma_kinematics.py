@@ -56,6 +56,7 @@ import numpy as np
 from drake_hfp.exceptions import UnreachablePoseError
 
 __all__ = [
+    "reach_shortfall",
     "DH_TABLE",
     "QLIM_DEG",
     "Q_NOMINAL",
@@ -731,6 +732,37 @@ def _reach_report(p_06: np.ndarray) -> str:
             f"shoulder offset d3 = {_D3} m)"
         )
     return f"{where}, closer than the arm's minimum reach {near:.4f} m"
+
+
+def reach_shortfall(X_0C: np.ndarray, X_6C: np.ndarray | None) -> tuple[str, float, np.ndarray]:
+    """How far the wrist centre of the tool pose X_0C lies outside the arm's workspace.
+
+    The wrist centre is reachable when it is at least d3 from the joint-1 axis
+    and its distance D from the shoulder point (0, 0, d1) is within
+    [hypot(a2 - forearm, d3), hypot(a2 + forearm, d3)] (the arm plane's
+    distance sqrt(D² - d3²) within [|a2 - forearm|, a2 + forearm];
+    :func:`_reach_report` says the same in words). Moving the pose straight
+    toward (away from) the shoulder point changes D by the distance moved, so
+    the distance returned is the least move that brings it into reach.
+
+    Returns:
+        (what to do, how far, m, the point to move toward or away from in frame 0):
+        ``"toward the shoulder"`` when too far, ``"away from the shoulder"`` when
+        too near, ``"away from the joint-1 axis"`` inside the shoulder offset;
+        ``("", 0.0, ...)`` when the wrist centre is within reach.
+    """
+    p_06 = _remove_tool(np.asarray(X_0C, dtype=float), X_6C)[:3, 3]
+    shoulder = np.array([0.0, 0.0, _D1])
+    radial = math.hypot(p_06[0], p_06[1])
+    if radial < _D3:
+        return "away from the joint-1 axis", _D3 - radial, shoulder
+    distance = math.hypot(radial, p_06[2] - _D1)
+    far, near = math.hypot(_A2 + _FOREARM, _D3), math.hypot(_A2 - _FOREARM, _D3)
+    if distance > far:
+        return "toward the shoulder", distance - far, shoulder
+    if distance < near:
+        return "away from the shoulder", near - distance, shoulder
+    return "", 0.0, shoulder
 
 
 def _describe_pose(X_0C: np.ndarray) -> str:

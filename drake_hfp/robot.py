@@ -233,16 +233,32 @@ class RobotKinematics:
         y = np.asarray(y, dtype=float)
         if y.shape != (6,):
             raise ValueError(f"a tool pose y has 6 entries (x, y, z, O, A, T); got shape {y.shape}")
-        X_0C = self.X_BT @ y_to_pose(y)
+        X_0C, X_6C = (self.X_BT @ y_to_pose(y)).GetAsMatrix4(), self.X_6C.GetAsMatrix4()
         if q_nominal is None:
             q_nominal = puma_kinematics.Q_NOMINAL
         lower, upper = (self.q_lower, self.q_upper) if respect_joint_limits else (
             np.full(NUM_JOINTS, -np.inf), np.full(NUM_JOINTS, np.inf))
-        q = puma_kinematics.solve_ik(
-            X_0C.GetAsMatrix4(), self.X_6C.GetAsMatrix4(), np.asarray(q_nominal, dtype=float),
-            lower, upper)
+        solutions = puma_kinematics.inverse_kinematics_all(X_0C, X_6C)  # then select_solution, as solve_ik
+        if not solutions:
+            raise UnreachablePoseError(self._out_of_reach(y, X_0C, X_6C))
+        try:
+            q = puma_kinematics.select_solution(solutions, np.asarray(q_nominal, dtype=float), lower, upper)
+        except UnreachablePoseError as error:
+            raise UnreachablePoseError(f"{describe_y(y)} cannot be reached within the {error}") from error
         self._check_reached(q, y)
         return q
+
+    def _out_of_reach(self, y, X_0C: np.ndarray, X_6C: np.ndarray) -> str:
+        """Why the tool pose y (in T) is out of reach, in T: by how much, and what to change."""
+        direction, distance, shoulder_0 = puma_kinematics.reach_shortfall(X_0C, X_6C)
+        where = ", ".join(f"{v:.3f}" for v in self.X_BT.inverse() @ shoulder_0)
+        fix = "or move the task frame (drake-hfp place FILE finds a task_frame that reaches the whole path)"
+        if not direction:  # on the workspace's boundary, within rounding
+            return f"{describe_y(y)} is out of reach, just (at the edge of the arm's workspace); move it a little, {fix}"
+        how = {"toward the shoulder": "far from the shoulder", "away from the shoulder": "near the shoulder",
+               "away from the joint-1 axis": "near the joint-1 axis through the shoulder"}[direction]
+        return (f"{describe_y(y)} is out of reach: the arm's wrist centre would be {distance:.4f} m too {how} "
+                f"at ({where}) m in T; move the pose at least {distance:.3f} m {direction}, {fix}")
 
     def _check_reached(self, q, y) -> None:
         X = self.X_TC(q)
@@ -253,6 +269,13 @@ class RobotKinematics:
             raise UnreachablePoseError(
                 f"tool pose y = {np.array2string(y, precision=6)}: the IK solution misses it "
                 f"by {err_p:.3g} m / {err_R:.3g} in rotation")
+
+
+def describe_y(y) -> str:
+    """'the tool pose (x, y, z) = (...) m, (O, A, T) = (...) rad in the task frame T' for messages."""
+    y = np.asarray(y, dtype=float)
+    return (f"the tool pose (x, y, z) = ({y[0]:.4f}, {y[1]:.4f}, {y[2]:.4f}) m, (O, A, T) = "
+            f"({y[3]:.4f}, {y[4]:.4f}, {y[5]:.4f}) rad in the task frame T")
 
 
 def model_info(robot: Puma560) -> str:

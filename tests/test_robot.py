@@ -131,3 +131,36 @@ def test_console_script_help():
     command = [str(exe)] if exe.exists() else [sys.executable, "-m", "drake_hfp.cli"]
     result = subprocess.run(command + ["--help"], capture_output=True, text=True)
     assert result.returncode == 0 and "model-info" in result.stdout
+
+
+def test_out_of_reach_is_told_in_the_task_frame_with_the_distance(kin):
+    """The message gives the pose as written in T, how far it is out of reach and toward which point to move it.
+
+    Checked against the IK itself: moving the pose toward the point named, the
+    first reachable pose (bisection) is at least the distance told away, and not
+    much farther.
+    """
+    import re
+
+    y = np.array([1.2, 0.3, 0.25, -1.6, 0.1, -0.1])
+    with pytest.raises(UnreachablePoseError) as info:
+        kin.ik(y)
+    message = str(info.value)
+    assert "(x, y, z) = (1.2000, 0.3000, 0.2500) m" in message and "in the task frame T" in message
+    assert "drake-hfp place" in message and "toward the shoulder" in message
+    distance = float(re.search(r"would be ([\d.]+) m too far", message).group(1))
+    toward = np.array([float(v) for v in re.search(r"at \(([-\d., ]+)\) m in T", message).group(1).split(",")])
+    u = (toward - y[:3]) / np.linalg.norm(toward - y[:3])
+
+    def reachable(s):
+        try:
+            kin.ik(np.concatenate([y[:3] + s * u, y[3:]]), respect_joint_limits=False)
+            return True
+        except UnreachablePoseError:
+            return False
+
+    lo, hi = 0.0, 1.0
+    assert reachable(hi) and not reachable(lo)
+    for _ in range(30):
+        lo, hi = (lo, (lo + hi) / 2) if reachable((lo + hi) / 2) else ((lo + hi) / 2, hi)
+    assert distance - 1e-4 <= hi <= 1.1 * distance
