@@ -122,7 +122,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_place(args: argparse.Namespace) -> int:
-    from drake_hfp.place import check_writable, format_report, plan_placement, write_task_frame
+    from drake_hfp.place import (check_writable, format_report, no_placement_message, plan_placement,
+                                 write_task_frame)
     from drake_hfp.scenario import load_scenario
 
     for option, value in (("--span", args.span), ("--z-span", args.z_span)):
@@ -137,12 +138,12 @@ def _cmd_place(args: argparse.Namespace) -> int:
     except DrakeHfpError as error:
         raise DrakeHfpError(f"{path}: {error}") from error
     print(format_report(result))
+    failed = no_placement_message(result)
+    if failed is not None:
+        raise DrakeHfpError(f"{path}: task_frame: {'not written: ' if args.write else ''}{failed}")
     if not args.write:
         print(f"(drake-hfp place {args.scenario} --write puts the best placement into {path})")
         return 0
-    if not result.best.margin >= 0:
-        raise DrakeHfpError(f"{path}: task_frame: not written: no placement found keeps every joint within its "
-                            f"limits (best margin {result.best.margin:.3f} rad); change the path or the surfaces")
     write_task_frame(path, scenario, result.best, note=f"margin {result.best.margin:.3f} rad")
     print(f"wrote task_frame to {path} (only its offset and yaw changed; comments kept)")
     return 0

@@ -27,6 +27,7 @@ import re
 
 import numpy as np
 import yaml
+from pydrake.math import RigidTransform
 
 from drake_hfp.exceptions import DrakeHfpError, UnreachablePoseError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
@@ -37,7 +38,7 @@ from drake_hfp.scenario import Scenario, ScenarioError, load_scenario
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, make_surface_geometry
 from drake_hfp.systems.trajectory_source import TaskTrajectory
 
-__all__ = ["PlaceResult", "plan_placement", "current_reach", "format_report", "check_writable", "write_task_frame",
+__all__ = ["PlaceResult", "plan_placement", "current_reach", "format_report", "no_placement_message", "check_writable", "write_task_frame",
            "scenario_pose_chains"]
 
 
@@ -202,6 +203,35 @@ def format_report(result: PlaceResult) -> str:
     if result.best.margin < 0:
         lines.append("no placement in the searched range keeps every joint within its limits along these poses")
     return "\n".join(lines)
+
+
+def _pose_at(result: PlaceResult, chain_name: str, t: float) -> str:
+    """'y = (x, y, z, O, A, T) in T' of a chain's pose at time t."""
+    for chain in result.chains:
+        if chain.name == chain_name:
+            k = int(np.argmin(np.abs(chain.times - t)))
+            y = pose_to_y(RigidTransform(chain.X_TC[k]))
+            return "y = (" + ", ".join(f"{v:.4f}" for v in y) + ") in T"
+    return "its pose"
+
+
+def no_placement_message(result: PlaceResult) -> str | None:
+    """Why no placement fits (which pose fails, by how much, what to change); None when the best one fits."""
+    if result.best.margin >= 0:
+        return None
+    report = result.best_report
+    if report is None:  # the start itself is out of reach at every placement tried
+        failing = result.current_problem
+    elif not math.isfinite(report.margin):
+        failing = (f"the pose at t = {report.t:.2f} s ({report.chain}, {report.kind} pose, "
+                   f"{_pose_at(result, report.chain, report.t)}) is {report.message}")
+    else:
+        failing = (f"at the best placement ({_placement_text(result.best)}) the pose at t = {report.t:.2f} s "
+                   f"({report.chain}, {report.kind} pose, {_pose_at(result, report.chain, report.t)}) puts joint "
+                   f"{report.joint} at {math.degrees(report.q):.1f}°, {abs(math.degrees(report.margin)):.1f}° "
+                   f"({abs(report.margin):.3f} rad) beyond its limit {math.degrees(report.limit):.1f}°")
+    return (f"no task-frame placement in the searched range keeps every joint within its limits: {failing}; "
+            f"change the path, the start or the surfaces, or search wider (--span, --z-span)")
 
 
 # ----------------------------------------------------------------------------

@@ -103,7 +103,7 @@ class ReachReport:
     def describe(self) -> str:
         """'margin … rad (…°): joint j at t = … s (chain, kind pose) at …°, …° from its limit …°'."""
         if not math.isfinite(self.margin):
-            return f"a pose is out of reach at t = {self.t:.2f} s ({self.chain}, {self.kind} pose): {self.message}"
+            return f"the pose at t = {self.t:.2f} s ({self.chain}, {self.kind} pose) is {self.message}"
         return f"margin {self.margin:.3f} rad ({math.degrees(self.margin):.1f}°): {self.tightest()}"
 
     def tightest(self) -> str:
@@ -119,8 +119,7 @@ def reach_warning(report: ReachReport, band: float) -> str | None:
     if report.first_t is None:
         return None
     if not math.isfinite(report.margin):
-        return (f"reach: the predicted pose at t = {report.t:.2f} s ({report.chain}, {report.kind} pose) is out of "
-                f"reach of the arm: {report.message}")
+        return f"reach: the predicted pose at t = {report.t:.2f} s ({report.chain}, {report.kind} pose) is {report.message}"
     return (f"reach: on the start's IK branch the predicted poses bring joint {report.first_joint} within "
             f"{math.degrees(band):g}° of its limit at t = {report.first_t:.2f} s (tightest: {report.tightest()}); "
             f"the arm may stop at the limit there (drake-hfp place finds a task frame with more margin)")
@@ -194,7 +193,7 @@ def reach_along(chains: list[PoseChain], X_0T: np.ndarray, X_6C: np.ndarray, low
         if bad >= 0:
             first = min(first, (float(chain.times[bad]), 0))
             worst = ReachReport(-math.inf, 0, float(chain.times[bad]), chain.name, str(chain.kinds[bad]),
-                                message=_out_of_reach(X_0T @ chain.X_TC[bad], X_6C))
+                                message=_out_of_reach(X_0T, chain.X_TC[bad], X_6C))
             break
         worst = _tightest(chain, Q, lower, upper, worst)
     if math.isfinite(first[0]):
@@ -212,13 +211,17 @@ def _walk_chains(chains: list[PoseChain], X_0T, X_6C, q0) -> tuple[list[np.ndarr
     return [Q[0, 0] for Q, _ in walks], [int(bad[0, 0]) for _, bad in walks]
 
 
-def _out_of_reach(X_0C: np.ndarray, X_6C: np.ndarray) -> str:
-    """The IK's own explanation of an unreachable pose."""
-    try:
-        pk.solve_ik(X_0C, X_6C, pk.Q_NOMINAL, *_UNLIMITED)
-    except UnreachablePoseError as error:
-        return str(error)
-    return "no inverse-kinematics solution"
+def _out_of_reach(X_0T: np.ndarray, X_TC: np.ndarray, X_6C: np.ndarray) -> str:
+    """Why a pose X_TC in T is out of reach at the placement X_0T, in T: by how much, toward which point."""
+    direction, distance, shoulder_0 = pk.reach_shortfall(X_0T @ X_TC, X_6C)
+    if not direction:  # at the workspace's boundary, within rounding
+        return "out of reach, just (at the edge of the arm's workspace)"
+    shoulder_T = np.linalg.solve(X_0T, np.append(shoulder_0, 1.0))[:3]
+    where = ", ".join(f"{v:.3f}" for v in shoulder_T)
+    how = {"toward the shoulder": "far from", "away from the shoulder": "near"}.get(direction, "near the joint-1 "
+                                                                                     "axis through")
+    return (f"out of reach: the arm's wrist centre would be {distance:.4f} m too {how} the shoulder at ({where}) m "
+            f"in T (the pose must move at least {distance:.3f} m {direction})")
 
 
 def _tightest(chain: PoseChain, Q: np.ndarray, lower, upper, best: ReachReport | None) -> ReachReport:

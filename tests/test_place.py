@@ -201,5 +201,19 @@ def test_write_refuses_when_no_placement_reaches(tmp_path, capsys):
     assert main(["place", str(path), "--write"]) == 1
     captured = capsys.readouterr()
     assert "no placement in the searched range keeps every joint within its limits" in captured.out
-    assert "task_frame: not written" in captured.err
+    assert "task_frame: not written" in captured.err and "out of reach" in captured.err
     assert path.read_text() == text
+
+
+def test_place_exits_non_zero_when_no_placement_fits(tmp_path, capsys):
+    """Without --write too: exit 1, the failing pose in T and by how much, and no --write suggestion."""
+    path = tmp_path / "far.yaml"
+    path.write_text("duration: 2.0\nstart:\n  pose: [0.5, 0.45, 0.2, -1.6, 0.0, 0.0]\n"
+                    "controller: !ToolComputedTorqueConfig {}\n"
+                    "trajectory:\n  - !Line {target: [2.5, 0.45, 0.2, -1.6, 0.0, 0.0], duration: 2.0}\n")
+    assert main(["place", str(path)]) == 1
+    captured = capsys.readouterr()
+    assert "--write puts" not in captured.out
+    err = captured.err
+    assert "no task-frame placement in the searched range keeps every joint within its limits" in err
+    assert "out of reach" in err and " in T" in err and "m too far from the shoulder" in err
