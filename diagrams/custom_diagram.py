@@ -4,8 +4,10 @@
 A PUMA 560 presses its ball tip on a tilted table it knows nothing about with
 the tool-space hybrid controller, then slides along it. Run:
 
-    python diagrams/custom_diagram.py
+    python diagrams/custom_diagram.py [--duration 4.0]
 """
+
+import argparse
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -69,8 +71,14 @@ def run(duration: float = 4.0) -> tuple[float | None, float]:
     return switch, float(push[t > duration - 1.0].mean())
 
 
-def main():
-    switch, push = run()
+def main(argv: list[str] | None = None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--duration", type=float, default=4.0,
+                        help="simulated time, s (> 1: the push is averaged over the last second)")
+    args = parser.parse_args(argv)
+    if not args.duration > 1.0:
+        parser.error(f"--duration must be > 1 s (the push is averaged over the last second); got {args.duration}")
+    switch, push = run(args.duration)
     when = "no impact" if switch is None else f"impact switch at t = {switch:.3f} s"
     print(f"{when}; push over the last second: {push:.3f} N (desired 10 N)")
 

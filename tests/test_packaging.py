@@ -93,3 +93,19 @@ def test_wheel_ships_models_and_scenarios(wheel_names):
             "drake_hfp/systems/tool_hybrid.py"} <= names
     assert not any("__pycache__" in name or name.endswith(".pyc") for name in names)
     assert not any(name.startswith(("models/", "diagrams/", "tests/", "tools/")) for name in names)
+
+
+def test_license_and_citation_files():
+    """LICENSE is the BSD-3-Clause text pyproject.toml names; CITATION.cff cites the thesis fully."""
+    import yaml
+
+    root = pathlib.Path(__file__).resolve().parent.parent
+    project = tomllib.loads((root / "pyproject.toml").read_text())["project"]
+    assert project["license"] == "BSD-3-Clause"
+    assert (root / "LICENSE").read_text().startswith("BSD 3-Clause License")
+    citation = yaml.safe_load((root / "CITATION.cff").read_text(encoding="utf-8"))
+    thesis = citation["preferred-citation"]
+    assert citation["cff-version"] == "1.2.0" and citation["license"] == project["license"]
+    assert thesis["title"] == "Hybrid force/position control in the robot tool space"
+    assert thesis["authors"] == [{"family-names": "Goradia", "given-names": "Amit Yogesh"}]
+    assert thesis["year"] == 2001 and "Michigan State University" in thesis["institution"]["name"]

@@ -265,6 +265,24 @@ def test_custom_diagram_example_runs():
     assert push == pytest.approx(10.0, abs=0.1)
 
 
+def test_custom_diagram_takes_duration(monkeypatch, capsys):
+    """custom_diagram.py --duration S runs S seconds (argparse); a bad one is refused with a message."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("custom_diagram", DIAGRAMS_DIR / "custom_diagram.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    asked = []
+    monkeypatch.setattr(module, "run", lambda duration=4.0: asked.append(duration) or (0.5, 10.0))
+    module.main(["--duration", "2.5"])
+    module.main([])
+    assert asked == [2.5, 4.0]
+    for bad in ("0.5", "abc"):
+        with pytest.raises(SystemExit) as exit_info:
+            module.main(["--duration", bad])
+        assert exit_info.value.code == 2 and "--duration" in capsys.readouterr().err
+
+
 def test_same_scenario_same_log(tmp_path):
     """Determinism: the same scenario and seed give bit-identical logs (noisy sensor included)."""
     logs = []
