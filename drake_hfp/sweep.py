@@ -190,6 +190,10 @@ class SweepSpec:
     figures: list[SweepFigure] = dataclasses.field(default_factory=list)
     # Write each point's run figures too (slower).
     point_figures: bool = False
+    # Human labels with units for the figures' axes, groups and selections: column or metric key -> label,
+    # e.g. {"trajectory[3].max_speed": "peak slide speed (m/s)"}. A metric without one is named from its key
+    # (its unit from the key's suffix); a varied column without one keeps its key.
+    labels: dict[str, str] = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass
@@ -438,6 +442,12 @@ def _check_figures(spec: SweepSpec, varied_columns: list[str]) -> None:
                                  f"varied: {', '.join(varied_columns) or 'none'}")
         if fig.group_by_also and fig.group_by is None:
             raise ValueError(f"figures[{i}].group_by_also: needs group_by")
+    for key, label in spec.labels.items():
+        if not isinstance(label, str) or not label:
+            raise ValueError(f"labels.{key}: expected a label text; got {label!r}")
+        if key not in varied_columns and key not in spec.metrics:
+            raise ValueError(f"labels.{key}: not a varied column or a metric of the sweep; "
+                             f"varied: {', '.join(varied_columns) or 'none'}; metrics: {', '.join(spec.metrics)}")
     names = [_figure_name(fig) for fig in spec.figures]
     if len(set(names)) != len(names):
         raise ValueError(f"figures: two figures have the same file name; give them a name: {names}")
@@ -654,13 +664,55 @@ def _as_float(value) -> float:
     return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
 
 
-def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joined: bool = True):
+#: Units of the metric keys' suffixes (metrics.json's naming: force_error_rms_N, misalignment_max_deg, ...).
+_METRIC_UNITS = {"N": "N", "deg": "°", "m": "m", "s": "s", "rad": "rad", "Nm": "N m"}
+_METRIC_STATS = {"rms": "RMS", "max": "max", "mean_abs": "mean |·| of", "mean": "mean"}
+
+
+def metric_label(key: str) -> str:
+    """A readable label with the unit for a metric key: segment_3.misalignment_max_deg -> 'max misalignment,
+    trajectory[3] (°)'."""
+    window, _, name = key.rpartition(".")
+    words, unit = name.split("_"), ""
+    if len(words) > 1 and words[-1] in _METRIC_UNITS:
+        unit = _METRIC_UNITS[words.pop()]
+    stat = ""
+    for short in ("mean_abs", "rms", "max", "mean"):
+        part = short.split("_")
+        if words[-len(part):] == part and len(words) > len(part):
+            stat, words = _METRIC_STATS[short], words[:-len(part)]
+            break
+    text = " ".join(([stat] if stat else []) + words)
+    if window.startswith("segment_"):
+        text += f" over trajectory[{window.removeprefix('segment_')}]"
+    elif window.startswith("window_"):
+        text += f" in window {window.removeprefix('window_')}"
+    elif window:
+        text += f", {window}"
+    return f"{text} ({unit})" if unit else text
+
+
+def _label(key: str, labels: dict, metric: bool = False) -> str:
+    return labels.get(key) or (metric_label(key) if metric else key)
+
+
+def _value_text(key: str, value, labels: dict) -> str:
+    """'surface following on', 'peak slide speed (m/s) = 0.05': a group's or a selection's value."""
+    if isinstance(value, bool) and key in labels:
+        return f"{labels[key]} {'on' if value else 'off'}"
+    return f"{_label(key, labels)} = {value}"
+
+
+def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joined: bool = True,
+                   labels: dict | None = None):
     """A matplotlib Figure (Agg canvas, no pyplot): y against x, one set of points per group_by value.
 
     Completed points are dots, joined in x order when ``joined`` (a grid key)
     and the x values of the group are distinct; aborted points are crosses;
-    error points (no metrics) are left out.
+    error points (no metrics) are left out. ``labels``: the sweep file's
+    ``labels`` (column or metric key -> text with units).
     """
+    labels = labels or {}
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -676,7 +728,7 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
         done = [r for r in members if r["status"] == "completed"]
         x = [_as_float(r.get(fig_spec.x)) for r in done]
         y = [_as_float(r.get(fig_spec.y)) for r in done]
-        label = ", ".join(f"{k} = {v}" for k, v in zip(keys, group)) if keys else None
+        label = ", ".join(_value_text(k, v, labels) for k, v in zip(keys, group)) if keys else None
         style = "o-" if joined and len(set(x)) == len(x) else "o"
         line, = ax.plot(x, y, style, ms=4, label=label)
         aborted = [r for r in members if r["status"] == "aborted"]
@@ -687,9 +739,12 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
         ax.set_xscale("log")
     if fig_spec.logy:
         ax.set_yscale("log")
-    ax.set_xlabel(fig_spec.x)
-    ax.set_ylabel(fig_spec.y)
-    where = ", ".join(f"{k} = {v}" for k, v in fig_spec.where.items())
+    ax.set_xlabel(_label(fig_spec.x, labels))
+    ax.set_ylabel(_label(fig_spec.y, labels, metric=True))
+    for axis, log in (("x", fig_spec.logx), ("y", fig_spec.logy)):
+        if not log:  # no offset notation ("+2e-1") on a linear axis
+            ax.ticklabel_format(axis=axis, style="plain", useOffset=False)
+    where = ", ".join(_value_text(k, v, labels) for k, v in fig_spec.where.items())
     ax.set_title(textwrap.fill(title + (f" ({where})" if where else ""), 90), fontsize=9)
     ax.grid(True, alpha=0.3)
     handles, labels = ax.get_legend_handles_labels()
@@ -738,7 +793,7 @@ def _write_figures(folder: pathlib.Path, sweep: Sweep, rows: list[dict]) -> list
     for fig_spec in sweep.spec.figures:
         path = folder / f"{_figure_name(fig_spec)}.png"
         fig = summary_figure(rows, fig_spec, f"{sweep.name}: {sweep.spec.description}",
-                             joined=fig_spec.x in grid_columns)
+                             joined=fig_spec.x in grid_columns, labels=sweep.spec.labels)
         fig.savefig(path, dpi=110)
         paths.append(path)
     return paths

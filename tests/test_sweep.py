@@ -13,6 +13,7 @@ import pytest
 from drake_hfp.cli import main
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.scenario import ScenarioError
+from drake_hfp.resources import STUDIES_DIR
 from drake_hfp.sweep import SweepError, load_sweep, point_seed, run_sweep
 
 OK_POSE = "[0.4, 0.5, 0.2, -1.6, 0.1, -0.1]"
@@ -347,3 +348,38 @@ def test_scheduler_without_dask_is_one_clear_error(tmp_path, monkeypatch):
     with pytest.raises(DrakeHfpError, match=r"--scheduler needs Dask: pip install 'drake_hfp\[sweep\]'"):
         run_sweep(write(tmp_path, TINY), tmp_path / "out", scheduler="local", quiet=True)
     assert not (tmp_path / "out").exists()
+
+
+def test_summary_figure_uses_the_sweep_files_labels_and_units():
+    """labels: the axes and the groups in the user's words; a metric without one is named from its key, with units."""
+    from drake_hfp.sweep import SweepFigure, metric_label, summary_figure
+
+    rows = [{"a": a, "f": f, "segment_3.misalignment_max_deg": a + f, "status": "completed"}
+            for a in (0.01, 0.02) for f in (False, True)]
+    spec = SweepFigure(x="a", y="segment_3.misalignment_max_deg", group_by="f")
+    fig = summary_figure(rows, spec, "t", labels={"a": "wave amplitude (m)", "f": "feed-forward"})
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "wave amplitude (m)"
+    assert ax.get_ylabel() == "max misalignment over trajectory[3] (°)"
+    assert {line.get_label() for line in ax.get_lines()} == {"feed-forward off", "feed-forward on"}
+    assert metric_label("window_0.normal_force_error_rms_N") == "RMS normal force error in window 0 (N)"
+    assert metric_label("contact_losses") == "contact losses"
+
+
+def test_every_study_labels_its_figures_axes():
+    """The shipped studies give every figure's x, y and groups a label (human words, units)."""
+    import yaml
+
+    for path in sorted(STUDIES_DIR.glob("*.yaml")):
+        spec = yaml.safe_load(path.read_text(encoding="utf-8"))  # the file's text only (load_sweep checks the rest)
+        for figure in spec["figures"]:
+            for key in [figure["x"], figure["y"], figure.get("group_by"), *figure.get("group_by_also", [])]:
+                assert key is None or key in spec["labels"], (path.name, key)
+
+
+def test_a_label_for_an_unknown_column_is_refused(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("scenario: table_tool_hybrid\ngrid:\n  controller.force.kpf: [0.2, 0.3]\n"
+                    "labels:\n  controller.force.kvf: \"kvf\"\n")
+    with pytest.raises(SweepError, match="labels.controller.force.kvf: not a varied column"):
+        load_sweep(path)

@@ -26,3 +26,9 @@ metrics:
 figures:
   - {x: "ball.friction+surfaces[0].material.friction", y: window_0.misalignment_rms_deg, group_by: controller.friction_estimator.enabled}
   - {x: "ball.friction+surfaces[0].material.friction", y: window_0.normal_force_error_rms_N, group_by: controller.friction_estimator.enabled}
+# the figures' axis and legend labels, with units
+labels:
+  ball.friction+surfaces[0].material.friction: "Coulomb friction coefficient μ (ball and surface)"
+  controller.friction_estimator.enabled: "friction estimator"
+  window_0.misalignment_rms_deg: "RMS misalignment during the slide, 12-22 s (°)"
+  window_0.normal_force_error_rms_N: "RMS normal-force error during the slide, 12-22 s (N)"

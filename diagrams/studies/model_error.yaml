@@ -33,3 +33,11 @@ figures:
   - {x: "controller_model.link_mass_scale[1]", y: force_error_rms_N}
   - {x: "controller_model.link_mass_scale[2]", y: force_error_rms_N}
   - {x: "controller_model.link_mass_scale[1]", y: position_error_rms_m}
+# the figures' axis and legend labels, with units
+labels:
+  controller_model.tool_mass_scale: "tool mass in the controller's model / true mass"
+  "controller_model.link_mass_scale[1]": "link 2 mass in the controller's model / true mass"
+  "controller_model.link_mass_scale[2]": "link 3 mass in the controller's model / true mass"
+  force_error_rms_N: "RMS force error, settled (N)"
+  misalignment_max_deg: "max misalignment, settled (°)"
+  position_error_rms_m: "RMS position error (m)"

@@ -36,3 +36,11 @@ figures:
   - {x: "sensor.noise_std[2]", y: force_error_max_N, group_by: sensor.cutoff_hz}
   - {x: "sensor.noise_std[2]", y: misalignment_max_deg, group_by: sensor.cutoff_hz}
   - {x: "sensor.noise_std[2]", y: position_error_rms_m, group_by: sensor.cutoff_hz}
+# the figures' axis and legend labels, with units
+labels:
+  "sensor.noise_std[2]": "sensor noise std of f_z (N)"
+  sensor.cutoff_hz: "sensor low-pass cutoff (Hz; 0 = none)"
+  force_error_rms_N: "RMS force error, settled (N)"
+  force_error_max_N: "max force error, settled (N)"
+  misalignment_max_deg: "max misalignment, settled (°)"
+  position_error_rms_m: "RMS position error (m)"

@@ -30,3 +30,11 @@ figures:
   - {x: ball.hydroelastic_modulus, y: force_error_max_N, group_by: controller.force.kpf, logx: true, logy: true}
   - {x: ball.hydroelastic_modulus, y: misalignment_max_deg, group_by: controller.force.kpf, logx: true}
   - {x: ball.hydroelastic_modulus, y: penetration_variation_m, group_by: controller.force.kpf, logx: true, logy: true}
+# the figures' axis and legend labels, with units
+labels:
+  ball.hydroelastic_modulus: "ball hydroelastic modulus (Pa)"
+  controller.force.kpf: "force gain kpf"
+  force_error_rms_N: "RMS force error, settled (N)"
+  force_error_max_N: "max force error, settled (N)"
+  misalignment_max_deg: "max misalignment, settled (°)"
+  penetration_variation_m: "penetration variation in contact (m)"

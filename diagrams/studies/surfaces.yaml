@@ -38,3 +38,13 @@ figures:
   - {x: "trajectory[3].max_speed", y: segment_3.path_error_max_m, group_by: controller.surface_following.enabled,
      group_by_also: [controller.alignment.feedforward], where: {"surfaces[0].relief.amplitude": 0.02}, logy: true,
      name: path_error_max_vs_speed}
+# the figures' axis and legend labels, with units
+labels:
+  surfaces[0].relief.amplitude: "wave amplitude A (m)"
+  trajectory[3].max_speed: "peak slide speed (m/s)"
+  controller.surface_following.enabled: "surface following"
+  controller.alignment.feedforward: "alignment feed-forward"
+  segment_3.misalignment_max_deg: "max misalignment during the slide (°)"
+  segment_3.misalignment_rms_deg: "RMS misalignment during the slide (°)"
+  segment_3.force_error_max_N: "max force error during the slide (N)"
+  segment_3.path_error_max_m: "max task-plane path error during the slide (m)"

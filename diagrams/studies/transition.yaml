@@ -24,3 +24,9 @@ metrics:
 figures:
   - {x: ball.hydroelastic_modulus, y: impact_overshoot_N, group_by: controller.approach.enabled, logx: true}
   - {x: ball.hydroelastic_modulus, y: force_settle_time_s, group_by: controller.approach.enabled, logx: true}
+# the figures' axis and legend labels, with units
+labels:
+  ball.hydroelastic_modulus: "ball hydroelastic modulus (Pa)"
+  controller.approach.enabled: "soft transition (speed-limited approach)"
+  impact_overshoot_N: "impact overshoot over f_des (N)"
+  force_settle_time_s: "force settling time after the first contact (s)"
