@@ -84,7 +84,7 @@ def _print_path(scenario) -> int:
 def _cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from drake_hfp.plots import make_figures
+    from drake_hfp.plots import FORMATS, check_format, make_figures
 
     folder = pathlib.Path(args.dir)
     log_path = folder / "log.npz"
@@ -92,13 +92,22 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise DrakeHfpError(f"{folder} has no log.npz (is it a run folder?)")
     with np.load(log_path) as data:
         log = {key: data[key] for key in data.files}
-    surface = None
-    if (folder / "scenario.yaml").is_file():
+    surface, fmt, dpi, settle_time = None, "png", 100.0, 2.0
+    if (folder / "scenario.yaml").is_file():  # the run's own surface, figure format and settled window
         from drake_hfp.scenario import load_scenario
 
         scenario = load_scenario(folder / "scenario.yaml")
         surface = scenario.surfaces[0] if scenario.surfaces else None
-    for path in make_figures(log, folder, title=folder.name, surface=surface):
+        outputs = scenario.outputs
+        fmt, dpi, settle_time = outputs.figure_format, outputs.figure_dpi, outputs.metrics.settle_time
+    fmt = args.format or fmt
+    dpi = args.dpi if args.dpi is not None else dpi
+    try:
+        check_format(fmt, dpi)
+    except ValueError as error:
+        raise DrakeHfpError(f"--dpi: {error}" if fmt in FORMATS else f"--format: {error}") from None
+    for path in make_figures(log, folder, title=folder.name, surface=surface, fmt=fmt, dpi=dpi,
+                             settle_time=settle_time):
         print(path)
     return 0
 
@@ -197,6 +206,9 @@ def make_parser() -> argparse.ArgumentParser:
     lst.set_defaults(func=_cmd_list)
     plot = _add_subparser(sub, "plot", help="draw the figures of a run folder again from its log")
     plot.add_argument("dir", help="a run folder")
+    plot.add_argument("--format", choices=("png", "svg", "pdf"),
+                      help="the figures' file format (default: the run's outputs.figure_format, png)")
+    plot.add_argument("--dpi", type=float, help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100)")
     plot.set_defaults(func=_cmd_plot)
     info = _add_subparser(sub, "model-info", help="print the robot's joints, limits, masses and tool frames")
     info.set_defaults(func=_cmd_model_info)

@@ -64,7 +64,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = ["make_figures", "build_figures", "drawing_figures", "FigureProcesses", "wrap_angle", "KINDS",
-           "MAX_POINTS", "FIGURE_NAMES"]
+           "MAX_POINTS", "FIGURE_NAMES", "FORMATS", "DEFAULT_DPI"]
 
 #: Accepted values of ``kind``: "auto" decides from ``surface``; "none" adds no surface figure.
 KINDS = ("auto", "parabola", "sphere", "none")
@@ -76,7 +76,11 @@ MAX_POINTS = 5000
 FIGURE_NAMES = ("pose", "pose_error", "force_task", "force_tool", "torques", "alignment", "contact",
                 "profile", "sphere_metric")
 
-_DPI = 100
+#: The file formats :func:`make_figures` writes (matplotlib's Agg, SVG and PDF backends).
+FORMATS = ("png", "svg", "pdf")
+
+#: Resolution of the PNG figures, dots per inch (the vector formats scale freely).
+DEFAULT_DPI = 100
 _SAMPLE_PERIOD = 1e-3  # s, used only when the log has no "t"
 _THESIS_PARABOLA = (6.0, -3.0)  # z = 6x² − 3x (§5.4)
 _THESIS_SPHERE = (np.zeros(3), 0.5)  # centre, radius (§5.5)
@@ -92,8 +96,9 @@ _ACTUAL = dict(linestyle="-", color="tab:blue", linewidth=1.0)
 
 
 def make_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, kind: str = "auto",
-                 title: str = "", surface=None, only=None) -> list[pathlib.Path]:
-    """Write the thesis-style figures of a run as PNG files; returns their paths.
+                 title: str = "", surface=None, only=None, fmt: str = "png", dpi: float = DEFAULT_DPI,
+                 settle_time: float | None = 2.0) -> list[pathlib.Path]:
+    """Write the thesis-style figures of a run (PNG, SVG or PDF files); returns their paths.
 
     Args:
         log: signals keyed as :data:`drake_hfp.simulate.LOG_KEYS` (a dict or an
@@ -111,19 +116,41 @@ def make_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, kind: 
             one, an explicit kind uses the thesis surface (z = 6x² − 3x; r = 0.5 m
             at the origin).
         only: if given, the figure names to write (of :data:`FIGURE_NAMES`); the others are skipped.
+        fmt: the file format, one of :data:`FORMATS` (``<name>.<fmt>``).
+        dpi: the resolution of PNG files, dots per inch.
+        settle_time: the contact figures' settled window starts this long after the impact switch,
+            s (the scenario's ``outputs.metrics.settle_time``, over which metrics.json measures);
+            None: no settled panels.
 
     Raises:
-        ValueError: ``kind`` is not one of :data:`KINDS`.
+        ValueError: ``kind``, ``fmt`` or ``dpi`` is not valid.
     """
-    figures = build_figures(log, kind=kind, title=title, surface=surface, only=only)
+    check_format(fmt, dpi)
+    figures = build_figures(log, kind=kind, title=title, surface=surface, only=only, settle_time=settle_time)
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
+    import matplotlib
+
     for name, fig in figures.items():
-        path = out_dir / f"{name}.png"
-        fig.savefig(path, dpi=_DPI)
+        path = out_dir / f"{name}.{fmt}"
+        with matplotlib.rc_context({"svg.hashsalt": "drake_hfp"}):  # fixed SVG ids (restored on exit)
+            fig.savefig(path, dpi=dpi, metadata=_file_metadata(fmt))
         paths.append(path)
     return paths
+
+
+def check_format(fmt: str, dpi: float) -> None:
+    """Raises ValueError naming the allowed values for a figure format or resolution no figure can have."""
+    if fmt not in FORMATS:
+        raise ValueError(f"figure format must be one of {', '.join(FORMATS)}; got {fmt!r}")
+    if not (isinstance(dpi, (int, float)) and math.isfinite(dpi) and 10 <= dpi <= 2400):
+        raise ValueError(f"figure dpi must be a number in [10, 2400]; got {dpi!r}")
+
+
+def _file_metadata(fmt: str) -> dict:
+    """No creation date in SVG and PDF files, so the same log gives the same file."""
+    return {"Date": None} if fmt == "svg" else {"CreationDate": None} if fmt == "pdf" else {}
 
 
 def _fork_context():
@@ -293,8 +320,8 @@ def _draw_group(log, out_dir, kwargs, names) -> None:
 
 
 def build_figures(log: Mapping[str, np.ndarray], *, kind: str = "auto", title: str = "",
-                  surface=None, only=None) -> dict[str, Figure]:
-    """The figures :func:`make_figures` writes, by name (without ``.png``), unsaved.
+                  surface=None, only=None, settle_time: float | None = 2.0) -> dict[str, Figure]:
+    """The figures :func:`make_figures` writes, by name (without the suffix), unsaved.
 
     Same arguments as :func:`make_figures`. Each figure has an Agg canvas.
     """
@@ -310,8 +337,10 @@ def build_figures(log: Mapping[str, np.ndarray], *, kind: str = "auto", title: s
         ("torques", ("tau",), _fig_torques),
     ]
     if data.has("in_contact") and data.in_contact.any():
-        builders.append(("alignment", ("tool_z_T", "surface_normal_T"), _fig_alignment))
-        builders.append(("contact", ("push_true", "f_des", "contact_force_T", "surface_normal_T"), _fig_contact))
+        builders.append(("alignment", ("tool_z_T", "surface_normal_T"),
+                         lambda d, t: _fig_alignment(d, t, settle_time)))
+        builders.append(("contact", ("push_true", "f_des", "contact_force_T", "surface_normal_T"),
+                         lambda d, t: _fig_contact(d, t, settle_time)))
     if parabola is not None:
         builders.append(("profile", ("p_TC",), lambda d, t: _fig_profile(d, t, parabola)))
     if sphere is not None:
@@ -397,7 +426,8 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
 
 
-def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0), sharex=True):
+def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0), sharex=True, top_in=0.55,
+                wspace=0.4):
     # Fixed margins instead of a layout engine: constrained layout costs about half of each savefig.
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # here: importing matplotlib takes ≈ 0.8 s
     from matplotlib.figure import Figure
@@ -406,37 +436,70 @@ def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0)
     fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False, gridspec_kw=dict(
-        left=0.9 / w, right=1.0 - 0.3 / w, top=1.0 - 0.55 / h, bottom=0.95 / h,
-        wspace=0.32 if cols > 1 else 0.0, hspace=0.12 if sharex else 0.25))
+        left=1.0 / w, right=1.0 - 0.3 / w, top=1.0 - top_in / h, bottom=0.75 / h,
+        wspace=wspace if cols > 1 else 0.0, hspace=0.12 if sharex else 0.3))
     title = title.replace("$", r"\$")  # no mathtext from a run name
     fig.suptitle(f"{title} — {name}" if title else name)
     return fig, axes
 
 
 def _finish(fig: Figure, axes, ylabels, *, xlabel="time (s)"):
+    """Labels, grids, plain tick labels (no offset notation) and one legend per panel."""
     flat = axes.ravel()
     for ax, label in zip(flat, ylabels):
         ax.set_ylabel(label)
+    for ax in flat:
         ax.grid(True, alpha=0.3)
+        _plain_ticks(ax)
     for ax in axes[-1]:
         ax.set_xlabel(xlabel)
-    handles, labels = [], []
-    for ax in flat:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            if lab not in labels:
-                handles.append(h)
-                labels.append(lab)
-    if handles:
-        width_in = fig.get_figwidth()
-        longest = max(len(lab) for lab in labels)
-        ncols = max(1, min(len(labels), int((width_in - 0.5) / (0.7 + 0.065 * longest))))
-        rows = math.ceil(len(labels) / ncols)
-        fig.legend(handles, labels, loc="lower center", ncols=ncols, fontsize="small",
-                   frameon=False, bbox_to_anchor=(0.5, 0.0))
-        flat[0].get_subplotspec().get_gridspec().update(bottom=(0.8 + 0.2 * rows) / fig.get_figheight())
-        for ax in flat:  # GridSpec.update does not move existing axes
-            ax.set_position(ax.get_subplotspec().get_position(fig))
+    _panel_legends(flat)
+    fig.align_ylabels()
     return fig
+
+
+def _plain_ticks(ax) -> None:
+    """Tick labels as plain numbers: no '+2e-1' offset (a linear axis's ScalarFormatter only)."""
+    from matplotlib.ticker import ScalarFormatter
+
+    for axis in (ax.xaxis, ax.yaxis):
+        formatter = axis.get_major_formatter()
+        if isinstance(formatter, ScalarFormatter):
+            formatter.set_useOffset(False)
+
+
+def _panel_legends(axes) -> None:
+    """A legend in each panel that has labelled lines; panels with the same entries as an earlier one have none."""
+    entries, seen = [], set()
+    for ax in axes:
+        handles, labels = ax.get_legend_handles_labels()
+        if labels and tuple(labels) not in seen:
+            seen.add(tuple(labels))
+            entries.append((ax, (handles, labels)))
+    for ax, (handles, labels) in entries:
+        if ax.get_aspect() != "auto":  # an equal-aspect plot (the profile) keeps its limits
+            ax.legend(handles, labels, loc="best", fontsize="small", framealpha=0.85)
+            continue
+        _headroom(ax, len(labels))
+        ax.legend(handles, labels, loc="upper right", fontsize="small", framealpha=0.85)
+
+
+def _headroom(ax, entries: int) -> None:
+    """Raises the top of a linear y axis so that a legend of ``entries`` lines sits above every curve."""
+    if ax.get_yscale() != "linear":
+        return
+    height_in = ax.get_position().height * ax.figure.get_figheight()
+    share = min(0.6, (0.21 * entries + 0.2) / max(height_in, 1e-6))
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, lo + (hi - lo) / (1.0 - share))
+
+
+def _min_span(ax, span: float) -> None:
+    """Widens the y range to at least ``span`` about its middle (a flat line stays a flat line, not noise)."""
+    lo, hi = ax.get_ylim()
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - span / 2, mid + span / 2)
 
 
 def _events(ax, d: _Log, *, impact=True, lost=True):
@@ -479,17 +542,20 @@ def _fig_pose(d: _Log, title: str):
     for i, ax in enumerate(axes.ravel()):
         _plot(ax, d, y_des[:, i], _DESIRED, "desired")
         _plot(ax, d, y[:, i], _ACTUAL, "actual")
+        _min_span(ax, 0.01)  # 1 cm, 0.01 rad: a held coordinate is a flat line (pose_error.png has the error)
     return _finish(fig, axes, _POSE_LABELS)
 
 
 def _fig_pose_error(d: _Log, title: str):
     err = d.get("y_des", (6,)) - d.get("y", (6,))
     err[:, 3:] = wrap_angle(err[:, 3:])
+    err *= 1e3  # mm and mrad: the errors are small
     fig, axes = _new_figure(2, 3, "pose error y_des − y in the task frame (angles wrapped to (−π, π])", title)
     for i, ax in enumerate(axes.ravel()):
         _plot(ax, d, err[:, i], _ACTUAL, "error y_des − y")
         ax.axhline(0.0, color="k", linewidth=0.5)
-    return _finish(fig, axes, [f"error {lab}" for lab in _POSE_LABELS])
+    labels = [f"error {lab.replace('(m)', '(mm)').replace('(rad)', '(mrad)')}" for lab in _POSE_LABELS]
+    return _finish(fig, axes, labels)
 
 
 def _desired_force(d: _Log, frame: str) -> np.ndarray | None:
@@ -534,30 +600,102 @@ def _fig_torques(d: _Log, title: str):
     for i, ax in enumerate(axes.ravel()):
         _plot(ax, d, tau[:, i], _ACTUAL, "commanded torque")
         if clipped is not None and clipped.any():
-            _shade(ax, d, clipped, "a torque clipped", "tab:red")
+            _mark_clipped(ax, d, clipped)
     return _finish(fig, axes, [f"τ{i + 1} (N m)" for i in range(6)])
 
 
-def _fig_alignment(d: _Log, title: str):
+def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first, last) sample index of each run of True samples."""
+    m = np.concatenate([[False], mask, [False]])
+    return np.flatnonzero(~m[:-1] & m[1:]), np.flatnonzero(m[:-1] & ~m[1:]) - 1
+
+
+def _mark_clipped(ax, d: _Log, clipped: np.ndarray) -> None:
+    """Clipped torques, visible at any run length: a red band at least 0.5 % of the run wide and a ▼ at the top."""
+    starts, ends = _runs(clipped)
+    dt = float(np.median(np.diff(d.t))) if d.n > 1 else _SAMPLE_PERIOD
+    span = float(d.t[-1] - d.t[0]) if d.n > 1 else dt
+    label = f"a torque clipped ({int(clipped.sum())} samples, {clipped.sum() * dt * 1e3:.0f} ms)"
+    if len(starts) > 200:  # chattering: its envelope on the decimated grid
+        ax.fill_between(d.ts, 0, 1, where=d.dec(clipped), transform=ax.get_xaxis_transform(), color="tab:red",
+                        alpha=0.3, linewidth=0, step="post")
+    else:
+        for s_, e_ in zip(starts, ends):
+            width = max(d.t[e_] + dt - d.t[s_], 0.005 * span)
+            ax.axvspan(d.t[s_], d.t[s_] + width, color="tab:red", alpha=0.3, linewidth=0)
+    ax.plot(d.t[starts], np.ones(len(starts)), linestyle="none", marker="v", color="tab:red", markersize=7,
+            transform=ax.get_xaxis_transform(), clip_on=False, label=label)
+
+
+def _settled(d: _Log, settle_time: float | None):
+    """(start s, sample indices decimated to MAX_POINTS) of the settled window t >= t_sw + settle_time, or None."""
+    t_sw = d.impact_time()
+    if settle_time is None or t_sw is None:
+        return None
+    start = t_sw + settle_time
+    index = np.flatnonzero(d.t >= start)
+    if index.size < 2:
+        return None
+    return start, index[::max(1, math.ceil(index.size / MAX_POINTS))]
+
+
+def _plot_window(ax, d: _Log, index: np.ndarray, y: np.ndarray, style: dict, label: str):
+    ax.plot(d.t[index], y[index], label=label, **style)
+
+
+def _settled_title(ax, start: float, settle_time: float) -> None:
+    ax.set_title(f"settled window, t ≥ {start:.2f} s (impact switch + settle_time {settle_time:g} s)",
+                 fontsize="medium")
+
+
+def _fig_alignment(d: _Log, title: str, settle_time: float | None = 2.0):
     from drake_hfp.metrics import angle_between_deg  # the metrics' own angle (imports pydrake: not at start-up)
 
     z = d.get("tool_z_T", (3,))
     inward = -d.get("surface_normal_T", (3,))
     angle = angle_between_deg(z, inward)
-    fig, axes = _new_figure(4, 1, "tool z axis against the inward surface normal −n, task frame", title,
-                            size=(10.0, 9.0))
+    settled = _settled(d, settle_time)
+    rows = 5 if settled else 4
+    fig, axes = _new_figure(rows, 1, "tool z axis against the inward surface normal −n, task frame", title,
+                            size=(10.0, 11.0 if settled else 9.0), sharex=False, top_in=0.6)
+    for ax in axes[1:4, 0]:
+        ax.sharex(axes[0, 0])
+    for ax in axes[:3, 0]:
+        ax.tick_params(labelbottom=False)
     for i, ax in enumerate(axes[:3, 0]):
         _plot(ax, d, inward[:, i], _DESIRED, "inward surface normal −n (n = surface_normal_T, outward)")
         _plot(ax, d, z[:, i], _ACTUAL, "tool z axis (approach vector a)")
-    ax = axes[3, 0]
-    _plot(ax, d, angle, dict(_ACTUAL, color="tab:green"), "misalignment ∠(tool z, −n)")
-    for ax in axes[:, 0]:
+    _plot(axes[3, 0], d, angle, dict(_ACTUAL, color="tab:green"), "misalignment ∠(tool z, −n)")
+    for ax in axes[:4, 0]:
         _events(ax, d)
-    return _finish(fig, axes, [f"{a} component (unitless)" for a in _AXES] + ["misalignment (deg)"])
+    labels = [f"{a} component (unitless)" for a in _AXES] + ["misalignment (deg)"]
+    if settled:
+        start, index = settled
+        _plot_window(axes[4, 0], d, index, angle, dict(_ACTUAL, color="tab:green"),
+                     f"misalignment in the settled window, t ≥ {start:.2f} s (impact switch + settle_time "
+                     f"{settle_time:g} s)")
+        labels.append("misalignment (deg)")
+    return _finish(fig, axes, labels)
 
 
-def _fig_contact(d: _Log, title: str):
-    """Contact quality: push and normal force against f_des, the force axis and tilt angles, the task-plane path error."""
+def _distinct_curves(curves: list[tuple[str, np.ndarray, dict]], sel: np.ndarray, tolerance: float):
+    """The curves that differ from every earlier one (RMS over ``sel`` > tolerance); a coinciding curve's name
+    joins the label of the one it coincides with (so three equal angles are one line, and the legend says so)."""
+    kept: list[list] = []
+    for label, y, style in curves:
+        for other in kept:
+            both = sel & np.isfinite(y) & np.isfinite(other[1])
+            if not both.any() or np.sqrt(np.mean((y[both] - other[1][both]) ** 2)) <= tolerance:
+                other[0] += f" = {label}"
+                break
+        else:
+            kept.append([label, y, style])
+    return kept
+
+
+def _fig_contact(d: _Log, title: str, settle_time: float | None = 2.0):
+    """Contact quality: push and normal force against f_des, the force axis and tilt angles, the task-plane path
+    error; with a settled window, its errors at their own scale in a second column."""
     from drake_hfp.metrics import angle_between_deg, task_plane_path_error
 
     inward = -d.get("surface_normal_T", (3,))
@@ -565,27 +703,61 @@ def _fig_contact(d: _Log, title: str):
     axis = d.get("force_axis_T", (3,)) if d.has("force_axis_T") else d.get("tool_z_T", (3,))
     with np.errstate(invalid="ignore"):
         normal_force = -np.sum(F * inward, axis=1)
-    fig, axes = _new_figure(3, 1, "contact: force, angles to the inward normal −n, the path error in the task plane",
-                            title, size=(10.0, 9.0))
-    ax = axes[0, 0]
-    _plot(ax, d, d.get("f_des", ()), _DESIRED, "desired push f_des")
-    _plot(ax, d, d.get("push_true", ()), _ACTUAL, "push along the force axis (ground truth)")
-    _plot(ax, d, normal_force, dict(_ACTUAL, color="tab:purple", linestyle="-."), "normal force F·n")
-    ax = axes[1, 0]
-    _plot(ax, d, angle_between_deg(axis, inward), dict(_ACTUAL, color="tab:green"), "∠(force axis, −n)")
-    if d.has("tool_z_T"):
-        _plot(ax, d, angle_between_deg(d.get("tool_z_T", (3,)), inward), dict(_ACTUAL, color="tab:olive",
-                                                                     linestyle="--"), "tilt ∠(tool z, −n)")
-    _plot(ax, d, angle_between_deg(-F, axis), dict(_ACTUAL, color="tab:brown", linestyle=":"), "∠(push force, force axis)")
-    ax = axes[2, 0]
+    f_des, push = d.get("f_des", ()), d.get("push_true", ())
+    touching = d.in_contact
+    force_curves = [("push along the force axis (ground truth)", push, _ACTUAL),
+                    ("normal force F·n", normal_force, dict(_ACTUAL, color="tab:purple", linestyle="-."))]
+    angles = [("misalignment ∠(tool z, −n)", angle_between_deg(d.get("tool_z_T", (3,)), inward),
+               dict(_ACTUAL, color="tab:green"))] if d.has("tool_z_T") else []
+    angles += [("∠(force axis, −n)", angle_between_deg(axis, inward), dict(_ACTUAL, color="tab:olive",
+                                                                           linestyle="--")),
+               ("∠(contact force, force axis)", angle_between_deg(-F, axis), dict(_ACTUAL, color="tab:brown",
+                                                                                  linestyle=(0, (4, 1, 1, 1))))]
+    angle_curves = angles
+    forces, angles = _distinct_curves(force_curves, touching, 0.01), _distinct_curves(angle_curves, touching, 0.05)
+    path = None
     if all(d.has(k) for k in ("y_des", "p_TC")):
         pose = {"y_des": d.get("y_des", (6,)), "p_TC": d.get("p_TC", (3,))}
-        error = np.where(d.in_contact[:, None], task_plane_path_error(pose, np.array([0.0, 0.0, 1.0])), np.nan)
-        _plot(ax, d, 1e3 * error[:, 0], dict(_ACTUAL, color="tab:blue"), "path error along task x")
-        _plot(ax, d, 1e3 * error[:, 1], dict(_ACTUAL, color="tab:cyan", linestyle="--"), "path error along task y")
+        path = 1e3 * np.where(touching[:, None], task_plane_path_error(pose, np.array([0.0, 0.0, 1.0])), np.nan)
+    settled = _settled(d, settle_time)
+    cols = 2 if settled else 1
+    fig, axes = _new_figure(3, cols, "contact: force, angles to the inward normal −n, the path error in the task plane",
+                            title, size=(15.0, 9.0) if settled else (10.0, 9.0), sharex="col", top_in=0.8,
+                            wspace=0.22)
+    ax = axes[0, 0]
+    _plot(ax, d, f_des, _DESIRED, "desired push f_des")
+    for label, y, style in forces:
+        _plot(ax, d, y, style, label)
+    for label, y, style in angles:
+        _plot(axes[1, 0], d, y, style, label)
+    if path is not None:
+        _plot(axes[2, 0], d, path[:, 0], dict(_ACTUAL, color="tab:blue"), "path error along task x")
+        _plot(axes[2, 0], d, path[:, 1], dict(_ACTUAL, color="tab:cyan", linestyle="--"), "path error along task y")
     for ax in axes[:, 0]:
         _events(ax, d)
-    return _finish(fig, axes, ["force (N)", "angle (deg)", "task-plane path error\nwhile in contact (mm)"])
+    labels = ["force (N)", "angle (deg)", "task-plane path error\nwhile in contact (mm)"]
+    if settled:
+        start, index = settled
+        window = d.t >= start  # the curves that coincide there are drawn once
+        forces, angles = _distinct_curves(force_curves, window, 0.001), _distinct_curves(angle_curves, window, 0.05)
+        axes[0, 0].set_title("whole run", fontsize="medium")
+        _settled_title(axes[0, 1], start, settle_time)
+        for label, y, style in forces:
+            _plot_window(axes[0, 1], d, index, f_des - y, style, f"f_des − {label.split(' (')[0]}")
+        axes[0, 1].axhline(0.0, color="k", linewidth=0.5)
+        for label, y, style in angles:
+            _plot_window(axes[1, 1], d, index, y, style, label)
+        if path is not None:
+            _plot_window(axes[2, 1], d, index, path[:, 0], dict(_ACTUAL, color="tab:blue"), "path error along task x")
+            _plot_window(axes[2, 1], d, index, path[:, 1], dict(_ACTUAL, color="tab:cyan", linestyle="--"),
+                         "path error along task y")
+        _finish(fig, axes, [])
+        for row, text in enumerate(labels):
+            axes[row, 0].set_ylabel(text)
+        for row, text in enumerate(["force error (N)", "angle (deg)", "path error (mm)"]):
+            axes[row, 1].set_ylabel(text)
+        return fig
+    return _finish(fig, axes, labels)
 
 
 def _fig_profile(d: _Log, title: str, parabola):

@@ -152,14 +152,26 @@ class MetricsConfig:
 class OutputsConfig:
     """What a run writes besides log.npz and metrics.json."""
 
-    # Write the thesis-style PNG figures.
+    # Write the thesis-style figures.
     figures: bool = True
+    # Their file format: png, svg or pdf.
+    figure_format: str = "png"
+    # The PNG figures' resolution, dots per inch (10 to 2400).
+    figure_dpi: float = 100.0
     # Record the run in Meshcat and save meshcat.html.
     meshcat: bool = True
     # Show progress (simulated vs wall time) on long runs.
     progress: bool = True
     # Metric windows.
     metrics: MetricsConfig = dataclasses.field(default_factory=MetricsConfig)
+
+    def validate(self) -> None:
+        from drake_hfp.plots import FORMATS
+
+        if self.figure_format not in FORMATS:
+            raise ValueError(f"figure_format: unknown value {self.figure_format!r}; allowed: {', '.join(FORMATS)}")
+        if not (math.isfinite(self.figure_dpi) and 10 <= self.figure_dpi <= 2400):
+            raise ValueError(f"figure_dpi: must be a number in [10, 2400] (dots per inch); got {self.figure_dpi}")
 
 
 @dataclasses.dataclass

@@ -431,7 +431,9 @@ def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: st
 
     start = time.perf_counter()
     surface = scenario.surfaces[0] if scenario.surfaces else None
-    with drawing_figures(log, tmp, workers=workers, title=title, surface=surface):
+    outputs = scenario.outputs
+    with drawing_figures(log, tmp, workers=workers, title=title, surface=surface, fmt=outputs.figure_format,
+                         dpi=outputs.figure_dpi, settle_time=outputs.metrics.settle_time):
         yield
     timing["figures_s"] = time.perf_counter() - start
 

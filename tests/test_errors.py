@@ -57,7 +57,12 @@ CASES = [
     ("unknown controller", "controller: !PidConfig {}\n" + GOOD_START, "unknown kind !PidConfig"),
     ("unknown surface", "surfaces: [!Cone {}]\n" + GOOD_START, "surfaces[0]: unknown kind !Cone"),
     ("malformed", "duration: [1,\n", "malformed YAML"),
-    ("unreachable", "start: {pose: [1.5, 0.0, 0.0, 0.0, 0.0, 0.0]}\n", "start.pose: "),
+    ("unreachable", "start: {pose: [1.5, 0.0, 0.0, 0.0, 0.0, 0.0]}\n",
+     "start.pose: the tool pose (x, y, z) = (1.5000, 0.0000, 0.0000) m, (O, A, T) = (0.0000, 0.0000, 0.0000) rad in "
+     "the task frame T is out of reach: the arm's wrist centre would be "),
+    ("figure format", "outputs: {figure_format: jpg}\n" + GOOD_START,
+     "outputs: figure_format: unknown value 'jpg'; allowed: png, svg, pdf"),
+    ("figure dpi", "outputs: {figure_dpi: 0}\n" + GOOD_START, "outputs: figure_dpi: must be a number in [10, 2400]"),
     ("joint limits", "start: {q: [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]}\n",
      "start.q: joint(s) outside their limits: q3 = 1.0000 rad not in ["),
     ("missing mesh", "surfaces: [!UserMesh {file: no_such_mesh.obj}]\n" + GOOD_START,

@@ -246,7 +246,7 @@ def test_pose_error_wraps_angles():
     log = synthetic_log()
     ax_T = plots.build_figures(log)["pose_error"].axes[5]
     err = _line(ax_T, "error y_des − y")
-    np.testing.assert_allclose(err, 0.01, atol=1e-9)
+    np.testing.assert_allclose(err, 10.0, atol=1e-6)  # in mrad
     w = plots.wrap_angle(np.array([np.pi, -np.pi, 3 * np.pi, 0.1, -0.1, np.nan]))
     np.testing.assert_allclose(w[:5], [np.pi, np.pi, np.pi, 0.1, -0.1])
     assert np.isnan(w[5])
@@ -310,7 +310,9 @@ def test_contact_figure_normal_force_angles_and_path_error():
     normal_force = np.einsum("ni,ni->n", log["contact_force_T"], log["surface_normal_T"])
     np.testing.assert_allclose(_line(fig.axes[0], "normal force F·n")[touching], normal_force[touching], atol=1e-12)
     cos = np.einsum("ni,ni->n", log["tool_z_T"], -log["surface_normal_T"])
-    np.testing.assert_allclose(_line(fig.axes[1], "∠(force axis, −n)")[touching],
+    (angle,) = [ln for ln in fig.axes[1].get_lines() if "∠(force axis, −n)" in ln.get_label()]
+    assert angle.get_label() == "misalignment ∠(tool z, −n) = ∠(force axis, −n)"  # d = tool z: one line, both names
+    np.testing.assert_allclose(np.asarray(angle.get_ydata(), dtype=float)[touching],
                                np.degrees(np.arccos(np.clip(cos, -1, 1)))[touching], atol=1e-9)
     e_T = log["y_des"][:, :3] - log["p_TC"]  # the task-plane part: x and y of e_T, whatever its z
     for k, axis in enumerate("xy"):
@@ -380,3 +382,73 @@ def test_no_drawing_processes_inside_a_daemonic_worker():
 
     with multiprocessing.get_context("fork").Pool(1) as pool:
         assert pool.map(_processes_in_a_daemon, [0]) == [False]
+
+
+def test_contact_figures_show_the_settled_window_at_its_own_scale():
+    """With a settled window (t_sw + settle_time inside the run), contact.png has a second column over it:
+    f_des − push there, and alignment.png a misalignment panel over it."""
+    log = synthetic_log(4000, lost=False)  # contact (and the switch) at 0.8 s
+    t_sw = log["t"][np.flatnonzero(log["mode"] >= 1)[0]]
+    figures = plots.build_figures(log, settle_time=1.5)
+    contact = figures["contact"]
+    assert len(contact.axes) == 6
+    (error,) = [ln for ln in contact.axes[1].get_lines() if ln.get_label().startswith("f_des − push")]
+    t = np.asarray(error.get_xdata())
+    assert t[0] >= t_sw + 1.5 and t[0] - (t_sw + 1.5) < 2e-3
+    k = np.searchsorted(log["t"], t)
+    np.testing.assert_allclose(error.get_ydata(), log["f_des"][k] - log["push_true"][k], atol=1e-12)
+    assert len(figures["alignment"].axes) == 5
+    assert len(plots.build_figures(log, settle_time=None)["contact"].axes) == 3
+    assert len(plots.build_figures(log, settle_time=10.0)["contact"].axes) == 3  # the window is after the end
+
+
+def test_one_legend_per_panel_and_no_offset_notation():
+    """No figure-level legend; a panel with labelled lines has its own legend unless an earlier panel has the
+    same entries; no axis uses offset notation."""
+    log = synthetic_log(4000)
+    log["y"][:, 1] = 0.2 + 1e-5 * np.sin(np.arange(4000))  # a coordinate held within 10 µm: offset notation before
+    for name, fig in plots.build_figures(log, settle_time=1.5).items():
+        fig.canvas.draw()
+        assert not fig.legends, name
+        seen = set()
+        for ax in fig.axes:
+            labels = tuple(ax.get_legend_handles_labels()[1])
+            assert (ax.get_legend() is not None) == (bool(labels) and labels not in seen), (name, labels)
+            seen.add(labels)
+            for axis in (ax.xaxis, ax.yaxis):
+                assert axis.get_offset_text().get_text() == "", (name, ax.get_ylabel())
+
+
+def test_clipped_torques_are_marked_at_every_run():
+    """A ▼ at the top of each panel at the start of every run of clipped samples, with the count in the label."""
+    log = synthetic_log(2000)
+    clipped = np.zeros(2000)
+    clipped[[100, 101, 102, 1500]] = 1.0  # two runs: 3 samples and 1 sample
+    log["torque_clipped"] = clipped
+    fig = plots.build_figures(log)["torques"]
+    for ax in fig.axes:
+        (marks,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("a torque clipped")]
+        np.testing.assert_allclose(marks.get_xdata(), log["t"][[100, 1500]])
+        assert marks.get_marker() == "v" and "4 samples" in marks.get_label()
+
+
+@pytest.mark.parametrize("fmt,magic", [("svg", b"<?xml"), ("pdf", b"%PDF")])
+def test_vector_formats(tmp_path, fmt, magic):
+    """fmt='svg'/'pdf' writes <name>.svg/.pdf files (no date in them: the same log, the same bytes)."""
+    log = synthetic_log(300)
+    paths = plots.make_figures(log, tmp_path / "a", fmt=fmt, only={"torques", "contact"})
+    assert {p.name for p in paths} == {f"torques.{fmt}", f"contact.{fmt}"}
+    assert all(p.read_bytes().startswith(magic) for p in paths)
+    again = plots.make_figures(log, tmp_path / "b", fmt=fmt, only={"torques"})
+    assert again[0].read_bytes() == (tmp_path / "a" / f"torques.{fmt}").read_bytes()
+
+
+def test_dpi_sets_the_png_size(tmp_path):
+    (path,) = plots.make_figures(synthetic_log(300), tmp_path, dpi=50, only={"torques"})
+    assert matplotlib.image.imread(path).shape[:2] == (350, 600)  # 12 x 7 in at 50 dpi
+
+
+@pytest.mark.parametrize("fmt,dpi", [("jpg", 100), ("png", 0), ("png", float("nan"))])
+def test_bad_format_or_dpi_is_refused(tmp_path, fmt, dpi):
+    with pytest.raises(ValueError, match="figure (format|dpi)"):
+        plots.make_figures(synthetic_log(10), tmp_path, fmt=fmt, dpi=dpi)

@@ -53,7 +53,7 @@ def test_a_run_shorter_than_its_force_profile_warns():
 
 def test_short_run_warns_and_gives_each_null_metric_a_reason(tmp_path, caplog):
     """table_tool_hybrid for 1.5 s: the switch (≈ 1.06 s) + settle_time 2 s is after the end; metrics.json says so."""
-    scenario = load_scenario("table_tool_hybrid", ["duration=1.5", "outputs.figures=false", "outputs.progress=false"])
+    scenario = load_scenario("table_tool_hybrid", ["duration=1.5", "outputs.figure_format=svg", "outputs.progress=false"])
     with caplog.at_level(logging.WARNING, logger="drake_hfp"):
         result = simulate(scenario, tmp_path / "run", meshcat=False)
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
@@ -69,6 +69,8 @@ def test_short_run_warns_and_gives_each_null_metric_a_reason(tmp_path, caplog):
     assert any("ends before the trajectory" in m for m in messages)
     assert any("force_error_rms_N" in m and reason in m for m in messages)
     assert result.metrics["warnings"] == metrics["warnings"]
+    figures = {p.name for p in (tmp_path / "run").glob("*.svg")}  # outputs.figure_format: the run's figures in SVG
+    assert {"pose.svg", "contact.svg", "torques.svg"} <= figures and not list((tmp_path / "run").glob("*.png"))
 
 
 def test_run_path_prints_the_segments():

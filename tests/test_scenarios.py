@@ -238,6 +238,10 @@ def test_run_command_writes_every_output(tmp_path):
                                                    "alignment", "contact"}
     again = subprocess.run(exe + ["plot", str(out)], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
+    from drake_hfp.cli import main
+
+    assert main(["plot", str(out), "--format", "svg", "--dpi", "150"]) == 0  # in this process: no second start-up
+    assert {p.stem for p in out.glob("*.svg")} == {p.stem for p in out.glob("*.png")}
     refused = subprocess.run(exe + ["run", "table_tool_hybrid", "--duration", "0.1", "--out", str(out)],
                              capture_output=True, text=True)
     assert refused.returncode != 0 and "exists" in refused.stderr and "Traceback" not in refused.stderr
