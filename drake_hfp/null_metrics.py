@@ -76,15 +76,18 @@ def null_reasons(m: dict, log: dict, scenario) -> dict:
 
 
 def null_warnings(reasons: dict, scenario) -> list[str]:
-    """One warning line per reason, naming the metrics it leaves null (contact metrics only for hybrids)."""
+    """One warning line per reason, naming the metrics it leaves null.
+
+    Contact metrics warn only where a contact is expected: a hybrid controller with a surface.
+    """
     by_reason: dict[str, list[str]] = {}
     for key, reason in reasons.items():
         by_reason.setdefault(reason, []).append(key)
-    hybrid = is_hybrid_config(scenario.controller)
+    contact_expected = is_hybrid_config(scenario.controller) and bool(scenario.surfaces)
     lines = []
     for reason, keys in by_reason.items():
-        if not hybrid and not any(k.startswith(_POSITION) for k in keys):
-            continue  # a controller without force control is not expected to touch anything
+        if not contact_expected and not any(k.startswith(_POSITION) for k in keys):
+            continue  # no force control, or nothing to touch: null contact metrics are no surprise
         shown = ", ".join(keys[:4]) + (f" and {len(keys) - 4} more" if len(keys) > 4 else "")
         lines.append(f"metrics.json: {shown} {'is' if len(keys) == 1 else 'are'} null: {reason} "
                      f"(null_reasons lists each)")

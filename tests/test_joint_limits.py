@@ -174,7 +174,8 @@ def test_python_api_sends_the_warnings_to_the_logger(wrist_file, tmp_path):
         simulate(scenario, tmp_path / "b", quiet=True)
     finally:
         logging.getLogger("drake_hfp").removeHandler(recorder)
-    assert loud == result.metrics["warnings"] and len(loud) == 2
+    assert loud == result.metrics["warnings"] and len(loud) == 3  # reach, the path cut (duration=1.0), one event
+    assert "ends before the trajectory" in loud[1]
     assert recorder.lines == []
 
 

@@ -163,7 +163,9 @@ def test_unknown_surface_scenarios_trace_the_path(tmp_path, name):
     scenario = load_scenario(name)
     start = sum(s.duration for s in scenario.trajectory[:2])
     m, _ = short_run(name, tmp_path, start + 2.0, "trajectory[2].duration=0.5", "outputs.metrics.settle_time=1.0")
-    assert m["contact_losses"] == 0 and m["joint_limit_events"] == [] and m["warnings"] == []
+    assert m["contact_losses"] == 0 and m["joint_limit_events"] == []
+    cut = [w for w in m["warnings"] if w.startswith(f"duration = {start + 2.0:g} s ends before the trajectory")]
+    assert m["warnings"] == cut and len(cut) == 1  # the run stops 1.5 s into the slide, and says so; nothing else
     assert m["force_error_rms_N"] < 0.3 and m["force_error_max_N"] < 1.5
     assert m["path_error_rms_m"] < 5e-4 and m["path_error_max_m"] < 2e-3
     if name == "scanned":
