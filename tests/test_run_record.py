@@ -24,6 +24,10 @@ def run_and_rerun(source, tmp_path, monkeypatch, duration=0.02):
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
     again = simulate(load_scenario(first.out_dir.resolve() / "scenario.yaml"), "again", quiet=True)
+    return first, again
+
+
+def logs(first, again):
     return np.load(first.out_dir / "log.npz"), np.load(again.out_dir / "log.npz")
 
 
@@ -35,8 +39,11 @@ def assert_same_log(a, b):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_run_folder_reruns_from_another_folder(tmp_path, monkeypatch, name):
-    """Every named scenario: runs/X/scenario.yaml re-run from elsewhere gives the same log."""
-    assert_same_log(*run_and_rerun(name, tmp_path, monkeypatch))
+    """Every named scenario: runs/X/scenario.yaml re-run from elsewhere gives the same log (and the same
+    resolved scenario: the same scenario_sha256)."""
+    first, again = run_and_rerun(name, tmp_path, monkeypatch)
+    assert_same_log(*logs(first, again))
+    assert first.metrics["scenario_sha256"] == again.metrics["scenario_sha256"]
 
 
 def test_user_mesh_is_copied_into_the_run_folder(tmp_path, monkeypatch):
