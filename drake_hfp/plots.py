@@ -1,8 +1,8 @@
-"""Thesis-style figures of a run (Goradia, ch. 5), written as PNG files.
+"""Thesis-style figures of a run (Goradia, ch. 5), written as PNG, SVG or PDF files.
 
 :func:`make_figures` takes a log with the keys of
-:data:`drake_hfp.simulate.LOG_KEYS` (N samples, 1 kHz) and writes one PNG per
-figure; :func:`build_figures` returns the same figures as
+:data:`drake_hfp.simulate.LOG_KEYS` (N samples, 1 kHz) and writes one file per
+figure (:data:`FORMATS`; PNG at ``dpi``); :func:`build_figures` returns the same figures as
 :class:`matplotlib.figure.Figure` objects without saving them (for tests and
 notebooks).
 
@@ -10,7 +10,7 @@ Figures (file name: content):
 
 * ``pose.png``: desired (dashed) and actual (solid) x, y, z (m) and O, A, T
   (rad) of the tool in the task frame T (thesis Fig. 5.1, 5.15, 5.25, 5.34).
-* ``pose_error.png``: y_des − y, angles wrapped to (−π, π] (Fig. 5.3, 5.17).
+* ``pose_error.png``: y_des − y in mm and mrad, angles wrapped to (−π, π] (Fig. 5.3, 5.17).
 * ``force_task.png``: the force **the tool exerts on the environment**, −f_T,
   in T, with the desired force f_des along the controlled axis (dashed, from
   ``f_des_T``; hybrid controllers only) (Fig. 5.13, 5.21, 5.26, 5.35). The
@@ -22,16 +22,25 @@ Figures (file name: content):
   set) (Fig. 5.22, 5.27, 5.36); a vertical line marks the impact switch
   (first sample with mode ≥ 1) and shading the samples with mode == 2
   (contact lost).
-* ``torques.png``: commanded joint torques (shading: samples where a torque
-  was clipped).
+* ``torques.png``: commanded joint torques; every stretch where a torque was
+  clipped is a red band (at least 0.5 % of the run wide) with a ▼ at the top.
 * ``alignment.png`` (only when the ball touches a surface): x, y, z of tool z
   (solid) against the *inward* surface normal −n (dashed; ``surface_normal_T``
-  is the outward one), and the angle between them in degrees (Fig. 5.29, 5.38).
+  is the outward one), and the angle between them in degrees (Fig. 5.29, 5.38);
+  a last panel shows the angle over the settled window alone.
+* ``contact.png`` (the same): push and normal force against f_des, the angles
+  of tool z, the force axis and the contact force, the task-plane path error;
+  a second column shows f_des − push, the angles and the path error over the
+  settled window (t ≥ t_sw + ``settle_time``, what metrics.json measures) at
+  their own scale. Curves that coincide there are drawn once, with both names.
 * ``profile.png`` (parabolic cylinder): the x–z path of the tool tip p_TC
   against the surface z = a x² + b x (dashed), in T (Fig. 5.28).
 * ``sphere_metric.png`` (hollow sphere): m = |p − c|² of the contact point
   (the tool tip where there is no contact point) against r² (dashed)
   (Fig. 5.37; the thesis sphere has c = 0, r² = 0.25 m²).
+
+Each panel has its own legend, placed above its curves (a panel with the same
+entries as an earlier one has none), and no axis uses offset notation.
 
 Only the object-oriented matplotlib API is used (``Figure`` with an Agg
 canvas, never pyplot), so the module changes no global matplotlib state and
