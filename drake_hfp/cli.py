@@ -56,8 +56,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     loaded = time.perf_counter() - clock
     if args.path:
         return _print_path(scenario)
-    name = pathlib.Path(args.scenario).stem
-    out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / name
+    out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / _default_run_name(args.scenario)
     try:
         result = simulate(scenario, out, overwrite=args.overwrite, quiet=args.quiet,
                           meshcat=False if args.no_meshcat else None, timing={"imports_s": imports, "load_s": loaded})
@@ -66,6 +65,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"{result.status}: {out}" + (f" ({result.reason})" if result.reason else ""))
     return 0 if result.status == "completed" else 3
+
+
+def _default_run_name(scenario: str) -> str:
+    """NAME for runs/NAME: the scenario's name; a run folder's scenario.yaml re-runs as <folder>_rerun."""
+    path = pathlib.Path(scenario)
+    if path.name == "scenario.yaml" and (path.parent / "metrics.json").is_file():
+        return f"{path.resolve().parent.name}_rerun"
+    return path.stem
 
 
 def _print_path(scenario) -> int:

@@ -82,3 +82,16 @@ def test_metrics_name_the_git_revision(tmp_path):
     result = simulate(load_scenario("table_tool_hybrid", ["duration=0.01", *QUICK]), tmp_path / "run", quiet=True)
     versions = json.loads((result.out_dir / "metrics.json").read_text())["versions"]
     assert versions.get("git") == git_revision() and set(versions) >= {"drake_hfp", "drake"}
+
+
+def test_a_run_folders_scenario_reruns_into_its_own_default_folder(tmp_path):
+    """drake-hfp run runs/X/scenario.yaml writes runs/X_rerun by default (not runs/scenario)."""
+    from drake_hfp.cli import _default_run_name
+
+    folder = tmp_path / "table"
+    folder.mkdir()
+    (folder / "scenario.yaml").write_text("duration: 1.0\n")
+    assert _default_run_name(str(folder / "scenario.yaml")) == "scenario"  # not a run folder
+    (folder / "metrics.json").write_text("{}\n")
+    assert _default_run_name(str(folder / "scenario.yaml")) == "table_rerun"
+    assert _default_run_name("parabola") == "parabola"
