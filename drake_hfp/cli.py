@@ -125,7 +125,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     sweep = load_sweep(args.sweep)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("sweeps") / sweep.name
     if args.figures_only:
-        paths = redraw_figures(sweep, out)
+        from drake_hfp.plots import check_format
+
+        try:
+            check_format(args.format, args.dpi)
+        except ValueError as error:
+            raise DrakeHfpError(f"--dpi: {error}") from None
+        paths = redraw_figures(sweep, out, fmt=args.format, dpi=args.dpi)
         if not args.quiet:
             print(f"{len(paths)} figures drawn from {out / 'summary.csv'}")
         return 0
@@ -230,6 +236,9 @@ def make_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--quiet", action="store_true", help="no progress output and no table")
     sweep.add_argument("--figures-only", action="store_true",
                        help="draw the figures again from the sweep folder's summary.csv (runs nothing)")
+    sweep.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                       help="with --figures-only: the figures' file format (default png)")
+    sweep.add_argument("--dpi", type=float, default=110.0, help="with --figures-only: the PNG resolution (default 110)")
     sweep.set_defaults(func=_cmd_sweep)
     place = _add_subparser(sub, "place", help="the task-frame placement with the largest joint-limit margin")
     place.add_argument("scenario", help="a scenario name (drake-hfp list) or a YAML file")

@@ -73,7 +73,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = ["make_figures", "build_figures", "drawing_figures", "FigureProcesses", "wrap_angle", "KINDS",
-           "MAX_POINTS", "FIGURE_NAMES", "FORMATS", "DEFAULT_DPI"]
+           "MAX_POINTS", "FIGURE_NAMES", "FORMATS", "DEFAULT_DPI", "save_figure", "check_format"]
 
 #: Accepted values of ``kind``: "auto" decides from ``surface``; "none" adds no surface figure.
 KINDS = ("auto", "parabola", "sphere", "none")
@@ -139,14 +139,20 @@ def make_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, kind: 
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    import matplotlib
-
     for name, fig in figures.items():
         path = out_dir / f"{name}.{fmt}"
-        with matplotlib.rc_context({"svg.hashsalt": "drake_hfp"}):  # fixed SVG ids (restored on exit)
-            fig.savefig(path, dpi=dpi, metadata=_file_metadata(fmt))
+        save_figure(fig, path, fmt, dpi)
         paths.append(path)
     return paths
+
+
+def save_figure(fig: Figure, path: pathlib.Path, fmt: str, dpi: float) -> None:
+    """Saves a figure as ``fmt`` (PNG at ``dpi``); SVG and PDF without a date and with fixed ids, so the same
+    data give the same bytes."""
+    import matplotlib
+
+    with matplotlib.rc_context({"svg.hashsalt": "drake_hfp"}):  # restored on exit
+        fig.savefig(path, format=fmt, dpi=dpi, metadata=_file_metadata(fmt))
 
 
 def check_format(fmt: str, dpi: float) -> None:

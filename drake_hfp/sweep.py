@@ -779,22 +779,25 @@ def read_summary(path: pathlib.Path) -> list[dict]:
         return [{key: _parse_cell(value) for key, value in row.items()} for row in csv.DictReader(file)]
 
 
-def redraw_figures(sweep: "Sweep", folder: pathlib.Path) -> list[pathlib.Path]:
-    """The sweep's figures drawn again from ``folder/summary.csv`` (no point is run)."""
+def redraw_figures(sweep: "Sweep", folder: pathlib.Path, *, fmt: str = "png", dpi: float = 110) -> list[pathlib.Path]:
+    """The sweep's figures drawn again from ``folder/summary.csv`` (no point is run), as PNG, SVG or PDF."""
     summary = folder / "summary.csv"
     if not summary.is_file():
         raise SweepError(f"{folder}: no summary.csv to draw the figures from (run the sweep first)")
-    return _write_figures(folder, sweep, read_summary(summary))
+    return _write_figures(folder, sweep, read_summary(summary), fmt=fmt, dpi=dpi)
 
 
-def _write_figures(folder: pathlib.Path, sweep: Sweep, rows: list[dict]) -> list[pathlib.Path]:
+def _write_figures(folder: pathlib.Path, sweep: Sweep, rows: list[dict], *, fmt: str = "png",
+                   dpi: float = 110) -> list[pathlib.Path]:
+    from drake_hfp.plots import save_figure  # matplotlib: imported when figures are drawn
+
     grid_columns = {c for p in sweep.points for c in _columns_of({k: p.values[k] for k in sweep.spec.grid})}
     paths = []
     for fig_spec in sweep.spec.figures:
-        path = folder / f"{_figure_name(fig_spec)}.png"
+        path = folder / f"{_figure_name(fig_spec)}.{fmt}"
         fig = summary_figure(rows, fig_spec, f"{sweep.name}: {sweep.spec.description}",
                              joined=fig_spec.x in grid_columns, labels=sweep.spec.labels)
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, fmt, dpi)
         paths.append(path)
     return paths
 

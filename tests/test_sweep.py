@@ -218,6 +218,9 @@ def test_figures_only_draws_a_studys_figures_from_its_summary(tmp_path):
     assert main(["sweep", "friction", "--figures-only", "--out", str(tmp_path), "--quiet"]) == 0
     assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(
         f"{_figure_name(f)}.png" for f in sweep.spec.figures)
+    assert main(["sweep", "friction", "--figures-only", "--out", str(tmp_path), "--quiet", "--format", "pdf"]) == 0
+    assert sorted(p.name for p in tmp_path.glob("*.pdf")) == sorted(
+        f"{_figure_name(f)}.pdf" for f in sweep.spec.figures)
     with pytest.raises(SweepError, match="no summary.csv"):
         from drake_hfp.sweep import redraw_figures
 
