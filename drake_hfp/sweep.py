@@ -745,7 +745,7 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
         if not log:  # no offset notation ("+2e-1") on a linear axis
             ax.ticklabel_format(axis=axis, style="plain", useOffset=False)
     where = ", ".join(_value_text(k, v, labels) for k, v in fig_spec.where.items())
-    ax.set_title(textwrap.fill(title + (f" ({where})" if where else ""), 90), fontsize=9)
+    ax.set_title(textwrap.fill(title + (f" ({where})" if where else ""), 78), fontsize=9)
     ax.grid(True, alpha=0.3)
     handles, labels = ax.get_legend_handles_labels()
     height = 4.2 + LEGEND_LINE_IN * len(labels)  # the legend below the axes, one line per entry: it covers no point
