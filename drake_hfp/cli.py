@@ -67,8 +67,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     clock = time.perf_counter()
     scenario = load_scenario(args.scenario, overrides)
     loaded = time.perf_counter() - clock
-    name = pathlib.Path(args.scenario).stem
-    out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / name
+    if args.path:
+        return _print_path(scenario)
+    out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / _default_run_name(args.scenario)
     try:
         result = simulate(scenario, out, overwrite=args.overwrite, quiet=args.quiet,
                           meshcat=False if args.no_meshcat else None, timing={"imports_s": imports, "load_s": loaded})
@@ -79,10 +80,31 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0 if result.status == "completed" else 3
 
 
+def _default_run_name(scenario: str) -> str:
+    """NAME for runs/NAME: the scenario's name; a run folder's scenario.yaml re-runs as <folder>_rerun."""
+    path = pathlib.Path(scenario)
+    if path.name == "scenario.yaml" and (path.parent / "metrics.json").is_file():
+        return f"{path.resolve().parent.name}_rerun"
+    return path.stem
+
+
+def _print_path(scenario) -> int:
+    """drake-hfp run --path: the trajectory's segments, their times, lengths and peak speeds; nothing is run."""
+    from drake_hfp.diagram import build_diagram
+    from drake_hfp.run_length import path_table
+
+    try:
+        built = build_diagram(scenario)
+    except DrakeHfpError as error:
+        raise DrakeHfpError(f"{scenario.source_path}: {error}") from error
+    print(path_table(scenario, built.trajectory))
+    return 0
+
+
 def _cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from drake_hfp.plots import make_figures
+    from drake_hfp.plots import FORMATS, check_format, make_figures
 
     folder = pathlib.Path(args.dir)
     log_path = folder / "log.npz"
@@ -90,13 +112,22 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise DrakeHfpError(f"{folder} has no log.npz (is it a run folder?)")
     with np.load(log_path) as data:
         log = {key: data[key] for key in data.files}
-    surface = None
-    if (folder / "scenario.yaml").is_file():
+    surface, fmt, dpi, settle_time = None, "png", 100.0, 2.0
+    if (folder / "scenario.yaml").is_file():  # the run's own surface, figure format and settled window
         from drake_hfp.scenario import load_scenario
 
         scenario = load_scenario(folder / "scenario.yaml")
         surface = scenario.surfaces[0] if scenario.surfaces else None
-    for path in make_figures(log, folder, title=folder.name, surface=surface):
+        outputs = scenario.outputs
+        fmt, dpi, settle_time = outputs.figure_format, outputs.figure_dpi, outputs.metrics.settle_time
+    fmt = args.format or fmt
+    dpi = args.dpi if args.dpi is not None else dpi
+    try:
+        check_format(fmt, dpi)
+    except ValueError as error:
+        raise DrakeHfpError(f"--dpi: {error}" if fmt in FORMATS else f"--format: {error}") from None
+    for path in make_figures(log, folder, title=folder.name, surface=surface, fmt=fmt, dpi=dpi,
+                             settle_time=settle_time):
         print(path)
     return 0
 
@@ -107,7 +138,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     sweep = load_sweep(args.sweep)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("sweeps") / sweep.name
     if args.figures_only:
-        paths = redraw_figures(sweep, out)
+        from drake_hfp.plots import check_format
+
+        try:
+            check_format(args.format, args.dpi)
+        except ValueError as error:
+            raise DrakeHfpError(f"--dpi: {error}") from None
+        paths = redraw_figures(sweep, out, fmt=args.format, dpi=args.dpi)
         if not args.quiet:
             print(f"{len(paths)} figures drawn from {out / 'summary.csv'}")
         return 0
@@ -120,7 +157,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_place(args: argparse.Namespace) -> int:
-    from drake_hfp.place import check_writable, format_report, plan_placement, write_task_frame
+    from drake_hfp.place import (check_writable, format_report, no_placement_message, plan_placement,
+                                 write_task_frame)
     from drake_hfp.scenario import load_scenario
 
     for option, value in (("--span", args.span), ("--z-span", args.z_span)):
@@ -135,12 +173,12 @@ def _cmd_place(args: argparse.Namespace) -> int:
     except DrakeHfpError as error:
         raise DrakeHfpError(f"{path}: {error}") from error
     print(format_report(result))
+    failed = no_placement_message(result)
+    if failed is not None:
+        raise DrakeHfpError(f"{path}: task_frame: {'not written: ' if args.write else ''}{failed}")
     if not args.write:
         print(f"(drake-hfp place {args.scenario} --write puts the best placement into {path})")
         return 0
-    if not result.best.margin >= 0:
-        raise DrakeHfpError(f"{path}: task_frame: not written: no placement found keeps every joint within its "
-                            f"limits (best margin {result.best.margin:.3f} rad); change the path or the surfaces")
     write_task_frame(path, scenario, result.best, note=f"margin {result.best.margin:.3f} rad")
     print(f"wrote task_frame to {path} (only its offset and yaw changed; comments kept)")
     return 0
@@ -187,11 +225,16 @@ def make_parser() -> argparse.ArgumentParser:
                      help="override a scenario field, e.g. --set controller.force.kpf=0.2 (repeatable)")
     run.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--path", action="store_true",
+                     help="print the path's segments (times, lengths, peak speeds) against the duration; run nothing")
     run.set_defaults(func=_cmd_run)
     lst = _add_subparser(sub, "list", help="the named scenarios with one-line descriptions")
     lst.set_defaults(func=_cmd_list)
     plot = _add_subparser(sub, "plot", help="draw the figures of a run folder again from its log")
     plot.add_argument("dir", help="a run folder")
+    plot.add_argument("--format", choices=("png", "svg", "pdf"),
+                      help="the figures' file format (default: the run's outputs.figure_format, png)")
+    plot.add_argument("--dpi", type=float, help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100)")
     plot.set_defaults(func=_cmd_plot)
     info = _add_subparser(sub, "model-info", help="print the robot's joints, limits, masses and tool frames")
     info.add_argument("scenario", nargs="?", help="a scenario name or YAML file: describe its robot: section's arm")
@@ -209,6 +252,9 @@ def make_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--quiet", action="store_true", help="no progress output and no table")
     sweep.add_argument("--figures-only", action="store_true",
                        help="draw the figures again from the sweep folder's summary.csv (runs nothing)")
+    sweep.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                       help="with --figures-only: the figures' file format (default png)")
+    sweep.add_argument("--dpi", type=float, default=110.0, help="with --figures-only: the PNG resolution (default 110)")
     sweep.set_defaults(func=_cmd_sweep)
     place = _add_subparser(sub, "place", help="the task-frame placement with the largest joint-limit margin")
     place.add_argument("scenario", help="a scenario name (drake-hfp list) or a YAML file")

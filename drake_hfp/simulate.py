@@ -32,6 +32,9 @@ from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.contact_loss_events import contact_loss_events, describe_loss
 from drake_hfp.joint_limits import describe_event, joint_limit_events
 from drake_hfp.log_file import write_npz
+from drake_hfp.null_metrics import null_reasons, null_warnings
+from drake_hfp.run_length import run_length_warnings
+from drake_hfp.run_record import copy_user_meshes, git_revision, scenario_tree, tagged_scenario_yaml
 from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
 from drake_hfp.systems.hybrid_common import is_hybrid_config
@@ -295,7 +298,11 @@ def _versions() -> dict:
         drake_version = version("drake")
     except Exception:  # not installed from a wheel
         drake_version = getattr(pydrake, "__version__", "unknown")
-    return {"drake_hfp": drake_hfp.__version__, "drake": drake_version}
+    versions = {"drake_hfp": drake_hfp.__version__, "drake": drake_version}
+    revision = git_revision()
+    if revision is not None:
+        versions["git"] = revision
+    return versions
 
 
 def _resolved_yaml(scenario: Scenario) -> str:
@@ -321,6 +328,14 @@ def _scenario_header(scenario: Scenario) -> str:
     for item in getattr(scenario, "overrides", []):
         header += f"# --set {item}\n"
     return header
+
+
+def _write_scenario_record(tmp: pathlib.Path, scenario: Scenario) -> None:
+    """The run folder's scenario.yaml, which re-runs from any folder (:mod:`drake_hfp.run_record`)."""
+    tree = scenario_tree(scenario)
+    notes = copy_user_meshes(scenario, tree, tmp)
+    text = _scenario_header(scenario) + "".join(f"{line}\n" for line in notes) + tagged_scenario_yaml(tree)
+    (tmp / "scenario.yaml").write_text(text, encoding="utf-8")
 
 
 def _prepare_out_dir(out_dir: pathlib.Path, overwrite: bool) -> pathlib.Path:
@@ -388,14 +403,17 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
         with saving_log(tmp / "log.npz", log, timing):
             clock = time.perf_counter()
             resolved = _resolved_yaml(scenario)
-            (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
+            _write_scenario_record(tmp, scenario)
             metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
                        str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
-                       "seed": scenario.seed, "versions": _versions(),
-                       **compute_metrics(log, scenario, built.surfaces, wall_time=wall,
-                                         segment_times=built.trajectory.segment_times)}
+                       "seed": scenario.seed, "versions": _versions()}
+            computed = compute_metrics(log, scenario, built.surfaces, wall_time=wall,
+                                       segment_times=built.trajectory.segment_times)
+            metrics.update(computed)
             metrics.update(_limit_events_and_warnings(built, log))
             _add_contact_loss_events(metrics, log, scenario)
+            metrics["null_reasons"] = null_reasons(computed, log, scenario)
+            metrics["warnings"] += null_warnings(metrics["null_reasons"], scenario)
             timing["metrics_s"] = time.perf_counter() - clock
             if built.meshcat is not None:
                 clock = time.perf_counter()
@@ -424,7 +442,9 @@ def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: st
 
     start = time.perf_counter()
     surface = scenario.surfaces[0] if scenario.surfaces else None
-    with drawing_figures(log, tmp, workers=workers, title=title, surface=surface):
+    outputs = scenario.outputs
+    with drawing_figures(log, tmp, workers=workers, title=title, surface=surface, fmt=outputs.figure_format,
+                         dpi=outputs.figure_dpi, settle_time=outputs.metrics.settle_time):
         yield
     timing["figures_s"] = time.perf_counter() - start
 
@@ -498,6 +518,7 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=_headless_meshcat() if use_meshcat else None)
         timing["build_s"] = time.perf_counter() - start
+        built.warnings = list(built.warnings) + run_length_warnings(scenario, built.trajectory)
         _warn(built.warnings, quiet)
         try:
             status, reason, wall = run_simulation(built, scenario, quiet=quiet)

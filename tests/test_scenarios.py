@@ -163,7 +163,9 @@ def test_unknown_surface_scenarios_trace_the_path(tmp_path, name):
     scenario = load_scenario(name)
     start = sum(s.duration for s in scenario.trajectory[:2])
     m, _ = short_run(name, tmp_path, start + 2.0, "trajectory[2].duration=0.5", "outputs.metrics.settle_time=1.0")
-    assert m["contact_losses"] == 0 and m["joint_limit_events"] == [] and m["warnings"] == []
+    assert m["contact_losses"] == 0 and m["joint_limit_events"] == []
+    cut = [w for w in m["warnings"] if w.startswith(f"duration = {start + 2.0:g} s ends before the trajectory")]
+    assert m["warnings"] == cut and len(cut) == 1  # the run stops 1.5 s into the slide, and says so; nothing else
     assert m["force_error_rms_N"] < 0.3 and m["force_error_max_N"] < 1.5
     assert m["path_error_rms_m"] < 5e-4 and m["path_error_max_m"] < 2e-3
     if name == "scanned":
@@ -249,6 +251,10 @@ def test_run_command_writes_every_output(tmp_path):
                                                    "alignment", "contact"}
     again = subprocess.run(exe + ["plot", str(out)], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
+    from drake_hfp.cli import main
+
+    assert main(["plot", str(out), "--format", "svg", "--dpi", "150"]) == 0  # in this process: no second start-up
+    assert {p.stem for p in out.glob("*.svg")} == {p.stem for p in out.glob("*.png")}
     refused = subprocess.run(exe + ["run", "table_tool_hybrid", "--duration", "0.1", "--out", str(out)],
                              capture_output=True, text=True)
     assert refused.returncode != 0 and "exists" in refused.stderr and "Traceback" not in refused.stderr
@@ -274,6 +280,24 @@ def test_custom_diagram_example_runs():
     switch, push = module.run()
     assert switch is not None and 0.2 < switch < 1.7  # the tool starts 2 cm above the tilted table
     assert push == pytest.approx(10.0, abs=0.1)
+
+
+def test_custom_diagram_takes_duration(monkeypatch, capsys):
+    """custom_diagram.py --duration S runs S seconds (argparse); a bad one is refused with a message."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("custom_diagram", DIAGRAMS_DIR / "custom_diagram.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    asked = []
+    monkeypatch.setattr(module, "run", lambda duration=4.0: asked.append(duration) or (0.5, 10.0))
+    module.main(["--duration", "2.5"])
+    module.main([])
+    assert asked == [2.5, 4.0]
+    for bad in ("0.5", "abc"):
+        with pytest.raises(SystemExit) as exit_info:
+            module.main(["--duration", bad])
+        assert exit_info.value.code == 2 and "--duration" in capsys.readouterr().err
 
 
 def test_same_scenario_same_log(tmp_path):
