@@ -229,8 +229,7 @@ def clipped(controller, context):
 
 def hybrid_state(controller, context):
     """The hybrid controllers' extra discrete state vector (HybridState layout), a copy."""
-    core = controller.core
-    return core._extra(core.GetMyContextFromRoot(context)).copy()
+    return controller._extra(controller.GetMyContextFromRoot(context)).copy()
 
 
 def step_once(simulator):

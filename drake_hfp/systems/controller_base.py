@@ -35,8 +35,7 @@ import math
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import SpatialInertia
-from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, DiscreteValues, LeafSystem
-from pydrake.systems.primitives import Multiplexer
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from drake_hfp import kernel
 from drake_hfp.systems import control_step
@@ -56,7 +55,6 @@ __all__ = [
     "ToolKinematics",
     "TaskKinematics",
     "TorqueController",
-    "ControllerCore",
     "PoseReferenceController",
 ]
 
@@ -371,106 +369,14 @@ class ControllerModel:
         return tau
 
 
-class ControllerCore(LeafSystem):
-    """The LeafSystem inside every controller: a 1 kHz update of held torque on the compiled control step.
+class TorqueController(LeafSystem):
+    """A controller LeafSystem: a 1 kHz update of held torque on the compiled control step.
 
-    Its one input port ``inputs`` is the step's input vector (``control_step.U_*`` layout, filled by the
-    :class:`TorqueController` diagram's Multiplexer); each update copies it, calls the step once
-    (kinematics, dynamics and the law, compiled) and writes the held torque. ``extra_state_size``
-    declares a vector of extra discrete state (the hybrids' HybridState), read with :meth:`_extra`.
-    ``wrench_port``: an optional input ``wrench_C`` (6) outside the Multiplexer, fed forward when
-    connected (the tool computed torque's Jᵀf).
-
-    Output ports: ``actuation`` (6, N·m, held, clipped to the effort limits) and ``torque_clipped``
-    (1: 1.0 when the last update clipped).
-    """
-
-    def __init__(self, model: ControllerModel, step, num_inputs: int, params: np.ndarray, *, period: float,
-                 extra_state_size: int = 0, extra_state_initial: np.ndarray | None = None,
-                 wrench_port: bool = False, singular_error=None):
-        super().__init__()
-        if not period > 0:
-            raise ValueError(f"control period must be > 0 s; got {period}")
-        self._model, self.period, self._step, self._params = model, period, step, params
-        self._num_inputs = num_inputs
-        self._inputs = self.DeclareVectorInputPort("inputs", num_inputs)
-        self._wrench = self.DeclareVectorInputPort("wrench_C", 6) if wrench_port else None
-        self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
-        self._clip_index = self.DeclareDiscreteState(1)
-        self._extra_index = None
-        self._extra_initial = None
-        self._mirror = None  # (group, entry): one extra-state entry also held as a group of its own
-        if extra_state_size:
-            initial = np.zeros(extra_state_size) if extra_state_initial is None else extra_state_initial
-            self._extra_initial = np.array(initial, dtype=float)
-            self._extra_index = self.DeclareDiscreteState(BasicVector(initial))
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0, update=self._on_periodic)
-        self.DeclareInitializationDiscreteUpdateEvent(update=self._on_initialize)
-        self.DeclareStateOutputPort("actuation", self._tau_index)
-        self.DeclareStateOutputPort("torque_clipped", self._clip_index)
-        # The step's arrays, allocated once: its own kernel workspace, inputs, work buffer.
-        self._kernel_data = kernel.make_data(model.kernel_model)
-        self._u = np.zeros(control_step.U_SIZE)
-        self._work = np.zeros(control_step.WORK_SIZE)
-        self._x_none = np.zeros(HYBRID_STATE_SIZE)
-        self._singular_error = singular_error
-
-    @property
-    def model(self) -> ControllerModel:
-        return self._model
-
-    def declare_state_output(self, name: str, entry: int) -> None:
-        """An output port ``name`` (1) holding entry ``entry`` of the extra state, as a state output port.
-
-        The entry is copied into a discrete group of its own at every update, so a C++ logger reads it
-        without a call into Python (the hybrids' ``mode``, logged every step). One per core.
-        """
-        if self._extra_index is None or self._mirror is not None:
-            raise ValueError("declare_state_output: needs extra state, and is declared once")
-        group = self.DeclareDiscreteState(BasicVector([self._extra_initial[entry]]))
-        self.DeclareStateOutputPort(name, group)
-        self._mirror = (group, entry)
-
-    def _extra(self, state) -> np.ndarray:
-        """The extra discrete state vector (a writable view) of a DiscreteValues or Context."""
-        if isinstance(state, DiscreteValues):
-            return state.get_mutable_vector(self._extra_index).get_mutable_value()
-        return state.get_discrete_state(self._extra_index).get_value()
-
-    def _on_initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
-        self._update(context, discrete_state, 0.0)
-
-    def _on_periodic(self, context: Context, discrete_state: DiscreteValues) -> None:
-        self._update(context, discrete_state, self.period)
-
-    def _update(self, context: Context, discrete_state: DiscreteValues, dt: float) -> None:
-        u = self._u
-        u[:self._num_inputs] = self._inputs.Eval(context)
-        u[control_step.U_T], u[control_step.U_DT] = context.get_time(), dt
-        if self._wrench is not None:
-            connected = self._wrench.HasValue(context)
-            u[control_step.U_HAS_WRENCH] = 1.0 if connected else 0.0
-            if connected:
-                u[control_step.U_WRENCH:control_step.U_WRENCH + 6] = self._wrench.Eval(context)
-        x = self._extra(discrete_state) if self._extra_index is not None else self._x_none
-        tau = discrete_state.get_mutable_vector(self._tau_index).get_mutable_value()
-        status = self._step(self._model.kernel_model, self._kernel_data, self._params, u, x, self._work, tau)
-        if status == control_step.STEP_SINGULAR:
-            raise self._singular_error(self)
-        discrete_state.get_mutable_vector(self._clip_index).SetAtIndex(0, status)
-        if self._mirror is not None:
-            group, entry = self._mirror
-            discrete_state.get_mutable_vector(group).SetAtIndex(0, x[entry])
-
-
-class TorqueController(Diagram):
-    """A controller: a C++ Multiplexer that gathers the input ports into one vector, and its :class:`ControllerCore`.
-
-    The compiled step reads one input vector; gathering the ports in C++ costs one port read in Python
-    per update instead of one per port. The diagram exports the Multiplexer's inputs under the
-    controller's port names (``INPUTS``, in the step's input layout) and every output of the core, so
-    it is used like a LeafSystem (FixValue on its ports, ``GetOutputPort("actuation")``); attributes it
-    does not have (``model``, ``period``, ...) are the core's.
+    Each update reads the input ports (``INPUTS``, in the step's input layout ``control_step.U_*``)
+    into one preallocated input vector, calls the step once (kinematics, dynamics and the law,
+    compiled) and writes the held torque. ``extra_state_size`` declares a vector of extra discrete
+    state (the hybrids' HybridState), read with :meth:`_extra`. ``wrench_port``: an optional input
+    ``wrench_C`` (6) after ``INPUTS``, fed forward when connected (the tool computed torque's Jᵀf).
 
     Input ports:
         estimated_state: (12,) q (rad) then q̇ (rad/s), joints 1–6 (and the subclass's, ``INPUTS``).
@@ -485,39 +391,96 @@ class TorqueController(Diagram):
     def __init__(self, model: ControllerModel, step, params: np.ndarray, *, period: float = CONTROL_PERIOD,
                  extra_state_size: int = 0, extra_state_initial: np.ndarray | None = None,
                  wrench_port: bool = False, singular_error=None, declare=None):
-        super().__init__()
-        sizes = [size for _, size in self.INPUTS]
-        builder = DiagramBuilder()
-        mux = builder.AddNamedSystem("inputs", Multiplexer(sizes))
-        core = builder.AddNamedSystem("core", ControllerCore(
-            model, step, sum(sizes), params, period=period, extra_state_size=extra_state_size,
-            extra_state_initial=extra_state_initial, wrench_port=wrench_port, singular_error=singular_error))
-        if declare is not None:  # more output ports on the core (the hybrids' mode and t_switch)
-            declare(core)
-        builder.Connect(mux.get_output_port(0), core.get_input_port(0))
-        for i, (name, _) in enumerate(self.INPUTS):
-            builder.ExportInput(mux.get_input_port(i), name)
-        if wrench_port:
-            builder.ExportInput(core.GetInputPort("wrench_C"), "wrench_C")
-        for i in range(core.num_output_ports()):
-            port = core.get_output_port(i)
-            builder.ExportOutput(port, port.get_name())
-        builder.BuildInto(self)
-        self.core = core
+        LeafSystem.__init__(self)
+        if not period > 0:
+            raise ValueError(f"control period must be > 0 s; got {period}")
+        self._model, self.period, self._step, self._params = model, period, step, params
+        self._declare_inputs(wrench_port)
+        self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
+        self._clip_index = self.DeclareDiscreteState(1)
+        self._extra_index = None
+        self._extra_initial = None
+        self._mirror = None  # (group, entry): one extra-state entry also held as a group of its own
+        if extra_state_size:
+            initial = np.zeros(extra_state_size) if extra_state_initial is None else extra_state_initial
+            self._extra_initial = np.array(initial, dtype=float)
+            self._extra_index = self.DeclareDiscreteState(BasicVector(initial))
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0, update=self._on_periodic)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._on_initialize)
+        self.DeclareStateOutputPort("actuation", self._tau_index)
+        self.DeclareStateOutputPort("torque_clipped", self._clip_index)
+        if declare is not None:  # more output ports (the hybrids' mode and t_switch)
+            declare(self)
+        # The step's arrays, allocated once: its own kernel workspace, inputs, work buffer.
+        self._kernel_data = kernel.make_data(model.kernel_model)
+        self._u = np.zeros(control_step.U_SIZE)
+        self._work = np.zeros(control_step.WORK_SIZE)
+        self._x_none = np.zeros(HYBRID_STATE_SIZE)
+        self._singular_error = singular_error
 
-    def __getattr__(self, name):
-        core = self.__dict__.get("core")
-        if core is None or name.startswith("__"):
-            raise AttributeError(name)
-        return getattr(core, name)
+    def _declare_inputs(self, wrench_port: bool) -> None:
+        """The input ports of ``INPUTS`` (and ``wrench_C``), each with its slice of the step's input vector."""
+        self._reads = []  # (port, slice of self._u) in the order of INPUTS
+        offset = 0
+        for name, size in self.INPUTS:
+            port = self.DeclareVectorInputPort(name, size)
+            self._reads.append((port, slice(offset, offset + size)))
+            offset += size
+        self._wrench = self.DeclareVectorInputPort("wrench_C", 6) if wrench_port else None
 
     @property
     def model(self) -> ControllerModel:
-        return self.core.model
+        return self._model
 
-    @property
-    def period(self) -> float:
-        return self.core.period
+    def declare_state_output(self, name: str, entry: int) -> None:
+        """An output port ``name`` (1) holding entry ``entry`` of the extra state, as a state output port.
+
+        The entry is copied into a discrete group of its own at every update, so a C++ logger reads it
+        without a call into Python (the hybrids' ``mode``, logged every step). One per controller.
+        """
+        if self._extra_index is None or self._mirror is not None:
+            raise ValueError("declare_state_output: needs extra state, and is declared once")
+        group = self.DeclareDiscreteState(BasicVector([self._extra_initial[entry]]))
+        self.DeclareStateOutputPort(name, group)
+        self._mirror = (group, entry)
+
+    def _extra(self, state) -> np.ndarray:
+        """The extra discrete state vector (a writable view) of a DiscreteValues or Context."""
+        if isinstance(state, DiscreteValues):
+            return state.get_mutable_value(self._extra_index)
+        return state.get_discrete_state(self._extra_index).get_value()
+
+    def _on_initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
+        self._update(context, discrete_state, 0.0)
+
+    def _on_periodic(self, context: Context, discrete_state: DiscreteValues) -> None:
+        self._update(context, discrete_state, self.period)
+
+    def _read_inputs(self, context: Context) -> np.ndarray:
+        """The step's input vector: every input port's value in its slice, the time (the ports' cost: benchmarks)."""
+        u = self._u
+        for port, part in self._reads:
+            u[part] = port.Eval(context)
+        u[control_step.U_T] = context.get_time()
+        if self._wrench is not None:
+            connected = self._wrench.HasValue(context)
+            u[control_step.U_HAS_WRENCH] = 1.0 if connected else 0.0
+            if connected:
+                u[control_step.U_WRENCH:control_step.U_WRENCH + 6] = self._wrench.Eval(context)
+        return u
+
+    def _update(self, context: Context, discrete_state: DiscreteValues, dt: float) -> None:
+        u = self._read_inputs(context)
+        u[control_step.U_DT] = dt
+        x = discrete_state.get_mutable_value(self._extra_index) if self._extra_index is not None else self._x_none
+        tau = discrete_state.get_mutable_value(self._tau_index)
+        status = self._step(self._model.kernel_model, self._kernel_data, self._params, u, x, self._work, tau)
+        if status == control_step.STEP_SINGULAR:
+            raise self._singular_error(self)
+        discrete_state.get_mutable_value(self._clip_index)[0] = status
+        if self._mirror is not None:
+            group, entry = self._mirror
+            discrete_state.get_mutable_value(group)[0] = x[entry]
 
 
 def base_params(effort_limits: np.ndarray) -> np.ndarray:
@@ -549,8 +512,8 @@ class PoseReferenceController(TorqueController):
 
     CONFIG = CartesianGainsConfig
     STEP = None
-    SINGULAR_ERROR = None  # f(core) -> Exception, when the step can report a singular configuration
-    WRENCH_PORT = False    # an optional wrench_C input outside the Multiplexer (fed forward when connected)
+    SINGULAR_ERROR = None  # f(controller) -> Exception, when the step can report a singular configuration
+    WRENCH_PORT = False    # an optional wrench_C input after INPUTS (fed forward when connected)
     INPUTS = (("estimated_state", 2 * NUM_JOINTS), ("y_des", 6), ("ydot_des", 6), ("yddot_des", 6))
 
     def __init__(self, model: ControllerModel, config: CartesianGainsConfig | None = None, *,
@@ -558,12 +521,12 @@ class PoseReferenceController(TorqueController):
         self._build(model, config, period)
 
     def _build(self, model: ControllerModel, config, period: float, params: np.ndarray | None = None,
-               **core) -> None:
+               **extra) -> None:
         """The constructor's work; the hybrids call it with their parameters, output ports and state."""
         config = config or self.CONFIG()
         validate_config(config)
         params = base_params(model.effort_limits) if params is None else params
         set_gains(params, config.gains, config.dls)
         TorqueController.__init__(self, model, type(self).STEP, params, period=period, wrench_port=self.WRENCH_PORT,
-                                  singular_error=type(self).SINGULAR_ERROR, **core)
+                                  singular_error=type(self).SINGULAR_ERROR, **extra)
         self.config = config

@@ -188,16 +188,16 @@ def hybrid_params(p: np.ndarray, config) -> np.ndarray:
     return p
 
 
-def declare_mode_ports(core) -> None:
+def declare_mode_ports(controller) -> None:
     """The output ports ``mode`` (1: 0 free, 1 contact, 2 contact lost) and ``t_switch`` (1: t_sw in s, NaN
-    before the impact), from the held HybridState of a controller core (its extra state).
+    before the impact), from the held HybridState of a controller (its extra state).
 
-    ``mode``, which a logger reads every step, is a state output port (the core copies it at each update:
+    ``mode``, which a logger reads every step, is a state output port (the controller copies it at each update:
     no call into Python); ``t_switch``, read only on demand, is computed from the HybridState.
     """
-    core.declare_state_output("mode", HybridState.MODE)
+    controller.declare_state_output("mode", HybridState.MODE)
 
     def calc_t_switch(context, output):
-        output.SetAtIndex(0, core._extra(context)[HybridState.T_SWITCH])
+        output.SetAtIndex(0, controller._extra(context)[HybridState.T_SWITCH])
 
-    core.DeclareVectorOutputPort("t_switch", 1, calc_t_switch, {core.all_state_ticket()})
+    controller.DeclareVectorOutputPort("t_switch", 1, calc_t_switch, {controller.all_state_ticket()})

@@ -39,13 +39,13 @@ class TaskComputedTorque(PoseReferenceController):
 
     CONFIG = TaskComputedTorqueConfig
     STEP = staticmethod(control_step.task_step)
-    SINGULAR_ERROR = staticmethod(lambda core: _singular_error(core))
+    SINGULAR_ERROR = staticmethod(lambda controller: _singular_error(controller))
 
 
-def _singular_error(core) -> Exception:
+def _singular_error(controller) -> Exception:
     """At A = ±π/2 the OAT rates and the task-space law do not exist (§3.3, §4.4): oat_from_R's error."""
     try:
-        oat_from_R(kernel.data_views(core.model.kernel_model, core._kernel_data).R_TC)
+        oat_from_R(kernel.data_views(controller.model.kernel_model, controller._kernel_data).R_TC)
     except OatSingularityError as error:
         return error
     return OatSingularityError("the task-space controller's orientation is at the OAT singularity A = ±pi/2")
