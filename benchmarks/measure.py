@@ -111,7 +111,7 @@ class UpdateTimer:
     METHOD = "_update"
 
     def __init__(self, controller):
-        controller = getattr(controller, "core", controller)  # a TorqueController diagram: its LeafSystem core
+        controller = getattr(controller, "core", controller)  # an earlier version's controller Diagram: its core
         self.controller = controller
         self.samples: list[float] = []
         if not callable(getattr(controller, self.METHOD, None)):

@@ -92,6 +92,7 @@ CALLBACKS = [
     ("drake_hfp.systems.force_profile", "_ProfileLeaf", "_calc_value", "force_profile"),
     ("drake_hfp.systems.force_profile", "_ProfileLeaf", "_calc_rate", "force_profile"),
     ("drake_hfp.systems.controller_base", "ControllerCore", "_on_periodic", "controller (for scale)"),
+    ("drake_hfp.systems.controller_base", "TorqueController", "_on_periodic", "controller (for scale)"),
 ]
 MY_SYSTEMS = ("ft_sensor", "contact_truth", "trajectory", "force_profile", "monitor", "loggers")
 

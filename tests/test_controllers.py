@@ -15,7 +15,7 @@ import pytest
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from controller_helpers import (PI, T_CONTROL, RobotReference, actuation, clipped, d_dt, exp_so3, hybrid_state,
                                 oat_of, phi_oat, R_oat, reevaluate, rot_z, start, step_once, tool_offset_reference,
@@ -24,7 +24,8 @@ from drake_hfp import puma_kinematics as pk
 from drake_hfp.frames import twist_angle_about_z
 from drake_hfp.oat import R_from_oat
 from drake_hfp.robot import add_puma560
-from drake_hfp.systems.controller_base import (ControllerModel, DampedLeastSquaresConfig, PDGains, damped_solve)
+from drake_hfp.systems.controller_base import (ControllerModel, DampedLeastSquaresConfig, PDGains,
+                                               PoseReferenceController, TorqueController, damped_solve)
 from drake_hfp.systems.hybrid_common import HybridState, ForceLoopConfig, ImpactDetectionConfig
 from drake_hfp.systems.joint_ct import JointComputedTorque, JointComputedTorqueConfig
 from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
@@ -95,6 +96,27 @@ def inputs(controller, ref, q, v=None, *, y_des=None, yd=None, ydd=None, q_des=N
     elif wrench is not None:
         values["wrench_C"] = wrench
     return values
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_controllers_are_leaf_systems_with_their_ports(name):
+    """Each controller is one LeafSystem (a TorqueController; the Cartesian ones PoseReferenceControllers) whose
+    ports are named, sized and ordered as the control step's input layout says."""
+    cls = CLASSES[name]
+    assert issubclass(cls, LeafSystem) and issubclass(cls, TorqueController)
+    assert issubclass(cls, PoseReferenceController) == (name != "joint_ct")
+    controller = make(name)
+    inputs_ = [(controller.get_input_port(i).get_name(), controller.get_input_port(i).size())
+               for i in range(controller.num_input_ports())]
+    reference = [("q_des", 6), ("qdot_des", 6), ("qddot_des", 6)] if name == "joint_ct" else \
+        [("y_des", 6), ("ydot_des", 6), ("yddot_des", 6)]
+    hybrid = [("wrench_C", 6), ("f_des", 1), ("f_des_dot", 1)] if "hybrid" in name else \
+        [("wrench_C", 6)] if name == "tool_ct" else []
+    assert inputs_ == [("estimated_state", 12)] + reference + hybrid
+    outputs = [(controller.get_output_port(i).get_name(), controller.get_output_port(i).size())
+               for i in range(controller.num_output_ports())]
+    assert outputs == [("actuation", 6), ("torque_clipped", 1)] + ([("mode", 1), ("t_switch", 1)] if "hybrid" in name
+                                                                  else [])
 
 
 # --- 0. our own reference model -----------------------------------------------------------

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from drake_hfp.systems.exact_trajectory import after
-from drake_hfp.systems.force_profile import (Constant, ForceProfile, ForceProfileSource, Piecewise, Ramp, Sine, Sum)
+from drake_hfp.systems.force_profile import (Constant, ForceProfile, ForceProfileSource, Piecewise, Ramp, Sine, Sum,
+                                             _ProfileLeaf)
 
 
 def evaluate(profile, times):
@@ -137,3 +138,24 @@ def test_a_profile_without_an_exact_form_is_evaluated_in_python():
     f, fdot = evaluate(Wobble(), [0.0, 0.5, 3.0])
     assert np.array_equal(f, [5.0 + math.tanh(t) for t in (0.0, 0.5, 3.0)])
     assert np.array_equal(fdot, [1.0 - math.tanh(t) ** 2 for t in (0.0, 0.5, 3.0)])
+
+
+def test_profile_leaf_outputs_value_and_rate():
+    """_ProfileLeaf, the Python system of a profile without an exact form: f_des and f_des_dot at the context time."""
+
+    class Wobble(ForceProfile):
+        def value(self, t):
+            return 5.0 + math.tanh(t)
+
+        def rate(self, t):
+            return 1.0 - math.tanh(t) ** 2
+
+        def lower_bound(self):
+            return 4.0
+
+    leaf = _ProfileLeaf(Wobble())
+    context = leaf.CreateDefaultContext()
+    for t in [0.0, 0.3, 2.0]:
+        context.SetTime(t)
+        assert leaf.GetOutputPort("f_des").Eval(context)[0] == pytest.approx(5.0 + math.tanh(t), abs=1e-15)
+        assert leaf.GetOutputPort("f_des_dot").Eval(context)[0] == pytest.approx(1.0 / math.cosh(t) ** 2, abs=1e-15)

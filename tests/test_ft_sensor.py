@@ -21,7 +21,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_hfp.robot import JOINT_NAMES, add_puma560
-from drake_hfp.systems.ft_sensor import ForceTorqueSensor, ForceTorqueSensorConfig
+from drake_hfp.systems.ft_sensor import ForceTorqueSensor, ForceTorqueSensorConfig, _WeldReader
 
 T = 1e-3
 Q_A = np.array([0.3, 0.9, -0.6, 0.7, -0.9, 1.1])
@@ -268,3 +268,28 @@ def test_filter_starts_at_the_initial_load():
         compensated, _ = rig.read_sample(k, 1)
         assert np.allclose(raw, weight, atol=1e-9)
         assert np.allclose(compensated, 0.0, atol=1e-9)
+
+
+def test_weld_reader_outputs_reaction_pose_and_noise():
+    """_WeldReader, the sensor's Python part: [τ; f] of the weld's reaction on its child at Jc (the load at C moved
+    there, negated), the child body's pose X_WB (3×4, row-major) and the noise and outlier of sample k."""
+    f_C, tau_C, k, std, seed = np.array([3.0, -4.5, 7.25]), np.array([0.3, -0.2, 0.45]), 5, [0.5, 1, 2, 0.1, 0.2, 0.3], 7
+    outlier = [1.0, -2.0, 3.0, 0.0, 0.1, 0.0]
+    config = ForceTorqueSensorConfig(gravity_compensation=True, noise_std=std, seed=seed, outliers=[[k * T] + outlier])
+    rig = Rig(configs=[config], gravity=False, f_C=f_C, tau_C=tau_C)
+    reader = rig.sensors[0].GetSubsystemByName("reader")
+    assert isinstance(reader, _WeldReader)
+    rig.simulator.AdvanceTo((k + 0.25) * T)
+    reading = reader.GetOutputPort("reading").Eval(reader.GetMyContextFromRoot(rig.context))
+    plant, pc = rig.plant, rig.plant_context
+    child = plant.GetBodyByName("ft_sensor_body", rig.robot.instance)
+    weld = next(plant.get_joint(i) for i in plant.GetJointIndices(rig.robot.instance)
+                if plant.get_joint(i).child_body().index() == child.index())
+    X_JcC = plant.CalcRelativeTransform(pc, weld.frame_on_child(), rig.robot.tool_tip)
+    f_Jc = X_JcC.rotation().matrix() @ f_C
+    tau_Jc = X_JcC.rotation().matrix() @ tau_C + np.cross(X_JcC.translation(), f_Jc)
+    np.testing.assert_allclose(reading[:6], -np.concatenate([tau_Jc, f_Jc]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(reading[6:18], plant.EvalBodyPoseInWorld(pc, child).GetAsMatrix34().ravel(),
+                               rtol=0, atol=1e-15)
+    z_k = np.random.default_rng([seed, k // 4096]).standard_normal((4096, 6))[k % 4096]
+    np.testing.assert_allclose(reading[18:], np.asarray(std) * z_k + outlier, rtol=0, atol=1e-15)

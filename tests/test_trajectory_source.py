@@ -9,7 +9,7 @@ from pydrake.common.yaml import yaml_load_typed
 
 from drake_hfp.exceptions import DrakeHfpError, OatSingularityError
 from drake_hfp.systems.trajectory_source import (Analytic, Hold, Line, Sampled, TaskSpaceTrajectorySource,
-                                                  TaskTrajectory, ThesisCircle, TrajectoryError)
+                                                  TaskTrajectory, ThesisCircle, TrajectoryError, _TrajectoryLeaf)
 
 PORTS = ("y_des", "ydot_des", "yddot_des")
 Y0 = np.array([0.4, 0.5, 0.2, 0.0, 0.1, -0.1])
@@ -358,3 +358,17 @@ def test_speed_bound_holds_and_is_close(y0, segments):
 def test_no_speed_bound_with_an_analytic_segment():
     """An Analytic segment's speed is unknown: no bound (the safety monitor then checks every step)."""
     assert TaskTrajectory(Y1, [Analytic(duration=1.0, function=wiggle)], check_step=0.1).speed_bound() is None
+
+
+def test_trajectory_leaf_outputs_the_analytic_function():
+    """_TrajectoryLeaf, the Python system of a source with an Analytic segment: its ports are the function's
+    (y, ẏ, ÿ) at the segment's local time, and the held first pose before t = 0."""
+    leaf = _TrajectoryLeaf(TaskTrajectory(Y1, [Hold(0.2), Analytic(duration=1.0, function=wiggle)], check_step=0.1))
+    context = leaf.CreateDefaultContext()
+    for t in [0.25, 0.7, 1.1]:
+        context.SetTime(t)
+        for i, expected in enumerate(wiggle(t - 0.2)):
+            np.testing.assert_allclose(leaf.get_output_port(i).Eval(context), expected, rtol=0, atol=1e-15)
+    context.SetTime(-1.0)
+    np.testing.assert_array_equal(leaf.GetOutputPort("y_des").Eval(context), Y1)
+    np.testing.assert_array_equal(leaf.GetOutputPort("yddot_des").Eval(context), np.zeros(6))

@@ -420,11 +420,11 @@ class TorqueController(LeafSystem):
 
     def _declare_inputs(self, wrench_port: bool) -> None:
         """The input ports of ``INPUTS`` (and ``wrench_C``), each with its slice of the step's input vector."""
-        self._reads = []  # (port, slice of self._u) in the order of INPUTS
+        self._reads = []  # (the port's Eval, its slice of self._u) in the order of INPUTS
         offset = 0
         for name, size in self.INPUTS:
             port = self.DeclareVectorInputPort(name, size)
-            self._reads.append((port, slice(offset, offset + size)))
+            self._reads.append((port.Eval, slice(offset, offset + size)))
             offset += size
         self._wrench = self.DeclareVectorInputPort("wrench_C", 6) if wrench_port else None
 
@@ -457,10 +457,14 @@ class TorqueController(LeafSystem):
         self._update(context, discrete_state, self.period)
 
     def _read_inputs(self, context: Context) -> np.ndarray:
-        """The step's input vector: every input port's value in its slice, the time (the ports' cost: benchmarks)."""
+        """The step's input vector: every input port's value in its slice, and the time.
+
+        One ``InputPort.Eval`` per port, its bound method kept from the declaration: ≈ 1 µs a port once the
+        upstream values are computed (docs/performance.md), the cheapest of the reads pydrake offers.
+        """
         u = self._u
-        for port, part in self._reads:
-            u[part] = port.Eval(context)
+        for evaluate, part in self._reads:
+            u[part] = evaluate(context)
         u[control_step.U_T] = context.get_time()
         if self._wrench is not None:
             connected = self._wrench.HasValue(context)
