@@ -3,7 +3,7 @@
 description: "§5.2 circle in free motion, task-space computed torque"
 duration: 16.0
 # With the task frame at the shoulder the outer part of the circle needs q1 or q5
-# beyond its limit (DESIGN.md §3a); this placement, found by the task-frame
+# beyond its limit (docs/scenarios.md); this placement, found by the task-frame
 # search (largest joint-limit margin over the whole path), leaves 0.24 rad
 # (`drake-hfp place circle_task_ct`: 0.241 rad). The circle is unchanged in T.
 task_frame:

@@ -7,7 +7,7 @@
 description: "§5.4 parabola with friction 0.3, tool-space hybrid with the normal-force estimator"
 duration: 72.0
 # With the task frame at the shoulder the start pose needs q3 0.32 rad beyond
-# its limit (DESIGN.md §3a); this placement, from the task-frame search
+# its limit (docs/scenarios.md); this placement, from the task-frame search
 # (largest joint-limit margin over the path, tool along the normal and tool
 # down), leaves 0.52 rad (`drake-hfp place parabola_friction`, with this controller's
 # contact poses: 0.514 rad). The surface and the path are unchanged in T.

@@ -9,7 +9,7 @@
 description: "§5.4 parabolic cylinder, tool-space hybrid: push 10 + sin(0.2 t) N"
 duration: 72.0
 # With the task frame at the shoulder the start pose needs q3 0.32 rad beyond
-# its limit (DESIGN.md §3a); this placement, from the task-frame search
+# its limit (docs/scenarios.md); this placement, from the task-frame search
 # (largest joint-limit margin over the path, tool along the normal and tool
 # down), leaves 0.52 rad (`drake-hfp place parabola_sine`, with this controller's
 # contact poses: 0.514 rad). The surface and the path are unchanged in T.

@@ -7,7 +7,7 @@
 description: "§5.4 parabolic cylinder, task-space hybrid: force only along task z (the thesis says it cannot)"
 duration: 72.0
 # With the task frame at the shoulder the start pose needs q3 0.32 rad beyond
-# its limit (DESIGN.md §3a); this placement, from the task-frame search
+# its limit (docs/scenarios.md); this placement, from the task-frame search
 # (largest joint-limit margin over the path, tool along the normal and tool
 # down), leaves 0.52 rad (`drake-hfp place parabola_task_hybrid`, with this controller's
 # contact poses: 0.461 rad). The surface and the path are unchanged in T.

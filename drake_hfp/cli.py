@@ -54,6 +54,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     clock = time.perf_counter()
     scenario = load_scenario(args.scenario, overrides)
     loaded = time.perf_counter() - clock
+    if not args.quiet:
+        _announce_compiling(scenario)
     name = pathlib.Path(args.scenario).stem
     out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / name
     try:
@@ -64,6 +66,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"{result.status}: {out}" + (f" ({result.reason})" if result.reason else ""))
     return 0 if result.status == "completed" else 3
+
+
+def _announce_compiling(scenario) -> None:
+    """One line on stderr when the run will first compile its controller's step (an empty or stale cache)."""
+    from drake_hfp.compile_cache import compile_notice, run_needs_compiling
+    from drake_hfp.diagram import CONTROLLERS
+
+    if run_needs_compiling(CONTROLLERS[type(scenario.controller)]):
+        print(compile_notice(), file=sys.stderr, flush=True)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:

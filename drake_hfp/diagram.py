@@ -1,4 +1,4 @@
-"""Scenario → Drake Diagram (DESIGN.md §2).
+"""Scenario → Drake Diagram (docs/running.md, "Python API").
 
 ``build_diagram(scenario)`` wires, with named subsystems:
 
@@ -41,7 +41,7 @@ from drake_hfp.safety import add_safety_screen
 from drake_hfp.scenario import Scenario, ScenarioError
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, UserMesh, add_surface
 from drake_hfp.systems.contact_truth import ContactGroundTruth
-from drake_hfp.systems.controller_base import ControllerModel
+from drake_hfp.systems.controller_base import TASK_CT, TOOL_CT, ControllerModel
 from drake_hfp.systems.force_profile import ForceProfileSource
 from drake_hfp.systems.ft_sensor import ForceTorqueSensor, ForceTorqueSensorConfig
 from drake_hfp.systems.hybrid_common import is_hybrid_config
@@ -158,10 +158,9 @@ def check_free_motion_path(trajectory: TaskTrajectory, kinematics: RobotKinemati
     (its own IK walk), and the hybrid controllers not at all: in contact they
     leave the desired path (the tool turns onto the surface normal).
     """
-    dls = getattr(controller_config, "dls", None)
-    if dls is None or is_hybrid_config(controller_config):
+    if controller_config.KIND not in (TASK_CT, TOOL_CT):
         return
-    floor = 0.1 * dls.manipulability_threshold
+    floor = 0.1 * controller_config.dls.manipulability_threshold
     X_6C = kinematics.X_6C.GetAsMatrix4()
     for t, q in zip(*ik_along(trajectory, kinematics, q0, step)):
         w = abs(np.linalg.det(geometric_jacobian(q, X_6C)))
@@ -210,7 +209,7 @@ def sensor_config(scenario: Scenario) -> ForceTorqueSensorConfig:
 
 def add_scenario_surfaces(plant, scenario: Scenario, X_WT: RigidTransform) -> list:
     """The scenario's surfaces added to the plant; a bad one is a ScenarioError naming ``surfaces[i]``."""
-    base_dir = getattr(scenario, "source_path", None)
+    base_dir = scenario.source_path
     base_dir = base_dir.parent if base_dir is not None else None
     handles = []
     for i, surface in enumerate(scenario.surfaces):

@@ -1,4 +1,4 @@
-"""Task ↔ tool conversions of thesis §3.5 and App. B (twist form, DESIGN.md §4).
+"""Task ↔ tool conversions of thesis §3.5 and App. B (twist form, docs/conventions.md).
 
 Pure numpy (no pydrake).
 
@@ -79,7 +79,7 @@ def Gamma(R_TE, p_TE=None) -> np.ndarray:
     since v_p = v_O + ω × p.
 
     With the project's ẏ, whose ṗ is already the velocity of C itself, the p
-    term drops: Gamma(R_TE, None) = λ = diag(R_TEᵀ, R_TEᵀ) (DESIGN §4). The
+    term drops: Gamma(R_TE, None) = λ = diag(R_TEᵀ, R_TEᵀ) (docs/conventions.md, tool-space rates). The
     thesis prints its App. B λ with the p × n terms, i.e. as this Γ.
 
     Args:
@@ -294,7 +294,7 @@ def twist_angle_z(R: np.ndarray) -> float:
 
 
 def pose_error_in_tool_frame(p_TC, R_TC, p_des, R_des) -> np.ndarray:
-    """Pose error of C expressed in C (DESIGN §4, "Tool CT").
+    """Pose error of C expressed in C (eq. 3.4.1; docs/thesis_in_code.md).
 
     e = (R_TCᵀ (p_des − p_TC), rotation vector of R_TCᵀ R_des); the
     rotational part is axis·angle with angle in [0, π], so that
@@ -318,7 +318,7 @@ def tool_frame_errors(p_TC, R_TC, p_des, R_des) -> tuple[np.ndarray, np.ndarray]
     The thesis takes the desired pose into the actual tool frame, h_α = T y_α
     (eqs. 3.4.1, 3.5.1), and subtracts OAT angles there, e = h_des − h; here
     the desired pose in C is (R_TCᵀ (p_des − p_TC), R_TCᵀ R_des) and its
-    orientation part is the rotation vector of R_err (DESIGN §4), so no OAT
+    orientation part is the rotation vector of R_err (docs/conventions.md), so no OAT
     angles are taken in the tool frame. :func:`pose_error_in_tool_frame` is
     e alone.
     """

@@ -54,6 +54,7 @@ import math
 import numpy as np
 
 from drake_hfp.oat import R_from_oat
+from drake_hfp.systems.controller_base import TASK_HYBRID
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of, rotation_to_axis
 
@@ -194,8 +195,10 @@ def _force_axis_stats(log: dict, scenario, sel: np.ndarray) -> dict:
     if not np.any(sel):
         return {"force_off_axis_rms_deg": None, "force_off_axis_max_deg": None, "contact_force_max_N": None}
     push = -log["contact_force_T"][sel]  # the tool's force on the surface
-    d = getattr(scenario.controller, "push_direction", None)
-    axis = np.broadcast_to(np.asarray(d, dtype=float), push.shape) if d is not None else log["force_axis_T"][sel]
+    if scenario.controller.KIND == TASK_HYBRID:  # a fixed push direction in T
+        axis = np.broadcast_to(np.asarray(scenario.controller.push_direction, dtype=float), push.shape)
+    else:
+        axis = log["force_axis_T"][sel]
     ang = angle_between_deg(push, axis)
     return {"force_off_axis_rms_deg": float(np.sqrt(np.mean(ang**2))), "force_off_axis_max_deg": float(np.max(ang)),
             "contact_force_max_N": float(np.max(np.linalg.norm(push, axis=1)))}

@@ -2,7 +2,7 @@
 
 Pure numpy (no pydrake), so it can be imported and tested anywhere.
 
-Convention (the only place it is defined; DESIGN.md §3)
+Convention (the only place it is defined; docs/conventions.md)
 --------------------------------------------------------
 The orientation of the tool frame C in the task frame T is::
 

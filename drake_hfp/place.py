@@ -82,7 +82,7 @@ def _robot(scenario: Scenario) -> _Robot:
 
 def _geometries(scenario: Scenario, notes: list[str]) -> list:
     """The surfaces' metrics geometry in T (a surface without one is noted and left out)."""
-    base_dir = getattr(scenario, "source_path", None)
+    base_dir = scenario.source_path
     base_dir = base_dir.parent if base_dir is not None else None
     out = []
     for i, surface in enumerate(scenario.surfaces):
@@ -182,7 +182,7 @@ def format_report(result: PlaceResult) -> str:
     """The lines ``drake-hfp place`` prints."""
     scenario = result.scenario
     chain = result.chains[0]
-    lines = [f"scenario: {getattr(scenario, 'source_path', '')} ({type(scenario.controller).__name__})",
+    lines = [f"scenario: {scenario.source_path or ''} ({type(scenario.controller).__name__})",
              f"poses: the start and the path every {chain.times[1] - chain.times[0] if len(chain.times) > 1 else 0:g}"
              f" s to t = {chain.times[-1]:.2f} s ({len(chain.times)} samples)"]
     for c in result.chains:
@@ -216,7 +216,7 @@ def check_writable(scenario: Scenario) -> None:
     """
     if scenario.start.q is not None:
         raise DrakeHfpError(
-            f"{getattr(scenario, 'source_path', 'the scenario')}: start.q: the start is given as joint angles, so "
+            f"{scenario.source_path or 'the scenario'}: start.q: the start is given as joint angles, so "
             f"another task frame would move the start pose in T; give the start as start.pose (drake-hfp place "
             f"without --write prints the pose of these angles) and place again")
 
@@ -234,7 +234,7 @@ def write_task_frame(path: pathlib.Path, scenario: Scenario, placement: Placemen
         DrakeHfpError: the scenario starts from joint angles, or the file cannot be edited in place.
     """
     check_writable(scenario)
-    if getattr(scenario, "overrides", None):
+    if scenario.overrides:
         raise DrakeHfpError(f"{path}: the scenario was loaded with overrides ({', '.join(scenario.overrides)}); "
                             f"place the file's own scenario")
     text = path.read_text()

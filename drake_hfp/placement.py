@@ -1,7 +1,7 @@
 """Task-frame placement: where to put T so that a scenario's poses fit the joint limits.
 
 With the task frame at the shoulder some thesis poses need a joint beyond its
-limit (DESIGN.md §3a). The fix is per scenario: translate the task frame and
+limit (docs/scenarios.md, "Task-frame placement"). The fix is per scenario: translate the task frame and
 turn it about the vertical, keeping every pose *in T* (the experiment's
 geometry) as it is.
 

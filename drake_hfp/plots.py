@@ -15,7 +15,7 @@ Figures (file name: content):
   in T, with the desired force f_des along the controlled axis (dashed, from
   ``f_des_T``; hybrid controllers only) (Fig. 5.13, 5.21, 5.26, 5.35). The
   log's ``f_T``/``f_C`` are the force of the environment on the tool
-  (DESIGN §3); the thesis plots the opposite, so pressing down on a table
+  (docs/conventions.md); the thesis plots the opposite, so pressing down on a table
   shows −10 N along task z.
 * ``force_tool.png``: the same in the tool frame C, −f_C, with the desired
   push f_des along the force axis (dashed; tool z unless ``force_axis`` is

@@ -173,7 +173,7 @@ def predict_poses(trajectory, controller, geometries: list, radius: float, *, du
         return [PoseChain("path", times, free, kinds)]
     after = np.arange(len(times)) >= max(int(touch[0]), 1)  # from the first touch on; the first pose is the start
     gaps = [np.where(after, gap, np.inf) for gap in gaps]  # no contact poses needed before it
-    tool_space = getattr(controller, "push_direction", None) is None
+    tool_space = controller.KIND.space == "tool"
     follow = getattr(controller, "surface_following", None)
     thesis_law = tool_space and not (follow is not None and follow.enabled)
     d_C = force_axis_of(controller)

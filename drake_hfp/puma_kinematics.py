@@ -755,15 +755,3 @@ def _wrap(angles: np.ndarray) -> np.ndarray:
     """Wrap angles (rad) into (-pi, pi]."""
     wrapped = np.mod(angles + _PI, _TWO_PI) - _PI  # in [-pi, pi]
     return np.where(wrapped <= -_PI, _PI, wrapped)
-
-
-def _rot_y(angle: float) -> np.ndarray:
-    """Return the rotation matrix about y by angle (rad)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rot_z(angle: float) -> np.ndarray:
-    """Return the rotation matrix about z by angle (rad)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

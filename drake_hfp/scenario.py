@@ -8,7 +8,7 @@ an untagged value is of the first kind listed). Loading is
 strict: an unknown key, a wrong type or an out-of-range value is one
 :class:`ScenarioError` naming the file and the field path.
 
-Every coordinate is in the task frame T (DESIGN.md §3) unless a field says
+Every coordinate is in the task frame T (docs/conventions.md) unless a field says
 otherwise.
 """
 
@@ -60,7 +60,7 @@ def _default_plant_config() -> MultibodyPlantConfig:
 
 @dataclasses.dataclass
 class TaskFrameConfig:
-    """Placement of the task frame T relative to the shoulder (DESIGN.md §3a)."""
+    """Placement of the task frame T relative to the shoulder (docs/scenarios.md, "Task-frame placement")."""
 
     # Translation of T from the shoulder, in the shoulder frame (x, y, z), m.
     offset: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -198,6 +198,15 @@ class Scenario:
     safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)
     # Outputs.
     outputs: OutputsConfig = dataclasses.field(default_factory=OutputsConfig)
+
+    # Where the scenario came from, set by load_scenario (None / empty for one built in code). Declared as
+    # ClassVar defaults so they are not YAML fields: not read from the file, not in its dump or its hash.
+    # The file it was loaded from.
+    source_path: typing.ClassVar[pathlib.Path | None] = None
+    # That file's text.
+    source_text: typing.ClassVar[str | None] = None
+    # The ``--set key=value`` overrides applied after loading.
+    overrides: typing.ClassVar[tuple[str, ...]] = ()
 
     def validate(self) -> None:
         if not (math.isfinite(self.duration) and self.duration > 0):
@@ -412,9 +421,9 @@ def load_scenario(name_or_path: str | pathlib.Path, overrides: list[str] | None 
         validate_config(scenario)
     except ValueError as error:
         raise ScenarioError(f"{path}: {error}{_blamed_overrides(str(error), overrides)}") from error
-    # Where it came from, for the run folder's copy and the scenario hash (not fields).
+    # Where it came from, for the run folder's copy (declared in Scenario, not YAML fields).
     scenario.source_path, scenario.source_text = path, text
-    scenario.overrides = list(overrides or [])
+    scenario.overrides = tuple(overrides or ())
     return scenario
 
 

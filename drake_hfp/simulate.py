@@ -33,6 +33,7 @@ from drake_hfp.joint_limits import describe_event, joint_limit_events
 from drake_hfp.log_file import write_npz
 from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
+from drake_hfp.systems.controller_base import TASK_HYBRID
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
 from drake_hfp.oat import oat_rates_from_omega_along, oat_track
@@ -214,9 +215,8 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
     mode = get("mode")[:, 0] if "mode" in built.loggers else np.zeros(n)
     d_C = force_axis_of(scenario.controller)  # the tool's force axis in C (tool z unless force_axis is set)
     force_axis_T = R @ d_C
-    push_dir = getattr(scenario.controller, "push_direction", None)
-    if push_dir is not None:  # task-space hybrid: push along a fixed task direction
-        axis_T = np.broadcast_to(np.asarray(push_dir, dtype=float), (n, 3))
+    if scenario.controller.KIND == TASK_HYBRID:  # push along a fixed task direction
+        axis_T = np.broadcast_to(np.asarray(scenario.controller.push_direction, dtype=float), (n, 3))
         push = -np.einsum("ni,ni->n", axis_T, f_T)
     else:  # along the tool's force axis d
         axis_T = force_axis_T
@@ -305,10 +305,10 @@ def scenario_sha256(scenario: Scenario, resolved: str | None = None) -> str:
 def _scenario_header(scenario: Scenario) -> str:
     """The run folder's scenario.yaml header: where the scenario came from and its overrides."""
     header = ""
-    source = getattr(scenario, "source_path", None)
+    source = scenario.source_path
     if source is not None:
         header = f"# from {source}\n"
-    for item in getattr(scenario, "overrides", []):
+    for item in scenario.overrides:
         header += f"# --set {item}\n"
     return header
 
@@ -379,7 +379,7 @@ def _write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, s
             clock = time.perf_counter()
             resolved = _resolved_yaml(scenario)
             (tmp / "scenario.yaml").write_text(_scenario_header(scenario) + resolved)
-            metrics = {"status": status, "reason": reason, "scenario": getattr(scenario, "source_path", None) and
+            metrics = {"status": status, "reason": reason, "scenario": scenario.source_path and
                        str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
                        "seed": scenario.seed, "versions": _versions(),
                        **compute_metrics(log, scenario, built.surfaces, wall_time=wall,

@@ -4,7 +4,7 @@ Nothing here uses the controllers' own kinematics or the drake_hfp.oat /
 drake_hfp.frames conversions: the tool pose and Jacobian come from the DH
 formulas of :mod:`drake_hfp.puma_kinematics` (checked against Drake in
 test_controllers.py), the dynamics from a robot-only plant of our own, the OAT
-angles and their rate map are derived here from the convention of DESIGN.md §3
+angles and their rate map are derived here from the convention of docs/conventions.md
 (R_TC = Rz(O) Rx(−A) Ry(T) Rx(π)), and time derivatives along a motion are
 taken by finite differences.
 """
@@ -63,7 +63,7 @@ def wrap(a):
 
 
 def R_oat(oat):
-    """R_TC(O, A, T) = Rz(O) Rx(−A) Ry(T) Rx(π) (DESIGN.md §3), from elementary rotations."""
+    """R_TC(O, A, T) = Rz(O) Rx(−A) Ry(T) Rx(π) (docs/conventions.md), from elementary rotations."""
     o, a, t = (float(x) for x in oat)
     return rot_z(o) @ rot_x(-a) @ rot_y(t) @ rot_x(PI)
 

@@ -152,7 +152,7 @@ def test_tool_acceleration_in_a_different_rotating_frame(rng):
 
 
 def test_Gamma_without_p_is_lambda(rng):
-    """Gamma(R, None) = λ = blockdiag(Rᵀ, Rᵀ) (App. B, DESIGN §4)."""
+    """Gamma(R, None) = λ = blockdiag(Rᵀ, Rᵀ) (App. B; docs/conventions.md, tool-space rates)."""
     R = random_rotation(rng)
     np.testing.assert_array_equal(Gamma(R), blockdiag(R.T, R.T))
     np.testing.assert_array_equal(Gamma(R, None), blockdiag(R.T, R.T))

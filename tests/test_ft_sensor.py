@@ -151,7 +151,7 @@ def test_weight_without_compensation_and_zero_with_it():
 
 
 def test_static_press_with_compensation_gives_the_environment_force():
-    """Compensated, a 10 N push of the tool along its +z reads f_z = -10 N in C (DESIGN §3 sign)."""
+    """Compensated, a 10 N push of the tool along its +z reads f_z = -10 N in C (the sign of docs/conventions.md)."""
     rig = Rig(configs=[ForceTorqueSensorConfig(gravity_compensation=True)], q=Q_B, f_C=(0, 0, -10.0))
     _, w_C = rig.read_sample(4)
     assert np.max(np.abs(w_C - [0, 0, -10.0, 0, 0, 0])) < 1e-9, w_C

@@ -1,6 +1,6 @@
 """drake_hfp.surfaces: hydroelastic contact with every surface kind, metrics geometry, meshes, errors.
 
-The contact tests build the simulation plant of DESIGN §2 (discrete 1 ms, SAP,
+The contact tests build the scenarios' simulation plant (docs/scenarios.md: discrete 1 ms, SAP,
 hydroelastic_with_fallback), put the PUMA's compliant ball a few millimetres
 into a surface at an IK pose, and read the plant's ContactResults. The plant's
 output ports are made live (``SetUseSampledOutputPorts(False)``): sampled

@@ -1,7 +1,7 @@
 """Unknown surfaces: hydroelastic geometry welded to the world, plus metrics geometry.
 
-The surfaces are what the robot touches and the controller never sees (DESIGN
-§2). The package is split as Drake's geometry is:
+The surfaces are what the robot touches and the controller never sees
+(docs/surfaces.md). The package is split as Drake's geometry is:
 
 * :mod:`~drake_hfp.surfaces.descriptions` — what the user writes: the YAML
   dataclasses (``!Box``, ``!Plane``, ``!ParabolicCylinder``,

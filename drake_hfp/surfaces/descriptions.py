@@ -1,6 +1,6 @@
 """What the user writes: the surface descriptions (YAML dataclasses) and their checks.
 
-Every surface is described in the task frame T (DESIGN §3) by a plain
+Every surface is described in the task frame T (docs/conventions.md) by a plain
 dataclass that ``pydrake.common.yaml.yaml_load_typed`` can load; a YAML tag
 picks the kind (``!Box {...}``, ``!ParabolicCylinder {...}``; see
 :data:`Surface`):

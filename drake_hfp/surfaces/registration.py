@@ -1,7 +1,7 @@
 """Registration with the plant: surfaces as hydroelastic collision and visual geometry of the world body.
 
-The surfaces are what the robot touches and the controller never sees (DESIGN
-§2): :func:`add_surface` adds them to the *simulation* plant only, as
+The surfaces are what the robot touches and the controller never sees
+(docs/surfaces.md): :func:`add_surface` adds them to the *simulation* plant only, as
 collision and visual geometry of the world body, and returns a
 :class:`SurfaceHandle` with their metrics geometry.
 
@@ -16,8 +16,8 @@ compliant is said in :mod:`~drake_hfp.surfaces.descriptions`.
 
 Forces. :meth:`SurfaceHandle.contact_force_W` sums, from the plant's
 ``ContactResults``, the force this surface exerts on a given geometry (the
-ball), minding which side of each contact the geometry is on (DESIGN §3a:
-``F_Ac_W`` acts on the body of ``id_M``).
+ball), minding which side of each contact the geometry is on (Drake's
+``F_Ac_W`` acts on the body of ``id_M``; :mod:`drake_hfp.contact`).
 """
 
 
@@ -85,11 +85,6 @@ class SurfaceHandle:
     def signed_distance_W(self, p_W):
         """Signed distance (m) of world points, see :meth:`SurfaceGeometry.signed_distance`."""
         return self.geometry.signed_distance(self._to_T(p_W))
-
-    def normal_W(self, p_W):
-        """Outward unit normal in W at the surface point nearest each world point."""
-        n_T = self.geometry.normal(self._to_T(p_W))
-        return n_T @ self.X_WT.rotation().matrix().T
 
     def _to_T(self, p_W):
         p = np.asarray(p_W, dtype=float)

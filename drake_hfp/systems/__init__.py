@@ -1,4 +1,4 @@
-"""The LeafSystems of the drake_hfp diagram, one per file (DESIGN.md §2)."""
+"""The LeafSystems of the drake_hfp diagram, one per file (docs/layout.md)."""
 
 from drake_hfp.systems.contact_truth import ContactGroundTruth
 from drake_hfp.systems.controller_base import (ControllerModel, DampedLeastSquaresConfig, ModelErrorConfig, PDGains,

@@ -12,7 +12,7 @@
   torque (zero-order hold), the torque clipped to the model's effort limits,
   outputs ``actuation`` and ``torque_clipped``.
 
-Sign conventions (DESIGN.md §3–4): Drake's equation of motion is
+Sign conventions (docs/conventions.md): Drake's equation of motion is
 M v̇ + C(q, v) v = τ_g(q) + τ + J_Cᵀ F_C, with F_C the wrench the environment
 exerts on the tool (at C, expressed in C, order (f, τ)). The thesis writes it
 D q̈ + C + G + Jᵀf = τ (eq. 3.1.1) with G = −τ_g and f = −F_C the wrench of the
@@ -31,6 +31,7 @@ first torque from the initial state, so the arm is not dropped at t = 0.
 import dataclasses
 import inspect
 import math
+import typing
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -44,6 +45,12 @@ from drake_hfp.frames import cross3
 from drake_hfp.robot import NUM_JOINTS, Puma560, make_robot_plant
 
 __all__ = [
+    "ControllerKind",
+    "JOINT_CT",
+    "TASK_CT",
+    "TOOL_CT",
+    "TASK_HYBRID",
+    "TOOL_HYBRID",
     "validate_config",
     "check_gain_vector",
     "PDGains",
@@ -53,13 +60,32 @@ __all__ = [
     "ModelErrorConfig",
     "ControllerModel",
     "ToolKinematics",
-    "TaskKinematics",
     "TorqueController",
     "PoseReferenceController",
 ]
 
 CONTROL_PERIOD = 1e-3
 HYBRID_STATE_SIZE = HybridState.SIZE
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerKind:
+    """What a controller config configures, declared by each config class as ``KIND`` (never guessed from its fields).
+
+    The five kinds are the constants below (:data:`TOOL_HYBRID`, ...).
+    """
+
+    # The space the control law is written in: "joint", "task" or "tool".
+    space: str
+    # True for the hybrid force/position controllers (force loop, impact switch, wrench and f_des inputs).
+    hybrid: bool = False
+
+
+JOINT_CT = ControllerKind("joint")
+TASK_CT = ControllerKind("task")
+TOOL_CT = ControllerKind("tool")
+TASK_HYBRID = ControllerKind("task", hybrid=True)  # pushes along a fixed task direction (push_direction)
+TOOL_HYBRID = ControllerKind("tool", hybrid=True)  # pushes along its tool-frame force axis
 
 
 def validate_config(config, path: str = "") -> None:
@@ -262,28 +288,11 @@ class ToolKinematics:
         Abias_C[:3] -= cross3(self.omega_C, self.V_C[:3])
 
 
-class TaskKinematics:
-    """Kinematics of the tool frame C at one step, expressed in T (task-space controllers).
-
-    Attributes:
-        p_TC, R_TC: pose of C in T.
-        J_T: (6, 6) Jacobian of the twist of C in T, expressed in T, rows (v; ω).
-        Jdotv_T: (6,) J̇ q̇ in T, rows (a; α).
-        V_T: (6,) twist (v; ω) of C in T, expressed in T.
-    """
-
-    __slots__ = ("p_TC", "R_TC", "J_T", "Jdotv_T", "V_T")
-
-    def __init__(self, p_TC, R_TC, J_T, Jdotv_T, v):
-        self.p_TC, self.R_TC, self.J_T, self.Jdotv_T = p_TC, R_TC, J_T, Jdotv_T
-        self.V_T = J_T @ v
-
-
 class ControllerModel:
     """A controller's own robot model (robot-only plant and context).
 
     Built from the robot model file and the task-frame placement only: it has no
-    access to the simulation's plant or to any surface (DESIGN.md §2). The
+    access to the simulation's plant or to any surface (docs/surfaces.md). The
     per-step terms come from the compiled kernel (:mod:`drake_hfp.kernel`),
     whose constant model is read from this plant and context at construction
     (mass errors included): the plant stays the single source of truth.
@@ -346,11 +355,6 @@ class ControllerModel:
         k = self._terms
         return ToolKinematics(k.p_TC.copy(), k.R_TC.copy(), k.J_C.copy(), k.Jdotv_C.copy(), self._x[NUM_JOINTS:])
 
-    def task_kinematics(self) -> TaskKinematics:
-        """Pose, Jacobian, twist and J̇q̇ of C in the task frame."""
-        k = self._terms
-        return TaskKinematics(k.p_TC.copy(), k.R_TC.copy(), k.J_T.copy(), k.Jdotv_T.copy(), self._x[NUM_JOINTS:])
-
     def torque(self, qddot: np.ndarray, wrench: np.ndarray | None = None,
                J: np.ndarray | None = None) -> np.ndarray:
         """τ = D q̈ + C − τ_g − Jᵀ F (eqs. 3.2.1, 3.3.4, 3.4.5; see module docstring).
@@ -387,6 +391,7 @@ class TorqueController(LeafSystem):
     """
 
     INPUTS: tuple = (("estimated_state", 2 * NUM_JOINTS),)
+    STEP = None  # the subclass's compiled step (control_step.joint_step, task_step or tool_step)
 
     def __init__(self, model: ControllerModel, step, params: np.ndarray, *, period: float = CONTROL_PERIOD,
                  extra_state_size: int = 0, extra_state_initial: np.ndarray | None = None,
@@ -515,7 +520,6 @@ class PoseReferenceController(TorqueController):
     """
 
     CONFIG = CartesianGainsConfig
-    STEP = None
     SINGULAR_ERROR = None  # f(controller) -> Exception, when the step can report a singular configuration
     WRENCH_PORT = False    # an optional wrench_C input after INPUTS (fed forward when connected)
     INPUTS = (("estimated_state", 2 * NUM_JOINTS), ("y_des", 6), ("ydot_des", 6), ("yddot_des", 6))

@@ -11,7 +11,7 @@ Profiles (thesis ch. 5):
 
 Sign: f_des is the force the tool exerts on the environment along +z of the
 tool frame C (positive = pushing); the sensed environment-on-tool force is then
-f_z = -f_des in steady contact (DESIGN.md §3).
+f_z = -f_des in steady contact (docs/conventions.md).
 
 Every profile here is, piece by piece, a polynomial plus sinusoids of time:
 :class:`ForceProfileSource` outputs it from one Drake trajectory in C++

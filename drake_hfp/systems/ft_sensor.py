@@ -18,7 +18,7 @@ the exact pose X_SJc from the plant anyway). It is the flange's push on the
 sensor body; the wrench the tool side puts on the flange through the sensor is
 its negative.
 
-Sign (DESIGN.md §3): in a static press with gravity compensation the reported
+Sign (docs/conventions.md): in a static press with gravity compensation the reported
 force is the force the environment exerts on the tool; pressing the tool along
 its own +z on a surface gives f_z < 0.
 """
@@ -222,7 +222,7 @@ class ForceTorqueSensor(Diagram):
     child body, shifted from Jc to S. With ``gravity_compensation`` the static
     weight wrench of the bodies beyond the weld is subtracted, so in a static
     press ``wrench_C`` is the force the environment exerts on the tool:
-    pressing along tool +z gives f_z < 0 (DESIGN.md §3). ``wrench_C`` is the
+    pressing along tool +z gives f_z < 0 (docs/conventions.md). ``wrench_C`` is the
     same measured wrench moved to the tool frame C (force in C, moment about
     C's origin in C); bias, noise, saturation and filter act in S (the
     transducer axes) and are carried along rigidly.
@@ -379,10 +379,6 @@ class ForceTorqueSensor(Diagram):
         R = R_WS.matrix() if isinstance(R_WS, RotationMatrix) else np.asarray(R_WS, dtype=float)
         g_B = self._R_BS @ (R.T @ self._g_W)
         return self._G @ g_B
-
-    def noise_sample(self, k: int) -> np.ndarray:
-        """The noise (6,) added at sample k (N, N·m); a pure function of (seed, k)."""
-        return self._noise.sample(int(k))
 
     def get_reaction_forces_input_port(self):
         return self.GetInputPort("reaction_forces")

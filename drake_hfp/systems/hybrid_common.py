@@ -120,8 +120,8 @@ class ForceLoopConfig:
 
 
 def is_hybrid_config(config) -> bool:
-    """True for a hybrid controller's config (TaskHybridConfig, ToolHybridConfig): the ones with a force loop."""
-    return isinstance(getattr(config, "force", None), ForceLoopConfig)
+    """True for a hybrid controller's config (TaskHybridConfig, ToolHybridConfig): its declared ``KIND``."""
+    return config.KIND.hybrid
 
 
 @numba.njit(cache=True)

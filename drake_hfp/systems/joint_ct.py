@@ -1,11 +1,12 @@
 """Joint-space computed-torque controller (thesis §3.2, eqs. 3.2.1–3.2.2)."""
 
 import dataclasses
+import typing
 
 from drake_hfp.robot import NUM_JOINTS
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import (CONTROL_PERIOD, ControllerModel, PDGains, TorqueController,
-                                               base_params, set_gains, validate_config)
+from drake_hfp.systems.controller_base import (CONTROL_PERIOD, JOINT_CT, ControllerKind, ControllerModel, PDGains,
+                                               TorqueController, base_params, set_gains, validate_config)
 
 __all__ = ["JointComputedTorqueConfig", "JointComputedTorque"]
 
@@ -13,6 +14,8 @@ __all__ = ["JointComputedTorqueConfig", "JointComputedTorque"]
 @dataclasses.dataclass
 class JointComputedTorqueConfig:
     """Gains of :class:`JointComputedTorque` (joint order 1–6)."""
+
+    KIND: typing.ClassVar[ControllerKind] = JOINT_CT
 
     # PD gains on the joint error e = q_des − q.
     gains: PDGains = dataclasses.field(default_factory=PDGains)
@@ -33,6 +36,7 @@ class JointComputedTorque(TorqueController):
 
     INPUTS = (("estimated_state", 2 * NUM_JOINTS), ("q_des", NUM_JOINTS), ("qdot_des", NUM_JOINTS),
               ("qddot_des", NUM_JOINTS))
+    STEP = staticmethod(control_step.joint_step)
 
     def __init__(self, model: ControllerModel, config: JointComputedTorqueConfig | None = None,
                  *, period: float = CONTROL_PERIOD):
@@ -40,5 +44,5 @@ class JointComputedTorque(TorqueController):
         validate_config(config)
         params = base_params(model.effort_limits)
         set_gains(params, config.gains)
-        super().__init__(model, control_step.joint_step, params, period=period)
+        super().__init__(model, type(self).STEP, params, period=period)
         self.config = config

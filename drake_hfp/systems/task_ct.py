@@ -1,12 +1,13 @@
 """Task-space computed-torque controller with OAT angles (thesis §3.3)."""
 
 import dataclasses
+import typing
 
 from drake_hfp import kernel
 from drake_hfp.exceptions import OatSingularityError
 from drake_hfp.oat import oat_from_R
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import CartesianGainsConfig, PoseReferenceController
+from drake_hfp.systems.controller_base import TASK_CT, CartesianGainsConfig, ControllerKind, PoseReferenceController
 
 __all__ = ["TaskComputedTorqueConfig", "TaskComputedTorque"]
 
@@ -18,6 +19,8 @@ class TaskComputedTorqueConfig(CartesianGainsConfig):
     ``gains``: PD gains on e_y = y_des − y (eq. 3.3.6); ``dls``: the damped
     inverse of the OAT Jacobian J0 (eqs. 3.3.4–3.3.6).
     """
+
+    KIND: typing.ClassVar[ControllerKind] = TASK_CT
 
 
 class TaskComputedTorque(PoseReferenceController):

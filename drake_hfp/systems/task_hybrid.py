@@ -1,11 +1,13 @@
 """Hybrid force/position control in the task space (thesis §4.2) — the baseline."""
 
 import dataclasses
+import typing
 
 import numpy as np
 
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, base_params, validate_config
+from drake_hfp.systems.controller_base import (CONTROL_PERIOD, TASK_HYBRID, ControllerKind, ControllerModel, base_params,
+                                               validate_config)
 from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
                                              declare_mode_ports, hybrid_params)
 from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
@@ -16,6 +18,8 @@ __all__ = ["TaskHybridConfig", "TaskHybrid"]
 @dataclasses.dataclass
 class TaskHybridConfig:
     """Gains, selection and thresholds of :class:`TaskHybrid`."""
+
+    KIND: typing.ClassVar[ControllerKind] = TASK_HYBRID
 
     # Position loops on (x, y, z, O, A, T) and the damped inverse of J0.
     position: TaskComputedTorqueConfig = dataclasses.field(default_factory=TaskComputedTorqueConfig)
@@ -39,11 +43,6 @@ class TaskHybridConfig:
         d = np.asarray(self.push_direction, dtype=float)
         if d.shape != (3,) or abs(np.linalg.norm(d) - 1) > 1e-9:
             raise ValueError(f"push_direction must be a unit 3-vector; got {self.push_direction}")
-
-    @property
-    def selected_axes(self) -> np.ndarray:
-        """Indices (0 x, 1 y, 2 z) of the force-controlled task axes."""
-        return np.flatnonzero(np.asarray(self.selection, dtype=float))
 
 
 class TaskHybrid(TaskComputedTorque):

@@ -1,9 +1,10 @@
 """Tool-space computed-torque controller (thesis §3.4–3.5, App. B)."""
 
 import dataclasses
+import typing
 
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import CartesianGainsConfig, PoseReferenceController
+from drake_hfp.systems.controller_base import TOOL_CT, CartesianGainsConfig, ControllerKind, PoseReferenceController
 
 __all__ = ["ToolComputedTorqueConfig", "ToolComputedTorque"]
 
@@ -15,6 +16,8 @@ class ToolComputedTorqueConfig(CartesianGainsConfig):
     ``gains``: PD gains on the tool-frame error (eq. 3.4.6); ``dls``: the
     damped inverse of the tool Jacobian 𝔍 (as eqs. 3.3.4–3.3.6).
     """
+
+    KIND: typing.ClassVar[ControllerKind] = TOOL_CT
 
 
 class ToolComputedTorque(PoseReferenceController):

@@ -2,13 +2,15 @@
 
 import dataclasses
 import math
+import typing
 
 import numpy as np
 
 from drake_hfp.checks import require_positive
 from drake_hfp.systems import control_step as cs
 from drake_hfp.systems.control_step import alignment_error
-from drake_hfp.systems.controller_base import CONTROL_PERIOD, ControllerModel, base_params, validate_config
+from drake_hfp.systems.controller_base import (CONTROL_PERIOD, TOOL_HYBRID, ControllerKind, ControllerModel, base_params,
+                                               validate_config)
 from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
                                              declare_mode_ports, hybrid_params)
 from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
@@ -91,6 +93,8 @@ class ContactLossConfig:
 @dataclasses.dataclass
 class ToolHybridConfig:
     """Gains and thresholds of :class:`ToolHybrid` (position part as ToolComputedTorque)."""
+
+    KIND: typing.ClassVar[ControllerKind] = TOOL_HYBRID
 
     # Position/orientation loops (tool x, y, z, rx, ry, rz) and the damped inverse.
     position: ToolComputedTorqueConfig = dataclasses.field(default_factory=ToolComputedTorqueConfig)

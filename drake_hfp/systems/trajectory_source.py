@@ -1,6 +1,6 @@
 """Desired task-space pose of the tool tip, y = (x, y, z, O, A, T), and its rates.
 
-The thesis plans in y (DESIGN.md §3): positions of the tool tip C in the task
+The thesis plans in y (docs/conventions.md): positions of the tool tip C in the task
 frame T (m), then the OAT angles of R_TC (rad, :mod:`drake_hfp.oat`). A
 :class:`TaskTrajectory` is a list of segments played one after the other from
 t = 0, starting at the robot's initial pose ``y0``:
