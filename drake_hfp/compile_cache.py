@@ -2,17 +2,17 @@
 
 The controllers' 1 kHz steps and the kinematics kernel are numba functions compiled on their first call
 and cached beside their sources (``__pycache__/*.nbi`` index, ``*.nbc`` code). A cache is *cold* for a
-function when its index is missing or was written for another version of the source file (numba keys
-the index by the file's modification time and size): the next call then compiles it.
+function when its index is missing or was written for another version of the source file (numba 0.68 keys
+the index by a hash of the file's contents): the next call then compiles it.
 """
 
 from drake_hfp.kernel import update_tool_kinematics
 
 __all__ = ["COMPILE_ESTIMATE_S", "is_cached", "run_needs_compiling", "compile_notice"]
 
-#: About how long the first run compiles (s): the tool-space step and the kernel, measured on a 2-core
-#: machine with an empty cache (docs/performance.md); the other steps take less.
-COMPILE_ESTIMATE_S = 40
+#: About how long the first run compiles (s): the tool-space step and the kernel, 47 s of CPU measured
+#: with an empty cache (a table run on a 2-core machine; docs/performance.md); the other steps take less.
+COMPILE_ESTIMATE_S = 45
 
 
 def is_cached(dispatcher) -> bool:
