@@ -20,7 +20,7 @@ import tempfile
 import numpy as np
 from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, Meshcat, Role, Sphere
 
-__all__ = ["frame_work_cell", "WorkCell", "work_cell", "view_heading", "camera_pose", "shape_points",
+__all__ = ["frame_work_cell", "WorkCell", "work_cell", "view_heading", "view_elevation", "camera_pose", "shape_points",
            "find_chromium", "screenshot", "VERTICAL_FOV_DEG"]
 
 #: Vertical field of view of Meshcat's default perspective camera, degrees.
@@ -32,7 +32,11 @@ FILL = 0.85
 #: Beside the robot: the camera's direction turned from the line base → work, degrees.
 AZIMUTH_DEG = -60.0
 #: Across an elongated surface: turned from its short axis, degrees.
-ACROSS_AZIMUTH_DEG = -25.0
+ACROSS_AZIMUTH_DEG = -40.0
+#: Across an elongated surface: the camera's elevation, degrees. From this high the robot behind the surface
+#: stands above its far edge; from 35° the parabola's trough framed the robot's pedestal, 0.26 m beyond the
+#: slab, as if it stood inside it (tests/test_meshcat_view.py counts the pedestal's pixels the slab encloses).
+ACROSS_ELEVATION_DEG = 60.0
 #: A surface is elongated when its horizontal spread one way is this many times the other's.
 ELONGATION = 1.3
 #: The camera's elevation above the horizontal, degrees.
@@ -145,27 +149,44 @@ def _reach(plant, robot, context) -> tuple[np.ndarray, float]:
     return chain[0], float(sum(np.linalg.norm(b - a) for a, b in zip(chain, chain[1:])))
 
 
+def _across_axis(cell: WorkCell) -> np.ndarray | None:
+    """The horizontal short axis of surfaces longer one way than the other, pointing away from the robot; or None.
+
+    Elongated: the ratio of the surfaces' horizontal spreads is over :data:`ELONGATION` (e.g. the parabolic
+    cylinder).
+    """
+    if len(cell.surface_points) < 3:
+        return None
+    xy = cell.surface_points[:, :2] - cell.surface_points[:, :2].mean(axis=0)
+    spread, axes = np.linalg.eigh(xy.T @ xy / len(xy))
+    if not spread[1] > ELONGATION**2 * max(spread[0], 1e-12):
+        return None
+    away = cell.surface_points[:, :2].mean(axis=0) - cell.base[:2]  # from the robot to the surfaces
+    return axes[:, 0] if axes[:, 0] @ away >= 0 else -axes[:, 0]
+
+
 def view_heading(cell: WorkCell) -> float:
     """The horizontal direction from the work cell's centre toward the camera, rad (atan2 in W).
 
-    Surfaces longer one way than the other (ratio of horizontal spreads over
-    :data:`ELONGATION`, e.g. the parabolic cylinder) are seen across their
-    short axis, from the side away from the robot and turned
+    Elongated surfaces (:func:`_across_axis`) are seen across their short
+    axis, from the side away from the robot and turned
     :data:`ACROSS_AZIMUTH_DEG`: an extruded profile shows, with the robot
     reaching in behind it. Otherwise the camera stands beside the robot,
     turned :data:`AZIMUTH_DEG` from the line base → centre.
     """
+    short = _across_axis(cell)
+    if short is not None:
+        return math.atan2(short[1], short[0]) + math.radians(ACROSS_AZIMUTH_DEG)
     centre = (np.min(cell.points, axis=0) + np.max(cell.points, axis=0)) / 2
-    if len(cell.surface_points) >= 3:
-        xy = cell.surface_points[:, :2] - cell.surface_points[:, :2].mean(axis=0)
-        spread, axes = np.linalg.eigh(xy.T @ xy / len(xy))
-        if spread[1] > ELONGATION**2 * max(spread[0], 1e-12):
-            away = cell.surface_points[:, :2].mean(axis=0) - cell.base[:2]  # from the robot to the surfaces
-            short = axes[:, 0] if axes[:, 0] @ away >= 0 else -axes[:, 0]
-            return math.atan2(short[1], short[0]) + math.radians(ACROSS_AZIMUTH_DEG)
     toward = (centre - cell.base)[:2]
     heading = math.atan2(toward[1], toward[0]) if np.linalg.norm(toward) > 1e-6 else 0.0
     return heading + math.radians(AZIMUTH_DEG)
+
+
+def view_elevation(cell: WorkCell) -> float:
+    """The camera's elevation above the horizontal, degrees: :data:`ACROSS_ELEVATION_DEG` across an elongated
+    surface (the robot behind it then stands above its far edge), else :data:`ELEVATION_DEG`."""
+    return ACROSS_ELEVATION_DEG if _across_axis(cell) is not None else ELEVATION_DEG
 
 
 def camera_pose(points, heading: float, *, elevation_deg: float = ELEVATION_DEG, fov_deg: float = VERTICAL_FOV_DEG,
@@ -205,7 +226,7 @@ def camera_pose(points, heading: float, *, elevation_deg: float = ELEVATION_DEG,
 def frame_work_cell(meshcat: Meshcat, built) -> tuple[np.ndarray, np.ndarray]:
     """Points Meshcat's camera at the work cell of a built diagram; returns (camera position, target) in W."""
     cell = work_cell(built)
-    camera, target = camera_pose(cell.points, view_heading(cell))
+    camera, target = camera_pose(cell.points, view_heading(cell), elevation_deg=view_elevation(cell))
     meshcat.SetCameraPose(camera, target)
     return camera, target
 

@@ -12,8 +12,8 @@ from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Meshcat, Sphere
 
 from drake_hfp.diagram import build_diagram
 from drake_hfp.meshcat_view import (
-    ACROSS_AZIMUTH_DEG, AZIMUTH_DEG, ELEVATION_DEG, VERTICAL_FOV_DEG, WorkCell, camera_pose, find_chromium, frame_work_cell, screenshot, shape_points,
-    view_heading, work_cell)
+    ACROSS_AZIMUTH_DEG, ACROSS_ELEVATION_DEG, AZIMUTH_DEG, ELEVATION_DEG, VERTICAL_FOV_DEG, WorkCell, camera_pose, find_chromium, frame_work_cell, screenshot, shape_points,
+    view_elevation, view_heading, work_cell)
 from drake_hfp.scenario import load_scenario
 from drake_hfp.simulate import simulate
 
@@ -79,9 +79,11 @@ def test_an_elongated_surface_is_seen_across_from_beyond_it():
     cell = WorkCell(points=slab, base=np.zeros(3), surface_points=slab)
     # along +x (the short axis, away from the base at x = 0), turned by the set angle
     assert math.degrees(view_heading(cell)) == pytest.approx(ACROSS_AZIMUTH_DEG)
+    assert view_elevation(cell) == ACROSS_ELEVATION_DEG  # from higher: the robot behind stands above its far edge
     square = np.array([[x, y, 0.0] for x in (0.4, 1.0) for y in (-0.3, 0.3)])
-    beside = view_heading(WorkCell(points=square, base=np.zeros(3), surface_points=square))
-    assert math.degrees(beside) == pytest.approx(AZIMUTH_DEG)  # no long axis: beside the robot, from base → work
+    beside = WorkCell(points=square, base=np.zeros(3), surface_points=square)
+    assert math.degrees(view_heading(beside)) == pytest.approx(AZIMUTH_DEG)  # no long axis: beside the robot
+    assert view_elevation(beside) == ELEVATION_DEG
 
 
 @pytest.mark.parametrize("name", ["parabola", "table_tool_hybrid", "sphere", "circle_tool_ct"])
@@ -89,7 +91,7 @@ def test_the_robot_and_the_surfaces_are_in_view(name):
     """For each kind of scene, the robot at its start, the path and the surfaces fit the view with room to spare."""
     built = build_diagram(load_scenario(name))
     cell = work_cell(built)
-    camera, target = camera_pose(cell.points, view_heading(cell))
+    camera, target = camera_pose(cell.points, view_heading(cell), elevation_deg=view_elevation(cell))
     x, y = view_tangents(cell.points, camera, target)
     tan_v = math.tan(math.radians(VERTICAL_FOV_DEG) / 2)
     assert np.max(np.abs(y)) <= 0.86 * tan_v and np.max(np.abs(x)) <= 0.86 * 4 / 3 * tan_v
@@ -141,9 +143,10 @@ def parabola_renders(tmp_path_factory):
     simulate(scenario, folder / "run", meshcat=True, quiet=True)
     html = (folder / "run" / "meshcat.html").read_text()
     renders = {}
-    robot, surface = "/drake/visual/puma560", "/drake/visual/surface_0_visual"
+    robot, surface, base = "/drake/visual/puma560", "/drake/visual/surface_0_visual", "/drake/visual/puma560/base_link"
     assert robot.encode() in b"".join(map(base64.b64decode, re.findall(r"base64,([A-Za-z0-9+/=]+)", html)))
-    for name, page in [("full", html), ("no_robot", hidden(html, robot)), ("empty", hidden(html, robot, surface))]:
+    for name, page in [("full", html), ("no_robot", hidden(html, robot)), ("empty", hidden(html, robot, surface)),
+                       ("no_base", hidden(html, base))]:
         (folder / f"{name}.html").write_text(page)
         screenshot(folder / f"{name}.html", folder / f"{name}.png", size=(1280, 720), chromium=CHROMIUM)
         renders[name] = matplotlib.image.imread(folder / f"{name}.png")[:, :, :3]
@@ -161,3 +164,15 @@ def test_rendered_robot_fills_a_good_part_of_the_frame(parabola_renders):
     left, top, right, bottom = changed_box(full, parabola_renders["empty"])  # robot and surface together
     assert (bottom - top) / height > 0.6 and (right - left) / width > 0.3, (left, top, right, bottom)
     assert left > 2 and top > 2 and right < width - 3 and bottom < height - 3, (left, top, right, bottom)
+
+
+@needs_chromium
+def test_rendered_pedestal_does_not_stand_inside_the_trough(parabola_renders):
+    """The robot's base (plate and pedestal, 0.26 m beyond the slab) is not drawn inside the slab's trough: almost
+    none of its pixels has slab pixels to its left, to its right and below it (30 % had from the earlier view)."""
+    base = np.max(np.abs(parabola_renders["full"] - parabola_renders["no_base"]), axis=2) > 0.1
+    slab = np.max(np.abs(parabola_renders["no_robot"] - parabola_renders["empty"]), axis=2) > 0.1
+    rows, cols = np.nonzero(base)
+    assert rows.size > 1000  # the base is in view
+    enclosed = [slab[y, :x].any() and slab[y, x + 1:].any() and slab[y + 1:, x].any() for y, x in zip(rows, cols)]
+    assert np.mean(enclosed) < 0.05, np.mean(enclosed)
