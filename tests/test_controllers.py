@@ -7,6 +7,7 @@ differences. The plant-side convention (controller_base docstring) is
 M q̈ + C q̇ = τ_g + τ + J_Cᵀ F_C with F_C the sensed wrench of the environment on the tool.
 """
 
+import dataclasses
 import inspect
 import math
 
@@ -117,6 +118,20 @@ def test_controllers_are_leaf_systems_with_their_ports(name):
                for i in range(controller.num_output_ports())]
     assert outputs == [("actuation", 6), ("torque_clipped", 1)] + ([("mode", 1), ("t_switch", 1)] if "hybrid" in name
                                                                   else [])
+
+
+def test_each_config_declares_its_kind():
+    """The controller's kind is declared by its config class (space and hybrid), not guessed from its fields."""
+    from drake_hfp.systems.controller_base import JOINT_CT, TASK_CT, TASK_HYBRID, TOOL_CT, TOOL_HYBRID
+    from drake_hfp.systems.hybrid_common import is_hybrid_config
+
+    kinds = {JointComputedTorqueConfig: JOINT_CT, TaskComputedTorqueConfig: TASK_CT, ToolComputedTorqueConfig: TOOL_CT,
+             TaskHybridConfig: TASK_HYBRID, ToolHybridConfig: TOOL_HYBRID}
+    for config_class, kind in kinds.items():
+        assert config_class.KIND == kind and config_class().KIND == kind
+        assert is_hybrid_config(config_class()) == (config_class in (TaskHybridConfig, ToolHybridConfig))
+        assert "KIND" not in {field.name for field in dataclasses.fields(config_class)}  # not a YAML field
+    assert [k.space for k in kinds.values()] == ["joint", "task", "tool", "task", "tool"]
 
 
 # --- 0. our own reference model -----------------------------------------------------------

@@ -71,6 +71,24 @@ def test_overrides():
         load_scenario("parabola", ["controller.force.kpf=-1"])
 
 
+def test_source_fields_are_declared_and_not_yaml_fields(tmp_path):
+    """load_scenario sets the declared source_path, source_text and overrides; a YAML file cannot set them, and
+    the resolved dump (the run's scenario.yaml and hash) does not hold them."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from drake_hfp.scenario import Scenario
+
+    assert Scenario.source_path is None and Scenario.source_text is None and Scenario.overrides == ()
+    s = load_scenario("parabola", ["duration=3"])
+    assert s.source_path == DIAGRAMS_DIR / "parabola.yaml" and s.source_text == s.source_path.read_text()
+    assert s.overrides == ("duration=3",)
+    assert "source_path" not in yaml_dump_typed(s) and "overrides" not in yaml_dump_typed(s)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("source_path: elsewhere.yaml\n")
+    with pytest.raises(ScenarioError, match="source_path: unknown field"):
+        load_scenario(bad)
+
+
 def short_run(name, tmp_path, duration, *extra):
     scenario = load_scenario(name, [f"duration={duration}", "outputs.figures=false", "outputs.progress=false",
                                     *extra])
