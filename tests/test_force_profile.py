@@ -120,19 +120,21 @@ def test_compiled_source_equals_the_profile(profile):
     assert max(worst) <= 1e-12, worst
 
 
+class Wobble(ForceProfile):
+    """A user's own profile: value and rate only, no exact form."""
+
+    def value(self, t):
+        return 5.0 + math.tanh(t)
+
+    def rate(self, t):
+        return 1.0 - math.tanh(t) ** 2
+
+    def lower_bound(self):
+        return 4.0
+
+
 def test_a_profile_without_an_exact_form_is_evaluated_in_python():
     """A user's own ForceProfile (value and rate only) is output as it computes them."""
-
-    class Wobble(ForceProfile):
-        def value(self, t):
-            return 5.0 + math.tanh(t)
-
-        def rate(self, t):
-            return 1.0 - math.tanh(t) ** 2
-
-        def lower_bound(self):
-            return 4.0
-
     source = ForceProfileSource(Wobble())
     assert not source.compiled
     f, fdot = evaluate(Wobble(), [0.0, 0.5, 3.0])
@@ -142,17 +144,6 @@ def test_a_profile_without_an_exact_form_is_evaluated_in_python():
 
 def test_profile_leaf_outputs_value_and_rate():
     """_ProfileLeaf, the Python system of a profile without an exact form: f_des and f_des_dot at the context time."""
-
-    class Wobble(ForceProfile):
-        def value(self, t):
-            return 5.0 + math.tanh(t)
-
-        def rate(self, t):
-            return 1.0 - math.tanh(t) ** 2
-
-        def lower_bound(self):
-            return 4.0
-
     leaf = _ProfileLeaf(Wobble())
     context = leaf.CreateDefaultContext()
     for t in [0.0, 0.3, 2.0]:
