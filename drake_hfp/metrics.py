@@ -54,7 +54,7 @@ import math
 import numpy as np
 
 from drake_hfp.oat import R_from_oat
-from drake_hfp.systems.controller_base import TASK_HYBRID
+from drake_hfp.systems.controller_base import TASK_HYBRID, TOOL_HYBRID
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of, rotation_to_axis
 
@@ -249,15 +249,20 @@ def force_frame_position_error(log: dict, d_C: np.ndarray, approach_axis: np.nda
     return np.einsum("nji,nj->ni", R_TF, e_T)[:, :2]
 
 
+def surface_following_of(controller_config):
+    """The tool hybrid's ``surface_following`` config; None for the other kinds (which have none)."""
+    return controller_config.surface_following if controller_config.KIND == TOOL_HYBRID else None
+
+
 def _followed_axis(controller_config) -> np.ndarray | None:
     """The approach axis in T when the controller follows the surface, else None."""
-    follow = getattr(controller_config, "surface_following", None)
+    follow = surface_following_of(controller_config)
     return follow.unit_axis() if follow is not None and follow.enabled else None
 
 
 def approach_axis_of(controller_config) -> np.ndarray:
     """The approach axis u in T along which the path is projected onto the surface (task z by default)."""
-    follow = getattr(controller_config, "surface_following", None)
+    follow = surface_following_of(controller_config)
     return follow.unit_axis() if follow is not None else np.array([0.0, 0.0, 1.0])
 
 

@@ -42,7 +42,7 @@ import numpy as np
 
 from drake_hfp.oat import R_from_oat
 from drake_hfp.placement import PoseChain, aligned_rotations
-from drake_hfp.metrics import approach_axis_of
+from drake_hfp.metrics import approach_axis_of, surface_following_of
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
 
@@ -174,7 +174,7 @@ def predict_poses(trajectory, controller, geometries: list, radius: float, *, du
     after = np.arange(len(times)) >= max(int(touch[0]), 1)  # from the first touch on; the first pose is the start
     gaps = [np.where(after, gap, np.inf) for gap in gaps]  # no contact poses needed before it
     tool_space = controller.KIND.space == "tool"
-    follow = getattr(controller, "surface_following", None)
+    follow = surface_following_of(controller)
     thesis_law = tool_space and not (follow is not None and follow.enabled)
     d_C = force_axis_of(controller)
     along = _along_axis(geometries, p, gaps, radius, max_gap, approach_axis_of(controller), p[0], reach)
