@@ -31,7 +31,6 @@ first torque from the initial state, so the arm is not dropped at t = 0.
 import dataclasses
 import inspect
 import math
-import typing
 
 import numpy as np
 from pydrake.math import RigidTransform
