@@ -69,6 +69,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     loaded = time.perf_counter() - clock
     if args.path:
         return _print_path(scenario)
+    if not args.quiet:
+        _announce_compiling(scenario)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / _default_run_name(args.scenario)
     try:
         result = simulate(scenario, out, overwrite=args.overwrite, quiet=args.quiet,
@@ -99,6 +101,15 @@ def _print_path(scenario) -> int:
         raise DrakeHfpError(f"{scenario.source_path}: {error}") from error
     print(path_table(scenario, built.trajectory))
     return 0
+
+
+def _announce_compiling(scenario) -> None:
+    """One line on stderr when the run will first compile its controller's step (an empty or stale cache)."""
+    from drake_hfp.compile_cache import compile_notice, run_needs_compiling
+    from drake_hfp.diagram import CONTROLLERS
+
+    if run_needs_compiling(CONTROLLERS[type(scenario.controller)]):
+        print(compile_notice(), file=sys.stderr, flush=True)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:

@@ -90,7 +90,7 @@ def copy_user_meshes(scenario, tree: dict, folder: pathlib.Path) -> list[str]:
 
     Returns a comment line per copied mesh: the original's absolute path and its SHA-256.
     """
-    source = getattr(scenario, "source_path", None)
+    source = scenario.source_path
     base_dir = source.parent if source is not None else None
     notes = []
     for i, surface in enumerate(scenario.surfaces):

@@ -1,12 +1,13 @@
 """Task-space computed-torque controller with OAT angles (thesis §3.3)."""
 
 import dataclasses
+import typing
 
 from drake_hfp import kernel
 from drake_hfp.exceptions import OatSingularityError
 from drake_hfp.oat import oat_from_R
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import CartesianGainsConfig, PoseReferenceController
+from drake_hfp.systems.controller_base import TASK_CT, CartesianGainsConfig, ControllerKind, PoseReferenceController
 
 __all__ = ["TaskComputedTorqueConfig", "TaskComputedTorque"]
 
@@ -18,6 +19,8 @@ class TaskComputedTorqueConfig(CartesianGainsConfig):
     ``gains``: PD gains on e_y = y_des − y (eq. 3.3.6); ``dls``: the damped
     inverse of the OAT Jacobian J0 (eqs. 3.3.4–3.3.6).
     """
+
+    KIND: typing.ClassVar[ControllerKind] = TASK_CT
 
 
 class TaskComputedTorque(PoseReferenceController):
@@ -39,13 +42,13 @@ class TaskComputedTorque(PoseReferenceController):
 
     CONFIG = TaskComputedTorqueConfig
     STEP = staticmethod(control_step.task_step)
-    SINGULAR_ERROR = staticmethod(lambda core: _singular_error(core))
+    SINGULAR_ERROR = staticmethod(lambda controller: _singular_error(controller))
 
 
-def _singular_error(core) -> Exception:
+def _singular_error(controller) -> Exception:
     """At A = ±π/2 the OAT rates and the task-space law do not exist (§3.3, §4.4): oat_from_R's error."""
     try:
-        oat_from_R(kernel.data_views(core.model.kernel_model, core._kernel_data).R_TC)
+        oat_from_R(kernel.data_views(controller.model.kernel_model, controller._kernel_data).R_TC)
     except OatSingularityError as error:
         return error
     return OatSingularityError("the task-space controller's orientation is at the OAT singularity A = ±pi/2")
