@@ -168,7 +168,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_place(args: argparse.Namespace) -> int:
-    from drake_hfp.place import (check_writable, format_report, no_placement_message, plan_placement,
+    from drake_hfp.place_command import (check_writable, format_report, no_placement_message, plan_placement,
                                  write_task_frame)
     from drake_hfp.scenario import load_scenario
 

@@ -181,7 +181,7 @@ def check_hybrid_path_reach(scenario: Scenario, trajectory: TaskTrajectory, kine
     what the prediction assumes.
     """
     from drake_hfp.joint_limits import JOINT_LIMIT_BAND
-    from drake_hfp.placement import reach_along, reach_warning
+    from drake_hfp.placement_search import reach_along, reach_warning
     from drake_hfp.predicted_path import predict_poses
 
     if not is_hybrid_config(scenario.controller):

@@ -11,7 +11,7 @@ places:
 * the safety stop ``safety.stop_at_joint_limit`` (:class:`JointLimitWatch`,
   in the run's monitor);
 * the reach check before a hybrid run and ``drake-hfp place``
-  (:mod:`drake_hfp.placement`).
+  (:mod:`drake_hfp.placement_search`).
 """
 
 import math

@@ -41,7 +41,7 @@ desired path y_des(t):
 import numpy as np
 
 from drake_hfp.oat import R_from_oat
-from drake_hfp.placement import PoseChain, aligned_rotations
+from drake_hfp.placement_search import PoseChain, aligned_rotations
 from drake_hfp.metrics import approach_axis_of, surface_following_of
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of

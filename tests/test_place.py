@@ -9,8 +9,8 @@ from pydrake.common.yaml import yaml_dump_typed
 from drake_hfp.cli import main
 from drake_hfp.diagram import build_diagram
 from drake_hfp.exceptions import DrakeHfpError
-from drake_hfp.place import current_reach, plan_placement, write_task_frame
-from drake_hfp.placement import Placement
+from drake_hfp.place_command import current_reach, plan_placement, write_task_frame
+from drake_hfp.placement_search import Placement
 from drake_hfp.resources import DIAGRAMS_DIR
 from drake_hfp.scenario import load_scenario
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from drake_hfp import puma_kinematics as pk
-from drake_hfp.placement import (PoseChain, X_0T_of, aligned_rotations, reach_along, reach_warning,
+from drake_hfp.placement_search import (PoseChain, X_0T_of, aligned_rotations, reach_along, reach_warning,
                                  search_task_frame)
 from rotations import random_rotation
 

@@ -3,7 +3,7 @@
 The poses to reach are the scenario's start pose and its desired path every
 ``step`` seconds, and for a hybrid controller the poses the tool turns to on
 the scenario's surfaces (:mod:`drake_hfp.predicted_path`). The search
-(:func:`drake_hfp.placement.search_task_frame`) moves only the task frame:
+(:func:`drake_hfp.placement_search.search_task_frame`) moves only the task frame:
 every pose in T stays as the scenario gives it. The result is the offset and
 yaw from the shoulder, and the joint-limit margin along the poses for it and
 for the scenario's current placement (:func:`plan_placement`,
@@ -31,7 +31,7 @@ from pydrake.math import RigidTransform
 
 from drake_hfp.exceptions import DrakeHfpError, UnreachablePoseError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
-from drake_hfp.placement import Placement, PoseChain, ReachReport, X_0T_of, reach_along, search_task_frame
+from drake_hfp.placement_search import Placement, PoseChain, ReachReport, X_0T_of, reach_along, search_task_frame
 from drake_hfp.predicted_path import predict_poses
 from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError, load_scenario
