@@ -12,8 +12,11 @@
 * VectorLogSinks sampled every control period, and optionally Meshcat (its
   camera framed on the robot and the surfaces, drake_hfp.meshcat_view).
 
-For the joint computed-torque controller the task trajectory is converted to
-a joint trajectory by IK at 100 Hz (a C2 spline through the IK solutions).
+The run's checks and planning (the start by IK, the path's reach, the predicted
+contact poses) are drake_hfp.planning's, done before the systems are added; its
+names stay importable from here. For the joint computed-torque controller the
+task trajectory is converted to a joint trajectory by IK at 100 Hz (a C2
+spline through the IK solutions, drake_hfp.planning.joint_trajectory_by_ik).
 The sensed wrench goes to the hybrid controllers only (the computed-torque
 controllers run in free motion); they feed it forward as the contact wrench,
 so the sensor must compensate the tool's weight, which their model already
@@ -25,26 +28,26 @@ import pathlib
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
-from pydrake.trajectories import PiecewisePolynomial
 
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.meshcat_view import frame_work_cell
-from drake_hfp.puma_kinematics import DH_TABLE, geometric_jacobian
+from drake_hfp.planning import (check_free_motion_path, check_hybrid_path_reach, check_start_clear_of_surfaces,
+                                ik_along, initial_joint_angles, joint_trajectory_by_ik, plan_run,
+                                task_frame_placement)
 from drake_hfp.resources import PACKAGE_DIR
-from drake_hfp.robot import Puma560, RobotKinematics, add_puma560, pose_to_y
+from drake_hfp.robot import Puma560, add_puma560
 from drake_hfp.safety import add_safety_screen
 from drake_hfp.scenario import Scenario, ScenarioError
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, UserMesh, add_surface
 from drake_hfp.systems.contact_truth import ContactGroundTruth
-from drake_hfp.systems.controller_base import TASK_CT, TOOL_CT, ControllerModel
+from drake_hfp.systems.controller_base import ControllerModel
 from drake_hfp.systems.force_profile import ForceProfileSource
 from drake_hfp.systems.ft_sensor import ForceTorqueSensor, ForceTorqueSensorConfig
-from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.joint_ct import JointComputedTorque, JointComputedTorqueConfig
 from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 from drake_hfp.systems.task_hybrid import TaskHybrid, TaskHybridConfig
@@ -87,118 +90,9 @@ class BuiltDiagram:
     warnings: list = dataclasses.field(default_factory=list)
 
 
-def task_frame_placement(scenario: Scenario) -> tuple[RigidTransform, RigidTransform]:
-    """(X_ST, X_WT): the task frame in the shoulder frame and in the world."""
-    cfg = scenario.task_frame
-    X_ST = RigidTransform(RotationMatrix.MakeZRotation(cfg.yaw), np.asarray(cfg.offset, dtype=float))
-    X_WS = RigidTransform([0.0, 0.0, DH_TABLE[0][0]])  # base at the world origin
-    return X_ST, X_WS @ X_ST
-
-
 def make_controller(config, model: ControllerModel):
     """The controller LeafSystem for a controller config (picked by its type)."""
     return CONTROLLERS[type(config)](model, config)
-
-
-def initial_joint_angles(scenario: Scenario, kinematics: RobotKinematics) -> np.ndarray:
-    """q0 from the start pose (IK) or the given joint angles, inside the joint limits."""
-    start = scenario.start
-    if start.q is not None:
-        q0 = np.asarray(start.q, dtype=float)
-        lower, upper = kinematics.q_lower, kinematics.q_upper
-        bad = [f"q{i + 1} = {q0[i]:.4f} rad not in [{lower[i]:.4f}, {upper[i]:.4f}]"
-               for i in range(6) if not lower[i] <= q0[i] <= upper[i]]
-        if bad:
-            raise ScenarioError(f"start.q: joint(s) outside their limits: {'; '.join(bad)}")
-        return q0
-    try:
-        return kinematics.ik(start.pose, q_nominal=start.q_nominal)
-    except Exception as error:
-        raise ScenarioError(f"start.pose: {error}") from None
-
-
-def check_start_clear_of_surfaces(p_TC: np.ndarray, surfaces: list, radius: float) -> None:
-    """The ball must not start inside a surface's material (a clear error otherwise)."""
-    for i, handle in enumerate(surfaces):
-        if handle.geometry is None:
-            continue
-        d = float(handle.geometry.signed_distance(p_TC))
-        if d < radius:
-            raise ScenarioError(
-                f"start: the ball (centre {np.round(p_TC, 4).tolist()} m in T, radius {radius} m) starts "
-                f"{radius - d:.4f} m inside surfaces[{i}] ({type(handle.surface).__name__}); start it off the "
-                f"surface and approach with a Line segment")
-
-
-def ik_along(trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.ndarray, step: float):
-    """(times, joint angles) along the trajectory every ``step`` s, each IK nearest the previous.
-
-    Raises:
-        ScenarioError: naming the first time whose pose cannot be reached.
-    """
-    times = np.arange(0.0, trajectory.end_time + step, step)
-    qs = [q0]
-    for t in times[1:]:
-        try:
-            qs.append(kinematics.ik(trajectory.eval(t)[0], q_nominal=qs[-1]))
-        except DrakeHfpError as error:
-            raise ScenarioError(f"trajectory: the desired pose at t = {t:.2f} s cannot be reached: {error}") from None
-    return times, np.array(qs)
-
-
-def check_free_motion_path(trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.ndarray,
-                           controller_config, *, step: float = 0.05) -> None:
-    """For the task- and tool-space computed-torque controllers (free motion: the desired path is the path).
-
-    Every pose along the trajectory (every ``step`` seconds) must be reachable
-    within the joint limits on the branch of q0, and the tool Jacobian must not
-    come near singular: |det J| below a tenth of the controller's damping
-    threshold means the damped inverse would not track the path there. The
-    joint-space controller's path is checked by :func:`joint_trajectory_by_ik`
-    (its own IK walk), and the hybrid controllers not at all: in contact they
-    leave the desired path (the tool turns onto the surface normal).
-    """
-    if controller_config.KIND not in (TASK_CT, TOOL_CT):
-        return
-    floor = 0.1 * controller_config.dls.manipulability_threshold
-    X_6C = kinematics.X_6C.GetAsMatrix4()
-    for t, q in zip(*ik_along(trajectory, kinematics, q0, step)):
-        w = abs(np.linalg.det(geometric_jacobian(q, X_6C)))
-        if w < floor:
-            raise ScenarioError(
-                f"trajectory: at t = {t:.2f} s the path passes a robot singularity (|det J| = {w:.2e} < {floor:.1e});"
-                f" the controller cannot track it there — move the path or the task frame")
-
-
-def check_hybrid_path_reach(scenario: Scenario, trajectory: TaskTrajectory, kinematics: RobotKinematics,
-                            q0: np.ndarray, surfaces: list, *, step: float = 0.1) -> list[str]:
-    """For the hybrid controllers: warnings (not errors) when the predicted poses come within 1° of a joint limit.
-
-    The poses are those :func:`drake_hfp.predicted_path.predict_poses` expects
-    (the path, and on the surfaces the ball resting on them with the tool on
-    the normal), every ``step`` s, walked by IK from q0 on its branch as
-    ``drake-hfp place`` does. Only a warning: the surface may differ from
-    what the prediction assumes.
-    """
-    from drake_hfp.joint_limits import JOINT_LIMIT_BAND
-    from drake_hfp.placement_search import reach_along, reach_warning
-    from drake_hfp.predicted_path import predict_poses
-
-    if not is_hybrid_config(scenario.controller):
-        return []
-    geometries = [handle.geometry for handle in surfaces if handle.geometry is not None]
-    chains = predict_poses(trajectory, scenario.controller, geometries, scenario.ball.radius,
-                           duration=scenario.duration, step=step)
-    report = reach_along(chains, kinematics.X_BT.GetAsMatrix4(), kinematics.X_6C.GetAsMatrix4(),
-                         kinematics.q_lower, kinematics.q_upper, q_start=q0, band=JOINT_LIMIT_BAND)
-    warning = reach_warning(report, JOINT_LIMIT_BAND)
-    return [warning] if warning else []
-
-
-def joint_trajectory_by_ik(trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.ndarray):
-    """IK of the task trajectory at 100 Hz, splined (for the joint-space controller)."""
-    times, qs = ik_along(trajectory, kinematics, q0, 0.01)
-    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, qs.T, np.zeros(6), np.zeros(6))
 
 
 def sensor_config(scenario: Scenario) -> ForceTorqueSensorConfig:
@@ -261,19 +155,11 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     surfaces = add_scenario_surfaces(plant, scenario, X_WT)
     plant.Finalize()
 
-    kinematics = RobotKinematics(robot)
-    q0 = initial_joint_angles(scenario, kinematics)
-    check_start_clear_of_surfaces(kinematics.X_TC(q0).translation(), surfaces, scenario.ball.radius)
-    y0 = pose_to_y(kinematics.X_TC(q0), near=scenario.start.pose[3:] if scenario.start.pose else None)
-    trajectory = TaskTrajectory(y0, scenario.trajectory, segments_name="trajectory", y0_name="start")
-    check_free_motion_path(trajectory, kinematics, q0, scenario.controller)
+    plan = plan_run(scenario, robot, surfaces)
+    kinematics, q0, y0, trajectory = plan.kinematics, plan.q0, plan.y0, plan.trajectory
     warnings = [f"surfaces[{i}].file: {note}" for i, handle in enumerate(surfaces) for note in handle.repairs]
-    warnings += check_hybrid_path_reach(scenario, trajectory, kinematics, q0, surfaces)
+    warnings += plan.warnings
 
-    hybrid = is_hybrid_config(scenario.controller)
-    if hybrid and not scenario.sensor.gravity_compensation:
-        raise ScenarioError("sensor.gravity_compensation must be true with a hybrid controller: it feeds the "
-                            "sensed wrench forward as the contact wrench (the tool's weight is in its model)")
     model = ControllerModel(X_ST, scenario.controller_model)
     controller = builder.AddNamedSystem("controller", make_controller(scenario.controller, model))
     sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(plant, robot, sensor_config(scenario)))

@@ -32,6 +32,7 @@ from pydrake.math import RigidTransform
 from drake_hfp.exceptions import DrakeHfpError, UnreachablePoseError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
 from drake_hfp.placement_search import Placement, PoseChain, ReachReport, X_0T_of, reach_along, search_task_frame
+from drake_hfp.planning import task_frame_placement
 from drake_hfp.predicted_path import predict_poses
 from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError, load_scenario
@@ -74,8 +75,6 @@ class _Robot:
 
 
 def _robot(scenario: Scenario) -> _Robot:
-    from drake_hfp.diagram import task_frame_placement
-
     X_ST, _ = task_frame_placement(scenario)
     kinematics = RobotKinematics(make_robot_plant(X_ST=X_ST))
     return _Robot(kinematics.X_6C.GetAsMatrix4(), kinematics.q_lower, kinematics.q_upper, kinematics)
