@@ -54,7 +54,7 @@ import math
 import numpy as np
 
 from drake_hfp.oat import R_from_oat
-from drake_hfp.systems.controller_base import TASK_HYBRID, TOOL_HYBRID
+from drake_hfp.systems.controller_config import TASK_HYBRID, TOOL_HYBRID
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of, rotation_to_axis
 

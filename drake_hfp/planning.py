@@ -26,7 +26,7 @@ from drake_hfp.predicted_path import predict_poses
 from drake_hfp.puma_kinematics import DH_TABLE, geometric_jacobian
 from drake_hfp.robot import Puma560, RobotKinematics, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError
-from drake_hfp.systems.controller_base import TASK_CT, TOOL_CT
+from drake_hfp.systems.controller_config import TASK_CT, TOOL_CT
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.trajectory_source import TaskTrajectory
 

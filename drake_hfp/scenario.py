@@ -26,7 +26,8 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from drake_hfp.checks import require_positive
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.robot import ToolBallConfig
-from drake_hfp.systems.controller_base import ModelErrorConfig, validate_config
+from drake_hfp.systems.controller_config import validate_config
+from drake_hfp.systems.controller_model import ModelErrorConfig
 from drake_hfp.systems.force_profile import Constant, Piecewise, Ramp, Sine, Sum
 from drake_hfp.systems.ft_sensor import ForceTorqueSensorConfig
 from drake_hfp.systems.joint_ct import JointComputedTorqueConfig

@@ -37,7 +37,7 @@ from drake_hfp.run_length import run_length_warnings
 from drake_hfp.run_record import copy_user_meshes, git_revision, scenario_tree, tagged_scenario_yaml
 from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.safety import RunMonitor, TorqueSaturationWatch  # noqa: F401 (TorqueSaturationWatch: re-exported)
-from drake_hfp.systems.controller_base import TASK_HYBRID
+from drake_hfp.systems.controller_config import TASK_HYBRID
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
 from drake_hfp.oat import oat_rates_from_omega_along, oat_track

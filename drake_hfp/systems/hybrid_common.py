@@ -32,7 +32,7 @@ from drake_hfp.checks import require_nonnegative
 
 __all__ = [
     "FREE", "CONTACT", "LOST", "HybridState", "ImpactDetectionConfig", "ForceLoopConfig", "force_loop_nu",
-    "impact_switch", "HYBRID_STATE", "HYBRID_INPUTS", "hybrid_params", "declare_mode_ports", "is_hybrid_config",
+    "impact_switch", "HYBRID_STATE", "HYBRID_INPUTS", "declare_mode_ports", "is_hybrid_config",
 ]
 
 FREE, CONTACT, LOST = 0.0, 1.0, 2.0
@@ -184,18 +184,6 @@ HYBRID_STATE = {"extra_state_size": HybridState.SIZE, "extra_state_initial": Hyb
 
 #: The hybrids' input ports after the reference ones, in the control step's input layout.
 HYBRID_INPUTS = (("wrench_C", 6), ("f_des", 1), ("f_des_dot", 1))
-
-
-def hybrid_params(p: np.ndarray, config) -> np.ndarray:
-    """The force-loop and impact parameters both hybrids have, into a control step's parameters; returns p."""
-    from drake_hfp.systems import control_step as cs
-
-    force, impact = config.force, config.impact
-    p[cs.P_HYBRID] = 1.0
-    p[cs.P_KPF], p[cs.P_KVF], p[cs.P_KIF], p[cs.P_KDV] = force.kpf, force.kvf, force.kif, force.kdv
-    p[cs.P_ILIM] = force.integral_limit
-    p[cs.P_IMPACT_F], p[cs.P_IMPACT_N] = impact.force_threshold, impact.samples
-    return p
 
 
 def declare_mode_ports(controller) -> None:

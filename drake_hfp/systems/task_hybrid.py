@@ -9,7 +9,8 @@ from drake_hfp.systems import control_step
 from drake_hfp.systems.controller_base import (CONTROL_PERIOD, TASK_HYBRID, ControllerKind, ControllerModel, base_params,
                                                validate_config)
 from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
-                                             declare_mode_ports, hybrid_params)
+                                             declare_mode_ports)
+from drake_hfp.systems.step_params import hybrid_params
 from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 
 __all__ = ["TaskHybridConfig", "TaskHybrid"]

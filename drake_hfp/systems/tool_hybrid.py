@@ -13,7 +13,8 @@ from drake_hfp.systems.control_step import alignment_error
 from drake_hfp.systems.controller_base import (CONTROL_PERIOD, TOOL_HYBRID, ControllerKind, ControllerModel, base_params,
                                                validate_config)
 from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
-                                             declare_mode_ports, hybrid_params)
+                                             declare_mode_ports)
+from drake_hfp.systems.step_params import hybrid_params
 from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
 from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConfig, FrictionEstimatorConfig,
                                                    approach_speed, rotation_to_axis)
