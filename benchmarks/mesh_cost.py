@@ -124,14 +124,14 @@ class Timers:
         import drake_hfp.metrics
         import drake_hfp.simulate
         import drake_hfp.surfaces.proximity
-        import drake_hfp.surfaces.registration
+        import drake_hfp.surfaces.kinds
 
         targets = [(drake_hfp.simulate, "build_diagram", "build"),
                    (drake_hfp.simulate, "run_simulation", "simulate"),
                    (drake_hfp.simulate, "make_log", "log"),
                    (drake_hfp.metrics, "compute_metrics", "metrics"),
-                   (drake_hfp.surfaces.registration, "load_user_mesh", "read and check the mesh (ours)"),
-                   (drake_hfp.surfaces.registration, "_in_memory_mesh", "OBJ text for Drake (ours)"),
+                   (drake_hfp.surfaces.kinds, "load_user_mesh", "read and check the mesh (ours)"),
+                   (drake_hfp.surfaces.kinds, "in_memory_mesh", "OBJ text for Drake (ours)"),
                    (drake_hfp.surfaces.proximity.MeshDistance, "__init__", "query structures (ours)")]
         originals = [(owner, attribute, self.wrap(owner, attribute, name)) for owner, attribute, name in targets]
         try:

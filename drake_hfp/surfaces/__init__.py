@@ -17,9 +17,11 @@ The surfaces are what the robot touches and the controller never sees
   and outward normal in T (metrics and tests only, never a controller);
   :mod:`~drake_hfp.surfaces.proximity` — exact, vectorised closest points on
   a triangle mesh.
+* :mod:`~drake_hfp.surfaces.kinds` — the one registry of the kinds: each
+  kind's mesh, metrics geometry and Drake shapes (:data:`SURFACE_KINDS`);
+  :mod:`~drake_hfp.surfaces.drake_shapes` — proximity properties, in-memory meshes.
 * :mod:`~drake_hfp.surfaces.registration` — :func:`add_surface`: the
-  registration with the plant (proximity properties, in-memory meshes) and
-  the contact force a surface exerts.
+  registration with the plant and the contact force a surface exerts.
 
 Every public name is importable from ``drake_hfp.surfaces``.
 """
@@ -37,10 +39,16 @@ from drake_hfp.surfaces.descriptions import (
     UserMesh,
     X_TS_from_pose,
 )
+from drake_hfp.surfaces.kinds import (
+    SURFACE_KINDS,
+    SurfaceKind,
+    make_surface_geometry,
+    make_surface_mesh,
+    surface_kind,
+)
 from drake_hfp.surfaces.meshes import (
     TriangleMesh,
     heightfield_slab_mesh,
-    make_surface_mesh,
     obj_text,
     parabolic_slab_mesh,
     read_obj,
@@ -56,7 +64,6 @@ from drake_hfp.surfaces.queries import (
     ParabolicCylinderGeometry,
     PlaneGeometry,
     SurfaceGeometry,
-    make_surface_geometry,
 )
 from drake_hfp.surfaces.registration import SurfaceHandle, add_surface
 from drake_hfp.surfaces.repairs import UserMeshFile, close_open_sheet, load_user_mesh, prepare_mesh
@@ -91,6 +98,9 @@ __all__ = [
     "add_surface",
     "make_surface_geometry",
     "make_surface_mesh",
+    "SURFACE_KINDS",
+    "SurfaceKind",
+    "surface_kind",
     "parabolic_slab_mesh",
     "spherical_shell_mesh",
     "heightfield_slab_mesh",

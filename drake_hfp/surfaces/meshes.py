@@ -5,8 +5,9 @@ height fields are closed triangle meshes generated here
 (:func:`parabolic_slab_mesh`, :func:`spherical_shell_mesh`,
 :func:`heightfield_slab_mesh`); a :class:`~drake_hfp.surfaces.descriptions.UserMesh`
 file is read here (:func:`read_mesh`) and mended or refused in
-:mod:`~drake_hfp.surfaces.repairs` (:func:`make_surface_mesh`: closed,
-consistently oriented, faces pointing out). Generated meshes are handed to Drake in memory
+:mod:`~drake_hfp.surfaces.repairs` (closed, consistently oriented, faces
+pointing out); :func:`~drake_hfp.surfaces.kinds.make_surface_mesh` picks a
+kind's mesh. Generated meshes are handed to Drake in memory
 (:mod:`~drake_hfp.surfaces.registration`); :func:`write_obj` exports one when
 wanted.
 """
@@ -22,21 +23,15 @@ from pydrake.math import RigidTransform
 
 from drake_hfp.resources import MODELS_DIR, PACKAGE_NAME, package_url_path
 from drake_hfp.surfaces.descriptions import (
-    Box,
     HeightField,
     HollowSphere,
     ParabolicCylinder,
-    Plane,
     SURFACE_MESH_SUFFIXES,
-    Surface,
-    SurfaceError,
     SurfaceMeshError,
-    UserMesh,
 )
 
 __all__ = ["TriangleMesh", "parabolic_slab_mesh", "spherical_shell_mesh", "heightfield_slab_mesh", "grid_slab_mesh",
-           "obj_text", "write_obj", "read_obj", "read_mesh", "check_closed_outward", "resolve_mesh_path",
-           "make_surface_mesh"]
+           "obj_text", "write_obj", "read_obj", "read_mesh", "check_closed_outward", "resolve_mesh_path"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -425,31 +420,3 @@ def _check_mesh_file(path: pathlib.Path, what: str) -> None:
         raise SurfaceMeshError(f"{what} not found: it does not exist")
     if not path.is_file():
         raise SurfaceMeshError(f"{what} is not a regular file")
-
-
-def make_surface_mesh(surface: Surface, *, base_dir=None) -> TriangleMesh | None:
-    """The triangle mesh of a mesh kind in its own frame S (T for the sphere); None for Box/Plane.
-
-    For a :class:`UserMesh` the file (OBJ, STL or PLY; :func:`read_mesh`) is
-    read, mended or refused, and an open height-field sheet closed into a
-    slab (:func:`~drake_hfp.surfaces.repairs.load_user_mesh`, which also
-    gives the notes of what was repaired): the mesh is closed and its faces
-    point out. None for a ``.vtk`` file.
-
-    Raises:
-        SurfaceMeshError: a user mesh file is missing, unreadable or refused,
-            naming the file.
-    """
-    if isinstance(surface, ParabolicCylinder):
-        return parabolic_slab_mesh(surface)
-    if isinstance(surface, HollowSphere):
-        return spherical_shell_mesh(surface)
-    if isinstance(surface, HeightField):
-        return heightfield_slab_mesh(surface)
-    if isinstance(surface, UserMesh):
-        from drake_hfp.surfaces.repairs import load_user_mesh  # repairs builds on this module
-
-        return load_user_mesh(surface, base_dir=base_dir).mesh
-    if isinstance(surface, (Box, Plane)):
-        return None
-    raise SurfaceError(f"unknown surface kind {type(surface).__name__}")

@@ -1,6 +1,6 @@
 """Queries: the metrics geometry of each surface kind (signed distance and outward normal in T).
 
-:func:`make_surface_geometry` (or
+:func:`~drake_hfp.surfaces.kinds.make_surface_geometry` (or
 :attr:`~drake_hfp.surfaces.registration.SurfaceHandle.geometry`) gives an
 object with ``signed_distance(p_T)`` (m, positive outside the material, i.e.
 on the tool's side) and ``normal(p_T)`` (unit outward normal of the surface
@@ -25,17 +25,14 @@ from drake_hfp.surfaces.descriptions import (
     HollowSphere,
     ParabolicCylinder,
     Plane,
-    Surface,
-    SurfaceError,
-    UserMesh,
     X_TS_from_pose,
 )
-from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh
+from drake_hfp.surfaces.meshes import TriangleMesh
 from drake_hfp.surfaces.proximity import MeshDistance
 from drake_hfp.surfaces.reliefs import Dome
 
 __all__ = ["SurfaceGeometry", "BoxGeometry", "PlaneGeometry", "ParabolicCylinderGeometry", "HollowSphereGeometry",
-           "HeightFieldGeometry", "MeshGeometry", "make_surface_geometry"]
+           "HeightFieldGeometry", "MeshGeometry"]
 
 
 class SurfaceGeometry:
@@ -348,32 +345,3 @@ class MeshGeometry(SurfaceGeometry):
     def _signed_distance_and_normal(self, p):
         answer = self._distance.query(p)
         return answer.signed_distance, answer.normal
-
-
-def make_surface_geometry(surface: Surface, *, base_dir=None, mesh: TriangleMesh | None = None) -> SurfaceGeometry:
-    """The metrics geometry of a surface, in T (see :class:`SurfaceGeometry`).
-
-    ``mesh``: the surface's mesh in S when the caller has made it already
-    (a user mesh, a noisy height field), so it is not made twice.
-
-    Raises:
-        SurfaceError: the description is invalid.
-        SurfaceMeshError: a user mesh file is missing, unreadable or not closed.
-    """
-    surface.validate()
-    if isinstance(surface, Box):
-        return BoxGeometry(surface)
-    if isinstance(surface, Plane):
-        return PlaneGeometry(surface)
-    if isinstance(surface, ParabolicCylinder):
-        return ParabolicCylinderGeometry(surface)
-    if isinstance(surface, HollowSphere):
-        return HollowSphereGeometry(surface)
-    if isinstance(surface, HeightField) and surface.noise_std == 0:
-        return HeightFieldGeometry(surface)
-    if isinstance(surface, (UserMesh, HeightField)):  # a noisy height field: its mesh is the truth
-        mesh = make_surface_mesh(surface, base_dir=base_dir) if mesh is None else mesh
-        if mesh is None:
-            raise SurfaceError(f"UserMesh.file {surface.file!r}: distance metrics need a surface mesh (OBJ, STL, PLY)")
-        return MeshGeometry(mesh.transformed(X_TS_from_pose(surface.pose)))
-    raise SurfaceError(f"unknown surface kind {type(surface).__name__}")

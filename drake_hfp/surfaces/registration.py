@@ -24,40 +24,17 @@ ball), minding which side of each contact the geometry is on (Drake's
 
 
 import dataclasses
-import hashlib
 
 import numpy as np
-from pydrake.common import MemoryFile
-from pydrake.geometry import (
-    AddCompliantHydroelasticProperties,
-    AddContactMaterial,
-    AddRigidHydroelasticProperties,
-    Box as _DrakeBox,
-    GeometryId,
-    HalfSpace as _DrakeHalfSpace,
-    InMemoryMesh,
-    Mesh as _DrakeMesh,
-    ProximityProperties,
-)
+from pydrake.geometry import GeometryId
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import ContactResults, CoulombFriction, MultibodyPlant
+from pydrake.multibody.plant import ContactResults, MultibodyPlant
 
 from drake_hfp.contact import contacts_on
-from drake_hfp.surfaces.descriptions import (
-    Box,
-    HeightField,
-    HollowSphere,
-    ParabolicCylinder,
-    Plane,
-    Surface,
-    SurfaceError,
-    SurfaceMaterial,
-    UserMesh,
-    X_TS_from_pose,
-)
-from drake_hfp.surfaces.meshes import TriangleMesh, make_surface_mesh, obj_text
-from drake_hfp.surfaces.queries import PlaneGeometry, SurfaceGeometry, make_surface_geometry
-from drake_hfp.surfaces.repairs import load_user_mesh
+from drake_hfp.surfaces.descriptions import Surface, SurfaceError
+from drake_hfp.surfaces.kinds import make_surface_geometry, surface_kind
+from drake_hfp.surfaces.meshes import TriangleMesh
+from drake_hfp.surfaces.queries import SurfaceGeometry
 
 __all__ = ["SurfaceHandle", "add_surface"]
 
@@ -116,30 +93,6 @@ class SurfaceHandle:
         return sum((f for f, _ in contacts_on(contact_results, geometry_id, mine)), np.zeros(3))
 
 
-def _proximity_properties(material: SurfaceMaterial, *, tessellated: bool) -> ProximityProperties:
-    props = ProximityProperties()
-    if material.compliance == "rigid":
-        if tessellated:
-            AddRigidHydroelasticProperties(material.resolution_hint, props)
-        else:
-            AddRigidHydroelasticProperties(props)
-    else:
-        AddCompliantHydroelasticProperties(material.resolution_hint, material.hydroelastic_modulus, props)
-    AddContactMaterial(
-        dissipation=material.hunt_crossley_dissipation,
-        point_stiffness=None,
-        friction=CoulombFriction(material.friction, material.friction),
-        properties=props)
-    return props
-
-
-def _in_memory_mesh(mesh: TriangleMesh, label: str) -> _DrakeMesh:
-    """A Drake Mesh holding the OBJ text in memory (no file; Drake 1.51 InMemoryMesh)."""
-    text = obj_text(mesh)
-    digest = hashlib.sha1(text.encode()).hexdigest()[:12]
-    return _DrakeMesh(InMemoryMesh(mesh_file=MemoryFile(text, ".obj", f"{label}-{digest}.obj")))
-
-
 def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, name: str, *,
                 base_dir=None) -> SurfaceHandle:
     """Registers a surface as collision and visual geometry of the world body.
@@ -171,47 +124,16 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
         raise SurfaceError(f"add_surface({name!r}): the plant is already finalised; add surfaces before Finalize()")
     if not plant.geometry_source_is_registered():
         raise SurfaceError(f"add_surface({name!r}): the plant has no SceneGraph (use AddMultibodyPlantSceneGraph)")
-    material = surface.material
     world = plant.world_body()
-    rgba = np.asarray(material.rgba, dtype=float)
-    mesh, repairs = None, ()
-    if isinstance(surface, Box):
-        X_WG = X_WT @ X_TS_from_pose(surface.pose)
-        shape = _DrakeBox(*surface.size)
-        props = _proximity_properties(material, tessellated=True)
-        visual_shape, X_WV = shape, X_WG
-    elif isinstance(surface, Plane):
-        geometry = PlaneGeometry(surface)
-        X_TG = _DrakeHalfSpace.MakePose(geometry.unit_normal, geometry.point)
-        X_WG = X_WT @ X_TG
-        shape = _DrakeHalfSpace()
-        props = _proximity_properties(material, tessellated=False)
-        visual_thickness = 1e-3
-        visual_shape = _DrakeBox(surface.visual_size, surface.visual_size, visual_thickness)
-        X_WV = X_WG @ RigidTransform([0.0, 0.0, -0.5 * visual_thickness])
-    elif isinstance(surface, (ParabolicCylinder, HollowSphere, HeightField)):
-        mesh = make_surface_mesh(surface)
-        X_TS = RigidTransform() if isinstance(surface, HollowSphere) else X_TS_from_pose(surface.pose)
-        X_WG = X_WT @ X_TS
-        shape = _in_memory_mesh(mesh, f"{name}-{type(surface).__name__}")
-        props = _proximity_properties(material, tessellated=False)
-        visual_shape, X_WV = shape, X_WG
-    elif isinstance(surface, UserMesh):
-        loaded = load_user_mesh(surface, base_dir=base_dir)  # mended or refused (OBJ, STL, PLY)
-        mesh, repairs, path = loaded.mesh, loaded.repairs, loaded.path
-        X_WG = X_WT @ X_TS_from_pose(surface.pose)
-        if path.suffix.lower() == ".vtk" or (path.suffix.lower() == ".obj" and not repairs):  # Drake reads these
-            shape = _DrakeMesh(str(path), surface.scale)
-        else:  # STL, PLY, a mended mesh: handed to Drake as OBJ text (scale applied), as rigid hydroelastic needs
-            shape = _in_memory_mesh(mesh, f"{name}-{path.stem}")
-        props = _proximity_properties(material, tessellated=False)
-        visual_shape, X_WV = shape, X_WG
-    else:
-        raise SurfaceError(f"unknown surface kind {type(surface).__name__}")
+    rgba = np.asarray(surface.material.rgba, dtype=float)
+    kind = surface_kind(surface)
+    shapes = kind.shapes(surface, name, X_WT, base_dir)
+    mesh, repairs = shapes.mesh, shapes.repairs
 
-    collision_id = plant.RegisterCollisionGeometry(world, X_WG, shape, f"{name}_collision", props)
-    visual_id = plant.RegisterVisualGeometry(world, X_WV, visual_shape, f"{name}_visual", rgba)
-    if isinstance(surface, UserMesh) and mesh is None:  # a tetrahedral VTK: no metrics geometry
+    collision_id = plant.RegisterCollisionGeometry(world, shapes.X_WG, shapes.shape, f"{name}_collision",
+                                                   shapes.properties)
+    visual_id = plant.RegisterVisualGeometry(world, shapes.X_WV, shapes.visual_shape, f"{name}_visual", rgba)
+    if kind.from_file and mesh is None:  # a tetrahedral VTK: no metrics geometry
         geometry = None
     else:
         geometry = make_surface_geometry(surface, base_dir=base_dir, mesh=mesh)
