@@ -122,13 +122,14 @@ class Timers:
     @contextlib.contextmanager
     def wrapping(self):
         import drake_hfp.metrics
+        import drake_hfp.run_outputs
         import drake_hfp.simulate
         import drake_hfp.surfaces.proximity
         import drake_hfp.surfaces.kinds
 
         targets = [(drake_hfp.simulate, "build_diagram", "build"),
                    (drake_hfp.simulate, "run_simulation", "simulate"),
-                   (drake_hfp.simulate, "make_log", "log"),
+                   (drake_hfp.run_outputs, "make_log", "log"),
                    (drake_hfp.metrics, "compute_metrics", "metrics"),
                    (drake_hfp.surfaces.kinds, "load_user_mesh", "read and check the mesh (ours)"),
                    (drake_hfp.surfaces.kinds, "in_memory_mesh", "OBJ text for Drake (ours)"),

@@ -634,7 +634,7 @@ def _write_csv(path: pathlib.Path, columns: list[str], rows: list[dict]) -> None
 def _versions() -> dict:
     from importlib.metadata import PackageNotFoundError, version
 
-    from drake_hfp.simulate import _versions as run_versions
+    from drake_hfp.run_outputs import versions as run_versions
 
     out = {**run_versions(), "numpy": np.__version__, "python": sys.version.split()[0]}
     for package in ("dask", "distributed"):

@@ -15,7 +15,7 @@ import tempfile
 from drake_hfp.diagram import build_diagram
 from drake_hfp.meshcat_view import screenshot
 from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import _headless_meshcat, run_simulation
+from drake_hfp.run_loop import headless_meshcat, run_simulation
 
 
 def main() -> None:
@@ -26,7 +26,7 @@ def main() -> None:
     parser.add_argument("--size", type=int, nargs=2, default=(1200, 800), metavar=("W", "H"), help="pixels")
     args = parser.parse_args()
     scenario = load_scenario(args.scenario, [f"duration={args.time}", "outputs.figures=false"])
-    meshcat = _headless_meshcat()
+    meshcat = headless_meshcat()
     built = build_diagram(scenario, meshcat=meshcat)
     status, reason, _ = run_simulation(built, scenario)
     if status != "completed":

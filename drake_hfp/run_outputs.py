@@ -1,0 +1,179 @@
+"""A run folder's files: log.npz, metrics.json (with the events and warnings), figures, scenario.yaml, meshcat.html.
+
+:func:`write_outputs` writes them from a finished run's built diagram, each
+part's wall time into the run's ``timing`` (see :func:`drake_hfp.simulate.simulate`):
+the figures are drawn in other processes (:func:`figure_processes`, started
+before the run) and log.npz is compressed in a thread while the metrics are
+computed; :func:`write_metrics` writes metrics.json last, with that timing.
+"""
+
+import contextlib
+import hashlib
+import json
+import pathlib
+import time
+
+import numpy as np
+
+import drake_hfp
+from drake_hfp.contact_loss_events import contact_loss_events, describe_loss
+from drake_hfp.diagram import BuiltDiagram
+from drake_hfp.joint_limits import describe_event, joint_limit_events
+from drake_hfp.null_metrics import null_reasons, null_warnings
+from drake_hfp.run_log import make_log, saving_log
+from drake_hfp.run_record import copy_user_meshes, git_revision, scenario_tree, tagged_scenario_yaml
+from drake_hfp.scenario import Scenario
+from drake_hfp.systems.hybrid_common import is_hybrid_config
+
+__all__ = ["write_outputs", "write_metrics", "figure_processes", "scenario_sha256", "versions"]
+
+
+def _joint_limits(plant) -> tuple[np.ndarray, np.ndarray]:
+    """The robot's position limits in the plant (its six joints come first, as for the velocity limits)."""
+    return plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
+
+
+def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
+    """metrics.json's ``joint_limit_events`` and ``warnings`` (the build's, then one line per event)."""
+    events = joint_limit_events(log["t"], log["q"], *_joint_limits(built.plant))
+    return {"joint_limit_events": events, "warnings": list(built.warnings) + [describe_event(e) for e in events]}
+
+
+def _add_contact_loss_events(metrics: dict, log: dict, scenario: Scenario) -> None:
+    """metrics.json's ``contact_loss_events`` (hybrid controllers), and one warning line per event."""
+    if not is_hybrid_config(scenario.controller):
+        return
+    events = contact_loss_events(log["t"], log["mode"], log["p_TC"])
+    metrics["contact_loss_events"] = events
+    metrics["warnings"].extend(describe_loss(e) for e in events)
+
+
+def versions() -> dict:
+    import pydrake
+
+    try:
+        from importlib.metadata import version
+
+        drake_version = version("drake")
+    except Exception:  # not installed from a wheel
+        drake_version = getattr(pydrake, "__version__", "unknown")
+    versions = {"drake_hfp": drake_hfp.__version__, "drake": drake_version}
+    revision = git_revision()
+    if revision is not None:
+        versions["git"] = revision
+    return versions
+
+
+def _resolved_yaml(scenario: Scenario) -> str:
+    from pydrake.common.yaml import yaml_dump_typed
+
+    return yaml_dump_typed(scenario)
+
+
+def scenario_sha256(scenario: Scenario, resolved: str | None = None) -> str:
+    """SHA-256 of the resolved scenario (every field, overrides applied), not of how its path was typed.
+
+    ``resolved``: its YAML dump when the caller has it already.
+    """
+    return hashlib.sha256((_resolved_yaml(scenario) if resolved is None else resolved).encode()).hexdigest()
+
+
+def _scenario_header(scenario: Scenario) -> str:
+    """The run folder's scenario.yaml header: where the scenario came from and its overrides."""
+    header = ""
+    source = scenario.source_path
+    if source is not None:
+        header = f"# from {source}\n"
+    for item in scenario.overrides:
+        header += f"# --set {item}\n"
+    return header
+
+
+def _write_scenario_record(tmp: pathlib.Path, scenario: Scenario) -> None:
+    """The run folder's scenario.yaml, which re-runs from any folder (:mod:`drake_hfp.run_record`)."""
+    tree = scenario_tree(scenario)
+    notes = copy_user_meshes(scenario, tree, tmp)
+    text = _scenario_header(scenario) + "".join(f"{line}\n" for line in notes) + tagged_scenario_yaml(tree)
+    (tmp / "scenario.yaml").write_text(text, encoding="utf-8")
+
+
+def write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, status: str, reason: str,
+                   wall: float, title: str, timing: dict, figure_processes=None) -> dict:
+    """Writes the run folder's files; adds the wall time of each part to ``timing`` (see :func:`simulate`)."""
+    from drake_hfp.metrics import compute_metrics
+
+    start = time.perf_counter()
+    log = make_log(built, scenario)
+    timing["log_s"] = time.perf_counter() - start
+    with _drawing_figures(log, tmp, scenario, title, timing, figure_processes):  # before the log's thread
+        with saving_log(tmp / "log.npz", log, timing):
+            clock = time.perf_counter()
+            resolved = _resolved_yaml(scenario)
+            _write_scenario_record(tmp, scenario)
+            metrics = {"status": status, "reason": reason, "scenario": scenario.source_path and
+                       str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
+                       "seed": scenario.seed, "versions": versions()}
+            computed = compute_metrics(log, scenario, built.surfaces, wall_time=wall,
+                                       segment_times=built.trajectory.segment_times)
+            metrics.update(computed)
+            metrics.update(_limit_events_and_warnings(built, log))
+            _add_contact_loss_events(metrics, log, scenario)
+            metrics["null_reasons"] = null_reasons(computed, log, scenario)
+            metrics["warnings"] += null_warnings(metrics["null_reasons"], scenario)
+            timing["metrics_s"] = time.perf_counter() - clock
+            if built.meshcat is not None:
+                clock = time.perf_counter()
+                (tmp / "meshcat.html").write_text(built.meshcat.StaticHtml())
+                timing["meshcat_html_s"] = time.perf_counter() - clock
+            clock = time.perf_counter()
+        timing["log_wait_s"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+    if scenario.outputs.figures:
+        timing["figures_wait_s"] = time.perf_counter() - clock
+    timing["outputs_s"] = time.perf_counter() - start
+    return metrics
+
+
+@contextlib.contextmanager
+def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: str, timing: dict, workers):
+    """The figures drawn in other processes while the block runs (none without ``outputs.figures``).
+
+    ``workers``: :class:`drake_hfp.plots.FigureProcesses` started before the simulation (or None).
+    ``timing`` gets ``figures_s``: from the start of the drawing to the last figure written.
+    """
+    if not scenario.outputs.figures:
+        yield
+        return
+    from drake_hfp.plots import drawing_figures
+
+    start = time.perf_counter()
+    surface = scenario.surfaces[0] if scenario.surfaces else None
+    outputs = scenario.outputs
+    with drawing_figures(log, tmp, workers=workers, title=title, surface=surface, fmt=outputs.figure_format,
+                         dpi=outputs.figure_dpi, settle_time=outputs.metrics.settle_time):
+        yield
+    timing["figures_s"] = time.perf_counter() - start
+
+
+def write_metrics(tmp: pathlib.Path, metrics: dict, timing: dict) -> None:
+    """metrics.json, written last so that it holds the timing of every part (``timing_s``)."""
+    metrics["timing_s"] = dict(timing)
+    (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+
+
+@contextlib.contextmanager
+def figure_processes(scenario: Scenario):
+    """The processes that will draw the figures, started now so that matplotlib's import overlaps the run.
+
+    None without ``outputs.figures``; ended at the exit if unused (an error before the outputs).
+    """
+    if not scenario.outputs.figures:
+        yield None
+        return
+    from drake_hfp.plots import FigureProcesses
+
+    processes = FigureProcesses()
+    try:
+        yield processes
+    finally:
+        processes.close()
