@@ -37,7 +37,7 @@ from drake_hfp.predicted_path import predict_poses
 from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError, load_scenario
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, make_surface_geometry
-from drake_hfp.systems.trajectory_source import TaskTrajectory
+from drake_hfp.systems.task_trajectory import TaskTrajectory
 
 __all__ = ["PlaceResult", "plan_placement", "current_reach", "format_report", "no_placement_message", "check_writable", "write_task_frame",
            "scenario_pose_chains"]

@@ -28,7 +28,7 @@ from drake_hfp.robot import Puma560, RobotKinematics, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError
 from drake_hfp.systems.controller_config import TASK_CT, TOOL_CT
 from drake_hfp.systems.hybrid_common import is_hybrid_config
-from drake_hfp.systems.trajectory_source import TaskTrajectory
+from drake_hfp.systems.task_trajectory import TaskTrajectory
 
 __all__ = ["RunPlan", "plan_run", "task_frame_placement", "initial_joint_angles", "joint_trajectory_by_ik",
            "ik_along", "check_start_clear_of_surfaces", "check_free_motion_path", "check_hybrid_path_reach"]
