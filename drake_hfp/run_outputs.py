@@ -18,6 +18,7 @@ import numpy as np
 import drake_hfp
 from drake_hfp.contact_loss_events import contact_loss_events, describe_loss
 from drake_hfp.diagram import BuiltDiagram
+from drake_hfp.figure_processes import FigureProcesses, drawing_figures
 from drake_hfp.joint_limits import describe_event, joint_limit_events
 from drake_hfp.null_metrics import null_reasons, null_warnings
 from drake_hfp.run_log import make_log, saving_log
@@ -138,14 +139,12 @@ def write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, st
 def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: str, timing: dict, workers):
     """The figures drawn in other processes while the block runs (none without ``outputs.figures``).
 
-    ``workers``: :class:`drake_hfp.plots.FigureProcesses` started before the simulation (or None).
+    ``workers``: :class:`drake_hfp.figure_processes.FigureProcesses` started before the simulation (or None).
     ``timing`` gets ``figures_s``: from the start of the drawing to the last figure written.
     """
     if not scenario.outputs.figures:
         yield
         return
-    from drake_hfp.plots import drawing_figures
-
     start = time.perf_counter()
     surface = scenario.surfaces[0] if scenario.surfaces else None
     outputs = scenario.outputs
@@ -170,8 +169,6 @@ def figure_processes(scenario: Scenario):
     if not scenario.outputs.figures:
         yield None
         return
-    from drake_hfp.plots import FigureProcesses
-
     processes = FigureProcesses()
     try:
         yield processes

@@ -76,7 +76,7 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         (``timing``, also metrics.json's ``timing_s``): ``build_s`` (the
         diagram), ``simulation_s``, ``log_s`` (the log's arrays from the
         loggers), then, side by side, ``figures_s`` (drawn in other processes
-        where the platform forks, :func:`drake_hfp.plots.drawing_figures`),
+        where the platform forks, :func:`drake_hfp.figure_processes.drawing_figures`),
         ``log_write_s`` (compressing log.npz, in a thread), ``metrics_s`` and
         ``meshcat_html_s`` (here); ``log_wait_s`` and ``figures_wait_s`` (the
         waits for the thread and the figures at the end), ``outputs_s`` (from

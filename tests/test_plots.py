@@ -8,7 +8,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from drake_hfp import plots
+from drake_hfp import figure_processes, plots
 from drake_hfp.simulate import LOG_KEYS
 
 BASE = {"pose.png", "pose_error.png", "force_task.png", "force_tool.png", "torques.png"}
@@ -325,7 +325,7 @@ def test_drawing_in_processes_writes_the_same_files(tmp_path):
     """drawing_figures (processes forked where the platform forks) writes make_figures's files, byte for byte."""
     log = synthetic_log()
     serial = plots.make_figures(log, tmp_path / "serial", title="run", kind="parabola")
-    with plots.drawing_figures(log, tmp_path / "forked", processes=2, title="run", kind="parabola"):
+    with figure_processes.drawing_figures(log, tmp_path / "forked", processes=2, title="run", kind="parabola"):
         pass
     forked = sorted((tmp_path / "forked").iterdir())
     assert [p.name for p in forked] == sorted(p.name for p in serial)
@@ -340,7 +340,7 @@ def test_a_failed_drawing_process_is_drawn_again_here(tmp_path, monkeypatch):
 
     monkeypatch.setattr(plots, "_fig_torques", broken)
     with pytest.raises(RuntimeError, match="no canvas"):
-        with plots.drawing_figures(synthetic_log(), tmp_path, processes=2, title="run"):
+        with figure_processes.drawing_figures(synthetic_log(), tmp_path, processes=2, title="run"):
             pass
 
 
@@ -348,13 +348,13 @@ def test_processes_started_early_write_the_same_files(tmp_path):
     """FigureProcesses (started before the log exists) draw the files make_figures writes; unused ones close."""
     log = synthetic_log()
     serial = plots.make_figures(log, tmp_path / "serial", title="run", kind="sphere")
-    workers = plots.FigureProcesses(processes=2)
-    with plots.drawing_figures(log, tmp_path / "early", workers=workers, title="run", kind="sphere"):
+    workers = figure_processes.FigureProcesses(processes=2)
+    with figure_processes.drawing_figures(log, tmp_path / "early", workers=workers, title="run", kind="sphere"):
         pass
     early = sorted((tmp_path / "early").iterdir())
     assert [p.name for p in early] == sorted(p.name for p in serial)
     assert all(p.read_bytes() == (tmp_path / "serial" / p.name).read_bytes() for p in early)
-    unused = plots.FigureProcesses(processes=2)
+    unused = figure_processes.FigureProcesses(processes=2)
     unused.close()
     assert not unused
 
@@ -365,15 +365,15 @@ def test_a_failed_early_process_is_drawn_again_here(tmp_path, monkeypatch):
         raise RuntimeError("no canvas")
 
     monkeypatch.setattr(plots, "_fig_pose_error", broken)
-    workers = plots.FigureProcesses(processes=2)
+    workers = figure_processes.FigureProcesses(processes=2)
     with pytest.raises(RuntimeError, match="no canvas"):
-        with plots.drawing_figures(synthetic_log(), tmp_path, workers=workers, title="run"):
+        with figure_processes.drawing_figures(synthetic_log(), tmp_path, workers=workers, title="run"):
             pass
     assert (tmp_path / "pose.png").is_file()  # the other figures were written
 
 
 def _processes_in_a_daemon(_):
-    return bool(plots.FigureProcesses(processes=2))
+    return bool(figure_processes.FigureProcesses(processes=2))
 
 
 def test_no_drawing_processes_inside_a_daemonic_worker():
