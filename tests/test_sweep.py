@@ -193,13 +193,13 @@ def test_summary_figure_legend_sits_below_the_axes():
 
 def test_summary_csv_reads_back_as_written(tmp_path):
     """read_summary inverts the summary's cells: None, bools, ints, floats (repr, nan), lists, text."""
-    from drake_hfp.sweep import _write_csv, read_summary
+    from drake_hfp.sweep import read_summary, write_csv
 
     rows = [{"point": 0, "status": "completed", "a": 0.1, "flag": True, "m": None, "v": [1.0, 2.5], "x": float("nan"),
              "reason": "joint 4 speed 8.01 rad/s"},
             {"point": 1, "status": "aborted", "a": 1e-7, "flag": False, "m": 3, "v": [], "x": float("inf"),
              "reason": ""}]
-    _write_csv(tmp_path / "summary.csv", list(rows[0]), rows)
+    write_csv(tmp_path / "summary.csv", list(rows[0]), rows)
     back = read_summary(tmp_path / "summary.csv")
     assert [{k: v for k, v in r.items() if k != "x"} for r in back] == [
         {**{k: v for k, v in r.items() if k != "x"}, "reason": r["reason"] or None} for r in rows]
@@ -211,16 +211,16 @@ def test_figures_only_draws_a_studys_figures_from_its_summary(tmp_path):
     """drake-hfp sweep NAME --figures-only: the study's figures from the folder's summary.csv, nothing run."""
     import shutil
 
-    from drake_hfp.sweep import _figure_name
+    from drake_hfp.sweep import figure_name
 
     sweep = load_sweep("friction")
     shutil.copy(pathlib.Path(__file__).parent.parent / "docs" / "studies" / "friction" / "summary.csv", tmp_path)
     assert main(["sweep", "friction", "--figures-only", "--out", str(tmp_path), "--quiet"]) == 0
     assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(
-        f"{_figure_name(f)}.png" for f in sweep.spec.figures)
+        f"{figure_name(f)}.png" for f in sweep.spec.figures)
     assert main(["sweep", "friction", "--figures-only", "--out", str(tmp_path), "--quiet", "--format", "pdf"]) == 0
     assert sorted(p.name for p in tmp_path.glob("*.pdf")) == sorted(
-        f"{_figure_name(f)}.pdf" for f in sweep.spec.figures)
+        f"{figure_name(f)}.pdf" for f in sweep.spec.figures)
     with pytest.raises(SweepError, match="no summary.csv"):
         from drake_hfp.sweep import redraw_figures
 
