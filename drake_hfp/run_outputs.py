@@ -20,6 +20,7 @@ from drake_hfp.contact_loss_events import contact_loss_events, describe_loss
 from drake_hfp.diagram import BuiltDiagram
 from drake_hfp.figure_processes import FigureProcesses, drawing_figures
 from drake_hfp.joint_limits import describe_event, joint_limit_events
+from drake_hfp.metrics import compute_metrics
 from drake_hfp.null_metrics import null_reasons, null_warnings
 from drake_hfp.run_log import make_log, saving_log
 from drake_hfp.run_record import copy_user_meshes, git_revision, scenario_tree, tagged_scenario_yaml
@@ -101,8 +102,6 @@ def _write_scenario_record(tmp: pathlib.Path, scenario: Scenario) -> None:
 def write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, status: str, reason: str,
                    wall: float, title: str, timing: dict, figure_processes=None) -> dict:
     """Writes the run folder's files; adds the wall time of each part to ``timing`` (see :func:`simulate`)."""
-    from drake_hfp.metrics import compute_metrics
-
     start = time.perf_counter()
     log = make_log(built, scenario)
     timing["log_s"] = time.perf_counter() - start

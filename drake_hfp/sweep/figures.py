@@ -4,6 +4,7 @@ import math
 import pathlib
 import textwrap
 
+from drake_hfp.plots import save_figure  # matplotlib itself is imported when a figure is drawn
 from drake_hfp.sweep.points import columns_of
 from drake_hfp.sweep.spec import Sweep, SweepError, SweepFigure, figure_name
 from drake_hfp.sweep.tables import read_summary
@@ -120,8 +121,6 @@ def redraw_figures(sweep: "Sweep", folder: pathlib.Path, *, fmt: str = "png", dp
 
 def write_figures(folder: pathlib.Path, sweep: Sweep, rows: list[dict], *, fmt: str = "png",
                    dpi: float = 110) -> list[pathlib.Path]:
-    from drake_hfp.plots import save_figure  # matplotlib: imported when figures are drawn
-
     grid_columns = {c for p in sweep.points for c in columns_of({k: p.values[k] for k in sweep.spec.grid})}
     paths = []
     for fig_spec in sweep.spec.figures:
