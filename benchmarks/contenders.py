@@ -51,7 +51,7 @@ class Contender:
 def make_free_setup(joint_trajectory: bool = True) -> FreeSetup:
     from pydrake.multibody.plant import MultibodyPlantConfig
 
-    from drake_hfp.diagram import joint_trajectory_by_ik, initial_joint_angles, task_frame_placement
+    from drake_hfp.planning import initial_joint_angles, joint_trajectory_by_ik, task_frame_placement
     from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y
     from drake_hfp.systems import TaskTrajectory
 

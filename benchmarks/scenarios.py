@@ -196,7 +196,8 @@ def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> di
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_hfp.diagram import add_scenario_surfaces, task_frame_placement
+    from drake_hfp.diagram import add_scenario_surfaces
+    from drake_hfp.planning import task_frame_placement
     from drake_hfp.robot import add_puma560
 
     scenario = bench_scenario(name, overrides)
