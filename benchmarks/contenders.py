@@ -15,8 +15,7 @@ import time
 
 import numpy as np
 
-from benchmarks.measure import (UpdateTimer, bench_scenario, load_average, median, note, stats,
-                                timer_overhead_us)
+from benchmarks.measure import UpdateTimer, bench_scenario, load_average, median, note, stats, timer_overhead_us
 
 FREE_CONTENDERS = {  # key: (short name, one-line description)
     "a": ("floor", "plant alone, constant torque (gravity compensation at q0): the physical floor"),
@@ -25,6 +24,7 @@ FREE_CONTENDERS = {  # key: (short name, one-line description)
     "d": ("tool_ct", "ToolComputedTorque (Python) on TaskSpaceTrajectorySource(ThesisCircle)"),
     "e": ("tool_hybrid", "ToolHybrid (Python), zero wrench, f_des = 10 N: force loop idle"),
 }
+
 
 @dataclasses.dataclass
 class FreeSetup:
@@ -56,12 +56,15 @@ def make_free_setup(joint_trajectory: bool = True) -> FreeSetup:
     from drake_hfp.systems import TaskTrajectory
 
     scenario = bench_scenario("circle_tool_ct")
-    plant_config = MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap",
-                                        contact_model="hydroelastic_with_fallback")
+    plant_config = MultibodyPlantConfig(
+        time_step=1e-3, discrete_contact_approximation="sap", contact_model="hydroelastic_with_fallback"
+    )
     for field in ("time_step", "discrete_contact_approximation", "contact_model"):
         if getattr(plant_config, field) != getattr(scenario.plant, field):
-            raise RuntimeError(f"circle_tool_ct's plant.{field} is {getattr(scenario.plant, field)!r}, the "
-                               f"benchmark's {getattr(plant_config, field)!r}: update the benchmark")
+            raise RuntimeError(
+                f"circle_tool_ct's plant.{field} is {getattr(scenario.plant, field)!r}, the "
+                f"benchmark's {getattr(plant_config, field)!r}: update the benchmark"
+            )
     X_ST, _ = task_frame_placement(scenario)
     kinematics = RobotKinematics(make_robot_plant(X_ST=X_ST))
     q0 = initial_joint_angles(scenario, kinematics)
@@ -113,10 +116,15 @@ def add_idc_on_joint_path(builder, plant, robot, X_ST, q_traj):
 
     gains = JointComputedTorqueConfig().gains  # the same gains as the Python controllers
     model = make_robot_plant(X_ST=X_ST)
-    idc = builder.AddNamedSystem("controller", InverseDynamicsController(
-        model.plant, kp=gains.kp_array, ki=np.zeros(6), kd=gains.kv_array, has_reference_acceleration=True))
-    desired_state = builder.AddNamedSystem("joint_state_des", TrajectorySource(
-        q_traj, output_derivative_order=1))  # (q_des, qdot_des)
+    idc = builder.AddNamedSystem(
+        "controller",
+        InverseDynamicsController(
+            model.plant, kp=gains.kp_array, ki=np.zeros(6), kd=gains.kv_array, has_reference_acceleration=True
+        ),
+    )
+    desired_state = builder.AddNamedSystem(
+        "joint_state_des", TrajectorySource(q_traj, output_derivative_order=1)
+    )  # (q_des, qdot_des)
     desired_acceleration = builder.AddNamedSystem("joint_qddot_des", TrajectorySource(q_traj.MakeDerivative(2)))
     builder.Connect(plant.get_state_output_port(robot.instance), idc.get_input_port_estimated_state())
     builder.Connect(desired_state.get_output_port(), idc.get_input_port_desired_state())
@@ -151,8 +159,9 @@ def build_joint_ct(setup: FreeSetup) -> Contender:
 
     builder = DiagramBuilder()
     plant, robot = _robot_in_plant(builder, setup)
-    controller = builder.AddNamedSystem("controller", JointComputedTorque(
-        ControllerModel(setup.X_ST), JointComputedTorqueConfig()))
+    controller = builder.AddNamedSystem(
+        "controller", JointComputedTorque(ControllerModel(setup.X_ST), JointComputedTorqueConfig())
+    )
     _python_controller(builder, plant, robot, controller)
     for k, name in enumerate(("q_des", "qdot_des", "qddot_des")):
         traj = setup.q_traj if k == 0 else setup.q_traj.MakeDerivative(k)
@@ -233,9 +242,13 @@ def run_free(contender: Contender, setup: FreeSetup, duration: float, timer: boo
             update_timer.remove()
     X_TC = contender.plant.CalcRelativeTransform(plant_context, contender.robot.task, contender.robot.tool_tip)
     p_des = setup.trajectory.eval(duration)[0][:3]
-    out = {"wall_s": wall, "cpu_s": cpu, "steps": int(simulator.get_num_steps_taken()),
-           "discrete_updates": int(simulator.get_num_discrete_updates()),
-           "final_position_error_m": float(np.linalg.norm(X_TC.translation() - p_des))}
+    out = {
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "steps": int(simulator.get_num_steps_taken()),
+        "discrete_updates": int(simulator.get_num_discrete_updates()),
+        "final_position_error_m": float(np.linalg.norm(X_TC.translation() - p_des)),
+    }
     if update_timer is not None:
         out["controller_update"] = update_timer.summary()
     return out
@@ -245,8 +258,11 @@ def bench_free(keys: list[str], duration: float, reps: int, quiet: bool) -> dict
     load_before = load_average()
     t_group = time.perf_counter()
     setup = make_free_setup()
-    note(f"free motion: circle_tool_ct placement, {duration:g} s simulated, {reps} repetition(s); "
-         f"IK of the joint trajectory {setup.ik_time_s:.2f} s", quiet)
+    note(
+        f"free motion: circle_tool_ct placement, {duration:g} s simulated, {reps} repetition(s); "
+        f"IK of the joint trajectory {setup.ik_time_s:.2f} s",
+        quiet,
+    )
     contenders, errors = {}, {}
     for key in keys:
         t0 = time.perf_counter()
@@ -270,8 +286,11 @@ def bench_free(keys: list[str], duration: float, reps: int, quiet: bool) -> dict
                 continue
             runs[key].append(result)
             order.append(key)
-            note(f"  rep {rep + 1} ({key}) {FREE_CONTENDERS[key][0]:12s} {result['wall_s']:7.3f} s  "
-                 f"{duration / result['wall_s']:6.2f}x real time", quiet)
+            note(
+                f"  rep {rep + 1} ({key}) {FREE_CONTENDERS[key][0]:12s} {result['wall_s']:7.3f} s  "
+                f"{duration / result['wall_s']:6.2f}x real time",
+                quiet,
+            )
     timing = {}
     for key, contender in contenders.items():
         if contender.controller is None or key in errors:
@@ -281,8 +300,11 @@ def bench_free(keys: list[str], duration: float, reps: int, quiet: bool) -> dict
             timing[key] = {"wall_s_with_timer": result["wall_s"], **result["controller_update"]}
             summary = result["controller_update"]
             if summary.get("count"):
-                note(f"  timing ({key}) {FREE_CONTENDERS[key][0]:12s} {summary['mean_us']:7.1f} us mean, "
-                     f"{summary['median_us']:7.1f} us median per update", quiet)
+                note(
+                    f"  timing ({key}) {FREE_CONTENDERS[key][0]:12s} {summary['mean_us']:7.1f} us mean, "
+                    f"{summary['median_us']:7.1f} us median per update",
+                    quiet,
+                )
         except Exception as error:
             timing[key] = {"count": 0, "note": f"{type(error).__name__}: {error}"}
 
@@ -293,29 +315,40 @@ def bench_free(keys: list[str], duration: float, reps: int, quiet: bool) -> dict
     for key in keys:
         name, description = FREE_CONTENDERS[key]
         walls = [r["wall_s"] for r in runs.get(key, [])]
-        entry = {"name": name, "description": description, "error": errors.get(key),
-                 "build_time_s": contenders[key].build_time_s if key in contenders else None,
-                 "wall_s": walls, "wall": stats(walls),
-                 "rtf_median": duration / median(walls) if walls else None,
-                 "cpu_over_wall_median": median([r["cpu_s"] / r["wall_s"] for r in runs.get(key, [])]),
-                 "step_us_median": median(walls) / steps * 1e6 if walls else None,
-                 "steps_taken": runs[key][0]["steps"] if runs.get(key) else None,
-                 "discrete_updates": runs[key][0]["discrete_updates"] if runs.get(key) else None,
-                 "final_position_error_m": runs[key][-1]["final_position_error_m"] if runs.get(key) else None,
-                 "num_continuous_states": (contenders[key].diagram.num_continuous_states()
-                                           if key in contenders else None)}
+        entry = {
+            "name": name,
+            "description": description,
+            "error": errors.get(key),
+            "build_time_s": contenders[key].build_time_s if key in contenders else None,
+            "wall_s": walls,
+            "wall": stats(walls),
+            "rtf_median": duration / median(walls) if walls else None,
+            "cpu_over_wall_median": median([r["cpu_s"] / r["wall_s"] for r in runs.get(key, [])]),
+            "step_us_median": median(walls) / steps * 1e6 if walls else None,
+            "steps_taken": runs[key][0]["steps"] if runs.get(key) else None,
+            "discrete_updates": runs[key][0]["discrete_updates"] if runs.get(key) else None,
+            "final_position_error_m": runs[key][-1]["final_position_error_m"] if runs.get(key) else None,
+            "num_continuous_states": (contenders[key].diagram.num_continuous_states() if key in contenders else None),
+        }
         if walls and len(ref) == len(walls):
             ratios = [w / r for w, r in zip(walls, ref)]
             entry["ratio_to_b"] = ratios
             entry["ratio_to_b_median"] = statistics.median(ratios)
         if walls and len(floor) == len(walls):
-            entry["over_floor_us_per_step"] = statistics.median(
-                [(w - f) / steps * 1e6 for w, f in zip(walls, floor)])
+            entry["over_floor_us_per_step"] = statistics.median([(w - f) / steps * 1e6 for w, f in zip(walls, floor)])
         if key in timing:
             entry["controller_update"] = timing[key]
         results[key] = entry
-    return {"scenario": "circle_tool_ct (task-frame placement, start, path)", "duration_s": duration,
-            "reps": reps, "steps": steps, "order": order, "ik_time_s": setup.ik_time_s,
-            "timer_overhead_us": timer_overhead_us(), "contenders": results,
-            "load_before": load_before, "load_after": load_average(), "elapsed_s": time.perf_counter() - t_group}
-
+    return {
+        "scenario": "circle_tool_ct (task-frame placement, start, path)",
+        "duration_s": duration,
+        "reps": reps,
+        "steps": steps,
+        "order": order,
+        "ik_time_s": setup.ik_time_s,
+        "timer_overhead_us": timer_overhead_us(),
+        "contenders": results,
+        "load_before": load_before,
+        "load_after": load_average(),
+        "elapsed_s": time.perf_counter() - t_group,
+    }

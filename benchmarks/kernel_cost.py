@@ -51,7 +51,8 @@ class DrakeQueries:
         self._x = np.full(12, np.nan)
         self._forces = MultibodyForces(self.plant)
         self.effort_limits = np.array(
-            [self.plant.get_joint_actuator(i).effort_limit() for i in self.plant.GetJointActuatorIndices()])
+            [self.plant.get_joint_actuator(i).effort_limit() for i in self.plant.GetJointActuatorIndices()]
+        )
 
     def set_state(self, x):
         if not np.array_equal(x, self._x):
@@ -65,10 +66,12 @@ class DrakeQueries:
 
         plant, ctx, robot = self.plant, self.context, self.robot
         X_TC = plant.CalcRelativeTransform(ctx, robot.task, robot.tool_tip)
-        J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3), robot.task,
-                                              robot.tool_tip)
-        A = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3), robot.task,
-                                              robot.tool_tip).get_coeffs()
+        J = plant.CalcJacobianSpatialVelocity(
+            ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3), robot.task, robot.tool_tip
+        )
+        A = plant.CalcBiasSpatialAcceleration(
+            ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3), robot.task, robot.tool_tip
+        ).get_coeffs()
         M = X_TC.GetAsMatrix34()
         return ToolKinematics(M[:, 3], M[:, :3], J[_V_FIRST], A[_V_FIRST], self._x[6:])
 
@@ -107,15 +110,19 @@ def bench_update(updates: int, reps: int, quiet: bool) -> dict:
     qddots = [rng.uniform(-5, 5, 6) for _ in range(updates)]
     wrench = np.array([0.5, -0.3, -10.0, 0.01, 0.02, 0.0])
     x0 = states[0]
-    np.testing.assert_allclose(_update(compiled, x0, qddots[0], wrench), _update(reference, x0, qddots[0], wrench),
-                               rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        _update(compiled, x0, qddots[0], wrench), _update(reference, x0, qddots[0], wrench), rtol=1e-9, atol=1e-9
+    )
 
     def raw(x, qdd, _wrench):
         kernel.update_tool_kinematics(m, d, x[:6], x[6:])
         kernel.inverse_dynamics(m, d, qdd, True)
 
-    paths = {"kernel": lambda x, qdd, w: _update(compiled, x, qdd, w),
-             "drake": lambda x, qdd, w: _update(reference, x, qdd, w), "kernel_calls_only": raw}
+    paths = {
+        "kernel": lambda x, qdd, w: _update(compiled, x, qdd, w),
+        "drake": lambda x, qdd, w: _update(reference, x, qdd, w),
+        "kernel_calls_only": raw,
+    }
     for run in paths.values():  # warm-up (and the kernel's cache load)
         _time_path(run, states[:50], qddots[:50], wrench)
     samples = {name: {"wall_us": [], "cpu_us": []} for name in paths}
@@ -127,10 +134,16 @@ def bench_update(updates: int, reps: int, quiet: bool) -> dict:
     result = {"updates_per_rep": updates, "reps": reps, "paths": {}}
     for name, s in samples.items():
         ratios = [a / b for a, b in zip(s["wall_us"], samples["drake"]["wall_us"])]
-        result["paths"][name] = {"wall_us": stats(s["wall_us"]), "cpu_us": stats(s["cpu_us"]),
-                                 "ratio_to_drake": stats(ratios)}
-        note(f"  kernel bench {name:18s} {statistics.median(s['wall_us']):7.2f} us/update (cpu "
-             f"{statistics.median(s['cpu_us']):.2f}), / drake {statistics.median(ratios):.3f}", quiet)
+        result["paths"][name] = {
+            "wall_us": stats(s["wall_us"]),
+            "cpu_us": stats(s["cpu_us"]),
+            "ratio_to_drake": stats(ratios),
+        }
+        note(
+            f"  kernel bench {name:18s} {statistics.median(s['wall_us']):7.2f} us/update (cpu "
+            f"{statistics.median(s['cpu_us']):.2f}), / drake {statistics.median(ratios):.3f}",
+            quiet,
+        )
     return result
 
 
@@ -155,23 +168,39 @@ def bench_compile(quiet: bool) -> dict:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         for label in ("first", "second"):
             start, cpu = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
-            out = subprocess.run([sys.executable, "-c", _COMPILE_PROBE], capture_output=True, text=True, env=env,
-                                 check=True, cwd=pathlib.Path(__file__).resolve().parent.parent).stdout.split()
+            out = subprocess.run(
+                [sys.executable, "-c", _COMPILE_PROBE],
+                capture_output=True,
+                text=True,
+                env=env,
+                check=True,
+                cwd=pathlib.Path(__file__).resolve().parent.parent,
+            ).stdout.split()
             total = time.perf_counter() - start
             usage = resource.getrusage(resource.RUSAGE_CHILDREN)
             process_cpu = usage.ru_utime + usage.ru_stime - cpu.ru_utime - cpu.ru_stime
             imports, build, first_calls = (float(x) for x in out)
-            runs.append({"run": label, "process_s": total, "process_cpu_s": process_cpu, "import_s": imports,
-                         "construct_s": build, "first_calls_s": first_calls})
-            note(f"  kernel {label} run (fresh process): construction + first calls {build + first_calls:.2f} s "
-                 f"(whole process {total:.2f} s wall, {process_cpu:.2f} s CPU)", quiet)
+            runs.append(
+                {
+                    "run": label,
+                    "process_s": total,
+                    "process_cpu_s": process_cpu,
+                    "import_s": imports,
+                    "construct_s": build,
+                    "first_calls_s": first_calls,
+                }
+            )
+            note(
+                f"  kernel {label} run (fresh process): construction + first calls {build + first_calls:.2f} s "
+                f"(whole process {total:.2f} s wall, {process_cpu:.2f} s CPU)",
+                quiet,
+            )
     return {"runs": runs}
 
 
 def bench_kernel(quick: bool, quiet: bool) -> dict:
     """The per-update comparison, then the compile times."""
     load_before = load_average()
-    result = {"update": bench_update(500 if quick else 2000, 1 if quick else 7, quiet),
-              "compile": bench_compile(quiet)}
+    result = {"update": bench_update(500 if quick else 2000, 1 if quick else 7, quiet), "compile": bench_compile(quiet)}
     result["load_before"], result["load_after"] = load_before, load_average()
     return result

@@ -76,7 +76,7 @@ def machine_info() -> dict:
         "numpy": np.__version__,
         "drake_hfp": drake_hfp.__version__,
         "drake_hfp_source_sha256": source_digest(pathlib.Path(drake_hfp.__file__).parent),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
 
 
@@ -134,12 +134,20 @@ class UpdateTimer:
 
     def summary(self) -> dict:
         if not self.samples:
-            return {"count": 0, "note": f"{type(self.controller).__name__}.{self.METHOD} was never called: "
-                                        "the controller's update path changed; update UpdateTimer"}
+            return {
+                "count": 0,
+                "note": f"{type(self.controller).__name__}.{self.METHOD} was never called: "
+                "the controller's update path changed; update UpdateTimer",
+            }
         us = np.asarray(self.samples) * 1e6
-        return {"count": int(us.size), "mean_us": float(us.mean()), "median_us": float(np.median(us)),
-                "p90_us": float(np.percentile(us, 90)), "max_us": float(us.max()),
-                "total_s": float(us.sum() * 1e-6)}
+        return {
+            "count": int(us.size),
+            "mean_us": float(us.mean()),
+            "median_us": float(np.median(us)),
+            "p90_us": float(np.percentile(us, 90)),
+            "max_us": float(us.max()),
+            "total_s": float(us.sum() * 1e-6),
+        }
 
 
 def timer_overhead_us(n: int = 20000) -> float:

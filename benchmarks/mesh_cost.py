@@ -83,9 +83,13 @@ def write_meshes(folder: pathlib.Path) -> dict:
 
     out = {}
     for name, facet in FACETS.items():
-        surface = HeightField(relief=Waves(amplitude=AMPLITUDE, wavelength=WAVELENGTH, wavelength_y=WAVELENGTH),
-                              x_range=[-SIZE / 2, SIZE / 2], y_range=[-SIZE / 2, SIZE / 2], thickness=THICKNESS,
-                              facet=facet)
+        surface = HeightField(
+            relief=Waves(amplitude=AMPLITUDE, wavelength=WAVELENGTH, wavelength_y=WAVELENGTH),
+            x_range=[-SIZE / 2, SIZE / 2],
+            y_range=[-SIZE / 2, SIZE / 2],
+            thickness=THICKNESS,
+            facet=facet,
+        )
         mesh = heightfield_slab_mesh(surface)
         path = folder / f"waves_{name}.stl"
         path.write_bytes(trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).export(file_type="stl"))
@@ -124,16 +128,18 @@ class Timers:
         import drake_hfp.metrics
         import drake_hfp.run_outputs
         import drake_hfp.simulate
-        import drake_hfp.surfaces.proximity
         import drake_hfp.surfaces.kinds
+        import drake_hfp.surfaces.proximity
 
-        targets = [(drake_hfp.simulate, "build_diagram", "build"),
-                   (drake_hfp.simulate, "run_simulation", "simulate"),
-                   (drake_hfp.run_outputs, "make_log", "log"),
-                   (drake_hfp.metrics, "compute_metrics", "metrics"),
-                   (drake_hfp.surfaces.kinds, "load_user_mesh", "read and check the mesh (ours)"),
-                   (drake_hfp.surfaces.kinds, "in_memory_mesh", "OBJ text for Drake (ours)"),
-                   (drake_hfp.surfaces.proximity.MeshDistance, "__init__", "query structures (ours)")]
+        targets = [
+            (drake_hfp.simulate, "build_diagram", "build"),
+            (drake_hfp.simulate, "run_simulation", "simulate"),
+            (drake_hfp.run_outputs, "make_log", "log"),
+            (drake_hfp.metrics, "compute_metrics", "metrics"),
+            (drake_hfp.surfaces.kinds, "load_user_mesh", "read and check the mesh (ours)"),
+            (drake_hfp.surfaces.kinds, "in_memory_mesh", "OBJ text for Drake (ours)"),
+            (drake_hfp.surfaces.proximity.MeshDistance, "__init__", "query structures (ours)"),
+        ]
         originals = [(owner, attribute, self.wrap(owner, attribute, name)) for owner, attribute, name in targets]
         try:
             yield self
@@ -153,18 +159,26 @@ def one_run(scenario_path: pathlib.Path, out: pathlib.Path) -> dict:
         result = simulate(scenario, out, overwrite=True, quiet=True)
     total = time.perf_counter() - start
     t = timers.totals
-    ours_in_build = sum(t.get(f"{name} in build", 0.0) for name in (
-        "read and check the mesh (ours)", "OBJ text for Drake (ours)", "query structures (ours)"))
-    return {"total_s": total, "build_s": t["build"], "simulate_s": t["simulate"],
-            "log_metrics_s": t["log"] + t["metrics"], "query_structures_s": t.get("query structures (ours)", 0.0),
-            "read_check_s": t.get("read and check the mesh (ours)", 0.0),
-            "obj_text_s": t.get("OBJ text for Drake (ours)", 0.0),
-            "drake_build_s": t["build"] - ours_in_build,
-            "outputs_s": total - t["build"] - t["simulate"] - t["log"] - t["metrics"],
-            "status": result.status, "force_error_rms_N": result.metrics.get("force_error_rms_N"),
-            "misalignment_rms_deg": result.metrics.get("misalignment_rms_deg"),
-            "contact_losses": result.metrics.get("contact_losses"),
-            "load": [round(x, 2) for x in os.getloadavg()]}
+    ours_in_build = sum(
+        t.get(f"{name} in build", 0.0)
+        for name in ("read and check the mesh (ours)", "OBJ text for Drake (ours)", "query structures (ours)")
+    )
+    return {
+        "total_s": total,
+        "build_s": t["build"],
+        "simulate_s": t["simulate"],
+        "log_metrics_s": t["log"] + t["metrics"],
+        "query_structures_s": t.get("query structures (ours)", 0.0),
+        "read_check_s": t.get("read and check the mesh (ours)", 0.0),
+        "obj_text_s": t.get("OBJ text for Drake (ours)", 0.0),
+        "drake_build_s": t["build"] - ours_in_build,
+        "outputs_s": total - t["build"] - t["simulate"] - t["log"] - t["metrics"],
+        "status": result.status,
+        "force_error_rms_N": result.metrics.get("force_error_rms_N"),
+        "misalignment_rms_deg": result.metrics.get("misalignment_rms_deg"),
+        "contact_losses": result.metrics.get("contact_losses"),
+        "load": [round(x, 2) for x in os.getloadavg()],
+    }
 
 
 def query_cost(stl: pathlib.Path, run_dir: pathlib.Path, reps: int = 3) -> dict:
@@ -231,14 +245,19 @@ def _median(runs: list[dict], key: str) -> float:
 
 
 def report(results: dict) -> str:
-    rows = ["| mesh | triangles | total (s) | build (s) | simulate (s) | log + metrics (s) | outputs (s) | "
-            "force err RMS (N) | misalign. RMS (°) |", "|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| mesh | triangles | total (s) | build (s) | simulate (s) | log + metrics (s) | outputs (s) | "
+        "force err RMS (N) | misalign. RMS (°) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for name in FACETS:
         runs = results["runs"][name]
-        rows.append(f"| {name} | {results['triangles'][name]} | {_median(runs, 'total_s'):.1f} | "
-                    f"{_median(runs, 'build_s'):.2f} | {_median(runs, 'simulate_s'):.1f} | "
-                    f"{_median(runs, 'log_metrics_s'):.2f} | {_median(runs, 'outputs_s'):.2f} | "
-                    f"{_median(runs, 'force_error_rms_N'):.3f} | {_median(runs, 'misalignment_rms_deg'):.2f} |")
+        rows.append(
+            f"| {name} | {results['triangles'][name]} | {_median(runs, 'total_s'):.1f} | "
+            f"{_median(runs, 'build_s'):.2f} | {_median(runs, 'simulate_s'):.1f} | "
+            f"{_median(runs, 'log_metrics_s'):.2f} | {_median(runs, 'outputs_s'):.2f} | "
+            f"{_median(runs, 'force_error_rms_N'):.3f} | {_median(runs, 'misalignment_rms_deg'):.2f} |"
+        )
     s = results["summary"]
     fine = results["runs"]["fine"]
     q = results["query_cost"]
@@ -285,10 +304,14 @@ def summarise(results: dict) -> dict:
     diff = lambda key: statistics.median(f[key] - c[key] for c, f in zip(coarse, fine))  # noqa: E731
     ours = lambda r: r["total_s"] - r["drake_build_s"] - r["simulate_s"] - r["outputs_s"]  # noqa: E731
     extra_ours = statistics.median(ours(f) - ours(c) for c, f in zip(coarse, fine))
-    return {"ratio_total": statistics.median(f["total_s"] / c["total_s"] for c, f in zip(coarse, fine)),
-            "extra_ours_s": extra_ours, "extra_ours_fraction": extra_ours / _median(coarse, "total_s"),
-            "extra_drake_build_s": diff("drake_build_s"), "extra_simulate_s": diff("simulate_s"),
-            "extra_outputs_s": diff("outputs_s")}
+    return {
+        "ratio_total": statistics.median(f["total_s"] / c["total_s"] for c, f in zip(coarse, fine)),
+        "extra_ours_s": extra_ours,
+        "extra_ours_fraction": extra_ours / _median(coarse, "total_s"),
+        "extra_drake_build_s": diff("drake_build_s"),
+        "extra_simulate_s": diff("simulate_s"),
+        "extra_outputs_s": diff("outputs_s"),
+    }
 
 
 def main(argv=None) -> int:
@@ -296,9 +319,16 @@ def main(argv=None) -> int:
     parser.add_argument("--reps", type=int, default=3, help="runs of each mesh (default 3)")
     parser.add_argument("--out", type=pathlib.Path, default=DEFAULT_OUT, help="results folder")
     args = parser.parse_args(argv)
-    results = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
-                           "cpus": os.cpu_count(), "python": platform.python_version()},
-               "load_before": [round(x, 2) for x in os.getloadavg()], "runs": {name: [] for name in FACETS}}
+    results = {
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor(),
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+        },
+        "load_before": [round(x, 2) for x in os.getloadavg()],
+        "runs": {name: [] for name in FACETS},
+    }
     with tempfile.TemporaryDirectory(prefix="mesh_cost-") as tmp:
         folder = pathlib.Path(tmp)
         meshes = write_meshes(folder)
@@ -312,15 +342,20 @@ def main(argv=None) -> int:
         warm_up.write_text(SCENARIO.format(file=meshes["coarse"][0].name).replace("duration: 8.0", "duration: 0.2"))
         one_run(warm_up, folder / "run_warm_up")
         for rep in range(args.reps):
-            for name in (FACETS if rep % 2 == 0 else reversed(list(FACETS))):
+            for name in FACETS if rep % 2 == 0 else reversed(list(FACETS)):
                 run = one_run(scenarios[name], folder / f"run_{name}")
                 results["runs"][name].append(run)
-                print(f"rep {rep + 1} {name}: total {run['total_s']:.1f} s (build {run['build_s']:.2f}, "
-                      f"simulate {run['simulate_s']:.1f}, log+metrics {run['log_metrics_s']:.2f}, outputs "
-                      f"{run['outputs_s']:.2f}) {run['status']}", file=sys.stderr, flush=True)
+                print(
+                    f"rep {rep + 1} {name}: total {run['total_s']:.1f} s (build {run['build_s']:.2f}, "
+                    f"simulate {run['simulate_s']:.1f}, log+metrics {run['log_metrics_s']:.2f}, outputs "
+                    f"{run['outputs_s']:.2f}) {run['status']}",
+                    file=sys.stderr,
+                    flush=True,
+                )
         results["query_cost"] = query_cost(meshes["fine"][0], folder / "run_fine")
-        results["drake_contact"] = {name: drake_contact_cost(scenarios[name], folder / f"run_{name}")
-                                    for name in FACETS}
+        results["drake_contact"] = {
+            name: drake_contact_cost(scenarios[name], folder / f"run_{name}") for name in FACETS
+        }
     results["load_after"] = [round(x, 2) for x in os.getloadavg()]
     results["summary"] = summarise(results)
     args.out.mkdir(parents=True, exist_ok=True)

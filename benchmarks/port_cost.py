@@ -59,8 +59,12 @@ def update_cost(name: str, start: float, stop: float) -> dict:
     simulator.Initialize()
     simulator.AdvanceTo(stop)
     us = np.array([d for t, d in samples if start <= t < stop]) * 1e6
-    return {"updates": int(us.size), "median_us": float(np.median(us)), "mean_us": float(us.mean()),
-            "p90_us": float(np.percentile(us, 90))}
+    return {
+        "updates": int(us.size),
+        "median_us": float(np.median(us)),
+        "mean_us": float(us.mean()),
+        "p90_us": float(np.percentile(us, 90)),
+    }
 
 
 def _read_variants(controller):
@@ -95,8 +99,12 @@ def _read_variants(controller):
         np.concatenate([evaluate(context) for evaluate, _ in reads], out=u[:n])
         return finish(context)
 
-    return {"Eval": bound_eval, "EvalBasicVector.get_value": basic_vector,
-            "EvalVectorInput.get_value": vector_input, "concatenate": concatenate}
+    return {
+        "Eval": bound_eval,
+        "EvalBasicVector.get_value": basic_vector,
+        "EvalVectorInput.get_value": vector_input,
+        "concatenate": concatenate,
+    }
 
 
 def read_costs(name: str, start: float, stop: float, chunks: int) -> dict:
@@ -112,6 +120,7 @@ def read_costs(name: str, start: float, stop: float, chunks: int) -> dict:
             out = read(context)
             samples[key].append(CLOCK() - begin)
             return out
+
         return run
 
     def second_read(context):
@@ -130,8 +139,10 @@ def read_costs(name: str, start: float, stop: float, chunks: int) -> dict:
             t += step
             simulator.AdvanceTo(t)
     del controller._read_inputs
-    return {"ports": controller.num_input_ports(),
-            "median_us": {key: float(np.median(v) * 1e6) for key, v in samples.items() if v}}
+    return {
+        "ports": controller.num_input_ports(),
+        "median_us": {key: float(np.median(v) * 1e6) for key, v in samples.items() if v},
+    }
 
 
 def main(argv=None) -> int:
@@ -145,8 +156,10 @@ def main(argv=None) -> int:
     if args.what == "update":
         runs = [update_cost(args.scenario, *args.window) for _ in range(args.reps)]
         for run in runs:
-            print(f"{args.scenario}: {run['updates']} updates, median {run['median_us']:.1f} µs, "
-                  f"mean {run['mean_us']:.1f}, p90 {run['p90_us']:.1f}")
+            print(
+                f"{args.scenario}: {run['updates']} updates, median {run['median_us']:.1f} µs, "
+                f"mean {run['mean_us']:.1f}, p90 {run['p90_us']:.1f}"
+            )
         print(f"median of the runs' medians: {statistics.median(r['median_us'] for r in runs):.1f} µs")
     else:
         result = read_costs(args.scenario, *args.window, args.chunks)

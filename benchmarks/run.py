@@ -37,14 +37,34 @@ if __package__ in (None, ""):  # run as a script (python benchmarks/run.py, drak
 from benchmarks.contenders import FREE_CONTENDERS, bench_free  # noqa: E402
 from benchmarks.kernel_cost import bench_kernel  # noqa: E402
 from benchmarks.measure import machine_info, note, source_digest  # noqa: E402
-from benchmarks.report import DEFAULT_OUT, README, README_END, README_START, evaluate_targets  # noqa: E402
-from benchmarks.report import make_markdown, plot_sweep, update_readme  # noqa: E402
-from benchmarks.scenarios import ACCEPTANCE, CONTACT_SCENARIOS, SWEEPS, bench_contact, bench_output  # noqa: E402
-from benchmarks.scenarios import bench_sweep  # noqa: E402
+from benchmarks.report import (  # noqa: E402  # noqa: E402
+    DEFAULT_OUT,
+    README,
+    README_END,
+    README_START,
+    evaluate_targets,
+    make_markdown,
+    plot_sweep,
+    update_readme,
+)
+from benchmarks.scenarios import (  # noqa: E402
+    ACCEPTANCE,
+    CONTACT_SCENARIOS,
+    SWEEPS,
+    bench_contact,
+    bench_output,
+    bench_sweep,  # noqa: E402
+)
 from benchmarks.step_cost import bench_steps  # noqa: E402
 
-GROUPS = {"free": list(FREE_CONTENDERS), "kernel": ["kernel"], "contact": list(CONTACT_SCENARIOS),
-          "output": ["output"], "steps": ["systems", "circle", "parts"], "sweep": list(SWEEPS)}
+GROUPS = {
+    "free": list(FREE_CONTENDERS),
+    "kernel": ["kernel"],
+    "contact": list(CONTACT_SCENARIOS),
+    "output": ["output"],
+    "steps": ["systems", "circle", "parts"],
+    "sweep": list(SWEEPS),
+}
 
 
 def _selection(args) -> list[str]:
@@ -57,13 +77,20 @@ def _selection(args) -> list[str]:
             item = aliases.get(item, item)
             if item in GROUPS:
                 chosen += GROUPS[item]
-            elif (item in FREE_CONTENDERS or item in CONTACT_SCENARIOS or item in ("output", "kernel")
-                  or item in SWEEPS or item in GROUPS["steps"]):
+            elif (
+                item in FREE_CONTENDERS
+                or item in CONTACT_SCENARIOS
+                or item in ("output", "kernel")
+                or item in SWEEPS
+                or item in GROUPS["steps"]
+            ):
                 chosen.append(item)
             else:
-                raise SystemExit(f"--only: unknown name {item!r}; use groups {', '.join(GROUPS)} or "
-                                 f"a-e ({', '.join(aliases)}), {', '.join(CONTACT_SCENARIOS)}, output, "
-                                 "systems, circle, parts, sweep_table, sweep_parabola")
+                raise SystemExit(
+                    f"--only: unknown name {item!r}; use groups {', '.join(GROUPS)} or "
+                    f"a-e ({', '.join(aliases)}), {', '.join(CONTACT_SCENARIOS)}, output, "
+                    "systems, circle, parts, sweep_table, sweep_parabola"
+                )
         return list(dict.fromkeys(chosen))
     chosen = GROUPS["free"] + GROUPS["kernel"] + GROUPS["contact"] + GROUPS["output"] + GROUPS["steps"]
     if args.sweep:
@@ -72,28 +99,53 @@ def _selection(args) -> list[str]:
 
 
 def make_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="drake-hfp bench", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true",
-                        help="smoke version: 2 s simulated everywhere, 1 repetition (well under a minute)")
+    parser = argparse.ArgumentParser(
+        prog="drake-hfp bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="smoke version: 2 s simulated everywhere, 1 repetition (well under a minute)",
+    )
     parser.add_argument("--out", type=pathlib.Path, default=DEFAULT_OUT, help="results folder (default %(default)s)")
-    parser.add_argument("--only", metavar="NAMES",
-                        help="comma-separated groups (free, kernel, contact, output, steps, sweep) or items (a-e or "
-                             "floor, idc, joint_ct, tool_ct, tool_hybrid; table_tool_hybrid, parabola, sphere; output; "
-                             "systems, circle, parts; sweep_table, sweep_parabola)")
-    parser.add_argument("--reps", type=int, default=3, help="repetitions of each free-motion contender (>= 3 for "
-                        "the report; default %(default)s)")
-    parser.add_argument("--contact-reps", type=int, default=None,
-                        help="repetitions of each contact scenario (default: --reps; parabola is 72 s simulated)")
+    parser.add_argument(
+        "--only",
+        metavar="NAMES",
+        help="comma-separated groups (free, kernel, contact, output, steps, sweep) or items (a-e or "
+        "floor, idc, joint_ct, tool_ct, tool_hybrid; table_tool_hybrid, parabola, sphere; output; "
+        "systems, circle, parts; sweep_table, sweep_parabola)",
+    )
+    parser.add_argument(
+        "--reps",
+        type=int,
+        default=3,
+        help="repetitions of each free-motion contender (>= 3 for the report; default %(default)s)",
+    )
+    parser.add_argument(
+        "--contact-reps",
+        type=int,
+        default=None,
+        help="repetitions of each contact scenario (default: --reps; parabola is 72 s simulated)",
+    )
     parser.add_argument("--sweep", action="store_true", help="also run the resolution sweeps")
-    parser.add_argument("--sweep-reps", type=int, default=2,
-                        help="repetitions per sweep point, the order reversed each time (default 2; 1 with --quick)")
+    parser.add_argument(
+        "--sweep-reps",
+        type=int,
+        default=2,
+        help="repetitions per sweep point, the order reversed each time (default 2; 1 with --quick)",
+    )
     parser.add_argument("--free-duration", type=float, default=16.0, help="simulated time of the free-motion runs")
-    parser.add_argument("--no-contact-timing", action="store_true",
-                        help="skip the extra run per contact scenario that times the controller's updates")
+    parser.add_argument(
+        "--no-contact-timing",
+        action="store_true",
+        help="skip the extra run per contact scenario that times the controller's updates",
+    )
     parser.add_argument("--keep-runs", action="store_true", help="keep the run folders (OUT/runs/)")
-    parser.add_argument("--update-readme", action="store_true",
-                        help="write the tables into benchmarks/README.md between the results markers")
+    parser.add_argument(
+        "--update-readme",
+        action="store_true",
+        help="write the tables into benchmarks/README.md between the results markers",
+    )
     parser.add_argument("--fail-on-miss", action="store_true", help="exit status 4 when a target is not met")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
     return parser
@@ -111,13 +163,20 @@ def main(argv: list[str] | None = None) -> int:
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    results = {"machine": machine_info(),
-               "settings": {"argv": list(sys.argv[1:] if argv is None else argv), "quick": args.quick,
-                            "selection": selection, "reps": reps, "contact_reps": contact_reps,
-                            "sweep_reps": args.sweep_reps, "free_duration_s": free_duration,
-                            "contact_duration_s": contact_duration,
-                            "acceptance_limits_provisional": {k: {m: list(v) for m, v in d.items()}
-                                                              for k, d in ACCEPTANCE.items()}}}
+    results = {
+        "machine": machine_info(),
+        "settings": {
+            "argv": list(sys.argv[1:] if argv is None else argv),
+            "quick": args.quick,
+            "selection": selection,
+            "reps": reps,
+            "contact_reps": contact_reps,
+            "sweep_reps": args.sweep_reps,
+            "free_duration_s": free_duration,
+            "contact_duration_s": contact_duration,
+            "acceptance_limits_provisional": {k: {m: list(v) for m, v in d.items()} for k, d in ACCEPTANCE.items()},
+        },
+    }
     note(f"drake_hfp benchmark -> {out} ({', '.join(selection)})", args.quiet)
     failures = []
     free_keys = [k for k in FREE_CONTENDERS if k in selection]
@@ -133,8 +192,9 @@ def main(argv: list[str] | None = None) -> int:
     contact_names = [n for n in CONTACT_SCENARIOS if n in selection]
     if contact_names:
         note("contact scenarios:", args.quiet)
-        results["contact"] = bench_contact(contact_names, contact_duration, contact_reps, out,
-                                           not args.no_contact_timing, args.quiet)
+        results["contact"] = bench_contact(
+            contact_names, contact_duration, contact_reps, out, not args.no_contact_timing, args.quiet
+        )
         failures += [n for n, e in results["contact"].items() if e.get("error")]
     if "output" in selection:
         try:
@@ -150,8 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     sweep_items = [s for s in GROUPS["sweep"] if s in selection]
     if sweep_items:
         note("sweep:", args.quiet)
-        results["sweep"] = bench_sweep(sweep_items, args.quick, 1 if args.quick else args.sweep_reps, out,
-                                       args.quiet)
+        results["sweep"] = bench_sweep(sweep_items, args.quick, 1 if args.quick else args.sweep_reps, out, args.quiet)
         plot = plot_sweep(results["sweep"], out / "sweep.png")
         results["sweep_plot"] = str(plot) if plot else None
     if not args.keep_runs:
@@ -161,8 +220,7 @@ def main(argv: list[str] | None = None) -> int:
     digest = source_digest(pathlib.Path(drake_hfp.__file__).parent)
     results["machine"]["drake_hfp_source_sha256_at_end"] = digest
     if digest != results["machine"]["drake_hfp_source_sha256"]:
-        note("note: the drake_hfp sources changed during the run (modules imported earlier were measured)",
-             args.quiet)
+        note("note: the drake_hfp sources changed during the run (modules imported earlier were measured)", args.quiet)
     results["targets"] = evaluate_targets(results)
     results["elapsed_s"] = time.perf_counter() - t_start
     (out / "results.json").write_text(json.dumps(results, indent=2, default=float) + "\n")

@@ -27,20 +27,35 @@ from benchmarks.step_cost import cli_command, run_process
 # smoke tests assert (tests/test_scenarios.py, short runs); replace them with
 # the scenarios issue's acceptance limits when those are written down.
 ACCEPTANCE = {
-    "table_tool_hybrid": {"force_error_mean_abs_N": ("<", 0.2), "misalignment_max_deg": ("<", 1.0),
-                          "contact_losses": ("==", 0), "switch_delay_s": ("<=", 0.05)},
-    "parabola": {"force_error_rms_N": ("<", 0.5), "misalignment_rms_deg": ("<", 2.0),
-                 "contact_losses": ("==", 0)},
-    "sphere": {"force_error_rms_N": ("<", 0.5), "misalignment_rms_deg": ("<", 2.0),
-               "contact_losses": ("==", 0)},
+    "table_tool_hybrid": {
+        "force_error_mean_abs_N": ("<", 0.2),
+        "misalignment_max_deg": ("<", 1.0),
+        "contact_losses": ("==", 0),
+        "switch_delay_s": ("<=", 0.05),
+    },
+    "parabola": {"force_error_rms_N": ("<", 0.5), "misalignment_rms_deg": ("<", 2.0), "contact_losses": ("==", 0)},
+    "sphere": {"force_error_rms_N": ("<", 0.5), "misalignment_rms_deg": ("<", 2.0), "contact_losses": ("==", 0)},
 }
 
 # Metrics copied next to the times.
-METRIC_KEYS = ("status", "t_switch_s", "switch_delay_s", "force_error_rms_N", "force_error_max_N",
-               "force_error_mean_abs_N", "misalignment_rms_deg", "misalignment_max_deg", "contact_losses",
-               "contact_lost_time_s", "position_error_rms_m", "torque_clipped_samples")
+METRIC_KEYS = (
+    "status",
+    "t_switch_s",
+    "switch_delay_s",
+    "force_error_rms_N",
+    "force_error_max_N",
+    "force_error_mean_abs_N",
+    "misalignment_rms_deg",
+    "misalignment_max_deg",
+    "contact_losses",
+    "contact_lost_time_s",
+    "position_error_rms_m",
+    "torque_clipped_samples",
+)
 
 CONTACT_SCENARIOS = ("table_tool_hybrid", "parabola", "sphere")
+
+
 class MachineProbe:
     """The machine's speed right now: µs per step of the floor contender (a) over 1 s simulated.
 
@@ -79,10 +94,18 @@ def run_scenario(name: str, overrides: list[str], out_dir: pathlib.Path, *, mesh
     total = time.perf_counter() - start
     cpu = time.process_time() - cpu
     m = result.metrics
-    out = {"status": result.status, "reason": result.reason, "duration_s": scenario.duration,
-           "simulated_s": m.get("duration_s"), "wall_sim_s": m["wall_time_s"], "wall_total_s": total,
-           "cpu_total_s": cpu, "probe_us_per_step": probe, "rtf": m.get("real_time_factor"),
-           "metrics": {k: m.get(k) for k in METRIC_KEYS}}
+    out = {
+        "status": result.status,
+        "reason": result.reason,
+        "duration_s": scenario.duration,
+        "simulated_s": m.get("duration_s"),
+        "wall_sim_s": m["wall_time_s"],
+        "wall_total_s": total,
+        "cpu_total_s": cpu,
+        "probe_us_per_step": probe,
+        "rtf": m.get("real_time_factor"),
+        "metrics": {k: m.get(k) for k in METRIC_KEYS},
+    }
     log = out_dir / "log.npz"
     if log.is_file():
         out["log_npz_bytes"] = log.stat().st_size
@@ -112,10 +135,20 @@ def run_command(name: str, overrides: list[str], out_dir: pathlib.Path) -> dict:
         raise RuntimeError(f"drake-hfp run {name} exited {done['returncode']}: {done.get('stderr', '')[-500:]}")
     m = json.loads(metrics_file.read_text())
     duration, wall = float(m["duration_s"]), done["wall_s"]
-    out = {"status": m.get("status"), "reason": m.get("reason"), "duration_s": duration, "simulated_s": duration,
-           "exit_code": done["returncode"], "wall_sim_s": m["wall_time_s"], "wall_total_s": wall,
-           "rtf": m.get("real_time_factor"), "rtf_command": duration / wall, "probe_us_per_step": probe,
-           "timing_s": m.get("timing_s"), "metrics": {k: m.get(k) for k in METRIC_KEYS}}
+    out = {
+        "status": m.get("status"),
+        "reason": m.get("reason"),
+        "duration_s": duration,
+        "simulated_s": duration,
+        "exit_code": done["returncode"],
+        "wall_sim_s": m["wall_time_s"],
+        "wall_total_s": wall,
+        "rtf": m.get("real_time_factor"),
+        "rtf_command": duration / wall,
+        "probe_us_per_step": probe,
+        "timing_s": m.get("timing_s"),
+        "metrics": {k: m.get(k) for k in METRIC_KEYS},
+    }
     log = out_dir / "log.npz"
     if log.is_file():
         out["log_npz_bytes"] = log.stat().st_size
@@ -166,10 +199,12 @@ def add_torque_replay(builder, plant, robot, log, period: float) -> None:
     scale = np.diag(model.CalcMassMatrix(context))
     K = np.hstack([np.diag(400.0 * scale), np.diag(40.0 * scale)])
     t = log["t"]
-    desired = builder.AddNamedSystem("logged_state", TrajectorySource(
-        PiecewisePolynomial.FirstOrderHold(t, np.hstack([log["q"], log["v"]]).T)))
-    torque = builder.AddNamedSystem("logged_torque", TrajectorySource(
-        PiecewisePolynomial.ZeroOrderHold(t - 0.5 * period, log["tau"].T)))
+    desired = builder.AddNamedSystem(
+        "logged_state", TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, np.hstack([log["q"], log["v"]]).T))
+    )
+    torque = builder.AddNamedSystem(
+        "logged_torque", TrajectorySource(PiecewisePolynomial.ZeroOrderHold(t - 0.5 * period, log["tau"].T))
+    )
     states = builder.AddNamedSystem("logged_and_estimated_state", Multiplexer([12, 12]))
     feedback = builder.AddNamedSystem("pd", MatrixGain(np.hstack([K, -K])))
     total = builder.AddNamedSystem("torque", Adder(2, 6))
@@ -231,9 +266,15 @@ def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> di
         q = plant.GetPositions(plant_context, robot.instance)
         deviation = max(deviation, float(np.max(np.abs(q - log["q"][k]))))
     del simulator, diagram
-    return {"wall_s": wall, "duration_s": duration, "rtf": duration / wall,
-            "in_contact_fraction": float(np.mean(touching)), "run_in_contact_fraction": float(np.mean(run_touching)),
-            "max_joint_deviation_rad": deviation, "num_continuous_states": 0}
+    return {
+        "wall_s": wall,
+        "duration_s": duration,
+        "rtf": duration / wall,
+        "in_contact_fraction": float(np.mean(touching)),
+        "run_in_contact_fraction": float(np.mean(run_touching)),
+        "max_joint_deviation_rad": deviation,
+        "num_continuous_states": 0,
+    }
 
 
 def check_acceptance(name: str, metrics: dict) -> dict:
@@ -252,8 +293,9 @@ def check_acceptance(name: str, metrics: dict) -> dict:
     return {"within": within, "failed": failed, "missing": missing}
 
 
-def bench_contact(names: list[str], duration: float | None, reps: int, out: pathlib.Path, timing: bool,
-                  quiet: bool) -> dict:
+def bench_contact(
+    names: list[str], duration: float | None, reps: int, out: pathlib.Path, timing: bool, quiet: bool
+) -> dict:
     """Each scenario: ``reps`` pairs of the whole command (a fresh process) and its C++ replay floor.
 
     The floor replays the log of the command run just before it, so each pair
@@ -274,16 +316,23 @@ def bench_contact(names: list[str], duration: float | None, reps: int, out: path
                 floor = contact_floor(name, overrides, run_dir / "log.npz")
                 floors.append(floor)
                 ratios.append(run["rtf_command"] / floor["rtf"])
-                note(f"  {name} rep {rep + 1}: {run['simulated_s']:.1f} s simulated, whole command "
-                     f"{run['wall_total_s']:.2f} s ({run['rtf_command']:.2f}x real time; simulation "
-                     f"{run['wall_sim_s']:.2f} s), {run['status']}; floor {floor['rtf']:.2f}x real time "
-                     f"(in contact {floor['in_contact_fraction']:.0%}, run {floor['run_in_contact_fraction']:.0%}); "
-                     f"ratio {ratios[-1]:.3f}", quiet)
+                note(
+                    f"  {name} rep {rep + 1}: {run['simulated_s']:.1f} s simulated, whole command "
+                    f"{run['wall_total_s']:.2f} s ({run['rtf_command']:.2f}x real time; simulation "
+                    f"{run['wall_sim_s']:.2f} s), {run['status']}; floor {floor['rtf']:.2f}x real time "
+                    f"(in contact {floor['in_contact_fraction']:.0%}, run {floor['run_in_contact_fraction']:.0%}); "
+                    f"ratio {ratios[-1]:.3f}",
+                    quiet,
+                )
         except Exception as error_:
             error = f"{type(error_).__name__}: {error_}"
             note(f"  {name} failed: {error}", quiet)
-        entry = {"duration_s": runs[0]["duration_s"] if runs else duration, "reps": len(runs), "runs": runs,
-                 "error": error}
+        entry = {
+            "duration_s": runs[0]["duration_s"] if runs else duration,
+            "reps": len(runs),
+            "runs": runs,
+            "error": error,
+        }
         if runs:
             sims = [r["wall_sim_s"] for r in runs]
             entry["wall_sim"] = stats(sims)
@@ -295,16 +344,20 @@ def bench_contact(names: list[str], duration: float | None, reps: int, out: path
             entry["acceptance"] = check_acceptance(name, runs[-1]["metrics"])
             entry["log_npz_bytes_per_s"] = runs[-1].get("log_npz_bytes_per_s")
         if floors:
-            entry["floor"] = {**floors[-1], "wall": stats([f["wall_s"] for f in floors]),
-                              "rtf_median": floors[-1]["duration_s"] / statistics.median([f["wall_s"] for f in floors])}
+            entry["floor"] = {
+                **floors[-1],
+                "wall": stats([f["wall_s"] for f in floors]),
+                "rtf_median": floors[-1]["duration_s"] / statistics.median([f["wall_s"] for f in floors]),
+            }
             entry["command_over_floor"] = stats(ratios)
         if timing and error is None:
             try:
                 entry["controller_update"] = time_scenario_controller(name, overrides)
                 c = entry["controller_update"]
                 if c.get("count"):
-                    note(f"  {name} timing: {c['mean_us']:.1f} us mean, {c['median_us']:.1f} us median per "
-                         f"update", quiet)
+                    note(
+                        f"  {name} timing: {c['mean_us']:.1f} us mean, {c['median_us']:.1f} us median per update", quiet
+                    )
             except Exception as error_:
                 entry["controller_update"] = {"count": 0, "note": f"{type(error_).__name__}: {error_}"}
         entry["load_before"], entry["load_after"] = load_before, load_average()
@@ -322,29 +375,40 @@ def bench_output(duration: float, reps: int, out: pathlib.Path, quiet: bool) -> 
     for rep in range(reps):
         plain.append(run_scenario(name, overrides, out / "runs" / "output-plain", meshcat=False))
         recorded.append(run_scenario(name, overrides, out / "runs" / "output-meshcat", meshcat=True))
-        note(f"  output rep {rep + 1}: {name} {duration:g} s: without Meshcat sim {plain[-1]['wall_sim_s']:.2f} s / "
-             f"total {plain[-1]['wall_total_s']:.2f} s; with: sim {recorded[-1]['wall_sim_s']:.2f} s / total "
-             f"{recorded[-1]['wall_total_s']:.2f} s, meshcat.html "
-             f"{(recorded[-1].get('meshcat_html_bytes') or 0) / 1e6:.2f} MB",
-             quiet)
+        note(
+            f"  output rep {rep + 1}: {name} {duration:g} s: without Meshcat sim {plain[-1]['wall_sim_s']:.2f} s / "
+            f"total {plain[-1]['wall_total_s']:.2f} s; with: sim {recorded[-1]['wall_sim_s']:.2f} s / total "
+            f"{recorded[-1]['wall_total_s']:.2f} s, meshcat.html "
+            f"{(recorded[-1].get('meshcat_html_bytes') or 0) / 1e6:.2f} MB",
+            quiet,
+        )
 
     def med(runs, key):
         return statistics.median(r[key] for r in runs)
 
     summary = {}
     for label, runs in (("without_meshcat", plain), ("with_meshcat", recorded)):
-        summary[label] = {"runs": runs, "wall_sim_s": med(runs, "wall_sim_s"),
-                          "wall_total_s": med(runs, "wall_total_s"),
-                          "log_npz_bytes": runs[-1].get("log_npz_bytes"),
-                          "meshcat_html_bytes": runs[-1].get("meshcat_html_bytes")}
-    return {"scenario": name, "duration_s": duration, "reps": reps, **summary,
-            "log_npz_bytes_per_s": plain[-1].get("log_npz_bytes_per_s"),
-            "meshcat_html_bytes_per_s": (recorded[-1].get("meshcat_html_bytes") or 0) / duration,
-            "meshcat_extra_sim_s": statistics.median(b["wall_sim_s"] - a["wall_sim_s"]
-                                                     for a, b in zip(plain, recorded)),
-            "meshcat_extra_total_s": statistics.median(b["wall_total_s"] - a["wall_total_s"]
-                                                       for a, b in zip(plain, recorded)),
-            "load_before": load_before, "load_after": load_average()}
+        summary[label] = {
+            "runs": runs,
+            "wall_sim_s": med(runs, "wall_sim_s"),
+            "wall_total_s": med(runs, "wall_total_s"),
+            "log_npz_bytes": runs[-1].get("log_npz_bytes"),
+            "meshcat_html_bytes": runs[-1].get("meshcat_html_bytes"),
+        }
+    return {
+        "scenario": name,
+        "duration_s": duration,
+        "reps": reps,
+        **summary,
+        "log_npz_bytes_per_s": plain[-1].get("log_npz_bytes_per_s"),
+        "meshcat_html_bytes_per_s": (recorded[-1].get("meshcat_html_bytes") or 0) / duration,
+        "meshcat_extra_sim_s": statistics.median(b["wall_sim_s"] - a["wall_sim_s"] for a, b in zip(plain, recorded)),
+        "meshcat_extra_total_s": statistics.median(
+            b["wall_total_s"] - a["wall_total_s"] for a, b in zip(plain, recorded)
+        ),
+        "load_before": load_before,
+        "load_after": load_average(),
+    }
 
 
 # The sweeps: shortened runs that still slide over the surface (the resolution
@@ -353,13 +417,24 @@ def bench_output(duration: float, reps: int, out: pathlib.Path, quiet: bool) -> 
 # slide (4-8 s) is in the run; parabola: the 6.5 s hold cut to 2.5 s, so the run
 # ends after 10 s of the (unchanged, thesis-speed) slide toward the nadir.
 SWEEPS = {
-    "sweep_table": {"title": "table_ball_resolution_hint", "scenario": "table_tool_hybrid",
-                    "key": "ball.resolution_hint", "factors_of_radius": (2.0, 1.0, 0.5, 0.25),
-                    "overrides": ["trajectory[2].duration=1.5", "outputs.metrics.windows=[]"],
-                    "duration": 8.5, "quick_duration": 5.0},
-    "sweep_parabola": {"title": "parabola_surface_facet", "scenario": "parabola", "key": "surfaces[0].facet",
-                       "values": (0.01, 0.005, 0.0025, 0.00125), "overrides": ["trajectory[2].duration=2.5"],
-                       "duration": 16.0, "quick_duration": 7.0},
+    "sweep_table": {
+        "title": "table_ball_resolution_hint",
+        "scenario": "table_tool_hybrid",
+        "key": "ball.resolution_hint",
+        "factors_of_radius": (2.0, 1.0, 0.5, 0.25),
+        "overrides": ["trajectory[2].duration=1.5", "outputs.metrics.windows=[]"],
+        "duration": 8.5,
+        "quick_duration": 5.0,
+    },
+    "sweep_parabola": {
+        "title": "parabola_surface_facet",
+        "scenario": "parabola",
+        "key": "surfaces[0].facet",
+        "values": (0.01, 0.005, 0.0025, 0.00125),
+        "overrides": ["trajectory[2].duration=2.5"],
+        "duration": 16.0,
+        "quick_duration": 7.0,
+    },
 }
 
 
@@ -376,8 +451,9 @@ def bench_sweep(which: list[str], quick: bool, reps: int, out: pathlib.Path, qui
             default = base.surfaces[0].facet
             points = [(spec["key"], v, f"{v * 1e3:g} mm") for v in spec["values"]]
         duration = spec["quick_duration"] if quick else spec["duration"]
-        results[spec["title"]] = _sweep(spec["scenario"], duration, points, default, reps, out, quiet,
-                                        extra=spec["overrides"])
+        results[spec["title"]] = _sweep(
+            spec["scenario"], duration, points, default, reps, out, quiet, extra=spec["overrides"]
+        )
     return results
 
 
@@ -401,26 +477,43 @@ def _sweep(name, duration, points, default, reps, out, quiet, extra=()) -> dict:
                 continue
             runs[i].append(run)
             m = run["metrics"]
-            note(f"  sweep {name} {key}={value:g} ({label}): sim {run['wall_sim_s']:.2f} s, {run['rtf']:.2f}x real "
-                 f"time (probe {fmt(run.get('probe_us_per_step'), '.1f')} us/step), force err rms "
-                 f"{fmt(m.get('force_error_rms_N'), '.4f')} N, misalignment rms {fmt(m.get('misalignment_rms_deg'))} deg",
-                 quiet)
+            note(
+                f"  sweep {name} {key}={value:g} ({label}): sim {run['wall_sim_s']:.2f} s, {run['rtf']:.2f}x real "
+                f"time (probe {fmt(run.get('probe_us_per_step'), '.1f')} us/step), force err rms "
+                f"{fmt(m.get('force_error_rms_N'), '.4f')} N, misalignment rms {fmt(m.get('misalignment_rms_deg'))} deg",
+                quiet,
+            )
     rows = []
     for i, (key, value, label) in enumerate(points):
         if i in errors or not runs[i]:
             rows.append({"key": key, "value": value, "label": label, "error": errors.get(i, "no run")})
             continue
         sims = [r["wall_sim_s"] for r in runs[i]]
-        rows.append({"key": key, "value": value, "label": label, "default": math.isclose(value, default),
-                     "wall_sim": stats(sims), "rtf_median": duration / statistics.median(sims),
-                     "probe_us_per_step": median([r.get("probe_us_per_step") for r in runs[i]]),
-                     "runs": runs[i], "metrics": runs[i][-1]["metrics"],
-                     "acceptance": check_acceptance(name, runs[i][-1]["metrics"])})
+        rows.append(
+            {
+                "key": key,
+                "value": value,
+                "label": label,
+                "default": math.isclose(value, default),
+                "wall_sim": stats(sims),
+                "rtf_median": duration / statistics.median(sims),
+                "probe_us_per_step": median([r.get("probe_us_per_step") for r in runs[i]]),
+                "runs": runs[i],
+                "metrics": runs[i][-1]["metrics"],
+                "acceptance": check_acceptance(name, runs[i][-1]["metrics"]),
+            }
+        )
     ok = [r for r in rows if "error" not in r and r["acceptance"]["within"] is True]
     fastest_ok = max(ok, key=lambda r: r["rtf_median"]) if ok else None
-    return {"scenario": name, "duration_s": duration, "overrides": list(extra), "reps": reps, "default": default,
-            "points": rows,
-            "fastest_within_limits": fastest_ok and {"key": fastest_ok["key"], "value": fastest_ok["value"],
-                                                      "rtf_median": fastest_ok["rtf_median"]},
-            "load_before": load_before, "load_after": load_average()}
-
+    return {
+        "scenario": name,
+        "duration_s": duration,
+        "overrides": list(extra),
+        "reps": reps,
+        "default": default,
+        "points": rows,
+        "fastest_within_limits": fastest_ok
+        and {"key": fastest_ok["key"], "value": fastest_ok["value"], "rtf_median": fastest_ok["rtf_median"]},
+        "load_before": load_before,
+        "load_after": load_average(),
+    }

@@ -177,8 +177,11 @@ class CallbackTimers:
 
         setattr(module, name, declare)
         self._patched.append((module, name, original))
-        for other_name in ("drake_hfp.systems.controller_base", "drake_hfp.systems.tool_hybrid",
-                           "drake_hfp.systems.task_hybrid"):
+        for other_name in (
+            "drake_hfp.systems.controller_base",
+            "drake_hfp.systems.tool_hybrid",
+            "drake_hfp.systems.task_hybrid",
+        ):
             other = importlib.import_module(other_name)
             if getattr(other, name, None) is original and other is not module:
                 setattr(other, name, declare)
@@ -222,8 +225,7 @@ def window_costs(scenario_name: str, start: float, stop: float, timed: bool) -> 
     from drake_hfp.diagram import build_diagram
     from drake_hfp.scenario import load_scenario
 
-    scenario = load_scenario(scenario_name, ["outputs.figures=false", "outputs.progress=false",
-                                             f"duration={stop}"])
+    scenario = load_scenario(scenario_name, ["outputs.figures=false", "outputs.progress=false", f"duration={stop}"])
     with CallbackTimers() if timed else contextlib.nullcontext() as timers:
         built = build_diagram(scenario)
         monitor, _ = _monitor(built, scenario)
@@ -248,12 +250,20 @@ def window_costs(scenario_name: str, start: float, stop: float, timed: bool) -> 
         simulator.AdvanceTo(stop)
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
         steps = simulator.get_num_steps_taken() - steps
-        out = {"steps": steps, "step_us": cpu / steps * 1e6, "step_wall_us": wall / steps * 1e6,
-               "cpu_over_wall": cpu / wall, "loggers": len(built.loggers)}
+        out = {
+            "steps": steps,
+            "step_us": cpu / steps * 1e6,
+            "step_wall_us": wall / steps * 1e6,
+            "cpu_over_wall": cpu / wall,
+            "loggers": len(built.loggers),
+        }
         if timers is not None:
             overhead = wrapper_overhead_us() * 1e-6
-            per_step = {key: (timers.totals[key] - overhead * timers.calls[key]) / steps * 1e6
-                        for key in timers.totals if timers.calls[key]}
+            per_step = {
+                key: (timers.totals[key] - overhead * timers.calls[key]) / steps * 1e6
+                for key in timers.totals
+                if timers.calls[key]
+            }
             calls = {key: timers.calls[key] / steps for key in timers.calls if timers.calls[key]}
             per_step["monitor"] = (spent[0] - overhead * spent[1]) / steps * 1e6
             calls["monitor"] = spent[1] / steps
@@ -328,20 +338,28 @@ def dispatch_and_logger_costs(duration: float = 4.0) -> dict:
             system = builder.AddSystem(make())
             builder.Connect(hold.get_output_port(), system.get_input_port(0))
             LogVectorOutput(system.get_output_port(0), builder, 1e-3)
+
         return add
 
     def with_loggers(n):
         def add(builder, hold):
             for _ in range(n):
                 LogVectorOutput(hold.get_output_port(), builder, 1e-3)
+
         return add
 
-    cases = {"python": _zoh_diagram(with_logged(PythonGain)),
-             "cpp": _zoh_diagram(with_logged(lambda: MatrixGain(np.eye(12)))),
-             "loggers_0": _zoh_diagram(with_loggers(0)), "loggers_10": _zoh_diagram(with_loggers(10))}
+    cases = {
+        "python": _zoh_diagram(with_logged(PythonGain)),
+        "cpp": _zoh_diagram(with_logged(lambda: MatrixGain(np.eye(12)))),
+        "loggers_0": _zoh_diagram(with_loggers(0)),
+        "loggers_10": _zoh_diagram(with_loggers(10)),
+    }
     us = {name: _run_steps(diagram, duration) for name, diagram in cases.items()}
-    return {"dispatch_us": us["python"] - us["cpp"], "logger_us": (us["loggers_10"] - us["loggers_0"]) / 10,
-            "raw_us": us}
+    return {
+        "dispatch_us": us["python"] - us["cpp"],
+        "logger_us": (us["loggers_10"] - us["loggers_0"]) / 10,
+        "raw_us": us,
+    }
 
 
 def bench_systems(scenario: str, start: float, stop: float, reps: int) -> dict:
@@ -363,32 +381,57 @@ def bench_systems(scenario: str, start: float, stop: float, reps: int) -> dict:
         inside = median([t["callback_us"].get(key, 0.0) for t in timed])
         calls = median([t["calls_per_step"].get(key, 0.0) for t in timed])
         total = inside + calls * dispatch
-        rows[key] = {"python_us": inside, "calls_per_step": calls, "with_dispatch_us": total,
-                     "share_of_step": total / step,
-                     "ratio_to_dispatch": total / dispatch if dispatch > 0 else None}
+        rows[key] = {
+            "python_us": inside,
+            "calls_per_step": calls,
+            "with_dispatch_us": total,
+            "share_of_step": total / step,
+            "ratio_to_dispatch": total / dispatch if dispatch > 0 else None,
+        }
     n_loggers = timed[0]["loggers"]
-    rows["loggers"] = {"python_us": 0.0, "calls_per_step": 0.0, "with_dispatch_us": logger * n_loggers,
-                       "share_of_step": logger * n_loggers / step, "count": n_loggers}
+    rows["loggers"] = {
+        "python_us": 0.0,
+        "calls_per_step": 0.0,
+        "with_dispatch_us": logger * n_loggers,
+        "share_of_step": logger * n_loggers / step,
+        "count": n_loggers,
+    }
     mine = sum(rows[k]["with_dispatch_us"] for k in rows if k in MY_SYSTEMS)
-    return {"scenario": scenario, "window_s": [start, stop], "reps": reps, "step_us": step,
-            "step_us_with_timers": median([t["step_us"] for t in timed]), "dispatch_us": dispatch,
-            "logger_us_each": logger, "systems": rows, "python_systems_without_controller_us": mine,
-            "cpu_over_wall": median([p["cpu_over_wall"] for p in plain]),
-            "load": [load_before, load_average()]}
+    return {
+        "scenario": scenario,
+        "window_s": [start, stop],
+        "reps": reps,
+        "step_us": step,
+        "step_us_with_timers": median([t["step_us"] for t in timed]),
+        "dispatch_us": dispatch,
+        "logger_us_each": logger,
+        "systems": rows,
+        "python_systems_without_controller_us": mine,
+        "cpu_over_wall": median([p["cpu_over_wall"] for p in plain]),
+        "load": [load_before, load_average()],
+    }
 
 
 def systems_markdown(result: dict) -> str:
-    lines = [f"**Per step** ({result['scenario']}, window {result['window_s'][0]}–{result['window_s'][1]} s, "
-             f"{result['reps']} repetitions, medians; load {result['load'][0]} → {result['load'][1]})", "",
-             "| system | Python µs/step | calls/step | + dispatch µs/step | share of the step |",
-             "|---|---:|---:|---:|---:|"]
+    lines = [
+        f"**Per step** ({result['scenario']}, window {result['window_s'][0]}–{result['window_s'][1]} s, "
+        f"{result['reps']} repetitions, medians; load {result['load'][0]} → {result['load'][1]})",
+        "",
+        "| system | Python µs/step | calls/step | + dispatch µs/step | share of the step |",
+        "|---|---:|---:|---:|---:|",
+    ]
     for key, row in result["systems"].items():
-        lines.append(f"| {key} | {row['python_us']:.1f} | {row['calls_per_step']:.2f} | "
-                     f"{row['with_dispatch_us']:.1f} | {100 * row['share_of_step']:.1f} % |")
-    lines += ["", f"Whole step: {result['step_us']:.1f} µs (with the wrappers {result['step_us_with_timers']:.1f}); "
-              f"one C++→Python call: {result['dispatch_us']:.2f} µs; one logger sample: "
-              f"{result['logger_us_each']:.2f} µs. The systems besides the controller "
-              f"({', '.join(MY_SYSTEMS)}): {result['python_systems_without_controller_us']:.1f} µs per step."]
+        lines.append(
+            f"| {key} | {row['python_us']:.1f} | {row['calls_per_step']:.2f} | "
+            f"{row['with_dispatch_us']:.1f} | {100 * row['share_of_step']:.1f} % |"
+        )
+    lines += [
+        "",
+        f"Whole step: {result['step_us']:.1f} µs (with the wrappers {result['step_us_with_timers']:.1f}); "
+        f"one C++→Python call: {result['dispatch_us']:.2f} µs; one logger sample: "
+        f"{result['logger_us_each']:.2f} µs. The systems besides the controller "
+        f"({', '.join(MY_SYSTEMS)}): {result['python_systems_without_controller_us']:.1f} µs per step.",
+    ]
     return "\n".join(lines)
 
 
@@ -427,18 +470,23 @@ def output_share(timing: dict, process_wall: float) -> float | None:
 
 def run_scenario_process(name: str, folder: pathlib.Path, extra=()) -> dict:
     out = folder / name
-    result = run_process(cli_command() + ["run", name, "--no-meshcat", "--quiet", "--overwrite", "--out", str(out),
-                                   *extra], out / "metrics.json")
+    result = run_process(
+        cli_command() + ["run", name, "--no-meshcat", "--quiet", "--overwrite", "--out", str(out), *extra],
+        out / "metrics.json",
+    )
     result["output_share"] = output_share(result.get("timing_s"), result["wall_s"])
     return result
 
 
 def _parts_summary(runs: list[dict]) -> dict:
     timing_keys = sorted({k for r in runs for k in (r.get("timing_s") or {})})
-    return {"wall_s": median([r["wall_s"] for r in runs]),
-            "timing_s": {k: median([(r.get("timing_s") or {}).get(k) for r in runs]) for k in timing_keys},
-            "output_share": median([r.get("output_share") for r in runs]),
-            "log_bytes": median([r.get("log_bytes") for r in runs]), "runs": runs}
+    return {
+        "wall_s": median([r["wall_s"] for r in runs]),
+        "timing_s": {k: median([(r.get("timing_s") or {}).get(k) for r in runs]) for k in timing_keys},
+        "output_share": median([r.get("output_share") for r in runs]),
+        "log_bytes": median([r.get("log_bytes") for r in runs]),
+        "runs": runs,
+    }
 
 
 def bench_parts(name: str, reps: int, extra=()) -> dict:
@@ -455,16 +503,33 @@ def bench_parts(name: str, reps: int, extra=()) -> dict:
 
 def parts_markdown(result: dict) -> str:
     t = result["timing_s"]
-    order = ["imports_s", "load_s", "build_s", "simulation_s", "log_s", "metrics_s", "figures_s",
-             "log_write_s", "log_wait_s", "figures_wait_s", "outputs_s", "total_s"]
+    order = [
+        "imports_s",
+        "load_s",
+        "build_s",
+        "simulation_s",
+        "log_s",
+        "metrics_s",
+        "figures_s",
+        "log_write_s",
+        "log_wait_s",
+        "figures_wait_s",
+        "outputs_s",
+        "total_s",
+    ]
     cells = " | ".join(f"{t[k]:.2f}" if t.get(k) is not None else "–" for k in order)
     share = result["output_share"]
-    return "\n".join([
-        f"**Parts of `drake-hfp run {result['scenario']} --no-meshcat`** ({result['reps']} processes, medians, s)", "",
-        "| process | " + " | ".join(k[:-2] for k in order) + " | output share |",
-        "|---:|" + "---:|" * (len(order) + 1),
-        f"| {result['wall_s']:.2f} | {cells} | {100 * share:.1f} % |" if share is not None else
-        f"| {result['wall_s']:.2f} | {cells} | – |"])
+    return "\n".join(
+        [
+            f"**Parts of `drake-hfp run {result['scenario']} --no-meshcat`** ({result['reps']} processes, medians, s)",
+            "",
+            "| process | " + " | ".join(k[:-2] for k in order) + " | output share |",
+            "|---:|" + "---:|" * (len(order) + 1),
+            f"| {result['wall_s']:.2f} | {cells} | {100 * share:.1f} % |"
+            if share is not None
+            else f"| {result['wall_s']:.2f} | {cells} | – |",
+        ]
+    )
 
 
 def idc_process(log_path: pathlib.Path) -> dict:
@@ -486,6 +551,7 @@ def idc_process(log_path: pathlib.Path) -> dict:
     from pydrake.trajectories import PiecewisePolynomial
 
     from drake_hfp.robot import add_puma560, make_robot_plant
+
     imports = clock() - start
     clock_path = clock()
     with np.load(log_path) as log:
@@ -495,13 +561,20 @@ def idc_process(log_path: pathlib.Path) -> dict:
     path_s = clock() - clock_path
     clock_build = clock()
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap",
-                                                      contact_model="hydroelastic_with_fallback"), builder)
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=1e-3, discrete_contact_approximation="sap", contact_model="hydroelastic_with_fallback"
+        ),
+        builder,
+    )
     robot = add_puma560(plant)
     plant.Finalize()
     model = make_robot_plant()
-    idc = builder.AddSystem(InverseDynamicsController(model.plant, kp=np.full(6, 400.0), ki=np.zeros(6),
-                                                      kd=np.full(6, 40.0), has_reference_acceleration=True))
+    idc = builder.AddSystem(
+        InverseDynamicsController(
+            model.plant, kp=np.full(6, 400.0), ki=np.zeros(6), kd=np.full(6, 40.0), has_reference_acceleration=True
+        )
+    )
     desired = builder.AddSystem(TrajectorySource(path, output_derivative_order=1))
     acceleration = builder.AddSystem(TrajectorySource(path.MakeDerivative(2)))
     builder.Connect(plant.get_state_output_port(robot.instance), idc.get_input_port_estimated_state())
@@ -515,8 +588,14 @@ def idc_process(log_path: pathlib.Path) -> dict:
     clock_sim = clock()
     simulator.Initialize()
     simulator.AdvanceTo(float(t[-1]))
-    return {"imports_s": imports, "path_s": path_s, "build_s": build_s, "simulation_s": clock() - clock_sim,
-            "total_s": clock() - start, "simulated_s": float(t[-1])}
+    return {
+        "imports_s": imports,
+        "path_s": path_s,
+        "build_s": build_s,
+        "simulation_s": clock() - clock_sim,
+        "total_s": clock() - start,
+        "simulated_s": float(t[-1]),
+    }
 
 
 def bench_circle(reps: int) -> dict:
@@ -537,11 +616,18 @@ def bench_circle(reps: int) -> dict:
             b = run_process(idc)
             pairs.append({"circle": a, "idc": b, "ratio": a["wall_s"] / b["wall_s"]})
     circle = _parts_summary([p["circle"] for p in pairs])
-    idc_parts = {k: median([(p["idc"].get("timing_s") or {}).get(k) for p in pairs])
-                 for k in ("imports_s", "path_s", "build_s", "simulation_s", "total_s")}
-    return {"reps": reps, "load": load_average(), "ratio": median([p["ratio"] for p in pairs]),
-            "ratios": [p["ratio"] for p in pairs], "circle": circle,
-            "idc": {"wall_s": median([p["idc"]["wall_s"] for p in pairs]), "timing_s": idc_parts}}
+    idc_parts = {
+        k: median([(p["idc"].get("timing_s") or {}).get(k) for p in pairs])
+        for k in ("imports_s", "path_s", "build_s", "simulation_s", "total_s")
+    }
+    return {
+        "reps": reps,
+        "load": load_average(),
+        "ratio": median([p["ratio"] for p in pairs]),
+        "ratios": [p["ratio"] for p in pairs],
+        "circle": circle,
+        "idc": {"wall_s": median([p["idc"]["wall_s"] for p in pairs]), "timing_s": idc_parts},
+    }
 
 
 def circle_markdown(result: dict) -> str:
@@ -549,20 +635,25 @@ def circle_markdown(result: dict) -> str:
     ct, it = c["timing_s"], i["timing_s"]
     sim = ct.get("simulation_s") or 0.0
     rest = c["wall_s"] - sim
-    return "\n".join([
-        f"**`drake-hfp run circle_tool_ct --no-meshcat` against the C++ IDC process** (16 s simulated, "
-        f"{result['reps']} pairs A B, medians)", "",
-        "| | process s | imports | build (+ path) | simulation | outputs | rest |",
-        "|---|---:|---:|---:|---:|---:|---:|",
-        f"| circle_tool_ct | {c['wall_s']:.2f} | {ct.get('imports_s', 0):.2f} | {ct.get('build_s', 0):.2f} | "
-        f"{sim:.2f} | {ct.get('outputs_s', 0):.2f} | "
-        f"{c['wall_s'] - sum(ct.get(k, 0) for k in ('imports_s', 'build_s', 'simulation_s', 'outputs_s')):.2f} |",
-        f"| C++ IDC | {i['wall_s']:.2f} | {it.get('imports_s', 0):.2f} | "
-        f"{(it.get('build_s') or 0) + (it.get('path_s') or 0):.2f} | {it.get('simulation_s', 0):.2f} | – | "
-        f"{i['wall_s'] - (it.get('total_s') or 0):.2f} |", "",
-        f"Ratio (per pair, median): **{result['ratio']:.2f}** (pairs: "
-        f"{', '.join(f'{r:.2f}' for r in result['ratios'])}); of the circle's {c['wall_s']:.2f} s, "
-        f"{sim:.2f} s simulate and {rest:.2f} s are imports, build and output."])
+    return "\n".join(
+        [
+            f"**`drake-hfp run circle_tool_ct --no-meshcat` against the C++ IDC process** (16 s simulated, "
+            f"{result['reps']} pairs A B, medians)",
+            "",
+            "| | process s | imports | build (+ path) | simulation | outputs | rest |",
+            "|---|---:|---:|---:|---:|---:|---:|",
+            f"| circle_tool_ct | {c['wall_s']:.2f} | {ct.get('imports_s', 0):.2f} | {ct.get('build_s', 0):.2f} | "
+            f"{sim:.2f} | {ct.get('outputs_s', 0):.2f} | "
+            f"{c['wall_s'] - sum(ct.get(k, 0) for k in ('imports_s', 'build_s', 'simulation_s', 'outputs_s')):.2f} |",
+            f"| C++ IDC | {i['wall_s']:.2f} | {it.get('imports_s', 0):.2f} | "
+            f"{(it.get('build_s') or 0) + (it.get('path_s') or 0):.2f} | {it.get('simulation_s', 0):.2f} | – | "
+            f"{i['wall_s'] - (it.get('total_s') or 0):.2f} |",
+            "",
+            f"Ratio (per pair, median): **{result['ratio']:.2f}** (pairs: "
+            f"{', '.join(f'{r:.2f}' for r in result['ratios'])}); of the circle's {c['wall_s']:.2f} s, "
+            f"{sim:.2f} s simulate and {rest:.2f} s are imports, build and output.",
+        ]
+    )
 
 
 # ---------------------------------------------------------------------------
@@ -580,11 +671,15 @@ def python_systems_us(result: dict) -> float:
 def bench_steps(items: list[str], quick: bool, reps: int) -> dict:
     """``run.py``'s ``steps`` group: the systems per step, the circle command against C++, the run's parts."""
     out, errors = {}, {}
-    parts = {"systems": lambda: {name: bench_systems(name, start, start + 0.5 if quick else stop, reps)
-                                 for name, (start, stop) in STEP_WINDOWS.items()
-                                 if not quick or name == "table_tool_hybrid"},
-             "circle": lambda: bench_circle(reps),
-             "parts": lambda: bench_parts("table_tool_hybrid", reps, ["--duration", "2"] if quick else [])}
+    parts = {
+        "systems": lambda: {
+            name: bench_systems(name, start, start + 0.5 if quick else stop, reps)
+            for name, (start, stop) in STEP_WINDOWS.items()
+            if not quick or name == "table_tool_hybrid"
+        },
+        "circle": lambda: bench_circle(reps),
+        "parts": lambda: bench_parts("table_tool_hybrid", reps, ["--duration", "2"] if quick else []),
+    }
     for item in items:
         try:
             out[item] = parts[item]()
@@ -595,8 +690,10 @@ def bench_steps(items: list[str], quick: bool, reps: int) -> dict:
 
 
 def steps_markdown(result: dict) -> str:
-    text = [systems_markdown(r) + f" All the Python systems together: **{python_systems_us(r):.1f} µs** per step."
-            for r in result.get("systems", {}).values()]
+    text = [
+        systems_markdown(r) + f" All the Python systems together: **{python_systems_us(r):.1f} µs** per step."
+        for r in result.get("systems", {}).values()
+    ]
     if "circle" in result:
         text.append(circle_markdown(result["circle"]))
     if "parts" in result:

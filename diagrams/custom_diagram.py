@@ -19,16 +19,29 @@ from pydrake.systems.primitives import LogVectorOutput
 from drake_hfp.puma_kinematics import DH_TABLE
 from drake_hfp.robot import RobotKinematics, add_puma560
 from drake_hfp.surfaces import Box, add_surface
-from drake_hfp.systems import (Constant, ControllerModel, ForceProfileSource, ForceTorqueSensor,
-                               ForceTorqueSensorConfig, Hold, Line, TaskSpaceTrajectorySource, TaskTrajectory,
-                               ToolHybrid)
+from drake_hfp.systems import (
+    Constant,
+    ControllerModel,
+    ForceProfileSource,
+    ForceTorqueSensor,
+    ForceTorqueSensorConfig,
+    Hold,
+    Line,
+    TaskSpaceTrajectorySource,
+    TaskTrajectory,
+    ToolHybrid,
+)
 
 
 def run(duration: float = 4.0) -> tuple[float | None, float]:
     """Builds and runs the diagram; returns (impact switch time s or None, mean push over the last second N)."""
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap",
-                                                      contact_model="hydroelastic_with_fallback"), builder)
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=1e-3, discrete_contact_approximation="sap", contact_model="hydroelastic_with_fallback"
+        ),
+        builder,
+    )
     robot = add_puma560(plant)  # task frame at the shoulder
     X_WT = RigidTransform([0.0, 0.0, DH_TABLE[0][0]])
     # a 10 cm slab whose top passes through (0.45, 0.3, -0.2) in T, tilted 10° about task x
@@ -39,11 +52,18 @@ def run(duration: float = 4.0) -> tuple[float | None, float]:
 
     y0 = np.array([0.45, 0.3, -0.17, 0.0, 0.0, 0.0])  # tool down, 2 cm above the plane
     q0 = RobotKinematics(robot).ik(y0)
-    trajectory = TaskTrajectory(y0, [Hold(0.2), Line(target=[0.45, 0.3, -0.23, 0, 0, 0], duration=1.5),
-                                     Line(target=[0.55, 0.3, -0.23, 0, 0, 0], duration=2.0)])
+    trajectory = TaskTrajectory(
+        y0,
+        [
+            Hold(0.2),
+            Line(target=[0.45, 0.3, -0.23, 0, 0, 0], duration=1.5),
+            Line(target=[0.55, 0.3, -0.23, 0, 0, 0], duration=2.0),
+        ],
+    )
     controller = builder.AddNamedSystem("controller", ToolHybrid(ControllerModel()))
-    sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(
-        plant, robot, ForceTorqueSensorConfig(gravity_compensation=True)))
+    sensor = builder.AddNamedSystem(
+        "ft_sensor", ForceTorqueSensor(plant, robot, ForceTorqueSensorConfig(gravity_compensation=True))
+    )
     source = builder.AddNamedSystem("trajectory", TaskSpaceTrajectorySource(trajectory))
     force = builder.AddNamedSystem("force_profile", ForceProfileSource(Constant(10.0)))
 
@@ -73,8 +93,9 @@ def run(duration: float = 4.0) -> tuple[float | None, float]:
 
 def main(argv: list[str] | None = None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--duration", type=float, default=4.0,
-                        help="simulated time, s (> 1: the push is averaged over the last second)")
+    parser.add_argument(
+        "--duration", type=float, default=4.0, help="simulated time, s (> 1: the push is averaged over the last second)"
+    )
     args = parser.parse_args(argv)
     if not args.duration > 1.0:
         parser.error(f"--duration must be > 1 s (the push is averaged over the last second); got {args.duration}")

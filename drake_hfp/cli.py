@@ -29,8 +29,11 @@ def _cmd_model_info(args: argparse.Namespace) -> int:
         from drake_hfp.resources import DIAGRAMS_DIR, find_named_yaml
         from drake_hfp.scenario import ScenarioError
 
-        path = (pathlib.Path(args.robot) if args.robot else
-                find_named_yaml(args.scenario, DIAGRAMS_DIR, "scenario", "scenarios", ScenarioError))
+        path = (
+            pathlib.Path(args.robot)
+            if args.robot
+            else find_named_yaml(args.scenario, DIAGRAMS_DIR, "scenario", "scenarios", ScenarioError)
+        )
         if args.robot and not path.is_file():
             raise ScenarioError(f"--robot: robot file {path} not found")
         print(describe_robot_file(path, scenario=not args.robot))
@@ -73,8 +76,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _announce_compiling(scenario)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / _default_run_name(args.scenario)
     try:
-        result = simulate(scenario, out, overwrite=args.overwrite, quiet=args.quiet,
-                          meshcat=False if args.no_meshcat else None, timing={"imports_s": imports, "load_s": loaded})
+        result = simulate(
+            scenario,
+            out,
+            overwrite=args.overwrite,
+            quiet=args.quiet,
+            meshcat=False if args.no_meshcat else None,
+            timing={"imports_s": imports, "load_s": loaded},
+        )
     except DrakeHfpError as error:  # with --debug the traceback shows where it was raised
         raise DrakeHfpError(f"{scenario.source_path}: {error}") from error
     if not args.quiet:
@@ -137,8 +146,9 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         check_format(fmt, dpi)
     except ValueError as error:
         raise DrakeHfpError(f"--dpi: {error}" if fmt in FORMATS else f"--format: {error}") from None
-    for path in make_figures(log, folder, title=folder.name, surface=surface, fmt=fmt, dpi=dpi,
-                             settle_time=settle_time):
+    for path in make_figures(
+        log, folder, title=folder.name, surface=surface, fmt=fmt, dpi=dpi, settle_time=settle_time
+    ):
         print(path)
     return 0
 
@@ -159,8 +169,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"{len(paths)} figures drawn from {out / 'summary.csv'}")
         return 0
-    result = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler, overwrite=args.overwrite,
-                       quiet=args.quiet)
+    result = run_sweep(
+        sweep, out, workers=args.workers, scheduler=args.scheduler, overwrite=args.overwrite, quiet=args.quiet
+    )
     if not args.quiet:
         counts = ", ".join(f"{result.count(s)} {s}" for s in ("completed", "aborted", "error") if result.count(s))
         print(f"{len(result.rows)} points ({counts}): {out}")
@@ -168,8 +179,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_place(args: argparse.Namespace) -> int:
-    from drake_hfp.place_command import (check_writable, format_report, no_placement_message, plan_placement,
-                                 write_task_frame)
+    from drake_hfp.place_command import (
+        check_writable,
+        format_report,
+        no_placement_message,
+        plan_placement,
+        write_task_frame,
+    )
     from drake_hfp.scenario import load_scenario
 
     for option, value in (("--span", args.span), ("--z-span", args.z_span)):
@@ -202,8 +218,9 @@ def _run_bench(bench_args: list[str]) -> int:
 
     script = PACKAGE_DIR.parent / "benchmarks" / "run.py"
     if not script.is_file():
-        raise DrakeHfpError("the benchmark ships with the source tree (benchmarks/run.py); "
-                            "run it from a clone with an editable install")
+        raise DrakeHfpError(
+            "the benchmark ships with the source tree (benchmarks/run.py); run it from a clone with an editable install"
+        )
     spec = importlib.util.spec_from_file_location("drake_hfp_benchmarks", script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -223,7 +240,8 @@ _DEBUG_HELP = "show the traceback of an error"
 
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="drake-hfp", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+        prog="drake-hfp", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--version", action="version", version=f"drake_hfp {__version__}")
     parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -232,45 +250,71 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run folder (default runs/NAME)")
     run.add_argument("--duration", type=float, help="simulated time, s (overrides the scenario's)")
     run.add_argument("--no-meshcat", action="store_true", help="do not record meshcat.html")
-    run.add_argument("--set", action="append", metavar="KEY=VALUE",
-                     help="override a scenario field, e.g. --set controller.force.kpf=0.2 (repeatable)")
+    run.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a scenario field, e.g. --set controller.force.kpf=0.2 (repeatable)",
+    )
     run.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
     run.add_argument("--quiet", action="store_true", help="no progress output")
-    run.add_argument("--path", action="store_true",
-                     help="print the path's segments (times, lengths, peak speeds) against the duration; run nothing")
+    run.add_argument(
+        "--path",
+        action="store_true",
+        help="print the path's segments (times, lengths, peak speeds) against the duration; run nothing",
+    )
     run.set_defaults(func=_cmd_run)
     lst = _add_subparser(sub, "list", help="the named scenarios with one-line descriptions")
     lst.set_defaults(func=_cmd_list)
     plot = _add_subparser(sub, "plot", help="draw the figures of a run folder again from its log")
     plot.add_argument("dir", help="a run folder")
-    plot.add_argument("--format", choices=("png", "svg", "pdf"),
-                      help="the figures' file format (default: the run's outputs.figure_format, png)")
-    plot.add_argument("--dpi", type=float, help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100)")
+    plot.add_argument(
+        "--format",
+        choices=("png", "svg", "pdf"),
+        help="the figures' file format (default: the run's outputs.figure_format, png)",
+    )
+    plot.add_argument(
+        "--dpi", type=float, help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100)"
+    )
     plot.set_defaults(func=_cmd_plot)
     info = _add_subparser(sub, "model-info", help="print the robot's joints, limits, masses and tool frames")
     info.add_argument("scenario", nargs="?", help="a scenario name or YAML file: describe its robot: section's arm")
-    info.add_argument("--robot", metavar="FILE.yaml",
-                      help="a robot file (a robot: section alone, docs/arms.md): describe that arm")
+    info.add_argument(
+        "--robot", metavar="FILE.yaml", help="a robot file (a robot: section alone, docs/arms.md): describe that arm"
+    )
     info.set_defaults(func=_cmd_model_info)
     sweep = _add_subparser(sub, "sweep", help="run a sweep or study and write its summary table")
     sweep.add_argument("sweep", help="a study name (diagrams/studies/NAME.yaml) or a sweep YAML file")
     sweep.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
-    sweep.add_argument("--scheduler", metavar="ADDRESS|local",
-                       help="run the points on a Dask cluster (its scheduler address), or 'local' for a Dask "
-                            "LocalCluster of --workers processes (needs drake_hfp[sweep])")
+    sweep.add_argument(
+        "--scheduler",
+        metavar="ADDRESS|local",
+        help="run the points on a Dask cluster (its scheduler address), or 'local' for a Dask "
+        "LocalCluster of --workers processes (needs drake_hfp[sweep])",
+    )
     sweep.add_argument("--out", help="sweep folder (default sweeps/NAME)")
     sweep.add_argument("--overwrite", action="store_true", help="replace an existing sweep folder")
     sweep.add_argument("--quiet", action="store_true", help="no progress output and no table")
-    sweep.add_argument("--figures-only", action="store_true",
-                       help="draw the figures again from the sweep folder's summary.csv (runs nothing)")
-    sweep.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
-                       help="with --figures-only: the figures' file format (default png)")
+    sweep.add_argument(
+        "--figures-only",
+        action="store_true",
+        help="draw the figures again from the sweep folder's summary.csv (runs nothing)",
+    )
+    sweep.add_argument(
+        "--format",
+        choices=("png", "svg", "pdf"),
+        default="png",
+        help="with --figures-only: the figures' file format (default png)",
+    )
     sweep.add_argument("--dpi", type=float, default=110.0, help="with --figures-only: the PNG resolution (default 110)")
     sweep.set_defaults(func=_cmd_sweep)
     place = _add_subparser(sub, "place", help="the task-frame placement with the largest joint-limit margin")
     place.add_argument("scenario", help="a scenario name (drake-hfp list) or a YAML file")
-    place.add_argument("--write", action="store_true",
-                       help="put the placement into the scenario file's task_frame (the rest of the file is kept)")
+    place.add_argument(
+        "--write",
+        action="store_true",
+        help="put the placement into the scenario file's task_frame (the rest of the file is kept)",
+    )
     place.add_argument("--span", type=float, default=0.3, help="half-width of the horizontal offsets searched, m")
     place.add_argument("--z-span", type=float, default=0.2, help="half-width of the vertical offsets searched, m")
     place.set_defaults(func=_cmd_place)

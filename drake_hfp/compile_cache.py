@@ -35,5 +35,7 @@ def run_needs_compiling(controller_class) -> bool:
 
 def compile_notice() -> str:
     """The one line the first run prints before it compiles."""
-    return (f"Compiling the controller's numba kernels once (about {COMPILE_ESTIMATE_S} s); "
-            "later runs load them from the cache.")
+    return (
+        f"Compiling the controller's numba kernels once (about {COMPILE_ESTIMATE_S} s); "
+        "later runs load them from the cache."
+    )

@@ -39,8 +39,14 @@ def contact_loss_events(t: np.ndarray, mode: np.ndarray, p_TC: np.ndarray) -> li
     for start, stop in _runs(mode == LOST):
         recovered = stop < len(t) and mode[stop] == CONTACT
         t_stop = t[stop] if stop < len(t) else t[-1] + dt
-        events.append({"t_start_s": float(t[start]), "duration_s": float(t_stop - t[start]),
-                       "recovered": bool(recovered), "position_T": [float(v) for v in p_TC[start]]})
+        events.append(
+            {
+                "t_start_s": float(t[start]),
+                "duration_s": float(t_stop - t[start]),
+                "recovered": bool(recovered),
+                "position_T": [float(v) for v in p_TC[start]],
+            }
+        )
     return events
 
 
@@ -48,8 +54,10 @@ def describe_loss(event: dict) -> str:
     """The warning line of one contact-loss event."""
     x, y, z = event["position_T"]
     outcome = "contact regained" if event["recovered"] else "not regained"
-    return (f"contact lost at t = {event['t_start_s']:.3f} s at ({x:.4f}, {y:.4f}, {z:.4f}) m in T for "
-            f"{event['duration_s']:.3f} s ({outcome}); the tool searched along its approach and held its pose")
+    return (
+        f"contact lost at t = {event['t_start_s']:.3f} s at ({x:.4f}, {y:.4f}, {z:.4f}) m in T for "
+        f"{event['duration_s']:.3f} s ({outcome}); the tool searched along its approach and held its pose"
+    )
 
 
 class ContactLossWatch:

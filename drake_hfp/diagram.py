@@ -36,9 +36,16 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.meshcat_view import frame_work_cell
-from drake_hfp.planning import (check_free_motion_path, check_hybrid_path_reach, check_start_clear_of_surfaces,
-                                ik_along, initial_joint_angles, joint_trajectory_by_ik, plan_run,
-                                task_frame_placement)
+from drake_hfp.planning import (
+    check_free_motion_path,
+    check_hybrid_path_reach,
+    check_start_clear_of_surfaces,
+    ik_along,
+    initial_joint_angles,
+    joint_trajectory_by_ik,
+    plan_run,
+    task_frame_placement,
+)
 from drake_hfp.resources import PACKAGE_DIR
 from drake_hfp.robot import Puma560, add_puma560
 from drake_hfp.safety import add_safety_screen
@@ -55,9 +62,19 @@ from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConf
 from drake_hfp.systems.tool_hybrid import ToolHybrid, ToolHybridConfig
 from drake_hfp.systems.trajectory_source import TaskSpaceTrajectorySource, TaskTrajectory
 
-__all__ = ["BuiltDiagram", "build_diagram", "task_frame_placement", "make_controller", "initial_joint_angles",
-           "joint_trajectory_by_ik", "ik_along", "check_start_clear_of_surfaces", "check_free_motion_path",
-           "check_hybrid_path_reach", "add_scenario_surfaces"]
+__all__ = [
+    "BuiltDiagram",
+    "build_diagram",
+    "task_frame_placement",
+    "make_controller",
+    "initial_joint_angles",
+    "joint_trajectory_by_ik",
+    "ik_along",
+    "check_start_clear_of_surfaces",
+    "check_free_motion_path",
+    "check_hybrid_path_reach",
+    "add_scenario_surfaces",
+]
 
 CONTROLLERS = {
     JointComputedTorqueConfig: JointComputedTorque,
@@ -135,8 +152,9 @@ def build_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> Buil
     except (ValueError, RuntimeError) as error:
         if not _raised_in_drake_hfp(error):
             raise
-        raise ScenarioError(f"building the diagram: {type(error).__name__}: {error} (--debug shows the traceback)"
-                            .replace("\n", " ")) from error
+        raise ScenarioError(
+            f"building the diagram: {type(error).__name__}: {error} (--debug shows the traceback)".replace("\n", " ")
+        ) from error
 
 
 def _raised_in_drake_hfp(error: BaseException) -> bool:
@@ -208,13 +226,27 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     if meshcat is not None:
         params = MeshcatVisualizerParams(role=Role.kIllustration, prefix="visual")
         MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
-        ContactVisualizer.AddToBuilder(builder, plant, meshcat,
-                                       ContactVisualizerParams(newtons_per_meter=100.0, radius=0.003))
+        ContactVisualizer.AddToBuilder(
+            builder, plant, meshcat, ContactVisualizerParams(newtons_per_meter=100.0, radius=0.003)
+        )
 
     diagram = builder.Build()
     diagram.set_name("drake_hfp")
-    built = BuiltDiagram(diagram, plant, scene_graph, robot, controller, q0, y0, X_WT, surfaces, loggers,
-                         meshcat, trajectory, warnings=warnings)
+    built = BuiltDiagram(
+        diagram,
+        plant,
+        scene_graph,
+        robot,
+        controller,
+        q0,
+        y0,
+        X_WT,
+        surfaces,
+        loggers,
+        meshcat,
+        trajectory,
+        warnings=warnings,
+    )
     if meshcat is not None:
         frame_work_cell(meshcat, built)  # the view opens on the robot and the surfaces
     return built

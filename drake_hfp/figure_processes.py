@@ -130,8 +130,14 @@ def _figure_process(connection) -> None:
 
 
 @contextlib.contextmanager
-def drawing_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, processes: int | None = None,
-                    workers: FigureProcesses | None = None, **kwargs):
+def drawing_figures(
+    log: Mapping[str, np.ndarray],
+    out_dir: pathlib.Path,
+    *,
+    processes: int | None = None,
+    workers: FigureProcesses | None = None,
+    **kwargs,
+):
     """Writes the figures of :func:`make_figures` while the ``with`` block runs; waits for them at its end.
 
     In ``workers`` (started earlier, see :class:`FigureProcesses`) or in
@@ -165,8 +171,9 @@ def drawing_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, pro
         make_figures(log, out_dir, **kwargs)
         return
     groups = [FIGURE_NAMES[i::n] for i in range(n)]  # the heavy 2×3 figures land in different groups
-    children = [context.Process(target=_draw_group, args=(log, out_dir, kwargs, group), daemon=True)
-                for group in groups]
+    children = [
+        context.Process(target=_draw_group, args=(log, out_dir, kwargs, group), daemon=True) for group in groups
+    ]
     for child in children:
         child.start()
     try:

@@ -36,8 +36,9 @@ def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
 
 
-def joint_limit_events(t: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, *,
-                       band: float = JOINT_LIMIT_BAND) -> list[dict]:
+def joint_limit_events(
+    t: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, band: float = JOINT_LIMIT_BAND
+) -> list[dict]:
     """One event per stretch a joint spends within ``band`` of a position limit, in time order.
 
     Args:
@@ -62,20 +63,26 @@ def joint_limit_events(t: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: n
         for start, stop in _runs(distance[:, j] < band):
             t_stop = t[stop] if stop < len(t) else t[-1] + dt
             upper_side = bool(at_upper[start, j])
-            events.append({
-                "joint": j + 1, "t_start_s": float(t[start]), "duration_s": float(t_stop - t[start]),
-                "limit": "upper" if upper_side else "lower",
-                "limit_deg": math.degrees(float((upper if upper_side else lower)[j])),
-                "closest_deg": math.degrees(float(np.min(distance[start:stop, j]))),
-            })
+            events.append(
+                {
+                    "joint": j + 1,
+                    "t_start_s": float(t[start]),
+                    "duration_s": float(t_stop - t[start]),
+                    "limit": "upper" if upper_side else "lower",
+                    "limit_deg": math.degrees(float((upper if upper_side else lower)[j])),
+                    "closest_deg": math.degrees(float(np.min(distance[start:stop, j]))),
+                }
+            )
     return sorted(events, key=lambda e: (e["t_start_s"], e["joint"]))
 
 
 def describe_event(event: dict) -> str:
     """The warning line of one joint-limit event."""
-    return (f"joint {event['joint']} within {math.degrees(JOINT_LIMIT_BAND):g}° of its {event['limit']} limit "
-            f"{event['limit_deg']:.1f}° for {event['duration_s']:.3f} s from t = {event['t_start_s']:.3f} s "
-            f"(closest {event['closest_deg']:.2f}°)")
+    return (
+        f"joint {event['joint']} within {math.degrees(JOINT_LIMIT_BAND):g}° of its {event['limit']} limit "
+        f"{event['limit_deg']:.1f}° for {event['duration_s']:.3f} s from t = {event['t_start_s']:.3f} s "
+        f"(closest {event['closest_deg']:.2f}°)"
+    )
 
 
 class JointLimitWatch:
@@ -93,5 +100,7 @@ class JointLimitWatch:
             return None
         side = "upper" if at_upper[j] else "lower"
         limit = (self.upper if at_upper[j] else self.lower)[j]
-        return (f"joint {j + 1} at {math.degrees(q[j]):.2f}° is within {math.degrees(self.band):g}° of its {side} "
-                f"limit {math.degrees(limit):.1f}° (safety.stop_at_joint_limit)")
+        return (
+            f"joint {j + 1} at {math.degrees(q[j]):.2f}° is within {math.degrees(self.band):g}° of its {side} "
+            f"limit {math.degrees(limit):.1f}° (safety.stop_at_joint_limit)"
+        )

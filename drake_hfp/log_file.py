@@ -32,8 +32,17 @@ import numpy as np
 __all__ = ["LZMA_FILTER", "write_npz"]
 
 #: The LZMA1 settings of log.npz's members (see the module doc).
-LZMA_FILTER = {"id": lzma.FILTER_LZMA1, "mode": lzma.MODE_FAST, "mf": lzma.MF_HC4, "nice_len": 32,
-               "depth": 0, "dict_size": 1 << 12, "lc": 0, "lp": 2, "pb": 2}
+LZMA_FILTER = {
+    "id": lzma.FILTER_LZMA1,
+    "mode": lzma.MODE_FAST,
+    "mf": lzma.MF_HC4,
+    "nice_len": 32,
+    "depth": 0,
+    "dict_size": 1 << 12,
+    "lc": 0,
+    "lp": 2,
+    "pb": 2,
+}
 
 _DATE_TIME = (1980, 1, 1, 0, 0, 0)
 _EOS_MARKER_FLAG = 0x02  # ZIP general purpose bit 1 for LZMA: the stream ends with an end marker
@@ -84,8 +93,11 @@ def write_npz(path: pathlib.Path, arrays: dict) -> None:
         for info in infos:
             out.write(_central_directory_record(info))
         size = out.tell() - start
-        out.write(struct.pack(zipfile.structEndArchive, zipfile.stringEndArchive, 0, 0, len(infos), len(infos),
-                              size, start, 0))
+        out.write(
+            struct.pack(
+                zipfile.structEndArchive, zipfile.stringEndArchive, 0, 0, len(infos), len(infos), size, start, 0
+            )
+        )
 
 
 def _central_directory_record(info: zipfile.ZipInfo) -> bytes:
@@ -94,7 +106,28 @@ def _central_directory_record(info: zipfile.ZipInfo) -> bytes:
     dosdate = (dt[0] - 1980) << 9 | dt[1] << 5 | dt[2]
     dostime = dt[3] << 11 | dt[4] << 5 | (dt[5] // 2)
     name = info.filename.encode("ascii")
-    return struct.pack(zipfile.structCentralDir, zipfile.stringCentralDir, info.create_version,
-                       info.create_system, info.extract_version, info.reserved, info.flag_bits,
-                       info.compress_type, dostime, dosdate, info.CRC, info.compress_size, info.file_size,
-                       len(name), 0, 0, 0, info.internal_attr, info.external_attr, info.header_offset) + name
+    return (
+        struct.pack(
+            zipfile.structCentralDir,
+            zipfile.stringCentralDir,
+            info.create_version,
+            info.create_system,
+            info.extract_version,
+            info.reserved,
+            info.flag_bits,
+            info.compress_type,
+            dostime,
+            dosdate,
+            info.CRC,
+            info.compress_size,
+            info.file_size,
+            len(name),
+            0,
+            0,
+            0,
+            info.internal_attr,
+            info.external_attr,
+            info.header_offset,
+        )
+        + name
+    )

@@ -20,8 +20,18 @@ import tempfile
 import numpy as np
 from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, Meshcat, Role, Sphere
 
-__all__ = ["frame_work_cell", "WorkCell", "work_cell", "view_heading", "view_elevation", "camera_pose", "shape_points",
-           "find_chromium", "screenshot", "VERTICAL_FOV_DEG"]
+__all__ = [
+    "frame_work_cell",
+    "WorkCell",
+    "work_cell",
+    "view_heading",
+    "view_elevation",
+    "camera_pose",
+    "shape_points",
+    "find_chromium",
+    "screenshot",
+    "VERTICAL_FOV_DEG",
+]
 
 #: Vertical field of view of Meshcat's default perspective camera, degrees.
 VERTICAL_FOV_DEG = 75.0
@@ -141,10 +151,13 @@ def _reach(plant, robot, context) -> tuple[np.ndarray, float]:
     length of the chain of joint origins from there to the tool tip (no pose
     of the arm is longer).
     """
-    joints = [plant.get_joint(i) for i in plant.GetJointIndices(robot.instance)
-              if plant.get_joint(i).num_velocities() == 1]
-    chain = [plant.CalcPointsPositions(context, joint.frame_on_child(), np.zeros(3), plant.world_frame()).ravel()
-             for joint in joints[1:]]
+    joints = [
+        plant.get_joint(i) for i in plant.GetJointIndices(robot.instance) if plant.get_joint(i).num_velocities() == 1
+    ]
+    chain = [
+        plant.CalcPointsPositions(context, joint.frame_on_child(), np.zeros(3), plant.world_frame()).ravel()
+        for joint in joints[1:]
+    ]
     chain.append(plant.CalcPointsPositions(context, robot.tool_tip, np.zeros(3), plant.world_frame()).ravel())
     return chain[0], float(sum(np.linalg.norm(b - a) for a, b in zip(chain, chain[1:])))
 
@@ -189,8 +202,15 @@ def view_elevation(cell: WorkCell) -> float:
     return ACROSS_ELEVATION_DEG if _across_axis(cell) is not None else ELEVATION_DEG
 
 
-def camera_pose(points, heading: float, *, elevation_deg: float = ELEVATION_DEG, fov_deg: float = VERTICAL_FOV_DEG,
-                aspect: float = MIN_ASPECT, fill: float = FILL) -> tuple[np.ndarray, np.ndarray]:
+def camera_pose(
+    points,
+    heading: float,
+    *,
+    elevation_deg: float = ELEVATION_DEG,
+    fov_deg: float = VERTICAL_FOV_DEG,
+    aspect: float = MIN_ASPECT,
+    fill: float = FILL,
+) -> tuple[np.ndarray, np.ndarray]:
     """(camera position, target) in W from which the points fill the view.
 
     The camera looks back along ``heading`` (rad, horizontal, from the target
@@ -202,8 +222,9 @@ def camera_pose(points, heading: float, *, elevation_deg: float = ELEVATION_DEG,
     """
     points = np.asarray(points, dtype=float)
     elevation = math.radians(elevation_deg)
-    back = np.array([math.cos(heading) * math.cos(elevation), math.sin(heading) * math.cos(elevation),
-                     math.sin(elevation)])  # from the target toward the camera
+    back = np.array(
+        [math.cos(heading) * math.cos(elevation), math.sin(heading) * math.cos(elevation), math.sin(elevation)]
+    )  # from the target toward the camera
     right = np.cross(-back, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
     up = np.cross(right, -back)
@@ -235,9 +256,19 @@ def frame_work_cell(meshcat: Meshcat, built) -> tuple[np.ndarray, np.ndarray]:
 # Screenshots of a recording.
 
 #: Flags for a headless Chromium that renders a local page and nothing else (no network, no profile state).
-CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--disable-quic",
-                  "--no-first-run", "--disable-background-networking", "--disable-component-update",
-                  "--disable-sync", "--hide-scrollbars", "--host-resolver-rules=MAP * ~NOTFOUND")
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+    "--host-resolver-rules=MAP * ~NOTFOUND",
+)
 
 
 def find_chromium() -> str | None:
@@ -249,8 +280,9 @@ def find_chromium() -> str | None:
     return None
 
 
-def screenshot(html: pathlib.Path, png: pathlib.Path, *, size=(1280, 720), chromium: str | None = None,
-               timeout: float = 180.0) -> pathlib.Path:
+def screenshot(
+    html: pathlib.Path, png: pathlib.Path, *, size=(1280, 720), chromium: str | None = None, timeout: float = 180.0
+) -> pathlib.Path:
     """Renders a saved ``meshcat.html`` in headless Chromium to ``png``, once the page has loaded.
 
     A recording shows its first frames. Raises FileNotFoundError without a
@@ -262,8 +294,15 @@ def screenshot(html: pathlib.Path, png: pathlib.Path, *, size=(1280, 720), chrom
     html, png = pathlib.Path(html).resolve(), pathlib.Path(png).resolve()
     png.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="drake-hfp-chromium-") as profile:
-        command = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
-                   "--timeout=20000", f"--screenshot={png}", html.as_uri()]
+        command = [
+            chromium,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={profile}",
+            f"--window-size={size[0]},{size[1]}",
+            "--timeout=20000",
+            f"--screenshot={png}",
+            html.as_uri(),
+        ]
         result = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
     if not png.is_file():
         raise RuntimeError(f"chromium wrote no screenshot (exit {result.returncode}): {result.stderr[-2000:]}")

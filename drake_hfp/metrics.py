@@ -58,8 +58,13 @@ from drake_hfp.systems.controller_config import TASK_HYBRID, TOOL_HYBRID
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of, rotation_to_axis
 
-__all__ = ["compute_metrics", "force_frame_position_error", "angle_between_deg", "task_plane_path_error",
-           "approach_axis_of"]
+__all__ = [
+    "compute_metrics",
+    "force_frame_position_error",
+    "angle_between_deg",
+    "task_plane_path_error",
+    "approach_axis_of",
+]
 
 
 def _stats(x: np.ndarray, prefix: str, unit: str) -> dict:
@@ -67,9 +72,11 @@ def _stats(x: np.ndarray, prefix: str, unit: str) -> dict:
     x = x[np.isfinite(x)]
     if x.size == 0:
         return {f"{prefix}_rms_{unit}": None, f"{prefix}_max_{unit}": None, f"{prefix}_mean_abs_{unit}": None}
-    return {f"{prefix}_rms_{unit}": float(np.sqrt(np.mean(x**2))),
-            f"{prefix}_max_{unit}": float(np.max(np.abs(x))),
-            f"{prefix}_mean_abs_{unit}": float(np.mean(np.abs(x)))}
+    return {
+        f"{prefix}_rms_{unit}": float(np.sqrt(np.mean(x**2))),
+        f"{prefix}_max_{unit}": float(np.max(np.abs(x))),
+        f"{prefix}_mean_abs_{unit}": float(np.mean(np.abs(x))),
+    }
 
 
 def angle_between_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -109,15 +116,16 @@ def _contact_losses(t: np.ndarray, in_contact: np.ndarray, start: int) -> tuple[
     first = np.flatnonzero(touching)
     if first.size == 0:
         return 0, 0.0
-    touching = touching[first[0]:]
+    touching = touching[first[0] :]
     lost = ~touching
     losses = int(np.sum(lost[1:] & ~lost[:-1]))
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     return losses, float(np.sum(lost) * dt)
 
 
-def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float,
-                    segment_times: np.ndarray | None = None) -> dict:
+def compute_metrics(
+    log: dict, scenario, surfaces: list, *, wall_time: float, segment_times: np.ndarray | None = None
+) -> dict:
     """The metrics of one run (see the module docstring).
 
     ``segment_times``: the trajectory's segment boundaries (``TaskTrajectory.segment_times``), for the
@@ -147,23 +155,35 @@ def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float,
         m.update(_stats((log["f_des"] - log["push"])[after], "sensed_force_error", "N"))
         spans = {f"window_{i}": (t0, t1) for i, (t0, t1) in enumerate(cfg.windows)}
         if segment_times is not None:  # a segment the run did not finish ends with the run
-            spans.update({f"segment_{i}": (float(segment_times[i]), min(float(segment_times[i + 1]), float(t[-1])))
-                          for i in cfg.segments})
+            spans.update(
+                {
+                    f"segment_{i}": (float(segment_times[i]), min(float(segment_times[i + 1]), float(t[-1])))
+                    for i in cfg.segments
+                }
+            )
         for name, (t0, t1) in spans.items():
             m[name] = _span_stats(log, scenario, force_err, (t >= t0) & (t <= t1), t0, t1)
         m.update(_alignment_stats(log, after & log["in_contact"]))
         m.update(_force_axis_stats(log, scenario, after & log["in_contact"]))
         losses, lost_time = _contact_losses(t, log["in_contact"], int(switched[0]))
         m["contact_losses"], m["contact_lost_time_s"] = losses, lost_time
-        m["penetration_variation_m"] = _penetration_variation(log, surfaces, after & log["in_contact"],
-                                                              scenario.ball.radius)
+        m["penetration_variation_m"] = _penetration_variation(
+            log, surfaces, after & log["in_contact"], scenario.ball.radius
+        )
         pressing = after & log["in_contact"]
         m.update(_stats(_normal_force_error(log)[pressing], "normal_force_error", "N"))
         m.update(_force_axis_alignment(log, pressing))
         m.update(_path_stats(log, scenario, pressing))
         if type(scenario.controller).__name__ == "ToolHybridConfig":
-            m.update(_drift_stats(log, pressing, cfg.drift_bound, force_axis_of(scenario.controller),
-                                  _followed_axis(scenario.controller)))
+            m.update(
+                _drift_stats(
+                    log,
+                    pressing,
+                    cfg.drift_bound,
+                    force_axis_of(scenario.controller),
+                    _followed_axis(scenario.controller),
+                )
+            )
     m.update(_transition_stats(log, cfg.impact_window, cfg.settle_band))
     m["max_abs_torque_Nm"] = [float(x) for x in np.max(np.abs(log["tau"]), axis=0)] if len(t) else None
     m["torque_clipped_samples"] = int(np.sum(log["torque_clipped"] > 0.5))
@@ -175,9 +195,14 @@ def compute_metrics(log: dict, scenario, surfaces: list, *, wall_time: float,
 def _span_stats(log: dict, scenario, force_err: np.ndarray, sel: np.ndarray, t0: float, t1: float) -> dict:
     """A window's or segment's force, normal-force, alignment and path metrics."""
     touching = sel & log["in_contact"]
-    return {"t0_s": t0, "t1_s": t1, **_stats(force_err[sel], "force_error", "N"),
-            **_stats(_normal_force_error(log)[touching], "normal_force_error", "N"),
-            **_alignment_stats(log, sel), **_path_stats(log, scenario, touching & (log["mode"] >= 1))}
+    return {
+        "t0_s": t0,
+        "t1_s": t1,
+        **_stats(force_err[sel], "force_error", "N"),
+        **_stats(_normal_force_error(log)[touching], "normal_force_error", "N"),
+        **_alignment_stats(log, sel),
+        **_path_stats(log, scenario, touching & (log["mode"] >= 1)),
+    }
 
 
 def _alignment_stats(log: dict, sel: np.ndarray) -> dict:
@@ -200,8 +225,11 @@ def _force_axis_stats(log: dict, scenario, sel: np.ndarray) -> dict:
     else:
         axis = log["force_axis_T"][sel]
     ang = angle_between_deg(push, axis)
-    return {"force_off_axis_rms_deg": float(np.sqrt(np.mean(ang**2))), "force_off_axis_max_deg": float(np.max(ang)),
-            "contact_force_max_N": float(np.max(np.linalg.norm(push, axis=1)))}
+    return {
+        "force_off_axis_rms_deg": float(np.sqrt(np.mean(ang**2))),
+        "force_off_axis_max_deg": float(np.max(ang)),
+        "contact_force_max_N": float(np.max(np.linalg.norm(push, axis=1))),
+    }
 
 
 def _penetration_variation(log: dict, surfaces: list, sel: np.ndarray, radius: float):
@@ -225,8 +253,11 @@ def _force_axis_alignment(log: dict, sel: np.ndarray) -> dict:
         return {"axis_misalignment_rms_deg": None, "axis_misalignment_max_deg": None, "tilt_mean_deg": None}
     axis = angle_between_deg(log["force_axis_T"][sel][ok], n[ok])
     tilt = angle_between_deg(log["tool_z_T"][sel][ok], n[ok])
-    return {"axis_misalignment_rms_deg": float(np.sqrt(np.mean(axis**2))),
-            "axis_misalignment_max_deg": float(np.max(axis)), "tilt_mean_deg": float(np.mean(tilt))}
+    return {
+        "axis_misalignment_rms_deg": float(np.sqrt(np.mean(axis**2))),
+        "axis_misalignment_max_deg": float(np.max(axis)),
+        "tilt_mean_deg": float(np.mean(tilt)),
+    }
 
 
 def force_frame_position_error(log: dict, d_C: np.ndarray, approach_axis: np.ndarray | None = None) -> np.ndarray:
@@ -282,14 +313,23 @@ def _path_stats(log: dict, scenario, sel: np.ndarray) -> dict:
 
 def _drift_stats(log: dict, sel: np.ndarray, bound: float, d_C: np.ndarray, approach_axis) -> dict:
     if not np.any(sel):
-        return {"drift_rms_m": None, "drift_max_m": None, "drift_x_rms_m": None, "drift_y_rms_m": None,
-                "drift_within_bound": None}
+        return {
+            "drift_rms_m": None,
+            "drift_max_m": None,
+            "drift_x_rms_m": None,
+            "drift_y_rms_m": None,
+            "drift_within_bound": None,
+        }
     e = force_frame_position_error(log, d_C, approach_axis)[sel]
     norm = np.linalg.norm(e, axis=1)
-    return {"drift_rms_m": float(np.sqrt(np.mean(norm**2))), "drift_max_m": float(np.max(norm)),
-            "drift_x_rms_m": float(np.sqrt(np.mean(e[:, 0] ** 2))),
-            "drift_y_rms_m": float(np.sqrt(np.mean(e[:, 1] ** 2))),
-            "drift_bound_m": float(bound), "drift_within_bound": bool(np.max(norm) <= bound)}
+    return {
+        "drift_rms_m": float(np.sqrt(np.mean(norm**2))),
+        "drift_max_m": float(np.max(norm)),
+        "drift_x_rms_m": float(np.sqrt(np.mean(e[:, 0] ** 2))),
+        "drift_y_rms_m": float(np.sqrt(np.mean(e[:, 1] ** 2))),
+        "drift_bound_m": float(bound),
+        "drift_within_bound": bool(np.max(norm) <= bound),
+    }
 
 
 def _transition_stats(log: dict, window: float, band: float) -> dict:
@@ -310,5 +350,8 @@ def _transition_stats(log: dict, window: float, band: float) -> dict:
         settle = float(ts[outside[-1] + 1] - t0)
     else:
         settle = None
-    return {"impact_overshoot_N": float(push[k] - f_des[k]), "impact_peak_N": float(push[k]),
-            "force_settle_time_s": settle}
+    return {
+        "impact_overshoot_N": float(push[k] - f_des[k]),
+        "impact_peak_N": float(push[k]),
+        "force_settle_time_s": settle,
+    }

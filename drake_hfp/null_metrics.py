@@ -33,23 +33,33 @@ def _reason(key: str, log: dict, m: dict, scenario) -> str:
     cfg = scenario.outputs.metrics
     end = m["duration_s"]
     if key.startswith(_POSITION):
-        return f"the position window starts at position_settle_time = {cfg.position_settle_time:g} s, " \
-               f"at or after the run's end at {end:.3f} s"
-    if key in ("t_first_contact_s", *_TRANSITION) or (key in ("switch_delay_s", "force_settle_time_s")
-                                                      and m.get("t_first_contact_s") is None):
+        return (
+            f"the position window starts at position_settle_time = {cfg.position_settle_time:g} s, "
+            f"at or after the run's end at {end:.3f} s"
+        )
+    if key in ("t_first_contact_s", *_TRANSITION) or (
+        key in ("switch_delay_s", "force_settle_time_s") and m.get("t_first_contact_s") is None
+    ):
         return f"the tool never touches a surface before the run's end at {end:.3f} s"
     if key in ("t_switch_s", "switch_delay_s"):
         return f"the controller never switches to contact before the run's end at {end:.3f} s"
     if key == "force_settle_time_s":
-        return (f"the push does not stay within settle_band = {cfg.settle_band:g} N of f_des by the end of the "
-                f"impact_window ({cfg.impact_window:g} s after the first contact at {m['t_first_contact_s']:.3f} s)")
+        return (
+            f"the push does not stay within settle_band = {cfg.settle_band:g} N of f_des by the end of the "
+            f"impact_window ({cfg.impact_window:g} s after the first contact at {m['t_first_contact_s']:.3f} s)"
+        )
     if key == "real_time_factor":
         return "no wall time was measured (an interrupted run)"
     if m.get("t_switch_s") is not None:
         start = m["t_switch_s"] + cfg.settle_time
-        return _settled_reason(log, m, cfg, start, end,
-                               f"the settled window (the switch at {m['t_switch_s']:.3f} s + settle_time "
-                               f"{cfg.settle_time:g} s)")
+        return _settled_reason(
+            log,
+            m,
+            cfg,
+            start,
+            end,
+            f"the settled window (the switch at {m['t_switch_s']:.3f} s + settle_time {cfg.settle_time:g} s)",
+        )
     return "no sample to compute it from"
 
 
@@ -70,8 +80,10 @@ def null_reasons(m: dict, log: dict, scenario) -> dict:
                 if sub_value is None:
                     reasons[f"{key}.{sub}"] = _span_reason(key, log, m, scenario)
     if is_hybrid_config(scenario.controller) and m.get("t_switch_s") is None and "force_error_rms_N" not in m:
-        reasons["force_error_*"] = (f"not computed: the controller never switches to contact before the run's end "
-                                    f"at {m['duration_s']:.3f} s (so are the alignment and contact metrics)")
+        reasons["force_error_*"] = (
+            f"not computed: the controller never switches to contact before the run's end "
+            f"at {m['duration_s']:.3f} s (so are the alignment and contact metrics)"
+        )
     return reasons
 
 
@@ -89,6 +101,7 @@ def null_warnings(reasons: dict, scenario) -> list[str]:
         if not contact_expected and not any(k.startswith(_POSITION) for k in keys):
             continue  # no force control, or nothing to touch: null contact metrics are no surprise
         shown = ", ".join(keys[:4]) + (f" and {len(keys) - 4} more" if len(keys) > 4 else "")
-        lines.append(f"metrics.json: {shown} {'is' if len(keys) == 1 else 'are'} null: {reason} "
-                     f"(null_reasons lists each)")
+        lines.append(
+            f"metrics.json: {shown} {'is' if len(keys) == 1 else 'are'} null: {reason} (null_reasons lists each)"
+        )
     return lines

@@ -89,9 +89,7 @@ RELOCATION_P.setflags(write=False)
 
 #: The thesis's App. A.3 matrix, [n' s' a'] = [a, −s, n]. Kept for reference:
 #: it does not move the singularity of the project's convention.
-THESIS_RELOCATION_P = np.array(
-    [[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]
-)
+THESIS_RELOCATION_P = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
 THESIS_RELOCATION_P.setflags(write=False)
 
 # Rx(pi) = diag(1, -1, -1); right-multiplying by it (or its transpose, the
@@ -379,9 +377,7 @@ def Phi(oat) -> np.ndarray:
     o, a, _ = _as_oat(oat)
     so, co = math.sin(o), math.cos(o)
     sa, ca = math.sin(a), math.cos(a)
-    return np.array(
-        [[0.0, -co, -so * ca], [0.0, -so, co * ca], [1.0, 0.0, -sa]]
-    )
+    return np.array([[0.0, -co, -so * ca], [0.0, -so, co * ca], [1.0, 0.0, -sa]])
 
 
 def det_Phi(oat) -> float:

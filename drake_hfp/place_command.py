@@ -39,8 +39,16 @@ from drake_hfp.scenario import Scenario, ScenarioError, load_scenario
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, make_surface_geometry
 from drake_hfp.systems.task_trajectory import TaskTrajectory
 
-__all__ = ["PlaceResult", "plan_placement", "current_reach", "format_report", "no_placement_message", "check_writable", "write_task_frame",
-           "scenario_pose_chains"]
+__all__ = [
+    "PlaceResult",
+    "plan_placement",
+    "current_reach",
+    "format_report",
+    "no_placement_message",
+    "check_writable",
+    "write_task_frame",
+    "scenario_pose_chains",
+]
 
 
 @dataclasses.dataclass
@@ -105,8 +113,9 @@ def scenario_pose_chains(scenario: Scenario, y0, geometries: list, *, step: floa
         trajectory = TaskTrajectory(y0, scenario.trajectory, segments_name="trajectory", y0_name="start")
     except DrakeHfpError as error:
         raise ScenarioError(str(error)) from error
-    return predict_poses(trajectory, scenario.controller, geometries, scenario.ball.radius,
-                         duration=scenario.duration, step=step)
+    return predict_poses(
+        trajectory, scenario.controller, geometries, scenario.ball.radius, duration=scenario.duration, step=step
+    )
 
 
 def _start(scenario: Scenario, robot: _Robot, notes: list[str]):
@@ -115,13 +124,16 @@ def _start(scenario: Scenario, robot: _Robot, notes: list[str]):
     if start.q is None:
         return np.asarray(start.pose, dtype=float), start.q_nominal
     y0 = pose_to_y(robot.kinematics.X_TC(start.q))
-    notes.append(f"start.q: the start is given as joint angles; planned for the pose they give at the current "
-                 f"placement, y = {np.round(y0, 6).tolist()} (write it as start.pose to move the task frame)")
+    notes.append(
+        f"start.q: the start is given as joint angles; planned for the pose they give at the current "
+        f"placement, y = {np.round(y0, 6).tolist()} (write it as start.pose to move the task frame)"
+    )
     return y0, start.q
 
 
-def plan_placement(scenario: Scenario, *, step: float = 0.05, search_samples: int = 60, span: float = 0.3,
-                   z_span: float = 0.2) -> PlaceResult:
+def plan_placement(
+    scenario: Scenario, *, step: float = 0.05, search_samples: int = 60, span: float = 0.3, z_span: float = 0.2
+) -> PlaceResult:
     """The best task-frame placement for a scenario, and the margin of its current one (module docstring).
 
     Args:
@@ -182,14 +194,17 @@ def format_report(result: PlaceResult) -> str:
     """The lines ``drake-hfp place`` prints."""
     scenario = result.scenario
     chain = result.chains[0]
-    lines = [f"scenario: {scenario.source_path or ''} ({type(scenario.controller).__name__})",
-             f"poses: the start and the path every {chain.times[1] - chain.times[0] if len(chain.times) > 1 else 0:g}"
-             f" s to t = {chain.times[-1]:.2f} s ({len(chain.times)} samples)"]
+    lines = [
+        f"scenario: {scenario.source_path or ''} ({type(scenario.controller).__name__})",
+        f"poses: the start and the path every {chain.times[1] - chain.times[0] if len(chain.times) > 1 else 0:g}"
+        f" s to t = {chain.times[-1]:.2f} s ({len(chain.times)} samples)",
+    ]
     for c in result.chains:
         contact = np.flatnonzero(c.kinds == "contact")
         if contact.size:
-            lines.append(f"  {c.name}: {contact.size} contact poses (ball on a surface) from t = "
-                         f"{c.times[contact[0]]:.2f} s")
+            lines.append(
+                f"  {c.name}: {contact.size} contact poses (ball on a surface) from t = {c.times[contact[0]]:.2f} s"
+            )
     lines += [f"note: {note}" for note in result.notes]
     current = result.current_report.describe() if result.current_report else result.current_problem
     lines.append(f"current placement: {_placement_text(result.current)}")
@@ -222,15 +237,21 @@ def no_placement_message(result: PlaceResult) -> str | None:
     if report is None:  # the start itself is out of reach at every placement tried
         failing = result.current_problem
     elif not math.isfinite(report.margin):
-        failing = (f"the pose at t = {report.t:.2f} s ({report.chain}, {report.kind} pose, "
-                   f"{_pose_at(result, report.chain, report.t)}) is {report.message}")
+        failing = (
+            f"the pose at t = {report.t:.2f} s ({report.chain}, {report.kind} pose, "
+            f"{_pose_at(result, report.chain, report.t)}) is {report.message}"
+        )
     else:
-        failing = (f"at the best placement ({_placement_text(result.best)}) the pose at t = {report.t:.2f} s "
-                   f"({report.chain}, {report.kind} pose, {_pose_at(result, report.chain, report.t)}) puts joint "
-                   f"{report.joint} at {math.degrees(report.q):.1f}°, {abs(math.degrees(report.margin)):.1f}° "
-                   f"({abs(report.margin):.3f} rad) beyond its limit {math.degrees(report.limit):.1f}°")
-    return (f"no task-frame placement in the searched range keeps every joint within its limits: {failing}; "
-            f"change the path, the start or the surfaces, or search wider (--span, --z-span)")
+        failing = (
+            f"at the best placement ({_placement_text(result.best)}) the pose at t = {report.t:.2f} s "
+            f"({report.chain}, {report.kind} pose, {_pose_at(result, report.chain, report.t)}) puts joint "
+            f"{report.joint} at {math.degrees(report.q):.1f}°, {abs(math.degrees(report.margin)):.1f}° "
+            f"({abs(report.margin):.3f} rad) beyond its limit {math.degrees(report.limit):.1f}°"
+        )
+    return (
+        f"no task-frame placement in the searched range keeps every joint within its limits: {failing}; "
+        f"change the path, the start or the surfaces, or search wider (--span, --z-span)"
+    )
 
 
 # ----------------------------------------------------------------------------
@@ -247,7 +268,8 @@ def check_writable(scenario: Scenario) -> None:
         raise DrakeHfpError(
             f"{scenario.source_path or 'the scenario'}: start.q: the start is given as joint angles, so "
             f"another task frame would move the start pose in T; give the start as start.pose (drake-hfp place "
-            f"without --write prints the pose of these angles) and place again")
+            f"without --write prints the pose of these angles) and place again"
+        )
 
 
 def write_task_frame(path: pathlib.Path, scenario: Scenario, placement: Placement, *, note: str = "") -> None:
@@ -264,12 +286,15 @@ def write_task_frame(path: pathlib.Path, scenario: Scenario, placement: Placemen
     """
     check_writable(scenario)
     if scenario.overrides:
-        raise DrakeHfpError(f"{path}: the scenario was loaded with overrides ({', '.join(scenario.overrides)}); "
-                            f"place the file's own scenario")
+        raise DrakeHfpError(
+            f"{path}: the scenario was loaded with overrides ({', '.join(scenario.overrides)}); "
+            f"place the file's own scenario"
+        )
     text = path.read_text()
     new_text = _with_task_frame(text, placement, note, path)
-    expected = dataclasses.replace(scenario, task_frame=dataclasses.replace(
-        scenario.task_frame, offset=list(placement.offset), yaw=placement.yaw))
+    expected = dataclasses.replace(
+        scenario, task_frame=dataclasses.replace(scenario.task_frame, offset=list(placement.offset), yaw=placement.yaw)
+    )
     _replace_file(path, new_text)
     try:
         same = _dump(load_scenario(path)) == _dump(expected)
@@ -277,8 +302,10 @@ def write_task_frame(path: pathlib.Path, scenario: Scenario, placement: Placemen
         same = False
     if not same:
         _replace_file(path, text)
-        raise DrakeHfpError(f"{path}: task_frame: cannot be updated in place (is it built from YAML anchors?); "
-                            f"set it by hand: task_frame: {_flow_text(placement)}")
+        raise DrakeHfpError(
+            f"{path}: task_frame: cannot be updated in place (is it built from YAML anchors?); "
+            f"set it by hand: task_frame: {_flow_text(placement)}"
+        )
 
 
 def _dump(scenario: Scenario) -> str:
@@ -334,17 +361,26 @@ def _with_task_frame(text: str, placement: Placement, note: str, path) -> str:
         raise DrakeHfpError(f"{path}: expected a mapping of scenario fields")
     found = _child(root, "task_frame")
     if found is None:
-        return text + ("" if text.endswith("\n") or not text else "\n") + \
-            f"task_frame:\n  offset: {_offset_text(placement)}\n  yaw: {_number(placement.yaw)}\n"
+        return (
+            text
+            + ("" if text.endswith("\n") or not text else "\n")
+            + f"task_frame:\n  offset: {_offset_text(placement)}\n  yaw: {_number(placement.yaw)}\n"
+        )
     frame = found[1]
-    if not isinstance(frame, yaml.MappingNode) or frame.flow_style or any(
-            _child(frame, key) is None for key in ("offset", "yaw")):
+    if (
+        not isinstance(frame, yaml.MappingNode)
+        or frame.flow_style
+        or any(_child(frame, key) is None for key in ("offset", "yaw"))
+    ):
         start, end = frame.start_mark.index, _end(frame)
         return text[:start] + _flow_text(placement) + text[end:]
     yaw, offset = _child(frame, "yaw")[1], _child(frame, "offset")[1]
     edits = [(yaw, _number(placement.yaw))]
-    if isinstance(offset, yaml.SequenceNode) and len(offset.value) == 3 and all(
-            isinstance(item, yaml.ScalarNode) for item in offset.value):  # each number in place: style, comments kept
+    if (
+        isinstance(offset, yaml.SequenceNode)
+        and len(offset.value) == 3
+        and all(isinstance(item, yaml.ScalarNode) for item in offset.value)
+    ):  # each number in place: style, comments kept
         edits += [(item, _number(v)) for item, v in zip(offset.value, placement.offset)]
     else:
         edits.append((offset, _offset_text(placement)))
@@ -353,7 +389,7 @@ def _with_task_frame(text: str, placement: Placement, note: str, path) -> str:
         if node is yaw and note:
             comment, end = _eol_comment(text, end, note)
             value += comment
-        text = text[:node.start_mark.index] + value + text[end:]
+        text = text[: node.start_mark.index] + value + text[end:]
     return text
 
 

@@ -34,10 +34,17 @@ import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 
 from drake_hfp import puma_kinematics as pk
-from drake_hfp.exceptions import UnreachablePoseError
 
-__all__ = ["Placement", "PoseChain", "ReachReport", "X_0T_of", "reach_along", "reach_warning", "search_task_frame",
-           "aligned_rotations"]
+__all__ = [
+    "Placement",
+    "PoseChain",
+    "ReachReport",
+    "X_0T_of",
+    "reach_along",
+    "reach_warning",
+    "search_task_frame",
+    "aligned_rotations",
+]
 
 _UNLIMITED = (np.full(6, -np.inf), np.full(6, np.inf))
 
@@ -109,9 +116,11 @@ class ReachReport:
     def tightest(self) -> str:
         """'joint j at t = … s (chain, kind pose) at …°, …° from (beyond) its limit …°'."""
         where = "beyond" if self.margin < 0 else "from"
-        return (f"joint {self.joint} at t = {self.t:.2f} s ({self.chain}, {self.kind} pose) at "
-                f"{math.degrees(self.q):.1f}°, {abs(math.degrees(self.margin)):.1f}° {where} its limit "
-                f"{math.degrees(self.limit):.1f}°")
+        return (
+            f"joint {self.joint} at t = {self.t:.2f} s ({self.chain}, {self.kind} pose) at "
+            f"{math.degrees(self.q):.1f}°, {abs(math.degrees(self.margin)):.1f}° {where} its limit "
+            f"{math.degrees(self.limit):.1f}°"
+        )
 
 
 def reach_warning(report: ReachReport, band: float) -> str | None:
@@ -120,9 +129,11 @@ def reach_warning(report: ReachReport, band: float) -> str | None:
         return None
     if not math.isfinite(report.margin):
         return f"reach: the predicted pose at t = {report.t:.2f} s ({report.chain}, {report.kind} pose) is {report.message}"
-    return (f"reach: on the start's IK branch the predicted poses bring joint {report.first_joint} within "
-            f"{math.degrees(band):g}° of its limit at t = {report.first_t:.2f} s (tightest: {report.tightest()}); "
-            f"the arm may stop at the limit there (drake-hfp place finds a task frame with more margin)")
+    return (
+        f"reach: on the start's IK branch the predicted poses bring joint {report.first_joint} within "
+        f"{math.degrees(band):g}° of its limit at t = {report.first_t:.2f} s (tightest: {report.tightest()}); "
+        f"the arm may stop at the limit there (drake-hfp place finds a task frame with more margin)"
+    )
 
 
 def _rotated_offset(offset, yaw) -> np.ndarray:
@@ -164,8 +175,17 @@ def _walk(C: np.ndarray, q_start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return Q, bad
 
 
-def reach_along(chains: list[PoseChain], X_0T: np.ndarray, X_6C: np.ndarray, lower: np.ndarray,
-                upper: np.ndarray, q_nominal=None, *, q_start=None, band: float = 0.0) -> ReachReport:
+def reach_along(
+    chains: list[PoseChain],
+    X_0T: np.ndarray,
+    X_6C: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    q_nominal=None,
+    *,
+    q_start=None,
+    band: float = 0.0,
+) -> ReachReport:
     """The joint-limit margin along pose chains, each walked from the start's IK branch (module docstring).
 
     Args:
@@ -181,8 +201,11 @@ def reach_along(chains: list[PoseChain], X_0T: np.ndarray, X_6C: np.ndarray, low
         UnreachablePoseError: the start pose has no solution within the limits.
     """
     q_nominal = pk.Q_NOMINAL if q_nominal is None else np.asarray(q_nominal, dtype=float)
-    q0 = (pk.solve_ik(X_0T @ chains[0].X_TC[0], X_6C, q_nominal, lower, upper) if q_start is None
-          else np.asarray(q_start, dtype=float))
+    q0 = (
+        pk.solve_ik(X_0T @ chains[0].X_TC[0], X_6C, q_nominal, lower, upper)
+        if q_start is None
+        else np.asarray(q_start, dtype=float)
+    )
     worst, first = None, (math.inf, 0)
     for chain, Q, bad in zip(chains, *_walk_chains(chains, X_0T, X_6C, q0)):
         reached = Q if bad < 0 else Q[:bad]
@@ -192,8 +215,14 @@ def reach_along(chains: list[PoseChain], X_0T: np.ndarray, X_6C: np.ndarray, low
             first = (float(chain.times[close[0]]), int(np.argmin(distance[close[0]])) + 1)
         if bad >= 0:
             first = min(first, (float(chain.times[bad]), 0))
-            worst = ReachReport(-math.inf, 0, float(chain.times[bad]), chain.name, str(chain.kinds[bad]),
-                                message=_out_of_reach(X_0T, chain.X_TC[bad], X_6C))
+            worst = ReachReport(
+                -math.inf,
+                0,
+                float(chain.times[bad]),
+                chain.name,
+                str(chain.kinds[bad]),
+                message=_out_of_reach(X_0T, chain.X_TC[bad], X_6C),
+            )
             break
         worst = _tightest(chain, Q, lower, upper, worst)
     if math.isfinite(first[0]):
@@ -218,10 +247,13 @@ def _out_of_reach(X_0T: np.ndarray, X_TC: np.ndarray, X_6C: np.ndarray) -> str:
         return "out of reach, just (at the edge of the arm's workspace)"
     shoulder_T = np.linalg.solve(X_0T, np.append(shoulder_0, 1.0))[:3]
     where = ", ".join(f"{v:.3f}" for v in shoulder_T)
-    how = {"toward the shoulder": "far from", "away from the shoulder": "near"}.get(direction, "near the joint-1 "
-                                                                                     "axis through")
-    return (f"out of reach: the arm's wrist centre would be {distance:.4f} m too {how} the shoulder at ({where}) m "
-            f"in T (the pose must move at least {distance:.3f} m {direction})")
+    how = {"toward the shoulder": "far from", "away from the shoulder": "near"}.get(
+        direction, "near the joint-1 axis through"
+    )
+    return (
+        f"out of reach: the arm's wrist centre would be {distance:.4f} m too {how} the shoulder at ({where}) m "
+        f"in T (the pose must move at least {distance:.3f} m {direction})"
+    )
 
 
 def _tightest(chain: PoseChain, Q: np.ndarray, lower, upper, best: ReachReport | None) -> ReachReport:
@@ -231,8 +263,9 @@ def _tightest(chain: PoseChain, Q: np.ndarray, lower, upper, best: ReachReport |
     if best is not None and best.margin <= margin:
         return best
     limit = lower[j] if Q[k, j] - lower[j] < upper[j] - Q[k, j] else upper[j]
-    return ReachReport(margin, int(j) + 1, float(chain.times[k]), chain.name, str(chain.kinds[k]),
-                       float(Q[k, j]), float(limit))
+    return ReachReport(
+        margin, int(j) + 1, float(chain.times[k]), chain.name, str(chain.kinds[k]), float(Q[k, j]), float(limit)
+    )
 
 
 # ----------------------------------------------------------------------------
@@ -249,8 +282,7 @@ def _scan(chains, offsets: np.ndarray, yaws: np.ndarray, X_6C, q_nominal, lower,
     dq_min, dq_max = np.zeros(starts.shape), np.zeros(starts.shape)  # (M, 8, 6) over the walks from each branch
     lost = ~np.all(np.isfinite(starts), axis=-1)
     for chain in chains:
-        Q, bad = _walk(pk.inverse_kinematics_batch(X_0T[:, None] @ chain.X_TC[None], X_6C),
-                       np.nan_to_num(starts))
+        Q, bad = _walk(pk.inverse_kinematics_batch(X_0T[:, None] @ chain.X_TC[None], X_6C), np.nan_to_num(starts))
         dq = Q - starts[:, :, None]
         dq_min, dq_max = np.minimum(dq_min, dq.min(axis=2)), np.maximum(dq_max, dq.max(axis=2))
         lost |= bad >= 0
@@ -270,14 +302,26 @@ def _placement(u, yaw: float, margin: float) -> Placement:
 
 
 def _grid(centre, half: float, z_half: float, steps: int) -> np.ndarray:
-    axes = [np.linspace(c - h, c + h, n) for c, h, n in
-            zip(centre, (half, half, z_half), (steps, steps, max(3, steps // 2 + 1)))]
+    axes = [
+        np.linspace(c - h, c + h, n)
+        for c, h, n in zip(centre, (half, half, z_half), (steps, steps, max(3, steps // 2 + 1)))
+    ]
     return np.array(list(itertools.product(*axes)))
 
 
-def search_task_frame(chains: list[PoseChain], X_6C: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                      q_nominal=None, *, span: float = 0.3, z_span: float = 0.2, steps: int = 7,
-                      yaw_step: float = math.radians(2.0), refinements: int = 2) -> Placement:
+def search_task_frame(
+    chains: list[PoseChain],
+    X_6C: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    q_nominal=None,
+    *,
+    span: float = 0.3,
+    z_span: float = 0.2,
+    steps: int = 7,
+    yaw_step: float = math.radians(2.0),
+    refinements: int = 2,
+) -> Placement:
     """The placement with the largest joint-limit margin along the chains (coarse grid, then refined).
 
     Only the joint limits count: neither the search nor the simulation checks

@@ -30,8 +30,17 @@ from drake_hfp.systems.controller_config import TASK_CT, TOOL_CT
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.task_trajectory import TaskTrajectory
 
-__all__ = ["RunPlan", "plan_run", "task_frame_placement", "initial_joint_angles", "joint_trajectory_by_ik",
-           "ik_along", "check_start_clear_of_surfaces", "check_free_motion_path", "check_hybrid_path_reach"]
+__all__ = [
+    "RunPlan",
+    "plan_run",
+    "task_frame_placement",
+    "initial_joint_angles",
+    "joint_trajectory_by_ik",
+    "ik_along",
+    "check_start_clear_of_surfaces",
+    "check_free_motion_path",
+    "check_hybrid_path_reach",
+]
 
 
 @dataclasses.dataclass
@@ -66,8 +75,10 @@ def plan_run(scenario: Scenario, robot: Puma560, surfaces: list) -> RunPlan:
 def check_sensor_for_controller(scenario: Scenario) -> None:
     """A hybrid controller needs the sensor's gravity compensation (a ScenarioError otherwise)."""
     if is_hybrid_config(scenario.controller) and not scenario.sensor.gravity_compensation:
-        raise ScenarioError("sensor.gravity_compensation must be true with a hybrid controller: it feeds the "
-                            "sensed wrench forward as the contact wrench (the tool's weight is in its model)")
+        raise ScenarioError(
+            "sensor.gravity_compensation must be true with a hybrid controller: it feeds the "
+            "sensed wrench forward as the contact wrench (the tool's weight is in its model)"
+        )
 
 
 def task_frame_placement(scenario: Scenario) -> tuple[RigidTransform, RigidTransform]:
@@ -84,8 +95,11 @@ def initial_joint_angles(scenario: Scenario, kinematics: RobotKinematics) -> np.
     if start.q is not None:
         q0 = np.asarray(start.q, dtype=float)
         lower, upper = kinematics.q_lower, kinematics.q_upper
-        bad = [f"q{i + 1} = {q0[i]:.4f} rad not in [{lower[i]:.4f}, {upper[i]:.4f}]"
-               for i in range(6) if not lower[i] <= q0[i] <= upper[i]]
+        bad = [
+            f"q{i + 1} = {q0[i]:.4f} rad not in [{lower[i]:.4f}, {upper[i]:.4f}]"
+            for i in range(6)
+            if not lower[i] <= q0[i] <= upper[i]
+        ]
         if bad:
             raise ScenarioError(f"start.q: joint(s) outside their limits: {'; '.join(bad)}")
         return q0
@@ -105,7 +119,8 @@ def check_start_clear_of_surfaces(p_TC: np.ndarray, surfaces: list, radius: floa
             raise ScenarioError(
                 f"start: the ball (centre {np.round(p_TC, 4).tolist()} m in T, radius {radius} m) starts "
                 f"{radius - d:.4f} m inside surfaces[{i}] ({type(handle.surface).__name__}); start it off the "
-                f"surface and approach with a Line segment")
+                f"surface and approach with a Line segment"
+            )
 
 
 def ik_along(trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.ndarray, step: float):
@@ -124,8 +139,9 @@ def ik_along(trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.nda
     return times, np.array(qs)
 
 
-def check_free_motion_path(trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.ndarray,
-                           controller_config, *, step: float = 0.05) -> None:
+def check_free_motion_path(
+    trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.ndarray, controller_config, *, step: float = 0.05
+) -> None:
     """For the task- and tool-space computed-torque controllers (free motion: the desired path is the path).
 
     Every pose along the trajectory (every ``step`` seconds) must be reachable
@@ -145,11 +161,19 @@ def check_free_motion_path(trajectory: TaskTrajectory, kinematics: RobotKinemati
         if w < floor:
             raise ScenarioError(
                 f"trajectory: at t = {t:.2f} s the path passes a robot singularity (|det J| = {w:.2e} < {floor:.1e});"
-                f" the controller cannot track it there — move the path or the task frame")
+                f" the controller cannot track it there — move the path or the task frame"
+            )
 
 
-def check_hybrid_path_reach(scenario: Scenario, trajectory: TaskTrajectory, kinematics: RobotKinematics,
-                            q0: np.ndarray, surfaces: list, *, step: float = 0.1) -> list[str]:
+def check_hybrid_path_reach(
+    scenario: Scenario,
+    trajectory: TaskTrajectory,
+    kinematics: RobotKinematics,
+    q0: np.ndarray,
+    surfaces: list,
+    *,
+    step: float = 0.1,
+) -> list[str]:
     """For the hybrid controllers: warnings (not errors) when the predicted poses come within 1° of a joint limit.
 
     The poses are those :func:`drake_hfp.predicted_path.predict_poses` expects
@@ -161,10 +185,18 @@ def check_hybrid_path_reach(scenario: Scenario, trajectory: TaskTrajectory, kine
     if not is_hybrid_config(scenario.controller):
         return []
     geometries = [handle.geometry for handle in surfaces if handle.geometry is not None]
-    chains = predict_poses(trajectory, scenario.controller, geometries, scenario.ball.radius,
-                           duration=scenario.duration, step=step)
-    report = reach_along(chains, kinematics.X_BT.GetAsMatrix4(), kinematics.X_6C.GetAsMatrix4(),
-                         kinematics.q_lower, kinematics.q_upper, q_start=q0, band=JOINT_LIMIT_BAND)
+    chains = predict_poses(
+        trajectory, scenario.controller, geometries, scenario.ball.radius, duration=scenario.duration, step=step
+    )
+    report = reach_along(
+        chains,
+        kinematics.X_BT.GetAsMatrix4(),
+        kinematics.X_6C.GetAsMatrix4(),
+        kinematics.q_lower,
+        kinematics.q_upper,
+        q_start=q0,
+        band=JOINT_LIMIT_BAND,
+    )
     warning = reach_warning(report, JOINT_LIMIT_BAND)
     return [warning] if warning else []
 

@@ -65,8 +65,18 @@ import numpy as np
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["make_figures", "build_figures", "wrap_angle", "KINDS",
-           "MAX_POINTS", "FIGURE_NAMES", "FORMATS", "DEFAULT_DPI", "save_figure", "check_format"]
+__all__ = [
+    "make_figures",
+    "build_figures",
+    "wrap_angle",
+    "KINDS",
+    "MAX_POINTS",
+    "FIGURE_NAMES",
+    "FORMATS",
+    "DEFAULT_DPI",
+    "save_figure",
+    "check_format",
+]
 
 #: Accepted values of ``kind``: "auto" decides from ``surface``; "none" adds no surface figure.
 KINDS = ("auto", "parabola", "sphere", "none")
@@ -75,8 +85,17 @@ KINDS = ("auto", "parabola", "sphere", "none")
 MAX_POINTS = 5000
 
 #: Every figure name :func:`make_figures` may write (``<name>.png``), in order.
-FIGURE_NAMES = ("pose", "pose_error", "force_task", "force_tool", "torques", "alignment", "contact",
-                "profile", "sphere_metric")
+FIGURE_NAMES = (
+    "pose",
+    "pose_error",
+    "force_task",
+    "force_tool",
+    "torques",
+    "alignment",
+    "contact",
+    "profile",
+    "sphere_metric",
+)
 
 #: The file formats :func:`make_figures` writes (matplotlib's Agg, SVG and PDF backends).
 FORMATS = ("png", "svg", "pdf")
@@ -97,9 +116,18 @@ _ACTUAL = dict(linestyle="-", color="tab:blue", linewidth=1.0)
 # ---------------------------------------------------------------------------
 
 
-def make_figures(log: Mapping[str, np.ndarray], out_dir: pathlib.Path, *, kind: str = "auto",
-                 title: str = "", surface=None, only=None, fmt: str = "png", dpi: float = DEFAULT_DPI,
-                 settle_time: float | None = 2.0) -> list[pathlib.Path]:
+def make_figures(
+    log: Mapping[str, np.ndarray],
+    out_dir: pathlib.Path,
+    *,
+    kind: str = "auto",
+    title: str = "",
+    surface=None,
+    only=None,
+    fmt: str = "png",
+    dpi: float = DEFAULT_DPI,
+    settle_time: float | None = 2.0,
+) -> list[pathlib.Path]:
     """Write the thesis-style figures of a run (PNG, SVG or PDF files); returns their paths.
 
     Args:
@@ -161,8 +189,15 @@ def _file_metadata(fmt: str) -> dict:
     return {"Date": None} if fmt == "svg" else {"CreationDate": None} if fmt == "pdf" else {}
 
 
-def build_figures(log: Mapping[str, np.ndarray], *, kind: str = "auto", title: str = "",
-                  surface=None, only=None, settle_time: float | None = 2.0) -> dict[str, Figure]:
+def build_figures(
+    log: Mapping[str, np.ndarray],
+    *,
+    kind: str = "auto",
+    title: str = "",
+    surface=None,
+    only=None,
+    settle_time: float | None = 2.0,
+) -> dict[str, Figure]:
     """The figures :func:`make_figures` writes, by name (without the suffix), unsaved.
 
     Same arguments as :func:`make_figures`. Each figure has an Agg canvas.
@@ -179,10 +214,14 @@ def build_figures(log: Mapping[str, np.ndarray], *, kind: str = "auto", title: s
         ("torques", ("tau",), _fig_torques),
     ]
     if data.has("in_contact") and data.in_contact.any():
-        builders.append(("alignment", ("tool_z_T", "surface_normal_T"),
-                         lambda d, t: _fig_alignment(d, t, settle_time)))
-        builders.append(("contact", ("push_true", "f_des", "contact_force_T", "surface_normal_T"),
-                         lambda d, t: _fig_contact(d, t, settle_time)))
+        builders.append(("alignment", ("tool_z_T", "surface_normal_T"), lambda d, t: _fig_alignment(d, t, settle_time)))
+        builders.append(
+            (
+                "contact",
+                ("push_true", "f_des", "contact_force_T", "surface_normal_T"),
+                lambda d, t: _fig_contact(d, t, settle_time),
+            )
+        )
     if parabola is not None:
         builders.append(("profile", ("p_TC",), lambda d, t: _fig_profile(d, t, parabola)))
     if sphere is not None:
@@ -193,8 +232,7 @@ def build_figures(log: Mapping[str, np.ndarray], *, kind: str = "auto", title: s
     for name, required, build in builders:
         missing = [k for k in required if not data.has(k)]
         if missing:
-            warnings.warn(f"drake_hfp.plots: log has no {', '.join(missing)}; {name}.png skipped",
-                          stacklevel=3)
+            warnings.warn(f"drake_hfp.plots: log has no {', '.join(missing)}; {name}.png skipped", stacklevel=3)
             continue
         fig = build(data, title)
         if fig is not None:
@@ -230,9 +268,12 @@ class _Log:
         self.idx = idx
         self.ts = self.t[idx]  # decimated time
         self.marker = "." if n <= 3 else None  # a 1-sample line is otherwise invisible
-        self.in_contact = (np.nan_to_num(self.get("in_contact", ()), nan=0.0) > 0.5
-                           if self.has("in_contact") else np.zeros(n, dtype=bool))
-        self.mode = (np.nan_to_num(self.get("mode", ())) if self.has("mode") else np.zeros(n))
+        self.in_contact = (
+            np.nan_to_num(self.get("in_contact", ()), nan=0.0) > 0.5
+            if self.has("in_contact")
+            else np.zeros(n, dtype=bool)
+        )
+        self.mode = np.nan_to_num(self.get("mode", ())) if self.has("mode") else np.zeros(n)
 
     def has(self, key: str) -> bool:
         return key in self._raw
@@ -268,8 +309,7 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
 
 
-def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0), sharex=True, top_in=0.55,
-                wspace=0.4):
+def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0), sharex=True, top_in=0.55, wspace=0.4):
     # Fixed margins instead of a layout engine: constrained layout costs about half of each savefig.
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # here: importing matplotlib takes ≈ 0.8 s
     from matplotlib.figure import Figure
@@ -277,9 +317,20 @@ def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0)
     w, h = size
     fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
-    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False, gridspec_kw=dict(
-        left=1.0 / w, right=1.0 - 0.3 / w, top=1.0 - top_in / h, bottom=0.75 / h,
-        wspace=wspace if cols > 1 else 0.0, hspace=0.12 if sharex else 0.3))
+    axes = fig.subplots(
+        rows,
+        cols,
+        sharex=sharex,
+        squeeze=False,
+        gridspec_kw=dict(
+            left=1.0 / w,
+            right=1.0 - 0.3 / w,
+            top=1.0 - top_in / h,
+            bottom=0.75 / h,
+            wspace=wspace if cols > 1 else 0.0,
+            hspace=0.12 if sharex else 0.3,
+        ),
+    )
     title = title.replace("$", r"\$")  # no mathtext from a run name
     fig.suptitle(f"{title} — {name}" if title else name)
     return fig, axes
@@ -348,8 +399,7 @@ def _events(ax, d: _Log, *, impact=True, lost=True):
     """Impact line (first mode >= 1) and shading of contact-lost samples (mode == 2)."""
     t_sw = d.impact_time() if impact else None
     if t_sw is not None:
-        ax.axvline(t_sw, color="tab:red", linestyle=":", linewidth=1.0,
-                   label=f"impact switch (t = {t_sw:.3f} s)")
+        ax.axvline(t_sw, color="tab:red", linestyle=":", linewidth=1.0, label=f"impact switch (t = {t_sw:.3f} s)")
     if lost and d.n and (d.mode == 2).any():
         _shade(ax, d, d.mode == 2, "contact lost (mode 2)", "tab:gray")
 
@@ -361,12 +411,21 @@ def _shade(ax, d: _Log, mask: np.ndarray, label: str, color: str):
     ends = np.flatnonzero(m[:-1] & ~m[1:]) - 1
     dt = float(np.median(np.diff(d.t))) if d.n > 1 else _SAMPLE_PERIOD
     if len(starts) > 200:  # chattering: shade its envelope on the decimated grid instead
-        ax.fill_between(d.ts, 0, 1, where=d.dec(mask), transform=ax.get_xaxis_transform(),
-                        color=color, alpha=0.25, linewidth=0, label=label, step="post")
+        ax.fill_between(
+            d.ts,
+            0,
+            1,
+            where=d.dec(mask),
+            transform=ax.get_xaxis_transform(),
+            color=color,
+            alpha=0.25,
+            linewidth=0,
+            label=label,
+            step="post",
+        )
         return
     for i, (s, e) in enumerate(zip(starts, ends)):
-        ax.axvspan(d.t[s], d.t[e] + dt, color=color, alpha=0.25, linewidth=0,
-                   label=label if i == 0 else None)
+        ax.axvspan(d.t[s], d.t[e] + dt, color=color, alpha=0.25, linewidth=0, label=label if i == 0 else None)
 
 
 def _plot(ax, d: _Log, y: np.ndarray, style: dict, label: str):
@@ -425,8 +484,9 @@ def _fig_force(d: _Log, title: str, key: str, frame: str):
     """−f (the tool's force on the environment) per axis of ``frame``, with the desired force dashed."""
     f = -d.get(key, (3,))
     desired = _desired_force(d, frame)
-    fig, axes = _new_figure(3, 1, f"force of the tool on the environment, {frame} frame (= −{key})", title,
-                            size=(10.0, 8.0))
+    fig, axes = _new_figure(
+        3, 1, f"force of the tool on the environment, {frame} frame (= −{key})", title, size=(10.0, 8.0)
+    )
     for i, ax in enumerate(axes[:, 0]):
         if desired is not None and np.isfinite(desired[:, i]).any():
             _plot(ax, d, desired[:, i], _DESIRED, "desired push f_des" if frame == "tool" else "desired force")
@@ -459,14 +519,32 @@ def _mark_clipped(ax, d: _Log, clipped: np.ndarray) -> None:
     span = float(d.t[-1] - d.t[0]) if d.n > 1 else dt
     label = f"a torque clipped ({int(clipped.sum())} samples, {clipped.sum() * dt * 1e3:.0f} ms)"
     if len(starts) > 200:  # chattering: its envelope on the decimated grid
-        ax.fill_between(d.ts, 0, 1, where=d.dec(clipped), transform=ax.get_xaxis_transform(), color="tab:red",
-                        alpha=0.3, linewidth=0, step="post")
+        ax.fill_between(
+            d.ts,
+            0,
+            1,
+            where=d.dec(clipped),
+            transform=ax.get_xaxis_transform(),
+            color="tab:red",
+            alpha=0.3,
+            linewidth=0,
+            step="post",
+        )
     else:
         for s_, e_ in zip(starts, ends):
             width = max(d.t[e_] + dt - d.t[s_], 0.005 * span)
             ax.axvspan(d.t[s_], d.t[s_] + width, color="tab:red", alpha=0.3, linewidth=0)
-    ax.plot(d.t[starts], np.ones(len(starts)), linestyle="none", marker="v", color="tab:red", markersize=7,
-            transform=ax.get_xaxis_transform(), clip_on=False, label=label)
+    ax.plot(
+        d.t[starts],
+        np.ones(len(starts)),
+        linestyle="none",
+        marker="v",
+        color="tab:red",
+        markersize=7,
+        transform=ax.get_xaxis_transform(),
+        clip_on=False,
+        label=label,
+    )
 
 
 def _settled(d: _Log, settle_time: float | None):
@@ -478,7 +556,7 @@ def _settled(d: _Log, settle_time: float | None):
     index = np.flatnonzero(d.t >= start)
     if index.size < 2:
         return None
-    return start, index[::max(1, math.ceil(index.size / MAX_POINTS))]
+    return start, index[:: max(1, math.ceil(index.size / MAX_POINTS))]
 
 
 def _plot_window(ax, d: _Log, index: np.ndarray, y: np.ndarray, style: dict, label: str):
@@ -486,8 +564,9 @@ def _plot_window(ax, d: _Log, index: np.ndarray, y: np.ndarray, style: dict, lab
 
 
 def _settled_title(ax, start: float, settle_time: float) -> None:
-    ax.set_title(f"settled window, t ≥ {start:.2f} s (impact switch + settle_time {settle_time:g} s)",
-                 fontsize="medium")
+    ax.set_title(
+        f"settled window, t ≥ {start:.2f} s (impact switch + settle_time {settle_time:g} s)", fontsize="medium"
+    )
 
 
 def _fig_alignment(d: _Log, title: str, settle_time: float | None = 2.0):
@@ -498,8 +577,15 @@ def _fig_alignment(d: _Log, title: str, settle_time: float | None = 2.0):
     angle = angle_between_deg(z, inward)
     settled = _settled(d, settle_time)
     rows = 5 if settled else 4
-    fig, axes = _new_figure(rows, 1, "tool z axis against the inward surface normal −n, task frame", title,
-                            size=(10.0, 11.0 if settled else 9.0), sharex=False, top_in=0.6)
+    fig, axes = _new_figure(
+        rows,
+        1,
+        "tool z axis against the inward surface normal −n, task frame",
+        title,
+        size=(10.0, 11.0 if settled else 9.0),
+        sharex=False,
+        top_in=0.6,
+    )
     for ax in axes[1:4, 0]:
         ax.sharex(axes[0, 0])
     for ax in axes[:3, 0]:
@@ -513,9 +599,14 @@ def _fig_alignment(d: _Log, title: str, settle_time: float | None = 2.0):
     labels = [f"{a} component (unitless)" for a in _AXES] + ["misalignment (deg)"]
     if settled:
         start, index = settled
-        _plot_window(axes[4, 0], d, index, angle, dict(_ACTUAL, color="tab:green"),
-                     f"misalignment in the settled window, t ≥ {start:.2f} s (impact switch + settle_time "
-                     f"{settle_time:g} s)")
+        _plot_window(
+            axes[4, 0],
+            d,
+            index,
+            angle,
+            dict(_ACTUAL, color="tab:green"),
+            f"misalignment in the settled window, t ≥ {start:.2f} s (impact switch + settle_time {settle_time:g} s)",
+        )
         labels.append("misalignment (deg)")
     return _finish(fig, axes, labels)
 
@@ -547,14 +638,29 @@ def _fig_contact(d: _Log, title: str, settle_time: float | None = 2.0):
         normal_force = -np.sum(F * inward, axis=1)
     f_des, push = d.get("f_des", ()), d.get("push_true", ())
     touching = d.in_contact
-    force_curves = [("push along the force axis (ground truth)", push, _ACTUAL),
-                    ("normal force F·n", normal_force, dict(_ACTUAL, color="tab:purple", linestyle="-."))]
-    angles = [("misalignment ∠(tool z, −n)", angle_between_deg(d.get("tool_z_T", (3,)), inward),
-               dict(_ACTUAL, color="tab:green"))] if d.has("tool_z_T") else []
-    angles += [("∠(force axis, −n)", angle_between_deg(axis, inward), dict(_ACTUAL, color="tab:olive",
-                                                                           linestyle="--")),
-               ("∠(contact force, force axis)", angle_between_deg(-F, axis), dict(_ACTUAL, color="tab:brown",
-                                                                                  linestyle=(0, (4, 1, 1, 1))))]
+    force_curves = [
+        ("push along the force axis (ground truth)", push, _ACTUAL),
+        ("normal force F·n", normal_force, dict(_ACTUAL, color="tab:purple", linestyle="-.")),
+    ]
+    angles = (
+        [
+            (
+                "misalignment ∠(tool z, −n)",
+                angle_between_deg(d.get("tool_z_T", (3,)), inward),
+                dict(_ACTUAL, color="tab:green"),
+            )
+        ]
+        if d.has("tool_z_T")
+        else []
+    )
+    angles += [
+        ("∠(force axis, −n)", angle_between_deg(axis, inward), dict(_ACTUAL, color="tab:olive", linestyle="--")),
+        (
+            "∠(contact force, force axis)",
+            angle_between_deg(-F, axis),
+            dict(_ACTUAL, color="tab:brown", linestyle=(0, (4, 1, 1, 1))),
+        ),
+    ]
     angle_curves = angles
     forces, angles = _distinct_curves(force_curves, touching, 0.01), _distinct_curves(angle_curves, touching, 0.05)
     path = None
@@ -563,9 +669,16 @@ def _fig_contact(d: _Log, title: str, settle_time: float | None = 2.0):
         path = 1e3 * np.where(touching[:, None], task_plane_path_error(pose, np.array([0.0, 0.0, 1.0])), np.nan)
     settled = _settled(d, settle_time)
     cols = 2 if settled else 1
-    fig, axes = _new_figure(3, cols, "contact: force, angles to the inward normal −n, the path error in the task plane",
-                            title, size=(15.0, 9.0) if settled else (10.0, 9.0), sharex="col", top_in=0.8,
-                            wspace=0.22)
+    fig, axes = _new_figure(
+        3,
+        cols,
+        "contact: force, angles to the inward normal −n, the path error in the task plane",
+        title,
+        size=(15.0, 9.0) if settled else (10.0, 9.0),
+        sharex="col",
+        top_in=0.8,
+        wspace=0.22,
+    )
     ax = axes[0, 0]
     _plot(ax, d, f_des, _DESIRED, "desired push f_des")
     for label, y, style in forces:
@@ -591,8 +704,14 @@ def _fig_contact(d: _Log, title: str, settle_time: float | None = 2.0):
             _plot_window(axes[1, 1], d, index, y, style, label)
         if path is not None:
             _plot_window(axes[2, 1], d, index, path[:, 0], dict(_ACTUAL, color="tab:blue"), "path error along task x")
-            _plot_window(axes[2, 1], d, index, path[:, 1], dict(_ACTUAL, color="tab:cyan", linestyle="--"),
-                         "path error along task y")
+            _plot_window(
+                axes[2, 1],
+                d,
+                index,
+                path[:, 1],
+                dict(_ACTUAL, color="tab:cyan", linestyle="--"),
+                "path error along task y",
+            )
         _finish(fig, axes, [])
         for row, text in enumerate(labels):
             axes[row, 0].set_ylabel(text)
@@ -606,8 +725,14 @@ def _fig_profile(d: _Log, title: str, parabola):
     a, b, R, p = parabola
     tip = d.get("p_TC", (3,))
     cp = d.get("contact_point_T", (3,))
-    fig, axes = _new_figure(1, 1, f"x–z profile in the task frame: tool tip against z = {a:g} x² {'−' if b < 0 else '+'} {abs(b):g} x",
-                            title, size=(9.0, 7.0), sharex=False)
+    fig, axes = _new_figure(
+        1,
+        1,
+        f"x–z profile in the task frame: tool tip against z = {a:g} x² {'−' if b < 0 else '+'} {abs(b):g} x",
+        title,
+        size=(9.0, 7.0),
+        sharex=False,
+    )
     ax = axes[0, 0]
     xs = ((tip - p) @ R)[:, 0]  # the path's abscissa along the surface's own x axis
     xs = xs[np.isfinite(xs)]
@@ -618,10 +743,16 @@ def _fig_profile(d: _Log, title: str, parabola):
     curve_T = curve_S @ R.T + p
     ax.plot(curve_T[:, 0], curve_T[:, 2], **dict(_DESIRED, color="k"), label="surface z = a x² + b x")
     if np.isfinite(cp).any():
-        ax.plot(d.dec(cp[:, 0]), d.dec(cp[:, 2]), color="tab:green", linewidth=0.8, linestyle=":",
-                marker=d.marker, label="contact point")
-    ax.plot(d.dec(tip[:, 0]), d.dec(tip[:, 2]), marker=d.marker, **_ACTUAL,
-            label="tool tip p_TC (ball centre)")
+        ax.plot(
+            d.dec(cp[:, 0]),
+            d.dec(cp[:, 2]),
+            color="tab:green",
+            linewidth=0.8,
+            linestyle=":",
+            marker=d.marker,
+            label="contact point",
+        )
+    ax.plot(d.dec(tip[:, 0]), d.dec(tip[:, 2]), marker=d.marker, **_ACTUAL, label="tool tip p_TC (ball centre)")
     ax.set_aspect("equal", adjustable="datalim")
     return _finish(fig, axes, ["task z (m)"], xlabel="task x (m)")
 
@@ -632,8 +763,9 @@ def _fig_sphere(d: _Log, title: str, sphere):
     cp = d.get("contact_point_T", (3,))
     at_origin = np.allclose(c, 0.0)
     expr = "x² + y² + z²" if at_origin else "|p − c|²"
-    fig, axes = _new_figure(1, 1, f"sphere metric m = {expr} against r² = {r * r:g} m²", title,
-                            size=(10.0, 5.0), sharex=False)
+    fig, axes = _new_figure(
+        1, 1, f"sphere metric m = {expr} against r² = {r * r:g} m²", title, size=(10.0, 5.0), sharex=False
+    )
     ax = axes[0, 0]
     has_cp = np.isfinite(cp).all(axis=1)
     m_tip = np.sum((tip - c) ** 2, axis=1)
@@ -679,11 +811,21 @@ def _is_sphere(s) -> bool:
 
 def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Drake's RollPitchYaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
-                              math.cos(yaw), math.sin(yaw))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def _parabola_params(s):
@@ -711,6 +853,7 @@ def _surface_figures(kind: str, surface):
     parabola = _parabola_params(par) if want_par else None
     sphere = None
     if want_sph:
-        sphere = ((np.asarray(sph.center, dtype=float).reshape(3), float(sph.radius))
-                  if sph is not None else _THESIS_SPHERE)
+        sphere = (
+            (np.asarray(sph.center, dtype=float).reshape(3), float(sph.radius)) if sph is not None else _THESIS_SPHERE
+        )
     return parabola, sphere

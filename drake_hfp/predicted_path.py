@@ -40,9 +40,9 @@ desired path y_des(t):
 
 import numpy as np
 
+from drake_hfp.metrics import approach_axis_of, surface_following_of
 from drake_hfp.oat import R_from_oat
 from drake_hfp.placement_search import PoseChain, aligned_rotations
-from drake_hfp.metrics import approach_axis_of, surface_following_of
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 from drake_hfp.systems.tool_hybrid_options import force_axis_of
 
@@ -56,8 +56,16 @@ def sample_times(end_time: float, duration: float, step: float) -> np.ndarray:
     return np.append(times, end) if len(times) == 0 or end - times[-1] > 1e-9 else times
 
 
-def crossing_along(geometry, p: np.ndarray, direction: np.ndarray, level: float, max_distance: float, *,
-                   tol: float = 1e-7, max_iter: int = 100) -> np.ndarray:
+def crossing_along(
+    geometry,
+    p: np.ndarray,
+    direction: np.ndarray,
+    level: float,
+    max_distance: float,
+    *,
+    tol: float = 1e-7,
+    max_iter: int = 100,
+) -> np.ndarray:
     """Distance s ≥ 0 along ``direction`` from each point p to where sd(p + s·direction) = level (NaN: none).
 
     Sphere tracing: s ← s + |sd − level| (never passes the first crossing).
@@ -139,8 +147,17 @@ def _poses(p, R) -> np.ndarray:
     return X
 
 
-def predict_poses(trajectory, controller, geometries: list, radius: float, *, duration: float,
-                  step: float = 0.05, max_gap: float = 0.15, reach: float = 0.3) -> list[PoseChain]:
+def predict_poses(
+    trajectory,
+    controller,
+    geometries: list,
+    radius: float,
+    *,
+    duration: float,
+    step: float = 0.05,
+    max_gap: float = 0.15,
+    reach: float = 0.3,
+) -> list[PoseChain]:
     """The pose chains a run goes through (module docstring).
 
     ``path`` alone in free motion; for a hybrid controller whose path touches a

@@ -48,8 +48,8 @@ toolbox releases.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -363,8 +363,7 @@ def inverse_kinematics_batch(X_0C: np.ndarray, X_6C: np.ndarray | None = None, *
     side = np.where(x1 >= 0.0, 1.0, -1.0)
     elbow = np.stack([-side, side], axis=2) * np.arccos(np.clip(cos_elbow, -1.0, 1.0))[:, :, None]  # (n, 2, 2)
     q3 = elbow - _FOREARM_ANGLE
-    q2 = (np.arctan2(z1[:, None], x1)[:, :, None]
-          - np.arctan2(_FOREARM * np.sin(elbow), _A2 + _FOREARM * np.cos(elbow)))
+    q2 = np.arctan2(z1[:, None], x1)[:, :, None] - np.arctan2(_FOREARM * np.sin(elbow), _A2 + _FOREARM * np.cos(elbow))
     q1 = np.broadcast_to(q1[:, :, None], q2.shape)
     R_36 = np.swapaxes(_rotation_03_batch(q1, q2, q3), -1, -2) @ X_06[:, None, None, :3, :3]
     q4, q5, q6 = _wrist_batch(R_36, tol)  # (n, 2, 2, 2)
@@ -375,11 +374,18 @@ def inverse_kinematics_batch(X_0C: np.ndarray, X_6C: np.ndarray | None = None, *
 
 def _rotation_03_batch(q1: np.ndarray, q2: np.ndarray, q3: np.ndarray) -> np.ndarray:
     """R_03 = Rz(q1) Rx(alpha1) Rz(q2 + q3) Rx(alpha3) for arrays of angles: (..., 3, 3)."""
+
     def rot_zx(theta, alpha):
         ct, st, ca, sa = np.cos(theta), np.sin(theta), math.cos(alpha), math.sin(alpha)
         zero, one = np.zeros_like(ct), np.ones_like(ct)
-        return np.stack([np.stack([ct, -st * ca, st * sa], -1), np.stack([st, ct * ca, -ct * sa], -1),
-                         np.stack([zero, sa * one, ca * one], -1)], -2)
+        return np.stack(
+            [
+                np.stack([ct, -st * ca, st * sa], -1),
+                np.stack([st, ct * ca, -ct * sa], -1),
+                np.stack([zero, sa * one, ca * one], -1),
+            ],
+            -2,
+        )
 
     return rot_zx(q1, _ALPHA1) @ rot_zx(q2 + q3, _ALPHA3)
 
@@ -464,9 +470,7 @@ def _rot_zx(theta: float, alpha: float) -> np.ndarray:
     return np.array([[ct, -st * ca, st * sa], [st, ct * ca, -ct * sa], [0.0, sa, ca]])
 
 
-def _wrist_branches(
-    R_36: np.ndarray, tol: float, q4_hint: float
-) -> Iterator[tuple[str, float, float, float, bool]]:
+def _wrist_branches(R_36: np.ndarray, tol: float, q4_hint: float) -> Iterator[tuple[str, float, float, float, bool]]:
     """Yield (wrist, q4, q5, q6, singular) with Rz(q4) Ry(-q5) Rz(q6) = R_36.
 
     Column 3 of R_36 is (-c4 s5, -s4 s5, c5). q4 and q5 come from it; q6 then
@@ -498,9 +502,7 @@ def _q6_from(R_36: np.ndarray, q4: float, q5: float) -> float:
     return math.atan2(-s4 * r0 + c4 * r1, c4 * c5 * r0 + s4 * c5 * r1 + s5 * r2)
 
 
-def _polish(
-    q: np.ndarray, residual: np.ndarray, X_0C: np.ndarray, X_6C: np.ndarray | None
-) -> np.ndarray:
+def _polish(q: np.ndarray, residual: np.ndarray, X_0C: np.ndarray, X_6C: np.ndarray | None) -> np.ndarray:
     """Return q refined by Newton steps on the geometric Jacobian.
 
     Args:
@@ -656,8 +658,7 @@ def _joint_limit_report(
             value, text, limit = below[best, j], "is below its lower limit", lower[j]
         amount = violation[best, j]
         parts.append(
-            f"q{j + 1} = {value:.3f} rad {text} {limit:.3f} rad by {amount:.3f} rad "
-            f"({math.degrees(amount):.1f} deg)"
+            f"q{j + 1} = {value:.3f} rad {text} {limit:.3f} rad by {amount:.3f} rad ({math.degrees(amount):.1f} deg)"
         )
     return (
         f"joint limits: none of the {len(solutions)} inverse-kinematics solutions fits "
@@ -703,9 +704,7 @@ def solve_ik(
     try:
         return select_solution(solutions, q_nominal, q_lower, q_upper)
     except UnreachablePoseError as error:
-        raise UnreachablePoseError(
-            f"{_describe_pose(X_0C)} cannot be reached within the {error}"
-        ) from error
+        raise UnreachablePoseError(f"{_describe_pose(X_0C)} cannot be reached within the {error}") from error
 
 
 def _reach_report(p_06: np.ndarray) -> str:
@@ -721,10 +720,7 @@ def _reach_report(p_06: np.ndarray) -> str:
         f"{shoulder_distance:.4f} m from the shoulder (0, 0, {_D1}) m"
     )
     if radial < _D3:
-        return (
-            f"{where} and {radial:.4f} m from the joint-1 axis, closer than the shoulder "
-            f"offset d3 = {_D3} m"
-        )
+        return f"{where} and {radial:.4f} m from the joint-1 axis, closer than the shoulder offset d3 = {_D3} m"
     if in_plane > _A2 + _FOREARM:
         return (
             f"{where}, farther than the arm's reach {far:.4f} m "

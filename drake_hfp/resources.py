@@ -36,12 +36,12 @@ def _resource_dir(subpackage: str) -> pathlib.Path:
         checkout = PACKAGE_DIR.parent / subpackage
         if (checkout / "__init__.py").is_file():
             return checkout
-        raise ModelError(f"{PACKAGE_NAME}.{subpackage} is not installed; reinstall drake_hfp "
-                         f"(pip install -e . in a checkout)") from None
+        raise ModelError(
+            f"{PACKAGE_NAME}.{subpackage} is not installed; reinstall drake_hfp (pip install -e . in a checkout)"
+        ) from None
     path = pathlib.Path(str(folder))
     if not path.is_dir():
-        raise ModelError(f"{PACKAGE_NAME}.{subpackage} is not a folder on disk ({folder}); "
-                         f"install drake_hfp unzipped")
+        raise ModelError(f"{PACKAGE_NAME}.{subpackage} is not a folder on disk ({folder}); install drake_hfp unzipped")
     return path
 
 
@@ -97,8 +97,9 @@ def register_package(package_map) -> None:
         package_map.Add(PACKAGE_NAME, str(MODELS_DIR.parent))
 
 
-def find_named_yaml(name_or_path, folder: pathlib.Path, what: str, known_as: str,
-                    error: type[Exception]) -> pathlib.Path:
+def find_named_yaml(
+    name_or_path, folder: pathlib.Path, what: str, known_as: str, error: type[Exception]
+) -> pathlib.Path:
     """A YAML file by path (``*.yaml``/``*.yml``) or by name in ``folder``; ``error`` lists the known names.
 
     Args:

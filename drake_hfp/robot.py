@@ -236,8 +236,11 @@ class RobotKinematics:
         X_0C, X_6C = (self.X_BT @ y_to_pose(y)).GetAsMatrix4(), self.X_6C.GetAsMatrix4()
         if q_nominal is None:
             q_nominal = puma_kinematics.Q_NOMINAL
-        lower, upper = (self.q_lower, self.q_upper) if respect_joint_limits else (
-            np.full(NUM_JOINTS, -np.inf), np.full(NUM_JOINTS, np.inf))
+        lower, upper = (
+            (self.q_lower, self.q_upper)
+            if respect_joint_limits
+            else (np.full(NUM_JOINTS, -np.inf), np.full(NUM_JOINTS, np.inf))
+        )
         solutions = puma_kinematics.inverse_kinematics_all(X_0C, X_6C)  # then select_solution, as solve_ik
         if not solutions:
             raise UnreachablePoseError(self._out_of_reach(y, X_0C, X_6C))
@@ -254,11 +257,18 @@ class RobotKinematics:
         where = ", ".join(f"{v:.3f}" for v in self.X_BT.inverse() @ shoulder_0)
         fix = "or move the task frame (drake-hfp place FILE finds a task_frame that reaches the whole path)"
         if not direction:  # on the workspace's boundary, within rounding
-            return f"{describe_y(y)} is out of reach, just (at the edge of the arm's workspace); move it a little, {fix}"
-        how = {"toward the shoulder": "far from the shoulder", "away from the shoulder": "near the shoulder",
-               "away from the joint-1 axis": "near the joint-1 axis through the shoulder"}[direction]
-        return (f"{describe_y(y)} is out of reach: the arm's wrist centre would be {distance:.4f} m too {how} "
-                f"at ({where}) m in T; move the pose at least {distance:.3f} m {direction}, {fix}")
+            return (
+                f"{describe_y(y)} is out of reach, just (at the edge of the arm's workspace); move it a little, {fix}"
+            )
+        how = {
+            "toward the shoulder": "far from the shoulder",
+            "away from the shoulder": "near the shoulder",
+            "away from the joint-1 axis": "near the joint-1 axis through the shoulder",
+        }[direction]
+        return (
+            f"{describe_y(y)} is out of reach: the arm's wrist centre would be {distance:.4f} m too {how} "
+            f"at ({where}) m in T; move the pose at least {distance:.3f} m {direction}, {fix}"
+        )
 
     def _check_reached(self, q, y) -> None:
         X = self.X_TC(q)
@@ -268,29 +278,41 @@ class RobotKinematics:
         if err_p > 1e-8 or err_R > 1e-8:
             raise UnreachablePoseError(
                 f"tool pose y = {np.array2string(y, precision=6)}: the IK solution misses it "
-                f"by {err_p:.3g} m / {err_R:.3g} in rotation")
+                f"by {err_p:.3g} m / {err_R:.3g} in rotation"
+            )
 
 
 def describe_y(y) -> str:
     """'the tool pose (x, y, z) = (...) m, (O, A, T) = (...) rad in the task frame T' for messages."""
     y = np.asarray(y, dtype=float)
-    return (f"the tool pose (x, y, z) = ({y[0]:.4f}, {y[1]:.4f}, {y[2]:.4f}) m, (O, A, T) = "
-            f"({y[3]:.4f}, {y[4]:.4f}, {y[5]:.4f}) rad in the task frame T")
+    return (
+        f"the tool pose (x, y, z) = ({y[0]:.4f}, {y[1]:.4f}, {y[2]:.4f}) m, (O, A, T) = "
+        f"({y[3]:.4f}, {y[4]:.4f}, {y[5]:.4f}) rad in the task frame T"
+    )
 
 
 def model_info(robot: Puma560) -> str:
     """A readable summary of joints, limits, masses and tool frames."""
     plant = robot.plant
     context = plant.CreateDefaultContext()
-    lines = ["PUMA 560 (drake_hfp model)", "", "joints (position limits rad, velocity rad/s, effort N m,"
-             " rotor inertia kg m^2, gear ratio):"]
+    lines = [
+        "PUMA 560 (drake_hfp model)",
+        "",
+        "joints (position limits rad, velocity rad/s, effort N m, rotor inertia kg m^2, gear ratio):",
+    ]
     for name in JOINT_NAMES:
         j = plant.GetJointByName(name, robot.instance)
-        act = plant.GetJointActuatorByName(name, robot.instance) if plant.HasJointActuatorNamed(name, robot.instance) else None
+        act = (
+            plant.GetJointActuatorByName(name, robot.instance)
+            if plant.HasJointActuatorNamed(name, robot.instance)
+            else None
+        )
         eff = f"{act.effort_limit():7.1f}" if act else "    n/a"
         rot = f"{act.default_rotor_inertia():.3g} x {act.default_gear_ratio():.4g}^2" if act else "n/a"
-        lines.append(f"  {name}: [{j.position_lower_limits()[0]:+.4f}, {j.position_upper_limits()[0]:+.4f}]"
-                     f"  v<={j.velocity_upper_limits()[0]:.2f}  tau<={eff}  Jm*G^2 = {rot}")
+        lines.append(
+            f"  {name}: [{j.position_lower_limits()[0]:+.4f}, {j.position_upper_limits()[0]:+.4f}]"
+            f"  v<={j.velocity_upper_limits()[0]:.2f}  tau<={eff}  Jm*G^2 = {rot}"
+        )
     lines.append("")
     lines.append("bodies (mass kg):")
     total = 0.0
@@ -304,9 +326,11 @@ def model_info(robot: Puma560) -> str:
     for frame in (robot.flange, robot.ft_sensor, robot.tool_tip):
         X = plant.CalcRelativeTransform(context, robot.link6, frame)
         rpy = np.degrees(RollPitchYaw(X.rotation()).vector())
-        lines.append(f"frame {frame.name():10s} in link6 (wrist centre): p = "
-                     f"{np.array2string(np.round(X.translation(), 9) + 0.0, precision=5, suppress_small=True)} m, "
-                     f"rpy = {np.array2string(np.round(rpy, 6) + 0.0, precision=3, suppress_small=True)} deg")
+        lines.append(
+            f"frame {frame.name():10s} in link6 (wrist centre): p = "
+            f"{np.array2string(np.round(X.translation(), 9) + 0.0, precision=5, suppress_small=True)} m, "
+            f"rpy = {np.array2string(np.round(rpy, 6) + 0.0, precision=3, suppress_small=True)} deg"
+        )
     lines.append("tool_tip: origin at the ball centre, z = approach direction out of the tool (= z6)")
     X_BT = plant.CalcRelativeTransform(context, robot.base, robot.task)
     lines.append(f"task frame in base: p = {np.array2string(X_BT.translation(), precision=5, suppress_small=True)}")

@@ -34,8 +34,16 @@ def segment_summaries(scenario, trajectory) -> list[dict]:
     for i, segment in enumerate(scenario.trajectory):
         t0, t1 = float(times[i]), float(times[i + 1])
         peak = float(np.max(_speed(trajectory, np.linspace(t0, t1, _SAMPLES)))) if t1 > t0 else 0.0
-        rows.append({"index": i, "kind": type(segment).__name__, "t0_s": t0, "t1_s": t1,
-                     "length_m": _length(trajectory, t0, t1), "peak_speed_m_s": peak})
+        rows.append(
+            {
+                "index": i,
+                "kind": type(segment).__name__,
+                "t0_s": t0,
+                "t1_s": t1,
+                "length_m": _length(trajectory, t0, t1),
+                "peak_speed_m_s": peak,
+            }
+        )
     return rows
 
 
@@ -70,14 +78,23 @@ def run_length_warnings(scenario, trajectory) -> list[str]:
         length, done = _length(trajectory, t0, t1), _length(trajectory, t0, duration)
         total = _length(trajectory, 0.0, end)
         later = len(scenario.trajectory) - i - 1
-        rest = (f", and the {later} segments after it are not played" if later > 1
-                else ", and the segment after it is not played" if later else "")
-        lines.append(f"duration = {duration:g} s ends before the trajectory, which ends at {end:.3f} s: "
-                     f"trajectory[{i}] ({kind}, {length:.4f} m from {t0:.3f} to {t1:.3f} s) is cut at {done:.4f} m"
-                     f"{rest}; the whole path is {total:.4f} m; set duration >= {end:.3f} s to run all of it "
-                     f"(drake-hfp run NAME --path shows every segment)")
+        rest = (
+            f", and the {later} segments after it are not played"
+            if later > 1
+            else ", and the segment after it is not played"
+            if later
+            else ""
+        )
+        lines.append(
+            f"duration = {duration:g} s ends before the trajectory, which ends at {end:.3f} s: "
+            f"trajectory[{i}] ({kind}, {length:.4f} m from {t0:.3f} to {t1:.3f} s) is cut at {done:.4f} m"
+            f"{rest}; the whole path is {total:.4f} m; set duration >= {end:.3f} s to run all of it "
+            f"(drake-hfp run NAME --path shows every segment)"
+        )
     force_end = _force_end(scenario.force)
     if duration < force_end - 1e-9:
-        lines.append(f"duration = {duration:g} s ends before the force profile, whose last change is at "
-                     f"{force_end:.3f} s (force: !{type(scenario.force).__name__})")
+        lines.append(
+            f"duration = {duration:g} s ends before the force profile, whose last change is at "
+            f"{force_end:.3f} s (force: !{type(scenario.force).__name__})"
+        )
     return lines

@@ -36,8 +36,7 @@ LOG_KEYS = {
     "y_des": "(N, 6) float32 desired tool pose in T",
     "ydot": "(N, 6) float32 tool rates (v, O', A', T') in T",
     "ydot_des": "(N, 6) float32 desired tool rates",
-    "f_C": "(N, 3) float32 measured force of the environment on the tool, in the tool frame C, N "
-           "(pressing: f_z < 0)",
+    "f_C": "(N, 3) float32 measured force of the environment on the tool, in the tool frame C, N (pressing: f_z < 0)",
     "tau_C": "(N, 3) float32 measured moment about C, in C, N m",
     "f_T": "(N, 3) float32 the measured force expressed in the task frame, N",
     "wrench_S": "(N, 6) float32 raw sensor output (f, tau) at S in S",
@@ -49,11 +48,11 @@ LOG_KEYS = {
     "contact_point_T": "(N, 3) float32 ground truth: force-weighted contact centroid, in T, m (NaN without contact)",
     "in_contact": "(N,) bool ground truth: the ball touches a surface",
     "surface_normal_T": "(N, 3) float32 analytic outward surface normal at the contact point, in T "
-                        "(NaN without contact)",
+    "(NaN without contact)",
     "tool_z_T": "(N, 3) float32 tool z axis (approach vector a) in T",
     "force_axis_T": "(N, 3) float32 the tool's force-controlled axis d in T (= tool_z_T unless force_axis is set)",
     "f_des_T": "(N, 3) float32 desired push of the tool on the environment in T: f_des along the controlled axis "
-               "(the push direction or force_axis_T), N (NaN for controllers without force control)",
+    "(the push direction or force_axis_T), N (NaN for controllers without force control)",
 }
 
 #: How log.npz stores the keys that are not float32 (see LOG_KEYS). float32 keeps 7 significant
@@ -99,11 +98,9 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
     n = min(built.loggers[name].FindLog(built.context).num_samples() for name in built.loggers)
     t, state = (a[:n] for a in _logged(built, "state"))
 
-
     def get(name):
         _, data = _logged(built, name)
         return data[:n]
-
 
     q, v = state[:, :6], state[:, 6:]
     y_des, ydot_des = get("y_des"), get("ydot_des")
@@ -138,20 +135,38 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
             best = np.argmin(np.abs([d for d, _ in answers]), axis=0)
             normal[located] = np.array([n for _, n in answers])[best, np.arange(len(pts))]
     return {
-        "t": t, "q": q, "v": v, "tau": get("tau"), "torque_clipped": get("clipped")[:, 0],
-        "p_TC": p, "R_TC": R, "y": y, "y_des": y_des, "ydot": ydot, "ydot_des": ydot_des,
-        "f_C": f_C, "tau_C": wrench_C[:, 3:], "f_T": f_T, "wrench_S": get("wrench_S"),
-        "f_des": f_des, "push": push, "push_true": push_true, "mode": mode,
-        "contact_force_T": contact_force_T, "contact_point_T": contact_point_T, "in_contact": in_contact,
-        "surface_normal_T": normal, "tool_z_T": R[:, :, 2], "force_axis_T": force_axis_T,
+        "t": t,
+        "q": q,
+        "v": v,
+        "tau": get("tau"),
+        "torque_clipped": get("clipped")[:, 0],
+        "p_TC": p,
+        "R_TC": R,
+        "y": y,
+        "y_des": y_des,
+        "ydot": ydot,
+        "ydot_des": ydot_des,
+        "f_C": f_C,
+        "tau_C": wrench_C[:, 3:],
+        "f_T": f_T,
+        "wrench_S": get("wrench_S"),
+        "f_des": f_des,
+        "push": push,
+        "push_true": push_true,
+        "mode": mode,
+        "contact_force_T": contact_force_T,
+        "contact_point_T": contact_point_T,
+        "in_contact": in_contact,
+        "surface_normal_T": normal,
+        "tool_z_T": R[:, :, 2],
+        "force_axis_T": force_axis_T,
         "f_des_T": f_des_T,
     }
 
 
 def stored_log(log: dict) -> dict:
     """Copies of the arrays as log.npz stores them: float32, unless :data:`LOG_STORED_DTYPES` names another type."""
-    return {key: np.array(value, dtype=LOG_STORED_DTYPES.get(key, np.float32), order="C")
-            for key, value in log.items()}
+    return {key: np.array(value, dtype=LOG_STORED_DTYPES.get(key, np.float32), order="C") for key, value in log.items()}
 
 
 def save_log(path: pathlib.Path, log: dict) -> None:
@@ -172,13 +187,11 @@ def saving_log(path: pathlib.Path, log: dict, timing: dict | None = None):
     """
     arrays = stored_log(log)  # copies: the block may go on using the log
 
-
     def write():
         start = time.perf_counter()
         write_npz(path, arrays)
         if timing is not None:
             timing["log_write_s"] = time.perf_counter() - start
-
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=1) as writer:
         saved = writer.submit(write)

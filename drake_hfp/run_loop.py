@@ -31,8 +31,9 @@ def advance_times(duration: float, max_chunk: float = 0.5) -> list[float]:
 def run_progress_text(t: float, duration: float, wall: float) -> str:
     """The run's progress line: simulated and wall time, the real-time factor and the wall time left."""
     left = time_left(t, duration, wall)
-    return (f"  t = {t:6.2f} / {duration:.2f} s   wall {wall:6.1f} s   ({t / max(wall, 1e-9):.2f}x real time)"
-            + (f"   about {format_duration(left)} left" if left is not None and t < duration else ""))
+    return f"  t = {t:6.2f} / {duration:.2f} s   wall {wall:6.1f} s   ({t / max(wall, 1e-9):.2f}x real time)" + (
+        f"   about {format_duration(left)} left" if left is not None and t < duration else ""
+    )
 
 
 def run_simulation(built: BuiltDiagram, scenario: Scenario, *, quiet: bool = False) -> tuple[str, str, float]:

@@ -99,8 +99,17 @@ def _write_scenario_record(tmp: pathlib.Path, scenario: Scenario) -> None:
     (tmp / "scenario.yaml").write_text(text, encoding="utf-8")
 
 
-def write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, status: str, reason: str,
-                   wall: float, title: str, timing: dict, figure_processes=None) -> dict:
+def write_outputs(
+    tmp: pathlib.Path,
+    built: BuiltDiagram,
+    scenario: Scenario,
+    status: str,
+    reason: str,
+    wall: float,
+    title: str,
+    timing: dict,
+    figure_processes=None,
+) -> dict:
     """Writes the run folder's files; adds the wall time of each part to ``timing`` (see :func:`simulate`)."""
     start = time.perf_counter()
     log = make_log(built, scenario)
@@ -110,11 +119,17 @@ def write_outputs(tmp: pathlib.Path, built: BuiltDiagram, scenario: Scenario, st
             clock = time.perf_counter()
             resolved = _resolved_yaml(scenario)
             _write_scenario_record(tmp, scenario)
-            metrics = {"status": status, "reason": reason, "scenario": scenario.source_path and
-                       str(scenario.source_path), "scenario_sha256": scenario_sha256(scenario, resolved),
-                       "seed": scenario.seed, "versions": versions()}
-            computed = compute_metrics(log, scenario, built.surfaces, wall_time=wall,
-                                       segment_times=built.trajectory.segment_times)
+            metrics = {
+                "status": status,
+                "reason": reason,
+                "scenario": scenario.source_path and str(scenario.source_path),
+                "scenario_sha256": scenario_sha256(scenario, resolved),
+                "seed": scenario.seed,
+                "versions": versions(),
+            }
+            computed = compute_metrics(
+                log, scenario, built.surfaces, wall_time=wall, segment_times=built.trajectory.segment_times
+            )
             metrics.update(computed)
             metrics.update(_limit_events_and_warnings(built, log))
             _add_contact_loss_events(metrics, log, scenario)
@@ -147,8 +162,16 @@ def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: st
     start = time.perf_counter()
     surface = scenario.surfaces[0] if scenario.surfaces else None
     outputs = scenario.outputs
-    with drawing_figures(log, tmp, workers=workers, title=title, surface=surface, fmt=outputs.figure_format,
-                         dpi=outputs.figure_dpi, settle_time=outputs.metrics.settle_time):
+    with drawing_figures(
+        log,
+        tmp,
+        workers=workers,
+        title=title,
+        surface=surface,
+        fmt=outputs.figure_format,
+        dpi=outputs.figure_dpi,
+        settle_time=outputs.metrics.settle_time,
+    ):
         yield
     timing["figures_s"] = time.perf_counter() - start
 

@@ -77,8 +77,9 @@ def scenario_tree(scenario) -> dict:
 
 def tagged_scenario_yaml(tree: dict) -> str:
     """YAML text of :func:`scenario_tree`'s data: tags kept, UTF-8 text unescaped, Drake's layout."""
-    return yaml.dump(tree, Dumper=_TaggedDumper, default_flow_style=None, sort_keys=False, allow_unicode=True,
-                     width=100)
+    return yaml.dump(
+        tree, Dumper=_TaggedDumper, default_flow_style=None, sort_keys=False, allow_unicode=True, width=100
+    )
 
 
 def file_sha256(path: pathlib.Path) -> str:
@@ -110,8 +111,12 @@ def git_revision() -> str | None:
     if not (root / ".git").exists() or not (root / "pyproject.toml").is_file():
         return None
     try:
-        done = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=40"],
-                              capture_output=True, text=True, timeout=10)
+        done = subprocess.run(
+            ["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=40"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
     except (OSError, subprocess.TimeoutExpired):
         return None
     return done.stdout.strip() or None if done.returncode == 0 else None

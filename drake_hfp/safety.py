@@ -68,8 +68,10 @@ class TorqueSaturationWatch:
         held = np.where(at_limit, t - self._since, 0.0)
         j = int(np.argmax(held))
         if held[j] > self.max_time:
-            return (f"joint {j + 1} torque saturated at its effort limit {self.limits[j]:g} N m for "
-                    f"{held[j]:.3f} s (max_torque_saturation_time {self.max_time} s)")
+            return (
+                f"joint {j + 1} torque saturated at its effort limit {self.limits[j]:g} N m for "
+                f"{held[j]:.3f} s (max_torque_saturation_time {self.max_time} s)"
+            )
         return None
 
 
@@ -88,8 +90,10 @@ def tool_speed_arms(plant, robot) -> np.ndarray:
     world = plant.world_frame()
     p = [plant.CalcRelativeTransform(context, world, joint.frame_on_child()).translation() for joint in joints]
     gaps = [float(np.linalg.norm(b - a)) for a, b in zip(p, p[1:])]
-    last = max(float(np.linalg.norm(plant.CalcRelativeTransform(context, world, frame).translation() - p[-1]))
-               for frame in (robot.tool_tip.body().body_frame(), robot.tool_tip))
+    last = max(
+        float(np.linalg.norm(plant.CalcRelativeTransform(context, world, frame).translation() - p[-1]))
+        for frame in (robot.tool_tip.body().body_frame(), robot.tool_tip)
+    )
     gaps.append(last)
     return np.array([sum(gaps[i:]) for i in range(6)])
 
@@ -159,27 +163,35 @@ class RunMonitor:
     def __init__(self, built, safety, *, use_screen: bool = True):
         self._built = built
         self.limits = safety
-        plant, robot, diagram = built.plant, built.robot, built.diagram
+        plant, diagram = built.plant, built.diagram
         self._v_max = safety.joint_velocity_factor * plant.GetVelocityUpperLimits()[:6]
         self._controller = diagram.GetSubsystemByName("controller")
         self._truth = diagram.GetSubsystemByName("contact_truth")
         self._source = diagram.GetSubsystemByName("trajectory")
-        self._screen = (diagram.GetSubsystemByName("safety_screen")
-                        if use_screen and diagram.HasSubsystemNamed("safety_screen") else None)
-        self.saturation = TorqueSaturationWatch(self._controller.model.effort_limits,
-                                                safety.max_torque_saturation_time)
-        self._at_limit = (JointLimitWatch(plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6])
-                          if safety.stop_at_joint_limit else None)
-        self._error_screen = safety.max_position_error ** 2 * (1.0 - _MARGIN)  # of the squared error
+        self._screen = (
+            diagram.GetSubsystemByName("safety_screen")
+            if use_screen and diagram.HasSubsystemNamed("safety_screen")
+            else None
+        )
+        self.saturation = TorqueSaturationWatch(self._controller.model.effort_limits, safety.max_torque_saturation_time)
+        self._at_limit = (
+            JointLimitWatch(plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6])
+            if safety.stop_at_joint_limit
+            else None
+        )
+        self._error_screen = safety.max_position_error**2 * (1.0 - _MARGIN)  # of the squared error
         # How fast the position error can grow while the screen is clear (the tip's bound and the
         # desired speed's), m/s; None: no skipping (a trajectory without a speed bound, or no screen).
         desired = built.trajectory.speed_bound() if self._screen is not None else None
         self._error_rate = None if desired is None else safety.max_tool_speed + desired
         self._budget = -1.0  # how much the error may still grow before it could exceed the limit, m
         self._t_previous = -math.inf
-        self._ports = (self._controller.GetOutputPort("actuation"), self._truth.GetOutputPort("contact"),
-                       self._source.GetOutputPort("y_des"),
-                       self._screen.get_output_port() if self._screen is not None else None)
+        self._ports = (
+            self._controller.GetOutputPort("actuation"),
+            self._truth.GetOutputPort("contact"),
+            self._source.GetOutputPort("y_des"),
+            self._screen.get_output_port() if self._screen is not None else None,
+        )
         self._root = None
         self.reasons: list[str] = []
         self._loss = _contact_loss_stop(self._controller, safety)
@@ -192,8 +204,7 @@ class RunMonitor:
         self._controller_context = self._controller.GetMyContextFromRoot(root_context)
         self._truth_context = self._truth.GetMyContextFromRoot(root_context)
         self._source_context = self._source.GetMyContextFromRoot(root_context)
-        self._screen_context = (self._screen.GetMyContextFromRoot(root_context) if self._screen is not None
-                                else None)
+        self._screen_context = self._screen.GetMyContextFromRoot(root_context) if self._screen is not None else None
 
     def __call__(self, root_context):
         if root_context is not self._root:
@@ -228,8 +239,10 @@ class RunMonitor:
         v = plant.GetVelocities(pc, robot.instance)
         bad = np.flatnonzero(np.abs(v) > self._v_max)
         if bad.size:
-            reasons.append(f"joint {bad[0] + 1} speed {abs(v[bad[0]]):.2f} rad/s exceeds "
-                           f"{limits.joint_velocity_factor} x its limit")
+            reasons.append(
+                f"joint {bad[0] + 1} speed {abs(v[bad[0]]):.2f} rad/s exceeds "
+                f"{limits.joint_velocity_factor} x its limit"
+            )
         contact = self._ports[1].Eval(self._truth_context)
         force = float(np.linalg.norm(contact[:3]))
         if force > limits.max_contact_force:
@@ -237,8 +250,9 @@ class RunMonitor:
         self._check_position_error()
         v_tool = plant.EvalBodySpatialVelocityInWorld(pc, robot.tool_tip.body()).translational()
         if np.linalg.norm(v_tool) > limits.max_tool_speed:
-            reasons.append(f"tool speed {np.linalg.norm(v_tool):.2f} m/s exceeds max_tool_speed "
-                           f"{limits.max_tool_speed} m/s")
+            reasons.append(
+                f"tool speed {np.linalg.norm(v_tool):.2f} m/s exceeds max_tool_speed {limits.max_tool_speed} m/s"
+            )
 
     def _check_contact_loss(self, t: float) -> None:
         """``stop_on_contact_loss``: the controller's mode port against :class:`ContactLossWatch`."""
@@ -258,8 +272,9 @@ class RunMonitor:
         if squared >= self._error_screen:
             err = float(np.linalg.norm(p_TC - y_des[:3]))
             if err > limits.max_position_error:
-                self.reasons.append(f"position error {err:.3f} m exceeds max_position_error "
-                                    f"{limits.max_position_error} m")
+                self.reasons.append(
+                    f"position error {err:.3f} m exceeds max_position_error {limits.max_position_error} m"
+                )
         if self._error_rate is not None:  # the growth left before the next exact check (with a margin)
             self._budget = limits.max_position_error * (1.0 - _MARGIN) - math.sqrt(squared)
 

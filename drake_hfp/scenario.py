@@ -26,6 +26,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from drake_hfp.checks import require_positive
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.robot import ToolBallConfig
+from drake_hfp.surfaces import Box, HeightField, HollowSphere, ParabolicCylinder, Plane, UserMesh
 from drake_hfp.systems.controller_config import validate_config
 from drake_hfp.systems.controller_model import ModelErrorConfig
 from drake_hfp.systems.force_profile import Constant, Piecewise, Ramp, Sine, Sum
@@ -36,15 +37,30 @@ from drake_hfp.systems.task_hybrid import TaskHybridConfig
 from drake_hfp.systems.tool_ct import ToolComputedTorqueConfig
 from drake_hfp.systems.tool_hybrid import ToolHybridConfig
 from drake_hfp.systems.trajectory_source import Hold, Line, Sampled, ThesisCircle
-from drake_hfp.surfaces import Box, HeightField, HollowSphere, ParabolicCylinder, Plane, UserMesh
 
 __all__ = [
-    "ScenarioError", "TaskFrameConfig", "StartConfig", "SafetyConfig", "MetricsConfig", "OutputsConfig", "Scenario",
-    "load_scenario", "apply_overrides", "ControllerConfig", "SurfaceConfig", "SegmentConfig", "ForceConfig",
+    "ScenarioError",
+    "TaskFrameConfig",
+    "StartConfig",
+    "SafetyConfig",
+    "MetricsConfig",
+    "OutputsConfig",
+    "Scenario",
+    "load_scenario",
+    "apply_overrides",
+    "ControllerConfig",
+    "SurfaceConfig",
+    "SegmentConfig",
+    "ForceConfig",
 ]
 
-ControllerConfig = (JointComputedTorqueConfig | TaskComputedTorqueConfig | ToolComputedTorqueConfig
-                    | TaskHybridConfig | ToolHybridConfig)
+ControllerConfig = (
+    JointComputedTorqueConfig
+    | TaskComputedTorqueConfig
+    | ToolComputedTorqueConfig
+    | TaskHybridConfig
+    | ToolHybridConfig
+)
 SurfaceConfig = Box | Plane | ParabolicCylinder | HollowSphere | UserMesh | HeightField
 SegmentConfig = Hold | Line | ThesisCircle | Sampled
 ForceConfig = Constant | Ramp | Sine | Sum | Piecewise
@@ -55,8 +71,9 @@ class ScenarioError(DrakeHfpError, ValueError):
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap",
-                                contact_model="hydroelastic_with_fallback")
+    return MultibodyPlantConfig(
+        time_step=1e-3, discrete_contact_approximation="sap", contact_model="hydroelastic_with_fallback"
+    )
 
 
 @dataclasses.dataclass
@@ -229,8 +246,9 @@ class Scenario:
             raise ValueError(f"duration must be > 0 s; got {self.duration}")
         for j, i in enumerate(self.outputs.metrics.segments):
             if not 0 <= i < len(self.trajectory):
-                raise ValueError(f"outputs.metrics.segments[{j}]: no trajectory segment {i} "
-                                 f"(trajectory has {len(self.trajectory)})")
+                raise ValueError(
+                    f"outputs.metrics.segments[{j}]: no trajectory segment {i} (trajectory has {len(self.trajectory)})"
+                )
         check_plant_config(self.plant, "plant")
         check_simulator_config(self.simulator, "simulator")
         self.force.check_nonnegative("force")
@@ -281,6 +299,7 @@ def check_simulator_config(config: SimulatorConfig, path: str) -> None:
 
 # ----------------------------------------------------------------------------
 # Schema check of the raw YAML data: unknown keys and wrong types, with paths.
+
 
 def _type_name(t) -> str:
     return getattr(t, "__name__", str(t))
@@ -445,12 +464,16 @@ def load_scenario(name_or_path: str | pathlib.Path, overrides: list[str] | None 
 
 def _blamed_overrides(message: str, overrides: list[str] | None) -> str:
     """' (from the override k=v)' when an override set the field a message starts with, else ''."""
+
     def within(a: str, b: str) -> bool:  # field path a is b or inside b
         return a == b or a.startswith((b + ".", b + "["))
 
     field = re.match(r"[\w.\[\]]*", message).group()
-    keys = [item for item in overrides or [] if field and (within(field, item.split("=", 1)[0].strip())
-                                                           or within(item.split("=", 1)[0].strip(), field))]
+    keys = [
+        item
+        for item in overrides or []
+        if field and (within(field, item.split("=", 1)[0].strip()) or within(item.split("=", 1)[0].strip(), field))
+    ]
     return f" (from the override {', '.join(keys)})" if keys else ""
 
 

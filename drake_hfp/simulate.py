@@ -30,9 +30,22 @@ from drake_hfp.run_outputs import figure_processes, scenario_sha256, write_metri
 from drake_hfp.safety import TorqueSaturationWatch  # noqa: F401 (re-exported)
 from drake_hfp.scenario import Scenario
 
-__all__ = ["LOG_KEYS", "LOG_STORED_DTYPES", "RunResult", "simulate", "run_simulation", "make_log", "save_log",
-           "stored_log", "saving_log", "advance_times", "run_progress_text", "scenario_sha256", "OutputFolder",
-           "atomic_output_folder"]
+__all__ = [
+    "LOG_KEYS",
+    "LOG_STORED_DTYPES",
+    "RunResult",
+    "simulate",
+    "run_simulation",
+    "make_log",
+    "save_log",
+    "stored_log",
+    "saving_log",
+    "advance_times",
+    "run_progress_text",
+    "scenario_sha256",
+    "OutputFolder",
+    "atomic_output_folder",
+]
 
 #: Where a run's warnings go (the reach check before it, the joint-limit events after it);
 #: ``drake-hfp`` prints them to stderr as ``drake-hfp: warning: ...``.
@@ -56,8 +69,15 @@ def _warn(lines, quiet: bool) -> None:
         LOGGER.warning(line)
 
 
-def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: bool = False,
-             meshcat: bool | None = None, timing: dict | None = None) -> RunResult:
+def simulate(
+    scenario: Scenario,
+    out_dir,
+    *,
+    overwrite: bool = False,
+    quiet: bool = False,
+    meshcat: bool | None = None,
+    timing: dict | None = None,
+) -> RunResult:
     """Simulates a scenario and writes its run folder (see the module docstring).
 
     Args:
@@ -95,8 +115,17 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         try:
             status, reason, wall = run_simulation(built, scenario, quiet=quiet)
         except KeyboardInterrupt:
-            metrics = write_outputs(folder.tmp, built, scenario, "interrupted", "interrupted by the user", 0.0,
-                                     out_dir.name, timing, figures)
+            metrics = write_outputs(
+                folder.tmp,
+                built,
+                scenario,
+                "interrupted",
+                "interrupted by the user",
+                0.0,
+                out_dir.name,
+                timing,
+                figures,
+            )
             write_metrics(folder.tmp, metrics, timing)
             folder.keep_if_interrupted = True
             raise
@@ -104,5 +133,5 @@ def simulate(scenario: Scenario, out_dir, *, overwrite: bool = False, quiet: boo
         metrics = write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name, timing, figures)
         timing["total_s"] = time.perf_counter() - start
         write_metrics(folder.tmp, metrics, timing)
-    _warn(metrics["warnings"][len(built.warnings):], quiet)  # the joint-limit events, once the run is done
+    _warn(metrics["warnings"][len(built.warnings) :], quiet)  # the joint-limit events, once the run is done
     return RunResult(out_dir, status, reason, metrics, timing)

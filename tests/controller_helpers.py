@@ -15,10 +15,10 @@ import math
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
+from rotations import rot_x, rot_y, rot_z
 
 from drake_hfp import puma_kinematics as pk
 from drake_hfp.robot import RobotKinematics, make_robot_plant
-from rotations import rot_x, rot_y, rot_z
 
 T_CONTROL = 1e-3  # controller period, s
 PI = math.pi
@@ -114,14 +114,18 @@ class RobotReference:
         assert np.allclose(X_BT.rotation().matrix(), np.eye(3))  # T parallel to the base frame
         self.p_BT = X_BT.translation().copy()
         self.effort_limits = np.array(
-            [self.plant.get_joint_actuator(i).effort_limit() for i in self.plant.GetJointActuatorIndices()])
+            [self.plant.get_joint_actuator(i).effort_limit() for i in self.plant.GetJointActuatorIndices()]
+        )
 
     # dynamics
     def dynamics(self, q, v):
         """(M, C q̇, τ_g) at (q, q̇)."""
         self.plant.SetPositionsAndVelocities(self.context, np.concatenate((q, v)))
-        return (self.plant.CalcMassMatrix(self.context), self.plant.CalcBiasTerm(self.context),
-                self.plant.CalcGravityGeneralizedForces(self.context))
+        return (
+            self.plant.CalcMassMatrix(self.context),
+            self.plant.CalcBiasTerm(self.context),
+            self.plant.CalcGravityGeneralizedForces(self.context),
+        )
 
     def gravity_torque(self, q):
         """−τ_g(q): the torque that holds the arm still."""

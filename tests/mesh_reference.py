@@ -29,7 +29,7 @@ def closest_points(vertices, faces, points):
     n = np.cross(b - a, c - a)
     n = n / np.linalg.norm(n, axis=2, keepdims=True)
     for k in range(0, pts.shape[0], _CHUNK):
-        p = pts[k:k + _CHUNK, None, :]
+        p = pts[k : k + _CHUNK, None, :]
         proj = p - np.einsum("nmk,nmk->nm", *np.broadcast_arrays(p - a, n))[..., None] * n
         inside = np.ones(proj.shape[:2], dtype=bool)
         for u, v in ((a, b), (b, c), (c, a)):  # the projection is on the inner side of every edge
@@ -54,13 +54,17 @@ def winding_number(vertices, faces, points):
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     out = np.empty(pts.shape[0])
     for k in range(0, pts.shape[0], _CHUNK):
-        pc = pts[k:k + _CHUNK]
+        pc = pts[k : k + _CHUNK]
         a, b, c = (tri[None, :, i, :] - pc[:, None, :] for i in range(3))
         la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
         num = np.einsum("ijk,ijk->ij", a, np.cross(b, c))
-        den = (la * lb * lc + np.einsum("ijk,ijk->ij", a, b) * lc
-               + np.einsum("ijk,ijk->ij", b, c) * la + np.einsum("ijk,ijk->ij", c, a) * lb)
-        out[k:k + _CHUNK] = 2.0 * np.arctan2(num, den).sum(axis=1) / (4.0 * np.pi)
+        den = (
+            la * lb * lc
+            + np.einsum("ijk,ijk->ij", a, b) * lc
+            + np.einsum("ijk,ijk->ij", b, c) * la
+            + np.einsum("ijk,ijk->ij", c, a) * lb
+        )
+        out[k : k + _CHUNK] = 2.0 * np.arctan2(num, den).sum(axis=1) / (4.0 * np.pi)
     return out
 
 

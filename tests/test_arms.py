@@ -62,6 +62,7 @@ def ur5(share):
 # ----------------------------------------------------------------------------
 # An independent reading of a URDF: joints, limits, forward kinematics.
 
+
 def urdf_joints(path: pathlib.Path) -> dict[str, ET.Element]:
     return {j.get("name"): j for j in ET.parse(path).getroot().findall("joint")}
 
@@ -113,6 +114,7 @@ def tool_tip_from_flange(X_BF: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------
 # The robot: section.
 
+
 def test_robot_section_defaults_to_the_puma(tmp_path):
     """A file without robot: (and robot: !Puma560 {}) is the PUMA; no named scenario names another robot yet."""
     (tmp_path / "none.yaml").write_text("")
@@ -126,25 +128,36 @@ def test_robot_section_defaults_to_the_puma(tmp_path):
 def test_user_arm_section_has_the_issues_keys(tmp_path):
     """The four keys of the issue load as written; the sensor body and the tool default to the PUMA's."""
     path = tmp_path / "robot.yaml"
-    path.write_text("robot: !UserArm\n  file: package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf\n"
-                    "  packages: {example-robot-data: /opt/erd}\n  base: base_link\n  flange: tool0\n")
+    path.write_text(
+        "robot: !UserArm\n  file: package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf\n"
+        "  packages: {example-robot-data: /opt/erd}\n  base: base_link\n  flange: tool0\n"
+    )
     robot = load_robot_section(path)
     assert isinstance(robot, UserArm)
-    assert (robot.file, robot.packages, robot.base, robot.flange) == (UR5, {"example-robot-data": "/opt/erd"},
-                                                                      "base_link", "tool0")
+    assert (robot.file, robot.packages, robot.base, robot.flange) == (
+        UR5,
+        {"example-robot-data": "/opt/erd"},
+        "base_link",
+        "tool0",
+    )
     assert robot.ft_sensor_body == FtSensorBodyConfig() and robot.tool == BallToolConfig()
     assert robot.source_dir == tmp_path.resolve()
 
 
-@pytest.mark.parametrize("text,expected", [
-    ("robot: !UserArm {file: a.urdf, base: b, flange: f, flnage: g}\n", "robot.flnage: unknown field"),
-    ("robot: !Kuka {}\n", "robot: unknown kind !Kuka"),
-    ("robot: !UserArm {file: a.urdf, flange: f}\n", "robot.base: give the name"),
-    ("robot: !UserArm {file: a.urdf, base: b, flange: f, tool: {length: 0.001}}\n", "robot.tool.length must be >"),
-    ("robot: !UserArm {file: a.urdf, base: b, flange: f, ft_sensor_body: {mass: -1}}\n",
-     "robot.ft_sensor_body.mass must be > 0"),
-    ("robot: !Puma560 {}\nduration: 2\n", "duration: unknown field"),
-])
+@pytest.mark.parametrize(
+    "text,expected",
+    [
+        ("robot: !UserArm {file: a.urdf, base: b, flange: f, flnage: g}\n", "robot.flnage: unknown field"),
+        ("robot: !Kuka {}\n", "robot: unknown kind !Kuka"),
+        ("robot: !UserArm {file: a.urdf, flange: f}\n", "robot.base: give the name"),
+        ("robot: !UserArm {file: a.urdf, base: b, flange: f, tool: {length: 0.001}}\n", "robot.tool.length must be >"),
+        (
+            "robot: !UserArm {file: a.urdf, base: b, flange: f, ft_sensor_body: {mass: -1}}\n",
+            "robot.ft_sensor_body.mass must be > 0",
+        ),
+        ("robot: !Puma560 {}\nduration: 2\n", "duration: unknown field"),
+    ],
+)
 def test_bad_robot_section_names_the_field(tmp_path, text, expected):
     """Each mistake in the section is one ScenarioError naming the file and the field."""
     path = tmp_path / "robot.yaml"
@@ -156,6 +169,7 @@ def test_bad_robot_section_names_the_field(tmp_path, text, expected):
 
 # ----------------------------------------------------------------------------
 # The F/T sensor body and the tool.
+
 
 def _spatial_inertia(plant, name, instance) -> np.ndarray:
     body = plant.GetBodyByName(name, instance)
@@ -172,8 +186,9 @@ def test_default_tool_is_the_pumas(puma_as_user_arm):
     """The added sensor body and tool have the PUMA file's masses and inertias, and its tool tip at any q."""
     arm, puma = puma_as_user_arm, make_robot_plant()
     for name in ("ft_sensor_body", "tool"):
-        np.testing.assert_array_equal(_spatial_inertia(arm.plant, name, arm.tool_instance),
-                                      _spatial_inertia(puma.plant, name, puma.instance))
+        np.testing.assert_array_equal(
+            _spatial_inertia(arm.plant, name, arm.tool_instance), _spatial_inertia(puma.plant, name, puma.instance)
+        )
     c_arm, c_puma = arm.plant.CreateDefaultContext(), puma.plant.CreateDefaultContext()
     q = np.array([0.3, 0.5, -2.5, 0.2, -0.6, 0.4])
     arm.plant.SetPositions(c_arm, q)
@@ -204,8 +219,11 @@ def test_tool_mass_and_length_are_configurable(share):
     body_default = default.plant.GetBodyByName("tool", default.tool_instance)
     assert body.default_mass() == 0.3
     M, M0 = body.default_spatial_inertia(), body_default.default_spatial_inertia()
-    np.testing.assert_allclose(M.CalcRotationalInertia().CopyToFullMatrix3(),
-                               M0.CalcRotationalInertia().CopyToFullMatrix3() * 0.3 / M0.get_mass(), rtol=1e-12)
+    np.testing.assert_allclose(
+        M.CalcRotationalInertia().CopyToFullMatrix3(),
+        M0.CalcRotationalInertia().CopyToFullMatrix3() * 0.3 / M0.get_mass(),
+        rtol=1e-12,
+    )
     assert arm.plant.GetBodyByName("ft_sensor_body", arm.tool_instance).default_mass() == 0.5
     context = arm.plant.CreateDefaultContext()
     for frame, z in ((arm.ft_sensor, 0.02), (arm.tool_tip, 0.14)):
@@ -216,12 +234,14 @@ def test_tool_mass_and_length_are_configurable(share):
 # ----------------------------------------------------------------------------
 # The Panda and the UR5.
 
+
 def _check_limits(arm, path: pathlib.Path):
     joints = urdf_joints(path)
     for d in arm.joint_data:
         limit = joints[d.name].find("limit")
         assert (d.lower, d.upper, d.velocity, d.effort) == tuple(
-            float(limit.get(k)) for k in ("lower", "upper", "velocity", "effort")), d.name
+            float(limit.get(k)) for k in ("lower", "upper", "velocity", "effort")
+        ), d.name
     lower, upper = arm.plant.GetPositionLowerLimits(), arm.plant.GetPositionUpperLimits()
     assert list(lower[arm.q_indices()]) == [d.lower for d in arm.joint_data]
     assert list(upper[arm.q_indices()]) == [d.upper for d in arm.joint_data]
@@ -252,8 +272,14 @@ def test_panda_with_a_scene_graph_has_the_ball_as_only_collision_geometry(share)
 
 def test_ur5_chain_and_limits(ur5, share):
     """The UR5: 6 revolute joints to tool0, nothing locked, its world_joint replaced by the base weld at the origin."""
-    assert [j.name() for j in ur5.joints] == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-                                              "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+    assert [j.name() for j in ur5.joints] == [
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ]
     assert ur5.locked == () and ur5.plant.num_positions() == 6 and ur5.plant.num_actuators() == 6
     _check_limits(ur5, share / "robots/ur_description/urdf/ur5_robot.urdf")
     context = ur5.plant.CreateDefaultContext()
@@ -261,9 +287,13 @@ def test_ur5_chain_and_limits(ur5, share):
     np.testing.assert_array_equal(X_WB.GetAsMatrix4(), np.eye(4))
 
 
-@pytest.mark.parametrize("which,file,base,flange", [
-    ("panda", "robots/panda_description/urdf/panda.urdf", "panda_link0", "panda_link8"),
-    ("ur5", "robots/ur_description/urdf/ur5_robot.urdf", "base_link", "tool0")])
+@pytest.mark.parametrize(
+    "which,file,base,flange",
+    [
+        ("panda", "robots/panda_description/urdf/panda.urdf", "panda_link0", "panda_link8"),
+        ("ur5", "robots/ur_description/urdf/ur5_robot.urdf", "base_link", "tool0"),
+    ],
+)
 def test_tool_pose_matches_an_independent_fk(request, share, which, file, base, flange):
     """The tool tip at q = 0 and at 3 random q equals the URDF's joint origins and axes multiplied out here."""
     arm = request.getfixturevalue(which)
@@ -273,7 +303,9 @@ def test_tool_pose_matches_an_independent_fk(request, share, which, file, base, 
         q = np.zeros(arm.num_joints) if k == 0 else rng.uniform(-1.5, 1.5, arm.num_joints)
         arm.plant.SetPositions(context, q)  # the arm's joints are the plant's positions, in chain order
         X = arm.plant.CalcRelativeTransform(context, arm.base, arm.tool_tip).GetAsMatrix4()
-        expected = tool_tip_from_flange(urdf_fk(share / file, base, flange, {j.name(): v for j, v in zip(arm.joints, q)}))
+        expected = tool_tip_from_flange(
+            urdf_fk(share / file, base, flange, {j.name(): v for j, v in zip(arm.joints, q)})
+        )
         np.testing.assert_allclose(X, expected, atol=1e-12)
 
 
@@ -284,23 +316,30 @@ def test_relative_path_and_packages_map(tmp_path, share):
     (tmp_path / "b.yaml").write_text(
         f"robot: !UserArm {{file: 'package://erd/robots/ur_description/urdf/ur5_robot.urdf',\n"
         f"  packages: {{erd: {os.path.relpath(share, tmp_path)}, example-robot-data: {share}}},\n"
-        f"  base: base_link, flange: tool0}}\n")
+        f"  base: base_link, flange: tool0}}\n"
+    )
     for name in ("a.yaml", "b.yaml"):
         arm = make_arm_plant(load_robot_section(tmp_path / name))
         assert arm.num_joints == 6 and arm.name == "ur5_robot.urdf"
 
 
-@pytest.mark.parametrize("fields,expected", [
-    ({"file": "no_such.urdf"}, "robot.file: no file "),
-    ({"file": "package://nope/robot.urdf"}, "robot.file: package://nope/robot.urdf: unknown package 'nope'"),
-    ({"file": "http://example.com/a.urdf"}, "robot.file: http://example.com/a.urdf: give a path"),
-    ({"packages": {"mine": "no_such_folder"}}, "robot.packages.mine: no folder "),
-    ({"base": "panda_link99"}, "robot.base: no body 'panda_link99' in panda.urdf; its bodies: panda_link0"),
-    ({"base": "panda_link3"}, "robot.base: 'panda_link3' hangs on the joint 'panda_joint3'"),
-    ({"flange": "gripper"}, "robot.flange: no body or frame 'gripper' in panda.urdf"),
-    ({"flange": "panda_leftfinger"}, "robot.flange: the chain from 'panda_link0' to 'panda_leftfinger' has the "
-                                     "prismatic joint 'panda_finger_joint1'"),
-])
+@pytest.mark.parametrize(
+    "fields,expected",
+    [
+        ({"file": "no_such.urdf"}, "robot.file: no file "),
+        ({"file": "package://nope/robot.urdf"}, "robot.file: package://nope/robot.urdf: unknown package 'nope'"),
+        ({"file": "http://example.com/a.urdf"}, "robot.file: http://example.com/a.urdf: give a path"),
+        ({"packages": {"mine": "no_such_folder"}}, "robot.packages.mine: no folder "),
+        ({"base": "panda_link99"}, "robot.base: no body 'panda_link99' in panda.urdf; its bodies: panda_link0"),
+        ({"base": "panda_link3"}, "robot.base: 'panda_link3' hangs on the joint 'panda_joint3'"),
+        ({"flange": "gripper"}, "robot.flange: no body or frame 'gripper' in panda.urdf"),
+        (
+            {"flange": "panda_leftfinger"},
+            "robot.flange: the chain from 'panda_link0' to 'panda_leftfinger' has the "
+            "prismatic joint 'panda_finger_joint1'",
+        ),
+    ],
+)
 def test_bad_names_are_one_clear_error(share, fields, expected):
     """A bad file, package, base or flange, or a chain that is not revolute: one ModelError naming the field."""
     config = UserArm(**({"file": PANDA, "base": "panda_link0", "flange": "panda_link8"} | fields))
@@ -317,6 +356,7 @@ def test_flange_welded_to_base_is_an_error(share):
 
 # ----------------------------------------------------------------------------
 # Inverse kinematics.
+
 
 def test_general_ik_equals_the_pumas_closed_form():
     """On 8 reachable poses near the nominal posture, the numerical IK gives the closed form's angles (< 1e-12 rad)."""
@@ -356,6 +396,7 @@ def test_general_ik_out_of_reach(ur5):
 # ----------------------------------------------------------------------------
 # model-info.
 
+
 def test_model_info_of_the_puma_is_unchanged(capsys):
     """model-info, with no argument or a scenario that names no robot, prints the PUMA's text of robot.model_info."""
     expected = model_info(make_robot_plant()) + "\n"
@@ -370,11 +411,14 @@ def test_model_info_of_a_user_arm(tmp_path, capsys, share):
     path.write_text(f"robot: !UserArm {{file: '{PANDA}', base: panda_link0, flange: panda_link8}}\n")
     assert main(["model-info", "--robot", str(path)]) == 0
     out = capsys.readouterr().out
-    for text in ("panda_joint7: [-2.8973, +2.8973]  v<=2.61  tau<=   12.0 (URDF <limit effort>)",
-                 "rotor inertia: none in the model", "locked joints (welded at their default position): "
-                 "panda_finger_joint1, panda_finger_joint2", "rotor inertia: all joints",
-                 "no mass or inertia in the model: panda_link8", "frame tool_tip   in the flange panda_link8: "
-                 "p = [0.      0.      0.06375] m"):
+    for text in (
+        "panda_joint7: [-2.8973, +2.8973]  v<=2.61  tau<=   12.0 (URDF <limit effort>)",
+        "rotor inertia: none in the model",
+        "locked joints (welded at their default position): panda_finger_joint1, panda_finger_joint2",
+        "rotor inertia: all joints",
+        "no mass or inertia in the model: panda_link8",
+        "frame tool_tip   in the flange panda_link8: p = [0.      0.      0.06375] m",
+    ):
         assert text in out, text
 
 
@@ -397,17 +441,22 @@ def test_arm_info_names_the_sdf_arms_rotor_inertia(puma_as_user_arm):
 # ----------------------------------------------------------------------------
 # A small URDF written here: relative mesh paths, collisions, <mimic>, a continuous joint.
 
+
 def _link(name: str, mesh: str = "") -> str:
     visual = f'<visual><geometry><mesh filename="{mesh}"/></geometry></visual>' if mesh else ""
-    return (f'<link name="{name}"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
-            f'ixz="0" iyz="0"/></inertial>{visual}\n<collision>\n<geometry><box size="0.1 0.1 0.1"/></geometry>\n'
-            f'</collision></link>\n')
+    return (
+        f'<link name="{name}"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
+        f'ixz="0" iyz="0"/></inertial>{visual}\n<collision>\n<geometry><box size="0.1 0.1 0.1"/></geometry>\n'
+        f"</collision></link>\n"
+    )
 
 
 def _joint(name: str, kind: str, parent: str, child: str, extra: str = "") -> str:
     limit = '<limit lower="-1" upper="1" velocity="2" effort="5"/>' if kind != "continuous" else ""
-    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-            f'<origin xyz="0 0 0.3" rpy="0 0.2 0"/><axis xyz="0 1 0"/>{limit}{extra}</joint>\n')
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="0 0 0.3" rpy="0 0.2 0"/><axis xyz="0 1 0"/>{limit}{extra}</joint>\n'
+    )
 
 
 def write_small_urdf(folder: pathlib.Path, *, mimic_on_chain: bool = False) -> pathlib.Path:
@@ -415,10 +464,17 @@ def write_small_urdf(folder: pathlib.Path, *, mimic_on_chain: bool = False) -> p
     (folder / "meshes" / "wedge.obj").write_bytes((DIAGRAMS_DIR.parent / "models/surfaces/wedge.obj").read_bytes())
     (folder / "urdf").mkdir(exist_ok=True)
     mimic = '<mimic joint="j1"/>' if mimic_on_chain else ""
-    text = ('<?xml version="1.0"?>\n<robot name="small">\n' + _link("base") + _link("a", "../meshes/wedge.obj")
-            + _link("b") + _link("finger") + _joint("j1", "revolute", "base", "a")
-            + _joint("j2", "continuous", "a", "b", mimic) + _joint("slide", "prismatic", "b", "finger")
-            + "</robot>\n")
+    text = (
+        '<?xml version="1.0"?>\n<robot name="small">\n'
+        + _link("base")
+        + _link("a", "../meshes/wedge.obj")
+        + _link("b")
+        + _link("finger")
+        + _joint("j1", "revolute", "base", "a")
+        + _joint("j2", "continuous", "a", "b", mimic)
+        + _joint("slide", "prismatic", "b", "finger")
+        + "</robot>\n"
+    )
     path = folder / "urdf" / "small.urdf"
     path.write_text(text)
     return path

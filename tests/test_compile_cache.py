@@ -37,4 +37,3 @@ def test_run_announces_compiling_in_one_line(monkeypatch, capsys):
     monkeypatch.setattr("drake_hfp.compile_cache.run_needs_compiling", lambda cls: False)
     cli._announce_compiling(scenario)
     assert capsys.readouterr().err == ""
-

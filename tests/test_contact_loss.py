@@ -3,17 +3,23 @@ the run's contact_loss_events and the stop_on_contact_loss safety stop (docs/con
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import MultibodyPlant
-
 from controller_helpers import T_CONTROL, actuation, hybrid_state, step_once
+from pydrake.multibody.plant import MultibodyPlant
+from test_controllers import PRESS, V_SMALL, configuration, drive_to_contact, make, ref  # noqa: F401 (fixture)
+
 from drake_hfp.contact_loss_events import ContactLossWatch, contact_loss_events, describe_loss
 from drake_hfp.robot import add_puma560
-from drake_hfp.systems.contact_loss import (count_weak, filter_coefficient, inertial_force_into, low_pass_into,
-                                            search_advance, tool_load)
+from drake_hfp.systems.contact_loss import (
+    count_weak,
+    filter_coefficient,
+    inertial_force_into,
+    low_pass_into,
+    search_advance,
+    tool_load,
+)
 from drake_hfp.systems.controller_base import ControllerModel, ModelErrorConfig
 from drake_hfp.systems.hybrid_common import HybridState, ImpactDetectionConfig
 from drake_hfp.systems.tool_hybrid import AlignmentConfig, ContactLossConfig
-from test_controllers import PRESS, V_SMALL, configuration, drive_to_contact, make, ref  # noqa: F401 (fixture)
 
 RNG = np.random.default_rng(17)
 
@@ -31,8 +37,9 @@ def test_tool_load_is_the_mass_beyond_the_sensor_weld():
     context = plant.CreateDefaultContext()
     bodies = [plant.GetBodyByName(name, robot.instance) for name in ("ft_sensor_body", "tool")]
     m_ref = sum(body.default_mass() for body in bodies)
-    p_WCm = sum(body.default_mass() * body.EvalPoseInWorld(context).multiply(body.default_com())
-                for body in bodies) / m_ref
+    p_WCm = (
+        sum(body.default_mass() * body.EvalPoseInWorld(context).multiply(body.default_com()) for body in bodies) / m_ref
+    )
     assert mass == pytest.approx(m_ref, rel=1e-12)
     assert mass == pytest.approx(0.23798153399565236 + 0.1106477310174735, rel=1e-12)  # the model file's masses
     np.testing.assert_allclose(r_C, robot.tool_tip.CalcPoseInWorld(context).inverse().multiply(p_WCm), atol=1e-12)
@@ -93,8 +100,13 @@ WEAK = np.array([0.05, 0.0, -0.1, 0.0, 0.0, 0.0])
 def lost_controller(ref, loss, **kw):
     """A tool hybrid driven into contact and then fed WEAK until it declares the loss; (controller, sim, ctx, q, v)."""
     q, v = configuration(ref, "tilted"), V_SMALL
-    controller = make("tool_hybrid", contact_loss=loss, alignment=AlignmentConfig(kp=100.0, kv=20.0),
-                      impact=ImpactDetectionConfig(force_threshold=1.0, samples=2), **kw)
+    controller = make(
+        "tool_hybrid",
+        contact_loss=loss,
+        alignment=AlignmentConfig(kp=100.0, kv=20.0),
+        impact=ImpactDetectionConfig(force_threshold=1.0, samples=2),
+        **kw,
+    )
     simulator, ctx = drive_to_contact(controller, ref, q, v, PRESS)
     controller.GetInputPort("wrench_C").FixValue(ctx, WEAK)
     for _ in range(loss.samples):
@@ -105,8 +117,9 @@ def lost_controller(ref, loss, **kw):
 
 def test_search_ends_at_the_search_distance_then_holds(ref):
     """After the loss ν_z = (kv²/4)(s − e_z) + kv(ṡ − ḣ_z) with s growing at the approach speed up to search_distance."""
-    loss = ContactLossConfig(samples=3, approach_speed=0.03, kv=30.0, filter_time=0.0, inertia_compensation=False,
-                             search_distance=0.0001)
+    loss = ContactLossConfig(
+        samples=3, approach_speed=0.03, kv=30.0, filter_time=0.0, inertia_compensation=False, search_distance=0.0001
+    )
     controller, simulator, ctx, q, v = lost_controller(ref, loss)
     h = ref.tool_twist(q, v)
     searched = []
@@ -115,7 +128,7 @@ def test_search_ends_at_the_search_distance_then_holds(ref):
         searched.append(x[HybridState.SEARCH])
         h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), WEAK))
         s, rate = searched[-1], (searched[-1] - (searched[-2] if len(searched) > 1 else 0.0)) / T_CONTROL
-        assert h_dd[2] == pytest.approx(loss.kv ** 2 / 4 * s + loss.kv * (rate - h[2]), abs=1e-9)
+        assert h_dd[2] == pytest.approx(loss.kv**2 / 4 * s + loss.kv * (rate - h[2]), abs=1e-9)
         step_once(simulator)
     np.testing.assert_allclose(searched, [0.00003, 0.00006, 0.00009, 0.0001, 0.0001, 0.0001], atol=1e-15)
     np.testing.assert_allclose(x[HybridState.LOSS_AXIS], ref.pose(q)[1][:, 2], atol=1e-12)  # tool z at the loss
@@ -133,7 +146,7 @@ def test_lift_off_backs_away_while_no_push_is_asked(ref):
     assert s == pytest.approx(step - 3 * step)  # one step on in the declaring update, then three back
     h = ref.tool_twist(q, v)
     h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), WEAK))
-    assert h_dd[2] == pytest.approx(loss.kv ** 2 / 4 * s + loss.kv * (-loss.approach_speed - h[2]), abs=1e-9)
+    assert h_dd[2] == pytest.approx(loss.kv**2 / 4 * s + loss.kv * (-loss.approach_speed - h[2]), abs=1e-9)
 
 
 def test_a_force_that_is_only_the_tools_inertia_counts_as_no_contact(ref):
@@ -179,8 +192,7 @@ def test_contact_loss_events_from_the_mode():
     events = contact_loss_events(t, mode, p)
     assert events == [
         {"t_start_s": 0.003, "duration_s": pytest.approx(0.003), "recovered": True, "position_T": [9.0, 10.0, 11.0]},
-        {"t_start_s": 0.008, "duration_s": pytest.approx(0.004), "recovered": False,
-         "position_T": [24.0, 25.0, 26.0]},
+        {"t_start_s": 0.008, "duration_s": pytest.approx(0.004), "recovered": False, "position_T": [24.0, 25.0, 26.0]},
     ]
     assert "t = 0.008 s" in describe_loss(events[1]) and "not regained" in describe_loss(events[1])
     assert contact_loss_events(t, np.ones(12), p) == []
@@ -199,37 +211,43 @@ def test_contact_loss_watch_names_the_setting():
 # plate 2 cm before the edge, presses 10 N and slides along +x to SLIDE_X at up to 5 cm/s.
 PLATE = "  - !Box {size: [0.2, 0.3, 0.05], pose: [0.45, 0.45, 0.15, 0.0, 0.0, 0.0]}\n"
 # a pocket 1 cm deep and 6 cm wide beyond the same edge: a base slab (top 0.165) and the two upper parts
-POCKET = ("  - !Box {size: [0.4, 0.3, 0.05], pose: [0.55, 0.45, 0.14, 0.0, 0.0, 0.0]}\n"
-          "  - !Box {size: [0.2, 0.3, 0.01], pose: [0.45, 0.45, 0.17, 0.0, 0.0, 0.0]}\n"
-          "  - !Box {size: [0.14, 0.3, 0.01], pose: [0.68, 0.45, 0.17, 0.0, 0.0, 0.0]}\n")
-LIFT_OFF = ("!Sum {terms: [!Constant {value_N: 10.0}, !Ramp {start: 0.0, end: -10.0, t_start: 1.4, duration: 0.3}, "
-            "!Ramp {start: 0.0, end: 10.0, t_start: 2.2, duration: 0.3}]}")
+POCKET = (
+    "  - !Box {size: [0.4, 0.3, 0.05], pose: [0.55, 0.45, 0.14, 0.0, 0.0, 0.0]}\n"
+    "  - !Box {size: [0.2, 0.3, 0.01], pose: [0.45, 0.45, 0.17, 0.0, 0.0, 0.0]}\n"
+    "  - !Box {size: [0.14, 0.3, 0.01], pose: [0.68, 0.45, 0.17, 0.0, 0.0, 0.0]}\n"
+)
+LIFT_OFF = (
+    "!Sum {terms: [!Constant {value_N: 10.0}, !Ramp {start: 0.0, end: -10.0, t_start: 1.4, duration: 0.3}, "
+    "!Ramp {start: 0.0, end: 10.0, t_start: 2.2, duration: 0.3}]}"
+)
 SEARCH = 0.02  # contact_loss.search_distance's default, m
 
 
 def plate_scenario(surfaces, slide_x, *, force="!Constant {value_N: 10.0}", hold=0.8, duration=3.5):
-    return ("description: \"contact loss\"\n"
-            f"duration: {duration}\n"
-            "task_frame: {offset: [-0.0745, -0.0315, -0.4222], yaw: 1.693}\n"
-            "start: {pose: [0.53, 0.45, 0.195, -1.6, 0.1, -0.1]}\n"
-            "surfaces:\n" + surfaces +
-            "controller: !ToolHybridConfig {}\n"
-            "trajectory:\n"
-            "  - !Hold {duration: 0.2}\n"
-            "  - !Line {target: [0.53, 0.45, 0.17, -1.6, 0.1, -0.1], duration: 0.6}\n"
-            "  - !Hold {duration: 0.4}\n"
-            f"  - !Line {{target: [{slide_x}, 0.45, 0.17, -1.6, 0.1, -0.1], max_speed: 0.05}}\n"
-            f"  - !Hold {{duration: {hold}}}\n"
-            f"force: {force}\n"
-            "sensor: {gravity_compensation: true}\n"
-            "outputs: {figures: false, meshcat: false, progress: false, metrics: {settle_time: 0.5}}\n")
+    return (
+        'description: "contact loss"\n'
+        f"duration: {duration}\n"
+        "task_frame: {offset: [-0.0745, -0.0315, -0.4222], yaw: 1.693}\n"
+        "start: {pose: [0.53, 0.45, 0.195, -1.6, 0.1, -0.1]}\n"
+        "surfaces:\n" + surfaces + "controller: !ToolHybridConfig {}\n"
+        "trajectory:\n"
+        "  - !Hold {duration: 0.2}\n"
+        "  - !Line {target: [0.53, 0.45, 0.17, -1.6, 0.1, -0.1], duration: 0.6}\n"
+        "  - !Hold {duration: 0.4}\n"
+        f"  - !Line {{target: [{slide_x}, 0.45, 0.17, -1.6, 0.1, -0.1], max_speed: 0.05}}\n"
+        f"  - !Hold {{duration: {hold}}}\n"
+        f"force: {force}\n"
+        "sensor: {gravity_compensation: true}\n"
+        "outputs: {figures: false, meshcat: false, progress: false, metrics: {settle_time: 0.5}}\n"
+    )
 
 
 def loss_measures(log, metrics):
     """Ground truth around the loss: the ball leaves (first sample out of contact after the switch), the loss
     (first sample of mode 2), the tool's largest displacement after each, the largest joint speed / its limit."""
-    from drake_hfp.robot import add_puma560
     from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_hfp.robot import add_puma560
 
     plant = MultibodyPlant(0.001)
     add_puma560(plant)
@@ -238,10 +256,14 @@ def loss_measures(log, metrics):
     switch = np.flatnonzero(mode >= 1)[0]
     leave = switch + np.flatnonzero(~log["in_contact"][switch:])[0]
     loss = np.flatnonzero(mode == 2)[0]
-    return {"delay": t[loss] - t[leave], "leave": leave, "loss": loss,
-            "travel_after_leave": np.linalg.norm(p[leave:] - p[leave], axis=1).max(),
-            "travel_after_loss": np.linalg.norm(p[loss:] - p[loss], axis=1).max(),
-            "joint_speed_fraction": np.max(np.abs(log["v"]) / plant.GetVelocityUpperLimits()[:6])}
+    return {
+        "delay": t[loss] - t[leave],
+        "leave": leave,
+        "loss": loss,
+        "travel_after_leave": np.linalg.norm(p[leave:] - p[leave], axis=1).max(),
+        "travel_after_loss": np.linalg.norm(p[loss:] - p[loss], axis=1).max(),
+        "joint_speed_fraction": np.max(np.abs(log["v"]) / plant.GetVelocityUpperLimits()[:6]),
+    }
 
 
 @pytest.fixture(scope="module")
@@ -250,11 +272,13 @@ def plate_runs(tmp_path_factory):
     from drake_hfp.simulate import simulate
 
     tmp = tmp_path_factory.mktemp("contact_loss")
-    cases = {"edge": (plate_scenario(PLATE, 0.58), []),
-             "edge_stop": (plate_scenario(PLATE, 0.58), ["safety.stop_on_contact_loss=true"]),
-             "pocket": (plate_scenario(POCKET, 0.585), []),
-             "hold": (plate_scenario(PLATE, 0.566, hold=1.5, duration=4.0), []),
-             "lift_off": (plate_scenario(PLATE, 0.53, force=LIFT_OFF, duration=3.2), [])}
+    cases = {
+        "edge": (plate_scenario(PLATE, 0.58), []),
+        "edge_stop": (plate_scenario(PLATE, 0.58), ["safety.stop_on_contact_loss=true"]),
+        "pocket": (plate_scenario(POCKET, 0.585), []),
+        "hold": (plate_scenario(PLATE, 0.566, hold=1.5, duration=4.0), []),
+        "lift_off": (plate_scenario(PLATE, 0.53, force=LIFT_OFF, duration=3.2), []),
+    }
     runs = {}
     for name, (text, overrides) in cases.items():
         path = tmp / f"{name}.yaml"
@@ -340,6 +364,6 @@ def test_in_free_motion_the_sensor_reads_minus_m_a_cm(plate_runs):
     h = 5  # samples: a central second difference over 5 ms keeps float32 rounding of p_TC under 3e-3 m/s²
     a_cm = (p_cm[k + h] - 2 * p_cm[k] + p_cm[k - h]) / (h * T_CONTROL) ** 2
     expected, sensed = -mass * a_cm, log["f_T"][k + 1].astype(float)
-    size = np.sqrt(np.mean(expected ** 2))
+    size = np.sqrt(np.mean(expected**2))
     assert size > 0.05  # the tool decelerates and starts its search: a tenth of a newton of inertia
     assert np.sqrt(np.mean((sensed - expected) ** 2)) < 0.03 * size

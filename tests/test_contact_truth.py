@@ -72,18 +72,22 @@ class Scene:
 
     def _add_ball(self, name, hydroelastic):
         instance = self.plant.AddModelInstance(name)
-        body = self.plant.AddRigidBody(name, instance, SpatialInertia(
-            mass=0.1, p_PScm_E=np.zeros(3), G_SP_E=UnitInertia.SolidSphere(RADIUS)))
+        body = self.plant.AddRigidBody(
+            name, instance, SpatialInertia(mass=0.1, p_PScm_E=np.zeros(3), G_SP_E=UnitInertia.SolidSphere(RADIUS))
+        )
         geometry = self.plant.RegisterCollisionGeometry(
-            body, RigidTransform(), Sphere(RADIUS), name, _ball_properties(hydroelastic=hydroelastic))
+            body, RigidTransform(), Sphere(RADIUS), name, _ball_properties(hydroelastic=hydroelastic)
+        )
         return body, geometry
 
     def _add_surfaces(self):
         world = self.plant.world_body()
         self.plant.RegisterCollisionGeometry(
-            world, RigidTransform([0, 0, FLOOR_TOP - 0.5]), Box(4, 4, 1), "floor", _rigid_properties())
+            world, RigidTransform([0, 0, FLOOR_TOP - 0.5]), Box(4, 4, 1), "floor", _rigid_properties()
+        )
         self.plant.RegisterCollisionGeometry(
-            world, RigidTransform([WALL_FACE + 0.5, 0, 1]), Box(1, 4, 2), "wall", _rigid_properties())
+            world, RigidTransform([WALL_FACE + 0.5, 0, 1]), Box(1, 4, 2), "wall", _rigid_properties()
+        )
 
     def place(self, p_W_ball, p_W_other=(OTHER_BALL_X, 0.0, RADIUS - 0.004)):
         """Both balls at rest at the given centres, axes parallel to W."""

@@ -11,12 +11,12 @@ import math
 
 import numpy as np
 import pytest
+from controller_helpers import R_oat, RobotReference, log_so3
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from controller_helpers import RobotReference, R_oat, log_so3
 from drake_hfp.robot import add_puma560
 from drake_hfp.systems.controller_base import ControllerModel
 from drake_hfp.systems.joint_ct import JointComputedTorque
@@ -25,8 +25,13 @@ from drake_hfp.systems.task_hybrid import TaskHybrid
 from drake_hfp.systems.tool_ct import ToolComputedTorque
 from drake_hfp.systems.tool_hybrid import ToolHybrid
 
-CLASSES = {"joint_ct": JointComputedTorque, "task_ct": TaskComputedTorque, "tool_ct": ToolComputedTorque,
-           "task_hybrid": TaskHybrid, "tool_hybrid": ToolHybrid}
+CLASSES = {
+    "joint_ct": JointComputedTorque,
+    "task_ct": TaskComputedTorque,
+    "tool_ct": ToolComputedTorque,
+    "task_hybrid": TaskHybrid,
+    "tool_hybrid": ToolHybrid,
+}
 WN = 20.0  # √Kp of the default gains (Kp = 400, Kv = 40)
 SETTLING_2PCT = 5.8339 / WN  # (1 + x) e^(−x) = 0.02 at x = 5.8339
 Y0 = np.array([0.4, 0.5, 0.2, 0.0, 0.0, 0.0])  # thesis §5.3 start
@@ -46,9 +51,14 @@ class SineReference(LeafSystem):
         self._base, self._amp, self._w = np.asarray(base, float), np.asarray(amplitude, float), float(omega)
         n = len(self._base)
         s, c, w = math.sin, math.cos, self._w
-        for name, f in zip(names, (lambda t: self._base + self._amp * s(w * t),
-                                   lambda t: self._amp * w * c(w * t),
-                                   lambda t: -self._amp * w * w * s(w * t))):
+        for name, f in zip(
+            names,
+            (
+                lambda t: self._base + self._amp * s(w * t),
+                lambda t: self._amp * w * c(w * t),
+                lambda t: -self._amp * w * w * s(w * t),
+            ),
+        ):
             self.DeclareVectorOutputPort(name, n, lambda ctx, out, f=f: out.SetFromVector(f(ctx.get_time())))
 
 
@@ -68,13 +78,17 @@ def simulate(name, q0, references, t_end):
             builder.Connect(port, controller.GetInputPort(port.get_name()))
     else:
         for port, value in references.items():
-            builder.Connect(builder.AddSystem(ConstantVectorSource(np.asarray(value, float))).get_output_port(),
-                            controller.GetInputPort(port))
+            builder.Connect(
+                builder.AddSystem(ConstantVectorSource(np.asarray(value, float))).get_output_port(),
+                controller.GetInputPort(port),
+            )
     mode_log = None
     if controller.HasInputPort("f_des"):  # free motion: no wrench, force loop idle
         for port, value in (("wrench_C", np.zeros(6)), ("f_des", [10.0]), ("f_des_dot", [0.0])):
-            builder.Connect(builder.AddSystem(ConstantVectorSource(np.asarray(value, float))).get_output_port(),
-                            controller.GetInputPort(port))
+            builder.Connect(
+                builder.AddSystem(ConstantVectorSource(np.asarray(value, float))).get_output_port(),
+                controller.GetInputPort(port),
+            )
         mode_log = LogVectorOutput(controller.GetOutputPort("mode"), builder, publish_period=1e-3)
     state_log = LogVectorOutput(plant.get_state_output_port(robot.instance), builder, publish_period=1e-3)
     diagram = builder.Build()

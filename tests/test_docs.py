@@ -68,8 +68,10 @@ def broken_links(page: pathlib.Path) -> list[str]:
 
 def test_link_parser_finds_links_and_skips_code():
     """The parser sees inline links, images and reference definitions, and nothing inside code."""
-    text = ("See [a](a.md#x) and ![b](fig/b.png \"title\") and [c [d]](c.md).\n"
-            "`[not](code.md)`\n```\n[nor](fence.md)\n```\n[ref]: ref.md\n")
+    text = (
+        'See [a](a.md#x) and ![b](fig/b.png "title") and [c [d]](c.md).\n'
+        "`[not](code.md)`\n```\n[nor](fence.md)\n```\n[ref]: ref.md\n"
+    )
     assert link_targets(text) == ["a.md#x", "fig/b.png", "c.md", "ref.md"]
 
 
@@ -85,8 +87,10 @@ def test_broken_links_are_found(tmp_path):
     (tmp_path / "other.md").write_text("# Here\n\n## Here\n")
     (tmp_path / "data.csv").write_text("")
     page = tmp_path / "page.md"
-    page.write_text("# Top\n[ok](other.md#here-1) [self](#top) [gone](missing.md) [bad](other.md#nowhere) "
-                    "[csv](data.csv#x) [web](https://drake.mit.edu)\n")
+    page.write_text(
+        "# Top\n[ok](other.md#here-1) [self](#top) [gone](missing.md) [bad](other.md#nowhere) "
+        "[csv](data.csv#x) [web](https://drake.mit.edu)\n"
+    )
     assert [b.split(":")[0] for b in broken_links(page)] == ["missing.md", "other.md#nowhere", "data.csv#x"]
 
 
@@ -115,8 +119,9 @@ def test_docs_name_every_scenario_and_study():
 # The thesis's equation numbers (3.4.5, B.6) where the text cites them: "eq. 3.4.5", "eqs. 3.3.4–3.3.6",
 # "eqs. 3.2.1, 3.3.4 and 3.4.5", "(B.5)".
 EQUATION = r"(?:[0-9]\.[0-9]\.[0-9]+|[AB]\.[0-9]+)"
-CITATION = re.compile(r"(?:\b(?:eqs?|Eqs?)\.|\bequations?\b|\()\s*(" + EQUATION
-                      + r"(?:\s*(?:[–-]|,|and|/)\s*" + EQUATION + r")*)")
+CITATION = re.compile(
+    r"(?:\b(?:eqs?|Eqs?)\.|\bequations?\b|\()\s*(" + EQUATION + r"(?:\s*(?:[–-]|,|and|/)\s*" + EQUATION + r")*)"
+)
 THESIS_TABLE = ROOT / "docs" / "thesis_in_code.md"
 TABLE_LINK = re.compile(r"\[`[^`]+`\]\(([^)]+)\)")
 
@@ -144,8 +149,10 @@ def thesis_table_rows() -> list[tuple[str, list[tuple[pathlib.Path, list[str]]]]
         if len(cells) != 2 or cells[0] in ("thesis", "---"):
             continue
         pieces = TABLE_LINK.split(cells[1])  # [text, target, text, target, text, ...]
-        files = [((THESIS_TABLE.parent / target).resolve(), re.findall(r"`([A-Za-z_][\w.]*)`", after))
-                 for target, after in zip(pieces[1::2], pieces[2::2])]
+        files = [
+            ((THESIS_TABLE.parent / target).resolve(), re.findall(r"`([A-Za-z_][\w.]*)`", after))
+            for target, after in zip(pieces[1::2], pieces[2::2])
+        ]
         rows.append((cells[0], files))
     return rows
 
@@ -162,20 +169,35 @@ def defines(files: list[pathlib.Path], name: str) -> bool:
     """Whether a class, function or module-level name (or Class.method) is defined in one of the files."""
     *owner, leaf = name.split(".")
     pattern = re.compile(rf"^\s*(?:class|def)\s+{leaf}\b|^{leaf}\s*[:=]", re.MULTILINE)
-    return any(pattern.search(f.read_text()) and (not owner or re.search(rf"^class {owner[0]}\b", f.read_text(),
-                                                                         re.MULTILINE)) for f in files)
+    return any(
+        pattern.search(f.read_text()) and (not owner or re.search(rf"^class {owner[0]}\b", f.read_text(), re.MULTILINE))
+        for f in files
+    )
 
 
 def test_citation_parser():
     """Single equations, ranges, lists and appendix equations are read; section numbers are not."""
     assert cited_equations("eq. 3.1.1; eqs. 3.3.4–3.3.6 and (B.5); §5.1.5; Eqs. 4.2.1, 4.2.7 and 4.3.5") == {
-        "3.1.1", "3.3.4", "3.3.5", "3.3.6", "B.5", "4.2.1", "4.2.7", "4.3.5"}
+        "3.1.1",
+        "3.3.4",
+        "3.3.5",
+        "3.3.6",
+        "B.5",
+        "4.2.1",
+        "4.2.7",
+        "4.3.5",
+    }
 
 
 def test_thesis_table_names_exist():
     """Every name in parentheses in the thesis table is defined in the file linked before it."""
-    missing = [f"{path.name}: {name}" for _, files in thesis_table_rows() for path, names in files
-               for name in names if not name.endswith(".py") and not defines(python_files(path), name)]
+    missing = [
+        f"{path.name}: {name}"
+        for _, files in thesis_table_rows()
+        for path, names in files
+        for name in names
+        if not name.endswith(".py") and not defines(python_files(path), name)
+    ]
     assert missing == []
 
 

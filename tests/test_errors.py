@@ -23,55 +23,109 @@ CASES = [
     ("missing start", "duration: 1\n", "start: give exactly one of pose"),
     ("negative duration", "duration: -2\n" + GOOD_START, "duration must be > 0"),
     ("time step", "plant: {time_step: 0}\n" + GOOD_START, "plant.time_step: must be a finite number > 0 s; got 0"),
-    ("plant unknown key", "plant: {time_stepp: 0.001}\n" + GOOD_START,
-     "plant.time_stepp: unknown field; allowed: time_step, "),
+    (
+        "plant unknown key",
+        "plant: {time_stepp: 0.001}\n" + GOOD_START,
+        "plant.time_stepp: unknown field; allowed: time_step, ",
+    ),
     ("plant wrong type", "plant: {time_step: fast}\n" + GOOD_START, "plant.time_step: expected a number; got 'fast'"),
-    ("plant approximation", "plant: {discrete_contact_approximation: sapp}\n" + GOOD_START,
-     "plant.discrete_contact_approximation: unknown value 'sapp'; allowed: tamsi, sap, "),
-    ("plant contact model", "plant: {contact_model: hydro}\n" + GOOD_START,
-     "plant.contact_model: unknown value 'hydro'; allowed: point, "),
+    (
+        "plant approximation",
+        "plant: {discrete_contact_approximation: sapp}\n" + GOOD_START,
+        "plant.discrete_contact_approximation: unknown value 'sapp'; allowed: tamsi, sap, ",
+    ),
+    (
+        "plant contact model",
+        "plant: {contact_model: hydro}\n" + GOOD_START,
+        "plant.contact_model: unknown value 'hydro'; allowed: point, ",
+    ),
     ("plant stiction", "plant: {stiction_tolerance: 0.0}\n" + GOOD_START, "plant.stiction_tolerance: must be"),
-    ("simulator unknown key", "simulator: {max_step: 0.1}\n" + GOOD_START,
-     "simulator.max_step: unknown field; allowed: integration_scheme, max_step_size, "),
+    (
+        "simulator unknown key",
+        "simulator: {max_step: 0.1}\n" + GOOD_START,
+        "simulator.max_step: unknown field; allowed: integration_scheme, max_step_size, ",
+    ),
     ("simulator max step 0", "simulator: {max_step_size: 0.0}\n" + GOOD_START, "simulator.max_step_size: must be"),
     ("simulator max step < 0", "simulator: {max_step_size: -1.0}\n" + GOOD_START, "simulator.max_step_size: must be"),
-    ("simulator scheme", "simulator: {integration_scheme: rk4}\n" + GOOD_START,
-     "simulator.integration_scheme: unknown value 'rk4'; allowed: "),
-    ("negative constant force", "force: !Constant {value_N: -10.0}\n" + HYBRID,
-     "force.value_N: the desired force must stay >= 0 N"),
-    ("sine force dips below 0", "force: !Sine {offset: 10, amplitude: 20}\n" + HYBRID,
-     "force: the desired force must stay >= 0 N"),
-    ("piecewise force piece", "force: !Piecewise {times: [0.0, 1.0], pieces: [!Constant {}, !Ramp {end: -1.0}]}\n"
-     + HYBRID, "force.pieces[1].end: the desired force must stay >= 0 N"),
+    (
+        "simulator scheme",
+        "simulator: {integration_scheme: rk4}\n" + GOOD_START,
+        "simulator.integration_scheme: unknown value 'rk4'; allowed: ",
+    ),
+    (
+        "negative constant force",
+        "force: !Constant {value_N: -10.0}\n" + HYBRID,
+        "force.value_N: the desired force must stay >= 0 N",
+    ),
+    (
+        "sine force dips below 0",
+        "force: !Sine {offset: 10, amplitude: 20}\n" + HYBRID,
+        "force: the desired force must stay >= 0 N",
+    ),
+    (
+        "piecewise force piece",
+        "force: !Piecewise {times: [0.0, 1.0], pieces: [!Constant {}, !Ramp {end: -1.0}]}\n" + HYBRID,
+        "force.pieces[1].end: the desired force must stay >= 0 N",
+    ),
     ("duplicate key", "duration: 20.0\nduration: 3.0\n" + GOOD_START, "duration: duplicate key (lines 1 and 2)"),
-    ("duplicate nested key", "controller: !ToolHybridConfig\n  force: {kpf: 0.1, kpf: 0.2}\n" + GOOD_START,
-     "controller.force.kpf: duplicate key"),
-    ("bad line segment", GOOD_START + "trajectory: [!Hold {duration: 1.0}, !Line {target: [0.4, 0.5, 0.2, 0, 0, 0], "
-     "duration: -1.0}]\n", "trajectory[1] (Line): duration (s) must be a finite number > 0"),
-    ("negative gain", "controller: !ToolComputedTorqueConfig {gains: {kp: [-1, 1, 1, 1, 1, 1]}}\n" + GOOD_START,
-     "controller.gains: kp entries must be finite and >= 0"),
+    (
+        "duplicate nested key",
+        "controller: !ToolHybridConfig\n  force: {kpf: 0.1, kpf: 0.2}\n" + GOOD_START,
+        "controller.force.kpf: duplicate key",
+    ),
+    (
+        "bad line segment",
+        GOOD_START + "trajectory: [!Hold {duration: 1.0}, !Line {target: [0.4, 0.5, 0.2, 0, 0, 0], duration: -1.0}]\n",
+        "trajectory[1] (Line): duration (s) must be a finite number > 0",
+    ),
+    (
+        "negative gain",
+        "controller: !ToolComputedTorqueConfig {gains: {kp: [-1, 1, 1, 1, 1, 1]}}\n" + GOOD_START,
+        "controller.gains: kp entries must be finite and >= 0",
+    ),
     ("friction", "ball: {friction: -0.2}\n" + GOOD_START, "ball: friction must be >= 0"),
-    ("force threshold", "controller: !ToolHybridConfig {impact: {force_threshold: 0}}\n" + GOOD_START,
-     "controller.impact: force_threshold must be > 0"),
+    (
+        "force threshold",
+        "controller: !ToolHybridConfig {impact: {force_threshold: 0}}\n" + GOOD_START,
+        "controller.impact: force_threshold must be > 0",
+    ),
     ("ball radius", "ball: {radius: -0.01}\n" + GOOD_START, "ball: radius must be > 0"),
     ("unknown controller", "controller: !PidConfig {}\n" + GOOD_START, "unknown kind !PidConfig"),
     ("unknown surface", "surfaces: [!Cone {}]\n" + GOOD_START, "surfaces[0]: unknown kind !Cone"),
     ("malformed", "duration: [1,\n", "malformed YAML"),
-    ("unreachable", "start: {pose: [1.5, 0.0, 0.0, 0.0, 0.0, 0.0]}\n",
-     "start.pose: the tool pose (x, y, z) = (1.5000, 0.0000, 0.0000) m, (O, A, T) = (0.0000, 0.0000, 0.0000) rad in "
-     "the task frame T is out of reach: the arm's wrist centre would be "),
-    ("figure format", "outputs: {figure_format: jpg}\n" + GOOD_START,
-     "outputs: figure_format: unknown value 'jpg'; allowed: png, svg, pdf"),
+    (
+        "unreachable",
+        "start: {pose: [1.5, 0.0, 0.0, 0.0, 0.0, 0.0]}\n",
+        "start.pose: the tool pose (x, y, z) = (1.5000, 0.0000, 0.0000) m, (O, A, T) = (0.0000, 0.0000, 0.0000) rad in "
+        "the task frame T is out of reach: the arm's wrist centre would be ",
+    ),
+    (
+        "figure format",
+        "outputs: {figure_format: jpg}\n" + GOOD_START,
+        "outputs: figure_format: unknown value 'jpg'; allowed: png, svg, pdf",
+    ),
     ("figure dpi", "outputs: {figure_dpi: 0}\n" + GOOD_START, "outputs: figure_dpi: must be a number in [10, 2400]"),
-    ("joint limits", "start: {q: [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]}\n",
-     "start.q: joint(s) outside their limits: q3 = 1.0000 rad not in ["),
-    ("missing mesh", "surfaces: [!UserMesh {file: no_such_mesh.obj}]\n" + GOOD_START,
-     "surfaces[0].file: mesh file 'no_such_mesh.obj' ("),
-    ("inside material", "surfaces: [!Box {size: [0.4, 0.4, 0.1], pose: [0.4, 0.5, 0.16, 0, 0, 0]}]\n"
-     "controller: !ToolHybridConfig {}\nsensor: {gravity_compensation: true}\n" + GOOD_START,
-     "inside surfaces[0]"),
-    ("OAT singularity", GOOD_START + "trajectory: [!Line {target: [0.4, 0.5, 0.2, 0.0, 1.8, 0.0], duration: 2}]\n",
-     "trajectory[0] (Line): at t = "),
+    (
+        "joint limits",
+        "start: {q: [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]}\n",
+        "start.q: joint(s) outside their limits: q3 = 1.0000 rad not in [",
+    ),
+    (
+        "missing mesh",
+        "surfaces: [!UserMesh {file: no_such_mesh.obj}]\n" + GOOD_START,
+        "surfaces[0].file: mesh file 'no_such_mesh.obj' (",
+    ),
+    (
+        "inside material",
+        "surfaces: [!Box {size: [0.4, 0.4, 0.1], pose: [0.4, 0.5, 0.16, 0, 0, 0]}]\n"
+        "controller: !ToolHybridConfig {}\nsensor: {gravity_compensation: true}\n" + GOOD_START,
+        "inside surfaces[0]",
+    ),
+    (
+        "OAT singularity",
+        GOOD_START + "trajectory: [!Line {target: [0.4, 0.5, 0.2, 0.0, 1.8, 0.0], duration: 2}]\n",
+        "trajectory[0] (Line): at t = ",
+    ),
     ("sensor for hybrid", "controller: !ToolHybridConfig {}\n" + GOOD_START, "sensor.gravity_compensation"),
 ]
 
@@ -98,8 +152,10 @@ def test_output_folder_not_writable(tmp_path, capsys):
     """An output folder that cannot be created is a clear error."""
     blocked = tmp_path / "file"
     blocked.write_text("x")
-    status, err = run_cli(["run", "circle_tool_ct", "--duration", "0.05", "--out", str(blocked / "run"), "--quiet",
-                           "--no-meshcat"], capsys)
+    status, err = run_cli(
+        ["run", "circle_tool_ct", "--duration", "0.05", "--out", str(blocked / "run"), "--quiet", "--no-meshcat"],
+        capsys,
+    )
     assert status == 1 and "cannot write the output folder" in err
 
 
@@ -116,8 +172,21 @@ def test_existing_output_folder_needs_overwrite(tmp_path, capsys):
 def test_safety_limit_stops_the_run_and_keeps_the_log(tmp_path, capsys):
     """A contact-force limit below the press stops the run: status 3, log up to then, metrics 'aborted'."""
     out = tmp_path / "run"
-    status, _ = run_cli(["run", "table_tool_hybrid", "--duration", "3", "--out", str(out), "--quiet", "--no-meshcat",
-                         "--set", "safety.max_contact_force=5.0"], capsys)
+    status, _ = run_cli(
+        [
+            "run",
+            "table_tool_hybrid",
+            "--duration",
+            "3",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-meshcat",
+            "--set",
+            "safety.max_contact_force=5.0",
+        ],
+        capsys,
+    )
     assert status == 3
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "aborted" and "max_contact_force" in metrics["reason"]
@@ -135,11 +204,25 @@ def test_interrupted_run_is_marked_incomplete(tmp_path):
     import time
 
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "drake_hfp.cli", "run", "table_tool_hybrid", "--out", str(out),
-                             "--no-meshcat", "--quiet", "--set", "outputs.figures=false"],
-                            stderr=subprocess.PIPE, text=True,
-                            # as from a terminal: a runner started in the background may ignore SIGINT
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "drake_hfp.cli",
+            "run",
+            "table_tool_hybrid",
+            "--out",
+            str(out),
+            "--no-meshcat",
+            "--quiet",
+            "--set",
+            "outputs.figures=false",
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+        # as from a terminal: a runner started in the background may ignore SIGINT
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.time() + 60
     while not list(tmp_path.glob(".run.tmp-*")) and time.time() < deadline:
         time.sleep(0.2)
@@ -182,42 +265,71 @@ def test_path_through_a_robot_singularity_is_refused(tmp_path, capsys):
     q_sing[4] = 0.0
     y_start, y_sing = kin.y(np.array(pk.Q_NOMINAL)), kin.y(q_sing)
     path = tmp_path / "singular.yaml"
-    path.write_text(f"duration: 3\nstart: {{pose: {y_start.tolist()}}}\ncontroller: !ToolComputedTorqueConfig {{}}\n"
-                    f"trajectory: [!Line {{target: {y_sing.tolist()}, duration: 2.0}}]\n")
+    path.write_text(
+        f"duration: 3\nstart: {{pose: {y_start.tolist()}}}\ncontroller: !ToolComputedTorqueConfig {{}}\n"
+        f"trajectory: [!Line {{target: {y_sing.tolist()}, duration: 2.0}}]\n"
+    )
     status, err = run_cli(["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-meshcat"], capsys)
     assert status == 1 and f"{path}: trajectory: at t = " in err and "robot singularity" in err, err
 
 
-@pytest.mark.parametrize("limit,value", [("joint_velocity_factor", 0.02), ("max_tool_speed", 0.005),
-                                         ("max_position_error", 0.0005)])
+@pytest.mark.parametrize(
+    "limit,value", [("joint_velocity_factor", 0.02), ("max_tool_speed", 0.005), ("max_position_error", 0.0005)]
+)
 def test_each_safety_limit_stops_the_run(tmp_path, capsys, limit, value):
     """Joint speed, tool speed and tracking-error limits each stop the run (status 3, reason named, log kept)."""
     out = tmp_path / "run"
-    status, _ = run_cli(["run", "table_tool_hybrid", "--duration", "2", "--out", str(out), "--quiet", "--no-meshcat",
-                         "--set", f"safety.{limit}={value}", "--set", "outputs.figures=false"], capsys)
+    status, _ = run_cli(
+        [
+            "run",
+            "table_tool_hybrid",
+            "--duration",
+            "2",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-meshcat",
+            "--set",
+            f"safety.{limit}={value}",
+            "--set",
+            "outputs.figures=false",
+        ],
+        capsys,
+    )
     assert status == 3
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "aborted" and metrics["reason"]
-    keyword = {"joint_velocity_factor": "speed", "max_tool_speed": "max_tool_speed",
-               "max_position_error": "max_position_error"}[limit]
+    keyword = {
+        "joint_velocity_factor": "speed",
+        "max_tool_speed": "max_tool_speed",
+        "max_position_error": "max_position_error",
+    }[limit]
     assert keyword in metrics["reason"]
     assert np.load(out / "log.npz")["t"][-1] < 2.0
 
 
-@pytest.mark.parametrize("content,expected", [
-    (b"", "has no faces (the file is empty)"),
-    (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\n", "is not a closed surface"),  # a face missing
-    (b"\x89PNG\r\n\x1a\n" + bytes(range(256)), "is not a text OBJ file"),  # a binary file
-    (b"hello world\n", "has no faces (is it an OBJ file?)"),  # text, but not OBJ
-    (None, "is a folder, not a mesh file"),  # a folder named part.obj
-], ids=["empty", "open", "binary", "not obj", "folder"])
+@pytest.mark.parametrize(
+    "content,expected",
+    [
+        (b"", "has no faces (the file is empty)"),
+        (
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\n",
+            "is not a closed surface",
+        ),  # a face missing
+        (b"\x89PNG\r\n\x1a\n" + bytes(range(256)), "is not a text OBJ file"),  # a binary file
+        (b"hello world\n", "has no faces (is it an OBJ file?)"),  # text, but not OBJ
+        (None, "is a folder, not a mesh file"),  # a folder named part.obj
+    ],
+    ids=["empty", "open", "binary", "not obj", "folder"],
+)
 def test_bad_user_mesh_names_the_field(tmp_path, capsys, content, expected):
     """An empty, non-closed, unreadable or non-file user mesh is one error naming the file and surfaces[i].file."""
     mesh = tmp_path / "part.obj"
     mesh.mkdir() if content is None else mesh.write_bytes(content)
     path = tmp_path / "scenario.yaml"
-    path.write_text("duration: 0.2\n" + GOOD_START
-                    + "surfaces: [!Plane {point: [0, 0, -1.0]}, !UserMesh {file: part.obj}]\n")
+    path.write_text(
+        "duration: 0.2\n" + GOOD_START + "surfaces: [!Plane {point: [0, 0, -1.0]}, !UserMesh {file: part.obj}]\n"
+    )
     status, err = run_cli(["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-meshcat"], capsys)
     assert status == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert f"{path}: surfaces[1].file: mesh file " in err and "part.obj" in err and expected in err, err
@@ -235,8 +347,11 @@ OVERRIDES = [
     ("plant.contact_model=hydro", "plant.contact_model: unknown value 'hydro'"),
     ("plant.time_step=fast", "plant.time_step: expected a number; got 'fast'"),
     ("plant.time_stepp=0.001", "plant.time_stepp: unknown field 'time_stepp'; allowed: time_step, "),
-    ("simulator.max_step_size=-1.0", "simulator.max_step_size: must be a finite number > 0 s; got -1.0 "
-     "(from the override simulator.max_step_size=-1.0)"),
+    (
+        "simulator.max_step_size=-1.0",
+        "simulator.max_step_size: must be a finite number > 0 s; got -1.0 "
+        "(from the override simulator.max_step_size=-1.0)",
+    ),
     ("simulator.max_step_size=0.0", "simulator.max_step_size: must be a finite number > 0 s"),
     ("force.terms[0].value_N=-20.0", "force.terms: the desired force must stay >= 0 N"),
     ("force={_tag: '!Sine', offset: 10.0, amplitude: 20.0}", "force: the desired force must stay >= 0 N"),
@@ -247,8 +362,9 @@ OVERRIDES = [
 def test_bad_override_is_one_clear_error(tmp_path, capsys, override, expected):
     """A --set of a Drake config field or of the force profile is checked like the file: status 1, the field named."""
     path = write_scenario(tmp_path, SUM_FORCE + HYBRID)
-    status, err = run_cli(["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-meshcat",
-                           "--set", override], capsys)
+    status, err = run_cli(
+        ["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-meshcat", "--set", override], capsys
+    )
     assert status == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert err.startswith("drake-hfp: error: ") and expected in err, err
     assert not (tmp_path / "out").exists()
@@ -296,8 +412,12 @@ def test_debug_prints_the_traceback_and_exits_1(tmp_path):
     import sys
 
     path = write_scenario(tmp_path, "simulator: {max_step_size: -1.0}\n" + GOOD_START)
-    proc = subprocess.run([sys.executable, "-m", "drake_hfp.cli", "run", str(path), "--out", str(tmp_path / "o"),
-                           "--debug"], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "drake_hfp.cli", "run", str(path), "--out", str(tmp_path / "o"), "--debug"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 1 and "Traceback (most recent call last)" in proc.stderr, proc.stderr
     assert "simulator.max_step_size: must be a finite number > 0 s" in proc.stderr.strip().splitlines()[-1]
 
@@ -328,13 +448,19 @@ def test_duplicate_keys_merge_keys_are_not_duplicates(tmp_path):
     """A key merged in with '<<' and then overridden is not a duplicate; the same key twice is, with its path."""
     from drake_hfp.scenario import ScenarioError, load_scenario
 
-    body = ("_templates:\n  gains: &g {kpf: 0.1, kif: 0.0}\ncontroller: !ToolHybridConfig\n  force:\n    <<: *g\n"
-            "    kpf: 0.3\nsensor: {gravity_compensation: true}\n" + GOOD_START)
+    body = (
+        "_templates:\n  gains: &g {kpf: 0.1, kif: 0.0}\ncontroller: !ToolHybridConfig\n  force:\n    <<: *g\n"
+        "    kpf: 0.3\nsensor: {gravity_compensation: true}\n" + GOOD_START
+    )
     assert load_scenario(write_scenario(tmp_path, body)).controller.force.kpf == 0.3
     expected = r"scenario\.yaml: trajectory\[1\]\.duration: duplicate key \(lines 13 and 14\)"
     with pytest.raises(ScenarioError, match=expected):
-        load_scenario(write_scenario(tmp_path, body + "trajectory:\n  - !Hold {duration: 1.0}\n  - !Hold\n"
-                                                      "    duration: 1.0\n    duration: 2.0\n"))
+        load_scenario(
+            write_scenario(
+                tmp_path,
+                body + "trajectory:\n  - !Hold {duration: 1.0}\n  - !Hold\n    duration: 1.0\n    duration: 2.0\n",
+            )
+        )
 
 
 def bad_force_scenario(tmp_path):
@@ -409,8 +535,13 @@ def test_a_reader_that_stops_early_gets_no_traceback(unbuffered):
     if unbuffered:
         env["PYTHONUNBUFFERED"] = unbuffered
     try:
-        done = subprocess.run([sys.executable, "-c", "import sys; from drake_hfp.cli import main; sys.exit(main())",
-                               "list"], stdout=write_end, stderr=subprocess.PIPE, env=env, timeout=120)
+        done = subprocess.run(
+            [sys.executable, "-c", "import sys; from drake_hfp.cli import main; sys.exit(main())", "list"],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            env=env,
+            timeout=120,
+        )
     finally:
         os.close(write_end)
     stderr = done.stderr.decode()

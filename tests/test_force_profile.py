@@ -6,8 +6,16 @@ import numpy as np
 import pytest
 
 from drake_hfp.systems.exact_trajectory import after
-from drake_hfp.systems.force_profile import (Constant, ForceProfile, ForceProfileSource, Piecewise, Ramp, Sine, Sum,
-                                             _ProfileLeaf)
+from drake_hfp.systems.force_profile import (
+    Constant,
+    ForceProfile,
+    ForceProfileSource,
+    Piecewise,
+    Ramp,
+    Sine,
+    Sum,
+    _ProfileLeaf,
+)
 
 
 def evaluate(profile, times):
@@ -45,11 +53,14 @@ def test_sine_5_4():
     assert np.allclose(fdot, 0.2 * np.cos(0.2 * t), atol=1e-12)
 
 
-@pytest.mark.parametrize("profile", [
-    Ramp(start=2.0, end=7.0, t_start=1.0, duration=2.0, smooth=True),
-    Sine(offset=5, amplitude=2, omega=1.3, phase=0.4),
-    Piecewise(times=[0.0, 2.0], pieces=[Constant(4.0), Sine(offset=4, amplitude=1, omega=2.0, phase=-4.0)]),
-])
+@pytest.mark.parametrize(
+    "profile",
+    [
+        Ramp(start=2.0, end=7.0, t_start=1.0, duration=2.0, smooth=True),
+        Sine(offset=5, amplitude=2, omega=1.3, phase=0.4),
+        Piecewise(times=[0.0, 2.0], pieces=[Constant(4.0), Sine(offset=4, amplitude=1, omega=2.0, phase=-4.0)]),
+    ],
+)
 def test_rate_is_the_derivative(profile):
     """The rate output equals the central difference of the force output."""
     t = np.linspace(0.05, 4.95, 50)
@@ -83,19 +94,33 @@ def test_negative_force_is_refused():
         Ramp(start=0, end=1, t_start=0, duration=0)
 
 
-@pytest.mark.parametrize("profile", [
-    Constant(10.0),
-    Sum([Constant(10.0), Ramp(start=0.0, end=3.0, t_start=12.0, duration=1.0)]),
-    Ramp(start=2.0, end=7.0, t_start=1.5, duration=2.0, smooth=True),
-    Sine(offset=10.0, amplitude=1.0, omega=0.2),
-    Sine(offset=5.0, amplitude=-2.0, omega=3.1, phase=0.7),
-    Sum([Constant(3.0), Sine(offset=5.0, amplitude=1.0, omega=2.0, phase=0.3),
-         Ramp(start=1.0, end=4.0, t_start=0.5, duration=0.3),
-         Ramp(start=0.0, end=2.0, t_start=0.6, duration=1.0, smooth=True)]),
-    Piecewise(times=[0.0, 2.0, 5.0], pieces=[Constant(4.0), Sum([Constant(4.0), Ramp(start=0.0, end=2.0, t_start=1.0,
-                                                                                      duration=2.5)]),
-                                             Sine(offset=8.0, amplitude=1.0, omega=1.0)]),
-], ids=["constant", "thesis-ramp", "smooth-ramp", "thesis-sine", "fast-sine", "sum", "piecewise"])
+@pytest.mark.parametrize(
+    "profile",
+    [
+        Constant(10.0),
+        Sum([Constant(10.0), Ramp(start=0.0, end=3.0, t_start=12.0, duration=1.0)]),
+        Ramp(start=2.0, end=7.0, t_start=1.5, duration=2.0, smooth=True),
+        Sine(offset=10.0, amplitude=1.0, omega=0.2),
+        Sine(offset=5.0, amplitude=-2.0, omega=3.1, phase=0.7),
+        Sum(
+            [
+                Constant(3.0),
+                Sine(offset=5.0, amplitude=1.0, omega=2.0, phase=0.3),
+                Ramp(start=1.0, end=4.0, t_start=0.5, duration=0.3),
+                Ramp(start=0.0, end=2.0, t_start=0.6, duration=1.0, smooth=True),
+            ]
+        ),
+        Piecewise(
+            times=[0.0, 2.0, 5.0],
+            pieces=[
+                Constant(4.0),
+                Sum([Constant(4.0), Ramp(start=0.0, end=2.0, t_start=1.0, duration=2.5)]),
+                Sine(offset=8.0, amplitude=1.0, omega=1.0),
+            ],
+        ),
+    ],
+    ids=["constant", "thesis-ramp", "smooth-ramp", "thesis-sine", "fast-sine", "sum", "piecewise"],
+)
 def test_compiled_source_equals_the_profile(profile):
     """The C++ source equals the profile's value() and rate() to 1e-12, on a grid and at every break.
 
@@ -106,8 +131,15 @@ def test_compiled_source_equals_the_profile(profile):
     assert source.compiled
     context = source.CreateDefaultContext()
     breaks = np.array(profile.breaks())
-    times = np.concatenate([np.linspace(-3.0, 80.0, 8001), breaks, np.nextafter(breaks, -np.inf),
-                            [after(b) for b in breaks], np.arange(0.0, 20.0, 1e-3)])
+    times = np.concatenate(
+        [
+            np.linspace(-3.0, 80.0, 8001),
+            breaks,
+            np.nextafter(breaks, -np.inf),
+            [after(b) for b in breaks],
+            np.arange(0.0, 20.0, 1e-3),
+        ]
+    )
     ramp_starts = [b for b in breaks if after(b) > np.nextafter(b, np.inf)]
     worst = [0.0, 0.0]
     for t in times:

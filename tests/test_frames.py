@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from rotations import random_rotation
 
 from drake_hfp.frames import (
     Gamma,
@@ -16,7 +17,6 @@ from drake_hfp.frames import (
     tool_rates_from_task_rates,
 )
 from drake_hfp.oat import Phi, R_from_oat
-from rotations import random_rotation
 
 PI = math.pi
 H = 1e-5  # central-difference step, s

@@ -43,8 +43,7 @@ class Rig:
         self.sensors, self.logs = [], []
         for config in configs:
             sensor = builder.AddSystem(ForceTorqueSensor(self.plant, self.robot, config))
-            builder.Connect(self.plant.get_reaction_forces_output_port(),
-                            sensor.GetInputPort("reaction_forces"))
+            builder.Connect(self.plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
             builder.Connect(self.plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
             self.sensors.append(sensor)
             if log:
@@ -77,8 +76,7 @@ class Rig:
         self.simulator.AdvanceTo((k + 0.5) * T)
         sensor = self.sensors[i]
         sc = sensor.GetMyContextFromRoot(self.context)
-        return (sensor.GetOutputPort("wrench_S").Eval(sc).copy(),
-                sensor.GetOutputPort("wrench_C").Eval(sc).copy())
+        return (sensor.GetOutputPort("wrench_S").Eval(sc).copy(), sensor.GetOutputPort("wrench_C").Eval(sc).copy())
 
     def X(self, A, B):
         return self.plant.CalcRelativeTransform(self.plant_context, A, B)
@@ -165,8 +163,12 @@ def test_low_pass_step_response_is_exact():
     carries the load: sample k holds the data of time t_k + T, and with the
     filter starting at 0 its output is the continuous response at that time.
     """
-    rig = Rig(configs=[IDEAL, ForceTorqueSensorConfig(cutoff_hz=20.0)], gravity=False,
-              f_C=(3.0, -4.5, 7.25), tau_C=(0.1, 0.2, -0.3))
+    rig = Rig(
+        configs=[IDEAL, ForceTorqueSensorConfig(cutoff_hz=20.0)],
+        gravity=False,
+        f_C=(3.0, -4.5, 7.25),
+        tau_C=(0.1, 0.2, -0.3),
+    )
     final_S, final_C = rig.read_sample(0, i=0)  # the unfiltered sensor sees the load at the first sample
     assert np.max(np.abs(final_C - [3.0, -4.5, 7.25, 0.1, 0.2, -0.3])) < 1e-9, final_C
     for k in range(0, 40):
@@ -193,7 +195,7 @@ def test_noise_statistics_and_determinism():
     assert np.all(np.abs(noise.std(axis=0) / std - 1) < 0.05), noise.std(axis=0) / std
     assert np.all(np.abs(noise.mean(axis=0)) < 4 * std / math.sqrt(n)), noise.mean(axis=0)
     assert np.array_equal(data[1], data[2])  # another sensor instance with the same seed
-    assert not np.any(np.all(noise[4096:] == noise[:n - 4096], axis=1))  # no repeat after a block
+    assert not np.any(np.all(noise[4096:] == noise[: n - 4096], axis=1))  # no repeat after a block
     different = data[3] - data[0]
     assert not np.any(np.isclose(different, noise, rtol=0, atol=1e-12).all(axis=1))
     # A fresh context starts the stream again: identical samples.
@@ -208,10 +210,17 @@ def test_bias_and_saturation():
     """The bias is added to the reading, and the biased reading is clipped per axis to the range."""
     bias = [0.5, -1.0, 2.0, 0.01, -0.02, 0.03]
     limits = [5.0, 0.0, 5.0, 0.05, math.inf, 0.01]  # 0 and inf: no limit on that axis
-    rig = Rig(configs=[IDEAL, ForceTorqueSensorConfig(bias=bias),
-                       ForceTorqueSensorConfig(saturation=limits),
-                       ForceTorqueSensorConfig(bias=bias, saturation=limits)],
-              gravity=False, f_C=(8.0, -2.0, -12.0), tau_C=(0, 0, 0.02))
+    rig = Rig(
+        configs=[
+            IDEAL,
+            ForceTorqueSensorConfig(bias=bias),
+            ForceTorqueSensorConfig(saturation=limits),
+            ForceTorqueSensorConfig(bias=bias, saturation=limits),
+        ],
+        gravity=False,
+        f_C=(8.0, -2.0, -12.0),
+        tau_C=(0, 0, 0.02),
+    )
     X_SC = rig.X(rig.robot.ft_sensor, rig.robot.tool_tip)
     true_S, _ = rig.read_sample(3, i=0)
     bound = np.array([5.0, np.inf, 5.0, 0.05, np.inf, 0.01])
@@ -224,15 +233,18 @@ def test_bias_and_saturation():
         assert np.max(np.abs(w_C - shift_S_to_C(X_SC, expected_S))) < 1e-12, (i, w_C)
 
 
-@pytest.mark.parametrize("field, value", [
-    ("noise_std", [0.1, 0.1, -0.1, 0, 0, 0]),
-    ("noise_std", [0.1, 0.1, 0.1]),
-    ("bias", [0.0] * 5),
-    ("saturation", [1, 1, 1, 1, 1, -1]),
-    ("period", 0.0),
-    ("cutoff_hz", -1.0),
-    ("seed", -3),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("noise_std", [0.1, 0.1, -0.1, 0, 0, 0]),
+        ("noise_std", [0.1, 0.1, 0.1]),
+        ("bias", [0.0] * 5),
+        ("saturation", [1, 1, 1, 1, 1, -1]),
+        ("period", 0.0),
+        ("cutoff_hz", -1.0),
+        ("seed", -3),
+    ],
+)
 def test_config_validation_names_the_field(field, value):
     """A negative std, a wrong length or an out-of-range value raises ValueError naming the field."""
     with pytest.raises(ValueError, match=field):
@@ -241,7 +253,9 @@ def test_config_validation_names_the_field(field, value):
 
 def test_yaml_config_is_validated_by_the_sensor():
     """A YAML-loaded config round-trips, and a bad one (the loader skips __post_init__) is refused."""
-    good = yaml_load_typed(schema=ForceTorqueSensorConfig, data="""
+    good = yaml_load_typed(
+        schema=ForceTorqueSensorConfig,
+        data="""
         period: 0.002
         gravity_compensation: true
         bias: [1, 2, 3, 0.1, 0.2, 0.3]
@@ -249,7 +263,8 @@ def test_yaml_config_is_validated_by_the_sensor():
         seed: 4
         cutoff_hz: 20
         saturation: [.inf, .inf, 100, 0, 0, 0]
-    """)
+    """,
+    )
     assert good.saturation[2] == 100 and good.gravity_compensation and good.period == 0.002
     bad = yaml_load_typed(schema=ForceTorqueSensorConfig, data="noise_std: [0.5, 0.5, -1, 0, 0, 0]")
     rig = Rig(configs=[good])
@@ -259,8 +274,13 @@ def test_yaml_config_is_validated_by_the_sensor():
 
 def test_filter_starts_at_the_initial_load():
     """With a filter the sensor starts settled: the weight without compensation, zero with it."""
-    rig = Rig(configs=[ForceTorqueSensorConfig(cutoff_hz=2.0),
-                       ForceTorqueSensorConfig(cutoff_hz=2.0, gravity_compensation=True)], q=Q_B)
+    rig = Rig(
+        configs=[
+            ForceTorqueSensorConfig(cutoff_hz=2.0),
+            ForceTorqueSensorConfig(cutoff_hz=2.0, gravity_compensation=True),
+        ],
+        q=Q_B,
+    )
     rig.simulator.Initialize()
     weight = weight_wrench_S(rig)
     for k in (0, 20):
@@ -273,7 +293,13 @@ def test_filter_starts_at_the_initial_load():
 def test_weld_reader_outputs_reaction_pose_and_noise():
     """_WeldReader, the sensor's Python part: [τ; f] of the weld's reaction on its child at Jc (the load at C moved
     there, negated), the child body's pose X_WB (3×4, row-major) and the noise and outlier of sample k."""
-    f_C, tau_C, k, std, seed = np.array([3.0, -4.5, 7.25]), np.array([0.3, -0.2, 0.45]), 5, [0.5, 1, 2, 0.1, 0.2, 0.3], 7
+    f_C, tau_C, k, std, seed = (
+        np.array([3.0, -4.5, 7.25]),
+        np.array([0.3, -0.2, 0.45]),
+        5,
+        [0.5, 1, 2, 0.1, 0.2, 0.3],
+        7,
+    )
     outlier = [1.0, -2.0, 3.0, 0.0, 0.1, 0.0]
     config = ForceTorqueSensorConfig(gravity_compensation=True, noise_std=std, seed=seed, outliers=[[k * T] + outlier])
     rig = Rig(configs=[config], gravity=False, f_C=f_C, tau_C=tau_C)
@@ -283,13 +309,17 @@ def test_weld_reader_outputs_reaction_pose_and_noise():
     reading = reader.GetOutputPort("reading").Eval(reader.GetMyContextFromRoot(rig.context))
     plant, pc = rig.plant, rig.plant_context
     child = plant.GetBodyByName("ft_sensor_body", rig.robot.instance)
-    weld = next(plant.get_joint(i) for i in plant.GetJointIndices(rig.robot.instance)
-                if plant.get_joint(i).child_body().index() == child.index())
+    weld = next(
+        plant.get_joint(i)
+        for i in plant.GetJointIndices(rig.robot.instance)
+        if plant.get_joint(i).child_body().index() == child.index()
+    )
     X_JcC = plant.CalcRelativeTransform(pc, weld.frame_on_child(), rig.robot.tool_tip)
     f_Jc = X_JcC.rotation().matrix() @ f_C
     tau_Jc = X_JcC.rotation().matrix() @ tau_C + np.cross(X_JcC.translation(), f_Jc)
     np.testing.assert_allclose(reading[:6], -np.concatenate([tau_Jc, f_Jc]), rtol=0, atol=1e-9)
-    np.testing.assert_allclose(reading[6:18], plant.EvalBodyPoseInWorld(pc, child).GetAsMatrix34().ravel(),
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        reading[6:18], plant.EvalBodyPoseInWorld(pc, child).GetAsMatrix34().ravel(), rtol=0, atol=1e-15
+    )
     z_k = np.random.default_rng([seed, k // 4096]).standard_normal((4096, 6))[k % 4096]
     np.testing.assert_allclose(reading[18:], np.asarray(std) * z_k + outlier, rtol=0, atol=1e-15)

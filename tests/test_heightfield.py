@@ -5,10 +5,10 @@ import pathlib
 
 import numpy as np
 import pytest
-from pydrake.math import RigidTransform, RollPitchYaw
-
 from mesh_reference import signed_distance as mesh_signed_distance
+from pydrake.math import RigidTransform, RollPitchYaw
 from test_surfaces import assert_watertight_outward
+
 from drake_hfp.scenario import ScenarioError, load_scenario
 from drake_hfp.simulate import simulate
 from drake_hfp.surfaces import (
@@ -48,11 +48,21 @@ def test_gradient_and_hessian_match_finite_differences(name):
     rng = np.random.default_rng(1)
     x, y = rng.uniform(-0.1, 0.1, 50), rng.uniform(-0.1, 0.1, 50)
     step = 1e-6
-    fd_grad = np.stack([(relief.h(x + step, y) - relief.h(x - step, y)) / (2 * step),
-                        (relief.h(x, y + step) - relief.h(x, y - step)) / (2 * step)], axis=-1)
+    fd_grad = np.stack(
+        [
+            (relief.h(x + step, y) - relief.h(x - step, y)) / (2 * step),
+            (relief.h(x, y + step) - relief.h(x, y - step)) / (2 * step),
+        ],
+        axis=-1,
+    )
     np.testing.assert_allclose(relief.gradient(x, y), fd_grad, atol=1e-7)
-    fd_hess = np.stack([(relief.gradient(x + step, y) - relief.gradient(x - step, y)) / (2 * step),
-                        (relief.gradient(x, y + step) - relief.gradient(x, y - step)) / (2 * step)], axis=-2)
+    fd_hess = np.stack(
+        [
+            (relief.gradient(x + step, y) - relief.gradient(x - step, y)) / (2 * step),
+            (relief.gradient(x, y + step) - relief.gradient(x, y - step)) / (2 * step),
+        ],
+        axis=-2,
+    )
     np.testing.assert_allclose(relief.hessian(x, y), fd_hess, atol=1e-5)
     np.testing.assert_allclose(relief.hessian(x, y), np.swapaxes(relief.hessian(x, y), -1, -2))
 
@@ -129,8 +139,9 @@ def test_noise_is_seeded_and_the_metrics_use_the_noisy_mesh():
     X_TS = RigidTransform(RollPitchYaw(POSE[3:]), POSE[:3])
     p_S = noisy.vertices[:200:7] + [0.0, 0.0, 0.003]
     d_ref, _ = mesh_signed_distance(noisy.vertices, noisy.faces, p_S)
-    np.testing.assert_allclose(geometry.signed_distance(p_S @ X_TS.rotation().matrix().T + X_TS.translation()),
-                               d_ref, atol=1e-12)
+    np.testing.assert_allclose(
+        geometry.signed_distance(p_S @ X_TS.rotation().matrix().T + X_TS.translation()), d_ref, atol=1e-12
+    )
 
 
 def brute_force_distance(relief, p, lo=-0.16, hi=0.16, n=801, m=81):
@@ -192,21 +203,24 @@ def test_closest_point_on_a_crest_from_beyond_its_centre_of_curvature():
     np.testing.assert_allclose(g.normal([0.0, 0.0, 0.05]), [0.0, 0.0, 1.0], atol=1e-12)
 
 
-@pytest.mark.parametrize("surface, field_path", [
-    (HeightField(relief=Waves(wavelength=0.0)), "HeightField.relief.wavelength"),
-    (HeightField(relief=Waves(amplitude=-0.01)), "HeightField.relief.amplitude"),
-    (HeightField(relief=Ridge(width=-1.0)), "HeightField.relief.width"),
-    (HeightField(relief=Saddle(radius_y=0.0)), "HeightField.relief.radius_y"),
-    (HeightField(relief=Dome(radius=0.2)), "HeightField.x_range, y_range: the rectangle reaches 0.2121 m"),
-    (HeightField(relief=TiltedPlane(slope_deg=90.0)), "HeightField.relief.slope_deg"),
-    (HeightField(x_range=[0.1, 0.1]), "HeightField.x_range"),
-    (HeightField(thickness=0.0), "HeightField.thickness"),
-    (HeightField(facet=0.1), "HeightField.facet = 0.1 m is more than a quarter"),
-    (HeightField(facet=0.0002), "HeightField.facet = 0.0002 m gives 4,518,000 triangles"),
-    (HeightField(noise_std=-1e-4), "HeightField.noise_std"),
-    (HeightField(noise_seed=-1), "HeightField.noise_seed"),
-    (HeightField(pose=[0.0, 0.0]), "HeightField.pose"),
-])
+@pytest.mark.parametrize(
+    "surface, field_path",
+    [
+        (HeightField(relief=Waves(wavelength=0.0)), "HeightField.relief.wavelength"),
+        (HeightField(relief=Waves(amplitude=-0.01)), "HeightField.relief.amplitude"),
+        (HeightField(relief=Ridge(width=-1.0)), "HeightField.relief.width"),
+        (HeightField(relief=Saddle(radius_y=0.0)), "HeightField.relief.radius_y"),
+        (HeightField(relief=Dome(radius=0.2)), "HeightField.x_range, y_range: the rectangle reaches 0.2121 m"),
+        (HeightField(relief=TiltedPlane(slope_deg=90.0)), "HeightField.relief.slope_deg"),
+        (HeightField(x_range=[0.1, 0.1]), "HeightField.x_range"),
+        (HeightField(thickness=0.0), "HeightField.thickness"),
+        (HeightField(facet=0.1), "HeightField.facet = 0.1 m is more than a quarter"),
+        (HeightField(facet=0.0002), "HeightField.facet = 0.0002 m gives 4,518,000 triangles"),
+        (HeightField(noise_std=-1e-4), "HeightField.noise_std"),
+        (HeightField(noise_seed=-1), "HeightField.noise_seed"),
+        (HeightField(pose=[0.0, 0.0]), "HeightField.pose"),
+    ],
+)
 def test_invalid_height_field_names_the_field(surface, field_path):
     """A bad value is a SurfaceError whose message names the field (and the triangle count)."""
     with pytest.raises(SurfaceError, match=field_path.replace(".", r"\.").replace("(", r"\(")):
@@ -309,6 +323,7 @@ def test_shipped_example_stl_gives_hydroelastic_contact_on_a_crest():
     import dataclasses
 
     from test_surfaces import CASES, build_and_press
+
     from drake_hfp.surfaces import UserMesh
 
     crest = np.array([0.5, 0.35, -0.2])  # T; the crest (x, y) = (λ/4, λ_y/4) of the example's frame

@@ -52,9 +52,16 @@ def _stretch_q(t, stretches):
 def test_events_are_the_stretches_within_one_degree():
     """Two stretches of joint 5, one of joint 2 at its upper limit and one at the end of the log: four events."""
     t = np.arange(0, 2.0, 1e-3)
-    q = _stretch_q(t, [(4, 0.1, 0.3, "lower", 0.5 * JOINT_LIMIT_BAND), (4, 0.5, 0.6, "lower", -0.01),
-                       (1, 0.2, 0.25, "upper", 0.9 * JOINT_LIMIT_BAND), (0, 1.9, 3.0, "lower", 0.0),
-                       (2, 1.0, 1.5, "upper", 1.1 * JOINT_LIMIT_BAND)])  # 1.1° away: not an event
+    q = _stretch_q(
+        t,
+        [
+            (4, 0.1, 0.3, "lower", 0.5 * JOINT_LIMIT_BAND),
+            (4, 0.5, 0.6, "lower", -0.01),
+            (1, 0.2, 0.25, "upper", 0.9 * JOINT_LIMIT_BAND),
+            (0, 1.9, 3.0, "lower", 0.0),
+            (2, 1.0, 1.5, "upper", 1.1 * JOINT_LIMIT_BAND),
+        ],
+    )  # 1.1° away: not an event
     events = joint_limit_events(t, q, LOWER, UPPER)
     assert [(e["joint"], e["limit"]) for e in events] == [(5, "lower"), (2, "upper"), (5, "lower"), (1, "lower")]
     assert [e["t_start_s"] for e in events] == pytest.approx([0.1, 0.2, 0.5, 1.9])
@@ -71,10 +78,17 @@ def test_no_event_when_every_joint_is_clear():
 
 
 def test_event_line_names_joint_limit_and_time():
-    event = {"joint": 5, "t_start_s": 0.863, "duration_s": 0.168, "limit": "lower", "limit_deg": -100.0,
-             "closest_deg": 0.005}
-    assert describe_event(event) == ("joint 5 within 1° of its lower limit -100.0° for 0.168 s from t = 0.863 s "
-                                     "(closest 0.01°)")
+    event = {
+        "joint": 5,
+        "t_start_s": 0.863,
+        "duration_s": 0.168,
+        "limit": "lower",
+        "limit_deg": -100.0,
+        "closest_deg": 0.005,
+    }
+    assert describe_event(event) == (
+        "joint 5 within 1° of its lower limit -100.0° for 0.168 s from t = 0.863 s (closest 0.01°)"
+    )
 
 
 def test_watch_stops_within_the_band_and_names_angle_and_limit():
@@ -84,8 +98,9 @@ def test_watch_stops_within_the_band_and_names_angle_and_limit():
     q[4] = LOWER[4] + 1.01 * JOINT_LIMIT_BAND
     assert watch.update(q) is None
     q[4] = LOWER[4] + 0.99 * JOINT_LIMIT_BAND
-    assert watch.update(q) == ("joint 5 at -99.01° is within 1° of its lower limit -100.0° "
-                               "(safety.stop_at_joint_limit)")
+    assert watch.update(q) == (
+        "joint 5 at -99.01° is within 1° of its lower limit -100.0° (safety.stop_at_joint_limit)"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -122,8 +137,9 @@ def test_run_records_the_wrist_at_its_limit(wrist_run):
     for event, (k0, k1) in zip(events, stretches):
         assert event["t_start_s"] == pytest.approx(log["t"][k0])
         assert event["duration_s"] == pytest.approx((k1 - k0) * 1e-3)
-        assert event["closest_deg"] == pytest.approx(np.degrees(np.min(log["q"][k0:k1, 4]) - LOWER[4]),
-                                                     abs=float32_ulp_deg)
+        assert event["closest_deg"] == pytest.approx(
+            np.degrees(np.min(log["q"][k0:k1, 4]) - LOWER[4]), abs=float32_ulp_deg
+        )
     others = np.delete(log["q"], 4, axis=1)
     assert np.all(np.minimum(others - np.delete(LOWER, 4), np.delete(UPPER, 4) - others) >= JOINT_LIMIT_BAND)
 
@@ -132,13 +148,16 @@ def test_run_warns_before_and_after(wrist_run):
     """One reach warning before the run (joint 5, and when) and one line per event after it, on stderr and in metrics."""
     _, err, metrics, _ = wrist_run
     reach, *event_lines = metrics["warnings"]
-    assert reach.startswith("reach: on the start's IK branch the predicted poses bring joint 5 within 1° of its "
-                            "limit at t = 0.")
+    assert reach.startswith(
+        "reach: on the start's IK branch the predicted poses bring joint 5 within 1° of its limit at t = 0."
+    )
     assert "4.0° beyond its limit -100.0°" in reach
     # the wrist's stop puts a force on the sensor (the switch to contact) with no surface: the loss test then
     # declares a contact loss, reported after the joint-limit events
-    assert event_lines == ([describe_event(event) for event in metrics["joint_limit_events"]]
-                           + [describe_loss(event) for event in metrics["contact_loss_events"]])
+    assert event_lines == (
+        [describe_event(event) for event in metrics["joint_limit_events"]]
+        + [describe_loss(event) for event in metrics["contact_loss_events"]]
+    )
     lines = [line for line in err.splitlines() if line.startswith("drake-hfp: warning: ")]
     assert lines == [f"drake-hfp: warning: {line}" for line in (reach, *event_lines)]
 

@@ -15,8 +15,16 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import (FixedOffsetFrame, JacobianWrtVariable, MultibodyForces, PrismaticJoint,
-                                    RevoluteJoint, RotationalInertia, SpatialInertia, WeldJoint)
+from pydrake.multibody.tree import (
+    FixedOffsetFrame,
+    JacobianWrtVariable,
+    MultibodyForces,
+    PrismaticJoint,
+    RevoluteJoint,
+    RotationalInertia,
+    SpatialInertia,
+    WeldJoint,
+)
 
 from drake_hfp import kernel
 from drake_hfp.robot import make_robot_plant
@@ -51,22 +59,27 @@ def check_against_plant(plant, context, tool, task, model, data, q, v, a):
     assert_rel(views.R_TC, X_TC.rotation().matrix(), "R_TC")
     for frame, J, Jdotv in ((task, views.J_T, views.Jdotv_T), (tool, views.J_C, views.Jdotv_C)):
         J_drake = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, tool, np.zeros(3), task, frame)
-        A_drake = plant.CalcBiasSpatialAcceleration(context, JacobianWrtVariable.kV, tool, np.zeros(3), task,
-                                                    frame).get_coeffs()
+        A_drake = plant.CalcBiasSpatialAcceleration(
+            context, JacobianWrtVariable.kV, tool, np.zeros(3), task, frame
+        ).get_coeffs()
         assert_rel(J, J_drake[V_FIRST], f"J expressed in {frame.name()}")
         assert_rel(Jdotv, A_drake[V_FIRST], f"J̇q̇ expressed in {frame.name()}")
     forces = MultibodyForces(plant)
     plant.CalcForceElementsContribution(context, forces)
-    assert_rel(kernel.inverse_dynamics(model, data, a, True), plant.CalcInverseDynamics(context, a, forces),
-               "inverse dynamics")
+    assert_rel(
+        kernel.inverse_dynamics(model, data, a, True), plant.CalcInverseDynamics(context, a, forces), "inverse dynamics"
+    )
     assert_rel(kernel.mass_matrix(model, data), plant.CalcMassMatrix(context), "mass matrix")
     assert_rel(kernel.gravity_forces(model, data), plant.CalcGravityGeneralizedForces(context), "gravity forces")
     assert_rel(kernel.bias_term(model, data), plant.CalcBiasTerm(context), "bias term")
     assert_rel(kernel.rnea(model, data, q, v, a), plant.CalcInverseDynamics(context, a, forces), "rnea")
 
 
-@pytest.mark.parametrize("X_ST, errors", [(None, None), (None, ERRORS), (X_ST_MOVED, None), (X_ST_MOVED, ERRORS)],
-                         ids=["exact", "mass-errors", "moved-task-frame", "moved-and-mass-errors"])
+@pytest.mark.parametrize(
+    "X_ST, errors",
+    [(None, None), (None, ERRORS), (X_ST_MOVED, None), (X_ST_MOVED, ERRORS)],
+    ids=["exact", "mass-errors", "moved-task-frame", "moved-and-mass-errors"],
+)
 def test_kernel_matches_the_controller_plant(X_ST, errors):
     """At 40 random states: pose, Jacobians and J̇q̇ in T and C, inverse dynamics, D, C q̇, τ_g agree to 1e-9."""
     model = ControllerModel(X_ST, errors)  # its plant and context, mass errors applied
@@ -114,8 +127,7 @@ def branched_plant():
     def body(name):
         mass = rng.uniform(0.5, 3.0)
         central = RotationalInertia(0.02, 0.03, 0.04, 0.001, -0.002, 0.003) * mass
-        return plant.AddRigidBody(name, SpatialInertia.MakeFromCentralInertia(mass, rng.uniform(-0.1, 0.1, 3),
-                                                                              central))
+        return plant.AddRigidBody(name, SpatialInertia.MakeFromCentralInertia(mass, rng.uniform(-0.1, 0.1, 3), central))
 
     A, B, C, E = body("A"), body("B"), body("C"), body("E")
     X = lambda rpy, p: RigidTransform(RollPitchYaw(*rpy), p)  # noqa: E731
@@ -157,12 +169,17 @@ def test_kernel_rejects_what_it_cannot_represent():
     plant.AddJoint(PrismaticJoint("slide", plant.world_frame(), body.body_frame(), [1.0, 0.0, 0.0]))
     plant.Finalize()
     with pytest.raises(ValueError, match="slide is a prismatic joint"):
-        kernel.kernel_model_from_plant(plant, plant.CreateDefaultContext(), tool_frame=body.body_frame(),
-                                       task_frame=plant.world_frame())
+        kernel.kernel_model_from_plant(
+            plant, plant.CreateDefaultContext(), tool_frame=body.body_frame(), task_frame=plant.world_frame()
+        )
     robot = make_robot_plant()
     with pytest.raises(ValueError, match="task frame link3 moves"):
-        kernel.kernel_model_from_plant(robot.plant, robot.plant.CreateDefaultContext(), tool_frame=robot.tool_tip,
-                                       task_frame=robot.plant.GetFrameByName("link3"))
+        kernel.kernel_model_from_plant(
+            robot.plant,
+            robot.plant.CreateDefaultContext(),
+            tool_frame=robot.tool_tip,
+            task_frame=robot.plant.GetFrameByName("link3"),
+        )
 
 
 def test_flat_model_and_workspace_round_trip():

@@ -27,11 +27,22 @@ def package_leaf_systems() -> set[type]:
 
 def test_every_leaf_system_is_named_by_a_test_module():
     """Each LeafSystem subclass of the package appears by name in some tests/test_*.py other than this one."""
-    texts = {path.name: path.read_text() for path in TESTS.glob("test_*.py") if path.name != pathlib.Path(__file__).name}
+    texts = {
+        path.name: path.read_text() for path in TESTS.glob("test_*.py") if path.name != pathlib.Path(__file__).name
+    }
     systems = package_leaf_systems()
     names = {cls.__name__ for cls in systems}
-    assert {"ToolHybrid", "TaskHybrid", "ToolComputedTorque", "TaskComputedTorque", "JointComputedTorque",
-            "ContactGroundTruth"} <= names, names
-    unnamed = sorted(f"{cls.__module__}.{cls.__qualname__}" for cls in systems
-                     if not any(re.search(rf"\b{re.escape(cls.__name__)}\b", text) for text in texts.values()))
+    assert {
+        "ToolHybrid",
+        "TaskHybrid",
+        "ToolComputedTorque",
+        "TaskComputedTorque",
+        "JointComputedTorque",
+        "ContactGroundTruth",
+    } <= names, names
+    unnamed = sorted(
+        f"{cls.__module__}.{cls.__qualname__}"
+        for cls in systems
+        if not any(re.search(rf"\b{re.escape(cls.__name__)}\b", text) for text in texts.values())
+    )
     assert not unnamed, f"LeafSystems that no test module names: {unnamed}"

@@ -30,7 +30,11 @@ def test_every_key_documents_how_it_is_stored():
     for key, doc in LOG_KEYS.items():
         assert f" {stored_dtype(key).name} " in f" {doc.replace(':', ' ')} ", (key, doc)
     assert {stored_dtype(k).name for k in ("t", "mode", "in_contact", "torque_clipped", "q")} == {
-        "float64", "int8", "bool", "float32"}
+        "float64",
+        "int8",
+        "bool",
+        "float32",
+    }
 
 
 def test_saved_log_loads_with_np_load_as_documented(table_log, tmp_path):
@@ -47,8 +51,9 @@ def test_saved_log_loads_with_np_load_as_documented(table_log, tmp_path):
             assert np.array_equal(value, expected, equal_nan=value.dtype.kind == "f"), key
         assert np.array_equal(saved["t"], log["t"])  # exact sample times
         assert set(np.unique(saved["mode"])) <= {0, 1, 2} and saved["in_contact"].any()
-        assert np.array_equal(saved["mode"], log["mode"]) and np.array_equal(saved["torque_clipped"],
-                                                                              log["torque_clipped"] > 0.5)
+        assert np.array_equal(saved["mode"], log["mode"]) and np.array_equal(
+            saved["torque_clipped"], log["torque_clipped"] > 0.5
+        )
 
 
 def test_same_log_same_bytes_and_smaller_than_float64(table_log, tmp_path):

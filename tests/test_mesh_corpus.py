@@ -102,9 +102,7 @@ EXPECTED = {
 
 
 def corpus_script():
-    spec = importlib.util.spec_from_file_location(
-        "make_corpus", CORPUS / "make_corpus.py"
-    )
+    spec = importlib.util.spec_from_file_location("make_corpus", CORPUS / "make_corpus.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -115,13 +113,9 @@ def test_corpus_files_are_what_make_corpus_writes():
     written = corpus_script().corpus()
     assert len(written) >= 10
     assert sorted(written) == sorted(EXPECTED)
-    assert sorted(
-        p.name for p in CORPUS.iterdir() if p.suffix != ".py" and p.name != "README.md"
-    ) == sorted(EXPECTED)
+    assert sorted(p.name for p in CORPUS.iterdir() if p.suffix != ".py" and p.name != "README.md") == sorted(EXPECTED)
     for name, data in written.items():
-        assert (CORPUS / name).read_bytes() == data, (
-            f"{name}: run python tests/data/meshes/make_corpus.py"
-        )
+        assert (CORPUS / name).read_bytes() == data, f"{name}: run python tests/data/meshes/make_corpus.py"
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
@@ -137,14 +131,10 @@ def test_each_malformed_mesh_is_refused_or_repaired_naming_the_file(name):
         assert "\n" not in text
         return
     loaded = load_user_mesh(UserMesh(file=name), base_dir=CORPUS)
-    assert loaded.repairs and all(
-        note.startswith(f"mesh file {path}: ") for note in loaded.repairs
-    )
+    assert loaded.repairs and all(note.startswith(f"mesh file {path}: ") for note in loaded.repairs)
     assert any(message in note for note in loaded.repairs), loaded.repairs
     assert loaded.mesh.closedness_problem() is None and loaded.mesh.signed_volume() > 0
-    d, n = make_surface_geometry(
-        UserMesh(file=name), base_dir=CORPUS
-    ).signed_distance_and_normal([0.0, 0.0, 0.2])
+    d, n = make_surface_geometry(UserMesh(file=name), base_dir=CORPUS).signed_distance_and_normal([0.0, 0.0, 0.2])
     assert math.isfinite(d) and d > 0 and np.isfinite(n).all()
 
 
@@ -163,15 +153,9 @@ def test_a_repaired_cube_is_the_cube():
 
 def test_millimetres_with_scale_and_a_clean_mesh_need_no_repair():
     """The millimetre cube with scale 0.001 is a 0.2 m cube; a clean closed mesh gets no note."""
-    loaded = load_user_mesh(
-        UserMesh(file="millimetres.stl", scale=0.001), base_dir=CORPUS
-    )
-    assert (
-        loaded.repairs == ()
-    )  # STL repeats every vertex by design: merging them is no repair
-    assert np.ptp(loaded.mesh.vertices, axis=0) == pytest.approx(
-        [0.2, 0.2, 0.2], rel=1e-6
-    )
+    loaded = load_user_mesh(UserMesh(file="millimetres.stl", scale=0.001), base_dir=CORPUS)
+    assert loaded.repairs == ()  # STL repeats every vertex by design: merging them is no repair
+    assert np.ptp(loaded.mesh.vertices, axis=0) == pytest.approx([0.2, 0.2, 0.2], rel=1e-6)
     with pytest.raises(
         SurfaceMeshError,
         match=r"is 0\.2 mm across at scale 1e-06 .* is the file in metres already",
@@ -196,12 +180,8 @@ def test_a_winding_fix_keeps_the_majority():
     faces = script.CUBE_F.copy()
     faces[:5] = faces[:5, ::-1]
     mesh, notes = prepare_mesh(TriangleMesh(script.CUBE_V, faces), "mesh file cube.obj")
-    assert notes == [
-        "mesh file cube.obj: 5 triangles of 12 ran against their neighbours; reversed"
-    ]
-    np.testing.assert_allclose(
-        mesh.face_normals(), TriangleMesh(script.CUBE_V, script.CUBE_F).face_normals()
-    )
+    assert notes == ["mesh file cube.obj: 5 triangles of 12 ran against their neighbours; reversed"]
+    np.testing.assert_allclose(mesh.face_normals(), TriangleMesh(script.CUBE_V, script.CUBE_F).face_normals())
 
 
 def test_closed_sheet_is_the_slab_under_it():
@@ -214,9 +194,7 @@ def test_closed_sheet_is_the_slab_under_it():
             [0.0, math.sin(0.3), math.cos(0.3)],
         ]
     )
-    sheet = TriangleMesh(
-        vertices @ R.T + [0.1, 0.2, 0.3], faces
-    )  # tilted 0.3 rad about x, moved
+    sheet = TriangleMesh(vertices @ R.T + [0.1, 0.2, 0.3], faces)  # tilted 0.3 rad about x, moved
     slab, note = close_open_sheet(sheet, "mesh file s.obj", 0.02)
     n = R[:, 2]
     assert "n = (0.000, -0.296, 0.955)" in note and "flat base is 20 mm" in note
@@ -227,16 +205,12 @@ def test_closed_sheet_is_the_slab_under_it():
     # Volume: every top triangle's prism down to the base, (projected area) × (mean height over the base).
     top = sheet.vertices[faces]
     projected = 0.5 * np.cross(top[:, 1] - top[:, 0], top[:, 2] - top[:, 0]) @ n
-    assert slab.signed_volume() == pytest.approx(
-        np.sum(projected * (top @ n - base).mean(axis=1)), rel=1e-12
-    )
+    assert slab.signed_volume() == pytest.approx(np.sum(projected * (top @ n - base).mean(axis=1)), rel=1e-12)
 
 
 def test_cli_warns_of_a_repair_and_records_it(tmp_path, capsys):
     """A run on a mended mesh prints one warning naming surfaces[1].file and the file, and metrics.json keeps it."""
-    (tmp_path / "part.obj").write_bytes(
-        (CORPUS / "duplicate_vertices.obj").read_bytes()
-    )
+    (tmp_path / "part.obj").write_bytes((CORPUS / "duplicate_vertices.obj").read_bytes())
     path = tmp_path / "scenario.yaml"
     path.write_text(
         "duration: 0.05\n" + HYBRID + "surfaces: [!Plane {point: [0, 0, -1.0]}, "
@@ -246,18 +220,8 @@ def test_cli_warns_of_a_repair_and_records_it(tmp_path, capsys):
     err = capsys.readouterr().err
     note = f"surfaces[1].file: mesh file {tmp_path / 'part.obj'}: merged 28 duplicate vertices"
     assert status == 0 and "Traceback" not in err, err
-    assert (
-        sum(
-            note in line
-            for line in err.splitlines()
-            if line.startswith("drake-hfp: warning: ")
-        )
-        == 1
-    ), err
-    assert any(
-        note in w
-        for w in json.loads((tmp_path / "out" / "metrics.json").read_text())["warnings"]
-    )
+    assert sum(note in line for line in err.splitlines() if line.startswith("drake-hfp: warning: ")) == 1, err
+    assert any(note in w for w in json.loads((tmp_path / "out" / "metrics.json").read_text())["warnings"])
 
 
 @pytest.mark.parametrize(
@@ -268,10 +232,7 @@ def test_cli_refuses_a_bad_mesh_in_one_line(tmp_path, capsys, name):
     """A refused mesh is one error line naming surfaces[1].file and the file, with no traceback."""
     (tmp_path / name).write_bytes((CORPUS / name).read_bytes())
     err = user_mesh_run_error(tmp_path, capsys, name)
-    assert (
-        f"{tmp_path / 'scenario.yaml'}: surfaces[1].file: mesh file {tmp_path / name}"
-        in err
-    ), err
+    assert f"{tmp_path / 'scenario.yaml'}: surfaces[1].file: mesh file {tmp_path / name}" in err, err
     assert EXPECTED[name][1] in err, err
 
 
@@ -279,9 +240,7 @@ def test_sheet_thickness_is_checked():
     """UserMesh.thickness must be > 0, named in the error."""
     from drake_hfp.surfaces import SurfaceError
 
-    with pytest.raises(
-        SurfaceError, match=r"UserMesh\.thickness must be > 0, got 0\.0"
-    ):
+    with pytest.raises(SurfaceError, match=r"UserMesh\.thickness must be > 0, got 0\.0"):
         UserMesh(file="scan.stl", thickness=0.0).validate()
 
 
@@ -299,9 +258,7 @@ def test_no_mangled_mesh_gives_a_traceback():
             vertices = 0.05 * rng.normal(size=(int(rng.integers(3, 12)), 3))
             faces = rng.integers(0, len(vertices), size=(int(rng.integers(1, 15)), 3))
         elif how == 1:  # some faces dropped
-            faces = faces[
-                rng.permutation(len(faces))[: rng.integers(1, len(faces) + 1)]
-            ]
+            faces = faces[rng.permutation(len(faces))[: rng.integers(1, len(faces) + 1)]]
         elif how == 2:  # some faces reversed
             flip = rng.random(len(faces)) < 0.3
             faces[flip] = faces[flip, ::-1]
@@ -310,9 +267,7 @@ def test_no_mangled_mesh_gives_a_traceback():
         else:  # one face rewired to random vertices
             faces[rng.integers(0, len(faces))] = rng.integers(0, len(vertices), 3)
         try:
-            mesh, _ = prepare_mesh(
-                TriangleMesh(vertices, faces), "mesh file mangled.obj"
-            )
+            mesh, _ = prepare_mesh(TriangleMesh(vertices, faces), "mesh file mangled.obj")
         except SurfaceMeshError as error:
             assert str(error).startswith("mesh file mangled.obj"), error
             outcomes["refused"] += 1

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 import trimesh
+from test_errors import GOOD_START
+from test_surfaces import CASES, SURFACE_MODELS, build_and_press
 
 from drake_hfp.cli import main
 from drake_hfp.surfaces import SurfaceMeshError, TriangleMesh, UserMesh, make_surface_mesh, read_obj
 from drake_hfp.surfaces.meshes import read_mesh
-from test_errors import GOOD_START
-from test_surfaces import CASES, SURFACE_MODELS, build_and_press
 
 WEDGE = read_obj(SURFACE_MODELS / "wedge.obj")
 FORMATS = {  # suffix, trimesh export arguments
@@ -65,15 +65,21 @@ def inverted_wedge():
 
 
 @pytest.mark.parametrize("fmt", ["stl_binary", "ply_ascii"])
-@pytest.mark.parametrize("make,expected", [
-    (lambda path, fmt: path.with_suffix(FORMATS[fmt][0]).write_bytes(b""), "has no faces (the file is empty)"),
-    (lambda path, fmt: path.with_suffix(FORMATS[fmt][0]).write_bytes(b"\x00\xff\xfe binary garbage" * 5),
-     "is not a readable "),
-    (lambda path, fmt: write_mesh(open_wedge(), path, fmt), "is not a closed surface"),
-    (lambda path, fmt: write_mesh(inverted_wedge(), path, fmt), "its faces point inward"),
-    (lambda path, fmt: path.with_suffix(FORMATS[fmt][0]).mkdir(), "is a folder, not a mesh file"),
-    (lambda path, fmt: None, "not found: it does not exist"),
-], ids=["empty", "garbage", "open", "inward", "folder", "missing"])
+@pytest.mark.parametrize(
+    "make,expected",
+    [
+        (lambda path, fmt: path.with_suffix(FORMATS[fmt][0]).write_bytes(b""), "has no faces (the file is empty)"),
+        (
+            lambda path, fmt: path.with_suffix(FORMATS[fmt][0]).write_bytes(b"\x00\xff\xfe binary garbage" * 5),
+            "is not a readable ",
+        ),
+        (lambda path, fmt: write_mesh(open_wedge(), path, fmt), "is not a closed surface"),
+        (lambda path, fmt: write_mesh(inverted_wedge(), path, fmt), "its faces point inward"),
+        (lambda path, fmt: path.with_suffix(FORMATS[fmt][0]).mkdir(), "is a folder, not a mesh file"),
+        (lambda path, fmt: None, "not found: it does not exist"),
+    ],
+    ids=["empty", "garbage", "open", "inward", "folder", "missing"],
+)
 def test_bad_stl_or_ply_is_one_error_naming_the_field(tmp_path, capsys, fmt, make, expected):
     """Empty, garbage, open, inward, folder or missing STL/PLY: one line naming the file and surfaces[1].file."""
     make(tmp_path / "part", fmt)
@@ -86,8 +92,9 @@ def user_mesh_run_error(tmp_path, capsys, name: str) -> str:
     """The stderr of `drake-hfp run` on a scenario whose surfaces[1] is the mesh file tmp_path/name, which must be
     one error line without a traceback (exit status 1)."""
     path = tmp_path / "scenario.yaml"
-    path.write_text("duration: 0.2\n" + GOOD_START
-                    + f"surfaces: [!Plane {{point: [0, 0, -1.0]}}, !UserMesh {{file: {name}}}]\n")
+    path.write_text(
+        "duration: 0.2\n" + GOOD_START + f"surfaces: [!Plane {{point: [0, 0, -1.0]}}, !UserMesh {{file: {name}}}]\n"
+    )
     status = main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-meshcat"])
     err = capsys.readouterr().err
     assert status == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
@@ -97,8 +104,9 @@ def user_mesh_run_error(tmp_path, capsys, name: str) -> str:
 def test_ply_face_with_a_bad_index_and_a_point_cloud(tmp_path):
     """A PLY face naming a vertex that is not there, and a PLY without faces, are named errors."""
     header = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-    (tmp_path / "bad.ply").write_text(header + "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
-                                      "0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n")
+    (tmp_path / "bad.ply").write_text(
+        header + "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"
+    )
     with pytest.raises(SurfaceMeshError, match=r"bad\.ply: a face refers to vertex 7 .* 3 vertices"):
         read_mesh(tmp_path / "bad.ply")
     (tmp_path / "cloud.ply").write_text(header + "end_header\n0 0 0\n1 0 0\n0 1 0\n")

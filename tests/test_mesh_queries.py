@@ -5,23 +5,23 @@ triangle by another construction (plane projection or edge segments) and signs
 by the winding number, so it shares no code with the fast path.
 """
 
+import mesh_reference
 import numpy as np
 import pytest
+from test_surfaces import SURFACE_MODELS
 
-import mesh_reference
 from drake_hfp.surfaces import (
     HollowSphere,
     ParabolicCylinder,
     UserMesh,
     make_surface_geometry,
     parabolic_slab_mesh,
+    proximity,
     read_obj,
     spherical_shell_mesh,
 )
-from drake_hfp.surfaces import proximity
 from drake_hfp.surfaces.meshes import grid_slab_mesh
 from drake_hfp.surfaces.proximity import EDGE_AB, FACE, VERTEX_A, MeshDistance, closest_point_on_triangles
-from test_surfaces import SURFACE_MODELS
 
 
 def bumpy_slab(n=14, size=0.3):

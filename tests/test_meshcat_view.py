@@ -12,15 +12,30 @@ from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Meshcat, Sphere
 
 from drake_hfp.diagram import build_diagram
 from drake_hfp.meshcat_view import (
-    ACROSS_AZIMUTH_DEG, ACROSS_ELEVATION_DEG, AZIMUTH_DEG, ELEVATION_DEG, VERTICAL_FOV_DEG, WorkCell, camera_pose, find_chromium, frame_work_cell, screenshot, shape_points,
-    view_elevation, view_heading, work_cell)
+    ACROSS_AZIMUTH_DEG,
+    ACROSS_ELEVATION_DEG,
+    AZIMUTH_DEG,
+    ELEVATION_DEG,
+    VERTICAL_FOV_DEG,
+    WorkCell,
+    camera_pose,
+    find_chromium,
+    frame_work_cell,
+    screenshot,
+    shape_points,
+    view_elevation,
+    view_heading,
+    work_cell,
+)
 from drake_hfp.scenario import load_scenario
 from drake_hfp.simulate import simulate
 
 CHROMIUM = find_chromium()
 needs_chromium = pytest.mark.skipif(
-    CHROMIUM is None, reason="no headless Chromium on this machine (apt-get install chromium): the rendered "
-                             "framing of meshcat.html is not checked")
+    CHROMIUM is None,
+    reason="no headless Chromium on this machine (apt-get install chromium): the rendered "
+    "framing of meshcat.html is not checked",
+)
 
 
 def view_tangents(points, camera, target):
@@ -55,13 +70,16 @@ def test_camera_fits_the_points_tightly_and_centred(heading):
     assert math.atan2(back[1], back[0]) == pytest.approx(heading)
 
 
-@pytest.mark.parametrize("shape, inside", [
-    (Box(0.2, 0.4, 0.6), lambda p: np.all(np.abs(p) <= [0.1, 0.2, 0.3], axis=1)),
-    (Sphere(0.3), lambda p: np.linalg.norm(p, axis=1) <= 0.3),
-    (Ellipsoid(0.1, 0.2, 0.3), lambda p: np.sum((p / [0.1, 0.2, 0.3]) ** 2, axis=1) <= 1),
-    (Cylinder(0.1, 0.5), lambda p: (np.hypot(p[:, 0], p[:, 1]) <= 0.1) & (np.abs(p[:, 2]) <= 0.25)),
-    (Capsule(0.1, 0.5), lambda p: np.linalg.norm(p - np.clip(p * [0, 0, 1], -0.25, 0.25), axis=1) <= 0.1),
-])
+@pytest.mark.parametrize(
+    "shape, inside",
+    [
+        (Box(0.2, 0.4, 0.6), lambda p: np.all(np.abs(p) <= [0.1, 0.2, 0.3], axis=1)),
+        (Sphere(0.3), lambda p: np.linalg.norm(p, axis=1) <= 0.3),
+        (Ellipsoid(0.1, 0.2, 0.3), lambda p: np.sum((p / [0.1, 0.2, 0.3]) ** 2, axis=1) <= 1),
+        (Cylinder(0.1, 0.5), lambda p: (np.hypot(p[:, 0], p[:, 1]) <= 0.1) & (np.abs(p[:, 2]) <= 0.25)),
+        (Capsule(0.1, 0.5), lambda p: np.linalg.norm(p - np.clip(p * [0, 0, 1], -0.25, 0.25), axis=1) <= 0.1),
+    ],
+)
 def test_shape_points_hold_the_shape(shape, inside):
     """The hull points' axis-aligned extent covers every point of the shape (a sample of its inside)."""
     points = shape_points(shape)
@@ -103,8 +121,8 @@ def recorded_vector(html: str, marker: bytes) -> np.ndarray:
     """The 3-vector value of the embedded Meshcat command that holds ``marker`` (msgpack: three float64)."""
     blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
     (raw,) = [raw for raw in map(base64.b64decode, blobs) if marker in raw]
-    value = raw[raw.index(b"value\x93") + 6:]
-    return np.array([struct.unpack(">d", value[1 + 9 * i:9 + 9 * i])[0] for i in range(3)])
+    value = raw[raw.index(b"value\x93") + 6 :]
+    return np.array([struct.unpack(">d", value[1 + 9 * i : 9 + 9 * i])[0] for i in range(3)])
 
 
 def test_the_camera_pose_is_in_the_static_html():
@@ -120,6 +138,7 @@ def test_the_camera_pose_is_in_the_static_html():
 
 # ----------------------------------------------------------------------------
 # Rendered in headless Chromium.
+
 
 def hidden(html: str, *paths: str) -> str:
     """The page with Meshcat paths hidden (the viewer's own set_property, run before the scene loads)."""
@@ -145,8 +164,12 @@ def parabola_renders(tmp_path_factory):
     renders = {}
     robot, surface, base = "/drake/visual/puma560", "/drake/visual/surface_0_visual", "/drake/visual/puma560/base_link"
     assert robot.encode() in b"".join(map(base64.b64decode, re.findall(r"base64,([A-Za-z0-9+/=]+)", html)))
-    for name, page in [("full", html), ("no_robot", hidden(html, robot)), ("empty", hidden(html, robot, surface)),
-                       ("no_base", hidden(html, base))]:
+    for name, page in [
+        ("full", html),
+        ("no_robot", hidden(html, robot)),
+        ("empty", hidden(html, robot, surface)),
+        ("no_base", hidden(html, base)),
+    ]:
         (folder / f"{name}.html").write_text(page)
         screenshot(folder / f"{name}.html", folder / f"{name}.png", size=(1280, 720), chromium=CHROMIUM)
         renders[name] = matplotlib.image.imread(folder / f"{name}.png")[:, :, :3]
@@ -174,5 +197,5 @@ def test_rendered_pedestal_does_not_stand_inside_the_trough(parabola_renders):
     slab = np.max(np.abs(parabola_renders["no_robot"] - parabola_renders["empty"]), axis=2) > 0.1
     rows, cols = np.nonzero(base)
     assert rows.size > 1000  # the base is in view
-    enclosed = [slab[y, :x].any() and slab[y, x + 1:].any() and slab[y + 1:, x].any() for y, x in zip(rows, cols)]
+    enclosed = [slab[y, :x].any() and slab[y, x + 1 :].any() and slab[y + 1 :, x].any() for y, x in zip(rows, cols)]
     assert np.mean(enclosed) < 0.05, np.mean(enclosed)

@@ -33,8 +33,7 @@ LINKS = [
     (0.34, (0.0, 0.0, 0.0), (0.3e-3, 0.4e-3, 0.3e-3)),
     (0.09, (0.0, 0.0, 0.032), (0.15e-3, 0.15e-3, 0.04e-3)),
 ]
-ROTOR = [(200e-6, 62.6111), (200e-6, 107.815), (200e-6, 53.7063),
-         (33e-6, 76.0364), (33e-6, 71.923), (33e-6, 76.686)]
+ROTOR = [(200e-6, 62.6111), (200e-6, 107.815), (200e-6, 53.7063), (33e-6, 76.0364), (33e-6, 71.923), (33e-6, 76.686)]
 QLIM_DEG = [(-160, 160), (-45, 225), (-225, 45), (-110, 170), (-100, 100), (-266, 266)]
 FLANGE = 0.05625
 SENSOR = dict(radius=0.0335, length=0.025, density=2700.0)
@@ -44,10 +43,7 @@ GRAVITY = np.array([0.0, 0.0, -9.81])
 
 def dh(theta, d, a, alpha):
     ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-    return np.array([[ct, -st * ca, st * sa, a * ct],
-                     [st, ct * ca, -ct * sa, a * st],
-                     [0, sa, ca, d],
-                     [0, 0, 0, 1.0]])
+    return np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0, sa, ca, d], [0, 0, 0, 1.0]])
 
 
 def dh_frames(q):
@@ -142,10 +138,12 @@ def context(robot):
 
 def test_model_loads_without_warnings():
     """Loading the model (strict parsing) prints nothing on stdout or stderr."""
-    code = ("from drake_hfp.robot import make_robot_plant; make_robot_plant();"
-            "from pydrake.multibody.plant import MultibodyPlant;"
-            "from drake_hfp.robot import add_puma560;"
-            "p = MultibodyPlant(0.001); add_puma560(p); p.Finalize()")
+    code = (
+        "from drake_hfp.robot import make_robot_plant; make_robot_plant();"
+        "from pydrake.multibody.plant import MultibodyPlant;"
+        "from drake_hfp.robot import add_puma560;"
+        "p = MultibodyPlant(0.001); add_puma560(p); p.Finalize()"
+    )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout == "" and result.stderr == ""
 
@@ -198,8 +196,9 @@ def _robot_in_scene(with_floor_box: bool):
     if with_floor_box:
         props = ProximityProperties()
         AddRigidHydroelasticProperties(0.01, props)
-        plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform([0.55, 0.0, 0.25]),
-                                        Box(0.4, 0.4, 0.1), "box", props)
+        plant.RegisterCollisionGeometry(
+            plant.world_body(), RigidTransform([0.55, 0.0, 0.25]), Box(0.4, 0.4, 0.1), "box", props
+        )
     plant.set_contact_model(plant.get_contact_model().__class__.kHydroelastic)
     plant.Finalize()
     return builder.Build(), plant, scene_graph, robot
@@ -209,8 +208,9 @@ def test_only_the_ball_collides():
     """The robot's only collision geometry is a sphere of radius 1 cm centred at tool_tip."""
     _, plant, scene_graph, robot = _robot_in_scene(with_floor_box=False)
     inspector = scene_graph.model_inspector()
-    geometries = [g for b in plant.GetBodyIndices(robot.instance)
-                  for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
+    geometries = [
+        g for b in plant.GetBodyIndices(robot.instance) for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
+    ]
     assert len(geometries) == 1
     (gid,) = geometries
     assert plant.GetBodyFromFrameId(inspector.GetFrameId(gid)).index() == robot.tool_tip.body().index()
@@ -262,8 +262,12 @@ def test_forward_kinematics_matches_dh(robot, context, q):
 def test_task_frame_is_at_the_shoulder(robot, context):
     """The task frame sits on the joint-1 axis at the joint-2 height, axes parallel to the base."""
     X = robot.plant.CalcRelativeTransform(context, robot.base, robot.task)
-    assert np.allclose(X.GetAsMatrix4(), dh_frames(np.zeros(6))[0] @ np.diag([1, 1, 1, 1.0])
-                       + np.array([[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, DH[0][0]], [0, 0, 0, 0]]), atol=1e-12)
+    assert np.allclose(
+        X.GetAsMatrix4(),
+        dh_frames(np.zeros(6))[0] @ np.diag([1, 1, 1, 1.0])
+        + np.array([[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, DH[0][0]], [0, 0, 0, 0]]),
+        atol=1e-12,
+    )
     # the joint-2 axis passes through it
     T1 = dh_frames(np.zeros(6))[1]
     assert np.allclose(T1[:3, 3], X.translation(), atol=1e-12)
@@ -294,7 +298,9 @@ def test_mass_matrix_diagonal_holds_rotor_terms(robot, context):
     assert np.allclose(D - D0, np.diag([jm * g * g for jm, g in ROTOR]), atol=1e-12)
 
 
-@pytest.mark.parametrize("q", list(random_configurations(8, seed=4)) + [np.zeros(6), np.array([0, np.pi / 2, -np.pi / 2, 0, 0, 0])])
+@pytest.mark.parametrize(
+    "q", list(random_configurations(8, seed=4)) + [np.zeros(6), np.array([0, np.pi / 2, -np.pi / 2, 0, 0, 0])]
+)
 def test_gravity_matches_energy_gradient(robot, context, q):
     """Drake's gravity generalised forces equal -dV/dq, both analytically and by finite differences."""
     plant = robot.plant
@@ -309,7 +315,10 @@ def test_gravity_matches_energy_gradient(robot, context, q):
 def test_total_mass(robot):
     """The robot's moving mass is links + sensor + tool as tabulated."""
     plant = robot.plant
-    moving = sum(plant.get_body(b).default_mass() for b in plant.GetBodyIndices(robot.instance)
-                 if plant.get_body(b).name() != "base_link")
+    moving = sum(
+        plant.get_body(b).default_mass()
+        for b in plant.GetBodyIndices(robot.instance)
+        if plant.get_body(b).name() != "base_link"
+    )
     expected = sum(m for m, _, _ in LINKS) + sum(p[0] for p in end_effector_parts())
     assert moving == pytest.approx(expected, rel=1e-9)

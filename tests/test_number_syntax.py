@@ -37,10 +37,18 @@ def test_set_takes_what_float_reads(text):
 
 def test_set_in_lists_nested_structs_and_drake_configs():
     """Lists of floats, lists of lists, list items, tagged kinds and Drake's config structs take 1e-2 alike."""
-    scenario = load_scenario("table_tool_hybrid", [
-        "start.q_nominal=[1e-2, 8e-1, -3.1, 0, -8E-1, 0]", "outputs.metrics.windows=[[3e0, 5], [5, 9e0]]",
-        "trajectory[1].target[2]=-2.5e-1", "controller.force.kpf=2e-1", "plant.time_step=5e-4",
-        "ball.hydroelastic_modulus=2e6", "task_frame.offset=[1e-1, 1e-1, -2e-1]"])
+    scenario = load_scenario(
+        "table_tool_hybrid",
+        [
+            "start.q_nominal=[1e-2, 8e-1, -3.1, 0, -8E-1, 0]",
+            "outputs.metrics.windows=[[3e0, 5], [5, 9e0]]",
+            "trajectory[1].target[2]=-2.5e-1",
+            "controller.force.kpf=2e-1",
+            "plant.time_step=5e-4",
+            "ball.hydroelastic_modulus=2e6",
+            "task_frame.offset=[1e-1, 1e-1, -2e-1]",
+        ],
+    )
     assert scenario.start.q_nominal == [0.01, 0.8, -3.1, 0.0, -0.8, 0.0]
     assert all(type(v) is float for v in scenario.start.q_nominal)
     assert scenario.outputs.metrics.windows == [[3.0, 5.0], [5.0, 9.0]]
@@ -72,23 +80,41 @@ def test_scenario_file_takes_what_float_reads(tmp_path):
         sensor: {{gravity_compensation: true, noise_std: [{noise}, 0, 0, 0, 0, 0]}}
         force: !Constant {{value_N: {f}}}
         """
-    typed = load_scenario(write(tmp_path, textwrap.dedent(body).format(
-        d="2e4", duration=".5", modulus="2e6", step="1e-3", k="2e4", noise="1E-1", f="1e1") + START, "typed.yaml"))
-    plain = load_scenario(write(tmp_path, textwrap.dedent(body).format(
-        d="2e4", duration="0.5", modulus="2000000.0", step="0.001", k="20000.0", noise="0.1", f="10.0") + START,
-        "plain.yaml"))
+    typed = load_scenario(
+        write(
+            tmp_path,
+            textwrap.dedent(body).format(
+                d="2e4", duration=".5", modulus="2e6", step="1e-3", k="2e4", noise="1E-1", f="1e1"
+            )
+            + START,
+            "typed.yaml",
+        )
+    )
+    plain = load_scenario(
+        write(
+            tmp_path,
+            textwrap.dedent(body).format(
+                d="2e4", duration="0.5", modulus="2000000.0", step="0.001", k="20000.0", noise="0.1", f="10.0"
+            )
+            + START,
+            "plain.yaml",
+        )
+    )
     assert typed.duration == 0.5 and typed.ball.hydroelastic_modulus == 2e6 and typed.plant.time_step == 1e-3
     assert typed.controller.approach.expected_stiffness == 2e4 and typed.sensor.noise_std[0] == 0.1
     assert typed.description == "2e4" and typed.seed == 3
     assert scenario_sha256(typed) == scenario_sha256(plain)
 
 
-@pytest.mark.parametrize("text, expected", [
-    ("duration: 1e\n", "duration: expected a number; got '1e'"),
-    ("seed: 1e3\n", "seed: expected an integer; got '1e3'"),
-    ("description: 2e4\nduration: 2e4\nball: {radius: 1e-2x}\n", "ball.radius: expected a number; got '1e-2x'"),
-    ("start: {q: [0, 8e-1, -3.1, 0, -0.8, zero]}\n", "start.q[5]: expected a number; got 'zero'"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("duration: 1e\n", "duration: expected a number; got '1e'"),
+        ("seed: 1e3\n", "seed: expected an integer; got '1e3'"),
+        ("description: 2e4\nduration: 2e4\nball: {radius: 1e-2x}\n", "ball.radius: expected a number; got '1e-2x'"),
+        ("start: {q: [0, 8e-1, -3.1, 0, -0.8, zero]}\n", "start.q[5]: expected a number; got 'zero'"),
+    ],
+)
 def test_scenario_file_errors_still_name_the_field(tmp_path, text, expected):
     """What float() does not read is still one error naming the file and the field; ints stay strict."""
     path = write(tmp_path, text)
@@ -99,7 +125,9 @@ def test_scenario_file_errors_still_name_the_field(tmp_path, text, expected):
 
 def test_sweep_grid_and_monte_carlo_take_what_float_reads(tmp_path):
     """Grid values 1e5 are numbers in the summary (and the override), Monte Carlo bounds 8e-1 are floats."""
-    path = write(tmp_path, """\
+    path = write(
+        tmp_path,
+        """\
         scenario: table_tool_hybrid
         grid:
           ball.hydroelastic_modulus: [1e5, 2.5E+6]
@@ -108,7 +136,9 @@ def test_sweep_grid_and_monte_carlo_take_what_float_reads(tmp_path):
           points: 1
           vary:
             controller_model.tool_mass_scale: {uniform: [8e-1, 1.2e0]}
-        """, "sweep.yaml")
+        """,
+        "sweep.yaml",
+    )
     sweep = load_sweep(path)
     moduli = [p.values["ball.hydroelastic_modulus"] for p in sweep.points]
     assert moduli == [1e5, 2.5e6] and all(type(m) is float for m in moduli)

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from rotations import random_rotation, rot_x, rot_y, rot_z
 
 from drake_hfp.exceptions import OatSingularityError
 from drake_hfp.oat import (
@@ -24,7 +25,6 @@ from drake_hfp.oat import (
     relocated_oat_from_R,
     wrap_angle,
 )
-from rotations import rot_x, rot_y, rot_z, random_rotation
 
 PI = math.pi
 
@@ -33,8 +33,7 @@ PI = math.pi
 
 
 def approach_thesis_5_4(o, a, t):
-    so, co, sa, ca, st, ct = (
-        math.sin(o), math.cos(o), math.sin(a), math.cos(a), math.sin(t), math.cos(t))
+    so, co, sa, ca, st, ct = (math.sin(o), math.cos(o), math.sin(a), math.cos(a), math.sin(t), math.cos(t))
     return np.array([so * sa * ct - co * st, -co * sa * ct - so * st, -ca * ct])
 
 
@@ -60,8 +59,7 @@ def rng():
 def test_approach_vector_matches_thesis_5_4_formula(rng):
     """The third column of R_from_oat is the §5.4 approach vector for 200 random angles."""
     for o, a, t in rng.uniform(-2 * PI, 2 * PI, size=(200, 3)):
-        np.testing.assert_allclose(
-            R_from_oat([o, a, t])[:, 2], approach_thesis_5_4(o, a, t), atol=1e-14)
+        np.testing.assert_allclose(R_from_oat([o, a, t])[:, 2], approach_thesis_5_4(o, a, t), atol=1e-14)
 
 
 def test_zero_angles_point_tool_down():
@@ -221,8 +219,7 @@ def test_relocated_round_trip_random(rng):
     """relocated_oat_from_R and R_from_relocated_oat are inverse on random rotations."""
     for _ in range(100):
         R = random_rotation(rng)
-        np.testing.assert_allclose(
-            R_from_relocated_oat(relocated_oat_from_R(R)), R, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(R_from_relocated_oat(relocated_oat_from_R(R)), R, rtol=0, atol=1e-12)
 
 
 def test_relocated_angles_are_singular_where_tool_x_is_vertical():
@@ -294,8 +291,7 @@ def test_Phi_inv_inverts_Phi(rng):
         oat[1] = rng.uniform(-1.5, 1.5)
         np.testing.assert_allclose(Phi_inv(oat) @ Phi(oat), np.eye(3), atol=1e-12)
         r = rng.normal(size=3)
-        np.testing.assert_allclose(
-            oat_rates_from_omega(oat, omega_from_oat_rates(oat, r)), r, atol=1e-11)
+        np.testing.assert_allclose(oat_rates_from_omega(oat, omega_from_oat_rates(oat, r)), r, atol=1e-11)
 
 
 def test_det_Phi_is_minus_cos_A(rng):
@@ -358,8 +354,9 @@ def test_oat_track_equals_oat_from_R_sample_by_sample():
         prev = expected
     assert np.allclose(got[0], oats[0] + [0, 0, 2 * math.pi], atol=1e-9)  # the start's shift is kept
     second = oat_track(Rs[200:210], [oats[200, 0] + math.pi, math.pi - oats[200, 1], oats[200, 2] + math.pi])
-    assert np.allclose(second[0], [oats[200, 0] + math.pi, math.pi - oats[200, 1], oats[200, 2] + math.pi],
-                       atol=1e-9)  # the other branch when near it
+    assert np.allclose(
+        second[0], [oats[200, 0] + math.pi, math.pi - oats[200, 1], oats[200, 2] + math.pi], atol=1e-9
+    )  # the other branch when near it
 
 
 def test_oat_rates_along_equal_the_single_sample_map():

@@ -15,9 +15,7 @@ from drake_hfp.scenario import load_scenario
 from drake_hfp.simulate import simulate
 from drake_hfp.surfaces import UserMesh, load_user_mesh, make_surface_geometry
 
-WAVES = (
-    MODELS_DIR / "surfaces" / "waves_200mm.stl"
-)  # closed, mm, 30 mm thick under its lowest point
+WAVES = MODELS_DIR / "surfaces" / "waves_200mm.stl"  # closed, mm, 30 mm thick under its lowest point
 POSE = [0.5, 0.4, 0.174, 0.0, 0.0, 0.0]
 
 
@@ -55,14 +53,10 @@ def test_scan_distances_and_normals_are_the_closed_parts(scan):
         ]
     )
     closed = make_surface_geometry(UserMesh(file=str(WAVES), scale=0.001, pose=POSE))
-    opened = make_surface_geometry(
-        UserMesh(file=str(scan), scale=0.001, pose=POSE, thickness=0.03)
-    )
+    opened = make_surface_geometry(UserMesh(file=str(scan), scale=0.001, pose=POSE, thickness=0.03))
     d_closed, n_closed = closed.signed_distance_and_normal(p_T)
     d_scan, n_scan = opened.signed_distance_and_normal(p_T)
-    assert (d_closed > 0).sum() > 1000 and (
-        d_closed < 0
-    ).sum() > 300  # both sides of the top are tried
+    assert (d_closed > 0).sum() > 1000 and (d_closed < 0).sum() > 300  # both sides of the top are tried
     np.testing.assert_allclose(d_scan, d_closed, atol=1e-12)
     np.testing.assert_allclose(n_scan, n_closed, atol=1e-9)
 

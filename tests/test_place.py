@@ -46,8 +46,9 @@ sensor:
 """
 
 
-@pytest.mark.parametrize("name,claimed", [("circle_tool_ct", 0.24), ("table_tool_hybrid", 0.55),
-                                          ("parabola", 0.52), ("sphere", 1.02)])
+@pytest.mark.parametrize(
+    "name,claimed", [("circle_tool_ct", 0.24), ("table_tool_hybrid", 0.55), ("parabola", 0.52), ("sphere", 1.02)]
+)
 def test_thesis_placements_keep_the_margin_their_yaml_states(name, claimed):
     """At each thesis scenario's own placement every predicted pose is within the limits, by about the stated margin."""
     report = current_reach(load_scenario(name))
@@ -55,8 +56,9 @@ def test_thesis_placements_keep_the_margin_their_yaml_states(name, claimed):
     assert report.margin == pytest.approx(claimed, abs=0.015)
 
 
-@pytest.mark.parametrize("name", ["table_tool_hybrid", "table_task_hybrid", "parabola", "parabola_task_hybrid",
-                                  "sphere"])
+@pytest.mark.parametrize(
+    "name", ["table_tool_hybrid", "table_task_hybrid", "parabola", "parabola_task_hybrid", "sphere"]
+)
 def test_thesis_hybrid_runs_get_no_reach_warning(name):
     assert build_diagram(load_scenario(name)).warnings == []
 
@@ -90,11 +92,14 @@ def test_place_on_a_user_surface_frees_the_wrist(ridge):
     result = plan_placement(scenario)
     assert result.current_report.margin < math.radians(-20) and result.current_report.joint == 4
     (warning,) = build_diagram(scenario).warnings
-    assert warning.startswith("reach: on the start's IK branch the predicted poses bring joint 4 within 1° of its "
-                              "limit at t = 7.")
+    assert warning.startswith(
+        "reach: on the start's IK branch the predicted poses bring joint 4 within 1° of its limit at t = 7."
+    )
     assert result.best.margin > 0.3
-    placed = dataclasses.replace(scenario, task_frame=dataclasses.replace(
-        scenario.task_frame, offset=list(result.best.offset), yaw=result.best.yaw))
+    placed = dataclasses.replace(
+        scenario,
+        task_frame=dataclasses.replace(scenario.task_frame, offset=list(result.best.offset), yaw=result.best.yaw),
+    )
     assert build_diagram(placed).warnings == []
 
 
@@ -130,13 +135,16 @@ def test_write_changes_only_the_offset_and_yaw_and_loads_back(ridge, capsys):
 START = "start:\n  pose: [0.5, 0.45, 0.2, -1.6, 0.0, 0.0]\n"
 
 
-@pytest.mark.parametrize("text", [
-    START,  # no task_frame: appended
-    "task_frame: {offset: [0.1, 0.2, 0.3], yaw: 1.0}  # flow style\n" + START,
-    "task_frame:\n  yaw: 1.0   # only the yaw\n" + START,
-    "task_frame:\n  offset:\n    - 0.1  # block list\n    - 0.2\n    - 0.3\n  yaw: 1.0\n" + START,
-    "# top\nduration: 1.0  # s\n" + START,
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        START,  # no task_frame: appended
+        "task_frame: {offset: [0.1, 0.2, 0.3], yaw: 1.0}  # flow style\n" + START,
+        "task_frame:\n  yaw: 1.0   # only the yaw\n" + START,
+        "task_frame:\n  offset:\n    - 0.1  # block list\n    - 0.2\n    - 0.3\n  yaw: 1.0\n" + START,
+        "# top\nduration: 1.0  # s\n" + START,
+    ],
+)
 def test_write_handles_every_way_of_giving_task_frame(tmp_path, text):
     path = tmp_path / "s.yaml"
     path.write_text(text)
@@ -163,9 +171,12 @@ def test_write_keeps_the_thesis_files_drake_tags_and_layout(tmp_path):
 def test_write_through_an_alias_shared_with_another_field_is_undone(tmp_path):
     """An offset list that is also the task hybrid's selection: the edit would change both, so the file is restored."""
     path = tmp_path / "alias.yaml"
-    text = ("_shared: &axes [0.0, 0.0, 1.0]\ntask_frame:\n  offset: *axes\n  yaw: 1.0\n" + START +
-            "controller: !TaskHybridConfig\n  selection: *axes\n  push_direction: [0.0, 0.0, -1.0]\n"
-            "sensor: {gravity_compensation: true}\n")
+    text = (
+        "_shared: &axes [0.0, 0.0, 1.0]\ntask_frame:\n  offset: *axes\n  yaw: 1.0\n"
+        + START
+        + "controller: !TaskHybridConfig\n  selection: *axes\n  push_direction: [0.0, 0.0, -1.0]\n"
+        "sensor: {gravity_compensation: true}\n"
+    )
     path.write_text(text)
     with pytest.raises(DrakeHfpError, match="task_frame: cannot be updated in place"):
         write_task_frame(path, load_scenario(path), Placement((0.1, 0.2, 0.3), 0.5, 0.0))
@@ -195,8 +206,10 @@ def test_place_of_an_unknown_scenario_lists_the_known_ones(capsys):
 def test_write_refuses_when_no_placement_reaches(tmp_path, capsys):
     """A path out of the arm's reach wherever T is: the report says so, --write exits 1 and writes nothing."""
     path = tmp_path / "far.yaml"
-    text = ("duration: 2.0\nstart:\n  pose: [0.5, 0.45, 0.2, -1.6, 0.0, 0.0]\ncontroller: !ToolComputedTorqueConfig {}\n"
-            "trajectory:\n  - !Line {target: [2.5, 0.45, 0.2, -1.6, 0.0, 0.0], duration: 2.0}\n")
+    text = (
+        "duration: 2.0\nstart:\n  pose: [0.5, 0.45, 0.2, -1.6, 0.0, 0.0]\ncontroller: !ToolComputedTorqueConfig {}\n"
+        "trajectory:\n  - !Line {target: [2.5, 0.45, 0.2, -1.6, 0.0, 0.0], duration: 2.0}\n"
+    )
     path.write_text(text)
     assert main(["place", str(path), "--write"]) == 1
     captured = capsys.readouterr()
@@ -208,9 +221,11 @@ def test_write_refuses_when_no_placement_reaches(tmp_path, capsys):
 def test_place_exits_non_zero_when_no_placement_fits(tmp_path, capsys):
     """Without --write too: exit 1, the failing pose in T and by how much, and no --write suggestion."""
     path = tmp_path / "far.yaml"
-    path.write_text("duration: 2.0\nstart:\n  pose: [0.5, 0.45, 0.2, -1.6, 0.0, 0.0]\n"
-                    "controller: !ToolComputedTorqueConfig {}\n"
-                    "trajectory:\n  - !Line {target: [2.5, 0.45, 0.2, -1.6, 0.0, 0.0], duration: 2.0}\n")
+    path.write_text(
+        "duration: 2.0\nstart:\n  pose: [0.5, 0.45, 0.2, -1.6, 0.0, 0.0]\n"
+        "controller: !ToolComputedTorqueConfig {}\n"
+        "trajectory:\n  - !Line {target: [2.5, 0.45, 0.2, -1.6, 0.0, 0.0], duration: 2.0}\n"
+    )
     assert main(["place", str(path)]) == 1
     captured = capsys.readouterr()
     assert "--write puts" not in captured.out

@@ -4,11 +4,17 @@ import math
 
 import numpy as np
 import pytest
+from rotations import random_rotation
 
 from drake_hfp import puma_kinematics as pk
-from drake_hfp.placement_search import (PoseChain, X_0T_of, aligned_rotations, reach_along, reach_warning,
-                                 search_task_frame)
-from rotations import random_rotation
+from drake_hfp.placement_search import (
+    PoseChain,
+    X_0T_of,
+    aligned_rotations,
+    reach_along,
+    reach_warning,
+    search_task_frame,
+)
 
 X_6C = np.eye(4)
 X_6C[2, 3] = 0.12
@@ -84,12 +90,19 @@ def test_walk_follows_the_branch_and_gives_the_margin():
 def test_walk_does_not_jump_branches_at_a_limit():
     """Past q5's limit the walk stays on its branch (negative margin) instead of taking the flipped wrist."""
     X_0T = X_0T_of((0.0, 0.0, 0.0), 0.0)
-    report = reach_along([_chain_from_joint_path(_wrist_sweep(math.radians(-106.0)), X_0T)], X_0T, X_6C, LOWER,
-                         UPPER, band=math.radians(1))
+    report = reach_along(
+        [_chain_from_joint_path(_wrist_sweep(math.radians(-106.0)), X_0T)],
+        X_0T,
+        X_6C,
+        LOWER,
+        UPPER,
+        band=math.radians(1),
+    )
     assert report.margin == pytest.approx(math.radians(-6.0), abs=1e-9)
     warning = reach_warning(report, math.radians(1))
-    assert warning.startswith("reach: on the start's IK branch the predicted poses bring joint 5 within 1° of its "
-                              "limit at t = ")
+    assert warning.startswith(
+        "reach: on the start's IK branch the predicted poses bring joint 5 within 1° of its limit at t = "
+    )
     assert "6.0° beyond its limit -100.0°" in warning
 
 

@@ -48,13 +48,24 @@ def synthetic_log(n=500, contact=True, lost=True):
     f_T = np.einsum("nij,nj->ni", R, f_C)
     nan3 = np.full((n, 3), np.nan)
     log = {
-        "t": t, "q": np.zeros((n, 6)), "v": np.zeros((n, 6)),
+        "t": t,
+        "q": np.zeros((n, 6)),
+        "v": np.zeros((n, 6)),
         "tau": np.sin(np.outer(t, np.arange(1, 7))) * 20.0,
         "torque_clipped": (s > 0.9).astype(float),
-        "p_TC": p_TC, "R_TC": R, "y": y, "y_des": y_des,
-        "ydot": np.zeros((n, 6)), "ydot_des": np.zeros((n, 6)),
-        "f_C": f_C, "tau_C": np.zeros((n, 3)), "f_T": f_T, "wrench_S": np.zeros((n, 6)),
-        "f_des": f_des, "push": push, "mode": mode,
+        "p_TC": p_TC,
+        "R_TC": R,
+        "y": y,
+        "y_des": y_des,
+        "ydot": np.zeros((n, 6)),
+        "ydot_des": np.zeros((n, 6)),
+        "f_C": f_C,
+        "tau_C": np.zeros((n, 3)),
+        "f_T": f_T,
+        "wrench_S": np.zeros((n, 6)),
+        "f_des": f_des,
+        "push": push,
+        "mode": mode,
         "contact_force_T": -f_T,
         "contact_point_T": np.where(touching[:, None], surf, nan3),
         "in_contact": touching,
@@ -115,10 +126,16 @@ def test_auto_kind_follows_surface(tmp_path):
     par = types.SimpleNamespace(a=A, b=B, pose=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     sph = types.SimpleNamespace(radius=0.5, center=[0.0, 0.0, 0.0])
     log = synthetic_log(100)
-    assert names(plots.make_figures(log, tmp_path / "p", surface=par)) == BASE | {"alignment.png", "contact.png",
-                                                                                  "profile.png"}
-    assert names(plots.make_figures(log, tmp_path / "s", surface=[sph])) == BASE | {"alignment.png", "contact.png",
-                                                                                  "sphere_metric.png"}
+    assert names(plots.make_figures(log, tmp_path / "p", surface=par)) == BASE | {
+        "alignment.png",
+        "contact.png",
+        "profile.png",
+    }
+    assert names(plots.make_figures(log, tmp_path / "s", surface=[sph])) == BASE | {
+        "alignment.png",
+        "contact.png",
+        "sphere_metric.png",
+    }
     base = {n[:-4] for n in BASE} | {"alignment", "contact"}
     assert set(plots.build_figures(log, surface=object())) == base
     assert set(plots.build_figures(log, kind="none", surface=par)) == base
@@ -312,8 +329,11 @@ def test_contact_figure_normal_force_angles_and_path_error():
     cos = np.einsum("ni,ni->n", log["tool_z_T"], -log["surface_normal_T"])
     (angle,) = [ln for ln in fig.axes[1].get_lines() if "∠(force axis, −n)" in ln.get_label()]
     assert angle.get_label() == "misalignment ∠(tool z, −n) = ∠(force axis, −n)"  # d = tool z: one line, both names
-    np.testing.assert_allclose(np.asarray(angle.get_ydata(), dtype=float)[touching],
-                               np.degrees(np.arccos(np.clip(cos, -1, 1)))[touching], atol=1e-9)
+    np.testing.assert_allclose(
+        np.asarray(angle.get_ydata(), dtype=float)[touching],
+        np.degrees(np.arccos(np.clip(cos, -1, 1)))[touching],
+        atol=1e-9,
+    )
     e_T = log["y_des"][:, :3] - log["p_TC"]  # the task-plane part: x and y of e_T, whatever its z
     for k, axis in enumerate("xy"):
         line = _line(fig.axes[2], f"path error along task {axis}")
@@ -335,6 +355,7 @@ def test_drawing_in_processes_writes_the_same_files(tmp_path):
 
 def test_a_failed_drawing_process_is_drawn_again_here(tmp_path, monkeypatch):
     """A figure whose process fails is drawn in the calling process, which raises its error."""
+
     def broken(*args, **kwargs):
         raise RuntimeError("no canvas")
 
@@ -361,6 +382,7 @@ def test_processes_started_early_write_the_same_files(tmp_path):
 
 def test_a_failed_early_process_is_drawn_again_here(tmp_path, monkeypatch):
     """A figure whose early process fails is drawn in the calling process, which raises its error."""
+
     def broken(*args, **kwargs):
         raise RuntimeError("no canvas")
 

@@ -49,14 +49,21 @@ def _slide(start, over, *, duration_each=1.0):
     down[2] -= 0.06
     across = down.copy()
     across[:2] = over
-    return TaskTrajectory(y0, [Hold(duration=0.2), Line(target=list(down), duration=duration_each),
-                               Line(target=list(across), duration=duration_each)])
+    return TaskTrajectory(
+        y0,
+        [
+            Hold(duration=0.2),
+            Line(target=list(down), duration=duration_each),
+            Line(target=list(across), duration=duration_each),
+        ],
+    )
 
 
 def test_free_motion_controllers_keep_the_desired_path():
     trajectory = _slide([0.5, 0.4, 0.25, -1.6, 0.1, -0.1], [0.7, 0.4])
-    (chain,) = predict_poses(trajectory, TaskComputedTorqueConfig(), [make_surface_geometry(PLANE)], R_BALL,
-                             duration=5.0, step=0.1)
+    (chain,) = predict_poses(
+        trajectory, TaskComputedTorqueConfig(), [make_surface_geometry(PLANE)], R_BALL, duration=5.0, step=0.1
+    )
     assert chain.name == "path" and set(chain.kinds) == {"free"}
     assert np.allclose(chain.times, sample_times(2.2, 5.0, 0.1))
     for t, X in zip(chain.times, chain.X_TC):
@@ -69,8 +76,11 @@ def test_tool_hybrid_on_a_tilted_plane(axis):
     """The thesis's law (surface following off): until the first touch the path; then the ball on the plane
     along task z and by the closest point, the force axis d on the inward normal, the roll kept."""
     thesis_law = SurfaceFollowingConfig(enabled=False)
-    controller = ToolHybridConfig(surface_following=thesis_law) if axis is None else ToolHybridConfig(
-        force_axis=ForceAxisConfig(direction=axis), surface_following=thesis_law)
+    controller = (
+        ToolHybridConfig(surface_following=thesis_law)
+        if axis is None
+        else ToolHybridConfig(force_axis=ForceAxisConfig(direction=axis), surface_following=thesis_law)
+    )
     d_C = np.array([0.0, 0.0, 1.0]) if axis is None else np.asarray(axis)
     trajectory = _slide([0.5, 0.4, 0.25, -1.6, 0.1, -0.1], [0.65, 0.45])
     geometry = make_surface_geometry(PLANE)
@@ -96,8 +106,14 @@ def test_surface_following_has_the_projection_along_the_approach_axis_only():
     trajectory = _slide([0.5, 0.4, 0.25, -1.6, 0.1, -0.1], [0.65, 0.45])
     geometry = make_surface_geometry(PLANE)
     (following,) = predict_poses(trajectory, ToolHybridConfig(), [geometry], R_BALL, duration=5.0, step=0.05)
-    thesis = predict_poses(trajectory, ToolHybridConfig(surface_following=SurfaceFollowingConfig(enabled=False)),
-                           [geometry], R_BALL, duration=5.0, step=0.05)
+    thesis = predict_poses(
+        trajectory,
+        ToolHybridConfig(surface_following=SurfaceFollowingConfig(enabled=False)),
+        [geometry],
+        R_BALL,
+        duration=5.0,
+        step=0.05,
+    )
     assert following.name == "along task z"
     np.testing.assert_array_equal(following.X_TC, thesis[0].X_TC)
 
@@ -107,13 +123,15 @@ def test_along_the_axis_keeps_the_ball_on_the_side_it_came_from():
     not on the wall or the bottom that are nearer the path point."""
     slab = Box(size=[0.2, 0.2, 0.1], pose=[0.5, 0.4, 0.135, 0.0, 0.0, 0.0])  # top at 0.185, wall at x = 0.6
     trajectory = _slide([0.595, 0.4, 0.22, -1.6, 0.1, -0.1], [0.595, 0.45])  # down to z = 0.16
-    (along,) = predict_poses(trajectory, ToolHybridConfig(), [make_surface_geometry(slab)], R_BALL,
-                             duration=5.0, step=0.05)
+    (along,) = predict_poses(
+        trajectory, ToolHybridConfig(), [make_surface_geometry(slab)], R_BALL, duration=5.0, step=0.05
+    )
     contact = along.kinds == "contact"
     assert contact.any()
     np.testing.assert_allclose(along.X_TC[contact][:, 2, 3], 0.185 + R_BALL, atol=1e-6)  # on the top
-    np.testing.assert_allclose(along.X_TC[contact][:, :3, 2], np.tile([0.0, 0.0, -1.0], (contact.sum(), 1)),
-                               atol=1e-9)  # tool z into the top
+    np.testing.assert_allclose(
+        along.X_TC[contact][:, :3, 2], np.tile([0.0, 0.0, -1.0], (contact.sum(), 1)), atol=1e-9
+    )  # tool z into the top
 
 
 def test_task_hybrid_keeps_the_desired_orientation_and_leaves_the_table_free():
@@ -121,8 +139,15 @@ def test_task_hybrid_keeps_the_desired_orientation_and_leaves_the_table_free():
     past the table's edge the free pose."""
     table = Box(size=[0.4, 0.4, 0.1], pose=[0.5, 0.4, 0.135, 0.0, 0.0, 0.0])  # top at 0.185, x up to 0.7
     trajectory = _slide([0.5, 0.4, 0.2, 0.0, 0.0, 0.0], [0.9, 0.4], duration_each=2.0)
-    (chain,) = predict_poses(trajectory, TaskHybridConfig(selection=[0.0, 0.0, 1.0], push_direction=[0, 0, -1.0]),
-                             [make_surface_geometry(table)], R_BALL, duration=10.0, step=0.05, max_gap=0.1)
+    (chain,) = predict_poses(
+        trajectory,
+        TaskHybridConfig(selection=[0.0, 0.0, 1.0], push_direction=[0, 0, -1.0]),
+        [make_surface_geometry(table)],
+        R_BALL,
+        duration=10.0,
+        step=0.05,
+        max_gap=0.1,
+    )
     for t, X, kind in zip(chain.times, chain.X_TC, chain.kinds):
         y = trajectory.eval(t)[0]
         assert np.allclose(X[:3, :3], R_from_oat(y[3:]))

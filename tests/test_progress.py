@@ -49,8 +49,7 @@ def test_terminal_line_is_rewritten_in_place():
     progress.note("a line that stays")
     progress.update(3, "third")
     progress.close()
-    assert stream.getvalue() == ("\rfirst, a long text" + "\rshort" + " " * 13
-                                 + "\ra line that stays\n" + "\rthird\n")
+    assert stream.getvalue() == ("\rfirst, a long text" + "\rshort" + " " * 13 + "\ra line that stays\n" + "\rthird\n")
 
 
 def test_durations_and_time_left():

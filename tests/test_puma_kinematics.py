@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from rotations import random_rotation, rot_x, rot_y, rot_z
 
 from drake_hfp.exceptions import UnreachablePoseError
 from drake_hfp.puma_kinematics import (
@@ -20,7 +21,6 @@ from drake_hfp.puma_kinematics import (
     select_solution,
     solve_ik,
 )
-from rotations import rot_x, rot_y, rot_z, random_rotation
 
 PI = math.pi
 
@@ -433,14 +433,10 @@ def test_select_solution_shifts_q6_by_two_pi():
     """q6 (range +-266 deg) is shifted by 2 pi towards q_nominal when that stays in range."""
     lower, upper = qlim().T
     s = _solution([0.0, 0.8, -3.0, 0.0, -0.8, 3.0])
-    assert select_solution([s], [0, 0.8, -3.0, 0, -0.8, -3.5], lower, upper)[5] == pytest.approx(
-        3.0 - 2 * PI
-    )
+    assert select_solution([s], [0, 0.8, -3.0, 0, -0.8, -3.5], lower, upper)[5] == pytest.approx(3.0 - 2 * PI)
     assert select_solution([s], [0, 0.8, -3.0, 0, -0.8, 3.5], lower, upper)[5] == pytest.approx(3.0)
     s = _solution([0.0, 0.8, -3.0, 0.0, -0.8, -3.0])
-    assert select_solution([s], [0, 0.8, -3.0, 0, -0.8, 4.0], lower, upper)[5] == pytest.approx(
-        -3.0 + 2 * PI
-    )
+    assert select_solution([s], [0, 0.8, -3.0, 0, -0.8, 4.0], lower, upper)[5] == pytest.approx(-3.0 + 2 * PI)
 
 
 def test_select_solution_shifts_q2_and_q3_into_their_ranges():

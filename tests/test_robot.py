@@ -93,7 +93,9 @@ def test_y_pose_conversions_round_trip():
     """pose_to_y(y_to_pose(y)) = y on the principal OAT branch."""
     rng = np.random.default_rng(7)
     for _ in range(50):
-        y = np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 1), rng.uniform(-1.4, 1.4, 1), rng.uniform(-3, 3, 1)])
+        y = np.concatenate(
+            [rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 1), rng.uniform(-1.4, 1.4, 1), rng.uniform(-3, 3, 1)]
+        )
         assert np.allclose(pose_to_y(y_to_pose(y)), y, atol=1e-12)
 
 
@@ -121,7 +123,18 @@ def test_model_info_command(capsys):
     """`drake-hfp model-info` lists the joints, limits, masses and tool frames."""
     assert main(["model-info"]) == 0
     out = capsys.readouterr().out
-    for word in ("joint1", "joint6", "tool_tip", "ft_sensor", "ft_sensor_body", "186.4", "1.92", "total", "rpy", "approach"):
+    for word in (
+        "joint1",
+        "joint6",
+        "tool_tip",
+        "ft_sensor",
+        "ft_sensor_body",
+        "186.4",
+        "1.92",
+        "total",
+        "rpy",
+        "approach",
+    ):
         assert word in out
 
 

@@ -1,7 +1,6 @@
 """The run folder re-runs: its scenario.yaml, loaded from any folder, gives the first run's log array for array."""
 
 import json
-import pathlib
 import shutil
 import subprocess
 
@@ -56,8 +55,7 @@ def test_user_mesh_is_copied_into_the_run_folder(tmp_path, monkeypatch):
     text = text.replace('description: "', 'description: "§5.4 — ')
     (user / "scenario.yaml").write_text(text, encoding="utf-8")
     sha = file_sha256(user / "my_part.stl")
-    first = simulate(load_scenario(user / "scenario.yaml", ["duration=0.02", *QUICK]), tmp_path / "first",
-                     quiet=True)
+    first = simulate(load_scenario(user / "scenario.yaml", ["duration=0.02", *QUICK]), tmp_path / "first", quiet=True)
     (user / "my_part.stl").unlink()  # the record does not need the original
     record = (first.out_dir / "scenario.yaml").read_text(encoding="utf-8")
     assert "file: surface_0_my_part.stl" in record and sha in record
@@ -74,8 +72,9 @@ def test_metrics_name_the_git_revision(tmp_path):
     """metrics.json's versions has the checkout's revision when run from one (none from an installed wheel)."""
     checkout = PACKAGE_DIR.parent
     if (checkout / ".git").exists():
-        head = subprocess.run(["git", "-C", str(checkout), "rev-parse", "HEAD"], capture_output=True,
-                              text=True).stdout.strip()
+        head = subprocess.run(
+            ["git", "-C", str(checkout), "rev-parse", "HEAD"], capture_output=True, text=True
+        ).stdout.strip()
         assert git_revision().removesuffix("-dirty") == head
     else:
         assert git_revision() is None

@@ -53,7 +53,9 @@ def test_a_run_shorter_than_its_force_profile_warns():
 
 def test_short_run_warns_and_gives_each_null_metric_a_reason(tmp_path, caplog):
     """table_tool_hybrid for 1.5 s: the switch (≈ 1.06 s) + settle_time 2 s is after the end; metrics.json says so."""
-    scenario = load_scenario("table_tool_hybrid", ["duration=1.5", "outputs.figure_format=svg", "outputs.progress=false"])
+    scenario = load_scenario(
+        "table_tool_hybrid", ["duration=1.5", "outputs.figure_format=svg", "outputs.progress=false"]
+    )
     with caplog.at_level(logging.WARNING, logger="drake_hfp"):
         result = simulate(scenario, tmp_path / "run", meshcat=False)
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
@@ -63,8 +65,12 @@ def test_short_run_warns_and_gives_each_null_metric_a_reason(tmp_path, caplog):
     assert f"starts at {start:.3f} s, after the run's end at 1.500 s" in reason
     assert "window_0.force_error_rms_N" in metrics["null_reasons"]  # the scenario's extra windows too
     assert set(metrics["null_reasons"]) == {k for k, v in metrics.items() if v is None} | {
-        f"{k}.{s}" for k, v in metrics.items() if k.startswith(("window_", "segment_")) for s, x in v.items()
-        if x is None}
+        f"{k}.{s}"
+        for k, v in metrics.items()
+        if k.startswith(("window_", "segment_"))
+        for s, x in v.items()
+        if x is None
+    }
     messages = [r.getMessage() for r in caplog.records]
     assert any("ends before the trajectory" in m for m in messages)
     assert any("force_error_rms_N" in m and reason in m for m in messages)
@@ -74,7 +80,10 @@ def test_short_run_warns_and_gives_each_null_metric_a_reason(tmp_path, caplog):
 
 
 def test_run_path_prints_the_segments():
-    done = subprocess.run([sys.executable, "-m", "drake_hfp.cli", "run", "user_mesh", "--path", "--duration", "8"],
-                          capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "drake_hfp.cli", "run", "user_mesh", "--path", "--duration", "8"],
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
     assert "[3] Line" in done.stdout and "is cut at" in done.stdout

@@ -36,8 +36,22 @@ def test_watch_ignores_torques_below_the_limits():
 def test_persistent_saturation_stops_the_run(tmp_path, capsys):
     """The parabola's impact saturates the wrist ≈ 46 ms; a 10 ms limit stops the run there, log and metrics kept."""
     out = tmp_path / "run"
-    status = main(["run", "parabola", "--duration", "1.8", "--out", str(out), "--quiet", "--no-meshcat",
-                   "--set", "safety.max_torque_saturation_time=0.01", "--set", "outputs.figures=false"])
+    status = main(
+        [
+            "run",
+            "parabola",
+            "--duration",
+            "1.8",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-meshcat",
+            "--set",
+            "safety.max_torque_saturation_time=0.01",
+            "--set",
+            "outputs.figures=false",
+        ]
+    )
     capsys.readouterr()
     assert status == 3
     metrics = json.loads((out / "metrics.json").read_text())
@@ -50,16 +64,34 @@ def test_persistent_saturation_stops_the_run(tmp_path, capsys):
 def test_default_limit_lets_the_impact_saturation_pass(tmp_path, capsys):
     """With the default 0.2 s the same impact (≈ 46 ms at the limit) runs to the end."""
     out = tmp_path / "run"
-    status = main(["run", "parabola", "--duration", "1.8", "--out", str(out), "--quiet", "--no-meshcat",
-                   "--set", "outputs.figures=false"])
+    status = main(
+        [
+            "run",
+            "parabola",
+            "--duration",
+            "1.8",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-meshcat",
+            "--set",
+            "outputs.figures=false",
+        ]
+    )
     capsys.readouterr()
     assert status == 0
     log = np.load(out / "log.npz")
     assert log["torque_clipped"].sum() > 10  # the saturation did happen
 
 
-TIGHT = ["safety.joint_velocity_factor=0.05", "safety.max_tool_speed=0.01", "safety.max_position_error=0.002",
-         "safety.max_contact_force=8.0", "safety.max_torque_saturation_time=0.001", "safety.stop_at_joint_limit=true"]
+TIGHT = [
+    "safety.joint_velocity_factor=0.05",
+    "safety.max_tool_speed=0.01",
+    "safety.max_position_error=0.002",
+    "safety.max_contact_force=8.0",
+    "safety.max_torque_saturation_time=0.001",
+    "safety.stop_at_joint_limit=true",
+]
 
 
 def _tight_limits_run(limits, duration=1.8):
@@ -80,10 +112,18 @@ def _tight_limits_run(limits, duration=1.8):
 
     def both(context):
         screened(context), exact(context)
-        steps.append((context.get_time(), list(screened.reasons), list(exact.reasons),
-                      built.diagram.GetSubsystemByName("safety_screen").get_output_port().Eval(
-                          built.diagram.GetSubsystemByName("safety_screen").GetMyContextFromRoot(context)).copy(),
-                      _screen_inputs(built, context)))
+        steps.append(
+            (
+                context.get_time(),
+                list(screened.reasons),
+                list(exact.reasons),
+                built.diagram.GetSubsystemByName("safety_screen")
+                .get_output_port()
+                .Eval(built.diagram.GetSubsystemByName("safety_screen").GetMyContextFromRoot(context))
+                .copy(),
+                _screen_inputs(built, context),
+            )
+        )
         screened.reasons.clear()
         exact.reasons.clear()
         return EventStatus.DidNothing()
@@ -100,10 +140,13 @@ def _screen_inputs(built, context):
     plant, robot = built.plant, built.robot
     pc = plant.GetMyContextFromRoot(context)
     controller, truth = built.controller, built.diagram.GetSubsystemByName("contact_truth")
-    return (plant.GetPositions(pc, robot.instance).copy(), plant.GetVelocities(pc, robot.instance).copy(),
-            controller.GetOutputPort("actuation").Eval(controller.GetMyContextFromRoot(context)).copy(),
-            truth.GetOutputPort("contact").Eval(truth.GetMyContextFromRoot(context))[:3].copy(),
-            np.linalg.norm(plant.EvalBodySpatialVelocityInWorld(pc, robot.tool_tip.body()).translational()))
+    return (
+        plant.GetPositions(pc, robot.instance).copy(),
+        plant.GetVelocities(pc, robot.instance).copy(),
+        controller.GetOutputPort("actuation").Eval(controller.GetMyContextFromRoot(context)).copy(),
+        truth.GetOutputPort("contact").Eval(truth.GetMyContextFromRoot(context))[:3].copy(),
+        np.linalg.norm(plant.EvalBodySpatialVelocityInWorld(pc, robot.tool_tip.body()).translational()),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -121,7 +164,8 @@ def test_screened_monitor_gives_the_exact_reasons_at_every_step(tight_run):
         kinds.update(" ".join(reason.split(" ")[:3:2]) for reason in exact)  # "joint speed", "contact 12.3", ...
     assert any(not exact for _, _, exact, _, _ in steps)  # steps where nothing trips: the screen's fast path
     assert {"contact", "position", "tool", "joint torque", "joint speed"} <= {
-        k if k.startswith("joint") else k.split(" ")[0] for k in kinds}  # every limit but the position limit
+        k if k.startswith("joint") else k.split(" ")[0] for k in kinds
+    }  # every limit but the position limit
 
 
 def test_position_error_is_checked_where_the_screen_is_clear():
@@ -143,14 +187,21 @@ def test_screen_entries_from_the_state_torque_and_force(tight_run):
     arms = tool_speed_arms(plant, built.robot)
     lower, upper = plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
     for _, _, _, screen, (q, v, tau, F, tool_speed) in steps[::50]:
-        expected = np.concatenate([
-            v - v_max, tau - tau_max, F - limits.max_contact_force / np.sqrt(3) * (1 - 1e-9),
-            -v - v_max, -tau - tau_max, -F - limits.max_contact_force / np.sqrt(3) * (1 - 1e-9)])
-        assert np.allclose(screen[:len(expected)], expected, rtol=0, atol=1e-12)
-        bound = screen[len(expected):len(expected) + 64]
+        expected = np.concatenate(
+            [
+                v - v_max,
+                tau - tau_max,
+                F - limits.max_contact_force / np.sqrt(3) * (1 - 1e-9),
+                -v - v_max,
+                -tau - tau_max,
+                -F - limits.max_contact_force / np.sqrt(3) * (1 - 1e-9),
+            ]
+        )
+        assert np.allclose(screen[: len(expected)], expected, rtol=0, atol=1e-12)
+        bound = screen[len(expected) : len(expected) + 64]
         assert np.isclose(bound.max(), np.sum(arms * np.abs(v)) - limits.max_tool_speed * (1 - 1e-9), atol=1e-12)
         assert tool_speed <= np.sum(arms * np.abs(v)) + 1e-12  # the bound holds
-        joint = screen[len(expected) + 64:]
+        joint = screen[len(expected) + 64 :]
         band = JOINT_LIMIT_BAND + 1e-9
         assert np.allclose(joint, np.concatenate([lower + band - q, q - upper + band]), rtol=0, atol=1e-12)
 

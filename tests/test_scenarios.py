@@ -17,8 +17,16 @@ NAMES = sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml"))
 
 def test_the_thesis_experiments_are_there():
     """diagrams/ holds one scenario per thesis experiment of ch. 5."""
-    assert set(NAMES) >= {"circle_task_ct", "circle_tool_ct", "table_task_hybrid", "table_tool_hybrid",
-                          "parabola", "parabola_sine", "parabola_task_hybrid", "sphere"}
+    assert set(NAMES) >= {
+        "circle_task_ct",
+        "circle_tool_ct",
+        "table_task_hybrid",
+        "table_tool_hybrid",
+        "parabola",
+        "parabola_sine",
+        "parabola_task_hybrid",
+        "sphere",
+    }
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -33,8 +41,10 @@ BAD = [
     ("duration: abc\n", "duration: expected a number"),
     ("duration: -1\nstart: {q: [0, 0.8, -3.1, 0, -0.8, 0]}\n", "duration must be > 0"),
     ("controller: !NoSuchController {}\n", "controller: unknown kind !NoSuchController"),
-    ("controller: !ToolHybridConfig {force: {kpf: -1}}\nstart: {q: [0, 0.8, -3.1, 0, -0.8, 0]}\n",
-     "controller.force: kpf must be >= 0"),
+    (
+        "controller: !ToolHybridConfig {force: {kpf: -1}}\nstart: {q: [0, 0.8, -3.1, 0, -0.8, 0]}\n",
+        "controller.force: kpf must be >= 0",
+    ),
     ("trajectory: [!Line {target: [1, 2]}, !Nope {}]\n", "trajectory[1]: unknown kind !Nope"),
     ("ball: {radius: 0}\nstart: {q: [0, 0.8, -3.1, 0, -0.8, 0]}\n", "ball: radius must be > 0"),
     ("surfaces: [!Box {material: {friction: -0.1}}]\nstart: {q: [0, 0.8, -3.1, 0, -0.8, 0]}\n", "friction"),
@@ -61,8 +71,16 @@ def test_unknown_scenario_lists_the_known_ones():
 
 def test_overrides():
     """--set style overrides reach nested fields, list items and Drake config structs."""
-    s = load_scenario("parabola", ["duration=3", "controller.force.kpf=0.25", "trajectory[1].duration=2.5",
-                                   "plant.time_step=0.0005", "ball.friction=0.1"])
+    s = load_scenario(
+        "parabola",
+        [
+            "duration=3",
+            "controller.force.kpf=0.25",
+            "trajectory[1].duration=2.5",
+            "plant.time_step=0.0005",
+            "ball.friction=0.1",
+        ],
+    )
     assert s.duration == 3.0 and s.controller.force.kpf == 0.25 and s.trajectory[1].duration == 2.5
     assert s.plant.time_step == 0.0005 and s.ball.friction == 0.1
     with pytest.raises(ScenarioError, match="unknown field 'kpff'"):
@@ -90,8 +108,7 @@ def test_source_fields_are_declared_and_not_yaml_fields(tmp_path):
 
 
 def short_run(name, tmp_path, duration, *extra):
-    scenario = load_scenario(name, [f"duration={duration}", "outputs.figures=false", "outputs.progress=false",
-                                    *extra])
+    scenario = load_scenario(name, [f"duration={duration}", "outputs.figures=false", "outputs.progress=false", *extra])
     result = simulate(scenario, tmp_path / name, meshcat=False, quiet=True)
     assert result.status == "completed", result.reason
     return result.metrics, dict(np.load(tmp_path / name / "log.npz"))
@@ -109,8 +126,9 @@ def test_circle_tracks(tmp_path, name):
 def test_table_press(tmp_path, name):
     """§5.3 with the hold shortened (slide 4–8 s instead of 10–14 s): switch within 0.05 s of contact, hold
     error < 0.2 N mean abs from t_sw + 2 s, < 0.5 N RMS while sliding, no loss, tool z within 1° of the normal."""
-    m, log = short_run(name, tmp_path, 8.0, "trajectory[2].duration=1.5",
-                       "outputs.metrics.windows=[[3.1, 4.0], [4.0, 8.0]]")
+    m, log = short_run(
+        name, tmp_path, 8.0, "trajectory[2].duration=1.5", "outputs.metrics.windows=[[3.1, 4.0], [4.0, 8.0]]"
+    )
     assert m["switch_delay_s"] is not None and 0 <= m["switch_delay_s"] <= 0.05
     hold, slide = m["window_0"], m["window_1"]
     assert hold["force_error_mean_abs_N"] < 0.2
@@ -160,8 +178,14 @@ def test_friction_estimator_on_the_parabola_slope(tmp_path):
     and the normal force within 0.2 N RMS of f_des."""
     from drake_hfp.metrics import angle_between_deg
 
-    m, log = short_run("parabola_friction", tmp_path, 9.0, "trajectory[2].duration=1.0", "trajectory[3].duration=8.0",
-                       "outputs.metrics.windows=[[6.5, 9.0]]")
+    m, log = short_run(
+        "parabola_friction",
+        tmp_path,
+        9.0,
+        "trajectory[2].duration=1.0",
+        "trajectory[3].duration=8.0",
+        "outputs.metrics.windows=[[6.5, 9.0]]",
+    )
     window = m["window_0"]
     assert m["contact_losses"] == 0
     assert window["misalignment_rms_deg"] < 3.0 and window["normal_force_error_rms_N"] < 0.2
@@ -205,16 +229,31 @@ def test_plate_edge_declares_the_loss_and_holds(tmp_path):
 
 def test_every_named_scenario_has_a_short_run():
     """The scenarios the short-run tests above cover are exactly those of diagrams/ (a new one needs a test)."""
-    covered = {"circle_task_ct", "circle_tool_ct", "table_task_hybrid", "table_tool_hybrid", "parabola",
-               "parabola_sine", "sphere", "parabola_task_hybrid", "table_friction", "parabola_friction",
-               "table_tilted_force", "table_soft_landing", "plate_edge", *UNKNOWN_SURFACES}
+    covered = {
+        "circle_task_ct",
+        "circle_tool_ct",
+        "table_task_hybrid",
+        "table_tool_hybrid",
+        "parabola",
+        "parabola_sine",
+        "sphere",
+        "parabola_task_hybrid",
+        "table_friction",
+        "parabola_friction",
+        "table_tilted_force",
+        "table_soft_landing",
+        "plate_edge",
+        *UNKNOWN_SURFACES,
+    }
     assert set(NAMES) == covered
 
 
 def test_force_axis_at_15_degrees_tilts_the_tool(tmp_path):
     """Force axis 15° from tool z on the frictionless table: the tool stands 15° off the normal, the force is
     along the axis and held."""
-    m, _ = short_run("table_tilted_force", tmp_path, 5.0, "outputs.metrics.windows=[]", "outputs.metrics.settle_time=1.5")
+    m, _ = short_run(
+        "table_tilted_force", tmp_path, 5.0, "outputs.metrics.windows=[]", "outputs.metrics.settle_time=1.5"
+    )
     assert m["tilt_mean_deg"] == pytest.approx(15.0, abs=0.5)
     assert m["axis_misalignment_rms_deg"] < 0.5 and m["force_off_axis_rms_deg"] < 0.5
     assert m["force_error_rms_N"] < 0.1 and m["normal_force_error_rms_N"] < 0.1
@@ -223,10 +262,12 @@ def test_force_axis_at_15_degrees_tilts_the_tool(tmp_path):
 def test_soft_landing_lowers_the_impact_overshoot(tmp_path):
     """Table, first 4 s: the speed-limited approach with the impedance phase overshoots less than the hard switch,
     and both settle; drift on tool x, y stays within its bound while pressing."""
-    hard, _ = short_run("table_tool_hybrid", tmp_path / "hard", 4.0, "outputs.metrics.windows=[]",
-                        "outputs.metrics.settle_time=1.0")
-    soft, _ = short_run("table_soft_landing", tmp_path / "soft", 4.0, "outputs.metrics.windows=[]",
-                        "outputs.metrics.settle_time=1.0")
+    hard, _ = short_run(
+        "table_tool_hybrid", tmp_path / "hard", 4.0, "outputs.metrics.windows=[]", "outputs.metrics.settle_time=1.0"
+    )
+    soft, _ = short_run(
+        "table_soft_landing", tmp_path / "soft", 4.0, "outputs.metrics.windows=[]", "outputs.metrics.settle_time=1.0"
+    )
     assert soft["impact_overshoot_N"] < 0.5 * hard["impact_overshoot_N"]
     assert soft["impact_overshoot_N"] < 0.5  # the approach speed's design value
     assert hard["force_settle_time_s"] is not None and soft["force_settle_time_s"] is not None
@@ -248,8 +289,11 @@ def test_run_command_writes_every_output(tmp_path):
     """`drake-hfp run` end to end: exit 0, log keys, metrics, figures, meshcat.html, scenario copy; `plot` again."""
     out = tmp_path / "run"
     exe = [sys.executable, "-m", "drake_hfp.cli"]
-    result = subprocess.run(exe + ["run", "table_tool_hybrid", "--duration", "1.5", "--out", str(out), "--quiet"],
-                            capture_output=True, text=True)
+    result = subprocess.run(
+        exe + ["run", "table_tool_hybrid", "--duration", "1.5", "--out", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 0, result.stderr
     log = np.load(out / "log.npz")
     assert set(LOG_KEYS) <= set(log.files)
@@ -261,20 +305,32 @@ def test_run_command_writes_every_output(tmp_path):
     assert metrics["scenario_sha256"] == scenario_sha256(load_scenario("table_tool_hybrid", ["duration=1.5"]))
     assert metrics["t_switch_s"] is not None  # 1.5 s reaches the impact (≈ 1.06 s): the contact figures too
     recording = meshcat_commands(out / "meshcat.html")
-    for path in (b"/drake/visual/surface_0_visual", b"/drake/visual/puma560/tool/puma560/ball",
-                 b"/drake/contact_forces/hydroelastic/tool+world/force_C_W", b"set_animation"):
+    for path in (
+        b"/drake/visual/surface_0_visual",
+        b"/drake/visual/puma560/tool/puma560/ball",
+        b"/drake/contact_forces/hydroelastic/tool+world/force_C_W",
+        b"set_animation",
+    ):
         assert path in recording, path  # the surface, the arm, the contact force arrow, the animation
     assert (out / "scenario.yaml").is_file()
-    assert {p.stem for p in out.glob("*.png")} == {"pose", "pose_error", "force_task", "force_tool", "torques",
-                                                   "alignment", "contact"}
+    assert {p.stem for p in out.glob("*.png")} == {
+        "pose",
+        "pose_error",
+        "force_task",
+        "force_tool",
+        "torques",
+        "alignment",
+        "contact",
+    }
     again = subprocess.run(exe + ["plot", str(out)], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
     from drake_hfp.cli import main
 
     assert main(["plot", str(out), "--format", "svg", "--dpi", "150"]) == 0  # in this process: no second start-up
     assert {p.stem for p in out.glob("*.svg")} == {p.stem for p in out.glob("*.png")}
-    refused = subprocess.run(exe + ["run", "table_tool_hybrid", "--duration", "0.1", "--out", str(out)],
-                             capture_output=True, text=True)
+    refused = subprocess.run(
+        exe + ["run", "table_tool_hybrid", "--duration", "0.1", "--out", str(out)], capture_output=True, text=True
+    )
     assert refused.returncode != 0 and "exists" in refused.stderr and "Traceback" not in refused.stderr
 
 
@@ -322,8 +378,10 @@ def test_same_scenario_same_log(tmp_path):
     """Determinism: the same scenario and seed give bit-identical logs (noisy sensor included)."""
     logs = []
     for run in ("a", "b"):
-        scenario = load_scenario("table_tool_hybrid", ["duration=1.3", "outputs.figures=false",
-                                                       "sensor.noise_std=[0.2, 0.2, 0.2, 0.002, 0.002, 0.002]"])
+        scenario = load_scenario(
+            "table_tool_hybrid",
+            ["duration=1.3", "outputs.figures=false", "sensor.noise_std=[0.2, 0.2, 0.2, 0.002, 0.002, 0.002]"],
+        )
         simulate(scenario, tmp_path / run, meshcat=False, quiet=True)
         logs.append(np.load(tmp_path / run / "log.npz"))
     assert logs[0].files == logs[1].files

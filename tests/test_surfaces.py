@@ -10,10 +10,10 @@ fresh context.
 
 import dataclasses
 import math
-import pathlib
 
 import numpy as np
 import pytest
+from mesh_reference import winding_number
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import (
@@ -23,11 +23,10 @@ from pydrake.multibody.plant import (
 )
 from pydrake.systems.framework import DiagramBuilder
 
-from mesh_reference import winding_number
 from drake_hfp.exceptions import DrakeHfpError, ModelError
 from drake_hfp.oat import R_from_oat
-from drake_hfp.robot import RobotKinematics, add_puma560, make_robot_plant
 from drake_hfp.resources import MODELS_DIR
+from drake_hfp.robot import RobotKinematics, add_puma560, make_robot_plant
 from drake_hfp.surfaces import (
     Box,
     HollowSphere,
@@ -94,25 +93,38 @@ def _cases() -> dict[str, PressCase]:
         # Table top (z = -0.2 in T) at the §5.3 end point, tool straight down.
         "box_table": PressCase(table, np.array([0.5, 0.35, -0.2]), np.array([0.0, 0.0, 1.0]), (0.0, 0.0, 0.0)),
         # The same table, compliant hydroelastic (Drake tessellates it).
-        "box_compliant": PressCase(dataclasses.replace(table, material=compliant), np.array([0.5, 0.35, -0.2]),
-                                   np.array([0.0, 0.0, 1.0]), (0.0, 0.0, 0.0)),
+        "box_compliant": PressCase(
+            dataclasses.replace(table, material=compliant),
+            np.array([0.5, 0.35, -0.2]),
+            np.array([0.0, 0.0, 1.0]),
+            (0.0, 0.0, 0.0),
+        ),
         # A tilted plane; with O = -pi/2, T = 0 the approach is a = (-sA, 0, -cA).
-        "plane_tilted": PressCase(Plane(point=[0.5, 0.35, -0.2], normal=list(tilted)), np.array([0.5, 0.35, -0.2]),
-                                  tilted, (-HALF_PI, math.atan2(0.2, 1.0), 0.0)),
+        "plane_tilted": PressCase(
+            Plane(point=[0.5, 0.35, -0.2], normal=list(tilted)),
+            np.array([0.5, 0.35, -0.2]),
+            tilted,
+            (-HALF_PI, math.atan2(0.2, 1.0), 0.0),
+        ),
         # The tilted plane in a task frame turned 0.4 rad about the vertical and moved: X_WT matters.
         "plane_yawed_task_frame": PressCase(
-            Plane(point=[0.5, 0.35, -0.2], normal=list(tilted)), np.array([0.5, 0.35, -0.2]), tilted,
+            Plane(point=[0.5, 0.35, -0.2], normal=list(tilted)),
+            np.array([0.5, 0.35, -0.2]),
+            tilted,
             (-HALF_PI, math.atan2(0.2, 1.0), 0.0),
-            X_ST=RigidTransform(RollPitchYaw(0.0, 0.0, 0.4), [0.02, -0.03, 0.05])),
+            X_ST=RigidTransform(RollPitchYaw(0.0, 0.0, 0.4), [0.02, -0.03, 0.05]),
+        ),
         # §5.4 parabola z = 6x² - 3x at x = 0.15 (slope -1.2), tool along the normal.
         "parabola": PressCase(ParabolicCylinder(), p_par, n_par, (-HALF_PI, math.atan2(1.2, 1.0), 0.0)),
         # §5.5 sphere's inner face at the thesis start (0, 0.4, -0.3), tool along the outward radial
         # direction a = (0, 0.8, -0.6) = (-sA cT, sT, -cA cT) at O = -pi/2, A = 0, T = atan2(0.8, 0.6).
-        "hollow_sphere": PressCase(HollowSphere(), np.array([0.0, 0.4, -0.3]), n_sph,
-                                   (-HALF_PI, 0.0, math.atan2(0.8, 0.6))),
+        "hollow_sphere": PressCase(
+            HollowSphere(), np.array([0.0, 0.4, -0.3]), n_sph, (-HALF_PI, 0.0, math.atan2(0.8, 0.6))
+        ),
         # The shipped wedge, on the middle of its 20° slope.
-        "user_mesh_wedge": PressCase(UserMesh(file="wedge.obj", pose=list(WEDGE_POSE)), p_wedge, n_wedge,
-                                     (-HALF_PI, -WEDGE_SLOPE, 0.0)),
+        "user_mesh_wedge": PressCase(
+            UserMesh(file="wedge.obj", pose=list(WEDGE_POSE)), p_wedge, n_wedge, (-HALF_PI, -WEDGE_SLOPE, 0.0)
+        ),
     }
 
 
@@ -168,7 +180,8 @@ def test_ball_press_gives_one_hydroelastic_contact_along_the_normal(name):
     assert handle.geometry.signed_distance(X_TC.translation()) == pytest.approx(BALL_RADIUS - DEPTH, abs=5e-4)
     assert angle_deg(handle.geometry.normal(X_TC.translation()), case.normal) < 0.5
     assert handle.signed_distance_W(X_WT.multiply(X_TC.translation())) == pytest.approx(
-        handle.geometry.signed_distance(X_TC.translation()))
+        handle.geometry.signed_distance(X_TC.translation())
+    )
 
 
 def test_contact_force_sign_follows_id_M():
@@ -371,11 +384,15 @@ def test_unreadable_user_mesh_names_file_and_line(tmp_path):
         make_surface_geometry(UserMesh(file=str(tmp_path / "empty.obj")))
 
 
-@pytest.mark.parametrize("make,expected", [
-    (lambda path: path.mkdir(), r"folder\.obj' \(.*folder\.obj, relative to .*\) is a folder, not a mesh file"),
-    (lambda path: path.write_bytes(b"\x00\xff\xfe binary"), r"folder\.obj is not a text OBJ file \(byte 1 "),
-    (lambda path: path.write_text(""), r"folder\.obj has no faces \(the file is empty\)"),
-], ids=["folder", "binary", "empty"])
+@pytest.mark.parametrize(
+    "make,expected",
+    [
+        (lambda path: path.mkdir(), r"folder\.obj' \(.*folder\.obj, relative to .*\) is a folder, not a mesh file"),
+        (lambda path: path.write_bytes(b"\x00\xff\xfe binary"), r"folder\.obj is not a text OBJ file \(byte 1 "),
+        (lambda path: path.write_text(""), r"folder\.obj has no faces \(the file is empty\)"),
+    ],
+    ids=["folder", "binary", "empty"],
+)
 def test_user_mesh_that_is_not_a_readable_obj_file(tmp_path, make, expected):
     """A folder named x.obj is not reported as missing; a binary or empty file is named as such."""
     make(tmp_path / "folder.obj")
@@ -389,18 +406,21 @@ def test_package_url_user_mesh():
     assert mesh.signed_volume() == pytest.approx(8 * 0.2 * 0.2 * 0.072794 / 2)
 
 
-@pytest.mark.parametrize("surface, field", [
-    (Box(size=[1.0, -1.0, 0.1]), "Box.size"),
-    (Box(pose=[0.0, 0.0, 0.0]), "Box.pose"),
-    (Plane(normal=[0.0, 0.0, 0.0]), "Plane.normal"),
-    (Plane(material=SurfaceMaterial(compliance="compliant")), "Plane.material.compliance"),
-    (ParabolicCylinder(x_range=[0.5, 0.1]), "ParabolicCylinder.x_range"),
-    (ParabolicCylinder(material=SurfaceMaterial(compliance="compliant")), "ParabolicCylinder.material.compliance"),
-    (HollowSphere(n_latitude=1), "HollowSphere.n_latitude"),
-    (UserMesh(file="wedge.obj", material=SurfaceMaterial(compliance="compliant")), "UserMesh.material.compliance"),
-    (Box(material=SurfaceMaterial(compliance="soft")), "Box.material.compliance"),
-    (Box(material=SurfaceMaterial(rgba=[1.0, 0.0, 0.0])), "Box.material.rgba"),
-])
+@pytest.mark.parametrize(
+    "surface, field",
+    [
+        (Box(size=[1.0, -1.0, 0.1]), "Box.size"),
+        (Box(pose=[0.0, 0.0, 0.0]), "Box.pose"),
+        (Plane(normal=[0.0, 0.0, 0.0]), "Plane.normal"),
+        (Plane(material=SurfaceMaterial(compliance="compliant")), "Plane.material.compliance"),
+        (ParabolicCylinder(x_range=[0.5, 0.1]), "ParabolicCylinder.x_range"),
+        (ParabolicCylinder(material=SurfaceMaterial(compliance="compliant")), "ParabolicCylinder.material.compliance"),
+        (HollowSphere(n_latitude=1), "HollowSphere.n_latitude"),
+        (UserMesh(file="wedge.obj", material=SurfaceMaterial(compliance="compliant")), "UserMesh.material.compliance"),
+        (Box(material=SurfaceMaterial(compliance="soft")), "Box.material.compliance"),
+        (Box(material=SurfaceMaterial(rgba=[1.0, 0.0, 0.0])), "Box.material.rgba"),
+    ],
+)
 def test_invalid_description_names_the_field(surface, field):
     """A bad value is a SurfaceError whose message names the field."""
     with pytest.raises(SurfaceError, match=field.replace(".", r"\.")):
@@ -414,14 +434,17 @@ def test_yaml_tags_pick_the_kind():
     class Scene:
         surfaces: list[Surface] = dataclasses.field(default_factory=list)
 
-    scene = yaml_load_typed(schema=Scene, data="""
+    scene = yaml_load_typed(
+        schema=Scene,
+        data="""
 surfaces:
   - !Box {size: [0.6, 0.6, 0.1], pose: [0.5, 0.35, -0.25, 0, 0, 0], material: {friction: 0.2}}
   - !Plane {point: [0, 0, -0.2], normal: [0, 0, 1]}
   - !ParabolicCylinder {a: 6, b: -3, facet: 0.005}
   - !HollowSphere {radius: 0.5, material: {rgba: [1, 1, 1, 0.2]}}
   - !UserMesh {file: wedge.obj, scale: 1.0}
-""")
+""",
+    )
     kinds = [type(s) for s in scene.surfaces]
     assert kinds == [Box, Plane, ParabolicCylinder, HollowSphere, UserMesh]
     assert scene.surfaces[0].material.friction == 0.2 and scene.surfaces[2].facet == 0.005

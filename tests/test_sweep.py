@@ -12,8 +12,8 @@ import pytest
 
 from drake_hfp.cli import main
 from drake_hfp.exceptions import DrakeHfpError
-from drake_hfp.scenario import ScenarioError
 from drake_hfp.resources import STUDIES_DIR
+from drake_hfp.scenario import ScenarioError
 from drake_hfp.sweep import SweepError, load_sweep, point_seed, run_sweep
 
 OK_POSE = "[0.4, 0.5, 0.2, -1.6, 0.1, -0.1]"
@@ -38,36 +38,63 @@ def load_error(tmp_path, text) -> str:
 # ----------------------------------------------------------------------------
 # Loading and its errors.
 
-@pytest.mark.parametrize("text, field", [
-    ("scenario: table_tool_hybrid\ngrids: {duration: [1.0]}\n", "grids: unknown field"),
-    ("scenario: table_tool_hybrid\nseed: zero\n", "seed: expected an integer"),
-    ("scenario: table_tool_hybrid\nmonte_carlo: {points: many}\n", "monte_carlo.points: expected an integer"),
-    ("scenario: table_tool_hybrid\nmonte_carlo: {vary: {ball.friction: {uniforn: [0, 1]}}}\n",
-     "monte_carlo.vary.ball.friction.uniforn: unknown field"),
-    ("scenario: table_tool_hybrid\nmonte_carlo: {vary: {ball.friction: {uniform: [1, 0]}}}\n",
-     "monte_carlo.vary.ball.friction: uniform needs [lo, hi] with lo <= hi"),
-    ("scenario: table_tool_hybrid\nmonte_carlo: {vary: {ball.friction: {uniform: [0, 1], normal: [0, 1]}}}\n",
-     "monte_carlo.vary.ball.friction: give exactly one of"),
-    ("scenario: table_tool_hybrid\nmonte_carlo: {vary: {ball.friction: {uniform_each: [0, 1]}}}\n",
-     "monte_carlo.vary.ball.friction: uniform_each needs a list-valued key"),
-    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [[0, 1]]}\n", "grid.ball.friction[0]: expected a number"),
-    ("scenario: table_tool_hybrid\ngrid: {ball.friction: []}\n", "grid.ball.friction: expected a non-empty list"),
-    ("scenario: table_tool_hybrid\ngrid: [ball.friction]\n", "grid: expected a mapping"),
-    ("scenario: table_tool_hybrid\nmonte_carlo: {vary: [ball.friction]}\n", "monte_carlo.vary: expected a mapping"),
-    ("scenario: table_tool_hybrid\nfigures: [{x: ball.friction, y: force_error_rms_N, colour: red}]\n",
-     "figures[0].colour: unknown field"),
-    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.radius, y: force_error_rms_N}]\n",
-     "figures[0].x: 'ball.radius' is not a varied column"),
-    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: nothing}]\n",
-     "figures[0].y: 'nothing' is not one of the sweep's metrics"),
-    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: force_error_rms_N, "
-     "where: {ball.radius: 0.01}}]\n", "figures[0].where.ball.radius: 'ball.radius' is not a varied column"),
-    ("scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: force_error_rms_N, "
-     "group_by_also: [ball.friction]}]\n", "figures[0].group_by_also: needs group_by"),
-    ("scenario: table_tool_hybrid\nmetrics: [status, real_time_factor]\n", "metrics[1]: real_time_factor is timing"),
-    ("grid: {ball.friction: [0.0]}\n", "scenario: give a scenario name"),
-    ("scenario: table_tool_hybrid\ngrid: {ball: [1.0]\n", "malformed YAML"),
-])
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("scenario: table_tool_hybrid\ngrids: {duration: [1.0]}\n", "grids: unknown field"),
+        ("scenario: table_tool_hybrid\nseed: zero\n", "seed: expected an integer"),
+        ("scenario: table_tool_hybrid\nmonte_carlo: {points: many}\n", "monte_carlo.points: expected an integer"),
+        (
+            "scenario: table_tool_hybrid\nmonte_carlo: {vary: {ball.friction: {uniforn: [0, 1]}}}\n",
+            "monte_carlo.vary.ball.friction.uniforn: unknown field",
+        ),
+        (
+            "scenario: table_tool_hybrid\nmonte_carlo: {vary: {ball.friction: {uniform: [1, 0]}}}\n",
+            "monte_carlo.vary.ball.friction: uniform needs [lo, hi] with lo <= hi",
+        ),
+        (
+            "scenario: table_tool_hybrid\nmonte_carlo: {vary: {ball.friction: {uniform: [0, 1], normal: [0, 1]}}}\n",
+            "monte_carlo.vary.ball.friction: give exactly one of",
+        ),
+        (
+            "scenario: table_tool_hybrid\nmonte_carlo: {vary: {ball.friction: {uniform_each: [0, 1]}}}\n",
+            "monte_carlo.vary.ball.friction: uniform_each needs a list-valued key",
+        ),
+        ("scenario: table_tool_hybrid\ngrid: {ball.friction: [[0, 1]]}\n", "grid.ball.friction[0]: expected a number"),
+        ("scenario: table_tool_hybrid\ngrid: {ball.friction: []}\n", "grid.ball.friction: expected a non-empty list"),
+        ("scenario: table_tool_hybrid\ngrid: [ball.friction]\n", "grid: expected a mapping"),
+        ("scenario: table_tool_hybrid\nmonte_carlo: {vary: [ball.friction]}\n", "monte_carlo.vary: expected a mapping"),
+        (
+            "scenario: table_tool_hybrid\nfigures: [{x: ball.friction, y: force_error_rms_N, colour: red}]\n",
+            "figures[0].colour: unknown field",
+        ),
+        (
+            "scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.radius, y: force_error_rms_N}]\n",
+            "figures[0].x: 'ball.radius' is not a varied column",
+        ),
+        (
+            "scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: nothing}]\n",
+            "figures[0].y: 'nothing' is not one of the sweep's metrics",
+        ),
+        (
+            "scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: force_error_rms_N, "
+            "where: {ball.radius: 0.01}}]\n",
+            "figures[0].where.ball.radius: 'ball.radius' is not a varied column",
+        ),
+        (
+            "scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0]}\nfigures: [{x: ball.friction, y: force_error_rms_N, "
+            "group_by_also: [ball.friction]}]\n",
+            "figures[0].group_by_also: needs group_by",
+        ),
+        (
+            "scenario: table_tool_hybrid\nmetrics: [status, real_time_factor]\n",
+            "metrics[1]: real_time_factor is timing",
+        ),
+        ("grid: {ball.friction: [0.0]}\n", "scenario: give a scenario name"),
+        ("scenario: table_tool_hybrid\ngrid: {ball: [1.0]\n", "malformed YAML"),
+    ],
+)
 def test_spec_errors_name_file_and_field(tmp_path, text, field):
     assert field in load_error(tmp_path, text)
 
@@ -99,8 +126,11 @@ def test_scenario_path_is_relative_to_the_sweep_file(tmp_path):
 # ----------------------------------------------------------------------------
 # Expansion: grid order, seeds, Monte Carlo draws.
 
+
 def test_grid_order_last_key_fastest_and_seeds_deterministic(tmp_path):
-    path = write(tmp_path, """\
+    path = write(
+        tmp_path,
+        """\
         scenario: table_tool_hybrid
         seed: 7
         overrides: [duration=0.5]
@@ -108,7 +138,8 @@ def test_grid_order_last_key_fastest_and_seeds_deterministic(tmp_path):
           controller.force.kpf: [0.2, 0.3]
           ball.friction: [0.0, 0.1, 0.2]
           sensor.noise_std: ["[0, 0, 0.1, 0, 0, 0]"]
-        """)
+        """,
+    )
     sweep = load_sweep(path)
     got = [(p.values["controller.force.kpf"], p.values["ball.friction"]) for p in sweep.points]
     assert got == [(0.2, 0.0), (0.2, 0.1), (0.2, 0.2), (0.3, 0.0), (0.3, 0.1), (0.3, 0.2)]
@@ -125,11 +156,14 @@ def test_grid_order_last_key_fastest_and_seeds_deterministic(tmp_path):
 
 def test_linked_grid_key_sets_every_key(tmp_path):
     """A grid key a+b gives each value to both keys (ball and surface friction together)."""
-    path = write(tmp_path, """\
+    path = write(
+        tmp_path,
+        """\
         scenario: table_tool_hybrid
         grid:
           ball.friction+surfaces[0].material.friction: [0.1, 0.3]
-        """)
+        """,
+    )
     sweep = load_sweep(path)
     for point, mu in zip(sweep.points, (0.1, 0.3)):
         assert f"ball.friction={mu}" in point.overrides
@@ -162,15 +196,20 @@ def test_monte_carlo_draws_deterministic_in_bounds_and_per_draw(tmp_path):
     assert len(np.unique(links)) == links.size  # every entry drawn independently
     assert abs(np.mean(kpf) - 0.3) < 0.01 and 0.005 < np.std(kpf) < 0.02
     assert sweep.points[0].values["controller_model.link_mass_scale"] == list(
-        np.random.default_rng([3, 0]).uniform(0.8, 1.2, 6))
+        np.random.default_rng([3, 0]).uniform(0.8, 1.2, 6)
+    )
 
 
 def test_summary_figure_lines_per_combination_of_the_grouping_columns_where_selected():
     """group_by + group_by_also: one line per combination, in x order; where: only the matching points."""
     from drake_hfp.sweep import SweepFigure, summary_figure
 
-    rows = [{"a": a, "s": s, "f": f, "m": 10 * a + s + 100 * f, "status": "completed"}
-            for a in (3.0, 1.0, 2.0) for s in (0.01, 0.05) for f in (False, True)]
+    rows = [
+        {"a": a, "s": s, "f": f, "m": 10 * a + s + 100 * f, "status": "completed"}
+        for a in (3.0, 1.0, 2.0)
+        for s in (0.01, 0.05)
+        for f in (False, True)
+    ]
     fig = summary_figure(rows, SweepFigure(x="a", y="m", group_by="f", group_by_also=["s"], where={"s": 0.05}), "t")
     lines = {line.get_label(): line for line in fig.axes[0].get_lines()}
     assert set(lines) == {"f = False, s = 0.05", "f = True, s = 0.05"}
@@ -195,14 +234,24 @@ def test_summary_csv_reads_back_as_written(tmp_path):
     """read_summary inverts the summary's cells: None, bools, ints, floats (repr, nan), lists, text."""
     from drake_hfp.sweep import read_summary, write_csv
 
-    rows = [{"point": 0, "status": "completed", "a": 0.1, "flag": True, "m": None, "v": [1.0, 2.5], "x": float("nan"),
-             "reason": "joint 4 speed 8.01 rad/s"},
-            {"point": 1, "status": "aborted", "a": 1e-7, "flag": False, "m": 3, "v": [], "x": float("inf"),
-             "reason": ""}]
+    rows = [
+        {
+            "point": 0,
+            "status": "completed",
+            "a": 0.1,
+            "flag": True,
+            "m": None,
+            "v": [1.0, 2.5],
+            "x": float("nan"),
+            "reason": "joint 4 speed 8.01 rad/s",
+        },
+        {"point": 1, "status": "aborted", "a": 1e-7, "flag": False, "m": 3, "v": [], "x": float("inf"), "reason": ""},
+    ]
     write_csv(tmp_path / "summary.csv", list(rows[0]), rows)
     back = read_summary(tmp_path / "summary.csv")
     assert [{k: v for k, v in r.items() if k != "x"} for r in back] == [
-        {**{k: v for k, v in r.items() if k != "x"}, "reason": r["reason"] or None} for r in rows]
+        {**{k: v for k, v in r.items() if k != "x"}, "reason": r["reason"] or None} for r in rows
+    ]
     assert np.isnan(back[0]["x"]) and back[1]["x"] == float("inf")
     assert type(back[0]["point"]) is int and type(back[0]["flag"]) is bool
 
@@ -216,11 +265,9 @@ def test_figures_only_draws_a_studys_figures_from_its_summary(tmp_path):
     sweep = load_sweep("friction")
     shutil.copy(pathlib.Path(__file__).parent.parent / "docs" / "studies" / "friction" / "summary.csv", tmp_path)
     assert main(["sweep", "friction", "--figures-only", "--out", str(tmp_path), "--quiet"]) == 0
-    assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(
-        f"{figure_name(f)}.png" for f in sweep.spec.figures)
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(f"{figure_name(f)}.png" for f in sweep.spec.figures)
     assert main(["sweep", "friction", "--figures-only", "--out", str(tmp_path), "--quiet", "--format", "pdf"]) == 0
-    assert sorted(p.name for p in tmp_path.glob("*.pdf")) == sorted(
-        f"{figure_name(f)}.pdf" for f in sweep.spec.figures)
+    assert sorted(p.name for p in tmp_path.glob("*.pdf")) == sorted(f"{figure_name(f)}.pdf" for f in sweep.spec.figures)
     with pytest.raises(SweepError, match="no summary.csv"):
         from drake_hfp.sweep import redraw_figures
 
@@ -231,8 +278,10 @@ def test_the_surfaces_study_crosses_curvature_speed_and_both_options():
     """studies/surfaces.yaml: 4 amplitudes x 3 slide speeds x surface following x feed-forward, slide metrics."""
     sweep = load_sweep("surfaces")
     assert len(sweep.points) == 4 * 3 * 2 * 2
-    combos = {(p.values["controller.surface_following.enabled"], p.values["controller.alignment.feedforward"])
-              for p in sweep.points}
+    combos = {
+        (p.values["controller.surface_following.enabled"], p.values["controller.alignment.feedforward"])
+        for p in sweep.points
+    }
     assert combos == {(False, False), (False, True), (True, False), (True, True)}
     assert all(metric.startswith(("segment_3.", "contact_losses")) for metric in sweep.spec.metrics)
 
@@ -243,8 +292,12 @@ def test_the_three_studies_load():
     assert max(moduli) / min(moduli) >= 1e3
     assert len(noise.points) >= 9 and "sensor.cutoff_hz" in noise.varied_columns
     assert len(model_error.points) >= 50
-    scales = np.array([[*p.values["controller_model.link_mass_scale"], p.values["controller_model.tool_mass_scale"]]
-                       for p in model_error.points])
+    scales = np.array(
+        [
+            [*p.values["controller_model.link_mass_scale"], p.values["controller_model.tool_mass_scale"]]
+            for p in model_error.points
+        ]
+    )
     assert np.all((scales >= 0.8) & (scales <= 1.2))
     for sweep in (stiffness, noise, model_error):
         assert sweep.spec.figures and sweep.spec.description
@@ -329,6 +382,7 @@ def test_sweep_progress_off_a_terminal(tiny_runs):
 # ----------------------------------------------------------------------------
 # The command line.
 
+
 def test_cli_refuses_an_existing_out_folder(tmp_path, capsys):
     path = write(tmp_path, TINY)
     (tmp_path / "taken").mkdir()
@@ -357,8 +411,11 @@ def test_summary_figure_uses_the_sweep_files_labels_and_units():
     """labels: the axes and the groups in the user's words; a metric without one is named from its key, with units."""
     from drake_hfp.sweep import SweepFigure, metric_label, summary_figure
 
-    rows = [{"a": a, "f": f, "segment_3.misalignment_max_deg": a + f, "status": "completed"}
-            for a in (0.01, 0.02) for f in (False, True)]
+    rows = [
+        {"a": a, "f": f, "segment_3.misalignment_max_deg": a + f, "status": "completed"}
+        for a in (0.01, 0.02)
+        for f in (False, True)
+    ]
     spec = SweepFigure(x="a", y="segment_3.misalignment_max_deg", group_by="f")
     fig = summary_figure(rows, spec, "t", labels={"a": "wave amplitude (m)", "f": "feed-forward"})
     ax = fig.axes[0]
@@ -382,7 +439,9 @@ def test_every_study_labels_its_figures_axes():
 
 def test_a_label_for_an_unknown_column_is_refused(tmp_path):
     path = tmp_path / "s.yaml"
-    path.write_text("scenario: table_tool_hybrid\ngrid:\n  controller.force.kpf: [0.2, 0.3]\n"
-                    "labels:\n  controller.force.kvf: \"kvf\"\n")
+    path.write_text(
+        "scenario: table_tool_hybrid\ngrid:\n  controller.force.kpf: [0.2, 0.3]\n"
+        'labels:\n  controller.force.kvf: "kvf"\n'
+    )
     with pytest.raises(SweepError, match="labels.controller.force.kvf: not a varied column"):
         load_sweep(path)

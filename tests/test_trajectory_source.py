@@ -8,8 +8,17 @@ import pytest
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_hfp.exceptions import DrakeHfpError, OatSingularityError
-from drake_hfp.systems.trajectory_source import (Analytic, Hold, Line, Sampled, TaskSpaceTrajectorySource,
-                                                  TaskTrajectory, ThesisCircle, TrajectoryError, _TrajectoryLeaf)
+from drake_hfp.systems.trajectory_source import (
+    Analytic,
+    Hold,
+    Line,
+    Sampled,
+    TaskSpaceTrajectorySource,
+    TaskTrajectory,
+    ThesisCircle,
+    TrajectoryError,
+    _TrajectoryLeaf,
+)
 
 PORTS = ("y_des", "ydot_des", "yddot_des")
 Y0 = np.array([0.4, 0.5, 0.2, 0.0, 0.1, -0.1])
@@ -18,8 +27,11 @@ Y1 = np.array([0.5, 0.35, 0.05, -0.3, 0.4, 0.2])
 
 def quintic(tau):
     """s, ds/dτ, d²s/dτ² of 10τ³ − 15τ⁴ + 6τ⁵."""
-    return (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
-            60 * tau - 180 * tau**2 + 120 * tau**3)
+    return (
+        10 * tau**3 - 15 * tau**4 + 6 * tau**5,
+        30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+        60 * tau - 180 * tau**2 + 120 * tau**3,
+    )
 
 
 def circle_5_2(t, R=0.25, w=math.pi / 8, c=(0.4, 0.3, 0.1)):
@@ -85,13 +97,16 @@ def test_line_duration_uses_the_larger_requirement():
     assert abs(np.linalg.norm(yd[3:]) - 0.5) < 1e-9 and np.linalg.norm(yd[:3]) < 0.1
 
 
-@pytest.mark.parametrize("line, match", [
-    (Line(target=list(Y1)), "give a duration"),
-    (Line(target=list(Y1), duration=1.0, max_speed=0.1), "not both"),
-    (Line(target=list(Y1), max_speed=0.1), "max_angular_rate is not given"),
-    (Line(target=[0.1, 0.2], duration=1.0), "6 finite numbers"),
-    (Line(target=list(Y1), duration=-1.0), "duration"),
-])
+@pytest.mark.parametrize(
+    "line, match",
+    [
+        (Line(target=list(Y1)), "give a duration"),
+        (Line(target=list(Y1), duration=1.0, max_speed=0.1), "not both"),
+        (Line(target=list(Y1), max_speed=0.1), "max_angular_rate is not given"),
+        (Line(target=[0.1, 0.2], duration=1.0), "6 finite numbers"),
+        (Line(target=list(Y1), duration=-1.0), "duration"),
+    ],
+)
 def test_line_bad_parameters(line, match):
     """A Line without a usable duration or target is a TrajectoryError naming the segment."""
     with pytest.raises(TrajectoryError, match=match) as info:
@@ -119,13 +134,17 @@ def test_circle_params_and_analytic_equivalence():
             assert np.allclose(got_a, e, atol=1e-14, rtol=0) and np.array_equal(got_a, got_b)
 
 
-@pytest.mark.parametrize("y0, segment", [
-    (Y0, Hold(2.0)),
-    (Y0, Line(target=list(Y1), duration=2.0)),
-    (circle_5_2(0.0)[0], ThesisCircle(duration=16.0)),
-    (Y1, Analytic(duration=2.0, function=wiggle)),
-    (Y1, SAMPLED),
-], ids=["Hold", "Line", "ThesisCircle", "Analytic", "Sampled"])
+@pytest.mark.parametrize(
+    "y0, segment",
+    [
+        (Y0, Hold(2.0)),
+        (Y0, Line(target=list(Y1), duration=2.0)),
+        (circle_5_2(0.0)[0], ThesisCircle(duration=16.0)),
+        (Y1, Analytic(duration=2.0, function=wiggle)),
+        (Y1, SAMPLED),
+    ],
+    ids=["Hold", "Line", "ThesisCircle", "Analytic", "Sampled"],
+)
 def test_rates_are_derivatives_of_ports(y0, segment):
     """ẏ_des and ÿ_des equal central differences of the y_des and ẏ_des ports."""
     source = TaskSpaceTrajectorySource(TaskTrajectory(y0, [segment]))
@@ -152,8 +171,9 @@ def joint_steps(traj, eps=1e-9):
 def test_continuity_hold_line_line_hold():
     """Hold→Line→Line→Hold: y, ẏ and ÿ are continuous at every joint and at the end."""
     y2 = Y1 + np.array([0.05, 0.1, -0.05, 0.2, -0.1, 0.3])
-    traj = TaskTrajectory(Y0, [Hold(1.0), Line(target=list(Y1), duration=1.5), Line(target=list(y2), duration=0.8),
-                               Hold(0.5)])
+    traj = TaskTrajectory(
+        Y0, [Hold(1.0), Line(target=list(Y1), duration=1.5), Line(target=list(y2), duration=0.8), Hold(0.5)]
+    )
     assert np.allclose(traj.segment_times, [0.0, 1.0, 2.5, 3.3, 3.8])
     for dy, dyd, dydd in joint_steps(traj):
         assert np.max(np.abs(dy)) < 1e-8 and np.max(np.abs(dyd)) < 1e-7 and np.max(np.abs(dydd)) < 1e-6
@@ -225,10 +245,15 @@ def test_singularity_margin_at_line_end():
 
 def test_analytic_through_singularity_found_on_grid():
     """An Analytic path whose A crosses π/2 inside the segment is caught by the grid check, with its time."""
+
     def f(t):
         a = 1.5 + 0.2 * math.sin(t)
-        return (np.array([0, 0, 0, 0, a, 0.0]), np.array([0, 0, 0, 0, 0.2 * math.cos(t), 0]),
-                np.array([0, 0, 0, 0, -0.2 * math.sin(t), 0]))
+        return (
+            np.array([0, 0, 0, 0, a, 0.0]),
+            np.array([0, 0, 0, 0, 0.2 * math.cos(t), 0]),
+            np.array([0, 0, 0, 0, -0.2 * math.sin(t), 0]),
+        )
+
     with pytest.raises(OatSingularityError, match=r"segments\[1\] \(Analytic\)") as info:
         TaskTrajectory(f(0.0)[0], [Hold(1.0), Analytic(duration=2.0, function=f)])
     t_cross = 1.0 + math.asin((math.pi / 2 - 1.5) / 0.2)
@@ -238,8 +263,9 @@ def test_analytic_through_singularity_found_on_grid():
 def test_thesis_start_orientations_are_regular():
     """The §5.4 parabola (−π/2, 0, 0) and §5.5 sphere start orientations pass the singularity check."""
     parabola = [0.0, 0.2, 0.0, -math.pi / 2, 0.0, 0.0]
-    traj = TaskTrajectory(parabola, [Hold(10.0), Line(target=[0.25, 0.2, -0.375, -math.pi / 2, 0.0, 0.0],
-                                                         max_speed=0.05)])
+    traj = TaskTrajectory(
+        parabola, [Hold(10.0), Line(target=[0.25, 0.2, -0.375, -math.pi / 2, 0.0, 0.0], max_speed=0.05)]
+    )
     assert traj.end_time > 10.0
     sphere = [0.0, 0.4, -0.3, -math.pi / 2, -0.321751, 0.901832]
     TaskTrajectory(sphere, [Hold(10.0), Line(target=[0.4, 0.25, -0.1658] + sphere[3:], duration=10.0)])
@@ -265,15 +291,29 @@ def test_source_ports_match_eval_and_hold():
     assert np.allclose(y, circle_5_2(2.0)[0], atol=1e-14) and not yd.any() and not ydd.any()
 
 
-@pytest.mark.parametrize("y0, segments", [
-    (Y0, [Hold(0.5), Line(target=list(Y1), duration=2.0), Hold(1.0), Line(target=list(Y0), duration=0.7)]),
-    (circle_5_2(0.0)[0], [ThesisCircle(duration=16.0)]),
-    (circle_5_2(0.0)[0], [ThesisCircle(duration=2.0), Hold(0.5), Line(target=list(Y1), duration=1.0), SAMPLED,
-                          Line(target=list(circle_5_2(0.0)[0]), duration=1.0),
-                          ThesisCircle(duration=3.0, radius=0.25, omega=math.pi / 8)]),
-    (circle_5_2(0.0, R=0.1, w=1.3, c=(0.3, 0.2, 0.1))[0],
-     [ThesisCircle(duration=5.0, radius=0.1, omega=1.3, center=[0.3, 0.2, 0.1])]),
-], ids=["hold-line", "circle", "all-kinds", "other-circle"])
+@pytest.mark.parametrize(
+    "y0, segments",
+    [
+        (Y0, [Hold(0.5), Line(target=list(Y1), duration=2.0), Hold(1.0), Line(target=list(Y0), duration=0.7)]),
+        (circle_5_2(0.0)[0], [ThesisCircle(duration=16.0)]),
+        (
+            circle_5_2(0.0)[0],
+            [
+                ThesisCircle(duration=2.0),
+                Hold(0.5),
+                Line(target=list(Y1), duration=1.0),
+                SAMPLED,
+                Line(target=list(circle_5_2(0.0)[0]), duration=1.0),
+                ThesisCircle(duration=3.0, radius=0.25, omega=math.pi / 8),
+            ],
+        ),
+        (
+            circle_5_2(0.0, R=0.1, w=1.3, c=(0.3, 0.2, 0.1))[0],
+            [ThesisCircle(duration=5.0, radius=0.1, omega=1.3, center=[0.3, 0.2, 0.1])],
+        ),
+    ],
+    ids=["hold-line", "circle", "all-kinds", "other-circle"],
+)
 def test_compiled_ports_equal_the_python_evaluation(y0, segments):
     """Without Analytic segments the ports are one C++ trajectory; it equals TaskTrajectory.eval to 1e-12.
 
@@ -283,8 +323,14 @@ def test_compiled_ports_equal_the_python_evaluation(y0, segments):
     source = TaskSpaceTrajectorySource(traj)
     assert source.compiled
     context = source.CreateDefaultContext()
-    times = np.concatenate([np.linspace(-1.5, traj.end_time + 1.5, 3001), traj.segment_times,
-                            np.nextafter(traj.segment_times, -np.inf), [-1.0, traj.end_time + 1.0, 1e4]])
+    times = np.concatenate(
+        [
+            np.linspace(-1.5, traj.end_time + 1.5, 3001),
+            traj.segment_times,
+            np.nextafter(traj.segment_times, -np.inf),
+            [-1.0, traj.end_time + 1.0, 1e4],
+        ]
+    )
     worst = 0.0
     for t in times:
         for got, expected in zip(source_eval(source, context, float(t)), traj.eval(float(t))):
@@ -311,8 +357,7 @@ def test_three_ports_cost_one_evaluation():
         calls.append(t)
         return wiggle(t)
 
-    source = TaskSpaceTrajectorySource(TaskTrajectory(Y1, [Analytic(duration=1.0, function=counted)],
-                                                      check_step=0.1))
+    source = TaskSpaceTrajectorySource(TaskTrajectory(Y1, [Analytic(duration=1.0, function=counted)], check_step=0.1))
     context = source.CreateDefaultContext()
     for t in [0.25, 0.5]:
         calls.clear()
@@ -335,18 +380,25 @@ def test_messages_use_the_callers_names():
     names = {"segments_name": "trajectory", "y0_name": "start"}
     with pytest.raises(TrajectoryError, match=r"^trajectory\[1\] \(Line\): duration \(s\) must be"):
         TaskTrajectory(Y0, [Hold(1.0), Line(target=list(Y1), duration=-1.0)], **names)
-    with pytest.raises(TrajectoryError, match=r"^trajectory\[0\] \(Sampled\) starts .* from where start ends.*"
-                                              r"before trajectory\[0\]"):
+    with pytest.raises(
+        TrajectoryError,
+        match=r"^trajectory\[0\] \(Sampled\) starts .* from where start ends.*"
+        r"before trajectory\[0\]",
+    ):
         TaskTrajectory(Y0, [Sampled(times=[0.0, 1.0], values=[list(Y1), list(Y1)])], **names)
     with pytest.raises(OatSingularityError, match=r"^start: at t = 0 s"):
         TaskTrajectory(Y0 + np.array([0, 0, 0, 0, math.pi / 2 - 0.1, 0]), [], **names)
 
 
-@pytest.mark.parametrize("y0, segments", [
-    (Y0, [Hold(0.5), Line(target=list(Y1), duration=2.0), Hold(1.0)]),
-    (circle_5_2(0.0)[0], [ThesisCircle(duration=16.0)]),
-    (circle_5_2(0.0)[0], [ThesisCircle(duration=2.0), Hold(0.5), Line(target=list(Y1), duration=1.0), SAMPLED]),
-], ids=["line", "circle", "all-kinds"])
+@pytest.mark.parametrize(
+    "y0, segments",
+    [
+        (Y0, [Hold(0.5), Line(target=list(Y1), duration=2.0), Hold(1.0)]),
+        (circle_5_2(0.0)[0], [ThesisCircle(duration=16.0)]),
+        (circle_5_2(0.0)[0], [ThesisCircle(duration=2.0), Hold(0.5), Line(target=list(Y1), duration=1.0), SAMPLED]),
+    ],
+    ids=["line", "circle", "all-kinds"],
+)
 def test_speed_bound_holds_and_is_close(y0, segments):
     """speed_bound() >= |ẏ_des[:3]| everywhere (dense grid), and within 10 % of the largest value found."""
     traj = TaskTrajectory(y0, segments)

@@ -11,8 +11,9 @@ NOTEBOOK = pathlib.Path(__file__).resolve().parent.parent / "docs" / "tutorial.i
 def test_tutorial_notebook_runs(tmp_path):
     """Every cell runs without an error; the run completes, the figure is drawn inline, the recording saved."""
     notebook = nbformat.read(NOTEBOOK, as_version=4)
-    nbclient.NotebookClient(notebook, timeout=600, kernel_name="python3",
-                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    nbclient.NotebookClient(
+        notebook, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute()
     outputs = [out for cell in notebook.cells if cell.cell_type == "code" for out in cell.get("outputs", [])]
     text = "".join(out.get("text", "") for out in outputs if out.get("output_type") == "stream")
     assert "completed: 2.0 s simulated" in text

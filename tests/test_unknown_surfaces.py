@@ -96,9 +96,16 @@ def test_segment_metrics_cover_the_slide(tilted_plane_runs):
 
 # The waves scenario (slopes ±30°, 6 cm crests), hold shortened, 3 s into its 5 cm/s slide, with the slide
 # given 3 cm under or over the waves' mean height: the path is then 1 to 5 cm off the surface.
-WAVES_SLIDE = ["duration=7.5", "trajectory[2].duration=0.5", "trajectory[3].max_speed=null",
-               "trajectory[3].duration=9.375", "outputs.figures=false", "outputs.meshcat=false",
-               "outputs.progress=false", "outputs.metrics.settle_time=1.0"]
+WAVES_SLIDE = [
+    "duration=7.5",
+    "trajectory[2].duration=0.5",
+    "trajectory[3].max_speed=null",
+    "trajectory[3].duration=9.375",
+    "outputs.figures=false",
+    "outputs.meshcat=false",
+    "outputs.progress=false",
+    "outputs.metrics.settle_time=1.0",
+]
 
 
 def run_waves(tmp_path, name, overrides):
@@ -111,8 +118,10 @@ def run_waves(tmp_path, name, overrides):
 @pytest.fixture(scope="module")
 def waves_runs(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp("waves")
-    return {z: run_waves(tmp_path, f"z{z}", [f"trajectory[3].target=[0.6, 0.35, {z}, -1.6, 0.1, -0.1]"])
-            for z in (0.145, 0.205)}
+    return {
+        z: run_waves(tmp_path, f"z{z}", [f"trajectory[3].target=[0.6, 0.35, {z}, -1.6, 0.1, -0.1]"])
+        for z in (0.145, 0.205)
+    }
 
 
 def test_waves_at_either_path_height_meet_the_unknown_surface_limits(waves_runs):

@@ -25,7 +25,18 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from drake_hfp.arms.tool import (  # noqa: E402
-    DARK, GREY, BallToolConfig, FtSensorBodyConfig, cylinder, end_effector_links, fmt, inertial, num, sphere, visual)
+    DARK,
+    GREY,
+    BallToolConfig,
+    FtSensorBodyConfig,
+    cylinder,
+    end_effector_links,
+    fmt,
+    inertial,
+    num,
+    sphere,
+    visual,
+)
 from drake_hfp.puma_kinematics import DH_TABLE, QLIM_DEG  # noqa: E402
 from drake_hfp.robot import ToolBallConfig  # noqa: E402
 
@@ -77,17 +88,21 @@ def link_visuals(i: int) -> str:
     a2 = DH_TABLE[1][1]
     d4 = DH_TABLE[3][0]
     if i == 0:  # pedestal on the floor, frame 0 on the floor
-        return (visual("plate", (0, 0, 0.01, 0, 0, 0), cylinder(0.22, 0.02), DARK)
-                + visual("pedestal", (0, 0, (d1 - 0.16) / 2, 0, 0, 0), cylinder(0.11, d1 - 0.16), BEIGE))
+        return visual("plate", (0, 0, 0.01, 0, 0, 0), cylinder(0.22, 0.02), DARK) + visual(
+            "pedestal", (0, 0, (d1 - 0.16) / 2, 0, 0, 0), cylinder(0.11, d1 - 0.16), BEIGE
+        )
     if i == 1:  # shoulder housing; y1 is the joint-1 axis, z1 the joint-2 axis
-        return (visual("turret", (0, -0.08, 0, HALF_PI, 0, 0), cylinder(0.12, 0.16), BEIGE)
-                + visual("shoulder", (0, 0, 0.02, 0, 0, 0), cylinder(0.10, 0.22), GREY))
+        return visual("turret", (0, -0.08, 0, HALF_PI, 0, 0), cylinder(0.12, 0.16), BEIGE) + visual(
+            "shoulder", (0, 0, 0.02, 0, 0, 0), cylinder(0.10, 0.22), GREY
+        )
     if i == 2:  # upper arm from the shoulder (x = -a2) to the elbow (x = 0)
-        return (visual("upper_arm", (-a2 / 2, 0, 0.10, 0, 0, 0), box(a2 + 0.12, 0.13, 0.10), BEIGE)
-                + visual("elbow", (0, 0, 0.12, 0, 0, 0), cylinder(0.075, 0.08), GREY))
+        return visual("upper_arm", (-a2 / 2, 0, 0.10, 0, 0, 0), box(a2 + 0.12, 0.13, 0.10), BEIGE) + visual(
+            "elbow", (0, 0, 0.12, 0, 0, 0), cylinder(0.075, 0.08), GREY
+        )
     if i == 3:  # forearm along z3 towards the wrist centre at z3 = d4
-        return (visual("forearm", (0, 0, (d4 - 0.05) / 2, 0, 0, 0), cylinder(0.055, d4 - 0.05), BEIGE)
-                + visual("elbow_housing", (0, 0, 0, HALF_PI, 0, 0), cylinder(0.07, 0.12), GREY))
+        return visual("forearm", (0, 0, (d4 - 0.05) / 2, 0, 0, 0), cylinder(0.055, d4 - 0.05), BEIGE) + visual(
+            "elbow_housing", (0, 0, 0, HALF_PI, 0, 0), cylinder(0.07, 0.12), GREY
+        )
     if i == 4:  # wrist, joint-5 axis is z4
         return visual("wrist", (0, 0, 0, 0, 0, 0), cylinder(0.045, 0.09), GREY)
     if i == 5:
@@ -97,8 +112,12 @@ def link_visuals(i: int) -> str:
 
 
 def arm_links() -> str:
-    out = ['    <link name="base_link">\n', inertial(20.0, (0, 0, 0.3), (2.0, 2.0, 0.2)),
-           link_visuals(0), "    </link>\n"]
+    out = [
+        '    <link name="base_link">\n',
+        inertial(20.0, (0, 0, 0.3), (2.0, 2.0, 0.2)),
+        link_visuals(0),
+        "    </link>\n",
+    ]
     for i in range(1, 7):
         d, a, alpha = DH_TABLE[i - 1]
         mass, com, moments, _, _ = LINKS[i - 1]

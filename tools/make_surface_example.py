@@ -24,8 +24,13 @@ from drake_hfp.surfaces import HeightField, Waves, heightfield_slab_mesh  # noqa
 
 OUT = ROOT / "models" / "surfaces" / "waves_200mm.stl"
 
-SURFACE = HeightField(relief=Waves(amplitude=0.006, wavelength=0.15, wavelength_y=0.2),
-                      x_range=[-0.1, 0.1], y_range=[-0.1, 0.1], thickness=0.03, facet=0.0025)
+SURFACE = HeightField(
+    relief=Waves(amplitude=0.006, wavelength=0.15, wavelength_y=0.2),
+    x_range=[-0.1, 0.1],
+    y_range=[-0.1, 0.1],
+    thickness=0.03,
+    facet=0.0025,
+)
 
 
 def stl_bytes() -> bytes:
@@ -39,9 +44,11 @@ def stl_bytes() -> bytes:
 def main() -> int:
     data = stl_bytes()
     OUT.write_bytes(data)
-    print(f"wrote {OUT} ({len(data) / 1e6:.2f} MB, {SURFACE.num_triangles()} triangles; "
-          f"max slope {SURFACE.max_slope_deg():.1f} deg, min radius of curvature "
-          f"{1000 * SURFACE.min_radius_of_curvature():.0f} mm)")
+    print(
+        f"wrote {OUT} ({len(data) / 1e6:.2f} MB, {SURFACE.num_triangles()} triangles; "
+        f"max slope {SURFACE.max_slope_deg():.1f} deg, min radius of curvature "
+        f"{1000 * SURFACE.min_radius_of_curvature():.0f} mm)"
+    )
     return 0
 
 

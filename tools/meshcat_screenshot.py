@@ -14,8 +14,8 @@ import tempfile
 
 from drake_hfp.diagram import build_diagram
 from drake_hfp.meshcat_view import screenshot
-from drake_hfp.scenario import load_scenario
 from drake_hfp.run_loop import headless_meshcat, run_simulation
+from drake_hfp.scenario import load_scenario
 
 
 def main() -> None:

@@ -14,7 +14,19 @@ from drake_hfp.arms.loading import Arm, JointData, add_user_arm, arm_from_puma, 
 from drake_hfp.arms.tool import BallToolConfig, FtSensorBodyConfig
 
 __all__ = [
-    "Puma560", "UserArm", "RobotConfig", "load_robot_section", "BallToolConfig", "FtSensorBodyConfig",
-    "Arm", "JointData", "add_user_arm", "arm_from_puma", "make_arm_plant", "example_robot_data_dir",
-    "ArmIK", "arm_info", "describe_robot",
+    "Puma560",
+    "UserArm",
+    "RobotConfig",
+    "load_robot_section",
+    "BallToolConfig",
+    "FtSensorBodyConfig",
+    "Arm",
+    "JointData",
+    "add_user_arm",
+    "arm_from_puma",
+    "make_arm_plant",
+    "example_robot_data_dir",
+    "ArmIK",
+    "arm_info",
+    "describe_robot",
 ]

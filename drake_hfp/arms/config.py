@@ -66,9 +66,11 @@ class UserArm:
                 raise ValueError(f"{name}.{error}") from None
 
 
-_WHAT = {"file": "model file (URDF or SDFormat: a path or a package:// URL)",
-         "base": "name of the model's body welded to the world",
-         "flange": "name of the body or frame the F/T sensor and the tool mount on"}
+_WHAT = {
+    "file": "model file (URDF or SDFormat: a path or a package:// URL)",
+    "base": "name of the model's body welded to the world",
+    "flange": "name of the body or frame the F/T sensor and the tool mount on",
+}
 
 RobotConfig = Puma560 | UserArm
 
@@ -105,8 +107,11 @@ def load_robot_section(path: str | pathlib.Path, *, other_keys: bool = False) ->
         if extra and not other_keys:
             raise ValueError(f"{extra[0]}: unknown field; a robot file holds robot: alone")
         _check(data.get("robot", {}), RobotConfig, "robot")
-        section = (yaml_load_typed(schema=RobotSection, data=text, allow_yaml_with_no_schema=other_keys)
-                   if "robot" in data else RobotSection())
+        section = (
+            yaml_load_typed(schema=RobotSection, data=text, allow_yaml_with_no_schema=other_keys)
+            if "robot" in data
+            else RobotSection()
+        )
         try:
             section.robot.validate()
         except ValueError as error:

@@ -69,14 +69,24 @@ class ArmIK:
     def _jacobian(self, q, X_FD) -> np.ndarray:
         self._set_q(np.asarray(q, dtype=float))
         J = self.plant.CalcJacobianSpatialVelocity(
-            self._context, JacobianWrtVariable.kQDot, self.arm.tool_tip, np.zeros(3), self.frame, self.frame)
+            self._context, JacobianWrtVariable.kQDot, self.arm.tool_tip, np.zeros(3), self.frame, self.frame
+        )
         J = J[:, self.q_indices]
         return np.vstack([J[3:], J[:3]])
 
     def _walk(self, q0, X_FD, lower, upper) -> tuple[np.ndarray, float]:
         result = scipy.optimize.least_squares(
-            self.residual, q0, jac=self._jacobian, bounds=(lower, upper), method="trf",
-            xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=100, args=(X_FD,))
+            self.residual,
+            q0,
+            jac=self._jacobian,
+            bounds=(lower, upper),
+            method="trf",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            max_nfev=100,
+            args=(X_FD,),
+        )
         return result.x, float(np.max(np.abs(self.residual(result.x, X_FD))))
 
     def _bounds(self, respect_joint_limits: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -92,8 +102,16 @@ class ArmIK:
         for _ in range(starts):
             yield rng.uniform(lo, hi)
 
-    def solve(self, X_FD: RigidTransform, *, q_nominal=None, q_seed=None, respect_joint_limits: bool = True,
-              starts: int = 16, seed: int = 0) -> np.ndarray:
+    def solve(
+        self,
+        X_FD: RigidTransform,
+        *,
+        q_nominal=None,
+        q_seed=None,
+        respect_joint_limits: bool = True,
+        starts: int = 16,
+        seed: int = 0,
+    ) -> np.ndarray:
         """Joint angles that put ``tool_tip`` at the pose X_FD.
 
         Args:
@@ -116,7 +134,9 @@ class ArmIK:
             q_nominal = np.where(np.isfinite(middle), middle / 2, 0.0)
         q_nominal = np.asarray(q_nominal, dtype=float)
         if q_nominal.shape != (len(self.q_indices),):
-            raise ValueError(f"q_nominal needs {len(self.q_indices)} entries (one per arm joint); got {q_nominal.shape}")
+            raise ValueError(
+                f"q_nominal needs {len(self.q_indices)} entries (one per arm joint); got {q_nominal.shape}"
+            )
         q0 = np.asarray(q_seed if q_seed is not None else q_nominal, dtype=float)
         found, best = [], math.inf
         for i, start in enumerate(self._starts(q0, lower, upper, starts, seed)):
@@ -130,7 +150,8 @@ class ArmIK:
             raise UnreachablePoseError(
                 f"tool pose p = {np.array2string(X_FD.translation(), precision=4)} m in {self.frame.name()}: "
                 f"no IK solution{' within the joint limits' if respect_joint_limits else ''} "
-                f"from {starts + 1} starts (smallest residual {best:.3g})")
+                f"from {starts + 1} starts (smallest residual {best:.3g})"
+            )
         return min(found, key=lambda q: float(np.linalg.norm(q - q_nominal)))
 
     @staticmethod

@@ -21,10 +21,14 @@ def _vec(v, precision: int = 5) -> str:
 
 def _joint_line(d) -> str:
     effort = f"tau<={d.effort:7.1f} ({d.effort_source})" if d.effort is not None else "tau: none in the model"
-    rotor = (f"Jm*G^2 = {d.rotor_inertia:.3g} x {d.gear_ratio:.4g}^2" if d.rotor_inertia is not None
-             else "rotor inertia: none in the model")
-    return (f"  {d.name}: [{d.lower:+.4f}, {d.upper:+.4f}]  v<={d.velocity:.2f}  {effort}  {rotor}"
-            + (f"  damping {d.damping:.3g}" if d.damping else ""))
+    rotor = (
+        f"Jm*G^2 = {d.rotor_inertia:.3g} x {d.gear_ratio:.4g}^2"
+        if d.rotor_inertia is not None
+        else "rotor inertia: none in the model"
+    )
+    return f"  {d.name}: [{d.lower:+.4f}, {d.upper:+.4f}]  v<={d.velocity:.2f}  {effort}  {rotor}" + (
+        f"  damping {d.damping:.3g}" if d.damping else ""
+    )
 
 
 def _body_lines(arm: Arm, instance, title: str) -> list[str]:
@@ -46,8 +50,10 @@ def _body_lines(arm: Arm, instance, title: str) -> list[str]:
 def _missing(arm: Arm) -> list[str]:
     data = arm.joint_data
     out = []
-    for what, names in (("effort limit", [d.name for d in data if d.effort is None]),
-                        ("rotor inertia", [d.name for d in data if d.rotor_inertia is None])):
+    for what, names in (
+        ("effort limit", [d.name for d in data if d.effort is None]),
+        ("rotor inertia", [d.name for d in data if d.rotor_inertia is None]),
+    ):
         if names:
             out.append(f"  {what}: {'all joints' if len(names) == len(data) else ', '.join(names)}")
     return ["not in the model:"] + out if out else ["not in the model: nothing (limits, efforts, rotor inertia given)"]
@@ -57,12 +63,18 @@ def arm_info(arm: Arm) -> str:
     """A readable summary of a (finalised) arm's joints, limits, masses and tool frames."""
     plant = arm.plant
     context = plant.CreateDefaultContext()
-    lines = [f"{arm.name}: base {arm.base.name()} welded to the world at the origin, flange {arm.flange.name()}",
-             "", (f"arm joints ({arm.num_joints}, base to flange; position limits rad, velocity rad/s, effort N m,"
-                  " rotor inertia kg m^2, gear ratio):")]
+    lines = [
+        f"{arm.name}: base {arm.base.name()} welded to the world at the origin, flange {arm.flange.name()}",
+        "",
+        (
+            f"arm joints ({arm.num_joints}, base to flange; position limits rad, velocity rad/s, effort N m,"
+            " rotor inertia kg m^2, gear ratio):"
+        ),
+    ]
     lines += [_joint_line(d) for d in arm.joint_data]
-    lines.append("locked joints (welded at their default position): "
-                 + (", ".join(arm.locked) if arm.locked else "none"))
+    lines.append(
+        "locked joints (welded at their default position): " + (", ".join(arm.locked) if arm.locked else "none")
+    )
     lines.append("")
     lines += _body_lines(arm, arm.instance, "bodies of the model (mass kg):")
     if arm.tool_instance != arm.instance:
@@ -73,8 +85,10 @@ def arm_info(arm: Arm) -> str:
     for frame in (arm.ft_sensor, arm.tool_tip):
         X = plant.CalcRelativeTransform(context, arm.flange, frame)
         rpy = np.degrees(RollPitchYaw(X.rotation()).vector())
-        lines.append(f"frame {frame.name():10s} in the flange {arm.flange.name()}: p = {_vec(X.translation())} m, "
-                     f"rpy = {_vec(rpy, 3)} deg")
+        lines.append(
+            f"frame {frame.name():10s} in the flange {arm.flange.name()}: p = {_vec(X.translation())} m, "
+            f"rpy = {_vec(rpy, 3)} deg"
+        )
     lines.append("tool_tip: origin at the ball centre, z = approach direction out of the tool (= the flange's +z)")
     X_BC = plant.CalcRelativeTransform(context, arm.base, arm.tool_tip)
     lines.append(f"tool_tip in the base at the default joint angles: p = {_vec(X_BC.translation())} m")

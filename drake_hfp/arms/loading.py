@@ -120,6 +120,7 @@ class Arm:
 # ----------------------------------------------------------------------------
 # Files and packages.
 
+
 def example_robot_data_dir() -> pathlib.Path | None:
     """The share folder of the installed ``example-robot-data`` wheel (its package:// root), or None."""
     try:
@@ -150,9 +151,11 @@ def _model_file(package_map, config: UserArm, source_dir: pathlib.Path) -> pathl
     if url.startswith("package://"):
         name = url.removeprefix("package://").split("/", 1)[0]
         if not package_map.Contains(name):
-            hint = (" (pip install 'drake_hfp[arms]' installs it)" if name == EXAMPLE_ROBOT_DATA else "")
-            raise ModelError(f"robot.file: {url}: unknown package {name!r}{hint}; give its folder in robot.packages "
-                             f"(known: {', '.join(sorted(package_map.GetPackageNames()))})")
+            hint = " (pip install 'drake_hfp[arms]' installs it)" if name == EXAMPLE_ROBOT_DATA else ""
+            raise ModelError(
+                f"robot.file: {url}: unknown package {name!r}{hint}; give its folder in robot.packages "
+                f"(known: {', '.join(sorted(package_map.GetPackageNames()))})"
+            )
         path = pathlib.Path(package_map.ResolveUrl(url))
     elif "://" in url:
         raise ModelError(f"robot.file: {url}: give a path or a package:// URL")
@@ -192,6 +195,7 @@ def _without_collisions(text: str, path: pathlib.Path) -> str:
     Each removed element leaves its line breaks, so Drake's messages give the
     file's own line numbers.
     """
+
     def absolute(name: str) -> str:
         # file:// (Drake takes no plain paths in a model given as text)
         return name if "://" in name or not name.strip() else (path.parent / name.strip()).resolve().as_uri()
@@ -233,6 +237,7 @@ def _parse(parser: Parser, path: pathlib.Path) -> ModelInstanceIndex:
 # ----------------------------------------------------------------------------
 # The chain, the locked joints.
 
+
 def _named_list(names, limit: int = 12) -> str:
     names = list(names)
     more = f", ... ({len(names)} in all)" if len(names) > limit else ""
@@ -251,17 +256,23 @@ def _base_body(plant, instance, name: str, file_name: str):
     for index in plant.GetJointIndices(instance):
         joint = plant.get_joint(index)
         if joint.child_body().index() == body.index() and joint.parent_body().index() != plant.world_body().index():
-            raise ModelError(f"robot.base: {name!r} hangs on the joint {joint.name()!r} from "
-                             f"{joint.parent_body().name()!r}; name the model's root body")
+            raise ModelError(
+                f"robot.base: {name!r} hangs on the joint {joint.name()!r} from "
+                f"{joint.parent_body().name()!r}; name the model's root body"
+            )
     return body
 
 
 def _flange_frame(plant, instance, name: str, file_name: str) -> Frame:
     if not plant.HasFrameNamed(name, instance):
-        frames = [plant.get_frame(i).name() for i in plant.GetFrameIndices(instance)
-                  if not plant.get_frame(i).name().endswith("_parent")]
-        raise ModelError(f"robot.flange: no body or frame {name!r} in {file_name}; "
-                         f"its bodies and frames: {_named_list(frames, 20)}")
+        frames = [
+            plant.get_frame(i).name()
+            for i in plant.GetFrameIndices(instance)
+            if not plant.get_frame(i).name().endswith("_parent")
+        ]
+        raise ModelError(
+            f"robot.flange: no body or frame {name!r} in {file_name}; its bodies and frames: {_named_list(frames, 20)}"
+        )
     return plant.GetFrameByName(name, instance)
 
 
@@ -272,8 +283,10 @@ def _chain(plant, instance, base, flange: Frame, config: UserArm) -> list[Joint]
     while body.index() != base.index():
         joint = inboard.get(body.index())
         if joint is None or joint.parent_body().index() == plant.world_body().index():
-            raise ModelError(f"robot.flange: {config.flange!r} is not outboard of the base {config.base!r} "
-                             f"(no chain of joints leads from the base to it)")
+            raise ModelError(
+                f"robot.flange: {config.flange!r} is not outboard of the base {config.base!r} "
+                f"(no chain of joints leads from the base to it)"
+            )
         chain.append(joint)
         body = joint.parent_body()
     chain.reverse()
@@ -281,8 +294,10 @@ def _chain(plant, instance, base, flange: Frame, config: UserArm) -> list[Joint]
         raise ModelError(f"robot.flange: {config.flange!r} is welded to the base {config.base!r}: no joints between")
     for joint in chain:
         if joint.num_positions() and joint.type_name() != "revolute":
-            raise ModelError(f"robot.flange: the chain from {config.base!r} to {config.flange!r} has the "
-                             f"{joint.type_name()} joint {joint.name()!r}; an arm's chain is revolute joints (and welds)")
+            raise ModelError(
+                f"robot.flange: the chain from {config.base!r} to {config.flange!r} has the "
+                f"{joint.type_name()} joint {joint.name()!r}; an arm's chain is revolute joints (and welds)"
+            )
     return [j for j in chain if j.num_positions()]
 
 
@@ -302,8 +317,10 @@ def _default_pose(joint: Joint) -> RigidTransform:
         return RigidTransform(RotationMatrix(AngleAxis(q, joint.revolute_axis())), np.zeros(3))
     if joint.type_name() == "prismatic":
         return RigidTransform(q * joint.translation_axis())
-    raise ModelError(f"robot.flange: the joint {joint.name()!r} off the arm's chain is {joint.type_name()}; "
-                     f"only revolute and prismatic joints off the chain can be locked")
+    raise ModelError(
+        f"robot.flange: the joint {joint.name()!r} off the arm's chain is {joint.type_name()}; "
+        f"only revolute and prismatic joints off the chain can be locked"
+    )
 
 
 def _lock(plant, joint: Joint) -> None:
@@ -322,8 +339,10 @@ def _lock_off_chain(plant, instance, chain: list[Joint], root: ET.Element, new_c
     for joint, leader in _mimic_pairs(root):
         if joint in on_chain or leader in on_chain:
             arm_joint, other = (joint, leader) if joint in on_chain else (leader, joint)
-            raise ModelError(f"robot.flange: the arm joint {arm_joint!r} is coupled by <mimic> to {other!r}; "
-                             f"the arm's joints must be independent")
+            raise ModelError(
+                f"robot.flange: the arm joint {arm_joint!r} is coupled by <mimic> to {other!r}; "
+                f"the arm's joints must be independent"
+            )
     others = [j for j in _movable_joints(plant, instance) if j.name() not in on_chain]
     if not others:
         return ()
@@ -343,12 +362,15 @@ def _remove_world_joints(plant, instance, config: UserArm) -> None:
             try:
                 plant.RemoveJoint(joint)
             except RuntimeError as error:  # Drake refuses while the plant holds constraints
-                raise ModelError(f"robot.base: the model joins {config.base!r} to the world by {joint.name()!r}, "
-                                 f"which cannot be replaced by the base weld: {error}".replace("\n", " ")) from None
+                raise ModelError(
+                    f"robot.base: the model joins {config.base!r} to the world by {joint.name()!r}, "
+                    f"which cannot be replaced by the base weld: {error}".replace("\n", " ")
+                ) from None
 
 
 # ----------------------------------------------------------------------------
 # Limits, efforts, rotor inertia.
+
 
 def _urdf_efforts(root: ET.Element) -> dict[str, float]:
     """{joint: effort} of a URDF's ``<limit effort>`` (> 0 only)."""
@@ -397,22 +419,29 @@ def joint_data(joint: Joint, actuator, effort_source: str | None) -> JointData:
     rotor = actuator.default_rotor_inertia() if actuator is not None else 0.0
     effort = actuator.effort_limit() if actuator is not None else math.inf
     return JointData(
-        name=joint.name(), lower=float(joint.position_lower_limits()[0]),
-        upper=float(joint.position_upper_limits()[0]), velocity=float(joint.velocity_upper_limits()[0]),
-        effort=effort if math.isfinite(effort) else None, effort_source=effort_source if math.isfinite(effort) else None,
-        rotor_inertia=rotor if rotor > 0 else None, gear_ratio=actuator.default_gear_ratio() if rotor > 0 else None,
-        damping=float(joint.default_damping_vector()[0]))
+        name=joint.name(),
+        lower=float(joint.position_lower_limits()[0]),
+        upper=float(joint.position_upper_limits()[0]),
+        velocity=float(joint.velocity_upper_limits()[0]),
+        effort=effort if math.isfinite(effort) else None,
+        effort_source=effort_source if math.isfinite(effort) else None,
+        rotor_inertia=rotor if rotor > 0 else None,
+        gear_ratio=actuator.default_gear_ratio() if rotor > 0 else None,
+        damping=float(joint.default_damping_vector()[0]),
+    )
 
 
 # ----------------------------------------------------------------------------
 # The tool.
+
 
 def _add_tool(plant, flange: Frame, config: UserArm, ball):
     from drake_hfp.robot import ToolBallConfig
 
     parser = Parser(plant)
     (instance,) = parser.AddModelsFromString(
-        tool_model_sdf(config.ft_sensor_body, config.tool, ball if ball is not None else ToolBallConfig()), "sdf")
+        tool_model_sdf(config.ft_sensor_body, config.tool, ball if ball is not None else ToolBallConfig()), "sdf"
+    )
     ft_sensor = plant.GetFrameByName("ft_sensor", instance)
     X_FS = RigidTransform([0.0, 0.0, config.ft_sensor_body.length / 2])
     weld = plant.AddJoint(WeldJoint("ft_sensor_weld", flange, ft_sensor, X_FS))
@@ -421,8 +450,15 @@ def _add_tool(plant, flange: Frame, config: UserArm, ball):
 
 # ----------------------------------------------------------------------------
 
-def add_user_arm(plant: MultibodyPlant, config: UserArm, *, ball=None, X_WB: RigidTransform | None = None,
-                 source_dir: pathlib.Path | None = None) -> Arm:
+
+def add_user_arm(
+    plant: MultibodyPlant,
+    config: UserArm,
+    *,
+    ball=None,
+    X_WB: RigidTransform | None = None,
+    source_dir: pathlib.Path | None = None,
+) -> Arm:
     """Adds a user's arm, its F/T sensor body and its ball tool to ``plant`` (not finalised).
 
     Args:
@@ -457,9 +493,20 @@ def add_user_arm(plant: MultibodyPlant, config: UserArm, *, ball=None, X_WB: Rig
     plant.WeldFrames(plant.world_frame(), base.body_frame(), X_WB if X_WB is not None else RigidTransform())
     joint_data_ = _actuate(plant, chain, root)
     tool_instance, ft_sensor, tool_tip, weld = _add_tool(plant, flange, config, ball)
-    return Arm(plant=plant, name=path.name, instance=instance, tool_instance=tool_instance,
-               base=base.body_frame(), flange=flange, ft_sensor=ft_sensor, tool_tip=tool_tip,
-               ft_sensor_weld=weld, joints=tuple(chain), locked=locked, joint_data=joint_data_)
+    return Arm(
+        plant=plant,
+        name=path.name,
+        instance=instance,
+        tool_instance=tool_instance,
+        base=base.body_frame(),
+        flange=flange,
+        ft_sensor=ft_sensor,
+        tool_tip=tool_tip,
+        ft_sensor_weld=weld,
+        joints=tuple(chain),
+        locked=locked,
+        joint_data=joint_data_,
+    )
 
 
 def arm_from_puma(robot) -> Arm:
@@ -469,13 +516,25 @@ def arm_from_puma(robot) -> Arm:
     plant = robot.plant
     joints = tuple(plant.GetJointByName(name, robot.instance) for name in JOINT_NAMES)
     data = tuple(joint_data(j, _actuator_of(plant, j), "actuator") for j in joints)
-    return Arm(plant=plant, name="PUMA 560", instance=robot.instance, tool_instance=robot.instance,
-               base=robot.base, flange=robot.flange, ft_sensor=robot.ft_sensor, tool_tip=robot.tool_tip,
-               ft_sensor_weld=robot.ft_sensor_weld, joints=joints, locked=(), joint_data=data)
+    return Arm(
+        plant=plant,
+        name="PUMA 560",
+        instance=robot.instance,
+        tool_instance=robot.instance,
+        base=robot.base,
+        flange=robot.flange,
+        ft_sensor=robot.ft_sensor,
+        tool_tip=robot.tool_tip,
+        ft_sensor_weld=robot.ft_sensor_weld,
+        joints=joints,
+        locked=(),
+        joint_data=data,
+    )
 
 
-def make_arm_plant(config: Puma560Config | UserArm, *, time_step: float = 0.0, ball=None,
-                   source_dir: pathlib.Path | None = None) -> Arm:
+def make_arm_plant(
+    config: Puma560Config | UserArm, *, time_step: float = 0.0, ball=None, source_dir: pathlib.Path | None = None
+) -> Arm:
     """A finalised plant holding the arm alone (a controller's own model, model-info, the IK)."""
     if isinstance(config, Puma560Config):
         from drake_hfp.robot import make_robot_plant

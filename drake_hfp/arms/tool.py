@@ -74,6 +74,7 @@ class BallToolConfig:
 # ----------------------------------------------------------------------------
 # SDFormat text (every float written so that it reads back exactly).
 
+
 def num(value: float) -> str:
     """Shortest text that reads back as exactly the same float."""
     return repr(float(value))
@@ -115,6 +116,7 @@ def sphere(r: float) -> str:
 
 # ----------------------------------------------------------------------------
 # Mass properties.
+
 
 def cylinder_inertia_z(m: float, r: float, h: float) -> tuple[float, float, float]:
     """Principal inertia (Ixx, Iyy, Izz) of a solid cylinder along z about its centre."""
@@ -161,12 +163,19 @@ def _scaled(mass: float, moments, wanted: float | None):
 # ----------------------------------------------------------------------------
 # The links.
 
+
 def _zero_or_num(value: float) -> str:
     return "0" if value == 0 else num(value)
 
 
-def end_effector_links(sensor: FtSensorBodyConfig, tool: BallToolConfig, ball, *,
-                       mount_link: str | None = None, mount_frame: str | None = None) -> str:
+def end_effector_links(
+    sensor: FtSensorBodyConfig,
+    tool: BallToolConfig,
+    ball,
+    *,
+    mount_link: str | None = None,
+    mount_frame: str | None = None,
+) -> str:
     """SDFormat text of the links ``ft_sensor_body`` and ``tool``, their frames and joints.
 
     Args:
@@ -187,12 +196,16 @@ def end_effector_links(sensor: FtSensorBodyConfig, tool: BallToolConfig, ball, *
     half = sensor.length / 2
     hint = ball.resolution_hint if ball.resolution_hint is not None else ball.radius
     pose = f'      <pose relative_to="{mount_frame}">0 0 0 0 0 0</pose>\n' if mount_link else ""
-    weld = f"""    <joint name="ft_sensor_weld" type="fixed">
+    weld = (
+        f"""    <joint name="ft_sensor_weld" type="fixed">
       <parent>{mount_link}</parent>
       <child>ft_sensor_body</child>
       <pose relative_to="ft_sensor">0 0 0 0 0 0</pose>
     </joint>
-""" if mount_link else ""
+"""
+        if mount_link
+        else ""
+    )
     return f"""    <link name="ft_sensor_body">
 {pose}{inertial(sensor_mass, (0, 0, half), s_moments)}{visual("sensor", (0, 0, half, 0, 0, 0), cylinder(sensor.radius, sensor.length), DARK)}    </link>
     <frame name="ft_sensor" attached_to="ft_sensor_body">

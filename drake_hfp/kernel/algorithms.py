@@ -34,52 +34,111 @@ import collections
 import numba
 import numpy as np
 
-__all__ = ["KernelModel", "KernelData", "pack_model", "make_data", "model_views", "data_views",
-           "forward_kinematics", "update_kinematics", "frame_kinematics", "update_tool_kinematics",
-           "inverse_dynamics", "mass_matrix", "gravity_forces", "bias_term", "rnea"]
+__all__ = [
+    "KernelModel",
+    "KernelData",
+    "pack_model",
+    "make_data",
+    "model_views",
+    "data_views",
+    "forward_kinematics",
+    "update_kinematics",
+    "frame_kinematics",
+    "update_tool_kinematics",
+    "inverse_dynamics",
+    "mass_matrix",
+    "gravity_forces",
+    "bias_term",
+    "rnea",
+]
 
-KernelModel = collections.namedtuple("KernelModel", [
-    "tool_body",          # int: kernel body the tool frame C is fixed to
-    "parent",             # (n,): kernel index of the parent body (stored as float), −1 for the fixed base
-    "R_PF", "p_PF",       # (n,3,3), (n,3): joint frame F in the parent body frame (in W for −1)
-    "axis_F",             # (n,3): unit joint axis in F (= in M)
-    "R_MB", "p_MB",       # (n,3,3), (n,3): child body frame B in the joint's child frame M
-    "mass", "com_B",      # (n,), (n,3): mass and centre of mass in B (welded bodies merged)
-    "I_com_B",            # (n,3,3): rotational inertia about the centre of mass, in B
-    "reflected_inertia",  # (n,): rotor inertia × gear ratio², added to D's diagonal
-    "damping",            # (n,): joint viscous damping, N·m·s/rad
-    "gravity_W",          # (3,): gravity acceleration in W (zeros when disabled)
-    "R_BC", "p_BC",       # (3,3), (3,): C in the frame of body tool_body
-    "R_WT", "p_WT",       # (3,3), (3,): the task frame T in W (fixed)
-])
+KernelModel = collections.namedtuple(
+    "KernelModel",
+    [
+        "tool_body",  # int: kernel body the tool frame C is fixed to
+        "parent",  # (n,): kernel index of the parent body (stored as float), −1 for the fixed base
+        "R_PF",
+        "p_PF",  # (n,3,3), (n,3): joint frame F in the parent body frame (in W for −1)
+        "axis_F",  # (n,3): unit joint axis in F (= in M)
+        "R_MB",
+        "p_MB",  # (n,3,3), (n,3): child body frame B in the joint's child frame M
+        "mass",
+        "com_B",  # (n,), (n,3): mass and centre of mass in B (welded bodies merged)
+        "I_com_B",  # (n,3,3): rotational inertia about the centre of mass, in B
+        "reflected_inertia",  # (n,): rotor inertia × gear ratio², added to D's diagonal
+        "damping",  # (n,): joint viscous damping, N·m·s/rad
+        "gravity_W",  # (3,): gravity acceleration in W (zeros when disabled)
+        "R_BC",
+        "p_BC",  # (3,3), (3,): C in the frame of body tool_body
+        "R_WT",
+        "p_WT",  # (3,3), (3,): the task frame T in W (fixed)
+    ],
+)
 
-KernelData = collections.namedtuple("KernelData", [
-    "q", "v", "zeros",          # (n,) the state of update_kinematics, and zeros (q̈ of the bias term)
-    # update_kinematics, per body k
-    "R_WB", "p_WB",             # pose of body k
-    "z_W", "o_W",               # joint k's axis and origin
-    "w_W", "v_W",               # angular velocity, velocity of the body origin
-    "alpha_W", "a_W",           # bias (q̈ = 0) angular acceleration and acceleration of the origin
-    "com_W", "I_com_W",         # centre of mass and rotational inertia about it
-    # inverse_dynamics scratch: accelerations with q̈ and gravity, net then joint wrenches (about o_k)
-    "acc_alpha", "acc_a", "f_W", "t_W",
-    # mass_matrix / gravity_forces scratch: composite inertia of each subtree
-    "c_mass", "c_com", "c_I",
-    "s3", "s33",                # (8,3), (2,3,3) scratch vectors and matrices
-    # results
-    "R_WC", "p_WC",             # pose of C in W
-    "R_TC", "p_TC",             # pose of C in T
-    "J_T", "J_C",               # (6,n) twist (v; ω) of C in T, expressed in T / in C
-    "Jdotv_T", "Jdotv_C",       # (6,) Drake's bias acceleration (a; α) of C in T, expressed in T / in C
-    "tau", "M", "tau_g",        # (n,), (n,n), (n,)
-])
+KernelData = collections.namedtuple(
+    "KernelData",
+    [
+        "q",
+        "v",
+        "zeros",  # (n,) the state of update_kinematics, and zeros (q̈ of the bias term)
+        # update_kinematics, per body k
+        "R_WB",
+        "p_WB",  # pose of body k
+        "z_W",
+        "o_W",  # joint k's axis and origin
+        "w_W",
+        "v_W",  # angular velocity, velocity of the body origin
+        "alpha_W",
+        "a_W",  # bias (q̈ = 0) angular acceleration and acceleration of the origin
+        "com_W",
+        "I_com_W",  # centre of mass and rotational inertia about it
+        # inverse_dynamics scratch: accelerations with q̈ and gravity, net then joint wrenches (about o_k)
+        "acc_alpha",
+        "acc_a",
+        "f_W",
+        "t_W",
+        # mass_matrix / gravity_forces scratch: composite inertia of each subtree
+        "c_mass",
+        "c_com",
+        "c_I",
+        "s3",
+        "s33",  # (8,3), (2,3,3) scratch vectors and matrices
+        # results
+        "R_WC",
+        "p_WC",  # pose of C in W
+        "R_TC",
+        "p_TC",  # pose of C in T
+        "J_T",
+        "J_C",  # (6,n) twist (v; ω) of C in T, expressed in T / in C
+        "Jdotv_T",
+        "Jdotv_C",  # (6,) Drake's bias acceleration (a; α) of C in T, expressed in T / in C
+        "tau",
+        "M",
+        "tau_g",  # (n,), (n,n), (n,)
+    ],
+)
 
 
 def _model_shapes(n: int) -> dict:
     """Shape of each KernelModel field after the header (n, tool_body), in buffer order."""
-    shapes = {"parent": (n,), "R_PF": (n, 3, 3), "p_PF": (n, 3), "axis_F": (n, 3), "R_MB": (n, 3, 3),
-              "p_MB": (n, 3), "mass": (n,), "com_B": (n, 3), "I_com_B": (n, 3, 3), "reflected_inertia": (n,),
-              "damping": (n,), "gravity_W": (3,), "R_BC": (3, 3), "p_BC": (3,), "R_WT": (3, 3), "p_WT": (3,)}
+    shapes = {
+        "parent": (n,),
+        "R_PF": (n, 3, 3),
+        "p_PF": (n, 3),
+        "axis_F": (n, 3),
+        "R_MB": (n, 3, 3),
+        "p_MB": (n, 3),
+        "mass": (n,),
+        "com_B": (n, 3),
+        "I_com_B": (n, 3, 3),
+        "reflected_inertia": (n,),
+        "damping": (n,),
+        "gravity_W": (3,),
+        "R_BC": (3, 3),
+        "p_BC": (3,),
+        "R_WT": (3, 3),
+        "p_WT": (3,),
+    }
     assert list(shapes) == list(KernelModel._fields[1:])
     return shapes
 
@@ -87,10 +146,30 @@ def _model_shapes(n: int) -> dict:
 def _data_shapes(n: int) -> dict:
     """Shape of each KernelData field, in buffer order."""
     shapes = {name: (n, 3) for name in KernelData._fields}
-    shapes.update({"q": (n,), "v": (n,), "zeros": (n,), "R_WB": (n, 3, 3), "I_com_W": (n, 3, 3), "c_mass": (n,),
-                   "c_I": (n, 3, 3), "s3": (8, 3), "s33": (2, 3, 3), "R_WC": (3, 3), "p_WC": (3,), "R_TC": (3, 3),
-                   "p_TC": (3,), "J_T": (6, n), "J_C": (6, n), "Jdotv_T": (6,), "Jdotv_C": (6,), "tau": (n,),
-                   "M": (n, n), "tau_g": (n,)})
+    shapes.update(
+        {
+            "q": (n,),
+            "v": (n,),
+            "zeros": (n,),
+            "R_WB": (n, 3, 3),
+            "I_com_W": (n, 3, 3),
+            "c_mass": (n,),
+            "c_I": (n, 3, 3),
+            "s3": (8, 3),
+            "s33": (2, 3, 3),
+            "R_WC": (3, 3),
+            "p_WC": (3,),
+            "R_TC": (3, 3),
+            "p_TC": (3,),
+            "J_T": (6, n),
+            "J_C": (6, n),
+            "Jdotv_T": (6,),
+            "Jdotv_C": (6,),
+            "tau": (n,),
+            "M": (n, n),
+            "tau_g": (n,),
+        }
+    )
     return shapes
 
 
@@ -114,19 +193,20 @@ def make_data(model: np.ndarray) -> np.ndarray:
 
 # --- named views of the flat arrays (no copies) -------------------------------------------------
 
+
 @numba.njit(cache=True, inline="always")
 def _vec(buf, o, n):
-    return buf[o:o + n], o + n
+    return buf[o : o + n], o + n
 
 
 @numba.njit(cache=True, inline="always")
 def _mat(buf, o, r, c):
-    return buf[o:o + r * c].reshape((r, c)), o + r * c
+    return buf[o : o + r * c].reshape((r, c)), o + r * c
 
 
 @numba.njit(cache=True, inline="always")
 def _mats(buf, o, n, r, c):
-    return buf[o:o + n * r * c].reshape((n, r, c)), o + n * r * c
+    return buf[o : o + n * r * c].reshape((n, r, c)), o + n * r * c
 
 
 @numba.njit(cache=True, inline="always")
@@ -150,8 +230,25 @@ def model_views(model):
     p_BC, o = _vec(model, o, 3)
     R_WT, o = _mat(model, o, 3, 3)
     p_WT, o = _vec(model, o, 3)
-    return KernelModel(int(model[1]), parent, R_PF, p_PF, axis_F, R_MB, p_MB, mass, com_B, I_com_B, reflected,
-                       damping, gravity, R_BC, p_BC, R_WT, p_WT)
+    return KernelModel(
+        int(model[1]),
+        parent,
+        R_PF,
+        p_PF,
+        axis_F,
+        R_MB,
+        p_MB,
+        mass,
+        com_B,
+        I_com_B,
+        reflected,
+        damping,
+        gravity,
+        R_BC,
+        p_BC,
+        R_WT,
+        p_WT,
+    )
 
 
 @numba.njit(cache=True, inline="always")
@@ -192,12 +289,45 @@ def data_views(model, data):
     tau, o = _vec(data, o, n)
     M, o = _mat(data, o, n, n)
     tau_g, o = _vec(data, o, n)
-    return KernelData(q, v, zeros, R_WB, p_WB, z_W, o_W, w_W, v_W, alpha_W, a_W, com_W, I_com_W, acc_alpha, acc_a,
-                      f_W, t_W, c_mass, c_com, c_I, s3, s33, R_WC, p_WC, R_TC, p_TC, J_T, J_C, Jdotv_T, Jdotv_C,
-                      tau, M, tau_g)
+    return KernelData(
+        q,
+        v,
+        zeros,
+        R_WB,
+        p_WB,
+        z_W,
+        o_W,
+        w_W,
+        v_W,
+        alpha_W,
+        a_W,
+        com_W,
+        I_com_W,
+        acc_alpha,
+        acc_a,
+        f_W,
+        t_W,
+        c_mass,
+        c_com,
+        c_I,
+        s3,
+        s33,
+        R_WC,
+        p_WC,
+        R_TC,
+        p_TC,
+        J_T,
+        J_C,
+        Jdotv_T,
+        Jdotv_C,
+        tau,
+        M,
+        tau_g,
+    )
 
 
 # --- the entry points on the flat arrays ------------------------------------------------------
+
 
 @numba.njit(cache=True)
 def forward_kinematics(model, data, q):
@@ -260,6 +390,7 @@ def gravity_forces(model, data):
 
 # --- small helpers on stacked arrays (row or matrix i of an (n,3) / (n,3,3) array) ---------------
 # They index the stacked arrays directly: a view per row would cost a reference count each.
+
 
 @numba.njit(cache=True)
 def _mm(A, a, B, b, C, c):
@@ -328,6 +459,7 @@ def _rotation_about_axis(axis, k, angle, R, r):
 
 # --- kinematics -------------------------------------------------------------------------------
 
+
 @numba.njit(cache=True)
 def _forward_kinematics(m, d, q):
     """Poses of the bodies, joint axes and origins, centres of mass and inertias in W at q."""
@@ -356,8 +488,9 @@ def _forward_kinematics(m, d, q):
         _mm(d.R_WB, k, m.I_com_B, k, S, 0)  # R I, then (R I) Rᵀ
         for i in range(3):
             for j in range(3):
-                d.I_com_W[k, i, j] = (S[0, i, 0] * d.R_WB[k, j, 0] + S[0, i, 1] * d.R_WB[k, j, 1]
-                                      + S[0, i, 2] * d.R_WB[k, j, 2])
+                d.I_com_W[k, i, j] = (
+                    S[0, i, 0] * d.R_WB[k, j, 0] + S[0, i, 1] * d.R_WB[k, j, 1] + S[0, i, 2] * d.R_WB[k, j, 2]
+                )
 
 
 @numba.njit(cache=True)
@@ -410,7 +543,9 @@ def _frame_kinematics(m, d):
         p_WC[i] = d.p_WB[b, i]
         for j in range(3):
             p_WC[i] += d.R_WB[b, i, j] * m.p_BC[j]
-            R_WC[i, j] = d.R_WB[b, i, 0] * m.R_BC[0, j] + d.R_WB[b, i, 1] * m.R_BC[1, j] + d.R_WB[b, i, 2] * m.R_BC[2, j]
+            R_WC[i, j] = (
+                d.R_WB[b, i, 0] * m.R_BC[0, j] + d.R_WB[b, i, 1] * m.R_BC[1, j] + d.R_WB[b, i, 2] * m.R_BC[2, j]
+            )
     for i in range(3):
         d.p_TC[i] = 0.0
         for j in range(3):
@@ -444,6 +579,7 @@ def _frame_kinematics(m, d):
 
 
 # --- dynamics ---------------------------------------------------------------------------------
+
 
 @numba.njit(cache=True)
 def _inverse_dynamics(m, d, qdd, applied):
@@ -483,8 +619,9 @@ def _inverse_dynamics(m, d, qdd, applied):
         _add_scaled_cross(d.w_W, k, d.s3, 0, 1.0, t, k)
         _add_moment(d.com_W, k, d.o_W, k, f, k, t, k)
     for k in range(n - 1, -1, -1):  # backward: the subtree's wrench through joint k, about o_k
-        d.tau[k] = (d.z_W[k, 0] * t[k, 0] + d.z_W[k, 1] * t[k, 1] + d.z_W[k, 2] * t[k, 2]
-                    + m.reflected_inertia[k] * qdd[k])
+        d.tau[k] = (
+            d.z_W[k, 0] * t[k, 0] + d.z_W[k, 1] * t[k, 1] + d.z_W[k, 2] * t[k, 2] + m.reflected_inertia[k] * qdd[k]
+        )
         if applied:
             d.tau[k] += m.damping[k] * d.v[k]
         p = int(m.parent[k])

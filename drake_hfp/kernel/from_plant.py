@@ -51,10 +51,21 @@ def kernel_model_from_plant(plant, context, *, tool_frame, task_frame) -> np.nda
         return plant.world_frame() if k < 0 else bodies[k].body_frame()
 
     n = len(joints)
-    arrays = {name: np.zeros(shape) for name, shape in (
-        ("R_PF", (n, 3, 3)), ("p_PF", (n, 3)), ("axis_F", (n, 3)), ("R_MB", (n, 3, 3)), ("p_MB", (n, 3)),
-        ("mass", (n,)), ("com_B", (n, 3)), ("I_com_B", (n, 3, 3)), ("reflected_inertia", (n,)),
-        ("damping", (n,)))}
+    arrays = {
+        name: np.zeros(shape)
+        for name, shape in (
+            ("R_PF", (n, 3, 3)),
+            ("p_PF", (n, 3)),
+            ("axis_F", (n, 3)),
+            ("R_MB", (n, 3, 3)),
+            ("p_MB", (n, 3)),
+            ("mass", (n,)),
+            ("com_B", (n, 3)),
+            ("I_com_B", (n, 3, 3)),
+            ("reflected_inertia", (n,)),
+            ("damping", (n,)),
+        )
+    }
     parent = np.zeros(n, dtype=np.int64)
     for k, joint in enumerate(joints):
         parent[k] = carrier(joint.parent_body())
@@ -75,12 +86,21 @@ def kernel_model_from_plant(plant, context, *, tool_frame, task_frame) -> np.nda
     if tool_body < 0:
         raise ValueError(f"kernel: the tool frame {tool_frame.name()} is fixed to the world")
     if carrier(task_frame.body()) >= 0:
-        raise ValueError(f"kernel: the task frame {task_frame.name()} moves with body {bodies[carrier(task_frame.body())].name()}")
+        raise ValueError(
+            f"kernel: the task frame {task_frame.name()} moves with body {bodies[carrier(task_frame.body())].name()}"
+        )
     X_BC = plant.CalcRelativeTransform(context, frame_of(tool_body), tool_frame)
     X_WT = plant.CalcRelativeTransform(context, plant.world_frame(), task_frame)
-    return pack_model(tool_body, parent=parent, **arrays, gravity_W=_gravity(plant, bodies),
-                      R_BC=X_BC.rotation().matrix(), p_BC=X_BC.translation(),
-                      R_WT=X_WT.rotation().matrix(), p_WT=X_WT.translation())
+    return pack_model(
+        tool_body,
+        parent=parent,
+        **arrays,
+        gravity_W=_gravity(plant, bodies),
+        R_BC=X_BC.rotation().matrix(),
+        p_BC=X_BC.translation(),
+        R_WT=X_WT.rotation().matrix(),
+        p_WT=X_WT.translation(),
+    )
 
 
 def _all_joints(plant):
@@ -96,8 +116,10 @@ def _revolute_joints(plant) -> list:
     joints.sort(key=lambda j: j.velocity_start())
     for k, j in enumerate(joints):
         if j.velocity_start() != k or j.position_start() != k:
-            raise ValueError(f"kernel: joint {j.name()} has position {j.position_start()} / velocity "
-                             f"{j.velocity_start()}; expected {k}")
+            raise ValueError(
+                f"kernel: joint {j.name()} has position {j.position_start()} / velocity "
+                f"{j.velocity_start()}; expected {k}"
+            )
     if plant.num_velocities() != len(joints) or plant.num_positions() != len(joints):
         raise ValueError("kernel: the plant has states that are not revolute joint angles")
     return joints

@@ -66,8 +66,8 @@ from drake_hfp.surfaces.queries import (
     SurfaceGeometry,
 )
 from drake_hfp.surfaces.registration import SurfaceHandle, add_surface
-from drake_hfp.surfaces.repairs import UserMeshFile, close_open_sheet, load_user_mesh, prepare_mesh
 from drake_hfp.surfaces.reliefs import Dome, Relief, Ridge, Saddle, TiltedPlane, Waves
+from drake_hfp.surfaces.repairs import UserMeshFile, close_open_sheet, load_user_mesh, prepare_mesh
 
 __all__ = [
     "SurfaceError",

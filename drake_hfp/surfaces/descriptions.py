@@ -40,7 +40,6 @@ untested here). Each refusal is a :class:`SurfaceError` saying what to use
 instead.
 """
 
-
 import dataclasses
 import math
 import pathlib
@@ -52,9 +51,21 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from drake_hfp.exceptions import DrakeHfpError, ModelError
 from drake_hfp.surfaces.reliefs import Dome, Relief, ReliefError, Waves, graph_curvatures
 
-__all__ = ["SurfaceError", "SurfaceMeshError", "SurfaceMaterial", "Box", "Plane", "ParabolicCylinder",
-           "HollowSphere", "UserMesh", "HeightField", "Surface", "X_TS_from_pose", "SURFACE_MESH_SUFFIXES",
-           "MAX_HEIGHTFIELD_TRIANGLES"]
+__all__ = [
+    "SurfaceError",
+    "SurfaceMeshError",
+    "SurfaceMaterial",
+    "Box",
+    "Plane",
+    "ParabolicCylinder",
+    "HollowSphere",
+    "UserMesh",
+    "HeightField",
+    "Surface",
+    "X_TS_from_pose",
+    "SURFACE_MESH_SUFFIXES",
+    "MAX_HEIGHTFIELD_TRIANGLES",
+]
 
 
 class SurfaceError(DrakeHfpError, ValueError):
@@ -163,7 +174,8 @@ class Plane:
             raise SurfaceError(
                 f"{where}.material.compliance = {self.material.compliance!r} is not supported: a compliant "
                 "HalfSpace against the compliant ball tip falls back to point contact in Drake 1.51. "
-                "Use 'rigid', or a large thin compliant Box")
+                "Use 'rigid', or a large thin compliant Box"
+            )
 
 
 @dataclasses.dataclass
@@ -244,8 +256,7 @@ class HollowSphere:
 
     # Contact and visual properties (rigid only). Translucent by default: the
     # robot is inside.
-    material: SurfaceMaterial = dataclasses.field(
-        default_factory=lambda: SurfaceMaterial(rgba=[0.55, 0.6, 0.75, 0.25]))
+    material: SurfaceMaterial = dataclasses.field(default_factory=lambda: SurfaceMaterial(rgba=[0.55, 0.6, 0.75, 0.25]))
 
     def validate(self, where: str = "HollowSphere") -> None:
         """Raises SurfaceError naming the bad field."""
@@ -299,8 +310,10 @@ class UserMesh:
             raise SurfaceError(f"{where}.file must name a mesh file (.obj, .stl, .ply), got {self.file!r}")
         suffix = pathlib.PurePath(self.file).suffix.lower()
         if suffix not in SURFACE_MESH_SUFFIXES + (".vtk",):
-            raise SurfaceError(f"{where}.file must be an .obj, .stl or .ply surface mesh (or a tetrahedral .vtk) "
-                               f"file, got {self.file!r}")
+            raise SurfaceError(
+                f"{where}.file must be an .obj, .stl or .ply surface mesh (or a tetrahedral .vtk) "
+                f"file, got {self.file!r}"
+            )
         _check_vector(f"{where}.pose", self.pose, 6)
         _check_positive(f"{where}.scale", self.scale)
         _check_positive(f"{where}.thickness", self.thickness)
@@ -309,7 +322,8 @@ class UserMesh:
             raise SurfaceError(
                 f"{where}.material.compliance = 'compliant' needs a tetrahedral .vtk volume mesh; "
                 f"Drake 1.51 would replace the surface mesh {self.file!r} by its convex hull. "
-                "Use 'rigid', or supply a .vtk file")
+                "Use 'rigid', or supply a .vtk file"
+            )
 
 
 @dataclasses.dataclass
@@ -362,12 +376,16 @@ class HeightField:
         _check_positive(f"{where}.thickness", self.thickness)
         _check_positive(f"{where}.facet", self.facet)
         if self.facet > 0.25 * min(spans):
-            raise SurfaceError(f"{where}.facet = {self.facet} m is more than a quarter of the shorter range "
-                               f"({min(spans):.4g} m); use at most {0.25 * min(spans):.4g} m")
+            raise SurfaceError(
+                f"{where}.facet = {self.facet} m is more than a quarter of the shorter range "
+                f"({min(spans):.4g} m); use at most {0.25 * min(spans):.4g} m"
+            )
         triangles = self.num_triangles()
         if triangles > MAX_HEIGHTFIELD_TRIANGLES:
-            raise SurfaceError(f"{where}.facet = {self.facet} m gives {triangles:,} triangles over x_range × "
-                               f"y_range (at most {MAX_HEIGHTFIELD_TRIANGLES:,}); use a larger facet")
+            raise SurfaceError(
+                f"{where}.facet = {self.facet} m gives {triangles:,} triangles over x_range × "
+                f"y_range (at most {MAX_HEIGHTFIELD_TRIANGLES:,}); use a larger facet"
+            )
         _check_nonnegative(f"{where}.noise_std", self.noise_std)
         if isinstance(self.noise_seed, bool) or int(self.noise_seed) != self.noise_seed or self.noise_seed < 0:
             raise SurfaceError(f"{where}.noise_seed must be an integer >= 0, got {self.noise_seed!r}")
@@ -377,13 +395,15 @@ class HeightField:
                 raise SurfaceError(
                     f"{where}.x_range, y_range: the rectangle reaches {reach:.4g} m from the dome's axis, but a "
                     f"!Dome of radius {self.relief.radius} m is defined only within it; shrink the ranges or "
-                    "enlarge relief.radius")
+                    "enlarge relief.radius"
+                )
         _check_vector(f"{where}.pose", self.pose, 6)
         self.material.validate(f"{where}.material")
         _require_rigid(where, self.material)
 
     def grid(self) -> tuple[np.ndarray, np.ndarray]:
         """The top's grid coordinates along x and y (equal steps ≤ facet), m."""
+
         def axis(lo, hi):
             return np.linspace(lo, hi, max(1, int(math.ceil((hi - lo) / self.facet - 1e-9))) + 1)
 
@@ -419,7 +439,7 @@ MAX_HEIGHTFIELD_TRIANGLES = 1_000_000
 
 
 #: Any surface kind; in YAML pick one with its tag, e.g. ``!Box {size: [1, 1, 0.1]}``.
-Surface = typing.Union[Box, Plane, ParabolicCylinder, HollowSphere, UserMesh, HeightField]
+Surface = typing.Union[Box, Plane, ParabolicCylinder, HollowSphere, UserMesh, HeightField]  # noqa: UP007 (Drake's YAML reads typing.Union)
 
 
 # ---------------------------------------------------------------------------
@@ -476,7 +496,8 @@ def _require_rigid(where: str, material: SurfaceMaterial) -> None:
         raise SurfaceError(
             f"{where}.material.compliance = {material.compliance!r} is not supported for this kind: "
             "Drake 1.51 would make a compliant surface mesh from its convex hull (the wrong shape). "
-            "Use 'rigid' and set the ball's hydroelastic modulus for the contact stiffness")
+            "Use 'rigid' and set the ball's hydroelastic modulus for the contact stiffness"
+        )
 
 
 def X_TS_from_pose(pose) -> RigidTransform:

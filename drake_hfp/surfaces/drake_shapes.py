@@ -13,9 +13,9 @@ from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
     InMemoryMesh,
-    Mesh as _DrakeMesh,
     ProximityProperties,
 )
+from pydrake.geometry import Mesh as _DrakeMesh
 from pydrake.multibody.plant import CoulombFriction
 
 from drake_hfp.surfaces.descriptions import SurfaceMaterial
@@ -37,7 +37,8 @@ def proximity_properties(material: SurfaceMaterial, *, tessellated: bool) -> Pro
         dissipation=material.hunt_crossley_dissipation,
         point_stiffness=None,
         friction=CoulombFriction(material.friction, material.friction),
-        properties=props)
+        properties=props,
+    )
     return props
 
 

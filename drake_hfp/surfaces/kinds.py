@@ -17,7 +17,10 @@ and one entry here.
 import dataclasses
 import typing
 
-from pydrake.geometry import Box as _DrakeBox, HalfSpace as _DrakeHalfSpace, Mesh as _DrakeMesh, ProximityProperties
+from pydrake.geometry import Box as _DrakeBox
+from pydrake.geometry import HalfSpace as _DrakeHalfSpace
+from pydrake.geometry import Mesh as _DrakeMesh
+from pydrake.geometry import ProximityProperties
 from pydrake.math import RigidTransform
 
 from drake_hfp.surfaces.descriptions import (
@@ -44,8 +47,14 @@ from drake_hfp.surfaces.queries import (
 )
 from drake_hfp.surfaces.repairs import load_user_mesh
 
-__all__ = ["SurfaceKind", "SurfaceShapes", "SURFACE_KINDS", "surface_kind", "make_surface_mesh",
-           "make_surface_geometry"]
+__all__ = [
+    "SurfaceKind",
+    "SurfaceShapes",
+    "SURFACE_KINDS",
+    "surface_kind",
+    "make_surface_mesh",
+    "make_surface_geometry",
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,8 +108,9 @@ def _plane_shapes(surface: Plane, name: str, X_WT: RigidTransform, base_dir) -> 
     visual_thickness = 1e-3
     visual_shape = _DrakeBox(surface.visual_size, surface.visual_size, visual_thickness)
     X_WV = X_WG @ RigidTransform([0.0, 0.0, -0.5 * visual_thickness])
-    return SurfaceShapes(_DrakeHalfSpace(), proximity_properties(surface.material, tessellated=False), X_WG,
-                         visual_shape, X_WV)
+    return SurfaceShapes(
+        _DrakeHalfSpace(), proximity_properties(surface.material, tessellated=False), X_WG, visual_shape, X_WV
+    )
 
 
 def _generated_mesh_shapes(X_TS_of: typing.Callable, make_mesh: typing.Callable) -> typing.Callable:
@@ -110,8 +120,9 @@ def _generated_mesh_shapes(X_TS_of: typing.Callable, make_mesh: typing.Callable)
         mesh = make_mesh(surface)
         X_WG = X_WT @ X_TS_of(surface)
         shape = in_memory_mesh(mesh, f"{name}-{type(surface).__name__}")
-        return SurfaceShapes(shape, proximity_properties(surface.material, tessellated=False), X_WG, shape, X_WG,
-                             mesh=mesh)
+        return SurfaceShapes(
+            shape, proximity_properties(surface.material, tessellated=False), X_WG, shape, X_WG, mesh=mesh
+        )
 
     return shapes
 
@@ -129,8 +140,9 @@ def _user_mesh_shapes(surface: UserMesh, name: str, X_WT: RigidTransform, base_d
         shape = _DrakeMesh(str(path), surface.scale)
     else:  # STL, PLY, a mended mesh: handed to Drake as OBJ text (scale applied), as rigid hydroelastic needs
         shape = in_memory_mesh(mesh, f"{name}-{path.stem}")
-    return SurfaceShapes(shape, proximity_properties(surface.material, tessellated=False), X_WG, shape, X_WG,
-                         mesh=mesh, repairs=repairs)
+    return SurfaceShapes(
+        shape, proximity_properties(surface.material, tessellated=False), X_WG, shape, X_WG, mesh=mesh, repairs=repairs
+    )
 
 
 def _user_mesh(surface: UserMesh, base_dir=None) -> TriangleMesh | None:
@@ -160,14 +172,21 @@ def _exact(geometry_class: type) -> typing.Callable:
 SURFACE_KINDS: dict[type, SurfaceKind] = {
     Box: SurfaceKind(_no_mesh, _exact(BoxGeometry), _box_shapes),
     Plane: SurfaceKind(_no_mesh, _exact(PlaneGeometry), _plane_shapes),
-    ParabolicCylinder: SurfaceKind(lambda surface, base_dir=None: parabolic_slab_mesh(surface),
-                                   _exact(ParabolicCylinderGeometry),
-                                   _generated_mesh_shapes(_posed, parabolic_slab_mesh)),
-    HollowSphere: SurfaceKind(lambda surface, base_dir=None: spherical_shell_mesh(surface),
-                              _exact(HollowSphereGeometry),
-                              _generated_mesh_shapes(lambda surface: RigidTransform(), spherical_shell_mesh)),
-    HeightField: SurfaceKind(lambda surface, base_dir=None: heightfield_slab_mesh(surface), _height_field_geometry,
-                             _generated_mesh_shapes(_posed, heightfield_slab_mesh)),
+    ParabolicCylinder: SurfaceKind(
+        lambda surface, base_dir=None: parabolic_slab_mesh(surface),
+        _exact(ParabolicCylinderGeometry),
+        _generated_mesh_shapes(_posed, parabolic_slab_mesh),
+    ),
+    HollowSphere: SurfaceKind(
+        lambda surface, base_dir=None: spherical_shell_mesh(surface),
+        _exact(HollowSphereGeometry),
+        _generated_mesh_shapes(lambda surface: RigidTransform(), spherical_shell_mesh),
+    ),
+    HeightField: SurfaceKind(
+        lambda surface, base_dir=None: heightfield_slab_mesh(surface),
+        _height_field_geometry,
+        _generated_mesh_shapes(_posed, heightfield_slab_mesh),
+    ),
     UserMesh: SurfaceKind(_user_mesh, _mesh_geometry, _user_mesh_shapes, from_file=True),
 }
 

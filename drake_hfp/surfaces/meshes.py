@@ -12,7 +12,6 @@ kind's mesh. Generated meshes are handed to Drake in memory
 wanted.
 """
 
-
 import dataclasses
 import math
 import os
@@ -23,15 +22,26 @@ from pydrake.math import RigidTransform
 
 from drake_hfp.resources import MODELS_DIR, PACKAGE_NAME, package_url_path
 from drake_hfp.surfaces.descriptions import (
+    SURFACE_MESH_SUFFIXES,
     HeightField,
     HollowSphere,
     ParabolicCylinder,
-    SURFACE_MESH_SUFFIXES,
     SurfaceMeshError,
 )
 
-__all__ = ["TriangleMesh", "parabolic_slab_mesh", "spherical_shell_mesh", "heightfield_slab_mesh", "grid_slab_mesh",
-           "obj_text", "write_obj", "read_obj", "read_mesh", "check_closed_outward", "resolve_mesh_path"]
+__all__ = [
+    "TriangleMesh",
+    "parabolic_slab_mesh",
+    "spherical_shell_mesh",
+    "heightfield_slab_mesh",
+    "grid_slab_mesh",
+    "obj_text",
+    "write_obj",
+    "read_obj",
+    "read_mesh",
+    "check_closed_outward",
+    "resolve_mesh_path",
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,7 +85,9 @@ class TriangleMesh:
         f = self.faces
         if f.ndim != 2 or f.shape[1] != 3 or f.shape[0] < 4:
             return "it has fewer than 4 triangles"
-        if np.any(self.face_areas() <= 1e-300) or np.any((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])):
+        if np.any(self.face_areas() <= 1e-300) or np.any(
+            (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
+        ):
             return "it has degenerate (zero-area) triangles"
         n = np.int64(self.vertices.shape[0])
         u = f.reshape(-1).astype(np.int64)
@@ -83,8 +95,10 @@ class TriangleMesh:
         directed = u * n + v
         uniq, counts = np.unique(directed, return_counts=True)
         if np.any(counts > 1):
-            return (f"{int(np.sum(counts > 1))} edges are traversed twice in the same direction "
-                    "(inconsistent face orientation or a non-manifold edge)")
+            return (
+                f"{int(np.sum(counts > 1))} edges are traversed twice in the same direction "
+                "(inconsistent face orientation or a non-manifold edge)"
+            )
         reverse = v * n + u
         missing = ~np.isin(reverse, uniq)
         if np.any(missing):
@@ -133,15 +147,21 @@ def parabolic_slab_mesh(surface: ParabolicCylinder) -> TriangleMesh:
         np.stack([top(k, 1), bot(k1, 1), bot(k, 1)], axis=1),
         np.stack([top(k, 1), top(k1, 1), bot(k1, 1)], axis=1),
         # Ends x = lo (normal -x), x = hi (normal +x).
-        np.array([[top(0, 0), bot(0, 1), bot(0, 0)], [top(0, 0), top(0, 1), bot(0, 1)],
-                  [top(n, 0), bot(n, 0), bot(n, 1)], [top(n, 0), bot(n, 1), top(n, 1)]]),
+        np.array(
+            [
+                [top(0, 0), bot(0, 1), bot(0, 0)],
+                [top(0, 0), top(0, 1), bot(0, 1)],
+                [top(n, 0), bot(n, 0), bot(n, 1)],
+                [top(n, 0), bot(n, 1), top(n, 1)],
+            ]
+        ),
     ]
     return TriangleMesh(vertices=vertices, faces=np.concatenate(faces).astype(np.int64))
 
 
 def _sphere_grid(radius: float, n_lon: int, n_lat: int, center) -> tuple[np.ndarray, np.ndarray]:
     """Vertices and outward faces of a latitude–longitude sphere (poles on z)."""
-    theta = np.pi * np.arange(1, n_lat) / n_lat            # polar angles of the rings
+    theta = np.pi * np.arange(1, n_lat) / n_lat  # polar angles of the rings
     phi = 2.0 * np.pi * np.arange(n_lon) / n_lon
     st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
     ring = np.stack([st * np.cos(phi), st * np.sin(phi), np.broadcast_to(ct, (n_lat - 1, n_lon))], axis=2)
@@ -168,8 +188,7 @@ def spherical_shell_mesh(surface: HollowSphere) -> TriangleMesh:
     (0.34 mm for r = 0.5 m, n_lat = 60).
     """
     surface.validate()
-    vo, fo = _sphere_grid(surface.radius + surface.thickness, surface.n_longitude, surface.n_latitude,
-                          surface.center)
+    vo, fo = _sphere_grid(surface.radius + surface.thickness, surface.n_longitude, surface.n_latitude, surface.center)
     vi, fi = _sphere_grid(surface.radius, surface.n_longitude, surface.n_latitude, surface.center)
     faces = np.concatenate([fo, fi[:, ::-1] + vo.shape[0]])
     return TriangleMesh(vertices=np.concatenate([vo, vi]), faces=faces)
@@ -212,22 +231,28 @@ def grid_slab_mesh(xs: np.ndarray, ys: np.ndarray, z_top: np.ndarray, z_bottom: 
     t = lambda i, j: i * (ny + 1) + j  # noqa: E731  (top vertex index)
     i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
     i, j = i.ravel(), j.ravel()
-    faces = [np.stack([t(i, j), t(i + 1, j), t(i + 1, j + 1)], axis=1),
-             np.stack([t(i, j), t(i + 1, j + 1), t(i, j + 1)], axis=1)]
+    faces = [
+        np.stack([t(i, j), t(i + 1, j), t(i + 1, j + 1)], axis=1),
+        np.stack([t(i, j), t(i + 1, j + 1), t(i, j + 1)], axis=1),
+    ]
     # The boundary of the top, counter-clockwise seen from above: y = y0, x = x1, y = y1, x = x0.
-    ring = np.concatenate([t(np.arange(nx), 0), t(nx, np.arange(ny)), t(np.arange(nx, 0, -1), ny),
-                           t(0, np.arange(ny, 0, -1))])
+    ring = np.concatenate(
+        [t(np.arange(nx), 0), t(nx, np.arange(ny)), t(np.arange(nx, 0, -1), ny), t(0, np.arange(ny, 0, -1))]
+    )
     m = ring.size
     bottom = top[ring] * [1.0, 1.0, 0.0] + [0.0, 0.0, z_bottom]
     b = top.shape[0] + np.arange(m)  # bottom vertex under each ring vertex
     centre = top.shape[0] + m
     k, k1 = np.arange(m), (np.arange(m) + 1) % m
-    faces += [np.stack([ring[k], b[k], b[k1]], axis=1),       # sides, outward
-              np.stack([ring[k], b[k1], ring[k1]], axis=1),
-              np.stack([np.full(m, centre), b[k1], b[k]], axis=1)]  # bottom, facing down
+    faces += [
+        np.stack([ring[k], b[k], b[k1]], axis=1),  # sides, outward
+        np.stack([ring[k], b[k1], ring[k1]], axis=1),
+        np.stack([np.full(m, centre), b[k1], b[k]], axis=1),
+    ]  # bottom, facing down
     centre_xyz = [[0.5 * (xs[0] + xs[-1]), 0.5 * (ys[0] + ys[-1]), z_bottom]]
-    return TriangleMesh(vertices=np.concatenate([top, bottom, centre_xyz]),
-                        faces=np.concatenate(faces).astype(np.int64))
+    return TriangleMesh(
+        vertices=np.concatenate([top, bottom, centre_xyz]), faces=np.concatenate(faces).astype(np.int64)
+    )
 
 
 def obj_text(mesh: TriangleMesh, *, comment: str = "") -> str:
@@ -267,8 +292,9 @@ def read_obj(path: os.PathLike | str, *, scale: float = 1.0) -> TriangleMesh:
     except OSError as e:
         raise SurfaceMeshError(f"mesh file {path} is unreadable: {e.strerror}") from None
     except UnicodeDecodeError as e:
-        raise SurfaceMeshError(f"mesh file {path} is not a text OBJ file (byte {e.start} is not UTF-8 text; "
-                               "a binary file?)") from None
+        raise SurfaceMeshError(
+            f"mesh file {path} is not a text OBJ file (byte {e.start} is not UTF-8 text; a binary file?)"
+        ) from None
     vertices: list[list[float]] = []
     faces: list[list[int]] = []
     for lineno, line in enumerate(text.splitlines(), start=1):
@@ -320,15 +346,16 @@ def read_mesh(path: os.PathLike | str, *, scale: float = 1.0) -> TriangleMesh:
     if suffix == ".obj":
         return read_obj(path, scale=scale)
     if suffix not in SURFACE_MESH_SUFFIXES:
-        raise SurfaceMeshError(f"mesh file {path}: unknown format {suffix!r}; use one of "
-                               f"{', '.join(SURFACE_MESH_SUFFIXES)}")
+        raise SurfaceMeshError(
+            f"mesh file {path}: unknown format {suffix!r}; use one of {', '.join(SURFACE_MESH_SUFFIXES)}"
+        )
     _check_mesh_file(path, f"mesh file {path}")
     return _read_with_trimesh(path, suffix[1:], scale)
 
 
 _FORMAT_HINT = {
     "stl": "neither a binary STL (an 80-byte header, a triangle count, 50 bytes per triangle) "
-           "nor an ASCII STL ('solid ... facet normal ... endsolid')",
+    "nor an ASCII STL ('solid ... facet normal ... endsolid')",
     "ply": "it does not start with a PLY header ('ply', 'format ...', 'element vertex N', ..., 'end_header')",
 }
 
@@ -341,22 +368,27 @@ def _read_with_trimesh(path: pathlib.Path, kind: str, scale: float) -> TriangleM
     try:
         loaded = trimesh.load_mesh(path, file_type=kind, process=False)
     except Exception as error:  # trimesh's parsers raise many kinds (--debug shows it); the file is what is wrong
-        raise SurfaceMeshError(f"mesh file {path} is not a readable {kind.upper()} file: {_FORMAT_HINT[kind]}") \
-            from error
+        raise SurfaceMeshError(
+            f"mesh file {path} is not a readable {kind.upper()} file: {_FORMAT_HINT[kind]}"
+        ) from error
     faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
     vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
     if faces.shape[0] == 0:
         raise SurfaceMeshError(f"mesh file {path} has no faces (is it a surface mesh in {kind.upper()} format?)")
     if faces.min() < 0 or faces.max() >= vertices.shape[0]:
-        raise SurfaceMeshError(f"mesh file {path}: a face refers to vertex {int(faces.max())} (0-based) but the "
-                               f"file has {vertices.shape[0]} vertices")
+        raise SurfaceMeshError(
+            f"mesh file {path}: a face refers to vertex {int(faces.max())} (0-based) but the "
+            f"file has {vertices.shape[0]} vertices"
+        )
     bad = np.flatnonzero(~np.all(np.isfinite(vertices), axis=1))
     if bad.size:
         k = int(bad[0])
         where = f"corner {k % 3 + 1} of triangle {k // 3 + 1}" if kind == "stl" else f"vertex {k + 1}"
-        raise SurfaceMeshError(f"mesh file {path}: {bad.size} of its {vertices.shape[0]} vertices have a non-finite "
-                               f"coordinate (NaN or infinity); the first, {where}, is "
-                               f"({', '.join(f'{x:.6g}' for x in vertices[k])})")
+        raise SurfaceMeshError(
+            f"mesh file {path}: {bad.size} of its {vertices.shape[0]} vertices have a non-finite "
+            f"coordinate (NaN or infinity); the first, {where}, is "
+            f"({', '.join(f'{x:.6g}' for x in vertices[k])})"
+        )
     if kind == "stl":
         merged = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
         merged.merge_vertices()
@@ -375,11 +407,13 @@ def check_closed_outward(mesh: TriangleMesh, what: str) -> TriangleMesh:
     if problem is not None:
         raise SurfaceMeshError(
             f"{what} is not a closed surface: {problem}. A rigid hydroelastic surface "
-            "needs a closed, consistently oriented (watertight) mesh")
+            "needs a closed, consistently oriented (watertight) mesh"
+        )
     if mesh.signed_volume() <= 0:
         raise SurfaceMeshError(
             f"{what}: its faces point inward (signed volume {mesh.signed_volume():.3g} m^3); "
-            "reverse the vertex order of every face")
+            "reverse the vertex order of every face"
+        )
     return mesh
 
 

@@ -41,7 +41,6 @@ surface itself (|d| < 1e-9 m), where the gradient is undefined, it is the
 feature's unit pseudo-normal.
 """
 
-
 import dataclasses
 
 import numpy as np
@@ -100,8 +99,12 @@ def closest_point_on_triangles(p, a, b, c) -> tuple[np.ndarray, np.ndarray]:
             (EDGE_AB, (vc <= 0) & (d1 >= 0) & (d3 <= 0), d1 / (d1 - d3), zero),
             (VERTEX_C, (d6 >= 0) & (d5 <= d6), zero, one),
             (EDGE_CA, (vb <= 0) & (d2 >= 0) & (d6 <= 0), zero, d2 / (d2 - d6)),
-            (EDGE_BC, (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0),
-             1.0 - (d4 - d3) / ((d4 - d3) + (d5 - d6)), (d4 - d3) / ((d4 - d3) + (d5 - d6))),
+            (
+                EDGE_BC,
+                (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0),
+                1.0 - (d4 - d3) / ((d4 - d3) + (d5 - d6)),
+                (d4 - d3) / ((d4 - d3) + (d5 - d6)),
+            ),
         ]
         v, w = vb * denom, vc * denom
     feature = np.full(d1.shape, FACE, dtype=np.int8)
@@ -151,7 +154,8 @@ class MeshDistance:
         self._faces = np.asarray(faces, dtype=np.int64)
         self._tri = self._vertices[self._faces]  # (M, 3, 3)
         self._face_normal, self._edge_normal, self._face_edges, self._vertex_normal = _pseudo_normals(
-            self._vertices, self._faces)
+            self._vertices, self._faces
+        )
         self._classes = _size_classes(self._tri)
 
     @property
@@ -161,7 +165,7 @@ class MeshDistance:
     def query(self, points) -> MeshQuery:
         """Exact closest point, signed distance and outward normal for points (N, 3) m."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
-        parts = [self._query_chunk(p[k:k + _CHUNK]) for k in range(0, p.shape[0], _CHUNK)]
+        parts = [self._query_chunk(p[k : k + _CHUNK]) for k in range(0, p.shape[0], _CHUNK)]
         if not parts:
             return MeshQuery(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)), np.zeros(0, dtype=np.int64))
         return MeshQuery(*(np.concatenate(arrays) for arrays in zip(*parts)))
@@ -298,8 +302,11 @@ def _size_classes(tri: np.ndarray) -> list[_SizeClass]:
     classes = []
     for value in np.unique(level):
         members = np.flatnonzero(level == value)
-        classes.append(_SizeClass(parent[members], cKDTree(centre[members]), float(rho[members].max()),
-                                  centre[members], rho[members]))
+        classes.append(
+            _SizeClass(
+                parent[members], cKDTree(centre[members]), float(rho[members].max()), centre[members], rho[members]
+            )
+        )
     return classes
 
 
@@ -345,5 +352,8 @@ def _samples(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     centre = a[owner] + (i + 0.5)[:, None] * e1 + (j + 0.5)[:, None] * e2
     radius = 0.5 * np.maximum(np.linalg.norm(e1 + e2, axis=1), np.linalg.norm(e1 - e2, axis=1))
     small = np.setdiff1d(np.arange(tri.shape[0]), large)
-    return (np.concatenate([centroid[small], centre]), np.concatenate([rho[small], radius]),
-            np.concatenate([small, large[owner]]))
+    return (
+        np.concatenate([centroid[small], centre]),
+        np.concatenate([rho[small], radius]),
+        np.concatenate([small, large[owner]]),
+    )

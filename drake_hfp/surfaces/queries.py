@@ -13,7 +13,6 @@ height field's mesh through the vectorised closest-point queries of
 controller may use them.
 """
 
-
 import functools
 
 import numpy as np
@@ -31,8 +30,15 @@ from drake_hfp.surfaces.meshes import TriangleMesh
 from drake_hfp.surfaces.proximity import MeshDistance
 from drake_hfp.surfaces.reliefs import Dome
 
-__all__ = ["SurfaceGeometry", "BoxGeometry", "PlaneGeometry", "ParabolicCylinderGeometry", "HollowSphereGeometry",
-           "HeightFieldGeometry", "MeshGeometry"]
+__all__ = [
+    "SurfaceGeometry",
+    "BoxGeometry",
+    "PlaneGeometry",
+    "ParabolicCylinderGeometry",
+    "HollowSphereGeometry",
+    "HeightFieldGeometry",
+    "MeshGeometry",
+]
 
 
 class SurfaceGeometry:
@@ -259,8 +265,13 @@ class HeightFieldGeometry(_PosedGeometry):
         mu = np.where(lam_min < 1e-3, 1e-3 - lam_min, 0.0)
         A = A + mu[:, None, None] * np.eye(2)
         det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-        step = -np.stack([A[:, 1, 1] * grad[:, 0] - A[:, 0, 1] * grad[:, 1],
-                          A[:, 0, 0] * grad[:, 1] - A[:, 1, 0] * grad[:, 0]], axis=1) / det[:, None]
+        step = (
+            -np.stack(
+                [A[:, 1, 1] * grad[:, 0] - A[:, 0, 1] * grad[:, 1], A[:, 0, 0] * grad[:, 1] - A[:, 1, 0] * grad[:, 0]],
+                axis=1,
+            )
+            / det[:, None]
+        )
         return step, np.einsum("ij,ij->i", grad, step)
 
     def _in_domain(self, u):

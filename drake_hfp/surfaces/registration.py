@@ -22,7 +22,6 @@ ball), minding which side of each contact the geometry is on (Drake's
 ``F_Ac_W`` acts on the body of ``id_M``; :mod:`drake_hfp.contact`).
 """
 
-
 import dataclasses
 
 import numpy as np
@@ -93,8 +92,9 @@ class SurfaceHandle:
         return sum((f for f, _ in contacts_on(contact_results, geometry_id, mine)), np.zeros(3))
 
 
-def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, name: str, *,
-                base_dir=None) -> SurfaceHandle:
+def add_surface(
+    plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, name: str, *, base_dir=None
+) -> SurfaceHandle:
     """Registers a surface as collision and visual geometry of the world body.
 
     Call before ``plant.Finalize()`` on the *simulation* plant only (never
@@ -130,12 +130,21 @@ def add_surface(plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, n
     shapes = kind.shapes(surface, name, X_WT, base_dir)
     mesh, repairs = shapes.mesh, shapes.repairs
 
-    collision_id = plant.RegisterCollisionGeometry(world, shapes.X_WG, shapes.shape, f"{name}_collision",
-                                                   shapes.properties)
+    collision_id = plant.RegisterCollisionGeometry(
+        world, shapes.X_WG, shapes.shape, f"{name}_collision", shapes.properties
+    )
     visual_id = plant.RegisterVisualGeometry(world, shapes.X_WV, shapes.visual_shape, f"{name}_visual", rgba)
     if kind.from_file and mesh is None:  # a tetrahedral VTK: no metrics geometry
         geometry = None
     else:
         geometry = make_surface_geometry(surface, base_dir=base_dir, mesh=mesh)
-    return SurfaceHandle(name=name, surface=surface, X_WT=X_WT, collision_ids=(collision_id,),
-                         visual_ids=(visual_id,), geometry=geometry, mesh=mesh, repairs=repairs)
+    return SurfaceHandle(
+        name=name,
+        surface=surface,
+        X_WT=X_WT,
+        collision_ids=(collision_id,),
+        visual_ids=(visual_id,),
+        geometry=geometry,
+        mesh=mesh,
+        repairs=repairs,
+    )

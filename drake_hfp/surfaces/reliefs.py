@@ -11,7 +11,6 @@ gradient g and Hessian H: the eigenvalues of I⁻¹ II with the first
 fundamental form I = 1 + g gᵀ and the second II = H / √(1 + |g|²).
 """
 
-
 import dataclasses
 import math
 

@@ -163,20 +163,15 @@ def prepare_mesh(
     ):
         mask = find()  # on the faces left by the previous step
         if not mask.all():
-            notes.append(
-                f"{what}: removed {_count(int((~mask).sum()), f'{kind} triangle')} of {len(mask)}"
-            )
+            notes.append(f"{what}: removed {_count(int((~mask).sum()), f'{kind} triangle')} of {len(mask)}")
             tm.update_faces(mask)
     tm.remove_unreferenced_vertices()
     if len(tm.faces) == 0:
-        raise SurfaceMeshError(
-            f"{what} has no faces once its degenerate triangles are removed"
-        )
+        raise SurfaceMeshError(f"{what} has no faces once its degenerate triangles are removed")
     _check_manifold_edges(tm, what, scale)
     if not tm.is_winding_consistent:
         notes.append(
-            f"{what}: {_count(_fix_winding(tm), 'triangle')} of {len(tm.faces)} ran against their "
-            "neighbours; reversed"
+            f"{what}: {_count(_fix_winding(tm), 'triangle')} of {len(tm.faces)} ran against their neighbours; reversed"
         )
     vertices, faces = (
         scale * np.asarray(tm.vertices, dtype=float),
@@ -191,9 +186,7 @@ def prepare_mesh(
     return check_closed_outward(closed, what), notes
 
 
-def close_open_sheet(
-    sheet: TriangleMesh, what: str, thickness: float
-) -> tuple[TriangleMesh, str]:
+def close_open_sheet(sheet: TriangleMesh, what: str, thickness: float) -> tuple[TriangleMesh, str]:
     """The closed slab an open height-field sheet is the top of, and the note that says so.
 
     n is the sheet's area-weighted mean normal; the base plane is
@@ -285,9 +278,7 @@ def _check_extent(mesh: TriangleMesh, what: str, scale: float) -> None:
 def _check_manifold_edges(tm, what: str, scale: float) -> None:
     """Refuses a mesh with an edge shared by more than two triangles, naming how many and one of them."""
     n = np.int64(len(tm.vertices))
-    keys, counts = np.unique(
-        _edge_keys(np.asarray(tm.faces, dtype=np.int64), n)[0], return_counts=True
-    )
+    keys, counts = np.unique(_edge_keys(np.asarray(tm.faces, dtype=np.int64), n)[0], return_counts=True)
     bad = keys[counts > 2]
     if bad.size:
         a, b = (scale * np.asarray(tm.vertices[k]) for k in (bad[0] // n, bad[0] % n))

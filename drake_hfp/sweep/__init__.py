@@ -84,20 +84,60 @@ from drake_hfp.sweep.executors import default_workers, import_distributed, run_d
 from drake_hfp.sweep.figures import metric_label, redraw_figures, summary_figure, write_figures
 from drake_hfp.sweep.loading import load_sweep
 from drake_hfp.sweep.points import expand_points, monte_carlo_values, point_seed
-from drake_hfp.sweep.spec import (DEFAULT_METRICS, TIMING_METRICS, Distribution, MonteCarloConfig, Sweep, SweepError,
-                                  SweepFigure, SweepPoint, SweepResult, SweepSpec, figure_name)
+from drake_hfp.sweep.spec import (
+    DEFAULT_METRICS,
+    TIMING_METRICS,
+    Distribution,
+    MonteCarloConfig,
+    Sweep,
+    SweepError,
+    SweepFigure,
+    SweepPoint,
+    SweepResult,
+    SweepSpec,
+    figure_name,
+)
 from drake_hfp.sweep.tables import read_summary, summary_row, write_csv, write_sweep_json
 
 __all__ = [
-    "SweepError", "Distribution", "MonteCarloConfig", "SweepFigure", "SweepSpec", "SweepPoint", "Sweep",
-    "DEFAULT_METRICS", "TIMING_METRICS", "STUDIES_DIR", "load_sweep", "run_sweep", "run_point", "SweepResult",
-    "expand_points", "monte_carlo_values", "point_seed", "metric_label", "summary_figure", "redraw_figures",
-    "read_summary", "write_csv", "figure_name", "format_table", "sweep_progress_text", "show_point_done",
+    "SweepError",
+    "Distribution",
+    "MonteCarloConfig",
+    "SweepFigure",
+    "SweepSpec",
+    "SweepPoint",
+    "Sweep",
+    "DEFAULT_METRICS",
+    "TIMING_METRICS",
+    "STUDIES_DIR",
+    "load_sweep",
+    "run_sweep",
+    "run_point",
+    "SweepResult",
+    "expand_points",
+    "monte_carlo_values",
+    "point_seed",
+    "metric_label",
+    "summary_figure",
+    "redraw_figures",
+    "read_summary",
+    "write_csv",
+    "figure_name",
+    "format_table",
+    "sweep_progress_text",
+    "show_point_done",
 ]
 
 
-def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None = None,
-              scheduler: str | None = None, overwrite: bool = False, quiet: bool = False) -> SweepResult:
+def run_sweep(
+    sweep: Sweep | str | pathlib.Path,
+    out_dir,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    overwrite: bool = False,
+    quiet: bool = False,
+) -> SweepResult:
     """Runs every point of a sweep and writes the sweep folder (module docstring).
 
     Args:
@@ -131,8 +171,7 @@ def run_sweep(sweep: Sweep | str | pathlib.Path, out_dir, *, workers: int | None
     start = time.perf_counter()
     with atomic_output_folder(out_dir, overwrite) as folder:
         tmp = folder.tmp
-        jobs = {p.name: (sweep.scenario, p.overrides, str((tmp / "points" / p.name).resolve()))
-                for p in sweep.points}
+        jobs = {p.name: (sweep.scenario, p.overrides, str((tmp / "points" / p.name).resolve())) for p in sweep.points}
         (tmp / "points").mkdir()
         folder.keep_if_interrupted = True  # the points that ran are kept in <out>.incomplete
         if scheduler is None:
@@ -152,9 +191,15 @@ def _write_sweep_outputs(tmp: pathlib.Path, sweep: Sweep, results: dict, executo
     ordered = [p for p in sweep.points if p.name in results]
     rows = [summary_row(sweep, p, results[p.name]) for p in ordered]
     write_csv(tmp / "summary.csv", sweep.columns, rows)
-    timing = [{"point": p.name, "wall_time_s": results[p.name]["wall_time_s"],
-               "sim_wall_time_s": results[p.name]["metrics"].get("wall_time_s"),
-               "real_time_factor": results[p.name]["metrics"].get("real_time_factor")} for p in ordered]
+    timing = [
+        {
+            "point": p.name,
+            "wall_time_s": results[p.name]["wall_time_s"],
+            "sim_wall_time_s": results[p.name]["metrics"].get("wall_time_s"),
+            "real_time_factor": results[p.name]["metrics"].get("real_time_factor"),
+        }
+        for p in ordered
+    ]
     write_csv(tmp / "timing.csv", ["point", "wall_time_s", "sim_wall_time_s", "real_time_factor"], timing)
     by_name = {row["point"]: row for row in rows}
     write_sweep_json(tmp / "sweep.json", sweep, by_name, executor, wall)

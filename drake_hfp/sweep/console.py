@@ -1,7 +1,5 @@
 """A sweep on the console: the progress line, a line per failed point, the summary as a text table."""
 
-import time
-
 from drake_hfp.progress import Progress, format_duration, time_left
 from drake_hfp.sweep.tables import cell
 
@@ -30,8 +28,9 @@ def sweep_progress_text(results: dict, total: int, elapsed: float) -> str:
     failed = {status: sum(r["status"] == status for r in results.values()) for status in ("aborted", "error")}
     counts = ", ".join(f"{n} {status}" for status, n in failed.items() if n)
     left = time_left(done, total, elapsed)
-    return (f"  {done}/{total} points done{f' ({counts})' if counts else ''}   wall {format_duration(elapsed)}"
-            + (f"   about {format_duration(left)} left" if left is not None and done < total else ""))
+    return f"  {done}/{total} points done{f' ({counts})' if counts else ''}   wall {format_duration(elapsed)}" + (
+        f"   about {format_duration(left)} left" if left is not None and done < total else ""
+    )
 
 
 def show_point_done(progress: Progress, results: dict, name: str) -> None:

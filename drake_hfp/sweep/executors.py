@@ -67,16 +67,22 @@ def _future_result(future) -> dict:
     try:
         return future.result()
     except Exception as error:
-        return {"status": "error", "reason": f"worker failed: {type(error).__name__}: {error}", "metrics": {},
-                "wall_time_s": None}
+        return {
+            "status": "error",
+            "reason": f"worker failed: {type(error).__name__}: {error}",
+            "metrics": {},
+            "wall_time_s": None,
+        }
 
 
 def import_distributed():
     try:
         import distributed
     except ImportError:
-        raise DrakeHfpError("--scheduler needs Dask: pip install 'drake_hfp[sweep]' "
-                            "(dask[distributed]); without --scheduler the sweep uses a local process pool") from None
+        raise DrakeHfpError(
+            "--scheduler needs Dask: pip install 'drake_hfp[sweep]' "
+            "(dask[distributed]); without --scheduler the sweep uses a local process pool"
+        ) from None
     return distributed
 
 
@@ -88,8 +94,13 @@ def run_dask(jobs: dict, scheduler: str, workers: int, on_done) -> str:
     cluster = None
     try:
         if scheduler == "local":
-            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                               dashboard_address=None, silence_logs=logging.ERROR)
+            cluster = distributed.LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
             client = distributed.Client(cluster)
             where = f"Dask LocalCluster, {workers} worker processes"
         else:
@@ -100,8 +111,10 @@ def run_dask(jobs: dict, scheduler: str, workers: int, on_done) -> str:
             cluster.close()
         raise DrakeHfpError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
     try:
-        futures = {client.submit(run_point, *args, key=f"drake-hfp-{name}-{os.getpid()}-{time.time_ns()}",
-                                 pure=False): name for name, args in jobs.items()}
+        futures = {
+            client.submit(run_point, *args, key=f"drake-hfp-{name}-{os.getpid()}-{time.time_ns()}", pure=False): name
+            for name, args in jobs.items()
+        }
         for future in distributed.as_completed(list(futures)):
             on_done(futures[future], _future_result(future))
     finally:

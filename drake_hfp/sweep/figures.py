@@ -21,6 +21,7 @@ _METRIC_UNITS = {"N": "N", "deg": "°", "m": "m", "s": "s", "rad": "rad", "Nm": 
 
 _METRIC_STATS = {"rms": "RMS", "max": "max", "mean_abs": "mean |·| of", "mean": "mean"}
 
+
 def metric_label(key: str) -> str:
     """A readable label with the unit for a metric key: segment_3.misalignment_max_deg -> 'max misalignment,
     trajectory[3] (°)'."""
@@ -31,8 +32,8 @@ def metric_label(key: str) -> str:
     stat = ""
     for short in ("mean_abs", "rms", "max", "mean"):
         part = short.split("_")
-        if words[-len(part):] == part and len(words) > len(part):
-            stat, words = _METRIC_STATS[short], words[:-len(part)]
+        if words[-len(part) :] == part and len(words) > len(part):
+            stat, words = _METRIC_STATS[short], words[: -len(part)]
             break
     text = " ".join(([stat] if stat else []) + words)
     if window.startswith("segment_"):
@@ -55,8 +56,9 @@ def _value_text(key: str, value, labels: dict) -> str:
     return f"{_label(key, labels)} = {value}"
 
 
-def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joined: bool = True,
-                   labels: dict | None = None):
+def summary_figure(
+    rows: list[dict], fig_spec: SweepFigure, title: str, *, joined: bool = True, labels: dict | None = None
+):
     """A matplotlib Figure (Agg canvas, no pyplot): y against x, one set of points per group_by value.
 
     Completed points are dots, joined in x order when ``joined`` (a grid key)
@@ -82,11 +84,17 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
         y = [_as_float(r.get(fig_spec.y)) for r in done]
         label = ", ".join(_value_text(k, v, labels) for k, v in zip(keys, group)) if keys else None
         style = "o-" if joined and len(set(x)) == len(x) else "o"
-        line, = ax.plot(x, y, style, ms=4, label=label)
+        (line,) = ax.plot(x, y, style, ms=4, label=label)
         aborted = [r for r in members if r["status"] == "aborted"]
         if aborted:
-            ax.plot([_as_float(r.get(fig_spec.x)) for r in aborted], [_as_float(r.get(fig_spec.y)) for r in aborted],
-                    "x", color=line.get_color(), ms=7, label=f"{label + ', ' if label else ''}aborted")
+            ax.plot(
+                [_as_float(r.get(fig_spec.x)) for r in aborted],
+                [_as_float(r.get(fig_spec.y)) for r in aborted],
+                "x",
+                color=line.get_color(),
+                ms=7,
+                label=f"{label + ', ' if label else ''}aborted",
+            )
     if fig_spec.logx:
         ax.set_xscale("log")
     if fig_spec.logy:
@@ -104,12 +112,14 @@ def summary_figure(rows: list[dict], fig_spec: SweepFigure, title: str, *, joine
     fig.set_size_inches(6.4, height)
     if handles:
         fig.legend(handles, labels, loc="lower center", fontsize=8, frameon=False)
-    fig.subplots_adjust(left=0.14, right=0.97, bottom=(0.55 + LEGEND_LINE_IN * len(labels)) / height,
-                        top=1.0 - 0.42 / height)
+    fig.subplots_adjust(
+        left=0.14, right=0.97, bottom=(0.55 + LEGEND_LINE_IN * len(labels)) / height, top=1.0 - 0.42 / height
+    )
     return fig
 
 
 LEGEND_LINE_IN = 0.2  # height of one legend entry below a summary figure, inches
+
 
 def redraw_figures(sweep: "Sweep", folder: pathlib.Path, *, fmt: str = "png", dpi: float = 110) -> list[pathlib.Path]:
     """The sweep's figures drawn again from ``folder/summary.csv`` (no point is run), as PNG, SVG or PDF."""
@@ -119,14 +129,20 @@ def redraw_figures(sweep: "Sweep", folder: pathlib.Path, *, fmt: str = "png", dp
     return write_figures(folder, sweep, read_summary(summary), fmt=fmt, dpi=dpi)
 
 
-def write_figures(folder: pathlib.Path, sweep: Sweep, rows: list[dict], *, fmt: str = "png",
-                   dpi: float = 110) -> list[pathlib.Path]:
+def write_figures(
+    folder: pathlib.Path, sweep: Sweep, rows: list[dict], *, fmt: str = "png", dpi: float = 110
+) -> list[pathlib.Path]:
     grid_columns = {c for p in sweep.points for c in columns_of({k: p.values[k] for k in sweep.spec.grid})}
     paths = []
     for fig_spec in sweep.spec.figures:
         path = folder / f"{figure_name(fig_spec)}.{fmt}"
-        fig = summary_figure(rows, fig_spec, f"{sweep.name}: {sweep.spec.description}",
-                             joined=fig_spec.x in grid_columns, labels=sweep.spec.labels)
+        fig = summary_figure(
+            rows,
+            fig_spec,
+            f"{sweep.name}: {sweep.spec.description}",
+            joined=fig_spec.x in grid_columns,
+            labels=sweep.spec.labels,
+        )
         save_figure(fig, path, fmt, dpi)
         paths.append(path)
     return paths

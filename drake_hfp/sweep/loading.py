@@ -36,8 +36,10 @@ def _check_schema(data, path: pathlib.Path) -> None:
                 raise ValueError(f"grid.{key}: expected a non-empty list of values; got {values!r}")
             for i, value in enumerate(values):
                 if isinstance(value, (list, dict)) or value is None:
-                    raise ValueError(f"grid.{key}[{i}]: expected a number, true/false or a string "
-                                     f"(write a list value as a YAML string, e.g. \"[1, 2]\"); got {value!r}")
+                    raise ValueError(
+                        f"grid.{key}[{i}]: expected a number, true/false or a string "
+                        f'(write a list value as a YAML string, e.g. "[1, 2]"); got {value!r}'
+                    )
         for key, value in vary.items():
             _check(value, Distribution, f"monte_carlo.vary.{key}")
     except ValueError as error:
@@ -89,8 +91,9 @@ def _scenario_ref(spec: SweepSpec, path: pathlib.Path) -> str:
 def check_figures(spec: SweepSpec, varied_columns: list[str]) -> None:
     for i, fig in enumerate(spec.figures):
         if fig.x not in varied_columns:
-            raise ValueError(f"figures[{i}].x: {fig.x!r} is not a varied column; "
-                             f"varied: {', '.join(varied_columns) or 'none'}")
+            raise ValueError(
+                f"figures[{i}].x: {fig.x!r} is not a varied column; varied: {', '.join(varied_columns) or 'none'}"
+            )
         if fig.y not in spec.metrics:
             raise ValueError(f"figures[{i}].y: {fig.y!r} is not one of the sweep's metrics: {', '.join(spec.metrics)}")
         named = [("group_by", fig.group_by)] if fig.group_by is not None else []
@@ -98,16 +101,20 @@ def check_figures(spec: SweepSpec, varied_columns: list[str]) -> None:
         named += [(f"where.{c}", c) for c in fig.where]
         for field, column in named:
             if column not in varied_columns:
-                raise ValueError(f"figures[{i}].{field}: {column!r} is not a varied column; "
-                                 f"varied: {', '.join(varied_columns) or 'none'}")
+                raise ValueError(
+                    f"figures[{i}].{field}: {column!r} is not a varied column; "
+                    f"varied: {', '.join(varied_columns) or 'none'}"
+                )
         if fig.group_by_also and fig.group_by is None:
             raise ValueError(f"figures[{i}].group_by_also: needs group_by")
     for key, label in spec.labels.items():
         if not isinstance(label, str) or not label:
             raise ValueError(f"labels.{key}: expected a label text; got {label!r}")
         if key not in varied_columns and key not in spec.metrics:
-            raise ValueError(f"labels.{key}: not a varied column or a metric of the sweep; "
-                             f"varied: {', '.join(varied_columns) or 'none'}; metrics: {', '.join(spec.metrics)}")
+            raise ValueError(
+                f"labels.{key}: not a varied column or a metric of the sweep; "
+                f"varied: {', '.join(varied_columns) or 'none'}; metrics: {', '.join(spec.metrics)}"
+            )
     names = [figure_name(fig) for fig in spec.figures]
     if len(set(names)) != len(names):
         raise ValueError(f"figures: two figures have the same file name; give them a name: {names}")

@@ -72,8 +72,9 @@ def monte_carlo_values(mc: MonteCarloConfig, seed: int, base_scenario) -> list[l
         if dist.kind()[0].endswith("_each"):
             current = _current_value(base_scenario, key)
             if not isinstance(current, list):
-                raise ValueError(f"monte_carlo.vary.{key}: {dist.kind()[0]} needs a list-valued key; "
-                                 f"its value is {current!r}")
+                raise ValueError(
+                    f"monte_carlo.vary.{key}: {dist.kind()[0]} needs a list-valued key; its value is {current!r}"
+                )
             lengths[key] = len(current)
     draws = []
     for j in range(mc.points):
@@ -96,23 +97,33 @@ def columns_of(values: dict) -> dict:
 
 def _point_overrides(spec: SweepSpec, seed: int, varied: list[tuple[str, object, str]]) -> list[str]:
     """The point's ``--set`` list; a linked key ``a+b`` sets a and b to the same value."""
-    return [f"seed={seed}", f"sensor.seed={seed}", *spec.overrides,
-            *(f"{k.strip()}={text}" for key, _, text in varied for k in key.split("+")),
-            "outputs.progress=false", "outputs.meshcat=false",
-            f"outputs.figures={'true' if spec.point_figures else 'false'}"]
+    return [
+        f"seed={seed}",
+        f"sensor.seed={seed}",
+        *spec.overrides,
+        *(f"{k.strip()}={text}" for key, _, text in varied for k in key.split("+")),
+        "outputs.progress=false",
+        "outputs.meshcat=false",
+        f"outputs.figures={'true' if spec.point_figures else 'false'}",
+    ]
 
 
 def expand_points(spec: SweepSpec, base_scenario) -> list[SweepPoint]:
     """Every point of the sweep, in order (module docstring), with its seed and overrides."""
     grid = _grid_values(spec.grid, base_scenario)
     mc = spec.monte_carlo
-    draws = [[]] if mc is None else monte_carlo_values(mc, spec.seed if mc.seed is None else mc.seed,
-                                                       base_scenario)
+    draws = [[]] if mc is None else monte_carlo_values(mc, spec.seed if mc.seed is None else mc.seed, base_scenario)
     points = []
     for index, (g, d) in enumerate(itertools.product(grid, draws)):
         varied = [*g, *d]
         seed = point_seed(spec.seed, index)
-        points.append(SweepPoint(index=index, name=f"point_{index:04d}", seed=seed,
-                                 values={k: v for k, v, _ in varied},
-                                 overrides=_point_overrides(spec, seed, varied)))
+        points.append(
+            SweepPoint(
+                index=index,
+                name=f"point_{index:04d}",
+                seed=seed,
+                values={k: v for k, v, _ in varied},
+                overrides=_point_overrides(spec, seed, varied),
+            )
+        )
     return points

@@ -7,22 +7,40 @@ import pathlib
 from drake_hfp.scenario import ScenarioError
 
 __all__ = [
-    "DEFAULT_METRICS", "TIMING_METRICS", "FIXED_COLUMNS", "SweepError", "Distribution", "MonteCarloConfig",
-    "SweepFigure", "SweepSpec", "SweepPoint", "Sweep", "SweepResult", "figure_name",
+    "DEFAULT_METRICS",
+    "TIMING_METRICS",
+    "FIXED_COLUMNS",
+    "SweepError",
+    "Distribution",
+    "MonteCarloConfig",
+    "SweepFigure",
+    "SweepSpec",
+    "SweepPoint",
+    "Sweep",
+    "SweepResult",
+    "figure_name",
 ]
 
 
 #: The summary's metric columns when a sweep does not choose them (``status`` is always a column).
-DEFAULT_METRICS = ("force_error_rms_N", "force_error_max_N", "misalignment_rms_deg", "misalignment_max_deg",
-                   "contact_losses", "position_error_rms_m")
+DEFAULT_METRICS = (
+    "force_error_rms_N",
+    "force_error_max_N",
+    "misalignment_rms_deg",
+    "misalignment_max_deg",
+    "contact_losses",
+    "position_error_rms_m",
+)
 
 #: Machine-dependent metrics: in ``timing.csv``, never in ``summary.csv``.
 TIMING_METRICS = ("wall_time_s", "real_time_factor", "timing_s")
 
 FIXED_COLUMNS = ("status", "reason")
 
+
 class SweepError(ScenarioError):
     """A sweep file is wrong; the message names the file and the field."""
+
 
 @dataclasses.dataclass
 class Distribution:
@@ -51,6 +69,7 @@ class Distribution:
             raise ValueError(f"{name} needs [mean, std] with std >= 0; got {params}")
         return name, params
 
+
 @dataclasses.dataclass
 class MonteCarloConfig:
     """Random points: ``points`` draws of every key in ``vary``."""
@@ -61,6 +80,7 @@ class MonteCarloConfig:
     seed: int | None = None
     # Scenario key -> distribution.
     vary: dict[str, Distribution] = dataclasses.field(default_factory=dict)
+
 
 @dataclasses.dataclass
 class SweepFigure:
@@ -81,6 +101,7 @@ class SweepFigure:
     # Logarithmic axes.
     logx: bool = False
     logy: bool = False
+
 
 @dataclasses.dataclass
 class SweepSpec:
@@ -109,6 +130,7 @@ class SweepSpec:
     # (its unit from the key's suffix); a varied column without one keeps its key.
     labels: dict[str, str] = dataclasses.field(default_factory=dict)
 
+
 @dataclasses.dataclass
 class SweepPoint:
     """One run of a sweep: its name, seed, varied values and full override list."""
@@ -118,6 +140,7 @@ class SweepPoint:
     seed: int
     values: dict
     overrides: list[str]
+
 
 @dataclasses.dataclass
 class Sweep:
@@ -142,6 +165,7 @@ class Sweep:
         """The summary's header."""
         return ["point", "seed", *self.varied_columns, "status", *self.metric_columns, "reason"]
 
+
 @dataclasses.dataclass
 class SweepResult:
     """What a sweep produced: its folder and one summary row (column -> value) per point."""
@@ -151,6 +175,7 @@ class SweepResult:
 
     def count(self, status: str) -> int:
         return sum(row["status"] == status for row in self.rows)
+
 
 def figure_name(fig: SweepFigure) -> str:
     return fig.name or f"{fig.y}_vs_{fig.x}".replace("[", "_").replace("]", "")

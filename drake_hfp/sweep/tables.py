@@ -70,11 +70,25 @@ def sweep_versions() -> dict:
 
 def write_sweep_json(path: pathlib.Path, sweep: Sweep, rows: dict, executor: str, wall: float) -> None:
     info = {
-        "sweep": str(sweep.path), "description": sweep.spec.description, "scenario": sweep.scenario,
-        "spec": dataclasses.asdict(sweep.spec), "columns": sweep.columns,
-        "points": [{"point": p.name, "index": p.index, "seed": p.seed, "values": p.values,
-                    "overrides": p.overrides, "status": rows[p.name]["status"]} for p in sweep.points],
-        "versions": sweep_versions(), "executor": executor, "wall_time_s": wall,
+        "sweep": str(sweep.path),
+        "description": sweep.spec.description,
+        "scenario": sweep.scenario,
+        "spec": dataclasses.asdict(sweep.spec),
+        "columns": sweep.columns,
+        "points": [
+            {
+                "point": p.name,
+                "index": p.index,
+                "seed": p.seed,
+                "values": p.values,
+                "overrides": p.overrides,
+                "status": rows[p.name]["status"],
+            }
+            for p in sweep.points
+        ],
+        "versions": sweep_versions(),
+        "executor": executor,
+        "wall_time_s": wall,
     }
     path.write_text(json.dumps(info, indent=2) + "\n")
 

@@ -21,8 +21,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["tool_load", "inertial_force_into", "low_pass_into", "count_weak", "search_advance",
-           "filter_coefficient"]
+__all__ = ["tool_load", "inertial_force_into", "low_pass_into", "count_weak", "search_advance", "filter_coefficient"]
 
 
 def tool_load(model) -> tuple[float, np.ndarray]:
@@ -60,12 +59,33 @@ def inertial_force_into(m, r, v, omega, accel, alpha, out) -> None:
     wr0 = omega[1] * r[2] - omega[2] * r[1]
     wr1 = omega[2] * r[0] - omega[0] * r[2]
     wr2 = omega[0] * r[1] - omega[1] * r[0]
-    out[0] = m * (accel[0] + omega[1] * v[2] - omega[2] * v[1] + alpha[1] * r[2] - alpha[2] * r[1]
-                  + omega[1] * wr2 - omega[2] * wr1)
-    out[1] = m * (accel[1] + omega[2] * v[0] - omega[0] * v[2] + alpha[2] * r[0] - alpha[0] * r[2]
-                  + omega[2] * wr0 - omega[0] * wr2)
-    out[2] = m * (accel[2] + omega[0] * v[1] - omega[1] * v[0] + alpha[0] * r[1] - alpha[1] * r[0]
-                  + omega[0] * wr1 - omega[1] * wr0)
+    out[0] = m * (
+        accel[0]
+        + omega[1] * v[2]
+        - omega[2] * v[1]
+        + alpha[1] * r[2]
+        - alpha[2] * r[1]
+        + omega[1] * wr2
+        - omega[2] * wr1
+    )
+    out[1] = m * (
+        accel[1]
+        + omega[2] * v[0]
+        - omega[0] * v[2]
+        + alpha[2] * r[0]
+        - alpha[0] * r[2]
+        + omega[2] * wr0
+        - omega[0] * wr2
+    )
+    out[2] = m * (
+        accel[2]
+        + omega[0] * v[1]
+        - omega[1] * v[0]
+        + alpha[0] * r[1]
+        - alpha[1] * r[0]
+        + omega[0] * wr1
+        - omega[1] * wr0
+    )
 
 
 @numba.njit(cache=True)

@@ -33,7 +33,9 @@ class ContactGroundTruth(LeafSystem):
     def __init__(self, plant, ball_geometry_id):
         super().__init__()
         self._ball_geometry = ball_geometry_id
-        self._results = self.DeclareAbstractInputPort("contact_results", plant.get_contact_results_output_port().Allocate())
+        self._results = self.DeclareAbstractInputPort(
+            "contact_results", plant.get_contact_results_output_port().Allocate()
+        )
         self._value = np.empty(7)
         self.DeclareVectorOutputPort("contact", 7, self._calc)
 

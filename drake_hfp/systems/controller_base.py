@@ -34,11 +34,23 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 from drake_hfp import kernel
 from drake_hfp.robot import NUM_JOINTS
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_config import (JOINT_CT, TASK_CT, TASK_HYBRID, TOOL_CT, TOOL_HYBRID, ControllerKind,
-                                                 validate_config)
+from drake_hfp.systems.controller_config import (
+    JOINT_CT,
+    TASK_CT,
+    TASK_HYBRID,
+    TOOL_CT,
+    TOOL_HYBRID,
+    ControllerKind,
+    validate_config,
+)
 from drake_hfp.systems.controller_model import ControllerModel, ModelErrorConfig, ToolKinematics
-from drake_hfp.systems.gains import (CartesianGainsConfig, DampedLeastSquaresConfig, PDGains, check_gain_vector,
-                                     damped_solve)
+from drake_hfp.systems.gains import (
+    CartesianGainsConfig,
+    DampedLeastSquaresConfig,
+    PDGains,
+    check_gain_vector,
+    damped_solve,
+)
 from drake_hfp.systems.hybrid_common import HybridState
 from drake_hfp.systems.step_params import base_params, set_gains
 
@@ -89,9 +101,19 @@ class TorqueController(LeafSystem):
     INPUTS: tuple = (("estimated_state", 2 * NUM_JOINTS),)
     STEP = None  # the subclass's compiled step (control_step.joint_step, task_step or tool_step)
 
-    def __init__(self, model: ControllerModel, step, params: np.ndarray, *, period: float = CONTROL_PERIOD,
-                 extra_state_size: int = 0, extra_state_initial: np.ndarray | None = None,
-                 wrench_port: bool = False, singular_error=None, declare=None):
+    def __init__(
+        self,
+        model: ControllerModel,
+        step,
+        params: np.ndarray,
+        *,
+        period: float = CONTROL_PERIOD,
+        extra_state_size: int = 0,
+        extra_state_initial: np.ndarray | None = None,
+        wrench_port: bool = False,
+        singular_error=None,
+        declare=None,
+    ):
         LeafSystem.__init__(self)
         if not period > 0:
             raise ValueError(f"control period must be > 0 s; got {period}")
@@ -171,7 +193,7 @@ class TorqueController(LeafSystem):
             connected = self._wrench.HasValue(context)
             u[control_step.U_HAS_WRENCH] = 1.0 if connected else 0.0
             if connected:
-                u[control_step.U_WRENCH:control_step.U_WRENCH + 6] = self._wrench.Eval(context)
+                u[control_step.U_WRENCH : control_step.U_WRENCH + 6] = self._wrench.Eval(context)
         return u
 
     def _update(self, context: Context, discrete_state: DiscreteValues, dt: float) -> None:
@@ -202,20 +224,28 @@ class PoseReferenceController(TorqueController):
 
     CONFIG = CartesianGainsConfig
     SINGULAR_ERROR = None  # f(controller) -> Exception, when the step can report a singular configuration
-    WRENCH_PORT = False    # an optional wrench_C input after INPUTS (fed forward when connected)
+    WRENCH_PORT = False  # an optional wrench_C input after INPUTS (fed forward when connected)
     INPUTS = (("estimated_state", 2 * NUM_JOINTS), ("y_des", 6), ("ydot_des", 6), ("yddot_des", 6))
 
-    def __init__(self, model: ControllerModel, config: CartesianGainsConfig | None = None, *,
-                 period: float = CONTROL_PERIOD):
+    def __init__(
+        self, model: ControllerModel, config: CartesianGainsConfig | None = None, *, period: float = CONTROL_PERIOD
+    ):
         self._build(model, config, period)
 
-    def _build(self, model: ControllerModel, config, period: float, params: np.ndarray | None = None,
-               **extra) -> None:
+    def _build(self, model: ControllerModel, config, period: float, params: np.ndarray | None = None, **extra) -> None:
         """The constructor's work; the hybrids call it with their parameters, output ports and state."""
         config = config or self.CONFIG()
         validate_config(config)
         params = base_params(model.effort_limits) if params is None else params
         set_gains(params, config.gains, config.dls)
-        TorqueController.__init__(self, model, type(self).STEP, params, period=period, wrench_port=self.WRENCH_PORT,
-                                  singular_error=type(self).SINGULAR_ERROR, **extra)
+        TorqueController.__init__(
+            self,
+            model,
+            type(self).STEP,
+            params,
+            period=period,
+            wrench_port=self.WRENCH_PORT,
+            singular_error=type(self).SINGULAR_ERROR,
+            **extra,
+        )
         self.config = config

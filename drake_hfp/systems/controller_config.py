@@ -61,5 +61,4 @@ def _has_plain_validate(config) -> bool:
     if method is None:
         return False
     params = inspect.signature(method).parameters.values()
-    return all(p.default is not inspect.Parameter.empty or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
-               for p in params)
+    return all(p.default is not inspect.Parameter.empty or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) for p in params)

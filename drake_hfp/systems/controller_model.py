@@ -62,8 +62,9 @@ def _scale_body_masses(plant, context, instance, scales: dict[str, float]) -> No
     for name, factor in scales.items():
         body = plant.GetBodyByName(name, instance)
         M = body.CalcSpatialInertiaInBodyFrame(context)
-        body.SetSpatialInertiaInBodyFrame(context, SpatialInertia(
-            M.get_mass() * factor, M.get_com(), M.get_unit_inertia()))
+        body.SetSpatialInertiaInBodyFrame(
+            context, SpatialInertia(M.get_mass() * factor, M.get_com(), M.get_unit_inertia())
+        )
 
 
 class ToolKinematics:
@@ -112,9 +113,11 @@ class ControllerModel:
         if model_error is not None:
             _scale_body_masses(self.plant, self._context, self.robot.instance, model_error.scales())
         self.effort_limits = np.array(
-            [self.plant.get_joint_actuator(i).effort_limit() for i in self.plant.GetJointActuatorIndices()])
-        self.kernel_model = kernel.kernel_model_from_plant(self.plant, self._context, tool_frame=self.robot.tool_tip,
-                                                           task_frame=self.robot.task)
+            [self.plant.get_joint_actuator(i).effort_limit() for i in self.plant.GetJointActuatorIndices()]
+        )
+        self.kernel_model = kernel.kernel_model_from_plant(
+            self.plant, self._context, tool_frame=self.robot.tool_tip, task_frame=self.robot.task
+        )
         self.kernel_data = kernel.make_data(self.kernel_model)
         self._terms = kernel.data_views(self.kernel_model, self.kernel_data)  # views of the kernel's results
         self._x = self.plant.GetPositionsAndVelocities(self._context)
@@ -137,8 +140,7 @@ class ControllerModel:
             self._update()
 
     def _update(self) -> None:
-        kernel.update_tool_kinematics(self.kernel_model, self.kernel_data, self._x[:NUM_JOINTS],
-                                      self._x[NUM_JOINTS:])
+        kernel.update_tool_kinematics(self.kernel_model, self.kernel_data, self._x[:NUM_JOINTS], self._x[NUM_JOINTS:])
 
     def mass_matrix(self) -> np.ndarray:
         """D(q), rotor inertia included (eq. 3.1.1)."""
@@ -157,8 +159,7 @@ class ControllerModel:
         k = self._terms
         return ToolKinematics(k.p_TC.copy(), k.R_TC.copy(), k.J_C.copy(), k.Jdotv_C.copy(), self._x[NUM_JOINTS:])
 
-    def torque(self, qddot: np.ndarray, wrench: np.ndarray | None = None,
-               J: np.ndarray | None = None) -> np.ndarray:
+    def torque(self, qddot: np.ndarray, wrench: np.ndarray | None = None, J: np.ndarray | None = None) -> np.ndarray:
         """τ = D q̈ + C − τ_g − Jᵀ F (eqs. 3.2.1, 3.3.4, 3.4.5; see module docstring).
 
         F is the sensed environment wrench on the tool at C, (f, τ), expressed

@@ -107,8 +107,9 @@ def exact_trajectory(pieces: list[Piece], end: float):
     pieces = _short_waves(pieces, end)
     breaks = [float(p.start) for p in pieces] + [float(end)]
     rows = pieces[0].coefficients.shape[0]
-    matrices = [np.array([[Polynomial(np.asarray(row, dtype=float))] for row in p.coefficients], dtype=object)
-                for p in pieces]
+    matrices = [
+        np.array([[Polynomial(np.asarray(row, dtype=float))] for row in p.coefficients], dtype=object) for p in pieces
+    ]
     polynomial = PiecewisePolynomial(matrices, breaks)
     # One rotation block per distinct sinusoid (ω, K); pieces differ only in their phase α.
     blocks: dict[tuple, int] = {}
@@ -124,9 +125,9 @@ def exact_trajectory(pieces: list[Piece], end: float):
     for j, p in enumerate(pieces):
         for wave in p.waves:
             b = blocks[(float(wave.omega), np.asarray(wave.K, dtype=float).tobytes())]
-            K[:, 2 * b:2 * b + 2] = wave.K
-            A[2 * b:2 * b + 2, 2 * b:2 * b + 2] = _rotation_generator(wave.omega)
-            alpha[2 * b:2 * b + 2, j] += wave.alpha
+            K[:, 2 * b : 2 * b + 2] = wave.K
+            A[2 * b : 2 * b + 2, 2 * b : 2 * b + 2] = _rotation_generator(wave.omega)
+            alpha[2 * b : 2 * b + 2, j] += wave.alpha
     return ExponentialPlusPiecewisePolynomial(K, A, alpha, polynomial)
 
 
@@ -153,7 +154,7 @@ def _values(piece: Piece, taus: np.ndarray) -> np.ndarray:
     c = np.asarray(piece.coefficients, dtype=float)
     out = np.zeros((c.shape[0], len(taus)))
     for i in range(c.shape[1] - 1, -1, -1):
-        out = out * taus + c[:, i:i + 1]
+        out = out * taus + c[:, i : i + 1]
     for wave in piece.waves:
         cs, sn = np.cos(wave.omega * taus), np.sin(wave.omega * taus)
         a0, a1 = wave.alpha

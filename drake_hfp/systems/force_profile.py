@@ -151,8 +151,11 @@ class Ramp(ForceProfile):
         if self.smooth:  # start + Δ/2 − Δ/2 cos(π (t − t0) / duration)
             omega = math.pi / self.duration
             K = np.array([[-0.5 * delta, 0.0]])
-            ramp = Piece(t0, np.array([[self.start + 0.5 * delta], [0.0]]),
-                         (Wave(omega, np.vstack([K, wave_rates(K, omega, 1)]), np.array([1.0, 0.0])),))
+            ramp = Piece(
+                t0,
+                np.array([[self.start + 0.5 * delta], [0.0]]),
+                (Wave(omega, np.vstack([K, wave_rates(K, omega, 1)]), np.array([1.0, 0.0])),),
+            )
         else:
             slope = delta / self.duration
             ramp = Piece(t0, np.array([[self.start, slope], [slope if t > t0 else 0.0, 0.0]]))
@@ -189,15 +192,25 @@ class Sine(ForceProfile):
     def piece_at(self, t):
         """offset + a sin(ωt + φ): K e^{A_ω t} α with K = [a, 0], α = (sin φ, cos φ), from t = 0."""
         K = np.array([[self.amplitude, 0.0]])
-        sine = Piece(0.0, np.array([[self.offset], [0.0]]),
-                     (Wave(self.omega, np.vstack([K, wave_rates(K, self.omega, 1)]),
-                           np.array([math.sin(self.phase), math.cos(self.phase)])),))
+        sine = Piece(
+            0.0,
+            np.array([[self.offset], [0.0]]),
+            (
+                Wave(
+                    self.omega,
+                    np.vstack([K, wave_rates(K, self.omega, 1)]),
+                    np.array([math.sin(self.phase), math.cos(self.phase)]),
+                ),
+            ),
+        )
         return rebased(sine, t)
 
     def check_nonnegative(self, path):
         if not self.lower_bound() >= 0:
-            raise ValueError(f"{path}: {_NEGATIVE}; offset - |amplitude| = {self.offset:g} - "
-                             f"{abs(self.amplitude):g} = {self.lower_bound():g} N (keep |amplitude| <= offset)")
+            raise ValueError(
+                f"{path}: {_NEGATIVE}; offset - |amplitude| = {self.offset:g} - "
+                f"{abs(self.amplitude):g} = {self.lower_bound():g} N (keep |amplitude| <= offset)"
+            )
 
 
 @dataclasses.dataclass
@@ -226,14 +239,15 @@ class Sum(ForceProfile):
         width = max(part.coefficients.shape[1] for part in parts)
         coefficients = np.zeros((2, width))
         for part in parts:
-            coefficients[:, :part.coefficients.shape[1]] += part.coefficients
+            coefficients[:, : part.coefficients.shape[1]] += part.coefficients
         return Piece(t, coefficients, tuple(w for part in parts for w in part.waves))
 
     def check_nonnegative(self, path):
         if not self.lower_bound() >= 0:
             bounds = ", ".join(f"{p.lower_bound():g}" for p in self.terms)
-            raise ValueError(f"{path}.terms: {_NEGATIVE}; the terms' lowest values ({bounds} N) sum to "
-                             f"{self.lower_bound():g} N")
+            raise ValueError(
+                f"{path}.terms: {_NEGATIVE}; the terms' lowest values ({bounds} N) sum to {self.lower_bound():g} N"
+            )
 
 
 @dataclasses.dataclass
@@ -301,8 +315,10 @@ def exact_profile(profile: ForceProfile, horizon: float = 1000.0):
     if any(piece is None for piece in pieces):
         return None
     width = max(piece.coefficients.shape[1] for piece in pieces)
-    pieces = [Piece(piece.start, np.pad(piece.coefficients, ((0, 0), (0, width - piece.coefficients.shape[1]))),
-                    piece.waves) for piece in pieces]
+    pieces = [
+        Piece(piece.start, np.pad(piece.coefficients, ((0, 0), (0, width - piece.coefficients.shape[1]))), piece.waves)
+        for piece in pieces
+    ]
     return exact_trajectory(pieces, max(breaks + [0.0]) + horizon)
 
 

@@ -23,7 +23,6 @@ force is the force the environment exerts on the tool; pressing the tool along
 its own +z on a surface gives f_z < 0.
 """
 
-
 import collections
 import copy
 import dataclasses
@@ -104,8 +103,7 @@ class ForceTorqueSensorConfig:
         _positive_finite(f"{name}.period", self.period, strict=True)
         _positive_finite(f"{name}.cutoff_hz", self.cutoff_hz, strict=False)
         if not isinstance(self.gravity_compensation, (bool, np.bool_)):
-            raise ValueError(f"{name}.gravity_compensation must be true or false; "
-                             f"got {self.gravity_compensation!r}")
+            raise ValueError(f"{name}.gravity_compensation must be true or false; got {self.gravity_compensation!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ValueError(f"{name}.seed must be an integer >= 0; got {self.seed!r}")
         bias = _six_vector(f"{name}.bias", self.bias)
@@ -113,15 +111,15 @@ class ForceTorqueSensorConfig:
             raise ValueError(f"{name}.bias must be finite; got {list(self.bias)}")
         std = _six_vector(f"{name}.noise_std", self.noise_std)
         if not np.all(np.isfinite(std)) or np.any(std < 0):
-            raise ValueError(f"{name}.noise_std must be finite and >= 0 on every axis; "
-                             f"got {list(self.noise_std)}")
+            raise ValueError(f"{name}.noise_std must be finite and >= 0 on every axis; got {list(self.noise_std)}")
         for i, row in enumerate(self.outliers):
             if len(row) != 7 or not np.all(np.isfinite(row)) or row[0] < 0:
                 raise ValueError(f"{name}.outliers[{i}] must be [t >= 0, fx, fy, fz, tx, ty, tz]; got {row}")
         saturation = _six_vector(f"{name}.saturation", self.saturation)
         if np.any(np.isnan(saturation)) or np.any(saturation < 0):
-            raise ValueError(f"{name}.saturation must be >= 0 on every axis (0 or inf: no limit); "
-                             f"got {list(self.saturation)}")
+            raise ValueError(
+                f"{name}.saturation must be >= 0 on every axis (0 or inf: no limit); got {list(self.saturation)}"
+            )
 
 
 def _positive_finite(field: str, value, *, strict: bool) -> None:
@@ -137,8 +135,7 @@ def _six_vector(field: str, value) -> np.ndarray:
     try:
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{field} must be a list of 6 numbers (fx, fy, fz, tx, ty, tz); "
-                         f"got {value!r}") from None
+        raise ValueError(f"{field} must be a list of 6 numbers (fx, fy, fz, tx, ty, tz); got {value!r}") from None
     if v.shape != (6,):
         raise ValueError(f"{field} must have 6 entries (fx, fy, fz, tx, ty, tz); got {value!r}")
     return v
@@ -172,12 +169,14 @@ def _bodies_beyond(plant: MultibodyPlant, weld: Joint) -> list:
             if joint.type_name() != "weld":
                 raise ValueError(
                     f"the bodies beyond the sensor weld '{weld.name()}' must be welded together; "
-                    f"joint '{joint.name()}' is a {joint.type_name()} joint")
+                    f"joint '{joint.name()}' is a {joint.type_name()} joint"
+                )
             if other in forbidden:
                 raise ValueError(
                     f"the bodies beyond the sensor weld '{weld.name()}' are connected back to "
                     f"'{plant.get_body(other).name()}' through '{joint.name()}'; the load on the "
-                    "sensor is not defined")
+                    "sensor is not defined"
+                )
             if other not in seen:
                 seen.add(other)
                 todo.append(other)
@@ -302,8 +301,10 @@ class ForceTorqueSensor(Diagram):
         indices = {body.index() for body in bodies}
         for frame in (S, C):
             if frame.body().index() not in indices:
-                raise ValueError(f"frame '{frame.name()}' must be attached to a body beyond the weld "
-                                 f"'{weld.name()}'; it is on '{frame.body().name()}'")
+                raise ValueError(
+                    f"frame '{frame.name()}' must be attached to a body beyond the weld "
+                    f"'{weld.name()}'; it is on '{frame.body().name()}'"
+                )
         self._bodies_beyond_names = tuple(body.name() for body in bodies)
 
         # Load beyond the weld: total mass and centre of mass Cm in S.
@@ -330,9 +331,17 @@ class ForceTorqueSensor(Diagram):
         parts = _SensorMatrices(X_SJc, self._X_SC, self._G, self._g_W)
         self._noise = _NoiseStream(config)
         builder = DiagramBuilder()
-        reader = builder.AddNamedSystem("reader", _WeldReader(
-            plant, config, parts, weld_index=int(weld.index()), child_body_index=int(child.index()),
-            noise=self._noise))
+        reader = builder.AddNamedSystem(
+            "reader",
+            _WeldReader(
+                plant,
+                config,
+                parts,
+                weld_index=int(weld.index()),
+                child_body_index=int(child.index()),
+                noise=self._noise,
+            ),
+        )
         _add_filter_and_hold(builder, reader, config, parts)
         builder.ExportInput(reader.GetInputPort("reaction_forces"), "reaction_forces")
         builder.ExportInput(reader.GetInputPort("body_poses"), "body_poses")
@@ -456,8 +465,16 @@ class _WeldReader(LeafSystem):
     or y_init the output the sensor holds until its first sample.
     """
 
-    def __init__(self, plant: MultibodyPlant, config: ForceTorqueSensorConfig, parts: _SensorMatrices, *,
-                 weld_index: int, child_body_index: int, noise: _NoiseStream):
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        config: ForceTorqueSensorConfig,
+        parts: _SensorMatrices,
+        *,
+        weld_index: int,
+        child_body_index: int,
+        noise: _NoiseStream,
+    ):
         super().__init__()
         self._parts = parts
         self._weld_index = weld_index
@@ -465,8 +482,9 @@ class _WeldReader(LeafSystem):
         self._compensate = bool(config.gravity_compensation)
         self._period = float(config.period)
         self._noise = noise if noise.active else None
-        self._outliers = {int(round(row[0] / config.period)): np.asarray(row[1:], dtype=float)
-                          for row in config.outliers}
+        self._outliers = {
+            int(round(row[0] / config.period)): np.asarray(row[1:], dtype=float) for row in config.outliers
+        }
         self._bias = np.asarray(config.bias, dtype=float)
         limits = np.asarray(config.saturation, dtype=float)
         self._limits = np.where(limits == 0, np.inf, limits)
@@ -474,9 +492,11 @@ class _WeldReader(LeafSystem):
         size = 6 + (12 if self._compensate else 0) + (6 if self.adds_noise else 0)
         self._buffer = np.zeros(size)
         self._reaction_forces_port = self.DeclareAbstractInputPort(
-            name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate())
+            name="reaction_forces", model_value=plant.get_reaction_forces_output_port().Allocate()
+        )
         self._body_poses_port = self.DeclareAbstractInputPort(
-            name="body_poses", model_value=plant.get_body_poses_output_port().Allocate())
+            name="body_poses", model_value=plant.get_body_poses_output_port().Allocate()
+        )
         self.DeclareVectorOutputPort("reading", size, self._calc_reading)
         self._filter_start_index = self.DeclareDiscreteState(12)
         self._start_offset_index = self.DeclareDiscreteState(12)
@@ -513,8 +533,9 @@ class _WeldReader(LeafSystem):
         discrete_state.get_mutable_value(self._start_offset_index)[:] = np.concatenate([c, self._parts.B @ c])
 
 
-def _add_filter_and_hold(builder: DiagramBuilder, reader: _WeldReader, config: ForceTorqueSensorConfig,
-                         parts: _SensorMatrices) -> None:
+def _add_filter_and_hold(
+    builder: DiagramBuilder, reader: _WeldReader, config: ForceTorqueSensorConfig, parts: _SensorMatrices
+) -> None:
     """The C++ part of the sensor: [Saturation], the sampled filter with its held outputs, the start offset.
 
     The discrete ``AffineSystem`` (period T) holds z = [e; o] (with a filter)
@@ -560,8 +581,12 @@ def _add_filter_and_hold(builder: DiagramBuilder, reader: _WeldReader, config: F
     if config.cutoff_hz > 0:
         alpha = -math.expm1(-2.0 * math.pi * config.cutoff_hz * config.period)
         A = np.block([[(1 - alpha) * I6, Z6], [(1 - alpha) * I6, Z6]])
-        B = np.vstack([np.hstack([alpha * X_of_u, -alpha * y_init_of_s]),
-                       np.hstack([alpha * X_of_u - W_of_u, (1 - alpha) * y_init_of_s - c_of_s])])
+        B = np.vstack(
+            [
+                np.hstack([alpha * X_of_u, -alpha * y_init_of_s]),
+                np.hstack([alpha * X_of_u - W_of_u, (1 - alpha) * y_init_of_s - c_of_s]),
+            ]
+        )
         f0 = np.concatenate([alpha * x_bias, alpha * x_bias])
         C = np.block([[Z6, I6], [Z6, parts.B]])
     else:
@@ -570,8 +595,7 @@ def _add_filter_and_hold(builder: DiagramBuilder, reader: _WeldReader, config: F
         f0 = x_bias
         C = np.vstack([I6, parts.B])
     assert B.shape[1] == n_u + 12
-    held = builder.AddNamedSystem("filter_and_hold", AffineSystem(A=A, B=B, f0=f0, C=C,
-                                                                  time_period=config.period))
+    held = builder.AddNamedSystem("filter_and_hold", AffineSystem(A=A, B=B, f0=f0, C=C, time_period=config.period))
     builder.Connect(inputs.get_output_port(), held.get_input_port())
     offset = builder.AddNamedSystem("start_offset", Adder(2, 12))
     builder.Connect(held.get_output_port(), offset.get_input_port(0))

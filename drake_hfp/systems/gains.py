@@ -98,8 +98,16 @@ def damped_solve(J: np.ndarray, b: np.ndarray, config: DampedLeastSquaresConfig)
     J = np.ascontiguousarray(J, dtype=float)
     n = J.shape[0]
     x = np.empty(n)
-    lam2 = control_step.damped_solve_into(J, np.ascontiguousarray(b, dtype=float), config.manipulability_threshold,
-                                          config.max_damping, x, np.empty((n, n)), np.empty((n, n)), np.empty(n))
+    lam2 = control_step.damped_solve_into(
+        J,
+        np.ascontiguousarray(b, dtype=float),
+        config.manipulability_threshold,
+        config.max_damping,
+        x,
+        np.empty((n, n)),
+        np.empty((n, n)),
+        np.empty(n),
+    )
     return x, lam2
 
 

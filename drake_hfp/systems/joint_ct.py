@@ -5,8 +5,17 @@ import typing
 
 from drake_hfp.robot import NUM_JOINTS
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import (CONTROL_PERIOD, JOINT_CT, ControllerKind, ControllerModel, PDGains,
-                                               TorqueController, base_params, set_gains, validate_config)
+from drake_hfp.systems.controller_base import (
+    CONTROL_PERIOD,
+    JOINT_CT,
+    ControllerKind,
+    ControllerModel,
+    PDGains,
+    TorqueController,
+    base_params,
+    set_gains,
+    validate_config,
+)
 
 __all__ = ["JointComputedTorqueConfig", "JointComputedTorque"]
 
@@ -34,12 +43,17 @@ class JointComputedTorque(TorqueController):
         torque_clipped: (1,) 1 when the last update clipped.
     """
 
-    INPUTS = (("estimated_state", 2 * NUM_JOINTS), ("q_des", NUM_JOINTS), ("qdot_des", NUM_JOINTS),
-              ("qddot_des", NUM_JOINTS))
+    INPUTS = (
+        ("estimated_state", 2 * NUM_JOINTS),
+        ("q_des", NUM_JOINTS),
+        ("qdot_des", NUM_JOINTS),
+        ("qddot_des", NUM_JOINTS),
+    )
     STEP = staticmethod(control_step.joint_step)
 
-    def __init__(self, model: ControllerModel, config: JointComputedTorqueConfig | None = None,
-                 *, period: float = CONTROL_PERIOD):
+    def __init__(
+        self, model: ControllerModel, config: JointComputedTorqueConfig | None = None, *, period: float = CONTROL_PERIOD
+    ):
         config = config or JointComputedTorqueConfig()
         validate_config(config)
         params = base_params(model.effort_limits)

@@ -17,14 +17,14 @@ __all__ = ["base_params", "set_gains", "hybrid_params"]
 def base_params(effort_limits: np.ndarray) -> np.ndarray:
     """The parameter vector of a control step with the effort limits set (``control_step.P_*`` slots)."""
     p = np.zeros(control_step.P_SIZE)
-    p[control_step.P_EFFORT:control_step.P_EFFORT + NUM_JOINTS] = effort_limits
+    p[control_step.P_EFFORT : control_step.P_EFFORT + NUM_JOINTS] = effort_limits
     return p
 
 
 def set_gains(p: np.ndarray, gains: PDGains, dls: DampedLeastSquaresConfig | None = None) -> None:
     """The PD gains (eqs. 3.2.4, 3.3.9, 3.4.9) and the damped inverse's parameters into a step's parameters."""
     cs = control_step
-    p[cs.P_KP:cs.P_KP + 6], p[cs.P_KV:cs.P_KV + 6] = gains.kp_array, gains.kv_array
+    p[cs.P_KP : cs.P_KP + 6], p[cs.P_KV : cs.P_KV + 6] = gains.kp_array, gains.kv_array
     if dls is not None:
         p[cs.P_DLS_W0], p[cs.P_DLS_LMAX] = dls.manipulability_threshold, dls.max_damping
 

@@ -6,10 +6,21 @@ import typing
 import numpy as np
 
 from drake_hfp.systems import control_step
-from drake_hfp.systems.controller_base import (CONTROL_PERIOD, TASK_HYBRID, ControllerKind, ControllerModel, base_params,
-                                               validate_config)
-from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
-                                             declare_mode_ports)
+from drake_hfp.systems.controller_base import (
+    CONTROL_PERIOD,
+    TASK_HYBRID,
+    ControllerKind,
+    ControllerModel,
+    base_params,
+    validate_config,
+)
+from drake_hfp.systems.hybrid_common import (
+    HYBRID_INPUTS,
+    HYBRID_STATE,
+    ForceLoopConfig,
+    ImpactDetectionConfig,
+    declare_mode_ports,
+)
 from drake_hfp.systems.step_params import hybrid_params
 from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 
@@ -75,12 +86,13 @@ class TaskHybrid(TaskComputedTorque):
 
     INPUTS = TaskComputedTorque.INPUTS + HYBRID_INPUTS
 
-    def __init__(self, model: ControllerModel, config: TaskHybridConfig | None = None,
-                 *, period: float = CONTROL_PERIOD):
+    def __init__(
+        self, model: ControllerModel, config: TaskHybridConfig | None = None, *, period: float = CONTROL_PERIOD
+    ):
         config = config or TaskHybridConfig()
         validate_config(config)
         params = hybrid_params(base_params(model.effort_limits), config)
-        params[control_step.P_SELECT:control_step.P_SELECT + 3] = np.asarray(config.selection, dtype=float)
-        params[control_step.P_PUSH:control_step.P_PUSH + 3] = np.asarray(config.push_direction, dtype=float)
+        params[control_step.P_SELECT : control_step.P_SELECT + 3] = np.asarray(config.selection, dtype=float)
+        params[control_step.P_PUSH : control_step.P_PUSH + 3] = np.asarray(config.push_direction, dtype=float)
         self._build(model, config.position, period, params=params, declare=declare_mode_ports, **HYBRID_STATE)
         self.hybrid_config = config

@@ -9,17 +9,35 @@ a pure evaluation object (the LeafSystem is
 
 import bisect
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from drake_hfp.exceptions import OatSingularityError
 from drake_hfp.systems.exact_trajectory import exact_trajectory, norm_bound
 from drake_hfp.systems.trajectory_checks import finite_vector, format_pose, positive_number
-from drake_hfp.systems.trajectory_pieces import (A_INDEX, AnalyticPiece, HoldPiece, LinePiece, SampledPiece,
-                                                 SegmentPiece, ZERO6, frozen, hold_rows, quintic)
-from drake_hfp.systems.trajectory_segments import (QUINTIC_PEAK_RATE, SEGMENT_TYPES, Analytic, Hold, Line, Sampled,
-                                                   Segment, ThesisCircle, TrajectoryError)
+from drake_hfp.systems.trajectory_pieces import (
+    A_INDEX,
+    ZERO6,
+    AnalyticPiece,
+    HoldPiece,
+    LinePiece,
+    SampledPiece,
+    SegmentPiece,
+    frozen,
+    hold_rows,
+    quintic,
+)
+from drake_hfp.systems.trajectory_segments import (
+    QUINTIC_PEAK_RATE,
+    SEGMENT_TYPES,
+    Analytic,
+    Hold,
+    Line,
+    Segment,
+    ThesisCircle,
+    TrajectoryError,
+)
 
 __all__ = ["TaskTrajectory"]
 
@@ -66,15 +84,24 @@ class TaskTrajectory:
             names the segment, the time and A.
     """
 
-    def __init__(self, y0: Sequence[float], segments: Sequence[Segment], *,
-                 singularity_margin: float = 1e-2, jump_tolerance: float = 1e-6, check_step: float = 1e-3,
-                 segments_name: str = "segments", y0_name: str = "the initial pose y0"):
+    def __init__(
+        self,
+        y0: Sequence[float],
+        segments: Sequence[Segment],
+        *,
+        singularity_margin: float = 1e-2,
+        jump_tolerance: float = 1e-6,
+        check_step: float = 1e-3,
+        segments_name: str = "segments",
+        y0_name: str = "the initial pose y0",
+    ):
         self._segments_name, self._y0_name = segments_name, y0_name
         self._margin = float(singularity_margin)
         self._jump_tolerance = float(jump_tolerance)
         if not 0.0 <= self._margin < 1.0:
-            raise TrajectoryError(f"TaskTrajectory: singularity_margin is a bound on |cos A|, in [0, 1); "
-                                  f"got {singularity_margin!r}")
+            raise TrajectoryError(
+                f"TaskTrajectory: singularity_margin is a bound on |cos A|, in [0, 1); got {singularity_margin!r}"
+            )
         if not self._jump_tolerance >= 0.0:
             raise TrajectoryError(f"TaskTrajectory: jump_tolerance must be >= 0 (m / rad); got {jump_tolerance!r}")
         self._check_step = positive_number("TaskTrajectory", "check_step", check_step)
@@ -174,8 +201,9 @@ class TaskTrajectory:
                 return None
             pieces += exact
         ends = [p.start for p in pieces[1:]] + [self._end]
-        return max((norm_bound(p, range(6, 9), range(12, 15), end - p.start) for p, end in zip(pieces, ends)),
-                   default=0.0)
+        return max(
+            (norm_bound(p, range(6, 9), range(12, 15), end - p.start) for p, end in zip(pieces, ends)), default=0.0
+        )
 
     # ----- building
 
@@ -185,7 +213,8 @@ class TaskTrajectory:
         if not isinstance(segment, SEGMENT_TYPES):
             raise TrajectoryError(
                 f"{self._segments_name}[{index}] is a {kind}; expected one of "
-                + ", ".join(t.__name__ for t in SEGMENT_TYPES))
+                + ", ".join(t.__name__ for t in SEGMENT_TYPES)
+            )
 
         if isinstance(segment, Hold):
             return HoldPiece(index, start, positive_number(label, "duration (s)", segment.duration), y_prev)
@@ -199,23 +228,27 @@ class TaskTrajectory:
 
         if isinstance(segment, ThesisCircle):
             duration = positive_number(label, "duration (s)", segment.duration)
-            circle = ThesisCircle(duration=duration,
-                                  radius=self._finite(label, "radius (m)", segment.radius, nonneg=True),
-                                  omega=self._finite(label, "omega (rad/s)", segment.omega),
-                                  center=finite_vector(label, "center (m)", segment.center, 3).tolist())
+            circle = ThesisCircle(
+                duration=duration,
+                radius=self._finite(label, "radius (m)", segment.radius, nonneg=True),
+                omega=self._finite(label, "omega (rad/s)", segment.omega),
+                center=finite_vector(label, "center (m)", segment.center, 3).tolist(),
+            )
             piece = AnalyticPiece(index, start, duration, kind, circle.evaluate, vectorized=True, circle=circle)
 
         elif isinstance(segment, Analytic):
             duration = positive_number(label, "duration (s)", segment.duration)
             if not callable(segment.function):
-                raise TrajectoryError(f"{label}: function must be a callable t_local -> (y, ydot, yddot); "
-                                      f"got {segment.function!r}")
+                raise TrajectoryError(
+                    f"{label}: function must be a callable t_local -> (y, ydot, yddot); got {segment.function!r}"
+                )
             piece = AnalyticPiece(index, start, duration, kind, segment.function)
             try:
                 out = piece.eval(0.0)
             except (TypeError, ValueError) as e:
-                raise TrajectoryError(f"{label}: function(0.0) must return (y, ydot, yddot), each 6 "
-                                      f"numbers: {e}") from e
+                raise TrajectoryError(
+                    f"{label}: function(0.0) must return (y, ydot, yddot), each 6 numbers: {e}"
+                ) from e
             if not all(np.all(np.isfinite(v)) for v in out):
                 raise TrajectoryError(f"{label}: function(0.0) returned non-finite values")
 
@@ -225,11 +258,15 @@ class TaskTrajectory:
             if times.ndim != 1 or len(times) < 2 or not np.all(np.isfinite(times)):
                 raise TrajectoryError(f"{label}: times must be at least 2 finite numbers; got {segment.times!r}")
             if times[0] != 0.0 or np.any(np.diff(times) <= 0):
-                raise TrajectoryError(f"{label}: times are relative to the segment start: times[0] must be 0 "
-                                      f"and they must increase strictly; got {times.tolist()}")
+                raise TrajectoryError(
+                    f"{label}: times are relative to the segment start: times[0] must be 0 "
+                    f"and they must increase strictly; got {times.tolist()}"
+                )
             if values.shape != (len(times), 6) or not np.all(np.isfinite(values)):
-                raise TrajectoryError(f"{label}: values must be {len(times)} rows (one per time) of 6 finite "
-                                      f"numbers (x, y, z, O, A, T); got shape {values.shape}")
+                raise TrajectoryError(
+                    f"{label}: values must be {len(times)} rows (one per time) of 6 finite "
+                    f"numbers (x, y, z, O, A, T); got shape {values.shape}"
+                )
             piece = SampledPiece(index, start, times, values)
         return piece
 
@@ -240,8 +277,7 @@ class TaskTrajectory:
         except (TypeError, ValueError):
             v = math.nan
         if not math.isfinite(v) or (nonneg and v < 0):
-            raise TrajectoryError(f"{label}: {name} must be a finite number{' >= 0' if nonneg else ''}; "
-                                  f"got {value!r}")
+            raise TrajectoryError(f"{label}: {name} must be a finite number{' >= 0' if nonneg else ''}; got {value!r}")
         return v
 
     @staticmethod
@@ -252,18 +288,20 @@ class TaskTrajectory:
                 raise TrajectoryError(f"{label}: give either duration or max_speed/max_angular_rate, not both")
             return positive_number(label, "duration (s)", line.duration)
         if not limits_given:
-            raise TrajectoryError(f"{label}: give a duration (s) or max_speed (m/s) and/or "
-                                  "max_angular_rate (rad/s)")
+            raise TrajectoryError(f"{label}: give a duration (s) or max_speed (m/s) and/or max_angular_rate (rad/s)")
         distance = float(np.linalg.norm(target[:3] - y_start[:3]))
         angle = float(np.linalg.norm(target[3:] - y_start[3:]))
         duration = 0.0
-        for moved, limit, name, unit in ((distance, line.max_speed, "max_speed", "m"),
-                                         (angle, line.max_angular_rate, "max_angular_rate", "rad")):
+        for moved, limit, name, unit in (
+            (distance, line.max_speed, "max_speed", "m"),
+            (angle, line.max_angular_rate, "max_angular_rate", "rad"),
+        ):
             if moved == 0.0:
                 continue
             if limit is None:
-                raise TrajectoryError(f"{label}: the line moves {moved:.6g} {unit} but {name} is not given; "
-                                      "give it (or a duration)")
+                raise TrajectoryError(
+                    f"{label}: the line moves {moved:.6g} {unit} but {name} is not given; give it (or a duration)"
+                )
             duration = max(duration, QUINTIC_PEAK_RATE * moved / positive_number(label, name, limit))
         return duration
 
@@ -277,7 +315,8 @@ class TaskTrajectory:
                 f"{piece.label} starts at {format_pose(y_start)}, a jump of {dp:.6g} m in position and "
                 f"{da:.6g} rad in angle from where {previous} ends, {format_pose(y_prev)} (tolerance "
                 f"{self._jump_tolerance:g}). Insert Line(target={format_pose(y_start, 12)}, duration=...) before "
-                f"{self._segments_name}[{piece.index}], or start the segment at the previous end.")
+                f"{self._segments_name}[{piece.index}], or start the segment at the previous end."
+            )
 
     def _check_pose_margin(self, what: str, t: float, a: float) -> None:
         if abs(math.cos(a)) < self._margin:
@@ -287,7 +326,8 @@ class TaskTrajectory:
                 "singularity A = ±pi/2 where O and T are not separable. Keep A away from ±pi/2: "
                 "choose the target's other OAT branch (O + pi, pi - A, T + pi, the same "
                 "orientation; drake_hfp.oat.oat_branches), go around through intermediate Lines, "
-                "or lower singularity_margin.")
+                "or lower singularity_margin."
+            )
 
     def _check_singularity(self, piece: SegmentPiece) -> None:
         if piece.duration == 0.0:
@@ -317,4 +357,4 @@ class TaskTrajectory:
         cos_a = np.abs(np.cos(piece.sample_A(taus)))
         i = int(np.argmin(cos_a))
         if cos_a[i] < self._margin:
-            self._check_pose_margin(piece.label, piece.start + taus[i], float(piece.sample_A(taus[i:i + 1])[0]))
+            self._check_pose_margin(piece.label, piece.start + taus[i], float(piece.sample_A(taus[i : i + 1])[0]))

@@ -27,8 +27,18 @@ from pydrake.trajectories import BezierCurve, PathParameterizedTrajectory, Piece
 from drake_hfp.systems.exact_trajectory import Piece, Wave, wave_rates
 from drake_hfp.systems.trajectory_segments import TrajectoryError
 
-__all__ = ["A_INDEX", "ZERO6", "frozen", "quintic", "SegmentPiece", "hold_rows", "HoldPiece", "LinePiece",
-           "AnalyticPiece", "SampledPiece"]
+__all__ = [
+    "A_INDEX",
+    "ZERO6",
+    "frozen",
+    "quintic",
+    "SegmentPiece",
+    "hold_rows",
+    "HoldPiece",
+    "LinePiece",
+    "AnalyticPiece",
+    "SampledPiece",
+]
 
 A_INDEX = 4  # index of the A angle in y = (x, y, z, O, A, T)
 
@@ -104,8 +114,11 @@ class LinePiece(SegmentPiece):
 
     def eval(self, tau):
         traj = self._traj
-        return (traj.value(tau).reshape(6), traj.EvalDerivative(tau, 1).reshape(6),
-                traj.EvalDerivative(tau, 2).reshape(6))
+        return (
+            traj.value(tau).reshape(6),
+            traj.EvalDerivative(tau, 1).reshape(6),
+            traj.EvalDerivative(tau, 2).reshape(6),
+        )
 
     def exact_pieces(self):
         """y = y_start + (10 u³ − 15 u⁴ + 6 u⁵) Δ, u = τ / duration, as a quintic in τ; its derivatives."""
@@ -113,9 +126,13 @@ class LinePiece(SegmentPiece):
         T = self.duration
         c3, c4, c5 = 10.0 * d / T**3, -15.0 * d / T**4, 6.0 * d / T**5
         z = np.zeros(6)
-        rows = np.vstack([np.column_stack([self.y_start, z, z, c3, c4, c5]),
-                          np.column_stack([z, z, 3 * c3, 4 * c4, 5 * c5, z]),
-                          np.column_stack([z, 6 * c3, 12 * c4, 20 * c5, z, z])])
+        rows = np.vstack(
+            [
+                np.column_stack([self.y_start, z, z, c3, c4, c5]),
+                np.column_stack([z, z, 3 * c3, 4 * c4, 5 * c5, z]),
+                np.column_stack([z, 6 * c3, 12 * c4, 20 * c5, z, z]),
+            ]
+        )
         return [Piece(self.start, rows)]
 
 
@@ -141,8 +158,11 @@ class AnalyticPiece(SegmentPiece):
 
     def eval(self, tau):
         y, yd, ydd = self._function(tau)
-        return (np.asarray(y, dtype=float).reshape(6), np.asarray(yd, dtype=float).reshape(6),
-                np.asarray(ydd, dtype=float).reshape(6))
+        return (
+            np.asarray(y, dtype=float).reshape(6),
+            np.asarray(yd, dtype=float).reshape(6),
+            np.asarray(ydd, dtype=float).reshape(6),
+        )
 
     def sample_A(self, taus):
         if self._vectorized:
@@ -152,8 +172,8 @@ class AnalyticPiece(SegmentPiece):
             y = self.eval(float(tau))[0]
             if not np.all(np.isfinite(y)):
                 raise TrajectoryError(
-                    f"{self.label}: the function returned a non-finite pose {y.tolist()} at "
-                    f"t_local = {tau:.6g} s")
+                    f"{self.label}: the function returned a non-finite pose {y.tolist()} at t_local = {tau:.6g} s"
+                )
             values[i] = y[A_INDEX]
         return values
 
@@ -165,7 +185,8 @@ class SampledPiece(SegmentPiece):
         super().__init__(index, start, float(times[-1]))
         zero = np.zeros((6, 1))
         self._pp = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-            list(times), np.asarray(values, dtype=float).T, zero, zero)
+            list(times), np.asarray(values, dtype=float).T, zero, zero
+        )
         self._pp_d = self._pp.derivative(1)
         self._pp_dd = self._pp.derivative(2)
 
@@ -182,7 +203,7 @@ class SampledPiece(SegmentPiece):
                 matrix = pp.getPolynomialMatrix(i)
                 for r in range(6):
                     c = matrix[r, 0].GetCoefficients()
-                    rows[6 * block + r, :len(c)] = c
+                    rows[6 * block + r, : len(c)] = c
             pieces.append(Piece(self.start + times[i], rows))
         return pieces
 

@@ -27,14 +27,23 @@ sets the fields), so their parameters are validated when the
 
 import dataclasses
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 from drake_hfp.exceptions import DrakeHfpError
 
-__all__ = ["TrajectoryError", "Hold", "Line", "ThesisCircle", "Analytic", "Sampled", "Segment", "SEGMENT_TYPES",
-           "QUINTIC_PEAK_RATE"]
+__all__ = [
+    "TrajectoryError",
+    "Hold",
+    "Line",
+    "ThesisCircle",
+    "Analytic",
+    "Sampled",
+    "Segment",
+    "SEGMENT_TYPES",
+    "QUINTIC_PEAK_RATE",
+]
 
 #: Peak of ds/dτ of the quintic time scaling, at τ = 1/2: 30/16 = 1.875.
 QUINTIC_PEAK_RATE = 1.875

@@ -17,8 +17,16 @@ from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuil
 from pydrake.systems.primitives import Demultiplexer, TrajectorySource
 
 from drake_hfp.systems.task_trajectory import TaskTrajectory
-from drake_hfp.systems.trajectory_segments import (QUINTIC_PEAK_RATE, Analytic, Hold, Line, Sampled, Segment,
-                                                   ThesisCircle, TrajectoryError)
+from drake_hfp.systems.trajectory_segments import (
+    QUINTIC_PEAK_RATE,
+    Analytic,
+    Hold,
+    Line,
+    Sampled,
+    Segment,
+    ThesisCircle,
+    TrajectoryError,
+)
 
 __all__ = [
     "TrajectoryError",
@@ -66,8 +74,7 @@ class TaskSpaceTrajectorySource(Diagram):
     def __init__(self, trajectory: TaskTrajectory):
         super().__init__()
         if not isinstance(trajectory, TaskTrajectory):
-            raise TrajectoryError(
-                f"TaskSpaceTrajectorySource needs a TaskTrajectory; got {type(trajectory).__name__}")
+            raise TrajectoryError(f"TaskSpaceTrajectorySource needs a TaskTrajectory; got {type(trajectory).__name__}")
         self._trajectory = trajectory
         builder = DiagramBuilder()
         exact = trajectory.exact_trajectory()

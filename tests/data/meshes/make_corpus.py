@@ -73,9 +73,7 @@ def sheet(n: int = 6, hole: bool = False) -> tuple[np.ndarray, np.ndarray]:
 
 
 def obj(vertices, faces, comment: str) -> bytes:
-    lines = [f"# {comment}"] + [
-        f"v {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in vertices
-    ]
+    lines = [f"# {comment}"] + [f"v {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in vertices]
     lines += ["f " + " ".join(str(k + 1) for k in face) for face in faces]
     return ("\n".join(lines) + "\n").encode()
 
@@ -105,9 +103,7 @@ def ply(vertices, faces) -> bytes:
         "property list uchar int vertex_indices",
         "end_header",
     ]
-    body = [" ".join(repr(float(x)) for x in v) for v in vertices] + [
-        f"3 {a} {b} {c}" for a, b, c in faces
-    ]
+    body = [" ".join(repr(float(x)) for x in v) for v in vertices] + [f"3 {a} {b} {c}" for a, b, c in faces]
     return ("\n".join(head + body) + "\n").encode()
 
 
@@ -117,9 +113,7 @@ def corpus() -> dict[str, bytes]:
     nan_v[2, 0] = np.nan
     soup_v = CUBE_V[CUBE_F.reshape(-1)]
     soup_f = np.arange(36).reshape(12, 3)
-    mid = np.concatenate(
-        [CUBE_V, [0.5 * (CUBE_V[4] + CUBE_V[5])]]
-    )  # a vertex on the edge 4-5
+    mid = np.concatenate([CUBE_V, [0.5 * (CUBE_V[4] + CUBE_V[5])]])  # a vertex on the edge 4-5
     degenerate_f = np.concatenate([CUBE_F, [[4, 4, 5], [4, 5, 8]]])
     flipped_f = CUBE_F.copy()
     flipped_f[[0, 5, 9]] = flipped_f[[0, 5, 9], ::-1]
@@ -136,49 +130,27 @@ def corpus() -> dict[str, bytes]:
     pinched_f = sheet_f[[0, 1, 2 * 7, 2 * 7 + 1]]
     open_box_f = CUBE_F[[0, 1, 4, 5, 6, 7, 8, 9, 10, 11]]  # no top
     inf_stl = bytearray(stl(CUBE_V, CUBE_F))
-    struct.pack_into(
-        "<f", inf_stl, 84 + 12, float("inf")
-    )  # the first triangle's first x
+    struct.pack_into("<f", inf_stl, 84 + 12, float("inf"))  # the first triangle's first x
     ok_stl = stl(CUBE_V, CUBE_F)
     return {
         "nan_vertex.obj": obj(nan_v, CUBE_F, "a cube whose vertex 3 has x = nan"),
         "inf_vertex.stl": bytes(inf_stl),
         "nan_vertex.ply": ply(nan_v, CUBE_F),
-        "degenerate_triangles.obj": obj(
-            mid, degenerate_f, "a cube plus two zero-area triangles"
-        ),
-        "duplicate_vertices.obj": obj(
-            soup_v, soup_f, "a cube whose every triangle has its own three vertices"
-        ),
+        "degenerate_triangles.obj": obj(mid, degenerate_f, "a cube plus two zero-area triangles"),
+        "duplicate_vertices.obj": obj(soup_v, soup_f, "a cube whose every triangle has its own three vertices"),
         "duplicate_triangles.ply": ply(CUBE_V, np.concatenate([CUBE_F, CUBE_F[[3]]])),
-        "flipped_triangles.obj": obj(
-            CUBE_V, flipped_f, "a cube with 3 of its 12 triangles wound the wrong way"
-        ),
+        "flipped_triangles.obj": obj(CUBE_V, flipped_f, "a cube with 3 of its 12 triangles wound the wrong way"),
         "non_manifold_edge.obj": obj(two_v, two_f, "two cubes touching along an edge"),
         "inner_wall.stl": stl(CUBE_V, inner_f),
         "inside_out.stl": stl(CUBE_V, CUBE_F[:, ::-1]),
-        "millimetres.stl": stl(
-            2000.0 * CUBE_V, CUBE_F
-        ),  # a 200 mm cube written in millimetres
-        "open_sheet.obj": obj(
-            sheet_v, sheet_f, "an open height-field sheet (a scan of a part's top)"
-        ),
+        "millimetres.stl": stl(2000.0 * CUBE_V, CUBE_F),  # a 200 mm cube written in millimetres
+        "open_sheet.obj": obj(sheet_v, sheet_f, "an open height-field sheet (a scan of a part's top)"),
         "open_sheet_mixed_winding.ply": ply(sheet_v, mixed_f),
-        "open_sheet_with_hole.obj": obj(
-            holed_v, holed_f, "an open sheet with a gap in the middle"
-        ),
-        "open_sheet_pinched.obj": obj(
-            sheet_v, pinched_f, "two cells of a sheet meeting at a corner only"
-        ),
-        "open_box.obj": obj(
-            CUBE_V, open_box_f, "a cube without its top: open, and not a height field"
-        ),
-        "vertices_only.obj": obj(
-            CUBE_V, np.zeros((0, 3), dtype=int), "a point cloud: vertices, no faces"
-        ),
-        "bad_index.obj": obj(
-            CUBE_V, np.concatenate([CUBE_F, [[0, 1, 8]]]), "a face naming vertex 9 of 8"
-        ),
+        "open_sheet_with_hole.obj": obj(holed_v, holed_f, "an open sheet with a gap in the middle"),
+        "open_sheet_pinched.obj": obj(sheet_v, pinched_f, "two cells of a sheet meeting at a corner only"),
+        "open_box.obj": obj(CUBE_V, open_box_f, "a cube without its top: open, and not a height field"),
+        "vertices_only.obj": obj(CUBE_V, np.zeros((0, 3), dtype=int), "a point cloud: vertices, no faces"),
+        "bad_index.obj": obj(CUBE_V, np.concatenate([CUBE_F, [[0, 1, 8]]]), "a face naming vertex 9 of 8"),
         "garbage.stl": bytes(range(7, 250)) * 3,
         "truncated.stl": ok_stl[: len(ok_stl) - 70],
         "empty.ply": b"",
