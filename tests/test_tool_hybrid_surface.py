@@ -18,7 +18,7 @@ from controller_helpers import (PI, T_CONTROL, RobotReference, actuation, d_dt, 
                                 phi_oat, reevaluate, start, step_once)
 from drake_hfp.systems.controller_base import ControllerModel, PDGains
 from drake_hfp.systems.hybrid_common import HybridState
-from drake_hfp.systems.tool_hybrid import AlignmentConfig, ToolHybrid, ToolHybridConfig
+from drake_hfp.systems.tool_hybrid import AlignmentConfig, FrictionEstimatorConfig, ToolHybrid, ToolHybridConfig
 from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, normal_filter_coefficients,
                                                    normal_rate, update_normal_filter)
 
@@ -108,8 +108,8 @@ def test_follow_surface_rates_are_the_derivatives_of_the_target(trial):
     np.testing.assert_allclose(hdd[:3], d_dt(hdot_target), atol=1e-8)
 
 
-def test_follow_surface_holds_the_division_beyond_the_largest_tilt():
-    """Force axis 85° from u with max tilt 80°: 1/u_z is held at 1/cos 80°, continuous across the bound."""
+def test_follow_surface_regularises_the_division_beyond_the_largest_tilt():
+    """Beyond the largest tilt (80°) 1/u_z is u_z / cos² 80°: e* continuous at the bound and across u_z = 0."""
     cos_min = math.cos(math.radians(80.0))
     e_F = np.array([0.01, -0.02, 0.03])
     results = []
@@ -118,10 +118,53 @@ def test_follow_surface_holds_the_division_beyond_the_largest_tilt():
         e = np.concatenate((e_F, np.zeros(3)))
         follow_surface(e, np.zeros(6), np.zeros(6), u, np.zeros(3), cos_min)
         results.append(e[:3].copy())
-        uz = max(u[2], cos_min)
-        np.testing.assert_allclose(e[:3], e_F - e_F[2] / uz * u, atol=1e-15)
-    np.testing.assert_allclose(results[0], results[1], atol=1e-8)
+        inv = 1.0 / u[2] if u[2] >= cos_min else u[2] / cos_min**2
+        np.testing.assert_allclose(e[:3], e_F - e_F[2] * inv * u, atol=1e-15)
+    np.testing.assert_allclose(results[0], results[1], atol=1e-7)
     assert np.all(np.isfinite(results[2]))
+
+
+def test_follow_surface_is_continuous_on_a_wall_parallel_to_the_approach():
+    """e_F = (0, 0, 5 mm), force axis 89.9° and 90.1° from u: e*_x ∓0.29 mm, through 0 (the held 1/u_z jumped ±28.8 mm).
+
+    e*_x = −e_z (u_z / c²) u_x is Lipschitz in the tilt, slope e_z / c² (0.17 m/rad here).
+    """
+    cos_min = math.cos(math.radians(80.0))
+    out = []
+    for tilt in (89.9, 90.0, 90.1):
+        u = np.array([math.sin(math.radians(tilt)), 0.0, math.cos(math.radians(tilt))])
+        e = np.array([0.0, 0.0, 0.005, 0.0, 0.0, 0.0])
+        follow_surface(e, np.zeros(6), np.zeros(6), u, np.zeros(3), cos_min)
+        out.append(e[0])
+    assert abs(out[0] - out[2]) < 6e-4
+    assert abs(out[1]) < 1e-15  # u_z = cos 90° ≈ 6e-17: nothing to project along
+
+
+@pytest.mark.parametrize("tilt_deg", [84.0, 89.5, 90.4])
+def test_follow_surface_rates_are_the_derivatives_beyond_the_largest_tilt(tilt_deg):
+    """In the regularised band too, ḧ* is d/dt ḣ* while F turns at ω (finite differences)."""
+    cos_min = math.cos(math.radians(80.0))
+    R0 = exp_so3([0.0, math.radians(tilt_deg), 0.0])  # force axis tilt_deg from task z
+    u_T = np.array([0.0, 0.0, 1.0])
+    omega = np.array([0.3, -0.5, 0.2])
+    v0, a0 = np.array([0.02, -0.01, 0.04]), np.array([0.1, 0.05, -0.2])
+
+    def R(t):
+        return R0 @ exp_so3(omega * t)
+
+    def hdot_target(t):
+        Rt, v = R(t), v0 + a0 * t
+        w = Rt.T @ v
+        uz = (Rt.T @ u_T)[2]
+        inv = 1.0 / uz if abs(uz) >= cos_min else uz / cos_min**2
+        return w - w[2] * inv * (Rt.T @ u_T)
+
+    w = R0.T @ v0
+    hd = np.concatenate((w, np.zeros(3)))
+    hdd = np.concatenate((R0.T @ a0 - np.cross(omega, w), np.zeros(3)))
+    follow_surface(np.zeros(6), hd, hdd, R0.T @ u_T, omega, cos_min)
+    np.testing.assert_allclose(hd[:3], hdot_target(0.0), atol=1e-14)
+    np.testing.assert_allclose(hdd[:3], d_dt(hdot_target), atol=1e-7)
 
 
 def test_surface_following_config_checks():
@@ -254,8 +297,30 @@ def test_surface_following_with_motion_uses_the_projected_rates(ref):
 
     e_star = R.T @ target_error_T(e_T, R[:, 2], u)
     h = ref.tool_twist(q, v)
-    expected = d_dt(hdot_target) + GAINS.kv_array[:3] * (hdot_target(0.0) - h[:3]) + GAINS.kp_array[:3] * e_star
+    h_star = R.T @ target_error_T(R @ h[:3], R[:, 2], u)  # the damping acts on the rate of e*: P ḣ
+    expected = d_dt(hdot_target) + GAINS.kv_array[:3] * (hdot_target(0.0) - h_star) + GAINS.kp_array[:3] * e_star
     np.testing.assert_allclose(h_dd[:2], expected[:2], atol=2e-7)
+
+
+def test_surface_following_does_not_damp_motion_along_the_approach_axis(ref):
+    """Tool tilted 28°, moving at 2 cm/s along the approach axis (task z) onto the path's projection: ḧ_x,y = 0.
+
+    The rate of e* is 0 there (P u = 0); damping the unprojected ḣ gave −Kv s (R_TCᵀ u)_x,y, a steady lag of
+    (Kv/Kp) s tan θ.
+    """
+    q = tilted_q(ref)
+    p, R = ref.pose(q)
+    J = ref.J_C(q)
+    speed = 0.02
+    v = np.linalg.solve(J, np.concatenate((R.T @ [0.0, 0.0, -speed], np.zeros(3))))
+    e_T = np.array([0.0, 0.0, -0.02])  # the path straight under the tool: e* = 0
+    y_des = np.concatenate((p + e_T, oat_of(R, np.zeros(3))))
+    controller = make(surface_following=SurfaceFollowingConfig(enabled=True))
+    _, ctx = in_contact(controller, ref, q, v, PRESS, y_des)
+    h_dd = commanded_h_dd(ref, q, v, reevaluate(controller, ctx)[0], PRESS)
+    np.testing.assert_allclose(h_dd[:2], 0.0, atol=1e-8)
+    unprojected = -GAINS.kv_array[:2] * (R.T @ [0.0, 0.0, -speed])[:2]  # what the old damping commanded
+    assert np.abs(unprojected).max() > 0.2
 
 
 def test_surface_following_is_off_before_the_impact(ref):
@@ -287,7 +352,9 @@ def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref):
     y_des = np.concatenate((p, oat_of(R, np.zeros(3))))
     axis, rate = unit(np.cross(R[:, 2], [1.0, 0.0, 0.0])), 0.4
     align = AlignmentConfig(kp=150.0, kv=25.0, feedforward=True, feedforward_bandwidth=30.0)
-    controller = make(alignment=align)
+    # the estimator off: the fixed, unaligned tool sees the push turn 11° against its velocity, which it
+    # would read as friction (tested in test_tool_hybrid_options.py)
+    controller = make(alignment=align, friction_estimator=FrictionEstimatorConfig(enabled=False))
     simulator, ctx = in_contact(controller, ref, q, v, rotating_press(0, axis, rate, R), y_des)
     x = hybrid_state(controller, ctx)
     np.testing.assert_allclose(x[HybridState.NORMAL], R[:, 2], atol=1e-12)  # reset at the switch
@@ -306,7 +373,7 @@ def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref):
     omega = ref.tool_twist(q, v)[3:]
     expected = align.kp * e_align[:2] + align.kv * (weight * (R.T @ (rate * axis))[:2] - omega[:2])
     np.testing.assert_allclose(h_dd[3:5], expected, atol=0.02 * align.kv * rate)
-    no_ff = make(alignment=AlignmentConfig(kp=150.0, kv=25.0))
+    no_ff = make(alignment=AlignmentConfig(kp=150.0, kv=25.0), friction_estimator=FrictionEstimatorConfig(enabled=False))
     _, ctx2 = in_contact(no_ff, ref, q, v, wrench, y_des)
     h_dd0 = commanded_h_dd(ref, q, v, reevaluate(no_ff, ctx2)[0], wrench)
     np.testing.assert_allclose(h_dd0[3:5], align.kp * e_align[:2] - align.kv * omega[:2], atol=1e-8)

@@ -27,8 +27,10 @@ from drake_hfp.kernel.algorithms import (_frame_kinematics, _inverse_dynamics, _
                                          model_views)
 from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into
 from drake_hfp.systems.hybrid_common import CONTACT, FREE, LOST, HybridState, force_loop_nu, impact_switch
-from drake_hfp.systems.tool_hybrid_options import contact_point_velocity, normal_force_estimate, sliding_weight
-from drake_hfp.systems.tool_hybrid_surface import follow_surface, normal_rate, update_normal_filter, without_roll
+from drake_hfp.systems.tool_hybrid_options import (contact_point_velocity, friction_belief, normal_force_estimate,
+                                                   normal_within_cone, sliding_weight, update_friction)
+from drake_hfp.systems.tool_hybrid_surface import (follow_surface, force_weight, normal_rate, projected_rate_damping,
+                                                   roll_keep, scaled_roll, update_normal_filter)
 
 __all__ = ["joint_step", "task_step", "tool_step", "damped_solve_into", "alignment_error", "WORK_SIZE",
            "U_SIZE", "P_SIZE", "STEP_SINGULAR"]
@@ -59,7 +61,9 @@ P_APP, P_APP_SPEED, P_IMP_T, P_IMP_D = 58, 59, 60, 61  # soft transition
 P_SF, P_SF_AXIS, P_SF_COSMIN = 62, 63, 66  # surface following: on, approach axis in T (3), cos of the largest tilt
 # task hybrid
 P_SELECT, P_PUSH = 67, 70         # selected task axes (3 of 0/1), push direction in T (3)
-P_SIZE = 73
+P_EST_GAIN, P_EST_MIN = 73, 74   # friction estimator: μ̂ filter gain per period, smallest μ̂ believed
+P_FF_FULL = 75                    # feed-forward: |f| from which it is fed in full
+P_SIZE = 76
 
 # --- the work buffer ----------------------------------------------------------------------------
 W_J, W_JDV, W_V = 0, 36, 42       # Jacobian (6×6), J̇q̇ (6), twist (6)
@@ -78,6 +82,7 @@ _X_MODE, _X_T_SWITCH, _X_IMPACTS, _X_LOSSES = HybridState.MODE, HybridState.T_SW
 _X_INT, _X_FPREV, _X_FSWITCH = HybridState.INTEGRAL.start, HybridState.F_PREV.start, HybridState.F_SWITCH
 _X_N0, _X_N1 = HybridState.NORMAL.start, HybridState.NORMAL.stop
 _X_NR0, _X_NR1 = HybridState.NORMAL_RATE.start, HybridState.NORMAL_RATE.stop
+_X_MU, _X_NE0, _X_NE1 = HybridState.FRICTION, HybridState.NORMAL_ESTIMATE.start, HybridState.NORMAL_ESTIMATE.stop
 
 STEP_SINGULAR = -1.0  # task_step's return value at the OAT singularity A = ±π/2
 _Z_AXIS = np.array([0.0, 0.0, 1.0])  # the force axis in the force frame F
@@ -450,13 +455,16 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, nu) -> None:
         axis = p[P_SF_AXIS:P_SF_AXIS + 3]
         follow_surface(e, hd, hdd, _mul3t(R_TF, axis, w[W_B:W_B + 3]), hdot[3:], p[P_SF_COSMIN])
     _position_nu(p, w, nu)
+    if x[_X_MODE] != FREE and p[P_SF] > 0.0:
+        projected_rate_damping(nu, hdot, _mul3t(R_TF, p[P_SF_AXIS:P_SF_AXIS + 3], np.empty(3)), p[P_KV],
+                               p[P_KV + 1], p[P_SF_COSMIN])
     if x[_X_MODE] == FREE and p[P_APP] > 0.0:
         kp, kv = p[P_KP + 2], p[P_KV + 2]
         if kv > 0 and hd[2] + kp / kv * e[2] > p[P_APP_SPEED]:
             nu[2] = kv * (p[P_APP_SPEED] - hdot[2])
     if x[_X_MODE] != FREE:
         switched = _update_contact_loss(p, x, magnitude, dt) or switched
-        f = _controlled_force(p, w)
+        f = _controlled_force(p, x, w, R_TF, dt, switched)
         _contact_nu(p, u, x, w, f, R_TF, nu, not switched)
     if dt > 0:
         x[_X_FPREV] = -wrench[2]
@@ -484,14 +492,61 @@ def _update_contact_loss(p, x, magnitude, dt) -> bool:
 
 
 @numba.njit(cache=True)
-def _controlled_force(p, w) -> np.ndarray:
-    """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction)."""
+def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
+    """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction).
+
+    With the estimator, μ̂ is learned while sliding, the friction part is removed once μ̂ is believed
+    (:func:`~drake_hfp.systems.tool_hybrid_options.friction_belief`), and the normal estimate the
+    alignment turns to is updated (:func:`_update_normal_estimate`).
+    """
     wrench, hdot = w[W_WR:W_WR + 6], w[W_V:W_V + 6]
     if p[P_EST] <= 0.0:
         return wrench[:3].copy()
+    f = wrench[:3]
     v = contact_point_velocity(hdot[:3], hdot[3:], p[P_EST_R])
     weight = sliding_weight(v, _Z_AXIS, p[P_EST_VHALF], p[P_EST_TILT])
-    return normal_force_estimate(wrench[:3], v, weight, p[P_EST_MU])
+    if dt > 0 and x[_X_MODE] == CONTACT:
+        x[_X_MU] = update_friction(x[_X_MU], f, v, weight, p[P_EST_MU], p[P_EST_GAIN])
+    belief = friction_belief(x[_X_MU], p[P_EST_MIN])
+    f_n = normal_force_estimate(f, v, weight * belief, p[P_EST_MU])
+    _update_normal_estimate(p, x, f, f_n, weight, x[_X_MU] * belief, R_TF, reset)
+    return f_n
+
+
+@numba.njit(cache=True)
+def _update_normal_estimate(p, x, f, f_n, weight, tan_cone, R_TF, reset) -> None:
+    """The push direction (in T) the alignment turns to: the estimate's while sliding, held at rest.
+
+    n ← normalise((1 − w) n_cone + w d_n): d_n the direction of the normal-force estimate, n_cone the
+    last estimate turned just enough that the sensed direction lies within the friction cone atan μ̂
+    around it (:func:`~drake_hfp.systems.tool_hybrid_options.normal_within_cone`; static friction at
+    rest holds the force anywhere in the cone), w the sliding weight. Restarts at d_n at the switch and
+    on re-contact; holds below the loss threshold.
+    """
+    norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    norm_n = math.sqrt(f_n[0] * f_n[0] + f_n[1] * f_n[1] + f_n[2] * f_n[2])
+    if norm < p[P_LOSS_F] or norm_n == 0.0:
+        return
+    d_n = _mul3(R_TF, -f_n / norm_n, np.empty(3))
+    n = x[_X_NE0:_X_NE1]
+    if reset or (n[0] == 0.0 and n[1] == 0.0 and n[2] == 0.0):
+        n[:] = d_n
+        return
+    cone = normal_within_cone(n, _mul3(R_TF, -f / norm, np.empty(3)), tan_cone)
+    m = (1.0 - weight) * cone + weight * d_n
+    n[:] = m / math.sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2])
+
+
+@numba.njit(cache=True)
+def _alignment_force(p, x, f, R_TF) -> np.ndarray:
+    """The force the alignment turns tool z against: f, or |f| along the normal estimate once friction is believed."""
+    if p[P_EST] <= 0.0 or friction_belief(x[_X_MU], p[P_EST_MIN]) <= 0.0:
+        return f
+    n = x[_X_NE0:_X_NE1]
+    if n[0] == 0.0 and n[1] == 0.0 and n[2] == 0.0:
+        return f
+    norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    return -norm * _mul3t(R_TF, n, np.empty(3))
 
 
 @numba.njit(cache=True)
@@ -535,22 +590,28 @@ def _impedance_nu(p, tau, f_des, f_des_dot, f, f_switch, rate) -> float:
 
 @numba.njit(cache=True)
 def _tilt_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
-    """ν_rx,ry = Kp e_align + Kv (w_v ω_n − ω) (§4.3 alignment toward f; ω_n = 0 without the feed-forward).
+    """ν_rx,ry = Kp e_align + Kv (w_v w_f ω_n − ω) (§4.3 alignment; ω_n = 0 without the feed-forward).
 
-    ω_n is the rate of the *sensed* force direction, weighted by the sliding speed
-    w_v = |v|⁴/(|v|⁴ + v½⁴); with the friction estimator on, its roll part about the sliding direction is
-    left out (:func:`~drake_hfp.systems.tool_hybrid_surface.without_roll`).
+    e_align turns tool z toward f, or toward the normal estimate once friction is believed
+    (:func:`_alignment_force`). ω_n is the rate of the *sensed* force direction, weighted by the sliding
+    speed w_v = |v|⁴/(|v|⁴ + v½⁴) and by the force w_f (a smooth step from the loss threshold to
+    ``feedforward_full_force``, :func:`~drake_hfp.systems.tool_hybrid_surface.force_weight`); with
+    friction believed its roll part about the sliding direction is scaled by
+    :func:`~drake_hfp.systems.tool_hybrid_surface.roll_keep` (docs/surface_following.md).
     """
     hdot = w[W_V:W_V + 6]
-    e_align = alignment_error(f, p[P_LOSS_F])
+    e_align = alignment_error(_alignment_force(p, x, f, R_TF), p[P_LOSS_F])
     r0, r1 = 0.0, 0.0
     if p[P_FF] > 0.0:
         v2 = hdot[0] * hdot[0] + hdot[1] * hdot[1]
         vh2 = p[P_FF_VHALF] * p[P_FF_VHALF]
-        weight = v2 * v2 / (v2 * v2 + vh2 * vh2)
-        rate = _normal_feedforward(p, x, w[W_WR:W_WR + 3], R_TF, dt, reset) * weight
+        sensed = w[W_WR:W_WR + 3]
+        weight = v2 * v2 / (v2 * v2 + vh2 * vh2) * force_weight(
+            math.sqrt(sensed[0] ** 2 + sensed[1] ** 2 + sensed[2] ** 2), p[P_LOSS_F], p[P_FF_FULL])
+        rate = _normal_feedforward(p, x, sensed, R_TF, dt, reset) * weight
         if p[P_EST] > 0.0:
-            rate = without_roll(rate, hdot[0], hdot[1], v2)
+            mu = x[_X_MU] * friction_belief(x[_X_MU], p[P_EST_MIN])
+            rate = scaled_roll(rate, hdot[0], hdot[1], v2, roll_keep(math.sqrt(v2), mu, p[P_AL_KV], p[P_EST_R]))
         r0, r1 = rate[0], rate[1]
     nu[3] = p[P_AL_KP] * e_align[0] + p[P_AL_KV] * (r0 - hdot[3])
     nu[4] = p[P_AL_KP] * e_align[1] + p[P_AL_KV] * (r1 - hdot[4])

@@ -14,6 +14,8 @@ f_prev     6     measured push per controlled axis at the previous sample, N
 f_switch   1     measured push at the impact switch, N (soft transition)
 normal     3     filtered push direction d_f in T (tool hybrid, alignment feed-forward)
 normal_dt  3     its rate ḋ_f in T, 1/s
+friction   1     friction coefficient μ̂ learned while sliding (tool hybrid, friction estimate)
+n_est      3     the surface normal estimate the alignment turns to, push direction in T (friction estimate)
 =========  ====  ==========================================================
 """
 
@@ -36,13 +38,15 @@ FREE, CONTACT, LOST = 0.0, 1.0, 2.0
 class HybridState:
     """Slices of the hybrid controllers' discrete state vector (see module docstring)."""
 
-    SIZE = 23
+    SIZE = 27
     MODE, T_SWITCH, IMPACTS, LOSSES = 0, 1, 2, 3
     INTEGRAL = slice(4, 10)
     F_PREV = slice(10, 16)
     F_SWITCH = 16
     NORMAL = slice(17, 20)
     NORMAL_RATE = slice(20, 23)
+    FRICTION = 23
+    NORMAL_ESTIMATE = slice(24, 27)
 
     @classmethod
     def initial(cls) -> np.ndarray:

@@ -45,6 +45,9 @@ class AlignmentConfig:
     # ball centre's speed in the plane normal to the force axis; this v_half, m/s (> 0). It keeps the
     # stick-slip wobble of a ball held still on a surface with friction (mm/s) out of the feed-forward.
     feedforward_half_speed: float = 0.01
+    # ω_n is faded in with the force, from 0 at the contact-loss threshold to 1 at this |f|, N (> 0): the
+    # sensed direction's noise grows as 1/|f| (a smooth step, docs/surface_following.md).
+    feedforward_full_force: float = 2.0
 
     def __post_init__(self):
         self.validate()
@@ -53,7 +56,8 @@ class AlignmentConfig:
         """Raises ValueError naming the field when a gain is out of range."""
         if not self.kp > 0 or not self.kv >= 0:
             raise ValueError(f"alignment gains need kp > 0 and kv >= 0; got kp={self.kp}, kv={self.kv}")
-        require_positive(self, ("feedforward_bandwidth", "max_feedforward_rate", "feedforward_half_speed"))
+        require_positive(self, ("feedforward_bandwidth", "max_feedforward_rate", "feedforward_half_speed",
+                                "feedforward_full_force"))
 
 
 @dataclasses.dataclass
@@ -102,10 +106,10 @@ class ToolHybridConfig:
     alignment: AlignmentConfig = dataclasses.field(default_factory=AlignmentConfig)
     # Behaviour when the force vanishes after the switch.
     contact_loss: ContactLossConfig = dataclasses.field(default_factory=ContactLossConfig)
-    # Beyond the thesis (drake_hfp.systems.tool_hybrid_options), these three off by default:
-    # the normal-force estimate while sliding with friction,
+    # Beyond the thesis (drake_hfp.systems.tool_hybrid_options): the normal-force estimate while sliding
+    # with friction (on by default; it removes nothing on a frictionless surface),
     friction_estimator: FrictionEstimatorConfig = dataclasses.field(default_factory=FrictionEstimatorConfig)
-    # the force-controlled axis in the tool frame (default tool z),
+    # and, off by default, the force-controlled axis in the tool frame (default tool z),
     force_axis: ForceAxisConfig = dataclasses.field(default_factory=ForceAxisConfig)
     # and the soft contact transition (speed-limited approach, impedance phase).
     approach: ApproachConfig = dataclasses.field(default_factory=ApproachConfig)
@@ -191,6 +195,8 @@ def set_tool_hybrid_params(p: np.ndarray, config: ToolHybridConfig, period: floa
     p[cs.P_LOSS_SPEED], p[cs.P_LOSS_KV] = loss.approach_speed, loss.kv
     p[cs.P_EST], p[cs.P_EST_VHALF], p[cs.P_EST_MU] = float(est.enabled), est.half_speed, est.max_friction
     p[cs.P_EST_TILT], p[cs.P_EST_R] = est.max_velocity_tilt_deg, est.contact_radius
+    p[cs.P_EST_GAIN] = 1.0 - math.exp(-period / est.friction_time_constant)
+    p[cs.P_EST_MIN], p[cs.P_FF_FULL] = est.min_friction, align.feedforward_full_force
     if speed is not None:
         p[cs.P_APP], p[cs.P_APP_SPEED] = 1.0, speed
     p[cs.P_IMP_T], p[cs.P_IMP_D] = config.approach.impedance_time, config.approach.impedance_damping

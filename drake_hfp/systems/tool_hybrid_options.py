@@ -1,7 +1,8 @@
 """Beyond the thesis (ch. 6 limits): friction, a force axis at an angle, a soft contact transition.
 
-Options of :class:`drake_hfp.systems.tool_hybrid.ToolHybrid`, each off by
-default (the surface-following and feed-forward options of
+Options of :class:`drake_hfp.systems.tool_hybrid.ToolHybrid`; the friction
+estimate is on by default, the force axis and the soft transition off (the
+surface-following and feed-forward options of
 :mod:`drake_hfp.systems.tool_hybrid_surface` are on by default):
 
 * :class:`FrictionEstimatorConfig` / :func:`normal_force_estimate` — on a
@@ -10,7 +11,12 @@ default (the surface-following and feed-forward options of
   n. Aligning the tool with f then leaves it atan μ off the normal and the
   force loop regulates |f| = N √(1 + μ²) instead of N. The estimator removes
   the component of f along the sliding direction, the direction of the tool
-  velocity (tangent to the surface while sliding).
+  velocity (tangent to the surface while sliding). It learns the friction
+  coefficient μ̂ while sliding (:func:`update_friction`), removes nothing while
+  μ̂ stays under ``min_friction`` (a frictionless surface gives the sensed
+  force unchanged), and at rest, where the direction of static friction is
+  unknown, keeps the last normal estimate as long as the sensed force lies
+  within the friction cone atan μ̂ around it (:func:`normal_within_cone`).
 * :class:`ForceAxisConfig` / :func:`rotation_to_axis` — the force-controlled
   axis as a fixed direction d in the tool frame (default tool z). The hybrid
   law is evaluated in the frame F = C·R_CF with z_F = d: force along d,
@@ -34,7 +40,9 @@ import numpy as np
 
 from drake_hfp.checks import require_positive, unit_direction
 
-__all__ = ["FrictionEstimatorConfig", "contact_point_velocity", "sliding_weight", "normal_force_estimate", "ForceAxisConfig", "rotation_to_axis", "force_axis_of",
+__all__ = ["FrictionEstimatorConfig", "contact_point_velocity", "sliding_weight", "normal_force_estimate",
+           "friction_split", "update_friction", "friction_belief", "normal_within_cone", "ForceAxisConfig",
+           "rotation_to_axis", "force_axis_of",
            "ApproachConfig", "approach_speed", "peak_factor"]
 
 
@@ -43,7 +51,8 @@ class FrictionEstimatorConfig:
     """Estimate of the normal force from the sensed force and the tool velocity (sliding with friction)."""
 
     # Use the estimate for the alignment and the force loop (the feed-forward keeps the sensed wrench).
-    enabled: bool = False
+    # On by default: on a frictionless surface it removes nothing (see min_friction).
+    enabled: bool = True
     # Sliding speed at which the correction is half applied, m/s (> 0); the weight is
     # |v|² / (|v|² + v_half²), so a tool at rest (static friction, unknown direction) uses f as is.
     half_speed: float = 0.005
@@ -57,12 +66,21 @@ class FrictionEstimatorConfig:
     # Distance from the tool frame's origin (the ball centre) to the contact point, m (>= 0): the
     # ball's radius. The sliding velocity is that of the contact point, v + ω × (r·d).
     contact_radius: float = 0.01
+    # Time constant of the friction coefficient μ̂ learned while sliding, s (> 0).
+    friction_time_constant: float = 0.1
+    # Friction believed only above this μ̂ (>= 0): below it nothing is removed and the tool aligns with
+    # the sensed force (a penetration rate or sensor noise reads as a few hundredths); the removal and
+    # the cone held at rest ramp in between min_friction and twice it.
+    min_friction: float = 0.02
 
     def __post_init__(self):
         self.validate()
 
     def validate(self) -> None:
         """Raises ValueError naming the field when a value is out of range."""
+        if not (self.friction_time_constant > 0 and self.min_friction >= 0):
+            raise ValueError(f"friction_time_constant must be > 0 s and min_friction >= 0; got "
+                             f"{self.friction_time_constant}, {self.min_friction}")
         if not (self.half_speed > 0 and self.max_friction > 0):
             raise ValueError(f"half_speed and max_friction must be > 0; got {self.half_speed}, {self.max_friction}")
         if not self.contact_radius >= 0:
@@ -100,14 +118,33 @@ def sliding_weight(v: np.ndarray, axis: np.ndarray, half_speed: float, max_tilt_
 
 
 @numba.njit(cache=True)
+def friction_split(f: np.ndarray, v: np.ndarray, max_friction: float) -> tuple[float, float]:
+    """(a_f, |f_⊥|): the friction part of f along v̂ and the rest's norm (f, v in one frame).
+
+    f = a v̂ + f_⊥; a_f = clip(a, −μ_max |f_⊥|, 0): friction opposes the motion and lies in the cone.
+    (0, |f|) for v = 0.
+    """
+    speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    if speed2 == 0.0:
+        return 0.0, math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    speed = math.sqrt(speed2)
+    u0, u1, u2 = v[0] / speed, v[1] / speed, v[2] / speed
+    a = f[0] * u0 + f[1] * u1 + f[2] * u2
+    p0, p1, p2 = f[0] - a * u0, f[1] - a * u1, f[2] - a * u2
+    perp = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+    return min(0.0, max(a, -max_friction * perp)), perp
+
+
+@numba.njit(cache=True)
 def normal_force_estimate(f: np.ndarray, v: np.ndarray, weight: float, max_friction: float) -> np.ndarray:
     """f without its friction part along the sliding direction (f, v in one frame).
 
     A sliding contact moves along the surface, so the tool velocity v is
     tangent and Coulomb friction is f_t = −μN v̂: split f = a v̂ + f_⊥, take
     the friction part a_f = clip(a, −μ_max |f_⊥|, 0) (friction opposes the
-    motion and lies in the cone) and return f_n = f − w a_f v̂ with w the
-    :func:`sliding_weight`. For f = N n − μN v̂ with v ⟂ n this is N n
+    motion and lies in the cone, :func:`friction_split`) and return
+    f_n = f − w a_f v̂ with w the :func:`sliding_weight` (times the
+    :func:`friction_belief`). For f = N n − μN v̂ with v ⟂ n this is N n
     (w → 1). At rest nothing is removed (the direction of static friction is
     unknown), nor during an approach or an impact (v along the force axis).
     v is the velocity of the contact point (:func:`contact_point_velocity`).
@@ -116,12 +153,55 @@ def normal_force_estimate(f: np.ndarray, v: np.ndarray, weight: float, max_frict
     if speed2 == 0.0 or weight == 0.0:
         return f.copy()
     speed = math.sqrt(speed2)
-    u0, u1, u2 = v[0] / speed, v[1] / speed, v[2] / speed
-    a = f[0] * u0 + f[1] * u1 + f[2] * u2
-    p0, p1, p2 = f[0] - a * u0, f[1] - a * u1, f[2] - a * u2
-    a_friction = min(0.0, max(a, -max_friction * math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)))
-    k = weight * a_friction
-    return np.array([f[0] - k * u0, f[1] - k * u1, f[2] - k * u2])
+    a_friction, _ = friction_split(f, v, max_friction)
+    k = weight * a_friction / speed
+    return np.array([f[0] - k * v[0], f[1] - k * v[1], f[2] - k * v[2]])
+
+
+@numba.njit(cache=True)
+def update_friction(mu: float, f: np.ndarray, v: np.ndarray, weight: float, max_friction: float,
+                    gain: float) -> float:
+    """μ̂ ← μ̂ + w g (|a_f| / |f_⊥| − μ̂): the friction coefficient read while sliding, low-passed.
+
+    w the :func:`sliding_weight` (μ̂ holds at rest), g = 1 − e^(−T/τ) per period; |a_f| / |f_⊥| is the
+    coefficient of the friction part that :func:`friction_split` finds (0 when nothing opposes the motion).
+    """
+    if weight <= 0.0:
+        return mu
+    a_friction, perp = friction_split(f, v, max_friction)
+    ratio = -a_friction / perp if perp > 0.0 else 0.0
+    return mu + weight * gain * (ratio - mu)
+
+
+@numba.njit(cache=True)
+def friction_belief(mu: float, min_friction: float) -> float:
+    """How much the learned μ̂ is believed: 0 up to ``min_friction``, 1 from twice it, linear between."""
+    if min_friction <= 0.0:
+        return 1.0 if mu > 0.0 else 0.0
+    return min(1.0, max(0.0, (mu - min_friction) / min_friction))
+
+
+@numba.njit(cache=True)
+def normal_within_cone(n: np.ndarray, d: np.ndarray, tan_half: float) -> np.ndarray:
+    """n turned toward d just enough that d is within the cone of half-angle atan(tan_half) around it.
+
+    Static friction holds the force anywhere within the friction cone about the normal, so at rest the
+    sensed direction d says only that the normal is within atan μ of d: a normal estimate n that is keeps
+    (no turn), one that is not is turned toward d (great circle) until it is on the cone. Unit vectors in
+    one frame; ``tan_half`` = 0 returns d itself.
+    """
+    if tan_half <= 0.0:
+        return d.copy()
+    c = min(1.0, max(-1.0, n[0] * d[0] + n[1] * d[1] + n[2] * d[2]))
+    angle = math.acos(c)
+    half = math.atan(tan_half)
+    if angle <= half:
+        return n.copy()
+    s = math.sin(angle)
+    if s < 1e-12:
+        return d.copy()
+    a, b = math.sin(half) / s, math.sin(angle - half) / s  # slerp n → d by angle − half
+    return np.array([a * n[0] + b * d[0], a * n[1] + b * d[1], a * n[2] + b * d[2]])
 
 
 @dataclasses.dataclass

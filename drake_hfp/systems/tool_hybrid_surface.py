@@ -30,8 +30,9 @@ import numpy as np
 
 from drake_hfp.checks import unit_direction
 
-__all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "normal_filter_coefficients",
-           "update_normal_filter", "normal_rate", "without_roll"]
+__all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "regularised_inverse", "projected_rate_damping",
+           "normal_filter_coefficients", "update_normal_filter", "normal_rate", "without_roll", "scaled_roll",
+           "roll_keep", "force_weight"]
 
 
 @dataclasses.dataclass
@@ -44,7 +45,8 @@ class SurfaceFollowingConfig:
     # The approach axis u in the task frame T (normalised): the path is projected along it.
     axis: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 1.0])
     # Largest angle between the force axis and the approach axis the projection follows, ° (0, 89]:
-    # beyond it 1/u_z is held at 1/cos(max_tilt_deg), so a wall parallel to u cannot blow it up.
+    # beyond it 1/u_z becomes u_z / cos²(max_tilt_deg), which goes smoothly to 0 on a wall parallel to u
+    # (no jump at u_z = 0, no blow-up).
     max_tilt_deg: float = 80.0
 
     def __post_init__(self):
@@ -68,14 +70,30 @@ def project_along(w: np.ndarray, u: np.ndarray, uz: float) -> np.ndarray:
 
 
 @numba.njit(cache=True)
+def regularised_inverse(uz: float, c: float) -> tuple[float, float]:
+    """(u_z / max(u_z², c²), its derivative in u_z): 1/u_z for |u_z| ≥ c, u_z / c² below (continuous, 0 at 0)."""
+    if uz * uz >= c * c:
+        return 1.0 / uz, -1.0 / (uz * uz)
+    return uz / (c * c), 1.0 / (c * c)
+
+
+@numba.njit(cache=True)
+def project_scaled(w: np.ndarray, u: np.ndarray, inv: float) -> np.ndarray:
+    """w − w_z · inv · u (inv the :func:`regularised_inverse` of u_z; 3-vectors in F)."""
+    s = w[2] * inv
+    return np.array([w[0] - s * u[0], w[1] - s * u[1], w[2] - s * u[2]])
+
+
+@numba.njit(cache=True)
 def follow_surface(e: np.ndarray, hdot_des: np.ndarray, hddot_des: np.ndarray, u: np.ndarray,
                    omega: np.ndarray, cos_min: float) -> None:
     """Projects the translational error and desired rates along u onto the plane normal to the force axis.
 
     Departs from eq. 4.3.2 in its unconstrained directions (see the module docstring):
-    e* = P e, ḣ* = P ḣ_d, ḧ* = d/dt(P ḣ_d) = P ḧ_d − ḣ_d,z · d/dt(u / u_z), with P w = w − (w_z / u_z) u,
-    u̇ = −ω × u (u is fixed in T, F turns at ω, both in F), and u_z held at ±cos_min beyond the largest
-    tilt (then d/dt u_z is taken as 0). The 6-vectors' first three entries are replaced in place.
+    e* = P e, ḣ* = P ḣ_d, ḧ* = d/dt(P ḣ_d) = P ḧ_d − ḣ_d,z (ι u̇ + ι' u̇_z u), with P w = w − w_z ι u,
+    ι = u_z / max(u_z², c²) (:func:`regularised_inverse`, c = cos_min: 1/u_z up to the largest tilt, then
+    smoothly to 0 at u_z = 0), ι' = dι/du_z and u̇ = −ω × u (u is fixed in T, F turns at ω, both in F).
+    The 6-vectors' first three entries are replaced in place.
 
     Args:
         e, hdot_des, hddot_des: (6,) pose error and desired rates in F (ToolSpaceTerms).
@@ -83,19 +101,31 @@ def follow_surface(e: np.ndarray, hdot_des: np.ndarray, hddot_des: np.ndarray, u
         omega: (3,) angular velocity of F in T, expressed in F.
         cos_min: cos of the largest tilt of the force axis from u that is followed.
     """
-    uz = u[2]
-    clamped = abs(uz) < cos_min
-    uz_eff = math.copysign(cos_min, uz) if clamped else uz
+    inv, dinv = regularised_inverse(u[2], cos_min)
     u_dot = np.array([omega[2] * u[1] - omega[1] * u[2], omega[0] * u[2] - omega[2] * u[0],
                       omega[1] * u[0] - omega[0] * u[1]])  # −ω × u
-    w = hdot_des[:3].copy()
-    ddot = project_along(hddot_des[:3], u, uz_eff)
-    uz_dot = 0.0 if clamped else u_dot[2]
-    k = w[2] / uz_eff
-    ddot -= k * (u_dot - u * (uz_dot / uz_eff))
-    e[:3] = project_along(e[:3], u, uz_eff)
-    hdot_des[:3] = project_along(w, u, uz_eff)
+    wz = hdot_des[2]
+    ddot = project_scaled(hddot_des[:3], u, inv)
+    ddot -= wz * inv * u_dot + (wz * dinv * u_dot[2]) * u
+    e[:3] = project_scaled(e[:3], u, inv)
+    hdot_des[:3] = project_scaled(hdot_des[:3], u, inv)
     hddot_des[:3] = ddot
+
+
+@numba.njit(cache=True)
+def projected_rate_damping(nu: np.ndarray, hdot: np.ndarray, u: np.ndarray, kv_x: float, kv_y: float,
+                           cos_min: float) -> None:
+    """ν_x,y += Kv (ḣ − P ḣ)_x,y = Kv ḣ_z ι u_x,y: the x–y damping acts on the rate of e*, P(ḣ* − ḣ).
+
+    Eq. 4.3.2's damping Kv (ḣ_d − ḣ) with the projected ḣ* but the actual ḣ unprojected would damp the
+    tool's motion along the approach axis too: moving along u at speed s (P u = 0, a re-approach along a
+    tilted axis) gives −Kv s u_x,y, a steady lag (Kv/Kp) s tan θ. Projecting ḣ as the error is removes it.
+    ``nu`` (6,) in place, ``hdot`` (6,) the tool twist in F, ``u`` the approach axis in F.
+    """
+    inv, _ = regularised_inverse(u[2], cos_min)
+    s = hdot[2] * inv
+    nu[0] += kv_x * s * u[0]
+    nu[1] += kv_y * s * u[1]
 
 
 def normal_filter_coefficients(bandwidth: float, dt: float) -> tuple[float, float, float, float, float, float]:
@@ -138,11 +168,43 @@ def without_roll(w: np.ndarray, vx: float, vy: float, v2: float) -> np.ndarray:
     sideways at ω r, which turns the sensed friction, and so the sensed force direction, by μ ω r / v the
     same way: fed forward, that roll rate adds Kv μ r / v times the roll acceleration to the tilt loop,
     positive feedback that destabilises it below a sliding speed of Kv μ r (6 cm/s for μ = 0.3, r = 1 cm,
-    Kv = 20 1/s; measured). The normal's roll rate (the geodesic torsion of the path) is therefore not
-    fed forward with friction; its pitch rate (the normal curvature along the path), whose slip only
-    changes the slip speed, not the friction's direction, is.
+    Kv = 20 1/s; measured). :func:`roll_keep` says how much of the roll rate can be fed forward.
     """
-    if v2 <= 0.0:
+    return scaled_roll(w, vx, vy, v2, 0.0)
+
+
+@numba.njit(cache=True)
+def scaled_roll(w: np.ndarray, vx: float, vy: float, v2: float, keep: float) -> np.ndarray:
+    """w with its component along the sliding direction (vx, vy, 0) scaled by ``keep`` (all in F)."""
+    if v2 <= 0.0 or keep == 1.0:
         return w
-    k = (w[0] * vx + w[1] * vy) / v2
+    k = (1.0 - keep) * (w[0] * vx + w[1] * vy) / v2
     return np.array([w[0] - k * vx, w[1] - k * vy, w[2]])
+
+
+@numba.njit(cache=True)
+def roll_keep(speed: float, mu: float, kv: float, radius: float) -> float:
+    """min(1, v / (2 Kv μ r)): the share of the roll rate fed forward at friction μ (1 without friction).
+
+    Fed forward with weight k, the friction's roll coupling (:func:`without_roll`) adds k Kv μ r / v times
+    the roll acceleration to the tilt loop; k ≤ v / (2 Kv μ r) keeps that at most half the loop's own.
+    """
+    limit = 2.0 * kv * mu * radius
+    if limit <= speed:
+        return 1.0
+    return speed / limit
+
+
+@numba.njit(cache=True)
+def force_weight(norm: float, gate: float, full: float) -> float:
+    """Smooth step of |f| from the gate (0) to ``full`` (1): s = x² (3 − 2x), x = (|f| − gate)/(full − gate).
+
+    The direction −f/|f| carries the sensor noise divided by |f|; near the gate the filter's rate noise is
+    1.6 rad/s at the noise study's largest level, so the feed-forward is faded in with the force.
+    """
+    if norm >= full:
+        return 1.0
+    if norm <= gate:
+        return 0.0
+    x = (norm - gate) / (full - gate)
+    return x * x * (3.0 - 2.0 * x)
