@@ -27,8 +27,8 @@ surfaces:
     thickness: 0.05
     facet: 0.0025
     material: {friction: 0.3}
-controller: !ToolHybridConfig
-  friction_estimator: {enabled: true}
+# the tool-space hybrid at its defaults (the normal-force estimator is on by default)
+controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}
   # approach along -z: the ball meets the slope after about 2 cm

@@ -23,8 +23,8 @@ surfaces:
     size: [1.2, 1.2, 0.1]
     pose: [0.5, 0.4, 0.135, 0.0, 0.0, 0.0]
     material: {friction: 0.3}
-controller: !ToolHybridConfig
-  friction_estimator: {enabled: true}
+# the tool-space hybrid at its defaults (the normal-force estimator is on by default)
+controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}
   # approach: 4 cm down in 2 s (the force loop takes over at the impact)

@@ -10,10 +10,11 @@ import math
 import numpy as np
 import pytest
 
+from controller_helpers import exp_so3
 from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConfig, FrictionEstimatorConfig,
-                                                   contact_point_velocity,
-                                                   approach_speed, normal_force_estimate, peak_factor,
-                                                   rotation_to_axis, sliding_weight)
+                                                   approach_speed, contact_point_velocity, friction_belief,
+                                                   friction_split, normal_force_estimate, normal_within_cone,
+                                                   peak_factor, rotation_to_axis, sliding_weight, update_friction)
 
 RNG = np.random.default_rng(7)
 
@@ -57,6 +58,62 @@ def test_estimate_keeps_the_force_at_rest_and_against_an_impact():
     np.testing.assert_allclose(normal_force_estimate(h, 0.05 * s, 1.0, 1.0), 10.0 * n - 5.0 * s, atol=1e-12)
     # half weight removes half the friction
     np.testing.assert_allclose(normal_force_estimate(f, 0.05 * s, 0.5, 1.0), 10.0 * n - 1.5 * s, atol=1e-12)
+
+
+def test_friction_split_reads_the_coulomb_coefficient():
+    """f = N n − μN ŝ, v ∥ ŝ: a_f = −μN, |f_⊥| = N; a push along the motion or beyond μ_max is not friction."""
+    n, s = random_normal_and_tangent()
+    a, perp = friction_split(10.0 * n - 3.0 * s, 0.04 * s, 1.0)
+    assert a == pytest.approx(-3.0, abs=1e-12) and perp == pytest.approx(10.0, abs=1e-12)
+    assert friction_split(10.0 * n + 3.0 * s, 0.04 * s, 1.0)[0] == 0.0  # along the motion
+    assert friction_split(10.0 * n - 15.0 * s, 0.04 * s, 1.0)[0] == pytest.approx(-10.0)  # clipped to μ_max |f_⊥|
+    assert friction_split(10.0 * n - 3.0 * s, np.zeros(3), 1.0) == (0.0, pytest.approx(math.hypot(10.0, 3.0)))
+
+
+def test_update_friction_converges_to_the_sliding_coefficient_and_holds_at_rest():
+    """μ̂ ← μ̂ + w g (μ − μ̂): after k periods 1 − (1 − w g)^k of μ; weight 0 (rest) holds it."""
+    n, s = random_normal_and_tangent()
+    f, v = 10.0 * n - 4.0 * s, 0.03 * s
+    mu, gain = 0.0, 1.0 - math.exp(-0.001 / 0.1)
+    for _ in range(100):
+        mu = update_friction(mu, f, v, 0.8, 1.0, gain)
+    assert mu == pytest.approx(0.4 * (1.0 - (1.0 - 0.8 * gain) ** 100), rel=1e-12)
+    assert update_friction(mu, f, v, 0.0, 1.0, gain) == mu
+    assert update_friction(0.3, 10.0 * n, v, 1.0, 1.0, 1.0) == 0.0  # frictionless sliding reads 0
+
+
+def test_friction_belief_ramps_from_min_friction_to_twice_it():
+    assert friction_belief(0.01, 0.02) == 0.0 and friction_belief(0.02, 0.02) == 0.0
+    assert friction_belief(0.03, 0.02) == pytest.approx(0.5) and friction_belief(0.3, 0.02) == 1.0
+    assert friction_belief(0.0, 0.0) == 0.0 and friction_belief(1e-6, 0.0) == 1.0
+
+
+def angle_deg(a, b):
+    return math.degrees(math.acos(min(1.0, float(np.dot(a, b)))))
+
+
+def test_normal_within_cone_keeps_an_estimate_the_sensed_force_fits():
+    """Static friction μ = 0.3: a sensed direction within atan 0.3 = 16.7° of the estimate leaves it; one at 25°
+    turns it toward the sensed one, in their plane, until the angle is 16.7°; μ = 0 gives the sensed one."""
+    n = unit([0.1, -0.2, 1.0])
+    axis = unit(np.cross(n, [1.0, 0.0, 0.0]))
+    inside = exp_so3(axis * math.radians(12.0)) @ n
+    np.testing.assert_array_equal(normal_within_cone(n, inside, 0.3), n)
+    outside = exp_so3(axis * math.radians(25.0)) @ n
+    turned = normal_within_cone(n, outside, 0.3)
+    assert np.linalg.norm(turned) == pytest.approx(1.0, abs=1e-12)
+    assert angle_deg(turned, outside) == pytest.approx(math.degrees(math.atan(0.3)), abs=1e-9)
+    np.testing.assert_allclose(turned, exp_so3(axis * math.radians(25.0 - math.degrees(math.atan(0.3)))) @ n,
+                               atol=1e-12)
+    np.testing.assert_array_equal(normal_within_cone(n, outside, 0.0), outside)
+
+
+def test_friction_estimator_config_checks():
+    assert FrictionEstimatorConfig().enabled  # on by default
+    with pytest.raises(ValueError, match="friction_time_constant"):
+        FrictionEstimatorConfig(friction_time_constant=0.0)
+    with pytest.raises(ValueError, match="min_friction"):
+        FrictionEstimatorConfig(min_friction=-0.1)
 
 
 def test_sliding_weight_speed_and_tangency():

@@ -336,15 +336,17 @@ def test_surface_following_is_off_before_the_impact(ref):
     np.testing.assert_allclose(taus[1], taus[0], atol=1e-12)
 
 
-def rotating_press(k, axis, rate, R):
+def rotating_press(k, axis, rate, R, magnitude=10.0):
     """The sensed wrench in C at sample k when the push direction turns at ``rate`` about ``axis`` (in T)."""
     d_T = exp_so3(axis * rate * k * T_CONTROL) @ R[:, 2]
-    return np.concatenate((-10.0 * R.T @ d_T, np.zeros(3)))
+    return np.concatenate((-magnitude * R.T @ d_T, np.zeros(3)))
 
 
-def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref):
+@pytest.mark.parametrize("magnitude", [10.0, 0.6])
+def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref, magnitude):
     """A push direction turning at 0.4 rad/s while the ball slides at 5 cm/s: after 0.5 s the tilt command is
-    Kp e_align + Kv (w ω_n − ω) with ω_n the true rate (in C) and w = |v|⁴/(|v|⁴ + v_half⁴)."""
+    Kp e_align + Kv (w w_f ω_n − ω) with ω_n the true rate (in C), w = |v|⁴/(|v|⁴ + v_half⁴) and w_f the smooth
+    step of |f| from the loss threshold (0.3 N) to feedforward_full_force (2 N): 1 at 10 N, 0.085 at 0.6 N."""
     q = tilted_q(ref)
     p, R = ref.pose(q)
     J = ref.J_C(q)
@@ -355,27 +357,30 @@ def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref):
     # the estimator off: the fixed, unaligned tool sees the push turn 11° against its velocity, which it
     # would read as friction (tested in test_tool_hybrid_options.py)
     controller = make(alignment=align, friction_estimator=FrictionEstimatorConfig(enabled=False))
-    simulator, ctx = in_contact(controller, ref, q, v, rotating_press(0, axis, rate, R), y_des)
+    impact = rotating_press(0, axis, rate, R)  # the impact detection needs 1 N
+    simulator, ctx = in_contact(controller, ref, q, v, impact, y_des)
     x = hybrid_state(controller, ctx)
     np.testing.assert_allclose(x[HybridState.NORMAL], R[:, 2], atol=1e-12)  # reset at the switch
     np.testing.assert_array_equal(x[HybridState.NORMAL_RATE], 0.0)
     for k in range(1, 501):
-        controller.GetInputPort("wrench_C").FixValue(ctx, rotating_press(k, axis, rate, R))
+        controller.GetInputPort("wrench_C").FixValue(ctx, rotating_press(k, axis, rate, R, magnitude))
         step_once(simulator)
-    wrench = rotating_press(500, axis, rate, R)
+    wrench = rotating_press(500, axis, rate, R, magnitude)
     tau, _ = reevaluate(controller, ctx, wrench_C=wrench)
     h_dd = commanded_h_dd(ref, q, v, tau, wrench)
     d = -wrench[:3] / np.linalg.norm(wrench[:3])  # the push direction in C
     tilt = np.cross([0.0, 0.0, 1.0], d)
     e_align = math.atan2(np.linalg.norm(tilt), d[2]) * unit(tilt)
     speed = 0.05  # (0.04, −0.03) m/s
-    weight = speed**4 / (speed**4 + align.feedforward_half_speed**4)
+    x_f = (magnitude - 0.3) / (align.feedforward_full_force - 0.3)
+    force_weight = 1.0 if magnitude >= align.feedforward_full_force else x_f**2 * (3.0 - 2.0 * x_f)
+    weight = speed**4 / (speed**4 + align.feedforward_half_speed**4) * force_weight
     omega = ref.tool_twist(q, v)[3:]
     expected = align.kp * e_align[:2] + align.kv * (weight * (R.T @ (rate * axis))[:2] - omega[:2])
-    np.testing.assert_allclose(h_dd[3:5], expected, atol=0.02 * align.kv * rate)
+    np.testing.assert_allclose(h_dd[3:5], expected, atol=0.02 * align.kv * rate * force_weight)
     no_ff = make(alignment=AlignmentConfig(kp=150.0, kv=25.0), friction_estimator=FrictionEstimatorConfig(enabled=False))
-    _, ctx2 = in_contact(no_ff, ref, q, v, wrench, y_des)
-    h_dd0 = commanded_h_dd(ref, q, v, reevaluate(no_ff, ctx2)[0], wrench)
+    _, ctx2 = in_contact(no_ff, ref, q, v, impact, y_des)
+    h_dd0 = commanded_h_dd(ref, q, v, reevaluate(no_ff, ctx2, wrench_C=wrench)[0], wrench)
     np.testing.assert_allclose(h_dd0[3:5], align.kp * e_align[:2] - align.kv * omega[:2], atol=1e-8)
 
 
@@ -406,3 +411,85 @@ def test_axis_and_force_direction_share_one_check(bad):
     with pytest.raises(ValueError, match=r"^direction needs 3 finite entries, not all 0"):
         ForceAxisConfig(direction=bad)
     np.testing.assert_allclose(ForceAxisConfig(direction=[0.0, 0.6, 0.8]).unit(), [0.0, 0.6, 0.8], atol=1e-15)
+
+
+# --- the friction estimate in the loop (on by default) ------------------------------------------------------
+
+
+def sliding_inputs(ref, q, speed_C):
+    """q̇ for a tool velocity ``speed_C`` (3, in C) without rotation, and y_des at the tool's pose."""
+    p, R = ref.pose(q)
+    v = np.linalg.solve(ref.J_C(q), np.concatenate((speed_C, np.zeros(3))))
+    return v, np.concatenate((p, oat_of(R, np.zeros(3))))
+
+
+def alignment_command(kp, d):
+    """Kp e_align for the push direction d (in C): the rotation vector from tool z to d, x and y."""
+    tilt = np.cross([0.0, 0.0, 1.0], d)
+    return kp * math.atan2(np.linalg.norm(tilt), d[2]) * unit(tilt)[:2]
+
+
+def test_friction_estimate_removes_nothing_without_friction(ref):
+    """Frictionless sliding (f ⟂ v, the push 4° off tool z): μ̂ stays 0 and the default controller (estimator on)
+    commands exactly what the estimator off does, step after step."""
+    q = tilted_q(ref)
+    d = unit([0.05, -0.04, 1.0])  # the push direction in C (the surface normal)
+    slide = 0.05 * unit(np.cross(d, [0.3, 1.0, 0.0]))  # tangent to the surface
+    v, y_des = sliding_inputs(ref, q, slide)
+    wrench = np.concatenate((-10.0 * d, np.zeros(3)))
+    taus = []
+    for enabled in (True, False):
+        controller = make(friction_estimator=FrictionEstimatorConfig(enabled=enabled))
+        simulator, ctx = in_contact(controller, ref, q, v, wrench, y_des)
+        for _ in range(200):
+            step_once(simulator)
+        taus.append(actuation(controller, ctx))
+        if enabled:
+            assert hybrid_state(controller, ctx)[HybridState.FRICTION] < 1e-12
+    np.testing.assert_array_equal(taus[0], taus[1])
+
+
+def test_friction_estimate_aligns_with_the_normal_while_sliding_and_holds_it_at_rest(ref):
+    """μ = 0.3: sliding at 5 cm/s the sensed push leans 16.7° back, yet the tilt command turns tool z onto the
+    normal; μ̂ is learned (τ = 0.1 s). At rest, static friction leaning 12° sideways (inside the cone) leaves the
+    normal estimate where it was; leaning 26.6° (μ 0.5, outside) turns it toward the push until the push is on
+    the cone (16.7° from it)."""
+    q = tilted_q(ref)
+    align = AlignmentConfig(feedforward=False)
+    # sliding weight 1 − 4e-8 at 5 cm/s (half_speed 10 µm/s): the friction part is removed in full
+    controller = make(alignment=align, friction_estimator=FrictionEstimatorConfig(half_speed=1e-5))
+    _, R = ref.pose(q)
+    n = unit([0.05, -0.04, 1.0])  # the inward normal, in C
+    s = unit(np.cross(n, [0.3, 1.0, 0.0]))  # the sliding direction
+    side = np.cross(n, s)
+    v, y_des = sliding_inputs(ref, q, 0.05 * s)
+    sliding = np.concatenate((-10.0 * n - 3.0 * s, np.zeros(3)))  # friction opposes the motion
+    simulator, ctx = in_contact(controller, ref, q, v, sliding, y_des)
+    for _ in range(400):
+        step_once(simulator)
+    x = hybrid_state(controller, ctx)
+    assert 0.28 < x[HybridState.FRICTION] < 0.3
+    slid = R.T @ x[HybridState.NORMAL_ESTIMATE]
+    np.testing.assert_allclose(slid, n, atol=1e-7)
+    h_dd = commanded_h_dd(ref, q, v, reevaluate(controller, ctx)[0], sliding)
+    omega = ref.tool_twist(q, v)[3:]
+    np.testing.assert_allclose(h_dd[3:5], alignment_command(align.kp, n) - align.kv * omega[:2], atol=1e-4)
+
+    rest = np.zeros(6)
+    for lean, held in ((0.21, True), (0.5, False)):  # tan of the static friction's lean: 12°, 26.6°
+        wrench = np.concatenate((-10.0 * n - 10.0 * lean * side, np.zeros(3)))
+        controller.GetInputPort("estimated_state").FixValue(ctx, np.concatenate((q, rest)))
+        controller.GetInputPort("wrench_C").FixValue(ctx, wrench)
+        for _ in range(20):
+            step_once(simulator)
+        estimate = R.T @ hybrid_state(controller, ctx)[HybridState.NORMAL_ESTIMATE]
+        push = -wrench[:3] / np.linalg.norm(wrench[:3])
+        h_dd = commanded_h_dd(ref, q, rest, reevaluate(controller, ctx)[0], wrench)
+        np.testing.assert_allclose(h_dd[3:5], alignment_command(align.kp, estimate), atol=1e-8)
+        if held:
+            np.testing.assert_allclose(estimate, slid, atol=1e-15)
+        else:
+            mu = hybrid_state(controller, ctx)[HybridState.FRICTION]
+            cone = math.degrees(math.atan(mu))
+            assert math.degrees(math.acos(min(1.0, estimate @ push))) == pytest.approx(cone, abs=1e-6)
+            assert abs(estimate @ s) < 1e-9  # turned in the plane of n and the push

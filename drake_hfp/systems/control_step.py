@@ -27,8 +27,9 @@ from drake_hfp.kernel.algorithms import (_frame_kinematics, _inverse_dynamics, _
                                          model_views)
 from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into
 from drake_hfp.systems.hybrid_common import CONTACT, FREE, LOST, HybridState, force_loop_nu, impact_switch
-from drake_hfp.systems.tool_hybrid_options import (contact_point_velocity, friction_belief, normal_force_estimate,
-                                                   normal_within_cone, sliding_weight, update_friction)
+from drake_hfp.systems.tool_hybrid_options import (contact_point_velocity_along, friction_belief,
+                                                   normal_force_estimate, normal_within_cone, sliding_weight,
+                                                   update_friction)
 from drake_hfp.systems.tool_hybrid_surface import (follow_surface, force_weight, normal_rate, projected_rate_damping,
                                                    roll_keep, scaled_roll, update_normal_filter)
 
@@ -495,22 +496,37 @@ def _update_contact_loss(p, x, magnitude, dt) -> bool:
 def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction).
 
-    With the estimator, μ̂ is learned while sliding, the friction part is removed once μ̂ is believed
-    (:func:`~drake_hfp.systems.tool_hybrid_options.friction_belief`), and the normal estimate the
-    alignment turns to is updated (:func:`_update_normal_estimate`).
+    With the estimator, μ̂ is learned while sliding; once it is believed
+    (:func:`~drake_hfp.systems.tool_hybrid_options.friction_belief`) the friction part along the contact
+    point's velocity is removed with the sliding weight (the force loop's push) and the normal estimate
+    the alignment turns to is updated (:func:`_update_normal_estimate`). Below the belief the sensed force
+    is used as it is (a frictionless surface: nothing removed).
     """
     wrench, hdot = w[W_WR:W_WR + 6], w[W_V:W_V + 6]
     if p[P_EST] <= 0.0:
         return wrench[:3].copy()
     f = wrench[:3]
-    v = contact_point_velocity(hdot[:3], hdot[3:], p[P_EST_R])
+    v = contact_point_velocity_along(hdot[:3], hdot[3:], p[P_EST_R], _contact_direction(p, x, f, R_TF))
     weight = sliding_weight(v, _Z_AXIS, p[P_EST_VHALF], p[P_EST_TILT])
     if dt > 0 and x[_X_MODE] == CONTACT:
         x[_X_MU] = update_friction(x[_X_MU], f, v, weight, p[P_EST_MU], p[P_EST_GAIN])
     belief = friction_belief(x[_X_MU], p[P_EST_MIN])
-    f_n = normal_force_estimate(f, v, weight * belief, p[P_EST_MU])
-    _update_normal_estimate(p, x, f, f_n, weight, x[_X_MU] * belief, R_TF, reset)
-    return f_n
+    if dt > 0 or reset:
+        f_n = normal_force_estimate(f, v, belief, p[P_EST_MU])
+        _update_normal_estimate(p, x, f, f_n, weight * weight * weight * weight, x[_X_MU] * belief, R_TF, reset)
+    return normal_force_estimate(f, v, weight * belief, p[P_EST_MU])
+
+
+@numba.njit(cache=True)
+def _contact_direction(p, x, f, R_TF) -> np.ndarray:
+    """Where the contact point is from the ball centre (unit, in F): the normal estimate, else −f/|f|, else z."""
+    n = x[_X_NE0:_X_NE1]
+    if x[_X_MODE] == CONTACT and not (n[0] == 0.0 and n[1] == 0.0 and n[2] == 0.0):
+        return _mul3t(R_TF, n, np.empty(3))
+    norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    if norm < p[P_LOSS_F]:
+        return _Z_AXIS
+    return -f / norm
 
 
 @numba.njit(cache=True)
@@ -520,8 +536,10 @@ def _update_normal_estimate(p, x, f, f_n, weight, tan_cone, R_TF, reset) -> None
     n ← normalise((1 − w) n_cone + w d_n): d_n the direction of the normal-force estimate, n_cone the
     last estimate turned just enough that the sensed direction lies within the friction cone atan μ̂
     around it (:func:`~drake_hfp.systems.tool_hybrid_options.normal_within_cone`; static friction at
-    rest holds the force anywhere in the cone), w the sliding weight. Restarts at d_n at the switch and
-    on re-contact; holds below the loss threshold.
+    rest holds the force anywhere in the cone), w = w_s⁴ of the sliding weight w_s: the velocity's
+    direction is that of the slip only while the ball clearly slides (at a few mm/s it carries the
+    penetration rate and the tool's wobble). Restarts at d_n at the switch and on re-contact; holds
+    below the loss threshold.
     """
     norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
     norm_n = math.sqrt(f_n[0] * f_n[0] + f_n[1] * f_n[1] + f_n[2] * f_n[2])

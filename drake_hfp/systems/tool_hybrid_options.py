@@ -40,7 +40,7 @@ import numpy as np
 
 from drake_hfp.checks import require_positive, unit_direction
 
-__all__ = ["FrictionEstimatorConfig", "contact_point_velocity", "sliding_weight", "normal_force_estimate",
+__all__ = ["FrictionEstimatorConfig", "contact_point_velocity", "contact_point_velocity_along", "sliding_weight", "normal_force_estimate",
            "friction_split", "update_friction", "friction_belief", "normal_within_cone", "ForceAxisConfig",
            "rotation_to_axis", "force_axis_of",
            "ApproachConfig", "approach_speed", "peak_factor"]
@@ -97,6 +97,19 @@ def contact_point_velocity(v: np.ndarray, omega: np.ndarray, radius: float) -> n
     even when the centre stands still; friction acts against that slip.
     """
     return np.array([v[0] + radius * omega[1], v[1] - radius * omega[0], v[2]])
+
+
+@numba.njit(cache=True)
+def contact_point_velocity_along(v: np.ndarray, omega: np.ndarray, radius: float, d: np.ndarray) -> np.ndarray:
+    """v + ω × (r·d): velocity of the ball's contact point, d the unit push direction (toward the surface).
+
+    The contact point is where the ball meets the surface, r along the inward normal, not along the tool
+    axis: while the tool is still turning onto the normal (after an impact, 20° off, at 2 rad/s) r·z would
+    give the slip a component into the surface of r |ω| sin 20° (7 mm/s), read as a friction part.
+    """
+    return np.array([v[0] + radius * (omega[1] * d[2] - omega[2] * d[1]),
+                     v[1] + radius * (omega[2] * d[0] - omega[0] * d[2]),
+                     v[2] + radius * (omega[0] * d[1] - omega[1] * d[0])])
 
 
 @numba.njit(cache=True)
