@@ -620,7 +620,9 @@ def test_contact_loss_approaches_then_reacquires(ref):
     assert modes == [1, 1, 1, 1, 2]
     h = ref.tool_twist(q, v)
     h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), weak))
-    expected = np.concatenate((-KV * h[:2], [loss.kv * (loss.approach_speed - h[2])], -align.kv * h[3:5],
+    u = ref.pose(q)[1].T @ [0.0, 0.0, 1.0]  # surface following (on): x, y damp the rate of e*, P ḣ
+    h_xy = (h[:3] - h[2] / u[2] * u)[:2]
+    expected = np.concatenate((-KV * h_xy, [loss.kv * (loss.approach_speed - h[2])], -align.kv * h[3:5],
                                [-KV * h[5]]))  # reference = pose, at rest: x, y, roll damped; tilt held
     assert np.abs(h_dd - expected).max() < 1e-9
     held = hybrid_state(controller, ctx)[HybridState.INTEGRAL][0]

@@ -71,7 +71,8 @@ def test_friction_split_reads_the_coulomb_coefficient():
 
 
 def test_update_friction_converges_to_the_sliding_coefficient_and_holds_at_rest():
-    """μ̂ ← μ̂ + w g (μ − μ̂): after k periods 1 − (1 − w g)^k of μ; weight 0 (rest) holds it."""
+    """μ̂ ← μ̂ + w g (μ − μ̂): after k periods 1 − (1 − w g)^k of μ; weight 0 (rest) holds it; the reading is
+    signed, so a push along the motion (a velocity a little out of the surface, no friction) reads negative."""
     n, s = random_normal_and_tangent()
     f, v = 10.0 * n - 4.0 * s, 0.03 * s
     mu, gain = 0.0, 1.0 - math.exp(-0.001 / 0.1)
@@ -79,7 +80,10 @@ def test_update_friction_converges_to_the_sliding_coefficient_and_holds_at_rest(
         mu = update_friction(mu, f, v, 0.8, 1.0, gain)
     assert mu == pytest.approx(0.4 * (1.0 - (1.0 - 0.8 * gain) ** 100), rel=1e-12)
     assert update_friction(mu, f, v, 0.0, 1.0, gain) == mu
-    assert update_friction(0.3, 10.0 * n, v, 1.0, 1.0, 1.0) == 0.0  # frictionless sliding reads 0
+    assert update_friction(0.3, 10.0 * n, v, 1.0, 1.0, 1.0) == pytest.approx(0.0, abs=1e-15)  # frictionless
+    out = unit(s + 0.1 * n)  # moving 5.7° out of the surface: f·v̂ > 0
+    assert update_friction(0.0, 10.0 * n, 0.03 * out, 1.0, 1.0, 1.0) == pytest.approx(-0.1, rel=1e-12)
+    assert update_friction(0.0, 10.0 * n - 30.0 * s, v, 1.0, 1.0, 1.0) == 1.0  # clipped to μ_max
 
 
 def test_friction_belief_ramps_from_min_friction_to_twice_it():

@@ -496,7 +496,8 @@ def _update_contact_loss(p, x, magnitude, dt) -> bool:
 def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction).
 
-    With the estimator, μ̂ is learned while sliding; once it is believed
+    With the estimator, μ̂ is learned while the ball clearly slides (the sliding weight against the
+    normal estimate, to the 4th power: at least about the half speed, and tangent); once it is believed
     (:func:`~drake_hfp.systems.tool_hybrid_options.friction_belief`) the friction part along the contact
     point's velocity is removed with the sliding weight (the force loop's push) and the normal estimate
     the alignment turns to is updated (:func:`_update_normal_estimate`). Below the belief the sensed force
@@ -506,14 +507,16 @@ def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     if p[P_EST] <= 0.0:
         return wrench[:3].copy()
     f = wrench[:3]
-    v = contact_point_velocity_along(hdot[:3], hdot[3:], p[P_EST_R], _contact_direction(p, x, f, R_TF))
+    d = _contact_direction(p, x, f, R_TF)
+    v = contact_point_velocity_along(hdot[:3], hdot[3:], p[P_EST_R], d)
     weight = sliding_weight(v, _Z_AXIS, p[P_EST_VHALF], p[P_EST_TILT])
+    sliding = sliding_weight(v, d, p[P_EST_VHALF], p[P_EST_TILT]) ** 4  # clearly sliding, tangent to the normal
     if dt > 0 and x[_X_MODE] == CONTACT:
-        x[_X_MU] = update_friction(x[_X_MU], f, v, weight, p[P_EST_MU], p[P_EST_GAIN])
+        x[_X_MU] = update_friction(x[_X_MU], f, v, sliding, p[P_EST_MU], p[P_EST_GAIN])
     belief = friction_belief(x[_X_MU], p[P_EST_MIN])
     if dt > 0 or reset:
         f_n = normal_force_estimate(f, v, belief, p[P_EST_MU])
-        _update_normal_estimate(p, x, f, f_n, weight * weight * weight * weight, x[_X_MU] * belief, R_TF, reset)
+        _update_normal_estimate(p, x, f, f_n, sliding, x[_X_MU] * belief, R_TF, reset)
     return normal_force_estimate(f, v, weight * belief, p[P_EST_MU])
 
 

@@ -67,11 +67,11 @@ class FrictionEstimatorConfig:
     # ball's radius. The sliding velocity is that of the contact point, v + ω × (r·d).
     contact_radius: float = 0.01
     # Time constant of the friction coefficient μ̂ learned while sliding, s (> 0).
-    friction_time_constant: float = 0.1
+    friction_time_constant: float = 0.3
     # Friction believed only above this μ̂ (>= 0): below it nothing is removed and the tool aligns with
     # the sensed force (a penetration rate or sensor noise reads as a few hundredths); the removal and
     # the cone held at rest ramp in between min_friction and twice it.
-    min_friction: float = 0.02
+    min_friction: float = 0.05
 
     def __post_init__(self):
         self.validate()
@@ -174,15 +174,23 @@ def normal_force_estimate(f: np.ndarray, v: np.ndarray, weight: float, max_frict
 @numba.njit(cache=True)
 def update_friction(mu: float, f: np.ndarray, v: np.ndarray, weight: float, max_friction: float,
                     gain: float) -> float:
-    """μ̂ ← μ̂ + w g (|a_f| / |f_⊥| − μ̂): the friction coefficient read while sliding, low-passed.
+    """μ̂ ← μ̂ + w g (r − μ̂), r = −a / |f_⊥| clipped to ±μ_max: the friction coefficient read while sliding.
 
-    w the :func:`sliding_weight` (μ̂ holds at rest), g = 1 − e^(−T/τ) per period; |a_f| / |f_⊥| is the
-    coefficient of the friction part that :func:`friction_split` finds (0 when nothing opposes the motion).
+    f = a v̂ + f_⊥ (:func:`friction_split` before its clip); w the weight of the sample (μ̂ holds at
+    rest), g = 1 − e^(−T/τ) per period. r is signed: Coulomb friction always opposes the motion (r = μ),
+    while a velocity that is not quite tangent (the compliant ball sinks deeper where the surface curves
+    one way and less where it curves the other, at 10–20 % of the sliding speed on the waves' crests)
+    reads as ± v_n/v_t and averages out on a frictionless surface instead of adding up.
     """
-    if weight <= 0.0:
+    speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    if weight <= 0.0 or speed2 == 0.0:
         return mu
-    a_friction, perp = friction_split(f, v, max_friction)
-    ratio = -a_friction / perp if perp > 0.0 else 0.0
+    speed = math.sqrt(speed2)
+    a = (f[0] * v[0] + f[1] * v[1] + f[2] * v[2]) / speed
+    perp2 = max(0.0, f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - a * a)
+    if perp2 == 0.0:
+        return mu
+    ratio = min(max_friction, max(-max_friction, -a / math.sqrt(perp2)))
     return mu + weight * gain * (ratio - mu)
 
 
