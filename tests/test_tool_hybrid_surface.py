@@ -451,13 +451,13 @@ def test_friction_estimate_removes_nothing_without_friction(ref):
 
 def test_friction_estimate_aligns_with_the_normal_while_sliding_and_holds_it_at_rest(ref):
     """μ = 0.3: sliding at 5 cm/s the sensed push leans 16.7° back, yet the tilt command turns tool z onto the
-    normal; μ̂ is learned (τ = 0.1 s). At rest, static friction leaning 12° sideways (inside the cone) leaves the
+    normal; μ̂ is learned (τ = 0.1 s here). At rest, static friction leaning 12° sideways (inside the cone) leaves the
     normal estimate where it was; leaning 26.6° (μ 0.5, outside) turns it toward the push until the push is on
     the cone (16.7° from it)."""
     q = tilted_q(ref)
     align = AlignmentConfig(feedforward=False)
     # sliding weight 1 − 4e-8 at 5 cm/s (half_speed 10 µm/s): the friction part is removed in full
-    controller = make(alignment=align, friction_estimator=FrictionEstimatorConfig(half_speed=1e-5))
+    controller = make(alignment=align, friction_estimator=FrictionEstimatorConfig(half_speed=1e-5, friction_time_constant=0.1))
     _, R = ref.pose(q)
     n = unit([0.05, -0.04, 1.0])  # the inward normal, in C
     s = unit(np.cross(n, [0.3, 1.0, 0.0]))  # the sliding direction

@@ -84,6 +84,7 @@ _X_INT, _X_FPREV, _X_FSWITCH = HybridState.INTEGRAL.start, HybridState.F_PREV.st
 _X_N0, _X_N1 = HybridState.NORMAL.start, HybridState.NORMAL.stop
 _X_NR0, _X_NR1 = HybridState.NORMAL_RATE.start, HybridState.NORMAL_RATE.stop
 _X_MU, _X_NE0, _X_NE1 = HybridState.FRICTION, HybridState.NORMAL_ESTIMATE.start, HybridState.NORMAL_ESTIMATE.stop
+_X_SLID = HybridState.SLID
 
 STEP_SINGULAR = -1.0  # task_step's return value at the OAT singularity A = ±π/2
 _Z_AXIS = np.array([0.0, 0.0, 1.0])  # the force axis in the force frame F
@@ -513,6 +514,7 @@ def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     sliding = sliding_weight(v, d, p[P_EST_VHALF], p[P_EST_TILT]) ** 4  # clearly sliding, tangent to the normal
     if dt > 0 and x[_X_MODE] == CONTACT:
         x[_X_MU] = update_friction(x[_X_MU], f, v, sliding, p[P_EST_MU], p[P_EST_GAIN])
+        x[_X_SLID] += sliding * p[P_EST_GAIN] * (1.0 - x[_X_SLID])
     belief = friction_belief(x[_X_MU], p[P_EST_MIN])
     if dt > 0 or reset:
         f_n = normal_force_estimate(f, v, belief, p[P_EST_MU])
@@ -617,8 +619,9 @@ def _tilt_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
     (:func:`_alignment_force`). ω_n is the rate of the *sensed* force direction, weighted by the sliding
     speed w_v = |v|⁴/(|v|⁴ + v½⁴) and by the force w_f (a smooth step from the loss threshold to
     ``feedforward_full_force``, :func:`~drake_hfp.systems.tool_hybrid_surface.force_weight`); with
-    friction believed its roll part about the sliding direction is scaled by
-    :func:`~drake_hfp.systems.tool_hybrid_surface.roll_keep` (docs/surface_following.md).
+    the estimator on its roll part about the sliding direction is scaled by
+    :func:`~drake_hfp.systems.tool_hybrid_surface.roll_keep` for the friction of :func:`_roll_friction`
+    (docs/surface_following.md).
     """
     hdot = w[W_V:W_V + 6]
     e_align = alignment_error(_alignment_force(p, x, f, R_TF), p[P_LOSS_F])
@@ -631,11 +634,21 @@ def _tilt_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
             math.sqrt(sensed[0] ** 2 + sensed[1] ** 2 + sensed[2] ** 2), p[P_LOSS_F], p[P_FF_FULL])
         rate = _normal_feedforward(p, x, sensed, R_TF, dt, reset) * weight
         if p[P_EST] > 0.0:
-            mu = x[_X_MU] * friction_belief(x[_X_MU], p[P_EST_MIN])
-            rate = scaled_roll(rate, hdot[0], hdot[1], v2, roll_keep(math.sqrt(v2), mu, p[P_AL_KV], p[P_EST_R]))
+            rate = scaled_roll(rate, hdot[0], hdot[1], v2, roll_keep(math.sqrt(v2), _roll_friction(p, x), p[P_AL_KV],
+                                                                     p[P_EST_R]))
         r0, r1 = rate[0], rate[1]
     nu[3] = p[P_AL_KP] * e_align[0] + p[P_AL_KV] * (r0 - hdot[3])
     nu[4] = p[P_AL_KP] * e_align[1] + p[P_AL_KV] * (r1 - hdot[4])
+
+
+@numba.njit(cache=True)
+def _roll_friction(p, x) -> float:
+    """The friction the roll feed-forward is scaled for: b μ̂ + (1 − s) μ_max, s the sliding seen.
+
+    Until the ball has clearly slid (s → 1 with the time constant of μ̂) the friction is unknown and the
+    largest believed (``max_friction``) is assumed; then the learned one, believed (0 when frictionless).
+    """
+    return x[_X_MU] * friction_belief(x[_X_MU], p[P_EST_MIN]) + (1.0 - x[_X_SLID]) * p[P_EST_MU]
 
 
 @numba.njit(cache=True)

@@ -16,6 +16,7 @@ normal     3     filtered push direction d_f in T (tool hybrid, alignment feed-f
 normal_dt  3     its rate ḋ_f in T, 1/s
 friction   1     friction coefficient μ̂ learned while sliding (tool hybrid, friction estimate)
 n_est      3     the surface normal estimate the alignment turns to, push direction in T (friction estimate)
+slid       1     how much clear sliding μ̂ has seen, 0 to 1 (friction estimate)
 =========  ====  ==========================================================
 """
 
@@ -38,7 +39,7 @@ FREE, CONTACT, LOST = 0.0, 1.0, 2.0
 class HybridState:
     """Slices of the hybrid controllers' discrete state vector (see module docstring)."""
 
-    SIZE = 27
+    SIZE = 28
     MODE, T_SWITCH, IMPACTS, LOSSES = 0, 1, 2, 3
     INTEGRAL = slice(4, 10)
     F_PREV = slice(10, 16)
@@ -47,6 +48,7 @@ class HybridState:
     NORMAL_RATE = slice(20, 23)
     FRICTION = 23
     NORMAL_ESTIMATE = slice(24, 27)
+    SLID = 27
 
     @classmethod
     def initial(cls) -> np.ndarray:

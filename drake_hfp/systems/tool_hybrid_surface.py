@@ -20,6 +20,8 @@ Vectors are in the force frame F (the tool frame C when the force axis is tool z
   d̈_f = ω_f² (d − d_f) − 2 ω_f ḋ_f, whose rate gives ω_n = d_f × ḋ_f / |d_f|², and the tilt loop
   becomes ν_tilt = Kp e_align + Kv (ω_n − ω). With a ball tip the sensed normal depends on where the
   ball centre is, not on how the tool turns about it, so the estimate is not fed back through the tilt.
+  ω_n is faded in with the force (:func:`force_weight`) and, with friction, its roll part is scaled
+  (:func:`roll_keep`).
 """
 
 import dataclasses
@@ -30,7 +32,7 @@ import numpy as np
 
 from drake_hfp.checks import unit_direction
 
-__all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "regularised_inverse", "projected_rate_damping",
+__all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "project_scaled", "regularised_inverse", "projected_rate_damping",
            "normal_filter_coefficients", "update_normal_filter", "normal_rate", "without_roll", "scaled_roll",
            "roll_keep", "force_weight"]
 
@@ -65,8 +67,7 @@ class SurfaceFollowingConfig:
 @numba.njit(cache=True)
 def project_along(w: np.ndarray, u: np.ndarray, uz: float) -> np.ndarray:
     """w − (w_z / u_z) u: w moved along u onto the plane z = 0 (3-vectors in F)."""
-    s = w[2] / uz
-    return np.array([w[0] - s * u[0], w[1] - s * u[1], w[2] - s * u[2]])
+    return project_scaled(w, u, 1.0 / uz)
 
 
 @numba.njit(cache=True)
