@@ -19,8 +19,9 @@ from controller_helpers import (PI, T_CONTROL, RobotReference, actuation, d_dt, 
 from drake_hfp.systems.controller_base import ControllerModel, PDGains
 from drake_hfp.systems.hybrid_common import HybridState
 from drake_hfp.systems.tool_hybrid import AlignmentConfig, FrictionEstimatorConfig, ToolHybrid, ToolHybridConfig
-from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, normal_filter_coefficients,
-                                                   normal_rate, update_normal_filter)
+from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, force_weight,
+                                                   normal_filter_coefficients, normal_rate, roll_keep, scaled_roll,
+                                                   update_normal_filter, without_roll)
 
 RNG = np.random.default_rng(11)
 GAINS = PDGains(kp=[400.0, 300.0, 500.0, 350.0, 450.0, 250.0], kv=[40.0, 35.0, 45.0, 38.0, 42.0, 30.0])
@@ -210,6 +211,30 @@ def test_filter_tracks_a_direction_turning_at_constant_rate():
     for k in range(1, 501):
         update_normal_filter(d_f, d_rate, exp_so3(axis * rate * k * T_CONTROL) @ d0, coefficients)
     np.testing.assert_allclose(normal_rate(d_f, d_rate, 3.0), rate * axis, atol=5e-4)
+
+
+def test_roll_share_keeps_the_friction_coupling_at_half_the_loop():
+    """k = min(1, v / (2 Kv μ r)): k Kv μ r / v ≤ 1/2; 1 without friction; the roll part (along v) scaled by k."""
+    kv, r = 20.0, 0.01
+    assert roll_keep(0.05, 0.0, kv, r) == 1.0
+    for v, mu in ((0.05, 0.3), (0.02, 0.5), (0.005, 1.0)):
+        k = roll_keep(v, mu, kv, r)
+        assert k * kv * mu * r / v == pytest.approx(0.5, rel=1e-12) if k < 1.0 else k == 1.0
+    assert roll_keep(0.2, 0.3, kv, r) == 1.0  # fast: the coupling is small anyway
+    w, vx, vy = np.array([0.3, -0.2, 0.1]), 0.03, 0.04
+    along = (w[0] * vx + w[1] * vy) / (vx * vx + vy * vy) * np.array([vx, vy, 0.0])
+    np.testing.assert_allclose(scaled_roll(w, vx, vy, vx * vx + vy * vy, 0.25), w - 0.75 * along, atol=1e-15)
+    np.testing.assert_allclose(without_roll(w, vx, vy, vx * vx + vy * vy), w - along, atol=1e-15)
+
+
+def test_force_weight_is_a_smooth_step_from_the_gate():
+    """w_f = x²(3 − 2x), x = (|f| − 0.3)/(2 − 0.3): 0 at and under the gate, 1 from 2 N, C¹ at both ends."""
+    assert force_weight(0.2, 0.3, 2.0) == 0.0 and force_weight(0.3, 0.3, 2.0) == 0.0
+    assert force_weight(2.0, 0.3, 2.0) == 1.0 and force_weight(10.0, 0.3, 2.0) == 1.0
+    assert force_weight(1.15, 0.3, 2.0) == pytest.approx(0.5, abs=1e-12)
+    h = 1e-6
+    assert (force_weight(0.3 + h, 0.3, 2.0) - 0.0) / h < 1e-4  # flat at the gate
+    assert (1.0 - force_weight(2.0 - h, 0.3, 2.0)) / h < 1e-4  # and at full force
 
 
 # --- the LeafSystem -------------------------------------------------------------------------------------------

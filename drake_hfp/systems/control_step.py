@@ -497,12 +497,13 @@ def _update_contact_loss(p, x, magnitude, dt) -> bool:
 def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction).
 
-    With the estimator, μ̂ is learned while the ball clearly slides (the sliding weight against the
-    normal estimate, to the 4th power: at least about the half speed, and tangent); once it is believed
-    (:func:`~drake_hfp.systems.tool_hybrid_options.friction_belief`) the friction part along the contact
-    point's velocity is removed with the sliding weight (the force loop's push) and the normal estimate
-    the alignment turns to is updated (:func:`_update_normal_estimate`). Below the belief the sensed force
-    is used as it is (a frictionless surface: nothing removed).
+    μ̂ is learned while the contact point slips tangent to the normal estimate (a tool turning about the
+    ball centre counts, an approach does not). Once it is believed
+    (:func:`~drake_hfp.systems.tool_hybrid_options.friction_belief`, b), the estimate f − w b a_f v̂
+    removes the friction part along the contact point's velocity with the sliding weight w
+    (:func:`~drake_hfp.systems.tool_hybrid_options.normal_force_estimate`) and the alignment turns to
+    the normal estimate of :func:`_update_normal_estimate` (held within the friction cone at rest).
+    Below the belief the sensed force is used as it is (a frictionless surface: nothing removed).
     """
     wrench, hdot = w[W_WR:W_WR + 6], w[W_V:W_V + 6]
     if p[P_EST] <= 0.0:
@@ -511,9 +512,10 @@ def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     d = _contact_direction(p, x, f, R_TF)
     v = contact_point_velocity_along(hdot[:3], hdot[3:], p[P_EST_R], d)
     weight = sliding_weight(v, _Z_AXIS, p[P_EST_VHALF], p[P_EST_TILT])
-    sliding = sliding_weight(v, d, p[P_EST_VHALF], p[P_EST_TILT]) ** 4  # clearly sliding, tangent to the normal
+    slip = sliding_weight(v, d, p[P_EST_VHALF], p[P_EST_TILT])  # the contact point slips, tangent to the normal
+    sliding = sliding_weight(hdot[:3], d, p[P_EST_VHALF], p[P_EST_TILT]) ** 4  # the ball centre clearly slides
     if dt > 0 and x[_X_MODE] == CONTACT:
-        x[_X_MU] = update_friction(x[_X_MU], f, v, sliding, p[P_EST_MU], p[P_EST_GAIN])
+        x[_X_MU] = update_friction(x[_X_MU], f, v, slip, p[P_EST_MU], p[P_EST_GAIN])
         x[_X_SLID] += sliding * p[P_EST_GAIN] * (1.0 - x[_X_SLID])
     belief = friction_belief(x[_X_MU], p[P_EST_MIN])
     if dt > 0 or reset:

@@ -55,7 +55,7 @@ class FrictionEstimatorConfig:
     enabled: bool = True
     # Sliding speed at which the correction is half applied, m/s (> 0); the weight is
     # |v|² / (|v|² + v_half²), so a tool at rest (static friction, unknown direction) uses f as is.
-    half_speed: float = 0.01
+    half_speed: float = 0.005
     # Largest friction coefficient believed (> 0): a force component against the motion larger
     # than this times the rest is not friction (an impact, a push into the surface) and is kept.
     max_friction: float = 1.0
