@@ -27,7 +27,7 @@ from drake_hfp.kernel.algorithms import (_frame_kinematics, _inverse_dynamics, _
                                          model_views)
 from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into
 from drake_hfp.systems.hybrid_common import CONTACT, FREE, LOST, HybridState, force_loop_nu, impact_switch
-from drake_hfp.systems.tool_hybrid_options import (contact_point_velocity_along, friction_belief,
+from drake_hfp.systems.tool_hybrid_options import (contact_point_velocity_along, friction_belief, friction_split,
                                                    normal_force_estimate, normal_within_cone, sliding_weight,
                                                    update_friction)
 from drake_hfp.systems.tool_hybrid_surface import (follow_surface, force_weight, normal_rate, projected_rate_damping,
@@ -84,7 +84,7 @@ _X_INT, _X_FPREV, _X_FSWITCH = HybridState.INTEGRAL.start, HybridState.F_PREV.st
 _X_N0, _X_N1 = HybridState.NORMAL.start, HybridState.NORMAL.stop
 _X_NR0, _X_NR1 = HybridState.NORMAL_RATE.start, HybridState.NORMAL_RATE.stop
 _X_MU, _X_NE0, _X_NE1 = HybridState.FRICTION, HybridState.NORMAL_ESTIMATE.start, HybridState.NORMAL_ESTIMATE.stop
-_X_SLID = HybridState.SLID
+_X_READ = HybridState.FRICTION_READ
 
 STEP_SINGULAR = -1.0  # task_step's return value at the OAT singularity A = ±π/2
 _Z_AXIS = np.array([0.0, 0.0, 1.0])  # the force axis in the force frame F
@@ -516,7 +516,8 @@ def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     sliding = sliding_weight(hdot[:3], d, p[P_EST_VHALF], p[P_EST_TILT]) ** 4  # the ball centre clearly slides
     if dt > 0 and x[_X_MODE] == CONTACT:
         x[_X_MU] = update_friction(x[_X_MU], f, v, slip, p[P_EST_MU], p[P_EST_GAIN])
-        x[_X_SLID] += sliding * p[P_EST_GAIN] * (1.0 - x[_X_SLID])
+        a_friction, perp = friction_split(f, v, p[P_EST_MU])
+        x[_X_READ] = -a_friction / perp * slip if perp > 0.0 else 0.0
     belief = friction_belief(x[_X_MU], p[P_EST_MIN])
     if dt > 0 or reset:
         f_n = normal_force_estimate(f, v, belief, p[P_EST_MU])
@@ -645,12 +646,15 @@ def _tilt_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
 
 @numba.njit(cache=True)
 def _roll_friction(p, x) -> float:
-    """The friction the roll feed-forward is scaled for: b μ̂ + (1 − s) μ_max, s the sliding seen.
+    """The friction the roll feed-forward is scaled for: max(b μ̂, b_now μ_now), b the belief of each.
 
-    Until the ball has clearly slid (s → 1 with the time constant of μ̂) the friction is unknown and the
-    largest believed (``max_friction``) is assumed; then the learned one, believed (0 when frictionless).
+    μ_now = |a_f|/|f_⊥| times the slip weight, this sample's reading of the friction opposing the
+    contact point's slip (:func:`~drake_hfp.systems.tool_hybrid_options.friction_split`): it is there
+    from the first sample of a slide, before μ̂ is learned; on a frictionless surface it reads the
+    few hundredths of a not quite tangent velocity.
     """
-    return x[_X_MU] * friction_belief(x[_X_MU], p[P_EST_MIN]) + (1.0 - x[_X_SLID]) * p[P_EST_MU]
+    now = x[_X_READ]
+    return max(x[_X_MU] * friction_belief(x[_X_MU], p[P_EST_MIN]), now * friction_belief(now, p[P_EST_MIN]))
 
 
 @numba.njit(cache=True)

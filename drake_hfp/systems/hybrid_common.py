@@ -16,7 +16,7 @@ normal     3     filtered push direction d_f in T (tool hybrid, alignment feed-f
 normal_dt  3     its rate ḋ_f in T, 1/s
 friction   1     friction coefficient μ̂ learned while sliding (tool hybrid, friction estimate)
 n_est      3     the surface normal estimate the alignment turns to, push direction in T (friction estimate)
-slid       1     how much clear sliding μ̂ has seen, 0 to 1 (friction estimate)
+mu_now     1     this sample's friction reading |a_f|/|f_⊥| times the slip weight (friction estimate)
 =========  ====  ==========================================================
 """
 
@@ -48,7 +48,7 @@ class HybridState:
     NORMAL_RATE = slice(20, 23)
     FRICTION = 23
     NORMAL_ESTIMATE = slice(24, 27)
-    SLID = 27
+    FRICTION_READ = 27
 
     @classmethod
     def initial(cls) -> np.ndarray:
