@@ -18,9 +18,10 @@ from controller_helpers import (PI, T_CONTROL, RobotReference, actuation, d_dt, 
                                 phi_oat, reevaluate, start, step_once)
 from drake_hfp.systems.controller_base import ControllerModel, PDGains
 from drake_hfp.systems.hybrid_common import HybridState
-from drake_hfp.systems.tool_hybrid import AlignmentConfig, ToolHybrid, ToolHybridConfig
-from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, normal_filter_coefficients,
-                                                   normal_rate, update_normal_filter)
+from drake_hfp.systems.tool_hybrid import AlignmentConfig, FrictionEstimatorConfig, ToolHybrid, ToolHybridConfig
+from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, force_weight,
+                                                   normal_filter_coefficients, normal_rate, roll_keep, scaled_roll,
+                                                   update_normal_filter, without_roll)
 
 RNG = np.random.default_rng(11)
 GAINS = PDGains(kp=[400.0, 300.0, 500.0, 350.0, 450.0, 250.0], kv=[40.0, 35.0, 45.0, 38.0, 42.0, 30.0])
@@ -108,8 +109,8 @@ def test_follow_surface_rates_are_the_derivatives_of_the_target(trial):
     np.testing.assert_allclose(hdd[:3], d_dt(hdot_target), atol=1e-8)
 
 
-def test_follow_surface_holds_the_division_beyond_the_largest_tilt():
-    """Force axis 85° from u with max tilt 80°: 1/u_z is held at 1/cos 80°, continuous across the bound."""
+def test_follow_surface_regularises_the_division_beyond_the_largest_tilt():
+    """Beyond the largest tilt (80°) 1/u_z is u_z / cos² 80°: e* continuous at the bound and across u_z = 0."""
     cos_min = math.cos(math.radians(80.0))
     e_F = np.array([0.01, -0.02, 0.03])
     results = []
@@ -118,10 +119,53 @@ def test_follow_surface_holds_the_division_beyond_the_largest_tilt():
         e = np.concatenate((e_F, np.zeros(3)))
         follow_surface(e, np.zeros(6), np.zeros(6), u, np.zeros(3), cos_min)
         results.append(e[:3].copy())
-        uz = max(u[2], cos_min)
-        np.testing.assert_allclose(e[:3], e_F - e_F[2] / uz * u, atol=1e-15)
-    np.testing.assert_allclose(results[0], results[1], atol=1e-8)
+        inv = 1.0 / u[2] if u[2] >= cos_min else u[2] / cos_min**2
+        np.testing.assert_allclose(e[:3], e_F - e_F[2] * inv * u, atol=1e-15)
+    np.testing.assert_allclose(results[0], results[1], atol=1e-7)
     assert np.all(np.isfinite(results[2]))
+
+
+def test_follow_surface_is_continuous_on_a_wall_parallel_to_the_approach():
+    """e_F = (0, 0, 5 mm), force axis 89.9° and 90.1° from u: e*_x ∓0.29 mm, through 0 (the held 1/u_z jumped ±28.8 mm).
+
+    e*_x = −e_z (u_z / c²) u_x is Lipschitz in the tilt, slope e_z / c² (0.17 m/rad here).
+    """
+    cos_min = math.cos(math.radians(80.0))
+    out = []
+    for tilt in (89.9, 90.0, 90.1):
+        u = np.array([math.sin(math.radians(tilt)), 0.0, math.cos(math.radians(tilt))])
+        e = np.array([0.0, 0.0, 0.005, 0.0, 0.0, 0.0])
+        follow_surface(e, np.zeros(6), np.zeros(6), u, np.zeros(3), cos_min)
+        out.append(e[0])
+    assert abs(out[0] - out[2]) < 6e-4
+    assert abs(out[1]) < 1e-15  # u_z = cos 90° ≈ 6e-17: nothing to project along
+
+
+@pytest.mark.parametrize("tilt_deg", [84.0, 89.5, 90.4])
+def test_follow_surface_rates_are_the_derivatives_beyond_the_largest_tilt(tilt_deg):
+    """In the regularised band too, ḧ* is d/dt ḣ* while F turns at ω (finite differences)."""
+    cos_min = math.cos(math.radians(80.0))
+    R0 = exp_so3([0.0, math.radians(tilt_deg), 0.0])  # force axis tilt_deg from task z
+    u_T = np.array([0.0, 0.0, 1.0])
+    omega = np.array([0.3, -0.5, 0.2])
+    v0, a0 = np.array([0.02, -0.01, 0.04]), np.array([0.1, 0.05, -0.2])
+
+    def R(t):
+        return R0 @ exp_so3(omega * t)
+
+    def hdot_target(t):
+        Rt, v = R(t), v0 + a0 * t
+        w = Rt.T @ v
+        uz = (Rt.T @ u_T)[2]
+        inv = 1.0 / uz if abs(uz) >= cos_min else uz / cos_min**2
+        return w - w[2] * inv * (Rt.T @ u_T)
+
+    w = R0.T @ v0
+    hd = np.concatenate((w, np.zeros(3)))
+    hdd = np.concatenate((R0.T @ a0 - np.cross(omega, w), np.zeros(3)))
+    follow_surface(np.zeros(6), hd, hdd, R0.T @ u_T, omega, cos_min)
+    np.testing.assert_allclose(hd[:3], hdot_target(0.0), atol=1e-14)
+    np.testing.assert_allclose(hdd[:3], d_dt(hdot_target), atol=1e-7)
 
 
 def test_surface_following_config_checks():
@@ -167,6 +211,30 @@ def test_filter_tracks_a_direction_turning_at_constant_rate():
     for k in range(1, 501):
         update_normal_filter(d_f, d_rate, exp_so3(axis * rate * k * T_CONTROL) @ d0, coefficients)
     np.testing.assert_allclose(normal_rate(d_f, d_rate, 3.0), rate * axis, atol=5e-4)
+
+
+def test_roll_share_keeps_the_friction_coupling_at_half_the_loop():
+    """k = min(1, v / (2 Kv μ r)): k Kv μ r / v ≤ 1/2; 1 without friction; the roll part (along v) scaled by k."""
+    kv, r = 20.0, 0.01
+    assert roll_keep(0.05, 0.0, kv, r) == 1.0
+    for v, mu in ((0.05, 0.3), (0.02, 0.5), (0.005, 1.0)):
+        k = roll_keep(v, mu, kv, r)
+        assert k * kv * mu * r / v == pytest.approx(0.5, rel=1e-12) if k < 1.0 else k == 1.0
+    assert roll_keep(0.2, 0.3, kv, r) == 1.0  # fast: the coupling is small anyway
+    w, vx, vy = np.array([0.3, -0.2, 0.1]), 0.03, 0.04
+    along = (w[0] * vx + w[1] * vy) / (vx * vx + vy * vy) * np.array([vx, vy, 0.0])
+    np.testing.assert_allclose(scaled_roll(w, vx, vy, vx * vx + vy * vy, 0.25), w - 0.75 * along, atol=1e-15)
+    np.testing.assert_allclose(without_roll(w, vx, vy, vx * vx + vy * vy), w - along, atol=1e-15)
+
+
+def test_force_weight_is_a_smooth_step_from_the_gate():
+    """w_f = x²(3 − 2x), x = (|f| − 0.3)/(2 − 0.3): 0 at and under the gate, 1 from 2 N, C¹ at both ends."""
+    assert force_weight(0.2, 0.3, 2.0) == 0.0 and force_weight(0.3, 0.3, 2.0) == 0.0
+    assert force_weight(2.0, 0.3, 2.0) == 1.0 and force_weight(10.0, 0.3, 2.0) == 1.0
+    assert force_weight(1.15, 0.3, 2.0) == pytest.approx(0.5, abs=1e-12)
+    h = 1e-6
+    assert (force_weight(0.3 + h, 0.3, 2.0) - 0.0) / h < 1e-4  # flat at the gate
+    assert (1.0 - force_weight(2.0 - h, 0.3, 2.0)) / h < 1e-4  # and at full force
 
 
 # --- the LeafSystem -------------------------------------------------------------------------------------------
@@ -254,8 +322,30 @@ def test_surface_following_with_motion_uses_the_projected_rates(ref):
 
     e_star = R.T @ target_error_T(e_T, R[:, 2], u)
     h = ref.tool_twist(q, v)
-    expected = d_dt(hdot_target) + GAINS.kv_array[:3] * (hdot_target(0.0) - h[:3]) + GAINS.kp_array[:3] * e_star
+    h_star = R.T @ target_error_T(R @ h[:3], R[:, 2], u)  # the damping acts on the rate of e*: P ḣ
+    expected = d_dt(hdot_target) + GAINS.kv_array[:3] * (hdot_target(0.0) - h_star) + GAINS.kp_array[:3] * e_star
     np.testing.assert_allclose(h_dd[:2], expected[:2], atol=2e-7)
+
+
+def test_surface_following_does_not_damp_motion_along_the_approach_axis(ref):
+    """Tool tilted 28°, moving at 2 cm/s along the approach axis (task z) onto the path's projection: ḧ_x,y = 0.
+
+    The rate of e* is 0 there (P u = 0); damping the unprojected ḣ gave −Kv s (R_TCᵀ u)_x,y, a steady lag of
+    (Kv/Kp) s tan θ.
+    """
+    q = tilted_q(ref)
+    p, R = ref.pose(q)
+    J = ref.J_C(q)
+    speed = 0.02
+    v = np.linalg.solve(J, np.concatenate((R.T @ [0.0, 0.0, -speed], np.zeros(3))))
+    e_T = np.array([0.0, 0.0, -0.02])  # the path straight under the tool: e* = 0
+    y_des = np.concatenate((p + e_T, oat_of(R, np.zeros(3))))
+    controller = make(surface_following=SurfaceFollowingConfig(enabled=True))
+    _, ctx = in_contact(controller, ref, q, v, PRESS, y_des)
+    h_dd = commanded_h_dd(ref, q, v, reevaluate(controller, ctx)[0], PRESS)
+    np.testing.assert_allclose(h_dd[:2], 0.0, atol=1e-8)
+    unprojected = -GAINS.kv_array[:2] * (R.T @ [0.0, 0.0, -speed])[:2]  # what the old damping commanded
+    assert np.abs(unprojected).max() > 0.2
 
 
 def test_surface_following_is_off_before_the_impact(ref):
@@ -271,15 +361,17 @@ def test_surface_following_is_off_before_the_impact(ref):
     np.testing.assert_allclose(taus[1], taus[0], atol=1e-12)
 
 
-def rotating_press(k, axis, rate, R):
+def rotating_press(k, axis, rate, R, magnitude=10.0):
     """The sensed wrench in C at sample k when the push direction turns at ``rate`` about ``axis`` (in T)."""
     d_T = exp_so3(axis * rate * k * T_CONTROL) @ R[:, 2]
-    return np.concatenate((-10.0 * R.T @ d_T, np.zeros(3)))
+    return np.concatenate((-magnitude * R.T @ d_T, np.zeros(3)))
 
 
-def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref):
+@pytest.mark.parametrize("magnitude", [10.0, 0.6])
+def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref, magnitude):
     """A push direction turning at 0.4 rad/s while the ball slides at 5 cm/s: after 0.5 s the tilt command is
-    Kp e_align + Kv (w ω_n − ω) with ω_n the true rate (in C) and w = |v|⁴/(|v|⁴ + v_half⁴)."""
+    Kp e_align + Kv (w w_f ω_n − ω) with ω_n the true rate (in C), w = |v|⁴/(|v|⁴ + v_half⁴) and w_f the smooth
+    step of |f| from the loss threshold (0.3 N) to feedforward_full_force (2 N): 1 at 10 N, 0.085 at 0.6 N."""
     q = tilted_q(ref)
     p, R = ref.pose(q)
     J = ref.J_C(q)
@@ -287,28 +379,33 @@ def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref):
     y_des = np.concatenate((p, oat_of(R, np.zeros(3))))
     axis, rate = unit(np.cross(R[:, 2], [1.0, 0.0, 0.0])), 0.4
     align = AlignmentConfig(kp=150.0, kv=25.0, feedforward=True, feedforward_bandwidth=30.0)
-    controller = make(alignment=align)
-    simulator, ctx = in_contact(controller, ref, q, v, rotating_press(0, axis, rate, R), y_des)
+    # the estimator off: the fixed, unaligned tool sees the push turn 11° against its velocity, which it
+    # would read as friction (tested in test_tool_hybrid_options.py)
+    controller = make(alignment=align, friction_estimator=FrictionEstimatorConfig(enabled=False))
+    impact = rotating_press(0, axis, rate, R)  # the impact detection needs 1 N
+    simulator, ctx = in_contact(controller, ref, q, v, impact, y_des)
     x = hybrid_state(controller, ctx)
     np.testing.assert_allclose(x[HybridState.NORMAL], R[:, 2], atol=1e-12)  # reset at the switch
     np.testing.assert_array_equal(x[HybridState.NORMAL_RATE], 0.0)
     for k in range(1, 501):
-        controller.GetInputPort("wrench_C").FixValue(ctx, rotating_press(k, axis, rate, R))
+        controller.GetInputPort("wrench_C").FixValue(ctx, rotating_press(k, axis, rate, R, magnitude))
         step_once(simulator)
-    wrench = rotating_press(500, axis, rate, R)
+    wrench = rotating_press(500, axis, rate, R, magnitude)
     tau, _ = reevaluate(controller, ctx, wrench_C=wrench)
     h_dd = commanded_h_dd(ref, q, v, tau, wrench)
     d = -wrench[:3] / np.linalg.norm(wrench[:3])  # the push direction in C
     tilt = np.cross([0.0, 0.0, 1.0], d)
     e_align = math.atan2(np.linalg.norm(tilt), d[2]) * unit(tilt)
     speed = 0.05  # (0.04, −0.03) m/s
-    weight = speed**4 / (speed**4 + align.feedforward_half_speed**4)
+    x_f = (magnitude - 0.3) / (align.feedforward_full_force - 0.3)
+    force_weight = 1.0 if magnitude >= align.feedforward_full_force else x_f**2 * (3.0 - 2.0 * x_f)
+    weight = speed**4 / (speed**4 + align.feedforward_half_speed**4) * force_weight
     omega = ref.tool_twist(q, v)[3:]
     expected = align.kp * e_align[:2] + align.kv * (weight * (R.T @ (rate * axis))[:2] - omega[:2])
-    np.testing.assert_allclose(h_dd[3:5], expected, atol=0.02 * align.kv * rate)
-    no_ff = make(alignment=AlignmentConfig(kp=150.0, kv=25.0))
-    _, ctx2 = in_contact(no_ff, ref, q, v, wrench, y_des)
-    h_dd0 = commanded_h_dd(ref, q, v, reevaluate(no_ff, ctx2)[0], wrench)
+    np.testing.assert_allclose(h_dd[3:5], expected, atol=0.02 * align.kv * rate * force_weight)
+    no_ff = make(alignment=AlignmentConfig(kp=150.0, kv=25.0), friction_estimator=FrictionEstimatorConfig(enabled=False))
+    _, ctx2 = in_contact(no_ff, ref, q, v, impact, y_des)
+    h_dd0 = commanded_h_dd(ref, q, v, reevaluate(no_ff, ctx2, wrench_C=wrench)[0], wrench)
     np.testing.assert_allclose(h_dd0[3:5], align.kp * e_align[:2] - align.kv * omega[:2], atol=1e-8)
 
 
@@ -339,3 +436,85 @@ def test_axis_and_force_direction_share_one_check(bad):
     with pytest.raises(ValueError, match=r"^direction needs 3 finite entries, not all 0"):
         ForceAxisConfig(direction=bad)
     np.testing.assert_allclose(ForceAxisConfig(direction=[0.0, 0.6, 0.8]).unit(), [0.0, 0.6, 0.8], atol=1e-15)
+
+
+# --- the friction estimate in the loop (on by default) ------------------------------------------------------
+
+
+def sliding_inputs(ref, q, speed_C):
+    """q̇ for a tool velocity ``speed_C`` (3, in C) without rotation, and y_des at the tool's pose."""
+    p, R = ref.pose(q)
+    v = np.linalg.solve(ref.J_C(q), np.concatenate((speed_C, np.zeros(3))))
+    return v, np.concatenate((p, oat_of(R, np.zeros(3))))
+
+
+def alignment_command(kp, d):
+    """Kp e_align for the push direction d (in C): the rotation vector from tool z to d, x and y."""
+    tilt = np.cross([0.0, 0.0, 1.0], d)
+    return kp * math.atan2(np.linalg.norm(tilt), d[2]) * unit(tilt)[:2]
+
+
+def test_friction_estimate_removes_nothing_without_friction(ref):
+    """Frictionless sliding (f ⟂ v, the push 4° off tool z): μ̂ stays 0 and the default controller (estimator on)
+    commands exactly what the estimator off does, step after step."""
+    q = tilted_q(ref)
+    d = unit([0.05, -0.04, 1.0])  # the push direction in C (the surface normal)
+    slide = 0.05 * unit(np.cross(d, [0.3, 1.0, 0.0]))  # tangent to the surface
+    v, y_des = sliding_inputs(ref, q, slide)
+    wrench = np.concatenate((-10.0 * d, np.zeros(3)))
+    taus = []
+    for enabled in (True, False):
+        controller = make(friction_estimator=FrictionEstimatorConfig(enabled=enabled))
+        simulator, ctx = in_contact(controller, ref, q, v, wrench, y_des)
+        for _ in range(200):
+            step_once(simulator)
+        taus.append(actuation(controller, ctx))
+        if enabled:
+            assert hybrid_state(controller, ctx)[HybridState.FRICTION] < 1e-12
+    np.testing.assert_array_equal(taus[0], taus[1])
+
+
+def test_friction_estimate_aligns_with_the_normal_while_sliding_and_holds_it_at_rest(ref):
+    """μ = 0.3: sliding at 5 cm/s the sensed push leans 16.7° back, yet the tilt command turns tool z onto the
+    normal; μ̂ is learned (τ = 0.1 s here). At rest, static friction leaning 12° sideways (inside the cone) leaves the
+    normal estimate where it was; leaning 26.6° (μ 0.5, outside) turns it toward the push until the push is on
+    the cone (16.7° from it)."""
+    q = tilted_q(ref)
+    align = AlignmentConfig(feedforward=False)
+    # sliding weight 1 − 4e-8 at 5 cm/s (half_speed 10 µm/s): the friction part is removed in full
+    controller = make(alignment=align, friction_estimator=FrictionEstimatorConfig(half_speed=1e-5, friction_time_constant=0.1))
+    _, R = ref.pose(q)
+    n = unit([0.05, -0.04, 1.0])  # the inward normal, in C
+    s = unit(np.cross(n, [0.3, 1.0, 0.0]))  # the sliding direction
+    side = np.cross(n, s)
+    v, y_des = sliding_inputs(ref, q, 0.05 * s)
+    sliding = np.concatenate((-10.0 * n - 3.0 * s, np.zeros(3)))  # friction opposes the motion
+    simulator, ctx = in_contact(controller, ref, q, v, sliding, y_des)
+    for _ in range(400):
+        step_once(simulator)
+    x = hybrid_state(controller, ctx)
+    assert 0.28 < x[HybridState.FRICTION] < 0.3
+    slid = R.T @ x[HybridState.NORMAL_ESTIMATE]
+    np.testing.assert_allclose(slid, n, atol=1e-7)
+    h_dd = commanded_h_dd(ref, q, v, reevaluate(controller, ctx)[0], sliding)
+    omega = ref.tool_twist(q, v)[3:]
+    np.testing.assert_allclose(h_dd[3:5], alignment_command(align.kp, n) - align.kv * omega[:2], atol=1e-4)
+
+    rest = np.zeros(6)
+    for lean, held in ((0.21, True), (0.5, False)):  # tan of the static friction's lean: 12°, 26.6°
+        wrench = np.concatenate((-10.0 * n - 10.0 * lean * side, np.zeros(3)))
+        controller.GetInputPort("estimated_state").FixValue(ctx, np.concatenate((q, rest)))
+        controller.GetInputPort("wrench_C").FixValue(ctx, wrench)
+        for _ in range(20):
+            step_once(simulator)
+        estimate = R.T @ hybrid_state(controller, ctx)[HybridState.NORMAL_ESTIMATE]
+        push = -wrench[:3] / np.linalg.norm(wrench[:3])
+        h_dd = commanded_h_dd(ref, q, rest, reevaluate(controller, ctx)[0], wrench)
+        np.testing.assert_allclose(h_dd[3:5], alignment_command(align.kp, estimate), atol=1e-8)
+        if held:
+            np.testing.assert_allclose(estimate, slid, atol=1e-15)
+        else:
+            mu = hybrid_state(controller, ctx)[HybridState.FRICTION]
+            cone = math.degrees(math.atan(mu))
+            assert math.degrees(math.acos(min(1.0, estimate @ push))) == pytest.approx(cone, abs=1e-6)
+            assert abs(estimate @ s) < 1e-9  # turned in the plane of n and the push

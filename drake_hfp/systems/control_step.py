@@ -28,8 +28,11 @@ from drake_hfp.kernel.algorithms import (_frame_kinematics, _inverse_dynamics, _
 from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into
 from drake_hfp.systems.contact_loss import count_weak, inertial_force_into, low_pass_into, search_advance
 from drake_hfp.systems.hybrid_common import CONTACT, FREE, LOST, HybridState, force_loop_nu, impact_switch
-from drake_hfp.systems.tool_hybrid_options import contact_point_velocity, normal_force_estimate, sliding_weight
-from drake_hfp.systems.tool_hybrid_surface import follow_surface, normal_rate, update_normal_filter, without_roll
+from drake_hfp.systems.tool_hybrid_options import (contact_point_velocity_along, friction_belief, friction_split,
+                                                   normal_force_estimate, normal_within_cone, sliding_weight,
+                                                   update_friction)
+from drake_hfp.systems.tool_hybrid_surface import (follow_surface, force_weight, normal_rate, projected_rate_damping,
+                                                   roll_keep, scaled_roll, update_normal_filter)
 
 __all__ = ["joint_step", "task_step", "tool_step", "damped_solve_into", "alignment_error", "WORK_SIZE",
            "U_SIZE", "P_SIZE", "STEP_SINGULAR"]
@@ -63,7 +66,9 @@ P_SELECT, P_PUSH = 67, 70         # selected task axes (3 of 0/1), push directio
 # tool hybrid, contact loss (drake_hfp.systems.contact_loss): search distance, filter coefficient, load mass,
 # its centre of mass from C in F (3)
 P_LOSS_SEARCH, P_LOSS_ALPHA, P_LOAD_M, P_LOAD_R = 73, 74, 75, 76
-P_SIZE = 79
+P_EST_GAIN, P_EST_MIN = 79, 80   # friction estimator: μ̂ filter gain per period, smallest μ̂ believed
+P_FF_FULL = 81                    # feed-forward: |f| from which it is fed in full
+P_SIZE = 82
 
 # --- the work buffer ----------------------------------------------------------------------------
 W_J, W_JDV, W_V = 0, 36, 42       # Jacobian (6×6), J̇q̇ (6), twist (6)
@@ -87,6 +92,8 @@ _X_IN0, _X_IN1 = HybridState.INERTIAL.start, HybridState.INERTIAL.stop
 _X_LP0, _X_LP1 = HybridState.LOSS_P.start, HybridState.LOSS_P.stop
 _X_LA0, _X_LA1 = HybridState.LOSS_AXIS.start, HybridState.LOSS_AXIS.stop
 _X_SEARCH = HybridState.SEARCH
+_X_MU, _X_NE0, _X_NE1 = HybridState.FRICTION, HybridState.NORMAL_ESTIMATE.start, HybridState.NORMAL_ESTIMATE.stop
+_X_READ = HybridState.FRICTION_READ
 
 STEP_SINGULAR = -1.0  # task_step's return value at the OAT singularity A = ±π/2
 _Z_AXIS = np.array([0.0, 0.0, 1.0])  # the force axis in the force frame F
@@ -460,13 +467,16 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, nu) -> None:
         axis = p[P_SF_AXIS:P_SF_AXIS + 3]
         follow_surface(e, hd, hdd, _mul3t(R_TF, axis, w[W_B:W_B + 3]), hdot[3:], p[P_SF_COSMIN])
     _position_nu(p, w, nu)
+    if x[_X_MODE] != FREE and p[P_SF] > 0.0:
+        projected_rate_damping(nu, hdot, _mul3t(R_TF, p[P_SF_AXIS:P_SF_AXIS + 3], np.empty(3)), p[P_KV],
+                               p[P_KV + 1], p[P_SF_COSMIN])
     if x[_X_MODE] == FREE and p[P_APP] > 0.0:
         kp, kv = p[P_KP + 2], p[P_KV + 2]
         if kv > 0 and hd[2] + kp / kv * e[2] > p[P_APP_SPEED]:
             nu[2] = kv * (p[P_APP_SPEED] - hdot[2])
     if x[_X_MODE] != FREE:
         switched = _update_contact_loss(p, x, evidence, p_TC, R_TF, dt) or switched
-        f = _controlled_force(p, w)
+        f = _controlled_force(p, x, w, R_TF, dt, switched)
         _contact_nu(p, u, x, w, f, R_TF, nu, not switched)
         _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu)
     if dt > 0:
@@ -572,14 +582,85 @@ def _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu) -> None:
 
 
 @numba.njit(cache=True)
-def _controlled_force(p, w) -> np.ndarray:
-    """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction)."""
+def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
+    """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction).
+
+    μ̂ is learned while the contact point slips tangent to the normal estimate (a tool turning about the
+    ball centre counts, an approach does not). Once it is believed
+    (:func:`~drake_hfp.systems.tool_hybrid_options.friction_belief`, b), the estimate f − w b a_f v̂
+    removes the friction part along the contact point's velocity with the sliding weight w
+    (:func:`~drake_hfp.systems.tool_hybrid_options.normal_force_estimate`) and the alignment turns to
+    the normal estimate of :func:`_update_normal_estimate` (held within the friction cone at rest).
+    Below the belief the sensed force is used as it is (a frictionless surface: nothing removed).
+    """
     wrench, hdot = w[W_WR:W_WR + 6], w[W_V:W_V + 6]
     if p[P_EST] <= 0.0:
         return wrench[:3].copy()
-    v = contact_point_velocity(hdot[:3], hdot[3:], p[P_EST_R])
+    f = wrench[:3]
+    d = _contact_direction(p, x, f, R_TF)
+    v = contact_point_velocity_along(hdot[:3], hdot[3:], p[P_EST_R], d)
     weight = sliding_weight(v, _Z_AXIS, p[P_EST_VHALF], p[P_EST_TILT])
-    return normal_force_estimate(wrench[:3], v, weight, p[P_EST_MU])
+    slip = sliding_weight(v, d, p[P_EST_VHALF], p[P_EST_TILT])  # the contact point slips, tangent to the normal
+    sliding = sliding_weight(hdot[:3], d, p[P_EST_VHALF], p[P_EST_TILT]) ** 4  # the ball centre clearly slides
+    if dt > 0 and x[_X_MODE] == CONTACT:
+        x[_X_MU] = update_friction(x[_X_MU], f, v, slip, p[P_EST_MU], p[P_EST_GAIN])
+        a_friction, perp = friction_split(f, v, p[P_EST_MU])
+        x[_X_READ] = -a_friction / perp * slip if perp > 0.0 else 0.0
+    belief = friction_belief(x[_X_MU], p[P_EST_MIN])
+    if dt > 0 or reset:
+        f_n = normal_force_estimate(f, v, belief, p[P_EST_MU])
+        _update_normal_estimate(p, x, f, f_n, sliding, x[_X_MU] * belief, R_TF, reset)
+    return normal_force_estimate(f, v, weight * belief, p[P_EST_MU])
+
+
+@numba.njit(cache=True)
+def _contact_direction(p, x, f, R_TF) -> np.ndarray:
+    """Where the contact point is from the ball centre (unit, in F): the normal estimate, else −f/|f|, else z."""
+    n = x[_X_NE0:_X_NE1]
+    if x[_X_MODE] == CONTACT and not (n[0] == 0.0 and n[1] == 0.0 and n[2] == 0.0):
+        return _mul3t(R_TF, n, np.empty(3))
+    norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    if norm < p[P_LOSS_F]:
+        return _Z_AXIS
+    return -f / norm
+
+
+@numba.njit(cache=True)
+def _update_normal_estimate(p, x, f, f_n, weight, tan_cone, R_TF, reset) -> None:
+    """The push direction (in T) the alignment turns to: the estimate's while sliding, held at rest.
+
+    n ← normalise((1 − w) n_cone + w d_n): d_n the direction of the normal-force estimate, n_cone the
+    last estimate turned just enough that the sensed direction lies within the friction cone atan μ̂
+    around it (:func:`~drake_hfp.systems.tool_hybrid_options.normal_within_cone`; static friction at
+    rest holds the force anywhere in the cone), w = w_s⁴ of the sliding weight w_s: the velocity's
+    direction is that of the slip only while the ball clearly slides (at a few mm/s it carries the
+    penetration rate and the tool's wobble). Restarts at d_n at the switch and on re-contact; holds
+    below the loss threshold.
+    """
+    norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    norm_n = math.sqrt(f_n[0] * f_n[0] + f_n[1] * f_n[1] + f_n[2] * f_n[2])
+    if norm < p[P_LOSS_F] or norm_n == 0.0:
+        return
+    d_n = _mul3(R_TF, -f_n / norm_n, np.empty(3))
+    n = x[_X_NE0:_X_NE1]
+    if reset or (n[0] == 0.0 and n[1] == 0.0 and n[2] == 0.0):
+        n[:] = d_n
+        return
+    cone = normal_within_cone(n, _mul3(R_TF, -f / norm, np.empty(3)), tan_cone)
+    m = (1.0 - weight) * cone + weight * d_n
+    n[:] = m / math.sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2])
+
+
+@numba.njit(cache=True)
+def _alignment_force(p, x, f, R_TF) -> np.ndarray:
+    """The force the alignment turns tool z against: f, or |f| along the normal estimate once friction is believed."""
+    if p[P_EST] <= 0.0 or friction_belief(x[_X_MU], p[P_EST_MIN]) <= 0.0:
+        return f
+    n = x[_X_NE0:_X_NE1]
+    if n[0] == 0.0 and n[1] == 0.0 and n[2] == 0.0:
+        return f
+    norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    return -norm * _mul3t(R_TF, n, np.empty(3))
 
 
 @numba.njit(cache=True)
@@ -617,25 +698,45 @@ def _impedance_nu(p, tau, f_des, f_des_dot, f, f_switch, rate) -> float:
 
 @numba.njit(cache=True)
 def _tilt_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
-    """ν_rx,ry = Kp e_align + Kv (w_v ω_n − ω) (§4.3 alignment toward f; ω_n = 0 without the feed-forward).
+    """ν_rx,ry = Kp e_align + Kv (w_v w_f ω_n − ω) (§4.3 alignment; ω_n = 0 without the feed-forward).
 
-    ω_n is the rate of the *sensed* force direction, weighted by the sliding speed
-    w_v = |v|⁴/(|v|⁴ + v½⁴); with the friction estimator on, its roll part about the sliding direction is
-    left out (:func:`~drake_hfp.systems.tool_hybrid_surface.without_roll`).
+    e_align turns tool z toward f, or toward the normal estimate once friction is believed
+    (:func:`_alignment_force`). ω_n is the rate of the *sensed* force direction, weighted by the sliding
+    speed w_v = |v|⁴/(|v|⁴ + v½⁴) and by the force w_f (a smooth step from the loss threshold to
+    ``feedforward_full_force``, :func:`~drake_hfp.systems.tool_hybrid_surface.force_weight`); with
+    the estimator on its roll part about the sliding direction is scaled by
+    :func:`~drake_hfp.systems.tool_hybrid_surface.roll_keep` for the friction of :func:`_roll_friction`
+    (docs/surface_following.md).
     """
     hdot = w[W_V:W_V + 6]
-    e_align = alignment_error(f, p[P_LOSS_F])
+    e_align = alignment_error(_alignment_force(p, x, f, R_TF), p[P_LOSS_F])
     r0, r1 = 0.0, 0.0
     if p[P_FF] > 0.0:
         v2 = hdot[0] * hdot[0] + hdot[1] * hdot[1]
         vh2 = p[P_FF_VHALF] * p[P_FF_VHALF]
-        weight = v2 * v2 / (v2 * v2 + vh2 * vh2)
-        rate = _normal_feedforward(p, x, w[W_WR:W_WR + 3], R_TF, dt, reset) * weight
+        sensed = w[W_WR:W_WR + 3]
+        weight = v2 * v2 / (v2 * v2 + vh2 * vh2) * force_weight(
+            math.sqrt(sensed[0] ** 2 + sensed[1] ** 2 + sensed[2] ** 2), p[P_LOSS_F], p[P_FF_FULL])
+        rate = _normal_feedforward(p, x, sensed, R_TF, dt, reset) * weight
         if p[P_EST] > 0.0:
-            rate = without_roll(rate, hdot[0], hdot[1], v2)
+            rate = scaled_roll(rate, hdot[0], hdot[1], v2, roll_keep(math.sqrt(v2), _roll_friction(p, x), p[P_AL_KV],
+                                                                     p[P_EST_R]))
         r0, r1 = rate[0], rate[1]
     nu[3] = p[P_AL_KP] * e_align[0] + p[P_AL_KV] * (r0 - hdot[3])
     nu[4] = p[P_AL_KP] * e_align[1] + p[P_AL_KV] * (r1 - hdot[4])
+
+
+@numba.njit(cache=True)
+def _roll_friction(p, x) -> float:
+    """The friction the roll feed-forward is scaled for: max(b μ̂, b_now μ_now), b the belief of each.
+
+    μ_now = |a_f|/|f_⊥| times the slip weight, this sample's reading of the friction opposing the
+    contact point's slip (:func:`~drake_hfp.systems.tool_hybrid_options.friction_split`): it is there
+    from the first sample of a slide, before μ̂ is learned; on a frictionless surface it reads the
+    few hundredths of a not quite tangent velocity.
+    """
+    now = x[_X_READ]
+    return max(x[_X_MU] * friction_belief(x[_X_MU], p[P_EST_MIN]), now * friction_belief(now, p[P_EST_MIN]))
 
 
 @numba.njit(cache=True)

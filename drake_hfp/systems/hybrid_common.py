@@ -19,6 +19,9 @@ inertial   6     the tool's predicted inertial force m a_cm in F of the last two
 loss_p     3     tool position p_TC at the declared loss, in T, m (the search's origin)
 loss_axis  3     force axis in T at the declared loss (the search's direction)
 search     1     distance searched along loss_axis since the loss, m
+friction   1     friction coefficient μ̂ learned while sliding (tool hybrid, friction estimate)
+n_est      3     the surface normal estimate the alignment turns to, push direction in T (friction estimate)
+mu_now     1     this sample's friction reading |a_f|/|f_⊥| times the slip weight (friction estimate)
 =========  ====  ==========================================================
 """
 
@@ -41,7 +44,7 @@ FREE, CONTACT, LOST = 0.0, 1.0, 2.0
 class HybridState:
     """Slices of the hybrid controllers' discrete state vector (see module docstring)."""
 
-    SIZE = 39
+    SIZE = 44
     MODE, T_SWITCH, IMPACTS, LOSSES = 0, 1, 2, 3
     INTEGRAL = slice(4, 10)
     F_PREV = slice(10, 16)
@@ -53,6 +56,9 @@ class HybridState:
     LOSS_P = slice(32, 35)
     LOSS_AXIS = slice(35, 38)
     SEARCH = 38
+    FRICTION = 39
+    NORMAL_ESTIMATE = slice(40, 43)
+    FRICTION_READ = 43
 
     @classmethod
     def initial(cls) -> np.ndarray:
