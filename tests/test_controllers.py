@@ -13,32 +13,65 @@ import math
 
 import numpy as np
 import pytest
+from controller_helpers import (
+    PI,
+    T_CONTROL,
+    R_oat,
+    RobotReference,
+    actuation,
+    clipped,
+    d_dt,
+    exp_so3,
+    hybrid_state,
+    oat_of,
+    phi_oat,
+    reevaluate,
+    rot_z,
+    start,
+    step_once,
+    tool_offset_reference,
+    wrap,
+)
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from controller_helpers import (PI, T_CONTROL, RobotReference, actuation, clipped, d_dt, exp_so3, hybrid_state,
-                                oat_of, phi_oat, R_oat, reevaluate, rot_z, start, step_once, tool_offset_reference,
-                                wrap)
 from drake_hfp import puma_kinematics as pk
 from drake_hfp.frames import twist_angle_about_z
 from drake_hfp.oat import R_from_oat
 from drake_hfp.robot import add_puma560
-from drake_hfp.systems.controller_base import (ControllerModel, DampedLeastSquaresConfig, PDGains,
-                                               PoseReferenceController, TorqueController, damped_solve)
-from drake_hfp.systems.hybrid_common import HybridState, ForceLoopConfig, ImpactDetectionConfig
+from drake_hfp.systems.controller_base import (
+    ControllerModel,
+    DampedLeastSquaresConfig,
+    PDGains,
+    PoseReferenceController,
+    TorqueController,
+    damped_solve,
+)
+from drake_hfp.systems.hybrid_common import ForceLoopConfig, HybridState, ImpactDetectionConfig
 from drake_hfp.systems.joint_ct import JointComputedTorque, JointComputedTorqueConfig
 from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 from drake_hfp.systems.task_hybrid import TaskHybrid, TaskHybridConfig
 from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
-from drake_hfp.systems.tool_hybrid import (AlignmentConfig, ContactLossConfig, SurfaceFollowingConfig, ToolHybrid,
-                                           ToolHybridConfig, alignment_error)
+from drake_hfp.systems.tool_hybrid import (
+    AlignmentConfig,
+    ContactLossConfig,
+    SurfaceFollowingConfig,
+    ToolHybrid,
+    ToolHybridConfig,
+    alignment_error,
+)
 
 KP, KV = 400.0, 40.0  # default PDGains
 ALL = ("joint_ct", "task_ct", "tool_ct", "task_hybrid", "tool_hybrid")
-CLASSES = {"joint_ct": JointComputedTorque, "task_ct": TaskComputedTorque, "tool_ct": ToolComputedTorque,
-           "task_hybrid": TaskHybrid, "tool_hybrid": ToolHybrid}
+CLASSES = {
+    "joint_ct": JointComputedTorque,
+    "task_ct": TaskComputedTorque,
+    "tool_ct": ToolComputedTorque,
+    "task_hybrid": TaskHybrid,
+    "tool_hybrid": ToolHybrid,
+}
 
 # Non-uniform gains, so a swapped or mis-indexed gain shows.
 GAINS = PDGains(kp=[400.0, 300.0, 500.0, 350.0, 450.0, 250.0], kv=[40.0, 35.0, 45.0, 38.0, 42.0, 30.0])
@@ -72,26 +105,35 @@ def make(name, gains=None, **hybrid):
     if name == "tool_ct":
         return ToolComputedTorque(model, ToolComputedTorqueConfig(gains=gains or PDGains()))
     if name == "task_hybrid":
-        return TaskHybrid(model, TaskHybridConfig(position=TaskComputedTorqueConfig(gains=gains or PDGains()),
-                                                  **hybrid))
+        return TaskHybrid(
+            model, TaskHybridConfig(position=TaskComputedTorqueConfig(gains=gains or PDGains()), **hybrid)
+        )
     if name == "tool_hybrid":
-        return ToolHybrid(model, ToolHybridConfig(position=ToolComputedTorqueConfig(gains=gains or PDGains()),
-                                                  **hybrid))
+        return ToolHybrid(
+            model, ToolHybridConfig(position=ToolComputedTorqueConfig(gains=gains or PDGains()), **hybrid)
+        )
     raise KeyError(name)
 
 
-def inputs(controller, ref, q, v=None, *, y_des=None, yd=None, ydd=None, q_des=None, qd=None, qdd=None,
-           wrench=None, f_des=10.0):
+def inputs(
+    controller, ref, q, v=None, *, y_des=None, yd=None, ydd=None, q_des=None, qd=None, qdd=None, wrench=None, f_des=10.0
+):
     """Input values: by default the reference is the current pose at rest, no wrench, f_des = 10 N."""
     v = np.zeros(6) if v is None else v
     values = {"estimated_state": np.concatenate((q, v))}
     zero = np.zeros(6)
     if controller.HasInputPort("q_des"):
-        values.update(q_des=q if q_des is None else q_des, qdot_des=zero if qd is None else qd,
-                      qddot_des=zero if qdd is None else qdd)
+        values.update(
+            q_des=q if q_des is None else q_des,
+            qdot_des=zero if qd is None else qd,
+            qddot_des=zero if qdd is None else qdd,
+        )
     if controller.HasInputPort("y_des"):
-        values.update(y_des=ref.y(q, np.zeros(3)) if y_des is None else y_des, ydot_des=zero if yd is None else yd,
-                      yddot_des=zero if ydd is None else ydd)
+        values.update(
+            y_des=ref.y(q, np.zeros(3)) if y_des is None else y_des,
+            ydot_des=zero if yd is None else yd,
+            yddot_des=zero if ydd is None else ydd,
+        )
     if controller.HasInputPort("f_des"):  # hybrids: the wrench port is required
         values.update(f_des=f_des, f_des_dot=0.0, wrench_C=zero if wrench is None else wrench)
     elif wrench is not None:
@@ -107,17 +149,30 @@ def test_controllers_are_leaf_systems_with_their_ports(name):
     assert issubclass(cls, LeafSystem) and issubclass(cls, TorqueController)
     assert issubclass(cls, PoseReferenceController) == (name != "joint_ct")
     controller = make(name)
-    inputs_ = [(controller.get_input_port(i).get_name(), controller.get_input_port(i).size())
-               for i in range(controller.num_input_ports())]
-    reference = [("q_des", 6), ("qdot_des", 6), ("qddot_des", 6)] if name == "joint_ct" else \
-        [("y_des", 6), ("ydot_des", 6), ("yddot_des", 6)]
-    hybrid = [("wrench_C", 6), ("f_des", 1), ("f_des_dot", 1)] if "hybrid" in name else \
-        [("wrench_C", 6)] if name == "tool_ct" else []
+    inputs_ = [
+        (controller.get_input_port(i).get_name(), controller.get_input_port(i).size())
+        for i in range(controller.num_input_ports())
+    ]
+    reference = (
+        [("q_des", 6), ("qdot_des", 6), ("qddot_des", 6)]
+        if name == "joint_ct"
+        else [("y_des", 6), ("ydot_des", 6), ("yddot_des", 6)]
+    )
+    hybrid = (
+        [("wrench_C", 6), ("f_des", 1), ("f_des_dot", 1)]
+        if "hybrid" in name
+        else [("wrench_C", 6)]
+        if name == "tool_ct"
+        else []
+    )
     assert inputs_ == [("estimated_state", 12)] + reference + hybrid
-    outputs = [(controller.get_output_port(i).get_name(), controller.get_output_port(i).size())
-               for i in range(controller.num_output_ports())]
-    assert outputs == [("actuation", 6), ("torque_clipped", 1)] + ([("mode", 1), ("t_switch", 1)] if "hybrid" in name
-                                                                  else [])
+    outputs = [
+        (controller.get_output_port(i).get_name(), controller.get_output_port(i).size())
+        for i in range(controller.num_output_ports())
+    ]
+    assert outputs == [("actuation", 6), ("torque_clipped", 1)] + (
+        [("mode", 1), ("t_switch", 1)] if "hybrid" in name else []
+    )
 
 
 def test_each_config_declares_its_kind():
@@ -125,8 +180,13 @@ def test_each_config_declares_its_kind():
     from drake_hfp.systems.controller_base import JOINT_CT, TASK_CT, TASK_HYBRID, TOOL_CT, TOOL_HYBRID
     from drake_hfp.systems.hybrid_common import is_hybrid_config
 
-    kinds = {JointComputedTorqueConfig: JOINT_CT, TaskComputedTorqueConfig: TASK_CT, ToolComputedTorqueConfig: TOOL_CT,
-             TaskHybridConfig: TASK_HYBRID, ToolHybridConfig: TOOL_HYBRID}
+    kinds = {
+        JointComputedTorqueConfig: JOINT_CT,
+        TaskComputedTorqueConfig: TASK_CT,
+        ToolComputedTorqueConfig: TOOL_CT,
+        TaskHybridConfig: TASK_HYBRID,
+        ToolHybridConfig: TOOL_HYBRID,
+    }
     for config_class, kind in kinds.items():
         assert config_class.KIND == kind and config_class().KIND == kind
         assert is_hybrid_config(config_class()) == (config_class in (TaskHybridConfig, ToolHybridConfig))
@@ -146,11 +206,13 @@ def test_reference_kinematics_match_drake(ref, config):
     X = plant.CalcRelativeTransform(ctx, robot.task, robot.tool_tip)
     p, R = ref.pose(q)
     assert np.abs(X.translation() - p).max() < 1e-12 and np.abs(X.rotation().matrix() - R).max() < 1e-12
-    J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3), robot.task,
-                                          robot.task)
+    J = plant.CalcJacobianSpatialVelocity(
+        ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3), robot.task, robot.task
+    )
     assert np.abs(np.vstack((J[3:], J[:3])) - ref.J_T(q)).max() < 1e-12
-    A = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3), robot.task,
-                                          robot.task)
+    A = plant.CalcBiasSpatialAcceleration(
+        ctx, JacobianWrtVariable.kV, robot.tool_tip, np.zeros(3), robot.task, robot.task
+    )
     fd = d_dt(lambda t: ref.J_T(q + V_TEST * t) @ V_TEST)
     assert np.abs(fd - np.concatenate((A.translational(), A.rotational()))).max() < 1e-10
     oat = np.array([0.3, -0.4, 1.1])
@@ -330,12 +392,12 @@ def test_cartesian_controllers_use_damped_inverse_near_singularity(ref, name, q5
     dls = controller.config.dls
     w = abs(np.linalg.det(J))
     assert w < dls.manipulability_threshold
-    lam2 = dls.max_damping ** 2 * (1.0 - w / dls.manipulability_threshold) ** 2
+    lam2 = dls.max_damping**2 * (1.0 - w / dls.manipulability_threshold) ** 2
     U, s, Vt = np.linalg.svd(J)
     if not is_task_space(name):
         e, _, _ = ref.tool_reference(q, np.zeros(6), pose_error_reference(ref, name, q), np.zeros(6), np.zeros(6))
         assert np.abs(e - DELTA).max() < 1e-12
-    expected = Vt.T @ (s / (s ** 2 + lam2) * (U.T @ (KP * DELTA)))
+    expected = Vt.T @ (s / (s**2 + lam2) * (U.T @ (KP * DELTA)))
     assert np.abs(ref.implied_qddot(q, np.zeros(6), tau) - expected).max() < 1e-8 * np.abs(expected).max()
 
 
@@ -353,11 +415,11 @@ def test_damped_solve_threshold_and_formula():
     w = abs(np.linalg.det(J_sing))
     assert w < 0.01
     x, lam2 = damped_solve(J_sing, b, config)
-    assert lam2 > 0.0 and abs(lam2 - 0.04 ** 2 * (1 - w / 0.01) ** 2) < 1e-15
+    assert lam2 > 0.0 and abs(lam2 - 0.04**2 * (1 - w / 0.01) ** 2) < 1e-15
     U, s, Vt = np.linalg.svd(J_sing)
-    assert np.abs(x - Vt.T @ (s / (s ** 2 + lam2) * (U.T @ b))).max() < 1e-10
+    assert np.abs(x - Vt.T @ (s / (s**2 + lam2) * (U.T @ b))).max() < 1e-10
     x0, lam2_0 = damped_solve(np.zeros((6, 6)), b, config)  # fully singular: λ = λ_max, x = 0
-    assert lam2_0 == pytest.approx(0.04 ** 2) and np.all(x0 == 0.0)
+    assert lam2_0 == pytest.approx(0.04**2) and np.all(x0 == 0.0)
 
 
 # --- 4. clipping --------------------------------------------------------------------------------------
@@ -530,8 +592,13 @@ def impact_run(ref, name, t_s=5e-3, n=6):
     rows = []
     for _ in range(n):
         step_once(simulator)  # the update at t_s + kT
-        rows.append((controller.GetOutputPort("mode").Eval(ctx)[0], controller.GetOutputPort("t_switch").Eval(ctx)[0],
-                     hybrid_state(controller, ctx)))
+        rows.append(
+            (
+                controller.GetOutputPort("mode").Eval(ctx)[0],
+                controller.GetOutputPort("t_switch").Eval(ctx)[0],
+                hybrid_state(controller, ctx),
+            )
+        )
     return controller, rows
 
 
@@ -591,8 +658,9 @@ def test_alignment_turns_tool_z_toward_sensed_force(ref):
     align = AlignmentConfig(kp=150.0, kv=25.0, feedforward=False)
     force = ForceLoopConfig()
     # the thesis's law (eq. 4.3.2 on x, y): surface following off
-    controller = make("tool_hybrid", GAINS, alignment=align, force=force,
-                      surface_following=SurfaceFollowingConfig(enabled=False))
+    controller = make(
+        "tool_hybrid", GAINS, alignment=align, force=force, surface_following=SurfaceFollowingConfig(enabled=False)
+    )
     _, ctx = drive_to_contact(controller, ref, q, np.zeros(6), wrench, f_des=10.0, y_des=y_des)
     tau, copy = reevaluate(controller, ctx)
     h_dd = ref.tool_accel(q, np.zeros(6), ref.implied_qddot(q, np.zeros(6), tau, wrench))
@@ -642,11 +710,13 @@ def test_contact_loss_approaches_then_reacquires(ref):
     kv (ṡ a − ḣ)); force back for the impact count → mode 1 (filter and inertia term off: the logic alone)."""
     q = configuration(ref, "tilted")
     v = V_SMALL
-    loss = ContactLossConfig(force_threshold=0.3, samples=5, approach_speed=0.03, kv=30.0, filter_time=0.0,
-                             inertia_compensation=False)
+    loss = ContactLossConfig(
+        force_threshold=0.3, samples=5, approach_speed=0.03, kv=30.0, filter_time=0.0, inertia_compensation=False
+    )
     align = AlignmentConfig(kp=100.0, kv=20.0)
-    controller = make("tool_hybrid", contact_loss=loss, alignment=align,
-                      impact=ImpactDetectionConfig(force_threshold=1.0, samples=2))
+    controller = make(
+        "tool_hybrid", contact_loss=loss, alignment=align, impact=ImpactDetectionConfig(force_threshold=1.0, samples=2)
+    )
     simulator, ctx = drive_to_contact(controller, ref, q, v, PRESS)
     for _ in range(3):
         step_once(simulator)
@@ -660,8 +730,14 @@ def test_contact_loss_approaches_then_reacquires(ref):
     h = ref.tool_twist(q, v)
     h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), weak))
     s = loss.approach_speed * T_CONTROL  # searched in the declaring update
-    expected = np.concatenate((-loss.kv * h[:2], [loss.kv ** 2 / 4 * s + loss.kv * (loss.approach_speed - h[2])],
-                               -align.kv * h[3:5], [-KV * h[5]]))  # reference = pose, at rest: roll damped
+    expected = np.concatenate(
+        (
+            -loss.kv * h[:2],
+            [loss.kv**2 / 4 * s + loss.kv * (loss.approach_speed - h[2])],
+            -align.kv * h[3:5],
+            [-KV * h[5]],
+        )
+    )  # reference = pose, at rest: roll damped
     assert np.abs(h_dd - expected).max() < 1e-9
     held = hybrid_state(controller, ctx)[HybridState.INTEGRAL][0]
     for _ in range(3):  # still lost: the integral is held
@@ -684,11 +760,13 @@ def test_contact_loss_reapproaches_at_the_soft_approach_speed(ref):
     from drake_hfp.systems.tool_hybrid_options import ApproachConfig
 
     q, v = configuration(ref, "tilted"), V_SMALL
-    loss = ContactLossConfig(force_threshold=0.3, samples=5, approach_speed=0.03, kv=30.0, filter_time=0.0,
-                             inertia_compensation=False)
+    loss = ContactLossConfig(
+        force_threshold=0.3, samples=5, approach_speed=0.03, kv=30.0, filter_time=0.0, inertia_compensation=False
+    )
     align = AlignmentConfig(kp=100.0, kv=20.0)
-    controller = make("tool_hybrid", contact_loss=loss, alignment=align,
-                      approach=ApproachConfig(enabled=True, speed=0.007))
+    controller = make(
+        "tool_hybrid", contact_loss=loss, alignment=align, approach=ApproachConfig(enabled=True, speed=0.007)
+    )
     simulator, ctx = drive_to_contact(controller, ref, q, v, PRESS)
     weak = np.array([0.05, 0.0, -0.1, 0.0, 0.0, 0.0])
     controller.GetInputPort("wrench_C").FixValue(ctx, weak)
@@ -697,7 +775,7 @@ def test_contact_loss_reapproaches_at_the_soft_approach_speed(ref):
     assert controller.GetOutputPort("mode").Eval(ctx)[0] == 2.0
     h = ref.tool_twist(q, v)
     h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), weak))
-    assert h_dd[2] == pytest.approx(loss.kv ** 2 / 4 * 0.007 * T_CONTROL + loss.kv * (0.007 - h[2]), abs=1e-9)
+    assert h_dd[2] == pytest.approx(loss.kv**2 / 4 * 0.007 * T_CONTROL + loss.kv * (0.007 - h[2]), abs=1e-9)
 
 
 # --- 9. no surface information ----------------------------------------------------------------------
@@ -733,20 +811,24 @@ def test_model_error_scales_one_body_mass(body, scale):
         tool = scale
     else:
         links[int(body[-1]) - 1] = scale
-    exact, wrong = ControllerModel(), ControllerModel(model_error=ModelErrorConfig(link_mass_scale=links,
-                                                                                    tool_mass_scale=tool))
+    exact, wrong = (
+        ControllerModel(),
+        ControllerModel(model_error=ModelErrorConfig(link_mass_scale=links, tool_mass_scale=tool)),
+    )
     x = np.r_[0.3, 0.7, -0.4, 0.5, 0.9, -0.2, np.zeros(6)]
     exact.set_state(x)
     wrong.set_state(x)
     plant, ctx = exact.plant, exact.context
     b = plant.GetBodyByName(body, exact.robot.instance)
     com = b.CalcCenterOfMassInBodyFrame(ctx)
-    J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, b.body_frame(), com,
-                                                plant.world_frame(), plant.world_frame())
+    J = plant.CalcJacobianTranslationalVelocity(
+        ctx, JacobianWrtVariable.kV, b.body_frame(), com, plant.world_frame(), plant.world_frame()
+    )
     expected = (scale - 1.0) * b.get_mass(ctx) * J.T @ np.array([0.0, 0.0, -9.81])
     np.testing.assert_allclose(wrong.gravity_forces() - exact.gravity_forces(), expected, atol=1e-9)
     assert wrong.plant.GetBodyByName(body, wrong.robot.instance).get_mass(wrong.context) == pytest.approx(
-        scale * b.get_mass(ctx))
+        scale * b.get_mass(ctx)
+    )
 
 
 def test_model_error_rejects_bad_factors():
@@ -763,13 +845,20 @@ def test_controller_inputs_carry_no_surface_information(name):
     """The controllers are built from the model and gains; their inputs are robot state, references and the wrench."""
     controller = make(name)
     ports = {controller.get_input_port(i).get_name() for i in range(controller.num_input_ports())}
-    expected = {"joint_ct": {"estimated_state", "q_des", "qdot_des", "qddot_des"},
-                "task_ct": {"estimated_state", "y_des", "ydot_des", "yddot_des"},
-                "tool_ct": {"estimated_state", "y_des", "ydot_des", "yddot_des", "wrench_C"},
-                "task_hybrid": {"estimated_state", "y_des", "ydot_des", "yddot_des", "wrench_C", "f_des", "f_des_dot"},
-                "tool_hybrid": {"estimated_state", "y_des", "ydot_des", "yddot_des", "wrench_C", "f_des", "f_des_dot"}}
+    expected = {
+        "joint_ct": {"estimated_state", "q_des", "qdot_des", "qddot_des"},
+        "task_ct": {"estimated_state", "y_des", "ydot_des", "yddot_des"},
+        "tool_ct": {"estimated_state", "y_des", "ydot_des", "yddot_des", "wrench_C"},
+        "task_hybrid": {"estimated_state", "y_des", "ydot_des", "yddot_des", "wrench_C", "f_des", "f_des_dot"},
+        "tool_hybrid": {"estimated_state", "y_des", "ydot_des", "yddot_des", "wrench_C", "f_des", "f_des_dot"},
+    }
     assert ports == expected[name]
-    assert set(inspect.signature(CLASSES[name]).parameters) <= {"model", "config", "period", "extra_state_size",
-                                                               "extra_state_initial"}
+    assert set(inspect.signature(CLASSES[name]).parameters) <= {
+        "model",
+        "config",
+        "period",
+        "extra_state_size",
+        "extra_state_initial",
+    }
     for word in ("surface", "normal", "geometry", "contact", "plane", "mesh"):
         assert not any(word in p for p in ports)

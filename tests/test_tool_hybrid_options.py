@@ -9,12 +9,23 @@ import math
 
 import numpy as np
 import pytest
-
 from controller_helpers import exp_so3
-from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConfig, FrictionEstimatorConfig,
-                                                   approach_speed, contact_point_velocity, friction_belief,
-                                                   friction_split, normal_force_estimate, normal_within_cone,
-                                                   peak_factor, rotation_to_axis, sliding_weight, update_friction)
+
+from drake_hfp.systems.tool_hybrid_options import (
+    ApproachConfig,
+    ForceAxisConfig,
+    FrictionEstimatorConfig,
+    approach_speed,
+    contact_point_velocity,
+    friction_belief,
+    friction_split,
+    normal_force_estimate,
+    normal_within_cone,
+    peak_factor,
+    rotation_to_axis,
+    sliding_weight,
+    update_friction,
+)
 
 RNG = np.random.default_rng(7)
 
@@ -107,8 +118,9 @@ def test_normal_within_cone_keeps_an_estimate_the_sensed_force_fits():
     turned = normal_within_cone(n, outside, 0.3)
     assert np.linalg.norm(turned) == pytest.approx(1.0, abs=1e-12)
     assert angle_deg(turned, outside) == pytest.approx(math.degrees(math.atan(0.3)), abs=1e-9)
-    np.testing.assert_allclose(turned, exp_so3(axis * math.radians(25.0 - math.degrees(math.atan(0.3)))) @ n,
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        turned, exp_so3(axis * math.radians(25.0 - math.degrees(math.atan(0.3)))) @ n, atol=1e-12
+    )
     np.testing.assert_array_equal(normal_within_cone(n, outside, 0.0), outside)
 
 
@@ -156,6 +168,7 @@ def test_force_axis_config_checks_the_direction():
 
 def rk4_peak(zeta, omega=1.0, v0=1.0, dt=2e-3, t_end=10.0):
     """max x(t) of x'' + 2ζω x' + ω² x = 0, x(0) = 0, x'(0) = v0, by RK4."""
+
     def f(s):
         return np.array([s[1], -2 * zeta * omega * s[1] - omega**2 * s[0]])
 

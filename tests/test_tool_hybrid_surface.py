@@ -12,16 +12,34 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
+from controller_helpers import (
+    PI,
+    T_CONTROL,
+    RobotReference,
+    actuation,
+    d_dt,
+    exp_so3,
+    hybrid_state,
+    oat_of,
+    reevaluate,
+    start,
+    step_once,
+)
 
-from controller_helpers import (PI, T_CONTROL, RobotReference, actuation, d_dt, exp_so3, hybrid_state, oat_of,
-                                phi_oat, reevaluate, start, step_once)
 from drake_hfp.systems.controller_base import ControllerModel, PDGains
 from drake_hfp.systems.hybrid_common import HybridState
 from drake_hfp.systems.tool_hybrid import AlignmentConfig, FrictionEstimatorConfig, ToolHybrid, ToolHybridConfig
-from drake_hfp.systems.tool_hybrid_surface import (SurfaceFollowingConfig, follow_surface, force_weight,
-                                                   normal_filter_coefficients, normal_rate, roll_keep, scaled_roll,
-                                                   update_normal_filter, without_roll)
+from drake_hfp.systems.tool_hybrid_surface import (
+    SurfaceFollowingConfig,
+    follow_surface,
+    force_weight,
+    normal_filter_coefficients,
+    normal_rate,
+    roll_keep,
+    scaled_roll,
+    update_normal_filter,
+    without_roll,
+)
 
 RNG = np.random.default_rng(11)
 GAINS = PDGains(kp=[400.0, 300.0, 500.0, 350.0, 450.0, 250.0], kv=[40.0, 35.0, 45.0, 38.0, 42.0, 30.0])
@@ -264,9 +282,15 @@ def dict_position():
 
 
 def inputs(ref, q, v, wrench, y_des, yd=None, ydd=None, f_des=10.0):
-    return {"estimated_state": np.concatenate((q, v)), "y_des": y_des,
-            "ydot_des": np.zeros(6) if yd is None else yd, "yddot_des": np.zeros(6) if ydd is None else ydd,
-            "wrench_C": wrench, "f_des": [f_des], "f_des_dot": [0.0]}
+    return {
+        "estimated_state": np.concatenate((q, v)),
+        "y_des": y_des,
+        "ydot_des": np.zeros(6) if yd is None else yd,
+        "yddot_des": np.zeros(6) if ydd is None else ydd,
+        "wrench_C": wrench,
+        "f_des": [f_des],
+        "f_des_dot": [0.0],
+    }
 
 
 def in_contact(controller, ref, q, v, wrench, y_des, **kw):
@@ -403,7 +427,9 @@ def test_feedforward_adds_the_normal_rate_to_the_tilt_damping(ref, magnitude):
     omega = ref.tool_twist(q, v)[3:]
     expected = align.kp * e_align[:2] + align.kv * (weight * (R.T @ (rate * axis))[:2] - omega[:2])
     np.testing.assert_allclose(h_dd[3:5], expected, atol=0.02 * align.kv * rate * force_weight)
-    no_ff = make(alignment=AlignmentConfig(kp=150.0, kv=25.0), friction_estimator=FrictionEstimatorConfig(enabled=False))
+    no_ff = make(
+        alignment=AlignmentConfig(kp=150.0, kv=25.0), friction_estimator=FrictionEstimatorConfig(enabled=False)
+    )
     _, ctx2 = in_contact(no_ff, ref, q, v, impact, y_des)
     h_dd0 = commanded_h_dd(ref, q, v, reevaluate(no_ff, ctx2, wrench_C=wrench)[0], wrench)
     np.testing.assert_allclose(h_dd0[3:5], align.kp * e_align[:2] - align.kv * omega[:2], atol=1e-8)
@@ -482,7 +508,9 @@ def test_friction_estimate_aligns_with_the_normal_while_sliding_and_holds_it_at_
     q = tilted_q(ref)
     align = AlignmentConfig(feedforward=False)
     # sliding weight 1 − 4e-8 at 5 cm/s (half_speed 10 µm/s): the friction part is removed in full
-    controller = make(alignment=align, friction_estimator=FrictionEstimatorConfig(half_speed=1e-5, friction_time_constant=0.1))
+    controller = make(
+        alignment=align, friction_estimator=FrictionEstimatorConfig(half_speed=1e-5, friction_time_constant=0.1)
+    )
     _, R = ref.pose(q)
     n = unit([0.05, -0.04, 1.0])  # the inward normal, in C
     s = unit(np.cross(n, [0.3, 1.0, 0.0]))  # the sliding direction

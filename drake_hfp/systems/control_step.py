@@ -23,67 +23,98 @@ import numba
 import numpy as np
 
 from drake_hfp.frames import rotation_vector_into, twist_angle_z
-from drake_hfp.kernel.algorithms import (_frame_kinematics, _inverse_dynamics, _update_kinematics, data_views,
-                                         model_views)
+from drake_hfp.kernel.algorithms import (
+    _frame_kinematics,
+    _inverse_dynamics,
+    _update_kinematics,
+    data_views,
+    model_views,
+)
 from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into
 from drake_hfp.systems.contact_loss import count_weak, inertial_force_into, low_pass_into, search_advance
 from drake_hfp.systems.hybrid_common import CONTACT, FREE, LOST, HybridState, force_loop_nu, impact_switch
-from drake_hfp.systems.tool_hybrid_options import (contact_point_velocity_along, friction_belief, friction_split,
-                                                   normal_force_estimate, normal_within_cone, sliding_weight,
-                                                   update_friction)
-from drake_hfp.systems.tool_hybrid_surface import (follow_surface, force_weight, normal_rate, projected_rate_damping,
-                                                   roll_keep, scaled_roll, update_normal_filter)
+from drake_hfp.systems.tool_hybrid_options import (
+    contact_point_velocity_along,
+    friction_belief,
+    friction_split,
+    normal_force_estimate,
+    normal_within_cone,
+    sliding_weight,
+    update_friction,
+)
+from drake_hfp.systems.tool_hybrid_surface import (
+    follow_surface,
+    force_weight,
+    normal_rate,
+    projected_rate_damping,
+    roll_keep,
+    scaled_roll,
+    update_normal_filter,
+)
 
-__all__ = ["joint_step", "task_step", "tool_step", "damped_solve_into", "alignment_error", "WORK_SIZE",
-           "U_SIZE", "P_SIZE", "STEP_SINGULAR"]
+__all__ = [
+    "joint_step",
+    "task_step",
+    "tool_step",
+    "damped_solve_into",
+    "alignment_error",
+    "WORK_SIZE",
+    "U_SIZE",
+    "P_SIZE",
+    "STEP_SINGULAR",
+]
 
 # --- the input vector u -------------------------------------------------------------------------
-U_Q, U_V = 0, 6           # q, q̇ (rad, rad/s)
-U_REF = 12                # y_des, ẏ_des, ÿ_des (task/tool: 3 × 6) or q_des, q̇_des, q̈_des (joint)
-U_WRENCH = 30             # sensed wrench at C in C, (f, τ)
+U_Q, U_V = 0, 6  # q, q̇ (rad, rad/s)
+U_REF = 12  # y_des, ẏ_des, ÿ_des (task/tool: 3 × 6) or q_des, q̇_des, q̈_des (joint)
+U_WRENCH = 30  # sensed wrench at C in C, (f, τ)
 U_FDES, U_FDES_DOT = 36, 37
-U_T, U_DT = 38, 39        # time of the update, its period (0 at initialisation)
-U_HAS_WRENCH = 40         # 1 when the wrench port is connected (computed torque: the Jᵀf feed-forward)
+U_T, U_DT = 38, 39  # time of the update, its period (0 at initialisation)
+U_HAS_WRENCH = 40  # 1 when the wrench port is connected (computed torque: the Jᵀf feed-forward)
 U_SIZE = 41
 
 # --- the parameter vector p ---------------------------------------------------------------------
-P_KP, P_KV = 0, 6                 # PD gains (6 each)
-P_EFFORT = 12                     # effort limits (6)
-P_DLS_W0, P_DLS_LMAX = 18, 19     # damped least squares: threshold on |det J|, λ at w = 0
-P_HYBRID = 20                     # 1 for the hybrid controllers
+P_KP, P_KV = 0, 6  # PD gains (6 each)
+P_EFFORT = 12  # effort limits (6)
+P_DLS_W0, P_DLS_LMAX = 18, 19  # damped least squares: threshold on |det J|, λ at w = 0
+P_HYBRID = 20  # 1 for the hybrid controllers
 P_KPF, P_KVF, P_KIF, P_KDV, P_ILIM = 21, 22, 23, 24, 25  # force loop (eqs. 4.2.7, 4.3.5)
-P_IMPACT_F, P_IMPACT_N = 26, 27   # impact detection
+P_IMPACT_F, P_IMPACT_N = 26, 27  # impact detection
 # tool hybrid
-P_HAS_RCF, P_RCF = 28, 29         # force axis: R_CF (9, row-major) when ≠ I
-P_AL_KP, P_AL_KV = 38, 39         # alignment loop
+P_HAS_RCF, P_RCF = 28, 29  # force axis: R_CF (9, row-major) when ≠ I
+P_AL_KP, P_AL_KV = 38, 39  # alignment loop
 P_FF, P_FF_COEF, P_FF_MAX, P_FF_VHALF = 40, 41, 47, 48  # feed-forward: on, filter coefficients (6), max rate, v½
 P_LOSS_F, P_LOSS_N, P_LOSS_SPEED, P_LOSS_KV = 49, 50, 51, 52  # contact loss
 P_EST, P_EST_VHALF, P_EST_MU, P_EST_TILT, P_EST_R = 53, 54, 55, 56, 57  # friction estimator
 P_APP, P_APP_SPEED, P_IMP_T, P_IMP_D = 58, 59, 60, 61  # soft transition
 P_SF, P_SF_AXIS, P_SF_COSMIN = 62, 63, 66  # surface following: on, approach axis in T (3), cos of the largest tilt
 # task hybrid
-P_SELECT, P_PUSH = 67, 70         # selected task axes (3 of 0/1), push direction in T (3)
+P_SELECT, P_PUSH = 67, 70  # selected task axes (3 of 0/1), push direction in T (3)
 # tool hybrid, contact loss (drake_hfp.systems.contact_loss): search distance, filter coefficient, load mass,
 # its centre of mass from C in F (3)
 P_LOSS_SEARCH, P_LOSS_ALPHA, P_LOAD_M, P_LOAD_R = 73, 74, 75, 76
-P_EST_GAIN, P_EST_MIN = 79, 80   # friction estimator: μ̂ filter gain per period, smallest μ̂ believed
-P_FF_FULL = 81                    # feed-forward: |f| from which it is fed in full
+P_EST_GAIN, P_EST_MIN = 79, 80  # friction estimator: μ̂ filter gain per period, smallest μ̂ believed
+P_FF_FULL = 81  # feed-forward: |f| from which it is fed in full
 P_SIZE = 82
 
 # --- the work buffer ----------------------------------------------------------------------------
-W_J, W_JDV, W_V = 0, 36, 42       # Jacobian (6×6), J̇q̇ (6), twist (6)
-W_E, W_HD, W_HDD = 48, 54, 60     # pose error, desired rates (6 each)
+W_J, W_JDV, W_V = 0, 36, 42  # Jacobian (6×6), J̇q̇ (6), twist (6)
+W_E, W_HD, W_HDD = 48, 54, 60  # pose error, desired rates (6 each)
 W_RERR, W_RDES, W_R = 66, 75, 84  # 3×3 each
-W_WD, W_AD = 93, 96               # desired ω, α (3 each)
+W_WD, W_AD = 93, 96  # desired ω, α (3 each)
 W_NU, W_RHS, W_QDD = 99, 105, 111  # 6 each
-W_A, W_LU = 117, 153              # 6×6 scratch matrices
-W_Y, W_B = 189, 195               # 6 each
-W_WR = 201                        # wrench in the law's frame (6)
+W_A, W_LU = 117, 153  # 6×6 scratch matrices
+W_Y, W_B = 189, 195  # 6 each
+W_WR = 201  # wrench in the law's frame (6)
 W_OAT, W_PINV, W_PDOT = 207, 210, 219  # task step: OAT (3), Φ⁻¹ (3×3), Φ̇ (3×3)
 WORK_SIZE = 228
 
-_X_MODE, _X_T_SWITCH, _X_IMPACTS, _X_LOSSES = HybridState.MODE, HybridState.T_SWITCH, HybridState.IMPACTS, \
-    HybridState.LOSSES
+_X_MODE, _X_T_SWITCH, _X_IMPACTS, _X_LOSSES = (
+    HybridState.MODE,
+    HybridState.T_SWITCH,
+    HybridState.IMPACTS,
+    HybridState.LOSSES,
+)
 _X_INT, _X_FPREV, _X_FSWITCH = HybridState.INTEGRAL.start, HybridState.F_PREV.start, HybridState.F_SWITCH
 _X_N0, _X_N1 = HybridState.NORMAL.start, HybridState.NORMAL.stop
 _X_NR0, _X_NR1 = HybridState.NORMAL_RATE.start, HybridState.NORMAL_RATE.stop
@@ -101,6 +132,7 @@ _OAT_TOL = 1e-6
 
 
 # --- small linear algebra -------------------------------------------------------------------------
+
 
 @numba.njit(cache=True)
 def _lu_factor(A, n):
@@ -221,6 +253,7 @@ def _torque_out(m, d, qdd, J, wrench, has_wrench, effort, tau) -> float:
 
 # --- joint space ------------------------------------------------------------------------------------
 
+
 @numba.njit(cache=True)
 def joint_step(model, data, p, u, x, w, tau) -> float:
     """τ = D(q̈_d + Kv ė + Kp e) + C + G, e = q_d − q (eqs. 3.2.1–3.2.2); returns 1 when a torque was clipped.
@@ -228,15 +261,16 @@ def joint_step(model, data, p, u, x, w, tau) -> float:
     ``x`` (no state) is unused: every step takes the same arguments.
     """
     m, d = model_views(model), data_views(model, data)
-    q, v = u[U_Q:U_Q + 6], u[U_V:U_V + 6]
+    q, v = u[U_Q : U_Q + 6], u[U_V : U_V + 6]
     _update_kinematics(m, d, q, v)
-    qdd = w[W_QDD:W_QDD + 6]
+    qdd = w[W_QDD : W_QDD + 6]
     for i in range(6):
         qdd[i] = u[U_REF + 12 + i] + p[P_KV + i] * (u[U_REF + 6 + i] - v[i]) + p[P_KP + i] * (u[U_REF + i] - q[i])
-    return _torque_out(m, d, qdd, d.J_T, u[U_WRENCH:U_WRENCH + 6], False, p[P_EFFORT:P_EFFORT + 6], tau)
+    return _torque_out(m, d, qdd, d.J_T, u[U_WRENCH : U_WRENCH + 6], False, p[P_EFFORT : P_EFFORT + 6], tau)
 
 
 # --- task space (OAT) -------------------------------------------------------------------------------
+
 
 @numba.njit(cache=True)
 def _wrap(a):
@@ -255,12 +289,12 @@ def task_step(model, data, p, u, x, w, tau) -> float:
     Returns 1 when a torque was clipped, 0 otherwise, :data:`STEP_SINGULAR` at A = ±π/2.
     """
     m, d = model_views(model), data_views(model, data)
-    q, v = u[U_Q:U_Q + 6], u[U_V:U_V + 6]
-    y_d, yd_d, ydd_d = u[U_REF:U_REF + 6], u[U_REF + 6:U_REF + 12], u[U_REF + 12:U_REF + 18]
+    q, v = u[U_Q : U_Q + 6], u[U_V : U_V + 6]
+    y_d, yd_d, ydd_d = u[U_REF : U_REF + 6], u[U_REF + 6 : U_REF + 12], u[U_REF + 12 : U_REF + 18]
     _update_kinematics(m, d, q, v)
     _frame_kinematics(m, d)
-    J0, J0dv, V = w[W_J:W_J + 36].reshape((6, 6)), w[W_JDV:W_JDV + 6], w[W_V:W_V + 6]
-    oat, P, Pd = w[W_OAT:W_OAT + 3], w[W_PINV:W_PINV + 9].reshape((3, 3)), w[W_PDOT:W_PDOT + 9].reshape((3, 3))
+    J0, J0dv, V = w[W_J : W_J + 36].reshape((6, 6)), w[W_JDV : W_JDV + 6], w[W_V : W_V + 6]
+    oat, P, Pd = w[W_OAT : W_OAT + 3], w[W_PINV : W_PINV + 9].reshape((3, 3)), w[W_PDOT : W_PDOT + 9].reshape((3, 3))
     for i in range(6):
         V[i] = 0.0
         for j in range(6):
@@ -268,7 +302,7 @@ def task_step(model, data, p, u, x, w, tau) -> float:
     if oat_near_into(d.R_TC, y_d[3:], oat) < _OAT_TOL:
         return STEP_SINGULAR
     phi_inv_into(oat[0], oat[1], P)
-    ydot, e = w[W_Y:W_Y + 6], w[W_E:W_E + 6]
+    ydot, e = w[W_Y : W_Y + 6], w[W_E : W_E + 6]
     for i in range(3):
         ydot[i] = V[i]
         ydot[3 + i] = P[i, 0] * V[3] + P[i, 1] * V[4] + P[i, 2] * V[5]
@@ -277,36 +311,44 @@ def task_step(model, data, p, u, x, w, tau) -> float:
         for j in range(6):
             J0[i, j] = d.J_T[i, j]
             J0[3 + i, j] = P[i, 0] * d.J_T[3, j] + P[i, 1] * d.J_T[4, j] + P[i, 2] * d.J_T[5, j]
-    c = w[W_B:W_B + 6]
+    c = w[W_B : W_B + 6]
     for i in range(3):
         c[i] = d.Jdotv_T[3 + i] - (Pd[i, 0] * ydot[3] + Pd[i, 1] * ydot[4] + Pd[i, 2] * ydot[5])
     for i in range(3):
         J0dv[i] = d.Jdotv_T[i]
         J0dv[3 + i] = P[i, 0] * c[0] + P[i, 1] * c[1] + P[i, 2] * c[2]
-    nu = w[W_NU:W_NU + 6]
+    nu = w[W_NU : W_NU + 6]
     for i in range(3):
         e[i] = y_d[i] - d.p_TC[i]
         e[3 + i] = _wrap(y_d[3 + i] - oat[i])
     for i in range(6):
         nu[i] = ydd_d[i] + p[P_KV + i] * (yd_d[i] - ydot[i]) + p[P_KP + i] * e[i]
-    wrench_T = w[W_WR:W_WR + 6]
+    wrench_T = w[W_WR : W_WR + 6]
     hybrid = p[P_HYBRID] > 0.0
     if hybrid:
-        _rotate_pairs_into(d.R_TC, u[U_WRENCH:U_WRENCH + 6], wrench_T)
+        _rotate_pairs_into(d.R_TC, u[U_WRENCH : U_WRENCH + 6], wrench_T)
         _task_force_nu(p, u, x, ydot, wrench_T, nu)
-    rhs, qdd = w[W_RHS:W_RHS + 6], w[W_QDD:W_QDD + 6]
+    rhs, qdd = w[W_RHS : W_RHS + 6], w[W_QDD : W_QDD + 6]
     for i in range(6):
         rhs[i] = nu[i] - J0dv[i]
-    damped_solve_into(J0, rhs, p[P_DLS_W0], p[P_DLS_LMAX], qdd, w[W_A:W_A + 36].reshape((6, 6)),
-                      w[W_LU:W_LU + 36].reshape((6, 6)), w[W_B:W_B + 6])
-    return _torque_out(m, d, qdd, d.J_T, wrench_T, hybrid, p[P_EFFORT:P_EFFORT + 6], tau)
+    damped_solve_into(
+        J0,
+        rhs,
+        p[P_DLS_W0],
+        p[P_DLS_LMAX],
+        qdd,
+        w[W_A : W_A + 36].reshape((6, 6)),
+        w[W_LU : W_LU + 36].reshape((6, 6)),
+        w[W_B : W_B + 6],
+    )
+    return _torque_out(m, d, qdd, d.J_T, wrench_T, hybrid, p[P_EFFORT : P_EFFORT + 6], tau)
 
 
 @numba.njit(cache=True)
 def _task_force_nu(p, u, x, ydot, wrench_T, nu) -> None:
     """Impact switch, then ν on the selected task axes from the force law (eq. 4.2.7), in place."""
     dt, t = u[U_DT], u[U_T]
-    f = u[U_WRENCH:U_WRENCH + 3]
+    f = u[U_WRENCH : U_WRENCH + 3]
     magnitude = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
     switched = impact_switch(x, magnitude, t, p[P_IMPACT_F], p[P_IMPACT_N], dt)
     if x[_X_MODE] != FREE:
@@ -315,14 +357,27 @@ def _task_force_nu(p, u, x, ydot, wrench_T, nu) -> None:
             if p[P_SELECT + axis] > 0.0:
                 push = p[P_PUSH + axis]
                 nu[axis], x[_X_INT + axis] = force_loop_nu(
-                    p[P_KPF], p[P_KVF], p[P_KIF], p[P_KDV], p[P_ILIM], f_des * push, fd_des * push,
-                    -wrench_T[axis], x[_X_FPREV + axis], ydot[axis], x[_X_INT + axis], dt, not switched)
+                    p[P_KPF],
+                    p[P_KVF],
+                    p[P_KIF],
+                    p[P_KDV],
+                    p[P_ILIM],
+                    f_des * push,
+                    fd_des * push,
+                    -wrench_T[axis],
+                    x[_X_FPREV + axis],
+                    ydot[axis],
+                    x[_X_INT + axis],
+                    dt,
+                    not switched,
+                )
     if dt > 0:
         for axis in range(3):
             x[_X_FPREV + axis] = -wrench_T[axis]
 
 
 # --- tool space -------------------------------------------------------------------------------------
+
 
 @numba.njit(cache=True)
 def alignment_error(f_C: np.ndarray, min_force: float) -> np.ndarray:
@@ -351,12 +406,12 @@ def _tool_terms(d, u, w) -> None:
     (eq. B.6), e = (R_TCᵀ(p_d − p), rotation vector of R_err = R_TCᵀ R_d), ḣ_d = Λẏ_d (eq. 3.5.4) and
     ḧ_d = Λÿ_d + Λ̇ẏ_d (eq. 3.5.6) as (R_TCᵀ p̈_d − ω_C × R_TCᵀ ṗ_d, R_TCᵀ α_d − ω_C × R_TCᵀ ω_d).
     """
-    v = u[U_V:U_V + 6]
-    y_d, yd_d, ydd_d = u[U_REF:U_REF + 6], u[U_REF + 6:U_REF + 12], u[U_REF + 12:U_REF + 18]
-    J, Jdv, V = w[W_J:W_J + 36].reshape((6, 6)), w[W_JDV:W_JDV + 6], w[W_V:W_V + 6]
-    e, hd, hdd = w[W_E:W_E + 6], w[W_HD:W_HD + 6], w[W_HDD:W_HDD + 6]
-    R_err, R_des = w[W_RERR:W_RERR + 9].reshape((3, 3)), w[W_RDES:W_RDES + 9].reshape((3, 3))
-    wd, ad = w[W_WD:W_WD + 3], w[W_AD:W_AD + 3]
+    v = u[U_V : U_V + 6]
+    y_d, yd_d, ydd_d = u[U_REF : U_REF + 6], u[U_REF + 6 : U_REF + 12], u[U_REF + 12 : U_REF + 18]
+    J, Jdv, V = w[W_J : W_J + 36].reshape((6, 6)), w[W_JDV : W_JDV + 6], w[W_V : W_V + 6]
+    e, hd, hdd = w[W_E : W_E + 6], w[W_HD : W_HD + 6], w[W_HDD : W_HDD + 6]
+    R_err, R_des = w[W_RERR : W_RERR + 9].reshape((3, 3)), w[W_RDES : W_RDES + 9].reshape((3, 3))
+    wd, ad = w[W_WD : W_WD + 3], w[W_AD : W_AD + 3]
     R = d.R_TC
     for i in range(6):
         V[i] = 0.0
@@ -391,13 +446,13 @@ def _tool_terms(d, u, w) -> None:
 @numba.njit(cache=True)
 def _to_force_frame(p, w) -> None:
     """Re-expresses e, ḣ_d, ḧ_d, ḣ (in place), R_err (as R_FC R_err R_CF) and the wrench in F = C·R_CF."""
-    R_CF = p[P_RCF:P_RCF + 9].reshape((3, 3))
+    R_CF = p[P_RCF : P_RCF + 9].reshape((3, 3))
     R_FC = R_CF.T
-    tmp = w[W_Y:W_Y + 6]
+    tmp = w[W_Y : W_Y + 6]
     for o in (W_E, W_HD, W_HDD, W_V, W_WR):
-        _rotate_pairs_into(R_FC, w[o:o + 6], tmp)
-        w[o:o + 6] = tmp
-    R_err, M = w[W_RERR:W_RERR + 9].reshape((3, 3)), w[W_A:W_A + 9].reshape((3, 3))
+        _rotate_pairs_into(R_FC, w[o : o + 6], tmp)
+        w[o : o + 6] = tmp
+    R_err, M = w[W_RERR : W_RERR + 9].reshape((3, 3)), w[W_A : W_A + 9].reshape((3, 3))
     M[:, :] = R_FC @ R_err @ R_CF
     R_err[:, :] = M
 
@@ -413,26 +468,34 @@ def tool_step(model, data, p, u, x, w, tau) -> float:
     was clipped.
     """
     m, d = model_views(model), data_views(model, data)
-    q, v = u[U_Q:U_Q + 6], u[U_V:U_V + 6]
+    q, v = u[U_Q : U_Q + 6], u[U_V : U_V + 6]
     _update_kinematics(m, d, q, v)
     _frame_kinematics(m, d)
     _tool_terms(d, u, w)
-    wrench_C, wrench = u[U_WRENCH:U_WRENCH + 6], w[W_WR:W_WR + 6]
+    wrench_C, wrench = u[U_WRENCH : U_WRENCH + 6], w[W_WR : W_WR + 6]
     wrench[:] = wrench_C
-    J_C = w[W_J:W_J + 36].reshape((6, 6))
+    J_C = w[W_J : W_J + 36].reshape((6, 6))
     hybrid = p[P_HYBRID] > 0.0
-    nu = w[W_NU:W_NU + 6]
+    nu = w[W_NU : W_NU + 6]
     if not hybrid:
         _position_nu(p, w, nu)
     else:
         _tool_hybrid_nu(p, u, x, w, d.R_TC, d.p_TC, nu)
-    rhs, qdd = w[W_RHS:W_RHS + 6], w[W_QDD:W_QDD + 6]
+    rhs, qdd = w[W_RHS : W_RHS + 6], w[W_QDD : W_QDD + 6]
     for i in range(6):
         rhs[i] = nu[i] - w[W_JDV + i]
-    damped_solve_into(J_C, rhs, p[P_DLS_W0], p[P_DLS_LMAX], qdd, w[W_A:W_A + 36].reshape((6, 6)),
-                      w[W_LU:W_LU + 36].reshape((6, 6)), w[W_B:W_B + 6])
+    damped_solve_into(
+        J_C,
+        rhs,
+        p[P_DLS_W0],
+        p[P_DLS_LMAX],
+        qdd,
+        w[W_A : W_A + 36].reshape((6, 6)),
+        w[W_LU : W_LU + 36].reshape((6, 6)),
+        w[W_B : W_B + 6],
+    )
     has_wrench = hybrid or u[U_HAS_WRENCH] > 0.0
-    return _torque_out(m, d, qdd, J_C, wrench_C, has_wrench, p[P_EFFORT:P_EFFORT + 6], tau)
+    return _torque_out(m, d, qdd, J_C, wrench_C, has_wrench, p[P_EFFORT : P_EFFORT + 6], tau)
 
 
 @numba.njit(cache=True)
@@ -448,15 +511,21 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, nu) -> None:
     has_rcf = p[P_HAS_RCF] > 0.0
     if has_rcf:
         _to_force_frame(p, w)
-    R_TF = w[W_R:W_R + 9].reshape((3, 3))
+    R_TF = w[W_R : W_R + 9].reshape((3, 3))
     if has_rcf:
-        R_CF = p[P_RCF:P_RCF + 9].reshape((3, 3))
+        R_CF = p[P_RCF : P_RCF + 9].reshape((3, 3))
         for i in range(3):
             for j in range(3):
                 R_TF[i, j] = R_TC[i, 0] * R_CF[0, j] + R_TC[i, 1] * R_CF[1, j] + R_TC[i, 2] * R_CF[2, j]
     else:
         R_TF[:, :] = R_TC
-    e, hd, hdd, hdot, wrench = w[W_E:W_E + 6], w[W_HD:W_HD + 6], w[W_HDD:W_HDD + 6], w[W_V:W_V + 6], w[W_WR:W_WR + 6]
+    e, hd, hdd, hdot, wrench = (
+        w[W_E : W_E + 6],
+        w[W_HD : W_HD + 6],
+        w[W_HDD : W_HDD + 6],
+        w[W_V : W_V + 6],
+        w[W_WR : W_WR + 6],
+    )
     dt, t = u[U_DT], u[U_T]
     magnitude = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
     switched = impact_switch(x, magnitude, t, p[P_IMPACT_F], p[P_IMPACT_N], dt)
@@ -464,12 +533,13 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, nu) -> None:
     if switched:
         x[_X_FSWITCH] = -wrench[2]
     if x[_X_MODE] != FREE and p[P_SF] > 0.0:
-        axis = p[P_SF_AXIS:P_SF_AXIS + 3]
-        follow_surface(e, hd, hdd, _mul3t(R_TF, axis, w[W_B:W_B + 3]), hdot[3:], p[P_SF_COSMIN])
+        axis = p[P_SF_AXIS : P_SF_AXIS + 3]
+        follow_surface(e, hd, hdd, _mul3t(R_TF, axis, w[W_B : W_B + 3]), hdot[3:], p[P_SF_COSMIN])
     _position_nu(p, w, nu)
     if x[_X_MODE] != FREE and p[P_SF] > 0.0:
-        projected_rate_damping(nu, hdot, _mul3t(R_TF, p[P_SF_AXIS:P_SF_AXIS + 3], np.empty(3)), p[P_KV],
-                               p[P_KV + 1], p[P_SF_COSMIN])
+        projected_rate_damping(
+            nu, hdot, _mul3t(R_TF, p[P_SF_AXIS : P_SF_AXIS + 3], np.empty(3)), p[P_KV], p[P_KV + 1], p[P_SF_COSMIN]
+        )
     if x[_X_MODE] == FREE and p[P_APP] > 0.0:
         kp, kv = p[P_KP + 2], p[P_KV + 2]
         if kv > 0 and hd[2] + kp / kv * e[2] > p[P_APP_SPEED]:
@@ -483,8 +553,8 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, nu) -> None:
         x[_X_FPREV] = -wrench[2]
     _record_inertial_force(p, x, hdot, nu, dt)
     if has_rcf:  # ν back to C
-        tmp = w[W_Y:W_Y + 6]
-        _rotate_pairs_into(p[P_RCF:P_RCF + 9].reshape((3, 3)), nu, tmp)
+        tmp = w[W_Y : W_Y + 6]
+        _rotate_pairs_into(p[P_RCF : P_RCF + 9].reshape((3, 3)), nu, tmp)
         nu[:] = tmp
 
 
@@ -539,8 +609,9 @@ def _record_inertial_force(p, x, hdot, nu, dt) -> None:
         return
     for i in range(3):
         x[_X_IN0 + i] = x[_X_IN0 + 3 + i]
-    inertial_force_into(p[P_LOAD_M], p[P_LOAD_R:P_LOAD_R + 3], hdot[:3], hdot[3:], nu[:3], nu[3:],
-                        x[_X_IN0 + 3:_X_IN1])
+    inertial_force_into(
+        p[P_LOAD_M], p[P_LOAD_R : P_LOAD_R + 3], hdot[:3], hdot[3:], nu[:3], nu[3:], x[_X_IN0 + 3 : _X_IN1]
+    )
 
 
 @numba.njit(cache=True)
@@ -556,7 +627,7 @@ def _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu) -> None:
     under the approach speed), and the tilt holds a (:func:`alignment_error`).
     The roll keeps following the trajectory.
     """
-    hdot = w[W_V:W_V + 6]
+    hdot = w[W_V : W_V + 6]
     kv_al = p[P_AL_KV]
     if x[_X_MODE] == CONTACT:
         if evidence < p[P_LOSS_F]:
@@ -593,7 +664,7 @@ def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     the normal estimate of :func:`_update_normal_estimate` (held within the friction cone at rest).
     Below the belief the sensed force is used as it is (a frictionless surface: nothing removed).
     """
-    wrench, hdot = w[W_WR:W_WR + 6], w[W_V:W_V + 6]
+    wrench, hdot = w[W_WR : W_WR + 6], w[W_V : W_V + 6]
     if p[P_EST] <= 0.0:
         return wrench[:3].copy()
     f = wrench[:3]
@@ -666,8 +737,8 @@ def _alignment_force(p, x, f, R_TF) -> np.ndarray:
 @numba.njit(cache=True)
 def _contact_nu(p, u, x, w, f, R_TF, nu, advance) -> None:
     """Overwrites ν's z, rx, ry, rz entries in the contact modes (in place); f: the controlled force."""
-    e, hd, hdd, hdot = w[W_E:W_E + 6], w[W_HD:W_HD + 6], w[W_HDD:W_HDD + 6], w[W_V:W_V + 6]
-    roll_error = twist_angle_z(w[W_RERR:W_RERR + 9].reshape((3, 3)))
+    hd, hdd, hdot = w[W_HD : W_HD + 6], w[W_HDD : W_HDD + 6], w[W_V : W_V + 6]
+    roll_error = twist_angle_z(w[W_RERR : W_RERR + 9].reshape((3, 3)))
     nu[5] = hdd[5] + p[P_KV + 5] * (hd[5] - hdot[5]) + p[P_KP + 5] * roll_error
     if x[_X_MODE] == LOST:  # the search and hold: _weak_force_nu
         return
@@ -677,8 +748,21 @@ def _contact_nu(p, u, x, w, f, R_TF, nu, advance) -> None:
     if 0.0 <= phase < 1.0:
         nu[2] = _impedance_nu(p, phase, f_des, f_des_dot, -f[2], x[_X_FSWITCH], hdot[2])
     else:
-        nu[2], x[_X_INT] = force_loop_nu(p[P_KPF], p[P_KVF], p[P_KIF], p[P_KDV], p[P_ILIM], f_des, f_des_dot,
-                                         -f[2], x[_X_FPREV], hdot[2], x[_X_INT], dt, advance)
+        nu[2], x[_X_INT] = force_loop_nu(
+            p[P_KPF],
+            p[P_KVF],
+            p[P_KIF],
+            p[P_KDV],
+            p[P_ILIM],
+            f_des,
+            f_des_dot,
+            -f[2],
+            x[_X_FPREV],
+            hdot[2],
+            x[_X_INT],
+            dt,
+            advance,
+        )
     _tilt_nu(p, x, w, f, R_TF, dt, not advance, nu)
 
 
@@ -689,7 +773,7 @@ def _impedance_nu(p, tau, f_des, f_des_dot, f, f_switch, rate) -> float:
     No integral in this phase (it starts at zero at its end, so ∫_{t_sw} of eq. 4.3.5 becomes ∫ from
     the end of the phase).
     """
-    s = tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
     ds = 30.0 * tau * tau * (1.0 - tau) ** 2 / p[P_IMP_T]
     f_ref = f_switch + (f_des - f_switch) * s
     f_ref_dot = f_des_dot * s + (f_des - f_switch) * ds
@@ -708,19 +792,24 @@ def _tilt_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
     :func:`~drake_hfp.systems.tool_hybrid_surface.roll_keep` for the friction of :func:`_roll_friction`
     (docs/surface_following.md).
     """
-    hdot = w[W_V:W_V + 6]
+    hdot = w[W_V : W_V + 6]
     e_align = alignment_error(_alignment_force(p, x, f, R_TF), p[P_LOSS_F])
     r0, r1 = 0.0, 0.0
     if p[P_FF] > 0.0:
         v2 = hdot[0] * hdot[0] + hdot[1] * hdot[1]
         vh2 = p[P_FF_VHALF] * p[P_FF_VHALF]
-        sensed = w[W_WR:W_WR + 3]
-        weight = v2 * v2 / (v2 * v2 + vh2 * vh2) * force_weight(
-            math.sqrt(sensed[0] ** 2 + sensed[1] ** 2 + sensed[2] ** 2), p[P_LOSS_F], p[P_FF_FULL])
+        sensed = w[W_WR : W_WR + 3]
+        weight = (
+            v2
+            * v2
+            / (v2 * v2 + vh2 * vh2)
+            * force_weight(math.sqrt(sensed[0] ** 2 + sensed[1] ** 2 + sensed[2] ** 2), p[P_LOSS_F], p[P_FF_FULL])
+        )
         rate = _normal_feedforward(p, x, sensed, R_TF, dt, reset) * weight
         if p[P_EST] > 0.0:
-            rate = scaled_roll(rate, hdot[0], hdot[1], v2, roll_keep(math.sqrt(v2), _roll_friction(p, x), p[P_AL_KV],
-                                                                     p[P_EST_R]))
+            rate = scaled_roll(
+                rate, hdot[0], hdot[1], v2, roll_keep(math.sqrt(v2), _roll_friction(p, x), p[P_AL_KV], p[P_EST_R])
+            )
         r0, r1 = rate[0], rate[1]
     nu[3] = p[P_AL_KP] * e_align[0] + p[P_AL_KV] * (r0 - hdot[3])
     nu[4] = p[P_AL_KP] * e_align[1] + p[P_AL_KV] * (r1 - hdot[4])
@@ -758,6 +847,6 @@ def _normal_feedforward(p, x, f, R_TF, dt, reset) -> np.ndarray:
         d_f[:] = d
         d_rate[:] = 0.0
     elif dt > 0:
-        c = p[P_FF_COEF:P_FF_COEF + 6]
+        c = p[P_FF_COEF : P_FF_COEF + 6]
         update_normal_filter(d_f, d_rate, d, (c[0], c[1], c[2], c[3], c[4], c[5]))
     return _mul3t(R_TF, normal_rate(d_f, d_rate, p[P_FF_MAX]), np.empty(3))

@@ -34,8 +34,18 @@ import numpy as np
 from drake_hfp.checks import require_nonnegative
 
 __all__ = [
-    "FREE", "CONTACT", "LOST", "HybridState", "ImpactDetectionConfig", "ForceLoopConfig", "force_loop_nu",
-    "impact_switch", "HYBRID_STATE", "HYBRID_INPUTS", "declare_mode_ports", "is_hybrid_config",
+    "FREE",
+    "CONTACT",
+    "LOST",
+    "HybridState",
+    "ImpactDetectionConfig",
+    "ForceLoopConfig",
+    "force_loop_nu",
+    "impact_switch",
+    "HYBRID_STATE",
+    "HYBRID_INPUTS",
+    "declare_mode_ports",
+    "is_hybrid_config",
 ]
 
 FREE, CONTACT, LOST = 0.0, 1.0, 2.0
@@ -141,8 +151,9 @@ def is_hybrid_config(config) -> bool:
 
 
 @numba.njit(cache=True)
-def force_loop_nu(kpf, kvf, kif, kdv, integral_limit, f_des, fdot_des, f, f_prev, rate, integral, dt,
-                  advance) -> tuple[float, float]:
+def force_loop_nu(
+    kpf, kvf, kif, kdv, integral_limit, f_des, fdot_des, f, f_prev, rate, integral, dt, advance
+) -> tuple[float, float]:
     """(ν_c, updated integral) of the explicit force PID of one axis (eqs. 4.2.7, 4.3.5) plus damping.
 
     ν_c = Kpf (f_d − f) + Kvf (ḟ_d − ḟ) + Kif ∫_{t_sw} (f_d − f) dt − Kdv ḣ_c.
@@ -164,8 +175,7 @@ def force_loop_nu(kpf, kvf, kif, kdv, integral_limit, f_des, fdot_des, f, f_prev
 
 
 @numba.njit(cache=True)
-def impact_switch(x: np.ndarray, force_magnitude: float, t: float, threshold: float, samples: float,
-                  dt: float) -> bool:
+def impact_switch(x: np.ndarray, force_magnitude: float, t: float, threshold: float, samples: float, dt: float) -> bool:
     """Counts samples over the threshold in free motion and switches once (t_sw).
 
     On the switch the mode becomes CONTACT, t_switch = t and the force

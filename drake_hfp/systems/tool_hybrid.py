@@ -10,18 +10,44 @@ from drake_hfp.checks import require_nonnegative, require_positive
 from drake_hfp.systems import control_step as cs
 from drake_hfp.systems.contact_loss import filter_coefficient, tool_load
 from drake_hfp.systems.control_step import alignment_error
-from drake_hfp.systems.controller_base import (CONTROL_PERIOD, TOOL_HYBRID, ControllerKind, ControllerModel, base_params,
-                                               validate_config)
-from drake_hfp.systems.hybrid_common import (HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig,
-                                             declare_mode_ports)
+from drake_hfp.systems.controller_base import (
+    CONTROL_PERIOD,
+    TOOL_HYBRID,
+    ControllerKind,
+    ControllerModel,
+    base_params,
+    validate_config,
+)
+from drake_hfp.systems.hybrid_common import (
+    HYBRID_INPUTS,
+    HYBRID_STATE,
+    ForceLoopConfig,
+    ImpactDetectionConfig,
+    declare_mode_ports,
+)
 from drake_hfp.systems.step_params import hybrid_params
 from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
-from drake_hfp.systems.tool_hybrid_options import (ApproachConfig, ForceAxisConfig, FrictionEstimatorConfig,
-                                                   approach_speed, rotation_to_axis)
+from drake_hfp.systems.tool_hybrid_options import (
+    ApproachConfig,
+    ForceAxisConfig,
+    FrictionEstimatorConfig,
+    approach_speed,
+    rotation_to_axis,
+)
 from drake_hfp.systems.tool_hybrid_surface import SurfaceFollowingConfig, normal_filter_coefficients
 
-__all__ = ["AlignmentConfig", "ContactLossConfig", "ToolHybridConfig", "ToolHybrid", "alignment_error",
-           "ApproachConfig", "ForceAxisConfig", "FrictionEstimatorConfig", "SurfaceFollowingConfig"]
+__all__ = [
+    "AlignmentConfig",
+    "ContactLossConfig",
+    "ToolHybridConfig",
+    "ToolHybrid",
+    "alignment_error",
+    "ApproachConfig",
+    "ForceAxisConfig",
+    "FrictionEstimatorConfig",
+    "SurfaceFollowingConfig",
+]
+
 
 @dataclasses.dataclass
 class AlignmentConfig:
@@ -60,8 +86,9 @@ class AlignmentConfig:
         """Raises ValueError naming the field when a gain is out of range."""
         if not self.kp > 0 or not self.kv >= 0:
             raise ValueError(f"alignment gains need kp > 0 and kv >= 0; got kp={self.kp}, kv={self.kv}")
-        require_positive(self, ("feedforward_bandwidth", "max_feedforward_rate", "feedforward_half_speed",
-                                "feedforward_full_force"))
+        require_positive(
+            self, ("feedforward_bandwidth", "max_feedforward_rate", "feedforward_half_speed", "feedforward_full_force")
+        )
 
 
 @dataclasses.dataclass
@@ -186,12 +213,16 @@ class ToolHybrid(ToolComputedTorque):
     INPUTS = ToolComputedTorque.INPUTS + HYBRID_INPUTS
     WRENCH_PORT = False  # the sensed wrench is one of INPUTS (required)
 
-    def __init__(self, model: ControllerModel, config: ToolHybridConfig | None = None,
-                 *, period: float = CONTROL_PERIOD):
+    def __init__(
+        self, model: ControllerModel, config: ToolHybridConfig | None = None, *, period: float = CONTROL_PERIOD
+    ):
         config = config or ToolHybridConfig()
         validate_config(config)
-        speed = approach_speed(config.approach, config.force.kpf, config.approach.impedance_damping,
-                               config.force.kvf) if config.approach.enabled else None
+        speed = (
+            approach_speed(config.approach, config.force.kpf, config.approach.impedance_damping, config.force.kvf)
+            if config.approach.enabled
+            else None
+        )
         params = hybrid_params(base_params(model.effort_limits), config)
         set_tool_hybrid_params(params, config, period, speed)
         set_contact_loss_params(params, config, model, period)
@@ -205,10 +236,10 @@ def set_tool_hybrid_params(p: np.ndarray, config: ToolHybridConfig, period: floa
     align, loss, est = config.alignment, config.contact_loss, config.friction_estimator
     R_CF = rotation_to_axis(config.force_axis.unit())
     if R_CF is not None:
-        p[cs.P_HAS_RCF], p[cs.P_RCF:cs.P_RCF + 9] = 1.0, R_CF.ravel()
+        p[cs.P_HAS_RCF], p[cs.P_RCF : cs.P_RCF + 9] = 1.0, R_CF.ravel()
     p[cs.P_AL_KP], p[cs.P_AL_KV] = align.kp, align.kv
     p[cs.P_FF] = float(align.feedforward)
-    p[cs.P_FF_COEF:cs.P_FF_COEF + 6] = normal_filter_coefficients(align.feedforward_bandwidth, period)
+    p[cs.P_FF_COEF : cs.P_FF_COEF + 6] = normal_filter_coefficients(align.feedforward_bandwidth, period)
     p[cs.P_FF_MAX], p[cs.P_FF_VHALF] = align.max_feedforward_rate, align.feedforward_half_speed
     p[cs.P_LOSS_F], p[cs.P_LOSS_N] = loss.force_threshold, loss.samples
     p[cs.P_LOSS_SPEED], p[cs.P_LOSS_KV] = loss.approach_speed, loss.kv
@@ -221,7 +252,7 @@ def set_tool_hybrid_params(p: np.ndarray, config: ToolHybridConfig, period: floa
     p[cs.P_IMP_T], p[cs.P_IMP_D] = config.approach.impedance_time, config.approach.impedance_damping
     follow = config.surface_following
     p[cs.P_SF] = float(follow.enabled)
-    p[cs.P_SF_AXIS:cs.P_SF_AXIS + 3] = follow.unit_axis()
+    p[cs.P_SF_AXIS : cs.P_SF_AXIS + 3] = follow.unit_axis()
     p[cs.P_SF_COSMIN] = math.cos(math.radians(follow.max_tilt_deg))
 
 
@@ -236,4 +267,4 @@ def set_contact_loss_params(p: np.ndarray, config: ToolHybridConfig, model: Cont
         mass, r_C = tool_load(model)
         R_CF = rotation_to_axis(config.force_axis.unit())
         p[cs.P_LOAD_M] = mass
-        p[cs.P_LOAD_R:cs.P_LOAD_R + 3] = r_C if R_CF is None else R_CF.T @ r_C
+        p[cs.P_LOAD_R : cs.P_LOAD_R + 3] = r_C if R_CF is None else R_CF.T @ r_C

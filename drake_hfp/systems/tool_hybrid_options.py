@@ -40,10 +40,23 @@ import numpy as np
 
 from drake_hfp.checks import require_positive, unit_direction
 
-__all__ = ["FrictionEstimatorConfig", "contact_point_velocity", "contact_point_velocity_along", "sliding_weight", "normal_force_estimate",
-           "friction_split", "update_friction", "friction_belief", "normal_within_cone", "ForceAxisConfig",
-           "rotation_to_axis", "force_axis_of",
-           "ApproachConfig", "approach_speed", "peak_factor"]
+__all__ = [
+    "FrictionEstimatorConfig",
+    "contact_point_velocity",
+    "contact_point_velocity_along",
+    "sliding_weight",
+    "normal_force_estimate",
+    "friction_split",
+    "update_friction",
+    "friction_belief",
+    "normal_within_cone",
+    "ForceAxisConfig",
+    "rotation_to_axis",
+    "force_axis_of",
+    "ApproachConfig",
+    "approach_speed",
+    "peak_factor",
+]
 
 
 @dataclasses.dataclass
@@ -79,8 +92,10 @@ class FrictionEstimatorConfig:
     def validate(self) -> None:
         """Raises ValueError naming the field when a value is out of range."""
         if not (self.friction_time_constant > 0 and self.min_friction >= 0):
-            raise ValueError(f"friction_time_constant must be > 0 s and min_friction >= 0; got "
-                             f"{self.friction_time_constant}, {self.min_friction}")
+            raise ValueError(
+                f"friction_time_constant must be > 0 s and min_friction >= 0; got "
+                f"{self.friction_time_constant}, {self.min_friction}"
+            )
         if not (self.half_speed > 0 and self.max_friction > 0):
             raise ValueError(f"half_speed and max_friction must be > 0; got {self.half_speed}, {self.max_friction}")
         if not self.contact_radius >= 0:
@@ -107,9 +122,13 @@ def contact_point_velocity_along(v: np.ndarray, omega: np.ndarray, radius: float
     axis: while the tool is still turning onto the normal (after an impact, 20° off, at 2 rad/s) r·z would
     give the slip a component into the surface of r |ω| sin 20° (7 mm/s), read as a friction part.
     """
-    return np.array([v[0] + radius * (omega[1] * d[2] - omega[2] * d[1]),
-                     v[1] + radius * (omega[2] * d[0] - omega[0] * d[2]),
-                     v[2] + radius * (omega[0] * d[1] - omega[1] * d[0])])
+    return np.array(
+        [
+            v[0] + radius * (omega[1] * d[2] - omega[2] * d[1]),
+            v[1] + radius * (omega[2] * d[0] - omega[0] * d[2]),
+            v[2] + radius * (omega[0] * d[1] - omega[1] * d[0]),
+        ]
+    )
 
 
 @numba.njit(cache=True)
@@ -172,8 +191,7 @@ def normal_force_estimate(f: np.ndarray, v: np.ndarray, weight: float, max_frict
 
 
 @numba.njit(cache=True)
-def update_friction(mu: float, f: np.ndarray, v: np.ndarray, weight: float, max_friction: float,
-                    gain: float) -> float:
+def update_friction(mu: float, f: np.ndarray, v: np.ndarray, weight: float, max_friction: float, gain: float) -> float:
     """μ̂ ← μ̂ + w g (r − μ̂), r = −a / |f_⊥| clipped to ±μ_max: the friction coefficient read while sliding.
 
     f = a v̂ + f_⊥ (:func:`friction_split` before its clip); w the weight of the sample (μ̂ holds at

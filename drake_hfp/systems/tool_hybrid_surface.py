@@ -32,9 +32,21 @@ import numpy as np
 
 from drake_hfp.checks import unit_direction
 
-__all__ = ["SurfaceFollowingConfig", "follow_surface", "project_along", "project_scaled", "regularised_inverse", "projected_rate_damping",
-           "normal_filter_coefficients", "update_normal_filter", "normal_rate", "without_roll", "scaled_roll",
-           "roll_keep", "force_weight"]
+__all__ = [
+    "SurfaceFollowingConfig",
+    "follow_surface",
+    "project_along",
+    "project_scaled",
+    "regularised_inverse",
+    "projected_rate_damping",
+    "normal_filter_coefficients",
+    "update_normal_filter",
+    "normal_rate",
+    "without_roll",
+    "scaled_roll",
+    "roll_keep",
+    "force_weight",
+]
 
 
 @dataclasses.dataclass
@@ -86,8 +98,9 @@ def project_scaled(w: np.ndarray, u: np.ndarray, inv: float) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def follow_surface(e: np.ndarray, hdot_des: np.ndarray, hddot_des: np.ndarray, u: np.ndarray,
-                   omega: np.ndarray, cos_min: float) -> None:
+def follow_surface(
+    e: np.ndarray, hdot_des: np.ndarray, hddot_des: np.ndarray, u: np.ndarray, omega: np.ndarray, cos_min: float
+) -> None:
     """Projects the translational error and desired rates along u onto the plane normal to the force axis.
 
     Departs from eq. 4.3.2 in its unconstrained directions (see the module docstring):
@@ -103,8 +116,9 @@ def follow_surface(e: np.ndarray, hdot_des: np.ndarray, hddot_des: np.ndarray, u
         cos_min: cos of the largest tilt of the force axis from u that is followed.
     """
     inv, dinv = regularised_inverse(u[2], cos_min)
-    u_dot = np.array([omega[2] * u[1] - omega[1] * u[2], omega[0] * u[2] - omega[2] * u[0],
-                      omega[1] * u[0] - omega[0] * u[1]])  # −ω × u
+    u_dot = np.array(
+        [omega[2] * u[1] - omega[1] * u[2], omega[0] * u[2] - omega[2] * u[0], omega[1] * u[0] - omega[0] * u[1]]
+    )  # −ω × u
     wz = hdot_des[2]
     ddot = project_scaled(hddot_des[:3], u, inv)
     ddot -= wz * inv * u_dot + (wz * dinv * u_dot[2]) * u
@@ -114,8 +128,9 @@ def follow_surface(e: np.ndarray, hdot_des: np.ndarray, hddot_des: np.ndarray, u
 
 
 @numba.njit(cache=True)
-def projected_rate_damping(nu: np.ndarray, hdot: np.ndarray, u: np.ndarray, kv_x: float, kv_y: float,
-                           cos_min: float) -> None:
+def projected_rate_damping(
+    nu: np.ndarray, hdot: np.ndarray, u: np.ndarray, kv_x: float, kv_y: float, cos_min: float
+) -> None:
     """ν_x,y += Kv (ḣ − P ḣ)_x,y = Kv ḣ_z ι u_x,y: the x–y damping acts on the rate of e*, P(ḣ* − ḣ).
 
     Eq. 4.3.2's damping Kv (ḣ_d − ḣ) with the projected ḣ* but the actual ḣ unprojected would damp the
@@ -155,8 +170,16 @@ def normal_rate(d_f: np.ndarray, d_rate: np.ndarray, max_rate: float) -> np.ndar
     n2 = d_f[0] * d_f[0] + d_f[1] * d_f[1] + d_f[2] * d_f[2]
     if n2 == 0.0:
         return np.zeros(3)
-    w = np.array([d_f[1] * d_rate[2] - d_f[2] * d_rate[1], d_f[2] * d_rate[0] - d_f[0] * d_rate[2],
-                  d_f[0] * d_rate[1] - d_f[1] * d_rate[0]]) / n2
+    w = (
+        np.array(
+            [
+                d_f[1] * d_rate[2] - d_f[2] * d_rate[1],
+                d_f[2] * d_rate[0] - d_f[0] * d_rate[2],
+                d_f[0] * d_rate[1] - d_f[1] * d_rate[0],
+            ]
+        )
+        / n2
+    )
     norm = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     return w * (max_rate / norm) if norm > max_rate else w
 
