@@ -197,8 +197,11 @@ def test_python_api_sends_the_warnings_to_the_logger(wrist_file, tmp_path):
         simulate(scenario, tmp_path / "b", quiet=True)
     finally:
         logging.getLogger("drake_hfp").removeHandler(recorder)
-    assert loud == result.metrics["warnings"] and len(loud) == 3  # reach, the path cut (duration=1.0), one event
+    # reach, the path cut (duration=1.0), the joint-limit event, the contact loss (no surface: the stop's force
+    # switched the hybrid into contact)
+    assert loud == result.metrics["warnings"] and len(loud) == 4
     assert "ends before the trajectory" in loud[1]
+    assert loud[3].startswith("contact lost at t = ")
     assert recorder.lines == []
 
 
