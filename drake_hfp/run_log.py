@@ -92,6 +92,23 @@ def _task_pose_and_rates(built: BuiltDiagram, state, y_des):
     return p, R, y, ydot
 
 
+def true_surface_normals(surfaces, contact_points_T: np.ndarray, centres_T: np.ndarray, radius: float) -> np.ndarray:
+    """The true outward normal (N, 3) in T at each contact point, from the surface nearest it.
+
+    A surface's geometry gives its normal at the contact point, or, where it
+    has ``ball_normal`` (a crease, :class:`~drake_hfp.surfaces.queries.CreaseGeometry`),
+    the normal under the ball of ``radius`` at its centre (the offset
+    surface's; docs/surfaces.md, "Creases and edges").
+    """
+    answers = [s.geometry.signed_distance_and_normal(contact_points_T) for s in surfaces]  # one query per surface
+    best = np.argmin(np.abs([d for d, _ in answers]), axis=0)
+    normals = [
+        n if getattr(s.geometry, "ball_normal", None) is None else s.geometry.ball_normal(centres_T, radius)
+        for s, (_, n) in zip(surfaces, answers, strict=True)
+    ]
+    return np.array(normals)[best, np.arange(len(contact_points_T))]
+
+
 def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
     """All logged signals as arrays, keys as in :data:`LOG_KEYS`."""
     # an interrupted run can stop between two loggers' publishes: keep the samples all loggers have
@@ -131,9 +148,7 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
     if built.surfaces:
         pts = contact_point_T[located]
         if len(pts):
-            answers = [s.geometry.signed_distance_and_normal(pts) for s in built.surfaces]  # one query per surface
-            best = np.argmin(np.abs([d for d, _ in answers]), axis=0)
-            normal[located] = np.array([n for _, n in answers])[best, np.arange(len(pts))]
+            normal[located] = true_surface_normals(built.surfaces, pts, p[located], scenario.ball.radius)
     return {
         "t": t,
         "q": q,

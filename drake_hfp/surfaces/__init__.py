@@ -7,7 +7,7 @@ The surfaces are what the robot touches and the controller never sees
   dataclasses (``!Box``, ``!Plane``, ``!ParabolicCylinder``,
   ``!HollowSphere``, ``!UserMesh``, ``!HeightField``), their checks, poses;
   :mod:`~drake_hfp.surfaces.reliefs` — a height field's reliefs (``!Waves``,
-  ``!Ridge``, ``!Saddle``, ``!Dome``, ``!TiltedPlane``: h, ∇h, ∇²h).
+  ``!Ridge``, ``!Saddle``, ``!Dome``, ``!TiltedPlane``, ``!Crease``: h, ∇h, ∇²h).
 * :mod:`~drake_hfp.surfaces.meshes` — the making of meshes: the generated
   slabs and shell, mesh file reading (OBJ, STL, PLY) and writing;
   :mod:`~drake_hfp.surfaces.repairs` — a user's mesh file as it comes: each
@@ -58,6 +58,7 @@ from drake_hfp.surfaces.meshes import (
 )
 from drake_hfp.surfaces.queries import (
     BoxGeometry,
+    CreaseGeometry,
     HeightFieldGeometry,
     HollowSphereGeometry,
     MeshGeometry,
@@ -66,7 +67,7 @@ from drake_hfp.surfaces.queries import (
     SurfaceGeometry,
 )
 from drake_hfp.surfaces.registration import SurfaceHandle, add_surface
-from drake_hfp.surfaces.reliefs import Dome, Relief, Ridge, Saddle, TiltedPlane, Waves
+from drake_hfp.surfaces.reliefs import Crease, Dome, Relief, Ridge, Saddle, TiltedPlane, Waves
 from drake_hfp.surfaces.repairs import UserMeshFile, close_open_sheet, load_user_mesh, prepare_mesh
 
 __all__ = [
@@ -84,6 +85,7 @@ __all__ = [
     "Saddle",
     "Dome",
     "TiltedPlane",
+    "Crease",
     "Relief",
     "Surface",
     "TriangleMesh",
@@ -93,6 +95,7 @@ __all__ = [
     "ParabolicCylinderGeometry",
     "HollowSphereGeometry",
     "HeightFieldGeometry",
+    "CreaseGeometry",
     "MeshGeometry",
     "SurfaceHandle",
     "add_surface",

@@ -331,7 +331,7 @@ class HeightField:
     """The surface z = h(x, y) of its own frame S over x_range × y_range, material below.
 
     The relief h is picked by its tag (:mod:`~drake_hfp.surfaces.reliefs`:
-    ``!Waves``, ``!Ridge``, ``!Saddle``, ``!Dome``, ``!TiltedPlane``). Made
+    ``!Waves``, ``!Ridge``, ``!Saddle``, ``!Dome``, ``!TiltedPlane``, ``!Crease``). Made
     as a closed slab (like the parabolic cylinder): the top samples h on a
     grid of step ≤ ``facet``, the bottom is flat ``thickness`` below the
     lowest top vertex. With ``noise_std`` > 0 every top vertex is moved by a

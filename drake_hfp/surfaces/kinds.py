@@ -38,6 +38,7 @@ from drake_hfp.surfaces.drake_shapes import in_memory_mesh, proximity_properties
 from drake_hfp.surfaces.meshes import TriangleMesh, heightfield_slab_mesh, parabolic_slab_mesh, spherical_shell_mesh
 from drake_hfp.surfaces.queries import (
     BoxGeometry,
+    CreaseGeometry,
     HeightFieldGeometry,
     HollowSphereGeometry,
     MeshGeometry,
@@ -45,6 +46,7 @@ from drake_hfp.surfaces.queries import (
     PlaneGeometry,
     SurfaceGeometry,
 )
+from drake_hfp.surfaces.reliefs import Crease
 from drake_hfp.surfaces.repairs import load_user_mesh
 
 __all__ = [
@@ -159,7 +161,9 @@ def _mesh_geometry(surface, base_dir, mesh: TriangleMesh | None) -> MeshGeometry
 
 
 def _height_field_geometry(surface: HeightField, base_dir, mesh) -> SurfaceGeometry:
-    """The analytic relief's, or without it (noise) the mesh's."""
+    """The analytic relief's (a crease's: exact, :class:`CreaseGeometry`), or without it (noise) the mesh's."""
+    if surface.noise_std == 0 and isinstance(surface.relief, Crease):
+        return CreaseGeometry(surface)
     if surface.noise_std == 0:
         return HeightFieldGeometry(surface)
     return _mesh_geometry(surface, base_dir, mesh)

@@ -14,6 +14,7 @@ controller may use them.
 """
 
 import functools
+import math
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -37,6 +38,7 @@ __all__ = [
     "ParabolicCylinderGeometry",
     "HollowSphereGeometry",
     "HeightFieldGeometry",
+    "CreaseGeometry",
     "MeshGeometry",
 ]
 
@@ -304,6 +306,94 @@ class HeightFieldGeometry(_PosedGeometry):
     def _signed_distance_and_normal(self, p):
         d, n_S = self._sd_n_S(self._to_S(p))
         return d, n_S @ self._R.T
+
+
+class CreaseGeometry(_PosedGeometry):
+    """Exact distance to a HeightField's :class:`~drake_hfp.surfaces.reliefs.Crease` (two half-planes meeting at x = 0).
+
+    In the x–z plane of S the surface is two rays from the crease line: the
+    flat face along (−1, 0) with normal (0, 1), and the second face along
+    t = (cos α, ±sin α) with normal (∓sin α, cos α) (+ concave, − convex).
+    The distance is the smaller of the distances to the two rays (the nearest
+    point on a ray clamped to the crease line); positive above the graph.
+    The normal is the gradient of the signed distance: a face's normal where
+    the nearest point is inside a face, the direction from the crease line
+    otherwise. The slab's extent is ignored, as for the other height fields.
+
+    :meth:`ball_normal` is the metrics' true normal for the ball (docs/surfaces.md, "Creases and edges").
+    """
+
+    def __init__(self, surface: HeightField):
+        super().__init__(X_TS_from_pose(surface.pose))
+        crease = surface.relief
+        a = math.radians(crease.angle_deg)
+        sign = 1.0 if crease.concave else -1.0
+        self.concave = bool(crease.concave)
+        self.directions = np.array([[-1.0, 0.0], [math.cos(a), sign * math.sin(a)]])  # in (x, z) of S
+        self.face_normals = np.array([[0.0, 1.0], [-sign * math.sin(a), math.cos(a)]])
+        self.relief = crease
+
+    def _ray_offsets(self, p_S: np.ndarray) -> np.ndarray:
+        """p − (its nearest point on each face's ray), in (x, z): (N, 2 faces, 2)."""
+        xz = p_S[:, [0, 2]]
+        along = np.maximum(xz @ self.directions.T, 0.0)  # (N, 2)
+        return xz[:, None, :] - along[:, :, None] * self.directions[None, :, :]
+
+    def _sd_n_S(self, p):
+        offsets = self._ray_offsets(p)
+        dist = np.linalg.norm(offsets, axis=2)
+        face = np.argmin(dist, axis=1)
+        rows = np.arange(len(p))
+        d = dist[rows, face]
+        above = p[:, 2] >= self.relief.h(p[:, 0], p[:, 1])
+        sign = np.where(above, 1.0, -1.0)
+        on_surface = d <= 1e-12
+        n_xz = np.where(
+            on_surface[:, None],
+            self.face_normals[face],
+            sign[:, None] * offsets[rows, face] / np.where(on_surface, 1.0, d)[:, None],
+        )
+        return sign * d, _xz_to_xyz(n_xz)
+
+    def _sd_S(self, p):
+        return self._sd_n_S(p)[0]
+
+    def _n_S(self, p):
+        return self._sd_n_S(p)[1]
+
+    def _signed_distance_and_normal(self, p):
+        d, n_S = self._sd_n_S(self._to_S(p))
+        return d, n_S @ self._R.T
+
+    def ball_normal(self, centres_T, radius: float) -> np.ndarray:
+        """The true normal under a ball of ``radius`` centred at each point (N, 3) in T: (N, 3).
+
+        Convex crease: the normal of the offset surface at the centre (the
+        direction from the nearest point, on a face or on the crease line,
+        to the centre), which turns over the ball's arc of radius r about
+        the crease. Concave crease: where the ball reaches both faces (both
+        distances < r: two contacts at once) the sum of the two contacts'
+        directions weighted by their depths r − d_i, normalised; elsewhere the
+        one face's normal.
+        """
+        c = self._to_S(np.asarray(centres_T, dtype=float).reshape(-1, 3))
+        if not self.concave:
+            return self._n_S(c) @ self._R.T
+        offsets = self._ray_offsets(c)
+        dist = np.linalg.norm(offsets, axis=2)
+        directions = offsets / np.maximum(dist, 1e-300)[:, :, None]
+        depth = np.maximum(radius - dist, 0.0)
+        both = np.all(depth > 0.0, axis=1)
+        weighted = np.einsum("nf,nfk->nk", depth, directions)
+        n_xz = np.where(both[:, None], weighted / np.linalg.norm(weighted, axis=1, keepdims=True).clip(1e-300), 0.0)
+        n = _xz_to_xyz(n_xz)
+        single = ~both
+        n[single] = self._n_S(c[single])
+        return n @ self._R.T
+
+
+def _xz_to_xyz(n_xz: np.ndarray) -> np.ndarray:
+    return np.column_stack([n_xz[:, 0], np.zeros(len(n_xz)), n_xz[:, 1]])
 
 
 # Damped Newton of HeightFieldGeometry: iterations, and halvings of a step in its line search.

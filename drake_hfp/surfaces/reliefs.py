@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-__all__ = ["Waves", "Ridge", "Saddle", "Dome", "TiltedPlane", "Relief", "graph_curvatures", "ReliefError"]
+__all__ = ["Waves", "Ridge", "Saddle", "Dome", "TiltedPlane", "Crease", "Relief", "graph_curvatures", "ReliefError"]
 
 
 class ReliefError(ValueError):
@@ -203,8 +203,52 @@ class TiltedPlane:
         return _hessian(zero, zero, zero)
 
 
+@dataclasses.dataclass
+class Crease:
+    """A sharp crease along y at x = 0, no fillet: flat (h = 0) for x ≤ 0, then a face of slope ±angle.
+
+    Convex (``concave: false``): the face falls, h = −tan(angle) x for x > 0;
+    concave: it rises, h = +tan(angle) x. The gradient at x = 0 is the flat
+    face's; the Hessian is zero (the kink is a line, not a curvature). Its
+    mesh is exact when x = 0 is a grid line of the HeightField (x_range
+    symmetric about 0 with an even number of facets, or any range whose grid
+    falls on 0); the metrics use the exact
+    :class:`~drake_hfp.surfaces.queries.CreaseGeometry` (docs/surfaces.md,
+    "Creases and edges").
+    """
+
+    # Angle between the two faces' directions, degrees (0 < angle < 90): how far the normal turns.
+    angle_deg: float = 25.0
+    # False: the second face falls (a convex edge); true: it rises (a concave groove).
+    concave: bool = False
+
+    def validate(self, where: str) -> None:
+        """Raises ReliefError naming ``where`` + the bad field."""
+        if not 0.0 < _finite(f"{where}.angle_deg", self.angle_deg) < 90.0:
+            raise ReliefError(f"{where}.angle_deg must be in (0, 90) degrees, got {self.angle_deg!r}")
+        if not isinstance(self.concave, bool):
+            raise ReliefError(f"{where}.concave must be true or false, got {self.concave!r}")
+
+    @property
+    def slope(self) -> float:
+        """dh/dx of the second face: −tan(angle) convex, +tan(angle) concave."""
+        k = math.tan(math.radians(self.angle_deg))
+        return k if self.concave else -k
+
+    def h(self, x, y):
+        return self.slope * np.maximum(x, 0.0) + 0.0 * y
+
+    def gradient(self, x, y):
+        zero = np.zeros_like(x + 0.0 * y)
+        return np.stack([np.where(x > 0, self.slope, 0.0) + zero, zero], axis=-1)
+
+    def hessian(self, x, y):
+        zero = np.zeros_like(x + 0.0 * y)
+        return _hessian(zero, zero, zero)
+
+
 #: Any relief; in YAML pick one with its tag, e.g. ``relief: !Ridge {height: 0.02, width: 0.05}``.
-Relief = Waves | Ridge | Saddle | Dome | TiltedPlane
+Relief = Waves | Ridge | Saddle | Dome | TiltedPlane | Crease
 
 
 def graph_curvatures(gradient: np.ndarray, hessian: np.ndarray) -> np.ndarray:
