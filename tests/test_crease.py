@@ -88,7 +88,8 @@ def test_hand_values_of_the_convex_crease_and_its_rounded_ball_normal():
 
 def test_concave_ball_normal_weights_the_two_contacts_by_their_depths():
     """A ball of r = 1 cm in a 30° groove: on the bisector it touches both faces equally (the bisector's normal);
-    off it the deeper contact weighs more; where it reaches one face only, that face's normal."""
+    off it the deeper contact weighs more (depth²); where it reaches one face only, that face's normal; past the
+    crease line, over the rising face, the flat face's contact at the corner still counts along the flat's normal."""
     a = math.radians(30.0)
     g = make_surface_geometry(crease_field(30.0, True, pose=[0.0] * 6))
     n_flat, n_rise = np.array([0.0, 0.0, 1.0]), np.array([-math.sin(a), 0.0, math.cos(a)])
@@ -97,10 +98,15 @@ def test_concave_ball_normal_weights_the_two_contacts_by_their_depths():
     c = 0.009 / math.cos(a / 2) * bisector
     assert c[2] == pytest.approx(0.009) and float(n_rise @ c) == pytest.approx(0.009)
     np.testing.assert_allclose(g.ball_normal(c[None], 0.01)[0], bisector, atol=1e-12)
-    # 1 mm further into the flat face: depths 2 mm and 1 + cos a mm, by hand
+    # 1 mm further into the flat face: depths 2 mm and 1 + cos a mm, by hand, the forces as depth²
     c2 = c - 0.001 * n_flat
-    w = (0.01 - c2[2]) * n_flat + (0.01 - float(n_rise @ c2)) * n_rise
+    w = (0.01 - c2[2]) ** 2 * n_flat + (0.01 - float(n_rise @ c2)) ** 2 * n_rise
     np.testing.assert_allclose(g.ball_normal(c2[None], 0.01)[0], w / np.linalg.norm(w), atol=1e-12)
+    # over the rising face, 8 mm from it, just past the crease line: the flat face reached at its corner (r − |c|)
+    c3 = 0.0052 * np.array([math.cos(a), 0.0, math.sin(a)]) + 0.008 * n_rise
+    assert c3[0] > 0 and np.linalg.norm(c3) < 0.01
+    w = (0.01 - np.linalg.norm(c3)) ** 2 * n_flat + (0.01 - 0.008) ** 2 * n_rise
+    np.testing.assert_allclose(g.ball_normal(c3[None], 0.01)[0], w / np.linalg.norm(w), atol=1e-12)
     # far over the flat face: that face's normal
     np.testing.assert_allclose(g.ball_normal(np.array([[-0.05, 0.0, 0.009]]), 0.01)[0], n_flat, atol=1e-12)
 
@@ -151,3 +157,63 @@ def test_invalid_crease_names_the_field(override, message):
 def test_the_scenarios_load_as_creases():
     assert load_scenario("crease_convex").surfaces[0].relief == Crease(angle_deg=25.0, concave=False)
     assert load_scenario("crease_concave").surfaces[0].relief == Crease(angle_deg=25.0, concave=True)
+
+
+# The crease scenarios shortened: start 2 cm before the crease line, 0.5 s hold after the impact,
+# a 5 cm slide at 4 cm/s peak (3.0-5.34 s, the crease crossed at ≈ 3.9 cm/s), 0.3 s after it.
+SHORT = [
+    "duration=5.65",
+    "start.pose=[0.50, 0.45, 0.22, -1.6, 0.1, -0.1]",
+    "trajectory[1].target=[0.50, 0.45, 0.17, -1.6, 0.1, -0.1]",
+    "trajectory[2].duration=0.5",
+    "trajectory[3].target=[0.55, 0.45, 0.17, -1.6, 0.1, -0.1]",
+]
+
+
+def misalignment_deg(log) -> np.ndarray:
+    """Angle between tool z and the inward true normal, °, NaN without contact."""
+    n = -log["surface_normal_T"]
+    cos = np.einsum("ij,ij->i", log["tool_z_T"], n) / np.linalg.norm(log["tool_z_T"], axis=1)
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+@pytest.fixture(scope="module")
+def crease_runs(tmp_path_factory):
+    from drake_hfp.simulate import simulate
+
+    runs = {}
+    for name in ("crease_convex", "crease_concave"):
+        out = tmp_path_factory.mktemp(name)
+        result = simulate(load_scenario(name, SHORT), out / "run", quiet=True)
+        runs[name] = (result, np.load(out / "run" / "log.npz"))
+    return runs
+
+
+@pytest.mark.parametrize("name", ["crease_convex", "crease_concave"])
+def test_a_25_degree_crease_at_4_cm_s_keeps_contact_and_the_force(crease_runs, name):
+    """Both creases at the defaults: no contact lost, the true normal force within ±3 N of the 10 N set point."""
+    result, log = crease_runs[name]
+    m = result.metrics
+    assert result.status == "completed", result.reason
+    assert m["contact_losses"] == 0 and m["contact_loss_events"] == []
+    slide = m["segment_3"]
+    assert slide["force_error_max_N"] < 3.0, slide
+    assert slide["normal_force_error_max_N"] < 3.0, slide
+    sel = (log["t"] >= slide["t0_s"]) & (log["t"] <= slide["t1_s"])
+    assert np.all(log["in_contact"][sel])
+
+
+def test_the_convex_crease_turns_the_tool_the_whole_angle(crease_runs):
+    """Convex: the true normal turns 25°; the tool follows it, back under 5° within 0.45 s of the peak, 1° at the end."""
+    result, log = crease_runs["crease_convex"]
+    slide = result.metrics["segment_3"]
+    t = log["t"]
+    sel = (t >= slide["t0_s"]) & (t <= slide["t1_s"])
+    turn = np.degrees(np.arccos(np.clip(log["surface_normal_T"][sel] @ log["surface_normal_T"][sel][0], -1, 1)))
+    assert turn.max() == pytest.approx(25.0, abs=0.1)
+    error = misalignment_deg(log)
+    peak = np.argmax(np.where(sel, error, -1.0))
+    assert error[peak] == pytest.approx(slide["misalignment_max_deg"])
+    after = sel & (t > t[peak])
+    assert t[after & (error > 5.0)].max() - t[peak] < 0.45
+    assert error[sel][-1] < 1.0

@@ -370,25 +370,23 @@ class CreaseGeometry(_PosedGeometry):
 
         Convex crease: the normal of the offset surface at the centre (the
         direction from the nearest point, on a face or on the crease line,
-        to the centre), which turns over the ball's arc of radius r about
-        the crease. Concave crease: where the ball reaches both faces (both
-        distances < r: two contacts at once) the sum of the two contacts'
-        directions weighted by their depths r − d_i, normalised; elsewhere the
-        one face's normal.
+        to the centre), which turns about the crease line as the ball rolls
+        over it. Concave crease: where the ball reaches both faces (both
+        distances d_i < r: two contacts at once) the resultant of two
+        frictionless contacts, each along its face's normal with a force
+        growing as its depth squared, Σ (r − d_i)² n_i normalised (a
+        hydroelastic ball on a plane pushes 2πE δ² for a small depth δ);
+        elsewhere the one face's normal.
         """
         c = self._to_S(np.asarray(centres_T, dtype=float).reshape(-1, 3))
         if not self.concave:
             return self._n_S(c) @ self._R.T
-        offsets = self._ray_offsets(c)
-        dist = np.linalg.norm(offsets, axis=2)
-        directions = offsets / np.maximum(dist, 1e-300)[:, :, None]
+        dist = np.linalg.norm(self._ray_offsets(c), axis=2)
         depth = np.maximum(radius - dist, 0.0)
         both = np.all(depth > 0.0, axis=1)
-        weighted = np.einsum("nf,nfk->nk", depth, directions)
-        n_xz = np.where(both[:, None], weighted / np.linalg.norm(weighted, axis=1, keepdims=True).clip(1e-300), 0.0)
-        n = _xz_to_xyz(n_xz)
-        single = ~both
-        n[single] = self._n_S(c[single])
+        weighted = (depth**2) @ self.face_normals
+        n = _xz_to_xyz(weighted / np.maximum(np.linalg.norm(weighted, axis=1, keepdims=True), 1e-300))
+        n[~both] = self._n_S(c[~both])
         return n @ self._R.T
 
 
