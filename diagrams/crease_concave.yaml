@@ -6,8 +6,10 @@
 description: "concave crease (flat, then a face rising at 25°, no fillet), tool-space hybrid: slide across it at 4 cm/s"
 duration: 9.0
 task_frame:
-  offset: [0.0847, 0.3187, -0.4222]
-  yaw: 2.3126  # drake-hfp place: margin 0.910 rad
+  # crease_convex's placement (drake-hfp place: margin 0.906 rad there); place's own best (margin 0.910 rad)
+  # starts q5 at 37° and the tool's 25° tilt onto the rising face takes it to the wrist singularity q5 = 0
+  offset: [0.4152, -0.2259, -0.4222]
+  yaw: -3.2289
 start:
   pose: [0.47, 0.45, 0.22, -1.6, 0.1, -0.1]
 surfaces:

@@ -217,3 +217,21 @@ def test_the_convex_crease_turns_the_tool_the_whole_angle(crease_runs):
     after = sel & (t > t[peak])
     assert t[after & (error > 5.0)].max() - t[peak] < 0.45
     assert error[sel][-1] < 1.0
+
+
+def test_the_log_takes_the_balls_normal_from_a_crease_and_the_contact_points_from_others():
+    """run_log.true_surface_normals: the crease's ball_normal at the centres; a plane's normal at the contact point."""
+    import types
+
+    from drake_hfp.run_log import true_surface_normals
+    from drake_hfp.surfaces import Plane
+
+    crease = make_surface_geometry(crease_field(25.0, False, pose=[0.0] * 6))
+    plane = make_surface_geometry(Plane(point=[0.0, 0.0, -1.0], normal=[0.0, 1.0, 1.0]))
+    surfaces = [types.SimpleNamespace(geometry=crease), types.SimpleNamespace(geometry=plane)]
+    # a contact point on the crease line (nearest the crease), a centre 7 mm out at 10° from the vertical
+    centre = 0.007 * np.array([math.sin(math.radians(10.0)), 0.0, math.cos(math.radians(10.0))])
+    far = np.array([0.0, 0.0, -0.99 * math.sqrt(2.0)])  # nearer the plane than the crease
+    normals = true_surface_normals(surfaces, np.array([[0.0, 0.0, -1e-4], far]), np.array([centre, far]), 0.01)
+    np.testing.assert_allclose(normals[0], centre / 0.007, atol=1e-12)
+    np.testing.assert_allclose(normals[1], np.array([0.0, 1.0, 1.0]) / math.sqrt(2.0), atol=1e-12)
