@@ -288,7 +288,9 @@ def test_set_reaches_the_relief(tmp_path):
     with pytest.raises(ScenarioError, match=r"surfaces\[0\]: HeightField\.relief\.wavelength must be > 0"):
         load_scenario(path, ["surfaces[0].relief.wavelength=0"])
     (tmp_path / "bad.yaml").write_text(path.read_text().replace("!Waves", "!Bump"))
-    with pytest.raises(ScenarioError, match=r"surfaces\[0\]\.relief: unknown kind !Bump; allowed: !Dome, !Ridge"):
+    with pytest.raises(
+        ScenarioError, match=r"surfaces\[0\]\.relief: unknown kind !Bump; allowed: !Crease, !Dome, !Ridge"
+    ):
         load_scenario(tmp_path / "bad.yaml")
 
 

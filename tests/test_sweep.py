@@ -286,6 +286,18 @@ def test_the_surfaces_study_crosses_curvature_speed_and_both_options():
     assert all(metric.startswith(("segment_3.", "contact_losses")) for metric in sweep.spec.metrics)
 
 
+def test_the_edges_study_crosses_angle_sign_speed_and_friction():
+    """studies/edges.yaml: crease angles 15-45°, convex and concave, speeds up to 4 cm/s, friction 0 and 0.5."""
+    sweep = load_sweep("edges")
+    assert len(sweep.points) == 3 * 2 * 2 * 2
+    values = {key: {p.values[key] for p in sweep.points} for key in sweep.points[0].values}
+    assert values["surfaces[0].relief.angle_deg"] == {15.0, 30.0, 45.0}
+    assert values["surfaces[0].relief.concave"] == {False, True}
+    assert max(values["trajectory[3].max_speed"]) <= 0.04
+    assert values["ball.friction+surfaces[0].material.friction"] == {0.0, 0.5}
+    assert sweep.spec.labels and sweep.spec.figures
+
+
 def test_the_three_studies_load():
     stiffness, noise, model_error = (load_sweep(n) for n in ("stiffness", "noise", "model_error"))
     moduli = {p.values["ball.hydroelastic_modulus"] for p in stiffness.points}
