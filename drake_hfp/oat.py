@@ -97,17 +97,20 @@ THESIS_RELOCATION_P.setflags(write=False)
 _RX_PI_DIAG = np.array([1.0, -1.0, -1.0])
 
 
+@numba.vectorize(["float64(float64)"], cache=True)
 def wrap_angle(x):
-    """Wrap angles to (−π, π].
+    """Wrap angles to (−π, π]: the project's one angle wrap (a ufunc: numpy and compiled code call it).
 
     Args:
-        x: Angle(s) in rad, scalar or array.
+        x: Angle(s) in rad, scalar or array (NaN stays NaN).
 
     Returns:
         The angle(s) plus the multiple of 2π that lands in (−π, π], same
         shape as ``x``.
     """
-    return math.pi - np.mod(math.pi - np.asarray(x, dtype=float), _TWO_PI)
+    if x != x:  # NaN stays NaN (and raises no floating-point warning)
+        return x
+    return math.pi - (math.pi - x) % _TWO_PI
 
 
 def _as_oat(oat) -> tuple[float, float, float]:

@@ -62,6 +62,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drake_hfp.oat import wrap_angle
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -304,11 +306,6 @@ class _Log:
 # ---------------------------------------------------------------------------
 
 
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (−π, π] (NaN stays NaN)."""
-    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
-
-
 def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0), sharex=True, top_in=0.55, wspace=0.4):
     # Fixed margins instead of a layout engine: constrained layout costs about half of each savefig.
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # here: importing matplotlib takes ≈ 0.8 s
@@ -449,7 +446,8 @@ def _fig_pose(d: _Log, title: str):
 
 def _fig_pose_error(d: _Log, title: str):
     err = d.get("y_des", (6,)) - d.get("y", (6,))
-    err[:, 3:] = wrap_angle(err[:, 3:])
+    with np.errstate(invalid="ignore"):  # NaN rows (no data) stay NaN
+        err[:, 3:] = wrap_angle(err[:, 3:])
     err *= 1e3  # mm and mrad: the errors are small
     fig, axes = _new_figure(2, 3, "pose error y_des − y in the task frame (angles wrapped to (−π, π])", title)
     for i, ax in enumerate(axes.ravel()):

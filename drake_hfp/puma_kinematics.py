@@ -54,6 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_hfp.exceptions import UnreachablePoseError
+from drake_hfp.oat import wrap_angle
 
 __all__ = [
     "reach_shortfall",
@@ -780,6 +781,10 @@ def _as_joint_vector(q: Sequence[float]) -> np.ndarray:
 
 
 def _wrap(angles: np.ndarray) -> np.ndarray:
-    """Wrap angles (rad) into (-pi, pi]."""
-    wrapped = np.mod(angles + _PI, _TWO_PI) - _PI  # in [-pi, pi]
+    """Joint angles (rad) wrapped into (−π, π] exactly, the IK's convention.
+
+    The project's one wrap (:func:`drake_hfp.oat.wrap_angle`) mirrored, −wrap(−a) = mod(a + π, 2π) − π,
+    with the rounding edge −π (an angle a ulp above π) sent to π.
+    """
+    wrapped = -wrap_angle(-np.asarray(angles, dtype=float))
     return np.where(wrapped <= -_PI, _PI, wrapped)

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from drake_hfp import kernel
+from drake_hfp.control import control_step as cs
 from drake_hfp.frames import tool_frame_errors, tool_rates_and_accel
 from drake_hfp.oat import R_from_oat, oat_kinematics
-from drake_hfp.systems import control_step as cs
 from drake_hfp.systems.controller_base import ControllerModel
 
 RNG = np.random.default_rng(3)
@@ -26,8 +26,8 @@ def test_tool_terms_are_the_task_to_tool_conversion(trial):
     y_d = np.concatenate((RNG.normal(scale=0.3, size=3), RNG.uniform(-1.0, 1.0, 3)))
     yd_d, ydd_d = RNG.normal(scale=0.2, size=6), RNG.normal(scale=0.5, size=6)
     u = np.zeros(cs.U_SIZE)
-    u[cs.U_Q : cs.U_Q + 6], u[cs.U_V : cs.U_V + 6] = q, v
-    u[cs.U_REF : cs.U_REF + 18] = np.concatenate((y_d, yd_d, ydd_d))
+    u[cs.U.Q], u[cs.U.V] = q, v
+    u[cs.U.REF], u[cs.U.REF_DOT], u[cs.U.REF_DDOT] = y_d, yd_d, ydd_d
     kernel.update_tool_kinematics(model.kernel_model, data, q, v)
     views = kernel.data_views(model.kernel_model, data)
     w = np.zeros(cs.WORK_SIZE)
@@ -39,12 +39,12 @@ def test_tool_terms_are_the_task_to_tool_conversion(trial):
     hd, hdd = tool_rates_and_accel(R, V[3:], yd_d[:3], ydd_d[:3], omega_d, alpha_d)
     jdv = views.Jdotv_C.copy()
     jdv[:3] -= np.cross(V[3:], V[:3])  # λ̇ J q̇ of eq. B.6
-    np.testing.assert_allclose(w[cs.W_E : cs.W_E + 6], e, atol=1e-14)
-    np.testing.assert_allclose(w[cs.W_RERR : cs.W_RERR + 9].reshape(3, 3), R_err, atol=1e-14)
-    np.testing.assert_allclose(w[cs.W_HD : cs.W_HD + 6], hd, atol=1e-14)
-    np.testing.assert_allclose(w[cs.W_HDD : cs.W_HDD + 6], hdd, atol=1e-13)
-    np.testing.assert_allclose(w[cs.W_V : cs.W_V + 6], V, atol=1e-14)
-    np.testing.assert_allclose(w[cs.W_JDV : cs.W_JDV + 6], jdv, atol=1e-13)
+    np.testing.assert_allclose(w[cs.W.E], e, atol=1e-14)
+    np.testing.assert_allclose(w[cs.W.RERR].reshape(3, 3), R_err, atol=1e-14)
+    np.testing.assert_allclose(w[cs.W.HD], hd, atol=1e-14)
+    np.testing.assert_allclose(w[cs.W.HDD], hdd, atol=1e-13)
+    np.testing.assert_allclose(w[cs.W.V], V, atol=1e-14)
+    np.testing.assert_allclose(w[cs.W.JDV], jdv, atol=1e-13)
     np.testing.assert_allclose(R_des, R_from_oat(y_d[3:]), atol=1e-15)
 
 

@@ -20,7 +20,8 @@ compiled code :func:`model_views` and :func:`data_views` give them as named
 views (:class:`KernelModel`, :class:`KernelData`), and the results are read
 from those views (``data_views(model, data).J_C``). Plain arrays in, plain
 arrays out, so that a compiled control step can call these functions (or the
-``_``-prefixed ones on the views). numpy and numba only, no Drake.
+``*_views`` ones on the views: :func:`update_kinematics_views`,
+:func:`frame_kinematics_views`, :func:`inverse_dynamics_views`). numpy and numba only, no Drake.
 
 Every vector is in the world frame W unless its name says otherwise. Body k is
 the child of joint k, a revolute joint (kernel order = the plant's velocity
@@ -45,6 +46,9 @@ __all__ = [
     "update_kinematics",
     "frame_kinematics",
     "update_tool_kinematics",
+    "update_kinematics_views",
+    "frame_kinematics_views",
+    "inverse_dynamics_views",
     "inverse_dynamics",
     "mass_matrix",
     "gravity_forces",
@@ -338,42 +342,42 @@ def forward_kinematics(model, data, q):
 @numba.njit(cache=True)
 def update_kinematics(model, data, q, v):
     """Poses, twists and bias accelerations of every body at (q, q̇); the other calls read them."""
-    _update_kinematics(model_views(model), data_views(model, data), q, v)
+    update_kinematics_views(model_views(model), data_views(model, data), q, v)
 
 
 @numba.njit(cache=True)
 def update_tool_kinematics(model, data, q, v):
     """update_kinematics, then frame_kinematics: what a tool- or task-space controller reads, in one call."""
     m, d = model_views(model), data_views(model, data)
-    _update_kinematics(m, d, q, v)
-    _frame_kinematics(m, d)
+    update_kinematics_views(m, d, q, v)
+    frame_kinematics_views(m, d)
 
 
 @numba.njit(cache=True)
 def frame_kinematics(model, data):
     """Pose of C in T; Jacobian and bias acceleration of C, in T and in C (after update_kinematics)."""
-    _frame_kinematics(model_views(model), data_views(model, data))
+    frame_kinematics_views(model_views(model), data_views(model, data))
 
 
 @numba.njit(cache=True)
 def inverse_dynamics(model, data, qdd, applied=True):
     """τ = D q̈ + C q̇ − τ_g (+ damping·q̇) at the state of update_kinematics; returns the view of τ."""
-    return _inverse_dynamics(model_views(model), data_views(model, data), qdd, applied)
+    return inverse_dynamics_views(model_views(model), data_views(model, data), qdd, applied)
 
 
 @numba.njit(cache=True)
 def rnea(model, data, q, v, a):
     """τ = D q̈ + C q̇ − τ_g (+ damping·q̇) at (q, q̇, q̈ = a), Pinocchio's ``rnea``; returns the view of τ."""
     m, d = model_views(model), data_views(model, data)
-    _update_kinematics(m, d, q, v)
-    return _inverse_dynamics(m, d, a, True)
+    update_kinematics_views(m, d, q, v)
+    return inverse_dynamics_views(m, d, a, True)
 
 
 @numba.njit(cache=True)
 def bias_term(model, data):
     """C(q, q̇) q̇ (Drake's CalcBiasTerm) at the state of update_kinematics; returns the view of τ."""
     d = data_views(model, data)
-    return _inverse_dynamics(model_views(model), d, d.zeros, False)
+    return inverse_dynamics_views(model_views(model), d, d.zeros, False)
 
 
 @numba.njit(cache=True)
@@ -521,7 +525,7 @@ def _velocity_pass(m, d, v):
 
 
 @numba.njit(cache=True)
-def _update_kinematics(m, d, q, v):
+def update_kinematics_views(m, d, q, v):
     """Poses, twists and bias accelerations of every body at (q, q̇)."""
     for i in range(q.shape[0]):
         d.q[i] = q[i]
@@ -531,7 +535,7 @@ def _update_kinematics(m, d, q, v):
 
 
 @numba.njit(cache=True)
-def _frame_kinematics(m, d):
+def frame_kinematics_views(m, d):
     """Pose of C in T; Jacobian and bias acceleration of C in T, expressed in T and in C.
 
     Rows (v; ω) and (a; α). The bias is Drake's ``CalcBiasSpatialAcceleration``
@@ -582,7 +586,7 @@ def _frame_kinematics(m, d):
 
 
 @numba.njit(cache=True)
-def _inverse_dynamics(m, d, qdd, applied):
+def inverse_dynamics_views(m, d, qdd, applied):
     """τ = D q̈ + C q̇ (− τ_g + damping·q̇ when ``applied``): the recursive Newton–Euler pass (eq. 3.1.1).
 
     ``applied`` True: gravity and joint damping are the applied forces, as in

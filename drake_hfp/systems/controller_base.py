@@ -32,8 +32,9 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from drake_hfp import kernel
+from drake_hfp.control import control_step
+from drake_hfp.control.control_step import U
 from drake_hfp.robot import NUM_JOINTS
-from drake_hfp.systems import control_step
 from drake_hfp.systems.controller_config import (
     JOINT_CT,
     TASK_CT,
@@ -84,7 +85,7 @@ HYBRID_STATE_SIZE = HybridState.SIZE
 class TorqueController(LeafSystem):
     """A controller LeafSystem: a 1 kHz update of held torque on the compiled control step.
 
-    Each update reads the input ports (``INPUTS``, in the step's input layout ``control_step.U_*``)
+    Each update reads the input ports (``INPUTS``, in the step's input layout ``control_step.INPUTS``)
     into one preallocated input vector, calls the step once (kinematics, dynamics and the law,
     compiled) and writes the held torque. ``extra_state_size`` declares a vector of extra discrete
     state (the hybrids' HybridState), read with :meth:`_extra`. ``wrench_port``: an optional input
@@ -188,17 +189,17 @@ class TorqueController(LeafSystem):
         u = self._u
         for evaluate, part in self._reads:
             u[part] = evaluate(context)
-        u[control_step.U_T] = context.get_time()
+        u[U.T] = context.get_time()
         if self._wrench is not None:
             connected = self._wrench.HasValue(context)
-            u[control_step.U_HAS_WRENCH] = 1.0 if connected else 0.0
+            u[U.HAS_WRENCH] = 1.0 if connected else 0.0
             if connected:
-                u[control_step.U_WRENCH : control_step.U_WRENCH + 6] = self._wrench.Eval(context)
+                u[U.WRENCH] = self._wrench.Eval(context)
         return u
 
     def _update(self, context: Context, discrete_state: DiscreteValues, dt: float) -> None:
         u = self._read_inputs(context)
-        u[control_step.U_DT] = dt
+        u[U.DT] = dt
         x = discrete_state.get_mutable_value(self._extra_index) if self._extra_index is not None else self._x_none
         tau = discrete_state.get_mutable_value(self._tau_index)
         status = self._step(self._model.kernel_model, self._kernel_data, self._params, u, x, self._work, tau)

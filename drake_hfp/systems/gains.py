@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from drake_hfp.systems import control_step
+from drake_hfp.control import control_step
 
 __all__ = ["check_gain_vector", "PDGains", "DampedLeastSquaresConfig", "damped_solve", "CartesianGainsConfig"]
 

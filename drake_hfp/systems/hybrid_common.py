@@ -1,85 +1,41 @@
-"""What the two hybrid controllers share: impact detection and the force loop (thesis ch. 4).
+"""What the two hybrid controllers share: their configs, the state and mode ports (thesis ch. 4).
 
-Discrete state of a hybrid controller (one vector, :class:`HybridState` slices):
-
-=========  ====  ==========================================================
-index      size  meaning
-=========  ====  ==========================================================
-mode       1     0 free motion, 1 contact (force control), 2 contact lost
-t_switch   1     time of the impact switch t_sw, s (NaN before)
-impacts    1     consecutive samples with |f| over the impact threshold
-losses     1     the loss test's count of weak samples (up when weak, down otherwise; tool hybrid)
-integral   6     ∫_{t_sw}^{t} (f_des − f) dt per controlled axis, N·s
-f_prev     6     measured push per controlled axis at the previous sample, N
-f_switch   1     measured push at the impact switch, N (soft transition)
-normal     3     filtered push direction d_f in T (tool hybrid, alignment feed-forward)
-normal_dt  3     its rate ḋ_f in T, 1/s
-f_contact  3     low-passed contact-force estimate (sensed + tool inertia) in F, N (tool hybrid, loss test)
-inertial   6     the tool's predicted inertial force m a_cm in F of the last two updates (newest last), N
-loss_p     3     tool position p_TC at the declared loss, in T, m (the search's origin)
-loss_axis  3     force axis in T at the declared loss (the search's direction)
-search     1     distance searched along loss_axis since the loss, m
-friction   1     friction coefficient μ̂ learned while sliding (tool hybrid, friction estimate)
-n_est      3     the surface normal estimate the alignment turns to, push direction in T (friction estimate)
-mu_now     1     this sample's friction reading |a_f|/|f_⊥| times the slip weight (friction estimate)
-=========  ====  ==========================================================
+The hybrid state and the shared laws (impact detection, the force loop) are in
+:mod:`drake_hfp.control.hybrid`, re-exported here.
 """
 
 import dataclasses
-import math
-
-import numba
-import numpy as np
 
 from drake_hfp.checks import require_nonnegative
+from drake_hfp.control.hybrid import (
+    CONTACT,
+    FREE,
+    HYBRID_STATE_LAYOUT,
+    LOST,
+    HybridState,
+    count_impacts,
+    force_loop_nu,
+    impact_switch,
+    initial_hybrid_state,
+)
 
 __all__ = [
     "FREE",
     "CONTACT",
     "LOST",
     "HybridState",
+    "HYBRID_STATE_LAYOUT",
+    "initial_hybrid_state",
     "ImpactDetectionConfig",
     "ForceLoopConfig",
     "force_loop_nu",
     "impact_switch",
+    "count_impacts",
     "HYBRID_STATE",
     "HYBRID_INPUTS",
     "declare_mode_ports",
     "is_hybrid_config",
 ]
-
-FREE, CONTACT, LOST = 0.0, 1.0, 2.0
-
-
-class HybridState:
-    """Slices of the hybrid controllers' discrete state vector (see module docstring)."""
-
-    SIZE = 44
-    MODE, T_SWITCH, IMPACTS, LOSSES = 0, 1, 2, 3
-    INTEGRAL = slice(4, 10)
-    F_PREV = slice(10, 16)
-    F_SWITCH = 16
-    NORMAL = slice(17, 20)
-    NORMAL_RATE = slice(20, 23)
-    F_CONTACT = slice(23, 26)
-    INERTIAL = slice(26, 32)
-    LOSS_P = slice(32, 35)
-    LOSS_AXIS = slice(35, 38)
-    SEARCH = 38
-    FRICTION = 39
-    NORMAL_ESTIMATE = slice(40, 43)
-    FRICTION_READ = 43
-
-    @classmethod
-    def initial(cls) -> np.ndarray:
-        x = np.zeros(cls.SIZE)
-        x[cls.T_SWITCH] = math.nan
-        return x
-
-
-# The slots as plain module constants, for compiled code.
-_MODE, _T_SWITCH, _IMPACTS, _LOSSES = HybridState.MODE, HybridState.T_SWITCH, HybridState.IMPACTS, HybridState.LOSSES
-_INTEGRAL0, _INTEGRAL1 = HybridState.INTEGRAL.start, HybridState.INTEGRAL.stop
 
 
 @dataclasses.dataclass
@@ -150,52 +106,7 @@ def is_hybrid_config(config) -> bool:
     return config.KIND.hybrid
 
 
-@numba.njit(cache=True)
-def force_loop_nu(
-    kpf, kvf, kif, kdv, integral_limit, f_des, fdot_des, f, f_prev, rate, integral, dt, advance
-) -> tuple[float, float]:
-    """(ν_c, updated integral) of the explicit force PID of one axis (eqs. 4.2.7, 4.3.5) plus damping.
-
-    ν_c = Kpf (f_d − f) + Kvf (ḟ_d − ḟ) + Kif ∫_{t_sw} (f_d − f) dt − Kdv ḣ_c.
-
-    Args:
-        f_des, fdot_des: desired push (N) and its rate (N/s).
-        f, f_prev: measured push now and one sample ago (N).
-        rate: velocity along the axis, ḣ_c (m/s).
-        integral: ∫(f_d − f) dt so far (N·s), clamped to ±integral_limit.
-        dt: sample time (s); 0 at initialisation (nothing advances).
-        advance: False at the switching sample t_sw, so that the integral
-            ∫_{t_sw}^{t} is exactly zero there.
-    """
-    error = f_des - f
-    if advance:
-        integral = min(max(integral + error * dt, -integral_limit), integral_limit)
-    fdot = (f - f_prev) / dt if dt > 0 else 0.0
-    return kpf * error + kvf * (fdot_des - fdot) + kif * integral - kdv * rate, integral
-
-
-@numba.njit(cache=True)
-def impact_switch(x: np.ndarray, force_magnitude: float, t: float, threshold: float, samples: float, dt: float) -> bool:
-    """Counts samples over the threshold in free motion and switches once (t_sw).
-
-    On the switch the mode becomes CONTACT, t_switch = t and the force
-    integral restarts at zero. Nothing advances when dt = 0 (initialisation).
-
-    Returns:
-        True when the switch happened at this sample.
-    """
-    if dt <= 0 or x[_MODE] != FREE:
-        return False
-    x[_IMPACTS] = x[_IMPACTS] + 1.0 if force_magnitude > threshold else 0.0
-    if x[_IMPACTS] >= samples:
-        x[_MODE] = CONTACT
-        x[_T_SWITCH] = t
-        x[_INTEGRAL0:_INTEGRAL1] = 0.0
-        return True
-    return False
-
-
-HYBRID_STATE = {"extra_state_size": HybridState.SIZE, "extra_state_initial": HybridState.initial()}
+HYBRID_STATE = {"extra_state_size": HybridState.SIZE, "extra_state_initial": initial_hybrid_state()}
 
 
 #: The hybrids' input ports after the reference ones, in the control step's input layout.

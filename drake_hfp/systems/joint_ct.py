@@ -3,8 +3,8 @@
 import dataclasses
 import typing
 
+from drake_hfp.control import control_step
 from drake_hfp.robot import NUM_JOINTS
-from drake_hfp.systems import control_step
 from drake_hfp.systems.controller_base import (
     CONTROL_PERIOD,
     JOINT_CT,

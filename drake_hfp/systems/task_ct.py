@@ -4,9 +4,9 @@ import dataclasses
 import typing
 
 from drake_hfp import kernel
+from drake_hfp.control import control_step
 from drake_hfp.exceptions import OatSingularityError
 from drake_hfp.oat import oat_from_R
-from drake_hfp.systems import control_step
 from drake_hfp.systems.controller_base import TASK_CT, CartesianGainsConfig, ControllerKind, PoseReferenceController
 
 __all__ = ["TaskComputedTorqueConfig", "TaskComputedTorque"]

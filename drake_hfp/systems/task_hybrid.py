@@ -5,7 +5,7 @@ import typing
 
 import numpy as np
 
-from drake_hfp.systems import control_step
+from drake_hfp.control.control_step import P
 from drake_hfp.systems.controller_base import (
     CONTROL_PERIOD,
     TASK_HYBRID,
@@ -92,7 +92,7 @@ class TaskHybrid(TaskComputedTorque):
         config = config or TaskHybridConfig()
         validate_config(config)
         params = hybrid_params(base_params(model.effort_limits), config)
-        params[control_step.P_SELECT : control_step.P_SELECT + 3] = np.asarray(config.selection, dtype=float)
-        params[control_step.P_PUSH : control_step.P_PUSH + 3] = np.asarray(config.push_direction, dtype=float)
+        params[P.SELECT] = np.asarray(config.selection, dtype=float)
+        params[P.PUSH] = np.asarray(config.push_direction, dtype=float)
         self._build(model, config.position, period, params=params, declare=declare_mode_ports, **HYBRID_STATE)
         self.hybrid_config = config

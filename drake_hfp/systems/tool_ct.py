@@ -3,7 +3,7 @@
 import dataclasses
 import typing
 
-from drake_hfp.systems import control_step
+from drake_hfp.control import control_step
 from drake_hfp.systems.controller_base import TOOL_CT, CartesianGainsConfig, ControllerKind, PoseReferenceController
 
 __all__ = ["ToolComputedTorqueConfig", "ToolComputedTorque"]

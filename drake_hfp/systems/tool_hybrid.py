@@ -7,9 +7,8 @@ import typing
 import numpy as np
 
 from drake_hfp.checks import require_nonnegative, require_positive
-from drake_hfp.systems import control_step as cs
+from drake_hfp.control.control_step import P, alignment_error
 from drake_hfp.systems.contact_loss import filter_coefficient, tool_load
-from drake_hfp.systems.control_step import alignment_error
 from drake_hfp.systems.controller_base import (
     CONTROL_PERIOD,
     TOOL_HYBRID,
@@ -232,39 +231,39 @@ class ToolHybrid(ToolComputedTorque):
 
 
 def set_tool_hybrid_params(p: np.ndarray, config: ToolHybridConfig, period: float, speed: float | None) -> None:
-    """The tool hybrid's own parameters into its step's parameter vector (``control_step.P_*`` slots)."""
+    """The tool hybrid's own parameters into its step's parameter vector (``control_step.P`` slots)."""
     align, loss, est = config.alignment, config.contact_loss, config.friction_estimator
     R_CF = rotation_to_axis(config.force_axis.unit())
     if R_CF is not None:
-        p[cs.P_HAS_RCF], p[cs.P_RCF : cs.P_RCF + 9] = 1.0, R_CF.ravel()
-    p[cs.P_AL_KP], p[cs.P_AL_KV] = align.kp, align.kv
-    p[cs.P_FF] = float(align.feedforward)
-    p[cs.P_FF_COEF : cs.P_FF_COEF + 6] = normal_filter_coefficients(align.feedforward_bandwidth, period)
-    p[cs.P_FF_MAX], p[cs.P_FF_VHALF] = align.max_feedforward_rate, align.feedforward_half_speed
-    p[cs.P_LOSS_F], p[cs.P_LOSS_N] = loss.force_threshold, loss.samples
-    p[cs.P_LOSS_SPEED], p[cs.P_LOSS_KV] = loss.approach_speed, loss.kv
-    p[cs.P_EST], p[cs.P_EST_VHALF], p[cs.P_EST_MU] = float(est.enabled), est.half_speed, est.max_friction
-    p[cs.P_EST_TILT], p[cs.P_EST_R] = est.max_velocity_tilt_deg, est.contact_radius
-    p[cs.P_EST_GAIN] = 1.0 - math.exp(-period / est.friction_time_constant)
-    p[cs.P_EST_MIN], p[cs.P_FF_FULL] = est.min_friction, align.feedforward_full_force
+        p[P.HAS_RCF], p[P.RCF] = 1.0, R_CF.ravel()
+    p[P.AL_KP], p[P.AL_KV] = align.kp, align.kv
+    p[P.FF] = float(align.feedforward)
+    p[P.FF_COEF] = normal_filter_coefficients(align.feedforward_bandwidth, period)
+    p[P.FF_MAX], p[P.FF_VHALF] = align.max_feedforward_rate, align.feedforward_half_speed
+    p[P.LOSS_F], p[P.LOSS_N] = loss.force_threshold, loss.samples
+    p[P.LOSS_SPEED], p[P.LOSS_KV] = loss.approach_speed, loss.kv
+    p[P.EST], p[P.EST_VHALF], p[P.EST_MU] = float(est.enabled), est.half_speed, est.max_friction
+    p[P.EST_TILT], p[P.EST_R] = est.max_velocity_tilt_deg, est.contact_radius
+    p[P.EST_GAIN] = 1.0 - math.exp(-period / est.friction_time_constant)
+    p[P.EST_MIN], p[P.FF_FULL] = est.min_friction, align.feedforward_full_force
     if speed is not None:
-        p[cs.P_APP], p[cs.P_APP_SPEED] = 1.0, speed
-    p[cs.P_IMP_T], p[cs.P_IMP_D] = config.approach.impedance_time, config.approach.impedance_damping
+        p[P.APP], p[P.APP_SPEED] = 1.0, speed
+    p[P.IMP_T], p[P.IMP_D] = config.approach.impedance_time, config.approach.impedance_damping
     follow = config.surface_following
-    p[cs.P_SF] = float(follow.enabled)
-    p[cs.P_SF_AXIS : cs.P_SF_AXIS + 3] = follow.unit_axis()
-    p[cs.P_SF_COSMIN] = math.cos(math.radians(follow.max_tilt_deg))
+    p[P.SF] = float(follow.enabled)
+    p[P.SF_AXIS] = follow.unit_axis()
+    p[P.SF_COSMIN] = math.cos(math.radians(follow.max_tilt_deg))
 
 
 def set_contact_loss_params(p: np.ndarray, config: ToolHybridConfig, model: ControllerModel, period: float) -> None:
-    """The contact-loss test's and search's parameters (``control_step.P_LOSS_SEARCH`` ...): the search
+    """The contact-loss test's and search's parameters (``control_step.P.LOSS_SEARCH`` ...): the search
     distance, the filter coefficient, and the tool load beyond the sensor (mass, centre of mass in F) from
     the controller's own model (:func:`~drake_hfp.systems.contact_loss.tool_load`)."""
     loss = config.contact_loss
-    p[cs.P_LOSS_SEARCH] = loss.search_distance
-    p[cs.P_LOSS_ALPHA] = filter_coefficient(loss.filter_time, period)
+    p[P.LOSS_SEARCH] = loss.search_distance
+    p[P.LOSS_ALPHA] = filter_coefficient(loss.filter_time, period)
     if loss.inertia_compensation:
         mass, r_C = tool_load(model)
         R_CF = rotation_to_axis(config.force_axis.unit())
-        p[cs.P_LOAD_M] = mass
-        p[cs.P_LOAD_R : cs.P_LOAD_R + 3] = r_C if R_CF is None else R_CF.T @ r_C
+        p[P.LOAD_M] = mass
+        p[P.LOAD_R] = r_C if R_CF is None else R_CF.T @ r_C

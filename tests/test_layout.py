@@ -1,0 +1,56 @@
+"""The control step's vector layouts: offsets from one declared field list, each field its own slots."""
+
+import numba
+import numpy as np
+import pytest
+
+from drake_hfp.control import control_step as cs
+from drake_hfp.control.layout import Layout
+from drake_hfp.systems.hybrid_common import HYBRID_STATE_LAYOUT
+
+DEMO = Layout("Demo", (("A", 1, "a scalar"), ("B", 3, "a vector"), ("C", 9, "a 3×3 matrix")))
+D = DEMO.slots
+
+
+def test_offsets_are_laid_side_by_side():
+    assert (DEMO["A"].start, DEMO["B"].start, DEMO["C"].start, DEMO.size) == (0, 1, 4, 13)
+    assert D.A == 0 and D.B == slice(1, 4) and D.C == slice(4, 13) and D.SIZE == 13
+
+
+def test_bad_fields_are_refused():
+    with pytest.raises(ValueError, match="declared twice"):
+        Layout("Bad", (("A", 1, ""), ("A", 2, "")))
+    with pytest.raises(ValueError, match="B: size"):
+        Layout("Bad", (("B", 0, ""),))
+
+
+@numba.njit
+def _read(v):
+    return v[D.A] + v[D.B][2] + v[D.C].reshape((3, 3))[2, 2]
+
+
+def test_slots_index_compiled_code():
+    v = np.arange(13.0)
+    assert _read(v) == 0.0 + 3.0 + 12.0
+
+
+@pytest.mark.parametrize("layout", [cs.INPUTS, cs.PARAMETERS, cs.WORK, HYBRID_STATE_LAYOUT])
+def test_step_layouts_cover_their_vectors_once(layout):
+    """Every index of the vector belongs to exactly one field (no slot shared by two meanings)."""
+    owners = np.zeros(layout.size, dtype=int)
+    for field in layout.fields.values():
+        owners[field.start : field.stop] += 1
+        assert field.doc
+    np.testing.assert_array_equal(owners, 1)
+
+
+def test_hybrid_inputs_follow_the_reference_in_the_input_layout():
+    """The controllers copy their ports into u in the order of INPUTS: the layout has the same order."""
+    from drake_hfp.systems.tool_hybrid import ToolHybrid
+
+    sizes = [size for _, size in ToolHybrid.INPUTS]
+    starts = np.cumsum([0, *sizes])[:-1]
+    layout = cs.INPUTS.fields
+    assert list(starts) == [
+        layout[n].start for n in ("Q", "REF", "REF_DOT", "REF_DDOT", "WRENCH", "F_DES", "F_DES_DOT")
+    ]
