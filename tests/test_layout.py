@@ -44,13 +44,15 @@ def test_step_layouts_cover_their_vectors_once(layout):
     np.testing.assert_array_equal(owners, 1)
 
 
-def test_hybrid_inputs_follow_the_reference_in_the_input_layout():
+@pytest.mark.parametrize(
+    "name", ["JointComputedTorque", "TaskComputedTorque", "ToolComputedTorque", "TaskHybrid", "ToolHybrid"]
+)
+def test_controller_inputs_follow_the_input_layout(name):
     """The controllers copy their ports into u in the order of INPUTS: the layout has the same order."""
-    from drake_hfp.systems.tool_hybrid import ToolHybrid
+    import drake_hfp.systems as systems
 
-    sizes = [size for _, size in ToolHybrid.INPUTS]
-    starts = np.cumsum([0, *sizes])[:-1]
-    layout = cs.INPUTS.fields
-    assert list(starts) == [
-        layout[n].start for n in ("Q", "REF", "REF_DOT", "REF_DDOT", "WRENCH", "F_DES", "F_DES_DOT")
-    ]
+    sizes = [size for _, size in getattr(systems, name).INPUTS]
+    starts = list(np.cumsum([0, *sizes])[:-1])
+    fields = ("Q", "REF", "REF_DOT", "REF_DDOT", "WRENCH", "F_DES", "F_DES_DOT")[: len(sizes)]
+    assert starts == [cs.INPUTS[n].start for n in fields]
+    assert sizes[1:] == [cs.INPUTS[n].size for n in fields[1:]]

@@ -341,10 +341,29 @@ def task_step(model, data, p, u, x, w, tau) -> float:
     Returns 1 when a torque was clipped, 0 otherwise, :data:`STEP_SINGULAR` at A = ±π/2.
     """
     m, d = model_views(model), data_views(model, data)
-    q, v = u[U.Q], u[U.V]
-    y_d, yd_d, ydd_d = u[U.REF], u[U.REF_DOT], u[U.REF_DDOT]
-    update_kinematics_views(m, d, q, v)
+    update_kinematics_views(m, d, u[U.Q], u[U.V])
     frame_kinematics_views(m, d)
+    if not _task_terms(d, u, w):
+        return STEP_SINGULAR
+    nu = w[W.NU]
+    _task_position_nu(p, u, w, nu)
+    wrench_T = w[W.WRENCH]
+    hybrid = p[P.HYBRID] > 0.0
+    if hybrid:
+        _rotate_pairs_into(d.R_TC, u[U.WRENCH], wrench_T)
+        _task_force_nu(p, u, x, w[W.YDOT], wrench_T, nu)
+    qdd = _joint_acceleration(p, w)
+    return _torque_out(m, d, qdd, d.J_T, wrench_T, hybrid, p[P.EFFORT], tau)
+
+
+@numba.njit(cache=True)
+def _task_terms(d, u, w) -> bool:
+    """The task-space terms into the work buffer (eqs. 3.3.1–3.3.3); False at the OAT singularity A = ±π/2.
+
+    y = (p_TC, OAT on the branch nearest y_des), ẏ = J0 q̇ with J0 = [Jv; Φ⁻¹ Jω],
+    J̇0 q̇ = [J̇v q̇; Φ⁻¹ (J̇ω q̇ − Φ̇ Φ⁻¹ ω)], and the pose error e = y_d − y, its angles wrapped.
+    """
+    v, y_d = u[U.V], u[U.REF]
     J0, J0dv, V = w[W.J].reshape((6, 6)), w[W.JDV], w[W.V]
     oat, Pinv, Pd = w[W.OAT], w[W.PINV].reshape((3, 3)), w[W.PDOT].reshape((3, 3))
     for i in range(6):
@@ -352,7 +371,7 @@ def task_step(model, data, p, u, x, w, tau) -> float:
         for j in range(6):
             V[i] += d.J_T[i, j] * v[j]
     if oat_near_into(d.R_TC, y_d[3:], oat) < _OAT_TOL:
-        return STEP_SINGULAR
+        return False
     phi_inv_into(oat[0], oat[1], Pinv)
     ydot, e = w[W.YDOT], w[W.E]
     for i in range(3):
@@ -369,23 +388,29 @@ def task_step(model, data, p, u, x, w, tau) -> float:
     for i in range(3):
         J0dv[i] = d.Jdotv_T[i]
         J0dv[3 + i] = Pinv[i, 0] * c[0] + Pinv[i, 1] * c[1] + Pinv[i, 2] * c[2]
-    nu = w[W.NU]
     for i in range(3):
         e[i] = y_d[i] - d.p_TC[i]
         e[3 + i] = wrap_angle(y_d[3 + i] - oat[i])
+    return True
+
+
+@numba.njit(cache=True)
+def _task_position_nu(p, u, w, nu) -> None:
+    """ν = ÿ_d + Kv(ẏ_d − ẏ) + Kp(y_d − y) (eq. 3.3.4's outer loop), from the work buffer's terms."""
+    yd_d, ydd_d, ydot, e = u[U.REF_DOT], u[U.REF_DDOT], w[W.YDOT], w[W.E]
     kp, kv = p[P.KP], p[P.KV]
     for i in range(6):
         nu[i] = ydd_d[i] + kv[i] * (yd_d[i] - ydot[i]) + kp[i] * e[i]
-    wrench_T = w[W.WRENCH]
-    hybrid = p[P.HYBRID] > 0.0
-    if hybrid:
-        _rotate_pairs_into(d.R_TC, u[U.WRENCH], wrench_T)
-        _task_force_nu(p, u, x, ydot, wrench_T, nu)
-    rhs, qdd = w[W.RHS], w[W.QDD]
+
+
+@numba.njit(cache=True)
+def _joint_acceleration(p, w) -> np.ndarray:
+    """q̈ = J*(ν − J̇q̇), J* the damped inverse of the law's Jacobian (eqs. 3.3.4–3.3.6, 3.4.5); the view of q̈."""
+    nu, Jdv, rhs, qdd = w[W.NU], w[W.JDV], w[W.RHS], w[W.QDD]
     for i in range(6):
-        rhs[i] = nu[i] - J0dv[i]
+        rhs[i] = nu[i] - Jdv[i]
     damped_solve_into(
-        J0,
+        w[W.J].reshape((6, 6)),
         rhs,
         p[P.DLS_W0],
         p[P.DLS_LMAX],
@@ -394,7 +419,7 @@ def task_step(model, data, p, u, x, w, tau) -> float:
         w[W.DLS_LU].reshape((6, 6)),
         w[W.DLS_Y],
     )
-    return _torque_out(m, d, qdd, d.J_T, wrench_T, hybrid, p[P.EFFORT], tau)
+    return qdd
 
 
 @numba.njit(cache=True)
@@ -534,19 +559,7 @@ def tool_step(model, data, p, u, x, w, tau) -> float:
         _position_nu(p, w, nu)
     else:
         _tool_hybrid_nu(p, u, x, w, d.R_TC, d.p_TC, nu)
-    rhs, qdd, Jdv = w[W.RHS], w[W.QDD], w[W.JDV]
-    for i in range(6):
-        rhs[i] = nu[i] - Jdv[i]
-    damped_solve_into(
-        J_C,
-        rhs,
-        p[P.DLS_W0],
-        p[P.DLS_LMAX],
-        qdd,
-        w[W.DLS_A].reshape((6, 6)),
-        w[W.DLS_LU].reshape((6, 6)),
-        w[W.DLS_Y],
-    )
+    qdd = _joint_acceleration(p, w)
     has_wrench = hybrid or u[U.HAS_WRENCH] > 0.0
     return _torque_out(m, d, qdd, J_C, wrench_C, has_wrench, p[P.EFFORT], tau)
 
