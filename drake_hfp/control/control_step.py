@@ -2,17 +2,24 @@
 
 The five LeafSystems (joint, task and tool computed torque, task and tool hybrid) are thin adapters:
 they copy their input ports into one input vector ``u``, call one of the steps below with the constant
-parameter vector ``p`` built from their config, their discrete state ``x`` (HybridState) and a work
-buffer, and write the torque. The kinematics and dynamics come from the kernel of
-:mod:`drake_hfp.kernel` (built from the controller's own plant); nothing here allocates on the hot path
-but small numba arrays. The laws, with the thesis equations:
+parameter vector ``p`` built from their config, their discrete state ``x`` (the hybrid state) and a
+work buffer ``w``, and write the torque. Each vector is laid out from one declared field list
+(:class:`~drake_hfp.control.layout.Layout`): :data:`INPUTS`, :data:`PARAMETERS`, :data:`WORK` and
+:data:`~drake_hfp.control.hybrid.HYBRID_STATE_LAYOUT`, indexed by name through their slots
+``U``, ``P``, ``W``, ``X`` (``p[P.KP]``, ``x[X.MODE]``) here and where the vectors are filled. The
+kinematics and dynamics come from the kernel of :mod:`drake_hfp.kernel` (built from the controller's
+own plant); nothing here allocates on the hot path but small numba arrays. The laws, with the thesis
+equations:
 
 * :func:`joint_step` — eqs. 3.2.1–3.2.2;
-* :func:`task_step` — eqs. 3.3.1–3.3.6 (and §4.2, eqs. 4.2.1–4.2.7, with ``P_HYBRID``);
+* :func:`task_step` — eqs. 3.3.1–3.3.6 (and §4.2, eqs. 4.2.1–4.2.7, with ``p[P.HYBRID]``);
 * :func:`tool_step` — eqs. 3.4.5–3.4.6 with the task → tool conversion of §3.5 (eqs. 3.5.4, 3.5.6)
-  and App. B (B.5–B.6); with ``P_HYBRID`` the tool-space hybrid of §4.3 (eqs. 4.3.1–4.3.5, 4.4.7–4.4.8)
-  and its options (:mod:`~drake_hfp.control.friction`,
-  :mod:`~drake_hfp.control.surface`).
+  and App. B (B.5–B.6); with ``p[P.HYBRID]`` the tool-space hybrid of §4.3 (eqs. 4.3.1–4.3.5,
+  4.4.7–4.4.8), :func:`_tool_hybrid_nu`: one free function per law and per option (the position law,
+  the force loop, the roll, the alignment and its feed-forward, surface following, the friction
+  estimate, the contact loss, the soft transition), the options' maths in
+  :mod:`~drake_hfp.control.friction`, :mod:`~drake_hfp.control.surface` and
+  :mod:`~drake_hfp.control.contact_loss`.
 
 The Python classes' docstrings describe each law in full; this module is their only implementation.
 """
