@@ -243,6 +243,8 @@ def test_every_named_scenario_has_a_short_run():
         "table_tilted_force",
         "table_soft_landing",
         "plate_edge",
+        "crease_convex",  # their short runs are in tests/test_crease.py (crease_runs)
+        "crease_concave",
         *UNKNOWN_SURFACES,
     }
     assert set(NAMES) == covered
