@@ -203,7 +203,24 @@ class ParabolicCylinderGeometry(_PosedGeometry):
         return n / np.linalg.norm(n, axis=1, keepdims=True)
 
 
-class HeightFieldGeometry(_PosedGeometry):
+class _JointlyComputedGeometry(_PosedGeometry):
+    """A posed geometry whose distance and normal come out of one computation, ``_sd_n_S`` (in S)."""
+
+    def _sd_n_S(self, p):
+        raise NotImplementedError
+
+    def _sd_S(self, p):
+        return self._sd_n_S(p)[0]
+
+    def _n_S(self, p):
+        return self._sd_n_S(p)[1]
+
+    def _signed_distance_and_normal(self, p):
+        d, n_S = self._sd_n_S(self._to_S(p))
+        return d, n_S @ self._R.T
+
+
+class HeightFieldGeometry(_JointlyComputedGeometry):
     """Exact distance to the graph z = h(x, y) of a HeightField's frame S (its relief, not its facets).
 
     The closest point (u, h(u)) minimises F(u) = ½ |(u, h(u)) − p|² over
@@ -297,18 +314,8 @@ class HeightFieldGeometry(_PosedGeometry):
         dist = np.linalg.norm(offset, axis=1)
         return np.where(np.einsum("ij,ij->i", offset, n) >= 0.0, dist, -dist), n
 
-    def _sd_S(self, p):
-        return self._sd_n_S(p)[0]
 
-    def _n_S(self, p):
-        return self._sd_n_S(p)[1]
-
-    def _signed_distance_and_normal(self, p):
-        d, n_S = self._sd_n_S(self._to_S(p))
-        return d, n_S @ self._R.T
-
-
-class CreaseGeometry(_PosedGeometry):
+class CreaseGeometry(_JointlyComputedGeometry):
     """Exact distance to a HeightField's :class:`~drake_hfp.surfaces.reliefs.Crease` (two half-planes meeting at x = 0).
 
     In the x–z plane of S the surface is two rays from the crease line: the
@@ -354,16 +361,6 @@ class CreaseGeometry(_PosedGeometry):
             sign[:, None] * offsets[rows, face] / np.where(on_surface, 1.0, d)[:, None],
         )
         return sign * d, _xz_to_xyz(n_xz)
-
-    def _sd_S(self, p):
-        return self._sd_n_S(p)[0]
-
-    def _n_S(self, p):
-        return self._sd_n_S(p)[1]
-
-    def _signed_distance_and_normal(self, p):
-        d, n_S = self._sd_n_S(self._to_S(p))
-        return d, n_S @ self._R.T
 
     def ball_normal(self, centres_T, radius: float) -> np.ndarray:
         """The true normal under a ball of ``radius`` centred at each point (N, 3) in T: (N, 3).
