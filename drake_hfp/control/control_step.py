@@ -606,7 +606,7 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, nu) -> None:
         _surface_following_terms(p, w, R_TF)
     _position_nu(p, w, nu)
     if following:
-        _surface_following_damping(p, w, R_TF, nu)
+        _surface_following_damping(p, w, nu)
     if x[X.MODE] == FREE and p[P.APP] > 0.0:
         _approach_speed_limit_nu(p, w, nu)
     if x[X.MODE] != FREE:
@@ -650,10 +650,13 @@ def _surface_following_terms(p, w, R_TF) -> None:
 
 
 @numba.njit(cache=True)
-def _surface_following_damping(p, w, R_TF, nu) -> None:
-    """Surface following: x–y damping on the rate of e* (:func:`~drake_hfp.control.surface.projected_rate_damping`)."""
+def _surface_following_damping(p, w, nu) -> None:
+    """Surface following: x–y damping on the rate of e* (:func:`~drake_hfp.control.surface.projected_rate_damping`).
+
+    The approach axis in F is the one :func:`_surface_following_terms` put in the work buffer this update.
+    """
     hdot = w[W.V]
-    projected_rate_damping(nu, hdot, _mul3t(R_TF, p[P.SF_AXIS], np.empty(3)), p[P.KV][0], p[P.KV][1], p[P.SF_COSMIN])
+    projected_rate_damping(nu, hdot, w[W.SF_AXIS_F], p[P.KV][0], p[P.KV][1], p[P.SF_COSMIN])
 
 
 @numba.njit(cache=True)
