@@ -34,7 +34,8 @@ from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
-from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.arms.loading import Arm, add_arm
+from drake_hfp.exceptions import DrakeHfpError, ModelError
 from drake_hfp.meshcat_view import frame_work_cell
 from drake_hfp.planning import (
     check_free_motion_path,
@@ -47,7 +48,6 @@ from drake_hfp.planning import (
     task_frame_placement,
 )
 from drake_hfp.resources import PACKAGE_DIR
-from drake_hfp.robot import Puma560, add_puma560
 from drake_hfp.safety import add_safety_screen
 from drake_hfp.scenario import Scenario, ScenarioError
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, UserMesh, add_surface
@@ -92,7 +92,7 @@ class BuiltDiagram:
     diagram: object
     plant: object
     scene_graph: object
-    robot: Puma560
+    robot: Arm
     controller: object
     q0: np.ndarray
     y0: np.ndarray
@@ -116,6 +116,19 @@ def sensor_config(scenario: Scenario) -> ForceTorqueSensorConfig:
     """The sensor's options with its noise seed drawn from (scenario.seed, sensor.seed)."""
     seed = int(np.random.SeedSequence([scenario.seed, scenario.sensor.seed]).generate_state(1)[0])
     return dataclasses.replace(scenario.sensor, seed=seed)
+
+
+def scenario_folder(scenario: Scenario) -> pathlib.Path | None:
+    """The folder a scenario's relative paths are relative to (its file's), None for one built in code."""
+    return scenario.source_path.parent if scenario.source_path is not None else None
+
+
+def add_scenario_arm(plant, scenario: Scenario, X_ST: RigidTransform) -> Arm:
+    """The scenario's arm with its sensor and ball added to the plant; a bad model is a ScenarioError naming ``robot.*``."""
+    try:
+        return add_arm(plant, scenario.robot, X_ST=X_ST, ball=scenario.ball, source_dir=scenario_folder(scenario))
+    except ModelError as error:
+        raise ScenarioError(str(error)) from error
 
 
 def add_scenario_surfaces(plant, scenario: Scenario, X_WT: RigidTransform) -> list:
@@ -169,7 +182,7 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     X_ST, X_WT = task_frame_placement(scenario)
-    robot = add_puma560(plant, X_ST=X_ST, ball=scenario.ball)
+    robot = add_scenario_arm(plant, scenario, X_ST)
     surfaces = add_scenario_surfaces(plant, scenario, X_WT)
     plant.Finalize()
 
@@ -178,7 +191,9 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     warnings = [f"surfaces[{i}].file: {note}" for i, handle in enumerate(surfaces) for note in handle.repairs]
     warnings += plan.warnings
 
-    model = ControllerModel(X_ST, scenario.controller_model)
+    model = ControllerModel(
+        X_ST, scenario.controller_model, robot=scenario.robot, source_dir=scenario_folder(scenario), q_nominal=q0
+    )
     controller = builder.AddNamedSystem("controller", make_controller(scenario.controller, model))
     sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(plant, robot, sensor_config(scenario)))
     force = builder.AddNamedSystem("force_profile", ForceProfileSource(scenario.force, horizon=scenario.duration + 1.0))

@@ -128,7 +128,7 @@ def work_cell(built) -> WorkCell:
     inspector = built.scene_graph.model_inspector()
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, robot.instance, built.q0)
-    robot_bodies = set(plant.GetBodyIndices(robot.instance))
+    robot_bodies = {index for instance in robot.instances for index in plant.GetBodyIndices(instance)}
     clouds = _geometry_points_W(plant, inspector, context, robot_bodies)
     trajectory = built.trajectory
     times = np.linspace(0.0, trajectory.end_time, max(2, int(trajectory.end_time / 0.05) + 1))
@@ -137,7 +137,7 @@ def work_cell(built) -> WorkCell:
     surfaces = _geometry_points_W(plant, inspector, context, {plant.world_body().index()})
     surface_points = np.vstack(surfaces) if surfaces else np.empty((0, 3))
     shoulder, reach = _reach(plant, robot, context)
-    base = plant.EvalBodyPoseInWorld(context, plant.get_body(min(robot_bodies))).translation()
+    base = plant.EvalBodyPoseInWorld(context, robot.base.body()).translation()
     lo = np.array([*(shoulder[:2] - reach), base[2]])
     hi = shoulder + reach
     clouds.append(np.clip(surface_points, lo, hi))
@@ -151,9 +151,7 @@ def _reach(plant, robot, context) -> tuple[np.ndarray, float]:
     length of the chain of joint origins from there to the tool tip (no pose
     of the arm is longer).
     """
-    joints = [
-        plant.get_joint(i) for i in plant.GetJointIndices(robot.instance) if plant.get_joint(i).num_velocities() == 1
-    ]
+    joints = robot.joints
     chain = [
         plant.CalcPointsPositions(context, joint.frame_on_child(), np.zeros(3), plant.world_frame()).ravel()
         for joint in joints[1:]

@@ -19,12 +19,13 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_hfp.arms.ik import kinematics_of
+from drake_hfp.arms.loading import Arm, placement_frame_in_base
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
-from drake_hfp.placement_search import reach_along, reach_warning
+from drake_hfp.placement_search import reach_along, reach_along_by_ik, reach_warning
 from drake_hfp.predicted_path import predict_poses
-from drake_hfp.puma_kinematics import DH_TABLE, geometric_jacobian
-from drake_hfp.robot import Puma560, RobotKinematics, pose_to_y
+from drake_hfp.robot import RobotKinematics, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError
 from drake_hfp.systems.controller_config import TASK_CT, TOOL_CT
 from drake_hfp.systems.hybrid_common import is_hybrid_config
@@ -55,13 +56,13 @@ class RunPlan:
     warnings: list
 
 
-def plan_run(scenario: Scenario, robot: Puma560, surfaces: list) -> RunPlan:
+def plan_run(scenario: Scenario, robot: Arm, surfaces: list) -> RunPlan:
     """The start, the trajectory and the checks of a run, for its robot and surfaces in a finalized plant.
 
     Raises:
         ScenarioError: naming the field (the start pose or joint angles, the path, the sensor).
     """
-    kinematics = RobotKinematics(robot)
+    kinematics = kinematics_of(robot)
     q0 = initial_joint_angles(scenario, kinematics)
     check_start_clear_of_surfaces(kinematics.X_TC(q0).translation(), surfaces, scenario.ball.radius)
     y0 = pose_to_y(kinematics.X_TC(q0), near=scenario.start.pose[3:] if scenario.start.pose else None)
@@ -82,10 +83,10 @@ def check_sensor_for_controller(scenario: Scenario) -> None:
 
 
 def task_frame_placement(scenario: Scenario) -> tuple[RigidTransform, RigidTransform]:
-    """(X_ST, X_WT): the task frame in the shoulder frame and in the world."""
+    """(X_ST, X_WT): the task frame in the arm's placement frame S (the PUMA's shoulder, a user arm's base) and in the world."""
     cfg = scenario.task_frame
     X_ST = RigidTransform(RotationMatrix.MakeZRotation(cfg.yaw), np.asarray(cfg.offset, dtype=float))
-    X_WS = RigidTransform([0.0, 0.0, DH_TABLE[0][0]])  # base at the world origin
+    X_WS = placement_frame_in_base(scenario.robot)  # base at the world origin
     return X_ST, X_WS @ X_ST
 
 
@@ -95,9 +96,11 @@ def initial_joint_angles(scenario: Scenario, kinematics: RobotKinematics) -> np.
     if start.q is not None:
         q0 = np.asarray(start.q, dtype=float)
         lower, upper = kinematics.q_lower, kinematics.q_upper
+        if q0.shape != lower.shape:
+            raise ScenarioError(f"start.q: needs {lower.size} joint angles (one per arm joint); got {q0.size}")
         bad = [
             f"q{i + 1} = {q0[i]:.4f} rad not in [{lower[i]:.4f}, {upper[i]:.4f}]"
-            for i in range(6)
+            for i in range(lower.size)
             if not lower[i] <= q0[i] <= upper[i]
         ]
         if bad:
@@ -155,9 +158,8 @@ def check_free_motion_path(
     if controller_config.KIND not in (TASK_CT, TOOL_CT):
         return
     floor = 0.1 * controller_config.dls.manipulability_threshold
-    X_6C = kinematics.X_6C.GetAsMatrix4()
     for t, q in zip(*ik_along(trajectory, kinematics, q0, step)):
-        w = abs(np.linalg.det(geometric_jacobian(q, X_6C)))
+        w = kinematics.manipulability(q)
         if w < floor:
             raise ScenarioError(
                 f"trajectory: at t = {t:.2f} s the path passes a robot singularity (|det J| = {w:.2e} < {floor:.1e});"
@@ -188,15 +190,18 @@ def check_hybrid_path_reach(
     chains = predict_poses(
         trajectory, scenario.controller, geometries, scenario.ball.radius, duration=scenario.duration, step=step
     )
-    report = reach_along(
-        chains,
-        kinematics.X_BT.GetAsMatrix4(),
-        kinematics.X_6C.GetAsMatrix4(),
-        kinematics.q_lower,
-        kinematics.q_upper,
-        q_start=q0,
-        band=JOINT_LIMIT_BAND,
-    )
+    if isinstance(kinematics, RobotKinematics):  # the PUMA's closed form, all poses at once
+        report = reach_along(
+            chains,
+            kinematics.X_BT.GetAsMatrix4(),
+            kinematics.X_6C.GetAsMatrix4(),
+            kinematics.q_lower,
+            kinematics.q_upper,
+            q_start=q0,
+            band=JOINT_LIMIT_BAND,
+        )
+    else:
+        report = reach_along_by_ik(chains, kinematics, q0, band=JOINT_LIMIT_BAND)
     warning = reach_warning(report, JOINT_LIMIT_BAND)
     return [warning] if warning else []
 
@@ -204,4 +209,5 @@ def check_hybrid_path_reach(
 def joint_trajectory_by_ik(trajectory: TaskTrajectory, kinematics: RobotKinematics, q0: np.ndarray):
     """IK of the task trajectory at 100 Hz, splined (for the joint-space controller)."""
     times, qs = ik_along(trajectory, kinematics, q0, 0.01)
-    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, qs.T, np.zeros(6), np.zeros(6))
+    n = qs.shape[1]
+    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, qs.T, np.zeros(n), np.zeros(n))

@@ -26,9 +26,10 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import FixedOffsetFrame, Frame, Joint, ModelInstanceIndex
+from pydrake.multibody.tree import FixedOffsetFrame, Frame, ModelInstanceIndex
 
 from drake_hfp import puma_kinematics
+from drake_hfp.arms.loading import Arm, joint_data
 from drake_hfp.checks import require_nonnegative, require_positive
 from drake_hfp.exceptions import UnreachablePoseError
 from drake_hfp.oat import R_from_oat, oat_from_R
@@ -86,39 +87,13 @@ def _sdf_with_ball(ball: ToolBallConfig) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-@dataclasses.dataclass(frozen=True)
-class Puma560:
-    """Handles to the robot inside a plant.
-
-    Attributes:
-        plant: the plant holding the robot (finalised or not).
-        instance: the robot's model instance.
-        base: DH frame 0 (``base_link``), welded to the world.
-        task: the task frame T in use (the model's ``task`` frame, or a fixed
-            offset from it).
-        flange, ft_sensor, tool_tip: the named frames above.
-        ft_sensor_weld: the weld joint between flange and sensor body.
-        link6: DH frame 6 (wrist centre).
-    """
-
-    plant: MultibodyPlant
-    instance: ModelInstanceIndex
-    base: Frame
-    task: Frame
-    flange: Frame
-    ft_sensor: Frame
-    tool_tip: Frame
-    link6: Frame
-    ft_sensor_weld: Joint
-
-
 def add_puma560(
     plant: MultibodyPlant,
     *,
     X_WB: RigidTransform | None = None,
     X_ST: RigidTransform | None = None,
     ball: ToolBallConfig | None = None,
-) -> Puma560:
+) -> Arm:
     """Adds the PUMA 560 (with F/T sensor and ball-tipped tool) to ``plant``.
 
     Parsing is strict: any warning of Drake's parser is an error.
@@ -133,7 +108,7 @@ def add_puma560(
             model's (1 cm, 1 MPa, frictionless).
 
     Returns:
-        The handles, valid for the plant's lifetime.
+        The arm's handles (``is_puma``), valid for the plant's lifetime.
     """
     parser = Parser(plant)
     register_package(parser.package_map())
@@ -147,20 +122,31 @@ def add_puma560(
     task = plant.GetFrameByName("task", instance)
     if X_ST is not None:
         task = plant.AddFrame(FixedOffsetFrame("task_placed", task, X_ST, instance))
-    return Puma560(
+    return _puma_arm(plant, instance, task)
+
+
+def _puma_arm(plant: MultibodyPlant, instance: ModelInstanceIndex, task: Frame) -> Arm:
+    """The :class:`~drake_hfp.arms.loading.Arm` handles of the PUMA's model instance (named frames above)."""
+    joints = tuple(plant.GetJointByName(name, instance) for name in JOINT_NAMES)
+    return Arm(
         plant=plant,
+        name="PUMA 560",
         instance=instance,
-        base=base,
-        task=task,
+        tool_instance=instance,
+        base=plant.GetFrameByName("base_link", instance),
         flange=plant.GetFrameByName("flange", instance),
         ft_sensor=plant.GetFrameByName("ft_sensor", instance),
         tool_tip=plant.GetFrameByName("tool_tip", instance),
-        link6=plant.GetFrameByName("link6", instance),
+        task=task,
         ft_sensor_weld=plant.GetJointByName("ft_sensor_weld", instance),
+        joints=joints,
+        locked=(),
+        joint_data=tuple(joint_data(j, plant.GetJointActuatorByName(j.name(), instance), "actuator") for j in joints),
+        is_puma=True,
     )
 
 
-def make_robot_plant(*, time_step: float = 0.0, X_ST: RigidTransform | None = None) -> Puma560:
+def make_robot_plant(*, time_step: float = 0.0, X_ST: RigidTransform | None = None) -> Arm:
     """A finalised plant holding the robot alone, as a controller's own model.
 
     Args:
@@ -192,14 +178,18 @@ class RobotKinematics:
     context.
     """
 
-    def __init__(self, robot: Puma560):
+    num_joints = NUM_JOINTS
+
+    def __init__(self, robot):
+        """``robot``: the PUMA's handles (:func:`add_puma560`)."""
         self.robot = robot
         self.plant = robot.plant
         self._context = self.plant.CreateDefaultContext()
         self.q_lower = self.plant.GetPositionLowerLimits()[self._q_slice()]
         self.q_upper = self.plant.GetPositionUpperLimits()[self._q_slice()]
         self.X_BT = self.plant.CalcRelativeTransform(self._context, robot.base, robot.task)
-        self.X_6C = self.plant.CalcRelativeTransform(self._context, robot.link6, robot.tool_tip)
+        link6 = self.plant.GetFrameByName("link6", robot.instance)
+        self.X_6C = self.plant.CalcRelativeTransform(self._context, link6, robot.tool_tip)
 
     def _q_slice(self) -> slice:
         start = self.plant.GetJointByName("joint1", self.robot.instance).position_start()
@@ -216,6 +206,10 @@ class RobotKinematics:
     def y(self, q, *, near=None) -> np.ndarray:
         """Tool pose y = (x, y, z, O, A, T) in the task frame at q."""
         return pose_to_y(self.X_TC(q), near=near)
+
+    def manipulability(self, q) -> float:
+        """|det J| of the tool tip's 6×6 Jacobian at q (the closed-form DH Jacobian; Yoshikawa's measure)."""
+        return abs(float(np.linalg.det(puma_kinematics.geometric_jacobian(q, self.X_6C.GetAsMatrix4()))))
 
     def ik(self, y, *, q_nominal=None, respect_joint_limits: bool = True) -> np.ndarray:
         """Joint angles that put ``tool_tip`` at y = (x, y, z, O, A, T) in T.
@@ -291,7 +285,7 @@ def describe_y(y) -> str:
     )
 
 
-def model_info(robot: Puma560) -> str:
+def model_info(robot: Arm) -> str:
     """A readable summary of joints, limits, masses and tool frames."""
     plant = robot.plant
     context = plant.CreateDefaultContext()
@@ -324,7 +318,7 @@ def model_info(robot: Puma560) -> str:
     lines.append(f"  {'total':16s} {total:8.4f}")
     lines.append("")
     for frame in (robot.flange, robot.ft_sensor, robot.tool_tip):
-        X = plant.CalcRelativeTransform(context, robot.link6, frame)
+        X = plant.CalcRelativeTransform(context, plant.GetFrameByName("link6", robot.instance), frame)
         rpy = np.degrees(RollPitchYaw(X.rotation()).vector())
         lines.append(
             f"frame {frame.name():10s} in link6 (wrist centre): p = "

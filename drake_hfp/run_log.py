@@ -119,7 +119,8 @@ def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
         _, data = _logged(built, name)
         return data[:n]
 
-    q, v = state[:, :6], state[:, 6:]
+    joints = built.robot.num_joints
+    q, v = state[:, :joints], state[:, joints:]
     y_des, ydot_des = get("y_des"), get("ydot_des")
     p, R, y, ydot = _task_pose_and_rates(built, state, y_des)
     wrench_C = get("wrench_C")

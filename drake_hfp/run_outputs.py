@@ -30,14 +30,17 @@ from drake_hfp.systems.hybrid_common import is_hybrid_config
 __all__ = ["write_outputs", "write_metrics", "figure_processes", "scenario_sha256", "versions"]
 
 
-def _joint_limits(plant) -> tuple[np.ndarray, np.ndarray]:
-    """The robot's position limits in the plant (its six joints come first, as for the velocity limits)."""
-    return plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
+def _joint_limits(robot) -> tuple[np.ndarray, np.ndarray]:
+    """The arm joints' position limits, rad, base to flange."""
+    return (
+        np.array([j.position_lower_limits()[0] for j in robot.joints]),
+        np.array([j.position_upper_limits()[0] for j in robot.joints]),
+    )
 
 
 def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
     """metrics.json's ``joint_limit_events`` and ``warnings`` (the build's, then one line per event)."""
-    events = joint_limit_events(log["t"], log["q"], *_joint_limits(built.plant))
+    events = joint_limit_events(log["t"], log["q"], *_joint_limits(built.robot))
     return {"joint_limit_events": events, "warnings": list(built.warnings) + [describe_event(e) for e in events]}
 
 

@@ -81,12 +81,12 @@ def tool_speed_arms(plant, robot) -> np.ndarray:
     Each joint's frame origins lie on its axis and are fixed in the link
     between it and the next joint, so the distance between consecutive joint
     origins (and from joint 6 to the tool body's origin or to C, welded to
-    link 6) is constant; r_i is the sum of those distances from joint i on
+    the last link) is constant; r_i is the sum of those distances from joint i on
     (triangle inequality). Then for either point |v| = |Σ q̇_i a_i × (p − p_i)|
     ≤ Σ r_i |q̇_i|, and a step Δq moves it by at most Σ r_i |Δq_i|.
     """
     context = plant.CreateDefaultContext()
-    joints = [plant.GetJointByName(f"joint{i}", robot.instance) for i in range(1, 7)]
+    joints = robot.joints
     world = plant.world_frame()
     p = [plant.CalcRelativeTransform(context, world, joint.frame_on_child()).translation() for joint in joints]
     gaps = [float(np.linalg.norm(b - a)) for a, b in zip(p, p[1:])]
@@ -95,13 +95,26 @@ def tool_speed_arms(plant, robot) -> np.ndarray:
         for frame in (robot.tool_tip.body().body_frame(), robot.tool_tip)
     )
     gaps.append(last)
-    return np.array([sum(gaps[i:]) for i in range(6)])
+    return np.array([sum(gaps[i:]) for i in range(len(joints))])
+
+
+def _velocity_limits(robot) -> np.ndarray:
+    """The arm joints' speed limits, rad/s, base to flange."""
+    return np.array([j.velocity_upper_limits()[0] for j in robot.joints])
+
+
+def _position_limits(robot) -> tuple[np.ndarray, np.ndarray]:
+    """The arm joints' (lower, upper) position limits, rad, base to flange."""
+    return (
+        np.array([j.position_lower_limits()[0] for j in robot.joints]),
+        np.array([j.position_upper_limits()[0] for j in robot.joints]),
+    )
 
 
 def add_safety_screen(builder, plant, robot, controller, truth, safety):
     """The C++ screen of the linear limits: one vector whose entries are all < 0 while they are clear.
 
-    Entries (rows of one feedthrough ``AffineSystem`` on [x (12), τ (6), F_W (3)]):
+    Entries (rows of one feedthrough ``AffineSystem`` on [x (2n), τ (n), F_W (3)], n the arm's joints):
 
     * ±v_i − joint_velocity_factor · v_max,i (exact: > 0 iff |v_i| exceeds it);
     * ±τ_i − (1 − 1e-12) τ_max,i (≥ 0 iff joint i is clipped at its effort limit; the
@@ -113,11 +126,12 @@ def add_safety_screen(builder, plant, robot, controller, truth, safety):
 
     Returns the system (its output port is the screen).
     """
-    v_max = safety.joint_velocity_factor * plant.GetVelocityUpperLimits()[:6]
+    n = robot.num_joints
+    v_max = safety.joint_velocity_factor * _velocity_limits(robot)
     tau_max = np.asarray(controller.model.effort_limits, dtype=float) * _AT_LIMIT
     f_max = safety.max_contact_force / math.sqrt(3.0) * (1.0 - _MARGIN)
     arms = tool_speed_arms(plant, robot)
-    I6, Z = np.eye(6), np.zeros
+    In, Z = np.eye(n), np.zeros
     rows, offsets = [], []
 
     def add(block_q, block_v, block_tau, block_f, offset):
@@ -125,17 +139,18 @@ def add_safety_screen(builder, plant, robot, controller, truth, safety):
         offsets.append(offset)
 
     for sign in (1.0, -1.0):
-        add(Z((6, 6)), sign * I6, Z((6, 6)), Z((6, 3)), -v_max)
-        add(Z((6, 6)), Z((6, 6)), sign * I6, Z((6, 3)), -tau_max)
-        add(Z((3, 6)), Z((3, 6)), Z((3, 6)), sign * np.eye(3), np.full(3, -f_max))
-    signs = np.array(list(itertools.product((1.0, -1.0), repeat=6)))
-    add(Z((64, 6)), signs * arms, Z((64, 6)), Z((64, 3)), np.full(64, -safety.max_tool_speed * (1.0 - _MARGIN)))
+        add(Z((n, n)), sign * In, Z((n, n)), Z((n, 3)), -v_max)
+        add(Z((n, n)), Z((n, n)), sign * In, Z((n, 3)), -tau_max)
+        add(Z((3, n)), Z((3, n)), Z((3, n)), sign * np.eye(3), np.full(3, -f_max))
+    signs = np.array(list(itertools.product((1.0, -1.0), repeat=n)))
+    k = len(signs)
+    add(Z((k, n)), signs * arms, Z((k, n)), Z((k, 3)), np.full(k, -safety.max_tool_speed * (1.0 - _MARGIN)))
     if safety.stop_at_joint_limit:
-        lower, upper = plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6]
-        add(-I6, Z((6, 6)), Z((6, 6)), Z((6, 3)), lower + JOINT_LIMIT_BAND + _MARGIN)
-        add(I6, Z((6, 6)), Z((6, 6)), Z((6, 3)), -(upper - JOINT_LIMIT_BAND - _MARGIN))
+        lower, upper = _position_limits(robot)
+        add(-In, Z((n, n)), Z((n, n)), Z((n, 3)), lower + JOINT_LIMIT_BAND + _MARGIN)
+        add(In, Z((n, n)), Z((n, n)), Z((n, 3)), -(upper - JOINT_LIMIT_BAND - _MARGIN))
     force = builder.AddNamedSystem("safety_contact_force", Demultiplexer([3, 4]))  # F_W only: p_W may be NaN
-    inputs = builder.AddNamedSystem("safety_inputs", Multiplexer([12, 6, 3]))
+    inputs = builder.AddNamedSystem("safety_inputs", Multiplexer([2 * n, n, 3]))
     screen = builder.AddNamedSystem("safety_screen", AffineSystem(D=np.vstack(rows), y0=np.concatenate(offsets)))
     builder.Connect(truth.GetOutputPort("contact"), force.get_input_port())
     builder.Connect(plant.get_state_output_port(robot.instance), inputs.get_input_port(0))
@@ -163,8 +178,8 @@ class RunMonitor:
     def __init__(self, built, safety, *, use_screen: bool = True):
         self._built = built
         self.limits = safety
-        plant, diagram = built.plant, built.diagram
-        self._v_max = safety.joint_velocity_factor * plant.GetVelocityUpperLimits()[:6]
+        diagram = built.diagram
+        self._v_max = safety.joint_velocity_factor * _velocity_limits(built.robot)
         self._controller = diagram.GetSubsystemByName("controller")
         self._truth = diagram.GetSubsystemByName("contact_truth")
         self._source = diagram.GetSubsystemByName("trajectory")
@@ -174,11 +189,7 @@ class RunMonitor:
             else None
         )
         self.saturation = TorqueSaturationWatch(self._controller.model.effort_limits, safety.max_torque_saturation_time)
-        self._at_limit = (
-            JointLimitWatch(plant.GetPositionLowerLimits()[:6], plant.GetPositionUpperLimits()[:6])
-            if safety.stop_at_joint_limit
-            else None
-        )
+        self._at_limit = JointLimitWatch(*_position_limits(built.robot)) if safety.stop_at_joint_limit else None
         self._error_screen = safety.max_position_error**2 * (1.0 - _MARGIN)  # of the squared error
         # How fast the position error can grow while the screen is clear (the tip's bound and the
         # desired speed's), m/s; None: no skipping (a trajectory without a speed bound, or no screen).

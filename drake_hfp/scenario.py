@@ -23,6 +23,7 @@ from pydrake.common.yaml import yaml_load_data, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
+from drake_hfp.arms.config import Puma560, RobotConfig
 from drake_hfp.checks import require_positive
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.robot import ToolBallConfig
@@ -205,11 +206,14 @@ class Scenario:
     duration: float = 1.0
     # Seed of every random draw (sensor noise).
     seed: int = 0
+    # The arm, picked by its YAML tag: !Puma560 {} (the default) or !UserArm {file, base, flange, ...}
+    # for a URDF or SDFormat arm of 6 or more revolute joints (docs/arms.md).
+    robot: RobotConfig = dataclasses.field(default_factory=Puma560)
     # The simulation plant (time step 1 ms, SAP, hydroelastic_with_fallback).
     plant: MultibodyPlantConfig = dataclasses.field(default_factory=_default_plant_config)
     # Drake's simulator settings (e.g. target_realtime_rate: 1.0 to watch live).
     simulator: SimulatorConfig = dataclasses.field(default_factory=SimulatorConfig)
-    # Task frame placement relative to the shoulder.
+    # Task frame placement relative to the arm's placement frame (the PUMA's shoulder, a user arm's base).
     task_frame: TaskFrameConfig = dataclasses.field(default_factory=TaskFrameConfig)
     # Initial configuration.
     start: StartConfig = dataclasses.field(default_factory=StartConfig)

@@ -22,7 +22,6 @@ from drake_hfp.arms import (
     FtSensorBodyConfig,
     Puma560,
     UserArm,
-    arm_from_puma,
     arm_info,
     example_robot_data_dir,
     load_robot_section,
@@ -361,7 +360,7 @@ def test_flange_welded_to_base_is_an_error(share):
 def test_general_ik_equals_the_pumas_closed_form():
     """On 8 reachable poses near the nominal posture, the numerical IK gives the closed form's angles (< 1e-12 rad)."""
     robot = make_robot_plant()
-    kin, ik = RobotKinematics(robot), ArmIK(arm_from_puma(robot), frame=robot.task)
+    kin, ik = RobotKinematics(robot), ArmIK(robot, frame=robot.task)
     rng = np.random.default_rng(3)
     for _ in range(8):
         y = kin.y(puma_kinematics.Q_NOMINAL + rng.uniform(-0.6, 0.6, 6))
@@ -451,57 +450,73 @@ def _link(name: str, mesh: str = "") -> str:
     )
 
 
-def _joint(name: str, kind: str, parent: str, child: str, extra: str = "") -> str:
+def _joint(name: str, kind: str, parent: str, child: str, extra: str = "", axis: str = "0 1 0") -> str:
     limit = '<limit lower="-1" upper="1" velocity="2" effort="5"/>' if kind != "continuous" else ""
     return (
         f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-        f'<origin xyz="0 0 0.3" rpy="0 0.2 0"/><axis xyz="0 1 0"/>{limit}{extra}</joint>\n'
+        f'<origin xyz="0 0 0.3" rpy="0 0.2 0"/><axis xyz="{axis}"/>{limit}{extra}</joint>\n'
     )
 
 
-def write_small_urdf(folder: pathlib.Path, *, mimic_on_chain: bool = False) -> pathlib.Path:
+CHAIN = ("a", "b", "c", "d", "e", "f")  # the small arm's links beyond its base, j1 ... j6
+
+
+def write_small_urdf(
+    folder: pathlib.Path, *, mimic_on_chain: bool = False, continuous: bool = False, links: int = 6
+) -> pathlib.Path:
+    """A small arm of its own: base, ``links`` revolute joints j1 ... (axes alternating y and z), a
+    prismatic finger off the chain; link a carries a relative mesh; j2 continuous or <mimic> j1 on request."""
     (folder / "meshes").mkdir(exist_ok=True)
     (folder / "meshes" / "wedge.obj").write_bytes((DIAGRAMS_DIR.parent / "models/surfaces/wedge.obj").read_bytes())
     (folder / "urdf").mkdir(exist_ok=True)
-    mimic = '<mimic joint="j1"/>' if mimic_on_chain else ""
-    text = (
-        '<?xml version="1.0"?>\n<robot name="small">\n'
-        + _link("base")
-        + _link("a", "../meshes/wedge.obj")
-        + _link("b")
-        + _link("finger")
-        + _joint("j1", "revolute", "base", "a")
-        + _joint("j2", "continuous", "a", "b", mimic)
-        + _joint("slide", "prismatic", "b", "finger")
-        + "</robot>\n"
-    )
+    names = CHAIN[:links]
+    text = '<?xml version="1.0"?>\n<robot name="small">\n' + _link("base")
+    text += "".join(_link(name, "../meshes/wedge.obj" if name == "a" else "") for name in names) + _link("finger")
+    for k, (parent, child) in enumerate(zip(("base", *names), names), start=1):
+        kind = "continuous" if continuous and k == 2 else "revolute"
+        extra = '<mimic joint="j1"/>' if mimic_on_chain and k == 2 else ""
+        text += _joint(f"j{k}", kind, parent, child, extra, axis="0 1 0" if k % 2 else "0 0 1")
+    text += _joint("slide", "prismatic", names[-1], "finger") + "</robot>\n"
     path = folder / "urdf" / "small.urdf"
     path.write_text(text)
     return path
 
 
-def test_small_urdf_relative_mesh_collisions_and_a_continuous_joint(tmp_path):
-    """A relative mesh path loads, the collisions go, a continuous joint is revolute without limits, the slide is locked."""
+def test_small_urdf_relative_mesh_collisions_and_locked_joints(tmp_path):
+    """A relative mesh path loads, the collisions go, the six joints are the arm, the slide is locked."""
     path = write_small_urdf(tmp_path)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 1e-3)
-    arm = add_user_arm(plant, UserArm(file=str(path), base="base", flange="b"))
+    arm = add_user_arm(plant, UserArm(file=str(path), base="base", flange="f"))
     plant.Finalize()
-    assert [j.name() for j in arm.joints] == ["j1", "j2"] and arm.locked == ("slide",)
+    assert [j.name() for j in arm.joints] == [f"j{k}" for k in range(1, 7)] and arm.locked == ("slide",)
     assert plant.num_collision_geometries() == 1
     assert scene_graph.model_inspector().NumGeometriesWithRole(Role.kIllustration) >= 2  # the mesh and the tool
-    (j1, j2) = arm.joint_data
+    j1 = arm.joint_data[0]
     assert (j1.lower, j1.upper, j1.velocity, j1.effort) == (-1.0, 1.0, 2.0, 5.0)
-    assert (j2.lower, j2.upper, j2.effort) == (-np.inf, np.inf, None)
     context = plant.CreateDefaultContext()
-    q = {"j1": 0.4, "j2": -0.7}
+    q = {f"j{k}": v for k, v in enumerate((0.4, -0.7, 0.2, 0.9, -0.3, 0.5), start=1)}
     plant.SetPositions(context, list(q.values()))
     X = plant.CalcRelativeTransform(context, arm.base, arm.tool_tip).GetAsMatrix4()
-    np.testing.assert_allclose(X, tool_tip_from_flange(urdf_fk(path, "base", "b", q)), atol=1e-14)
+    np.testing.assert_allclose(X, tool_tip_from_flange(urdf_fk(path, "base", "f", q)), atol=1e-14)
+
+
+def test_a_continuous_joint_on_the_chain_is_refused(tmp_path):
+    """A continuous arm joint (no position limits) is one robot.flange error naming it."""
+    path = write_small_urdf(tmp_path, continuous=True)
+    with pytest.raises(ModelError, match="robot.flange: the arm joint 'j2' has no position limits"):
+        add_user_arm(MultibodyPlant(0.0), UserArm(file=str(path), base="base", flange="f"))
+
+
+def test_fewer_than_six_joints_are_refused(tmp_path):
+    """An arm of 5 joints is one robot.flange error: the tool's pose needs 6."""
+    path = write_small_urdf(tmp_path, links=5)
+    with pytest.raises(ModelError, match="robot.flange: the chain from 'base' to 'e' has 5 joints"):
+        add_user_arm(MultibodyPlant(0.0), UserArm(file=str(path), base="base", flange="e"))
 
 
 def test_mimic_on_the_chain_is_refused(tmp_path):
     """An arm joint coupled by <mimic> is one robot.flange error (the arm's joints must be independent)."""
     path = write_small_urdf(tmp_path, mimic_on_chain=True)
     with pytest.raises(ModelError, match="robot.flange: the arm joint 'j2' is coupled by <mimic> to 'j1'"):
-        add_user_arm(MultibodyPlant(0.0), UserArm(file=str(path), base="base", flange="b"))
+        add_user_arm(MultibodyPlant(0.0), UserArm(file=str(path), base="base", flange="f"))

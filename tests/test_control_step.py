@@ -26,8 +26,8 @@ def test_tool_terms_are_the_task_to_tool_conversion(trial):
     y_d = np.concatenate((RNG.normal(scale=0.3, size=3), RNG.uniform(-1.0, 1.0, 3)))
     yd_d, ydd_d = RNG.normal(scale=0.2, size=6), RNG.normal(scale=0.5, size=6)
     u = np.zeros(cs.U_SIZE)
-    u[cs.U.Q], u[cs.U.V] = q, v
-    u[cs.U.REF], u[cs.U.REF_DOT], u[cs.U.REF_DDOT] = y_d, yd_d, ydd_d
+    u[cs.U.QV][:12] = np.concatenate([q, v])
+    u[cs.U.REF][:6], u[cs.U.REF_DOT][:6], u[cs.U.REF_DDOT][:6] = y_d, yd_d, ydd_d
     kernel.update_tool_kinematics(model.kernel_model, data, q, v)
     views = kernel.data_views(model.kernel_model, data)
     w = np.zeros(cs.WORK_SIZE)

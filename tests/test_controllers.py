@@ -782,7 +782,7 @@ def test_contact_loss_reapproaches_at_the_soft_approach_speed(ref):
 
 
 def test_controller_model_is_the_robot_alone():
-    """ControllerModel: a robot-only plant (the robot's bodies, no geometry), built from the task frame only."""
+    """ControllerModel: a robot-only plant (the robot's bodies, no geometry), built from the arm and its task frame only."""
     model = ControllerModel()
     plant = model.plant
     builder = DiagramBuilder()
@@ -795,7 +795,14 @@ def test_controller_model_is_the_robot_alone():
     assert plant.num_model_instances() == 3  # world, default, the robot
     assert not plant.geometry_source_is_registered() and plant.num_collision_geometries() == 0
     assert plant.num_positions() == plant.num_velocities() == 6
-    assert list(inspect.signature(ControllerModel).parameters) == ["X_ST", "model_error"]
+    # Nothing a surface could come through: the task frame, the model's mass errors, the arm, its folder, a posture.
+    assert list(inspect.signature(ControllerModel).parameters) == [
+        "X_ST",
+        "model_error",
+        "robot",
+        "source_dir",
+        "q_nominal",
+    ]
 
 
 @pytest.mark.parametrize("body, scale", [("link2", 1.2), ("link3", 0.8), ("tool", 1.15)])

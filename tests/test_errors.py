@@ -504,7 +504,7 @@ def test_build_diagram_does_not_hide_programming_errors(tmp_path, monkeypatch, k
     from drake_hfp.scenario import load_scenario
 
     scenario = load_scenario(write_scenario(tmp_path, GOOD_START))
-    monkeypatch.setattr(drake_hfp.diagram, "add_puma560", broken)
+    monkeypatch.setattr(drake_hfp.diagram, "add_arm", broken)
     with pytest.raises(kind, match="a bug") as info:
         drake_hfp.diagram.build_diagram(scenario)
     assert type(info.value) is kind

@@ -8,6 +8,14 @@ from drake_hfp.control import control_step as cs
 from drake_hfp.control.layout import Layout
 from drake_hfp.systems.hybrid_common import HYBRID_STATE_LAYOUT
 
+
+@pytest.fixture(scope="module")
+def puma_model():
+    from drake_hfp.systems.controller_model import ControllerModel
+
+    return ControllerModel()
+
+
 DEMO = Layout("Demo", (("A", 1, "a scalar"), ("B", 3, "a vector"), ("C", 9, "a 3×3 matrix")))
 D = DEMO.slots
 
@@ -44,15 +52,39 @@ def test_step_layouts_cover_their_vectors_once(layout):
     np.testing.assert_array_equal(owners, 1)
 
 
+#: The field of the step's input vector each port's value must land in (as the compiled step reads it).
+PORT_TO_FIELD = {
+    "estimated_state": "QV",
+    "y_des": "REF",
+    "ydot_des": "REF_DOT",
+    "yddot_des": "REF_DDOT",
+    "q_des": "REF",
+    "qdot_des": "REF_DOT",
+    "qddot_des": "REF_DDOT",
+    "wrench_C": "WRENCH",
+    "f_des": "F_DES",
+    "f_des_dot": "F_DES_DOT",
+}
+
+
 @pytest.mark.parametrize(
     "name", ["JointComputedTorque", "TaskComputedTorque", "ToolComputedTorque", "TaskHybrid", "ToolHybrid"]
 )
-def test_controller_inputs_follow_the_input_layout(name):
-    """The controllers copy their ports into u in the order of INPUTS: the layout has the same order."""
+def test_controller_inputs_land_in_their_fields(name, puma_model):
+    """Each input port's fixed value is copied into the leading entries of its field of u, the rest left 0."""
     import drake_hfp.systems as systems
 
-    sizes = [size for _, size in getattr(systems, name).INPUTS]
-    starts = list(np.cumsum([0, *sizes])[:-1])
-    fields = ("Q", "REF", "REF_DOT", "REF_DDOT", "WRENCH", "F_DES", "F_DES_DOT")[: len(sizes)]
-    assert starts == [cs.INPUTS[n].start for n in fields]
-    assert sizes[1:] == [cs.INPUTS[n].size for n in fields[1:]]
+    controller = getattr(systems, name)(puma_model)
+    context = controller.CreateDefaultContext()
+    expected = np.zeros(cs.U_SIZE)
+    for i in range(controller.num_input_ports()):
+        port = controller.get_input_port(i)
+        value = 0.1 * (i + 1) + 0.01 * np.arange(port.size())
+        port.FixValue(context, value)
+        field = cs.INPUTS[PORT_TO_FIELD[port.get_name()]]
+        assert port.size() <= field.size, port.get_name()
+        expected[field.start : field.start + port.size()] = value
+    u = controller._read_inputs(context).copy()
+    expected[cs.U.T] = context.get_time()
+    expected[cs.U.HAS_WRENCH] = u[cs.U.HAS_WRENCH]
+    np.testing.assert_array_equal(u, expected)

@@ -114,7 +114,7 @@ def test_named_frames(kin):
     plant, robot = kin.plant, kin.robot
     context = plant.CreateDefaultContext()
     for name, z in (("flange", 0.05625), ("ft_sensor", 0.06875), ("tool_tip", 0.12)):
-        X = plant.CalcRelativeTransform(context, robot.link6, plant.GetFrameByName(name))
+        X = plant.CalcRelativeTransform(context, plant.GetFrameByName("link6"), plant.GetFrameByName(name))
         assert np.allclose(X.GetAsMatrix4()[:3, :3], np.eye(3), atol=1e-15)
         assert np.allclose(X.translation(), [0, 0, z], atol=1e-15)
 

@@ -10,7 +10,7 @@
 from drake_hfp.arms.config import Puma560, RobotConfig, UserArm, load_robot_section
 from drake_hfp.arms.ik import ArmIK
 from drake_hfp.arms.info import arm_info, describe_robot
-from drake_hfp.arms.loading import Arm, JointData, add_user_arm, arm_from_puma, example_robot_data_dir, make_arm_plant
+from drake_hfp.arms.loading import Arm, JointData, add_arm, add_user_arm, example_robot_data_dir, make_arm_plant
 from drake_hfp.arms.tool import BallToolConfig, FtSensorBodyConfig
 
 __all__ = [
@@ -23,7 +23,7 @@ __all__ = [
     "Arm",
     "JointData",
     "add_user_arm",
-    "arm_from_puma",
+    "add_arm",
     "make_arm_plant",
     "example_robot_data_dir",
     "ArmIK",

@@ -27,7 +27,7 @@ from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from drake_hfp.arms.loading import Arm
 from drake_hfp.exceptions import UnreachablePoseError
 
-__all__ = ["ArmIK"]
+__all__ = ["ArmIK", "ArmKinematics", "kinematics_of"]
 
 #: Largest pose residual (m; rad) of a solution.
 TOLERANCE = 1e-10
@@ -160,3 +160,63 @@ class ArmIK:
         span = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
         margin = 1e-9 * np.maximum(span, 1.0)
         return np.clip(q, lower + margin, upper - margin)
+
+
+class ArmKinematics:
+    """Forward and inverse kinematics of any arm's ``tool_tip`` in its task frame T, by :class:`ArmIK`.
+
+    The same interface as the PUMA's closed-form :class:`drake_hfp.robot.RobotKinematics`, so the
+    run's planning is one code for every arm.
+    """
+
+    def __init__(self, arm: Arm):
+        self.robot = self.arm = arm
+        self.plant = arm.plant
+        self._ik = ArmIK(arm, frame=arm.task)
+        self.q_lower, self.q_upper = self._ik.q_lower, self._ik.q_upper
+        self.num_joints = arm.num_joints
+
+    def X_TC(self, q) -> RigidTransform:
+        """Pose of ``tool_tip`` in the task frame at joint angles q (rad)."""
+        return self._ik.X_FC(q)
+
+    def y(self, q, *, near=None) -> np.ndarray:
+        """Tool pose y = (x, y, z, O, A, T) in the task frame at q."""
+        from drake_hfp.robot import pose_to_y
+
+        return pose_to_y(self.X_TC(q), near=near)
+
+    def manipulability(self, q) -> float:
+        """w = √det(J Jᵀ) of the tool tip's 6×n Jacobian at q (Yoshikawa 1985; |det J| for n = 6)."""
+        J = self._ik._jacobian(np.asarray(q, dtype=float), None)
+        return math.sqrt(max(float(np.linalg.det(J @ J.T)), 0.0))
+
+    def ik(self, y, *, q_nominal=None, respect_joint_limits: bool = True) -> np.ndarray:
+        """Joint angles that put ``tool_tip`` at y = (x, y, z, O, A, T) in T, nearest ``q_nominal``.
+
+        ``q_nominal`` (default: the middle of the joint limits) is also the solver's first start, so
+        a walk along a path that passes the previous solution stays on its branch.
+
+        Raises:
+            UnreachablePoseError: naming the pose (no solution from any start).
+        """
+        from drake_hfp.robot import describe_y, y_to_pose
+
+        y = np.asarray(y, dtype=float)
+        if y.shape != (6,):
+            raise ValueError(f"a tool pose y has 6 entries (x, y, z, O, A, T); got shape {y.shape}")
+        try:
+            return self._ik.solve(y_to_pose(y), q_nominal=q_nominal, respect_joint_limits=respect_joint_limits)
+        except UnreachablePoseError as error:
+            raise UnreachablePoseError(
+                f"{describe_y(y)} cannot be reached by the arm ({error}); move the pose or the task frame"
+            ) from None
+
+
+def kinematics_of(arm: Arm):
+    """The arm's kinematics in T: the PUMA's closed form (its fast path), else :class:`ArmKinematics`."""
+    if arm.is_puma:
+        from drake_hfp.robot import RobotKinematics
+
+        return RobotKinematics(arm)
+    return ArmKinematics(arm)

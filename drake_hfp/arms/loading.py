@@ -19,8 +19,8 @@
 * the F/T sensor body and the ball tool of :mod:`drake_hfp.arms.tool`, the
   sensor welded to the flange along its +z by the joint ``ft_sensor_weld``.
 
-:func:`arm_from_puma` gives the same handles for the PUMA's model, so the IK and
-model-info are one code for every arm.
+:func:`drake_hfp.robot.add_puma560` gives the same handles for the PUMA's model, so the IK,
+the controllers, the sensor and the run are one code for every arm (:func:`add_arm` picks).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame, Joint, ModelInstanceIndex, WeldJoint
+from pydrake.multibody.tree import FixedOffsetFrame, Frame, Joint, ModelInstanceIndex, WeldJoint
 
 from drake_hfp.arms.config import Puma560 as Puma560Config
 from drake_hfp.arms.config import UserArm
@@ -46,7 +46,15 @@ from drake_hfp.arms.tool import tool_model_sdf
 from drake_hfp.exceptions import ModelError
 from drake_hfp.resources import register_package
 
-__all__ = ["Arm", "JointData", "add_user_arm", "arm_from_puma", "make_arm_plant", "example_robot_data_dir"]
+__all__ = [
+    "Arm",
+    "JointData",
+    "add_arm",
+    "add_user_arm",
+    "make_arm_plant",
+    "placement_frame_in_base",
+    "example_robot_data_dir",
+]
 
 EXAMPLE_ROBOT_DATA = "example-robot-data"
 
@@ -89,10 +97,12 @@ class Arm:
         flange: the frame the sensor mounts on.
         ft_sensor: the sensor's measuring point, the frame of ``ft_sensor_weld``.
         tool_tip: the ball centre, z out of the tool.
+        task: the task frame T in use, fixed to the base (the scenario's placement).
         ft_sensor_weld: the weld the sensor reads.
         joints: the arm's joints, base to flange.
         locked: the names of the model's other movable joints, now welds.
         joint_data: what the model gives for each of ``joints``.
+        is_puma: the project's PUMA 560 (its closed-form IK and DH kinematics apply).
     """
 
     plant: MultibodyPlant
@@ -103,14 +113,26 @@ class Arm:
     flange: Frame
     ft_sensor: Frame
     tool_tip: Frame
+    task: Frame
     ft_sensor_weld: Joint
     joints: tuple[Joint, ...]
     locked: tuple[str, ...]
     joint_data: tuple[JointData, ...]
+    # The PUMA 560 of models/puma560/, whose closed-form kinematics are its fast path.
+    is_puma: bool = False
 
     @property
     def num_joints(self) -> int:
         return len(self.joints)
+
+    @property
+    def instances(self) -> tuple[ModelInstanceIndex, ...]:
+        """The arm's model instance and, when it is another, the tool's."""
+        return (self.instance,) if self.tool_instance == self.instance else (self.instance, self.tool_instance)
+
+    def effort_limits(self) -> np.ndarray:
+        """The arm joints' torque limits, N m (inf where the model gives none), base to flange."""
+        return np.array([d.effort if d.effort is not None else math.inf for d in self.joint_data])
 
     def q_indices(self) -> np.ndarray:
         """Indices of the arm's joint angles in the plant's positions (the plant must be finalised)."""
@@ -301,6 +323,27 @@ def _chain(plant, instance, base, flange: Frame, config: UserArm) -> list[Joint]
     return [j for j in chain if j.num_positions()]
 
 
+#: The fewest joints an arm needs: the tool's pose has 6 degrees of freedom.
+MIN_JOINTS = 6
+
+
+def _check_joint_count(chain: list[Joint], config: UserArm) -> None:
+    """At least :data:`MIN_JOINTS` revolute joints, each with finite position limits (no continuous joint)."""
+    moving = [j for j in chain if j.num_positions()]
+    for joint in moving:
+        lower, upper = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+        if not (math.isfinite(lower) and math.isfinite(upper)):
+            raise ModelError(
+                f"robot.flange: the arm joint {joint.name()!r} has no position limits (a continuous joint); "
+                f"give it <limit lower upper> in the model: the controllers keep every joint within its limits"
+            )
+    if len(moving) < MIN_JOINTS:
+        raise ModelError(
+            f"robot.flange: the chain from {config.base!r} to {config.flange!r} has {len(moving)} joints "
+            f"({', '.join(j.name() for j in moving)}); the tool's pose needs at least {MIN_JOINTS}"
+        )
+
+
 def _mimic_pairs(root: ET.Element) -> list[tuple[str, str]]:
     """(joint, joint it mimics) of the file's ``<mimic>`` elements (URDF and SDFormat)."""
     pairs = []
@@ -457,6 +500,7 @@ def add_user_arm(
     *,
     ball=None,
     X_WB: RigidTransform | None = None,
+    X_BT: RigidTransform | None = None,
     source_dir: pathlib.Path | None = None,
 ) -> Arm:
     """Adds a user's arm, its F/T sensor body and its ball tool to ``plant`` (not finalised).
@@ -466,6 +510,7 @@ def add_user_arm(
         config: the ``robot: !UserArm`` section.
         ball: the contact ball (:class:`drake_hfp.robot.ToolBallConfig`); None = the PUMA's.
         X_WB: pose of ``base`` in the world; None = the origin.
+        X_BT: pose of the task frame in ``base``; None = the base frame itself.
         source_dir: the folder relative paths are relative to; None = the
             section's file's folder (``config.source_dir``), else the working folder.
 
@@ -492,7 +537,11 @@ def add_user_arm(
     _remove_world_joints(plant, instance, config)
     plant.WeldFrames(plant.world_frame(), base.body_frame(), X_WB if X_WB is not None else RigidTransform())
     joint_data_ = _actuate(plant, chain, root)
+    _check_joint_count(chain, config)
     tool_instance, ft_sensor, tool_tip, weld = _add_tool(plant, flange, config, ball)
+    task = plant.AddFrame(
+        FixedOffsetFrame("task", base.body_frame(), X_BT if X_BT is not None else RigidTransform(), tool_instance)
+    )
     return Arm(
         plant=plant,
         name=path.name,
@@ -502,6 +551,7 @@ def add_user_arm(
         flange=flange,
         ft_sensor=ft_sensor,
         tool_tip=tool_tip,
+        task=task,
         ft_sensor_weld=weld,
         joints=tuple(chain),
         locked=locked,
@@ -509,38 +559,55 @@ def add_user_arm(
     )
 
 
-def arm_from_puma(robot) -> Arm:
-    """The :class:`Arm` handles of the PUMA's model (:class:`drake_hfp.robot.Puma560`)."""
-    from drake_hfp.robot import JOINT_NAMES
+def add_arm(
+    plant: MultibodyPlant,
+    config: Puma560Config | UserArm,
+    *,
+    X_ST: RigidTransform | None = None,
+    ball=None,
+    source_dir: pathlib.Path | None = None,
+) -> Arm:
+    """Adds the ``robot:`` section's arm, with its sensor and ball tool, to ``plant`` (not finalised).
 
-    plant = robot.plant
-    joints = tuple(plant.GetJointByName(name, robot.instance) for name in JOINT_NAMES)
-    data = tuple(joint_data(j, _actuator_of(plant, j), "actuator") for j in joints)
-    return Arm(
-        plant=plant,
-        name="PUMA 560",
-        instance=robot.instance,
-        tool_instance=robot.instance,
-        base=robot.base,
-        flange=robot.flange,
-        ft_sensor=robot.ft_sensor,
-        tool_tip=robot.tool_tip,
-        ft_sensor_weld=robot.ft_sensor_weld,
-        joints=joints,
-        locked=(),
-        joint_data=data,
-    )
+    Args:
+        plant: a plant that is not finalised yet.
+        config: ``!Puma560`` or ``!UserArm``.
+        X_ST: the task frame in the arm's placement frame S (:func:`placement_frame_in_base`:
+            the PUMA's shoulder, a user arm's base); None = S itself.
+        ball: the contact ball (:class:`drake_hfp.robot.ToolBallConfig`); None = the model's.
+        source_dir: the folder a user arm's relative paths are relative to.
+    """
+    if isinstance(config, Puma560Config):
+        from drake_hfp.robot import add_puma560
+
+        return add_puma560(plant, X_ST=X_ST, ball=ball)
+    X_BT = placement_frame_in_base(config) @ (X_ST if X_ST is not None else RigidTransform())
+    return add_user_arm(plant, config, ball=ball, X_BT=X_BT, source_dir=source_dir)
+
+
+def placement_frame_in_base(config: Puma560Config | UserArm) -> RigidTransform:
+    """X_BS: the frame S a scenario's ``task_frame`` is placed in, in the arm's base frame B.
+
+    The PUMA's S is its shoulder (on the joint-1 axis at the height of the joint-2 axis, d1 above
+    the base, axes parallel to the base); a user arm's is its base frame.
+    """
+    if isinstance(config, Puma560Config):
+        from drake_hfp.puma_kinematics import DH_TABLE
+
+        return RigidTransform([0.0, 0.0, DH_TABLE[0][0]])
+    return RigidTransform()
 
 
 def make_arm_plant(
-    config: Puma560Config | UserArm, *, time_step: float = 0.0, ball=None, source_dir: pathlib.Path | None = None
+    config: Puma560Config | UserArm,
+    *,
+    time_step: float = 0.0,
+    X_ST: RigidTransform | None = None,
+    ball=None,
+    source_dir: pathlib.Path | None = None,
 ) -> Arm:
     """A finalised plant holding the arm alone (a controller's own model, model-info, the IK)."""
-    if isinstance(config, Puma560Config):
-        from drake_hfp.robot import make_robot_plant
-
-        return arm_from_puma(make_robot_plant(time_step=time_step))
     plant = MultibodyPlant(time_step)
-    arm = add_user_arm(plant, config, ball=ball, source_dir=source_dir)
+    arm = add_arm(plant, config, X_ST=X_ST, ball=ball, source_dir=source_dir)
     plant.Finalize()
     return arm

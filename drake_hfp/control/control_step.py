@@ -73,6 +73,8 @@ __all__ = [
     "task_step",
     "tool_step",
     "damped_solve_into",
+    "damped_wide_solve_into",
+    "MAX_JOINTS",
     "alignment_error",
     "WORK_SIZE",
     "U_SIZE",
@@ -82,15 +84,19 @@ __all__ = [
 
 # --- the vectors' layouts (drake_hfp.control.layout): one declared field list each -------------------
 
-#: The input vector u: the input ports in the order of the controllers' ``INPUTS``, then the update's time.
+#: The most joints an arm may have: the joint-sized fields hold this many, the first n of them used
+#: (n = the kernel model's joints, ``d.J_T.shape[1]``).
+MAX_JOINTS = 12
+
+#: The input vector u: each input port into the field named for it (drake_hfp.systems.controller_base),
+#: then the update's time.
 INPUTS = Layout(
     "StepInputs",
     (
-        ("Q", 6, "joint angles q, rad"),
-        ("V", 6, "joint rates q̇, rad/s"),
-        ("REF", 6, "y_des (task/tool: p_TC, OAT) or q_des (joint)"),
-        ("REF_DOT", 6, "ẏ_des or q̇_des"),
-        ("REF_DDOT", 6, "ÿ_des or q̈_des"),
+        ("QV", 2 * MAX_JOINTS, "the arm's state: joint angles q (rad), then rates q̇ (rad/s), 2n entries"),
+        ("REF", MAX_JOINTS, "y_des (task/tool: p_TC, OAT; 6) or q_des (joint; n)"),
+        ("REF_DOT", MAX_JOINTS, "ẏ_des or q̇_des"),
+        ("REF_DDOT", MAX_JOINTS, "ÿ_des or q̈_des"),
         ("WRENCH", 6, "sensed wrench at C in C, (f, τ), N and N·m"),
         ("F_DES", 1, "desired push f_des, N (hybrids)"),
         ("F_DES_DOT", 1, "its rate, N/s"),
@@ -104,9 +110,12 @@ INPUTS = Layout(
 PARAMETERS = Layout(
     "StepParameters",
     (
-        ("KP", 6, "PD gain Kp per axis (eqs. 3.2.4, 3.3.9, 3.4.9)"),
-        ("KV", 6, "PD gain Kv per axis"),
-        ("EFFORT", 6, "effort limits, N·m"),
+        ("KP", MAX_JOINTS, "PD gain Kp per axis (eqs. 3.2.4, 3.3.9, 3.4.9): 6 task axes, or n joints"),
+        ("KV", MAX_JOINTS, "PD gain Kv per axis"),
+        ("EFFORT", MAX_JOINTS, "effort limits of the n joints, N·m"),
+        ("NULL_KP", 1, "null-space posture task Kp, 1/s² (n > 6)"),
+        ("NULL_KV", 1, "null-space posture task Kv, 1/s (n > 6)"),
+        ("POSTURE", MAX_JOINTS, "null-space posture task: the nominal posture q_nom, rad (n > 6)"),
         ("DLS_W0", 1, "damped least squares: threshold w0 on |det J| (eqs. 3.3.4–3.3.6)"),
         ("DLS_LMAX", 1, "damped least squares: λ at w = 0"),
         ("HYBRID", 1, "1 for the hybrid controllers"),
@@ -157,7 +166,7 @@ PARAMETERS = Layout(
 WORK = Layout(
     "StepWork",
     (
-        ("J", 36, "the law's Jacobian, 6×6: J0 (task, eq. 3.3.2) or 𝔍 = λJ (tool, eq. B.5)"),
+        ("J", 6 * MAX_JOINTS, "the law's Jacobian, 6×n: J0 (task, eq. 3.3.2) or 𝔍 = λJ (tool, eq. B.5)"),
         ("JDV", 6, "its J̇q̇"),
         ("V", 6, "twist of C: J_T q̇ (task, in T) or ḣ (tool, in C or F)"),
         ("E", 6, "pose error e"),
@@ -170,10 +179,12 @@ WORK = Layout(
         ("AD", 3, "desired α_d in T (tool)"),
         ("NU", 6, "the commanded task acceleration ν"),
         ("RHS", 6, "ν − J̇q̇"),
-        ("QDD", 6, "q̈"),
+        ("QDD", MAX_JOINTS, "q̈"),
         ("DLS_A", 36, "damped solve: J Jᵀ + λ² I, 6×6"),
-        ("DLS_LU", 36, "damped solve: the LU factors of J, 6×6"),
+        ("DLS_LU", 36, "damped solve: the LU factors of J (n = 6) or of J Jᵀ (n > 6), 6×6"),
         ("DLS_Y", 6, "damped solve: (J Jᵀ + λ² I)⁻¹ b"),
+        ("NULL_Z", MAX_JOINTS, "null space: the posture task's joint acceleration z (n > 6)"),
+        ("NULL_RHS", 6, "null space: ν − J̇q̇ − J z (n > 6)"),
         ("YDOT", 6, "task: ẏ = J0 q̇"),
         ("TASK_C", 3, "task: J̇ω q̇ − Φ̇ ẏ_rot"),
         ("WRENCH", 6, "sensed wrench in the law's frame (T for the task hybrid, C or F for the tool)"),
@@ -274,6 +285,41 @@ def damped_solve_into(J, b, w0, lam_max, x, A, LU, y) -> float:
 
 
 @numba.njit(cache=True)
+def damped_wide_solve_into(J, b, w0, lam_max, x, A, LU, y) -> float:
+    """x ← J* b for a wide 6×n J (n > 6), J* = Jᵀ (J Jᵀ + λ² I)⁻¹; returns λ².
+
+    The manipulability w = √det(J Jᵀ) (Yoshikawa 1985; |det J| for a square J) sets the damping as for
+    the square solve (:func:`damped_solve_into`): λ² = 0 for w ≥ w0, else λ_max² (1 − w/w0)². ``A``,
+    ``LU`` (6×6) and ``y`` (6) are scratch.
+    """
+    n = J.shape[1]
+    for i in range(6):
+        for j in range(6):
+            s = 0.0
+            for k in range(n):
+                s += J[i, k] * J[j, k]
+            A[i, j] = s
+            LU[i, j] = s
+    det, piv = _lu_factor(LU, 6)
+    w = math.sqrt(abs(det))
+    lam2 = 0.0
+    if w < w0:
+        lam2 = lam_max * lam_max * (1.0 - w / w0) ** 2
+        for i in range(6):
+            A[i, i] += lam2
+        det, piv = _lu_factor(A, 6)
+        _lu_solve(A, piv, b, y, 6)
+    else:
+        _lu_solve(LU, piv, b, y, 6)
+    for i in range(n):
+        s = 0.0
+        for k in range(6):
+            s += J[k, i] * y[k]
+        x[i] = s
+    return lam2
+
+
+@numba.njit(cache=True)
 def _mul3(R, v, out):
     """out ← R v for a 3×3 R (numba's @ on such small arrays goes through BLAS: slower than this)."""
     for i in range(3):
@@ -300,9 +346,10 @@ def _rotate_pairs_into(R, u, out):
 @numba.njit(cache=True)
 def _torque_out(m, d, qdd, J, wrench, has_wrench, effort, tau) -> float:
     """τ ← D q̈ + C q̇ − τ_g − Jᵀ F (eqs. 3.2.1, 3.3.4, 3.4.5), clipped to the effort limits; returns 1 if clipped."""
-    t = inverse_dynamics_views(m, d, qdd, True)
+    n = d.J_T.shape[1]
+    t = inverse_dynamics_views(m, d, qdd[:n], True)
     clipped = 0.0
-    for i in range(6):
+    for i in range(n):
         value = t[i]
         if has_wrench:
             for k in range(6):
@@ -325,11 +372,11 @@ def joint_step(model, data, p, u, x, w, tau) -> float:
     ``x`` (no state) is unused: every step takes the same arguments.
     """
     m, d = model_views(model), data_views(model, data)
-    q, v = u[U.Q], u[U.V]
+    q, v = _joint_state(m, u)
     update_kinematics_views(m, d, q, v)
     qdd = w[W.QDD]
     ref, ref_dot, ref_ddot, kp, kv = u[U.REF], u[U.REF_DOT], u[U.REF_DDOT], p[P.KP], p[P.KV]
-    for i in range(6):
+    for i in range(q.shape[0]):
         qdd[i] = ref_ddot[i] + kv[i] * (ref_dot[i] - v[i]) + kp[i] * (ref[i] - q[i])
     return _torque_out(m, d, qdd, d.J_T, u[U.WRENCH], False, p[P.EFFORT], tau)
 
@@ -348,7 +395,8 @@ def task_step(model, data, p, u, x, w, tau) -> float:
     Returns 1 when a torque was clipped, 0 otherwise, :data:`STEP_SINGULAR` at A = ±π/2.
     """
     m, d = model_views(model), data_views(model, data)
-    update_kinematics_views(m, d, u[U.Q], u[U.V])
+    q, v = _joint_state(m, u)
+    update_kinematics_views(m, d, q, v)
     frame_kinematics_views(m, d)
     if not _task_terms(d, u, w):
         return STEP_SINGULAR
@@ -359,7 +407,7 @@ def task_step(model, data, p, u, x, w, tau) -> float:
     if hybrid:
         _rotate_pairs_into(d.R_TC, u[U.WRENCH], wrench_T)
         _task_force_nu(p, u, x, w[W.YDOT], wrench_T, nu)
-    qdd = _joint_acceleration(p, w)
+    qdd = _joint_acceleration(p, u, w, q.shape[0])
     return _torque_out(m, d, qdd, d.J_T, wrench_T, hybrid, p[P.EFFORT], tau)
 
 
@@ -370,12 +418,13 @@ def _task_terms(d, u, w) -> bool:
     y = (p_TC, OAT on the branch nearest y_des), ẏ = J0 q̇ with J0 = [Jv; Φ⁻¹ Jω],
     J̇0 q̇ = [J̇v q̇; Φ⁻¹ (J̇ω q̇ − Φ̇ Φ⁻¹ ω)], and the pose error e = y_d − y, its angles wrapped.
     """
-    v, y_d = u[U.V], u[U.REF]
-    J0, J0dv, V = w[W.J].reshape((6, 6)), w[W.JDV], w[W.V]
+    n = d.J_T.shape[1]
+    v, y_d = u[U.QV][n : 2 * n], u[U.REF]
+    J0, J0dv, V = w[W.J][: 6 * n].reshape((6, n)), w[W.JDV], w[W.V]
     oat, Pinv, Pd = w[W.OAT], w[W.PINV].reshape((3, 3)), w[W.PDOT].reshape((3, 3))
     for i in range(6):
         V[i] = 0.0
-        for j in range(6):
+        for j in range(n):
             V[i] += d.J_T[i, j] * v[j]
     if oat_near_into(d.R_TC, y_d[3:], oat) < _OAT_TOL:
         return False
@@ -386,7 +435,7 @@ def _task_terms(d, u, w) -> bool:
         ydot[3 + i] = Pinv[i, 0] * V[3] + Pinv[i, 1] * V[4] + Pinv[i, 2] * V[5]
     phi_dot_into(oat[0], oat[1], ydot[3], ydot[4], Pd)
     for i in range(3):
-        for j in range(6):
+        for j in range(n):
             J0[i, j] = d.J_T[i, j]
             J0[3 + i, j] = Pinv[i, 0] * d.J_T[3, j] + Pinv[i, 1] * d.J_T[4, j] + Pinv[i, 2] * d.J_T[5, j]
     c = w[W.TASK_C]
@@ -411,21 +460,41 @@ def _task_position_nu(p, u, w, nu) -> None:
 
 
 @numba.njit(cache=True)
-def _joint_acceleration(p, w) -> np.ndarray:
-    """q̈ = J*(ν − J̇q̇), J* the damped inverse of the law's Jacobian (eqs. 3.3.4–3.3.6, 3.4.5); the view of q̈."""
-    nu, Jdv, rhs, qdd = w[W.NU], w[W.JDV], w[W.RHS], w[W.QDD]
+def _joint_state(m, u):
+    """(q, q̇): views of the arm's n joint angles and rates in the input vector."""
+    n = m.parent.shape[0]
+    qv = u[U.QV]
+    return qv[:n], qv[n : 2 * n]
+
+
+@numba.njit(cache=True)
+def _joint_acceleration(p, u, w, n) -> np.ndarray:
+    """q̈ = J*(ν − J̇q̇), J* the damped inverse of the law's 6×n Jacobian (eqs. 3.3.4–3.3.6, 3.4.5); the view of q̈.
+
+    For n = 6 the damped inverse of the square J. For n > 6 the damped right pseudo-inverse
+    J* = Jᵀ(J Jᵀ + λ² I)⁻¹ with the null-space posture task (docs/arms.md, "Redundant arms"):
+    q̈ = z + J*(ν − J̇q̇ − J z), z = Kp,null (q_nom − q) − Kv,null q̇, which is J*(ν − J̇q̇) + (I − J*J) z.
+    """
+    nu, Jdv, rhs, qdd = w[W.NU], w[W.JDV], w[W.RHS], w[W.QDD][:n]
     for i in range(6):
         rhs[i] = nu[i] - Jdv[i]
-    damped_solve_into(
-        w[W.J].reshape((6, 6)),
-        rhs,
-        p[P.DLS_W0],
-        p[P.DLS_LMAX],
-        qdd,
-        w[W.DLS_A].reshape((6, 6)),
-        w[W.DLS_LU].reshape((6, 6)),
-        w[W.DLS_Y],
-    )
+    J = w[W.J][: 6 * n].reshape((6, n))
+    A, LU, y = w[W.DLS_A].reshape((6, 6)), w[W.DLS_LU].reshape((6, 6)), w[W.DLS_Y]
+    if n == 6:
+        damped_solve_into(J, rhs, p[P.DLS_W0], p[P.DLS_LMAX], qdd, A, LU, y)
+        return qdd
+    z, b = w[W.NULL_Z][:n], w[W.NULL_RHS]
+    qv, q_nom, kp, kv = u[U.QV], p[P.POSTURE], p[P.NULL_KP], p[P.NULL_KV]
+    for j in range(n):
+        z[j] = kp * (q_nom[j] - qv[j]) - kv * qv[n + j]
+    for i in range(6):
+        s = rhs[i]
+        for j in range(n):
+            s -= J[i, j] * z[j]
+        b[i] = s
+    damped_wide_solve_into(J, b, p[P.DLS_W0], p[P.DLS_LMAX], qdd, A, LU, y)
+    for j in range(n):
+        qdd[j] += z[j]
     return qdd
 
 
@@ -491,16 +560,17 @@ def _tool_terms(d, u, w) -> None:
     (eq. B.6), e = (R_TCᵀ(p_d − p), rotation vector of R_err = R_TCᵀ R_d), ḣ_d = Λẏ_d (eq. 3.5.4) and
     ḧ_d = Λÿ_d + Λ̇ẏ_d (eq. 3.5.6) as (R_TCᵀ p̈_d − ω_C × R_TCᵀ ṗ_d, R_TCᵀ α_d − ω_C × R_TCᵀ ω_d).
     """
-    v = u[U.V]
+    n = d.J_C.shape[1]
+    v = u[U.QV][n : 2 * n]
     y_d, yd_d, ydd_d = u[U.REF], u[U.REF_DOT], u[U.REF_DDOT]
-    J, Jdv, V = w[W.J].reshape((6, 6)), w[W.JDV], w[W.V]
+    J, Jdv, V = w[W.J][: 6 * n].reshape((6, n)), w[W.JDV], w[W.V]
     e, hd, hdd = w[W.E], w[W.HD], w[W.HDD]
     R_err, R_des = w[W.RERR].reshape((3, 3)), w[W.RDES].reshape((3, 3))
     wd, ad = w[W.WD], w[W.AD]
     R = d.R_TC
     for i in range(6):
         V[i] = 0.0
-        for j in range(6):
+        for j in range(n):
             J[i, j] = d.J_C[i, j]
             V[i] += J[i, j] * v[j]
         Jdv[i] = d.Jdotv_C[i]
@@ -553,20 +623,21 @@ def tool_step(model, data, p, u, x, w, tau) -> float:
     was clipped.
     """
     m, d = model_views(model), data_views(model, data)
-    q, v = u[U.Q], u[U.V]
+    q, v = _joint_state(m, u)
     update_kinematics_views(m, d, q, v)
     frame_kinematics_views(m, d)
     _tool_terms(d, u, w)
     wrench_C, wrench = u[U.WRENCH], w[W.WRENCH]
     wrench[:] = wrench_C
-    J_C = w[W.J].reshape((6, 6))
+    n = q.shape[0]
+    J_C = w[W.J][: 6 * n].reshape((6, n))
     hybrid = p[P.HYBRID] > 0.0
     nu = w[W.NU]
     if not hybrid:
         _position_nu(p, w, nu)
     else:
         _tool_hybrid_nu(p, u, x, w, d.R_TC, d.p_TC, nu)
-    qdd = _joint_acceleration(p, w)
+    qdd = _joint_acceleration(p, u, w, n)
     has_wrench = hybrid or u[U.HAS_WRENCH] > 0.0
     return _torque_out(m, d, qdd, J_C, wrench_C, has_wrench, p[P.EFFORT], tau)
 

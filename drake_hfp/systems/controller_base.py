@@ -34,7 +34,6 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 from drake_hfp import kernel
 from drake_hfp.control import control_step
 from drake_hfp.control.control_step import U
-from drake_hfp.robot import NUM_JOINTS
 from drake_hfp.systems.controller_config import (
     JOINT_CT,
     TASK_CT,
@@ -53,7 +52,7 @@ from drake_hfp.systems.gains import (
     damped_solve,
 )
 from drake_hfp.systems.hybrid_common import HybridState
-from drake_hfp.systems.step_params import base_params, set_gains
+from drake_hfp.systems.step_params import base_params, set_gain_arrays, set_gains, set_posture_task
 
 __all__ = [
     "ControllerKind",
@@ -76,10 +75,34 @@ __all__ = [
     "CONTROL_PERIOD",
     "base_params",
     "set_gains",
+    "set_gain_arrays",
+    "STATE",
+    "JOINTS",
 ]
 
 CONTROL_PERIOD = 1e-3
 HYBRID_STATE_SIZE = HybridState.SIZE
+
+#: The null-space posture task's (Kp 1/s², Kv 1/s) of a redundant arm: ω = 5 rad/s, ζ = 1, a quarter of
+#: the task's 20 rad/s, so the posture settles slower than the tool and never fights it (docs/arms.md).
+POSTURE_GAINS = (25.0, 10.0)
+
+#: Port sizes in ``INPUTS`` that depend on the arm: its state (2n) and one entry per joint (n).
+STATE, JOINTS = "2n", "n"
+
+#: The field of the step's input vector (``control_step.INPUTS``) each input port is read into.
+PORT_FIELDS = {
+    "estimated_state": control_step.INPUTS["QV"],
+    "y_des": control_step.INPUTS["REF"],
+    "ydot_des": control_step.INPUTS["REF_DOT"],
+    "yddot_des": control_step.INPUTS["REF_DDOT"],
+    "q_des": control_step.INPUTS["REF"],
+    "qdot_des": control_step.INPUTS["REF_DOT"],
+    "qddot_des": control_step.INPUTS["REF_DDOT"],
+    "wrench_C": control_step.INPUTS["WRENCH"],
+    "f_des": control_step.INPUTS["F_DES"],
+    "f_des_dot": control_step.INPUTS["F_DES_DOT"],
+}
 
 
 class TorqueController(LeafSystem):
@@ -92,14 +115,15 @@ class TorqueController(LeafSystem):
     ``wrench_C`` (6) after ``INPUTS``, fed forward when connected (the tool computed torque's Jᵀf).
 
     Input ports:
-        estimated_state: (12,) q (rad) then q̇ (rad/s), joints 1–6 (and the subclass's, ``INPUTS``).
+        estimated_state: (2n,) q (rad) then q̇ (rad/s) of the arm's n joints, base to flange (and
+            the subclass's, ``INPUTS``, each read into its field of the step's input vector).
     Output ports:
-        actuation: (6,) joint torques, N·m, clipped to the model's effort
+        actuation: (n,) joint torques, N·m, clipped to the model's effort
             limits, held between updates.
         torque_clipped: (1,) 1.0 if the last update clipped any joint, else 0.0.
     """
 
-    INPUTS: tuple = (("estimated_state", 2 * NUM_JOINTS),)
+    INPUTS: tuple = (("estimated_state", STATE),)
     STEP = None  # the subclass's compiled step (control_step.joint_step, task_step or tool_step)
 
     def __init__(
@@ -119,8 +143,10 @@ class TorqueController(LeafSystem):
         if not period > 0:
             raise ValueError(f"control period must be > 0 s; got {period}")
         self._model, self.period, self._step, self._params = model, period, step, params
+        if model.num_joints > 6:  # a redundant arm: the null-space posture task (docs/arms.md)
+            set_posture_task(params, model.q_nominal, *POSTURE_GAINS)
         self._declare_inputs(wrench_port)
-        self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
+        self._tau_index = self.DeclareDiscreteState(model.num_joints)
         self._clip_index = self.DeclareDiscreteState(1)
         self._extra_index = None
         self._extra_initial = None
@@ -145,11 +171,12 @@ class TorqueController(LeafSystem):
     def _declare_inputs(self, wrench_port: bool) -> None:
         """The input ports of ``INPUTS`` (and ``wrench_C``), each with its slice of the step's input vector."""
         self._reads = []  # (the port's Eval, its slice of self._u) in the order of INPUTS
-        offset = 0
+        n = self._model.num_joints
         for name, size in self.INPUTS:
+            size = {STATE: 2 * n, JOINTS: n}.get(size, size)
+            start = PORT_FIELDS[name].start
             port = self.DeclareVectorInputPort(name, size)
-            self._reads.append((port.Eval, slice(offset, offset + size)))
-            offset += size
+            self._reads.append((port.Eval, slice(start, start + size)))
         self._wrench = self.DeclareVectorInputPort("wrench_C", 6) if wrench_port else None
 
     @property
@@ -226,7 +253,7 @@ class PoseReferenceController(TorqueController):
     CONFIG = CartesianGainsConfig
     SINGULAR_ERROR = None  # f(controller) -> Exception, when the step can report a singular configuration
     WRENCH_PORT = False  # an optional wrench_C input after INPUTS (fed forward when connected)
-    INPUTS = (("estimated_state", 2 * NUM_JOINTS), ("y_des", 6), ("ydot_des", 6), ("yddot_des", 6))
+    INPUTS = (("estimated_state", STATE), ("y_des", 6), ("ydot_des", 6), ("yddot_des", 6))
 
     def __init__(
         self, model: ControllerModel, config: CartesianGainsConfig | None = None, *, period: float = CONTROL_PERIOD

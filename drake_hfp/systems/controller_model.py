@@ -18,8 +18,9 @@ from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import Context
 
 from drake_hfp import kernel
+from drake_hfp.arms.config import Puma560, RobotConfig
+from drake_hfp.arms.loading import Arm, make_arm_plant
 from drake_hfp.frames import cross3
-from drake_hfp.robot import NUM_JOINTS, Puma560, make_robot_plant
 
 __all__ = ["ModelErrorConfig", "ToolKinematics", "ControllerModel"]
 
@@ -34,7 +35,8 @@ class ModelErrorConfig:
     All factors 1 (the default) is the exact model.
     """
 
-    # Factors of the masses of link1 ... link6 (> 0).
+    # Factors of the masses of the links the arm's joints move, base to flange (> 0; the PUMA's
+    # link1 ... link6). One factor per arm joint; all 1 is the exact model whatever their number.
     link_mass_scale: list[float] = dataclasses.field(default_factory=lambda: [1.0] * 6)
     # Factor of the tool's mass (> 0).
     tool_mass_scale: float = 1.0
@@ -45,22 +47,30 @@ class ModelErrorConfig:
     def validate(self) -> None:
         """Raises ValueError naming the field when a factor is out of range."""
         scales = np.asarray(self.link_mass_scale, dtype=float)
-        if scales.shape != (NUM_JOINTS,) or not np.all(scales > 0) or not np.all(np.isfinite(scales)):
-            raise ValueError(f"link_mass_scale needs {NUM_JOINTS} finite factors > 0; got {self.link_mass_scale}")
+        if scales.ndim != 1 or not np.all(scales > 0) or not np.all(np.isfinite(scales)):
+            raise ValueError(f"link_mass_scale needs one finite factor > 0 per arm joint; got {self.link_mass_scale}")
         if not (self.tool_mass_scale > 0 and math.isfinite(self.tool_mass_scale)):
             raise ValueError(f"tool_mass_scale must be > 0; got {self.tool_mass_scale}")
 
-    def scales(self) -> dict[str, float]:
-        """Body name → mass factor, for the bodies whose factor is not 1."""
-        named = {f"link{i + 1}": float(s) for i, s in enumerate(self.link_mass_scale)}
-        named["tool"] = float(self.tool_mass_scale)
-        return {name: s for name, s in named.items() if s != 1.0}
+    def scales(self, arm: Arm) -> list[tuple[object, float]]:
+        """(body, mass factor) for the arm's links and its tool whose factor is not 1.
+
+        Raises:
+            ValueError: naming ``link_mass_scale`` when it has not one factor per arm joint.
+        """
+        links = [float(s) for s in self.link_mass_scale]
+        if any(s != 1.0 for s in links) and len(links) != arm.num_joints:
+            raise ValueError(
+                f"link_mass_scale needs {arm.num_joints} factors (one per joint of the arm); got {len(links)}"
+            )
+        named = [(joint.child_body(), s) for joint, s in zip(arm.joints, links)]
+        named.append((arm.plant.GetBodyByName("tool", arm.tool_instance), float(self.tool_mass_scale)))
+        return [(body, s) for body, s in named if s != 1.0]
 
 
-def _scale_body_masses(plant, context, instance, scales: dict[str, float]) -> None:
+def _scale_body_masses(context, scales: list[tuple[object, float]]) -> None:
     """Multiplies bodies' spatial inertias (mass, same CoM and unit inertia) in a context."""
-    for name, factor in scales.items():
-        body = plant.GetBodyByName(name, instance)
+    for body, factor in scales:
         M = body.CalcSpatialInertiaInBodyFrame(context)
         body.SetSpatialInertiaInBodyFrame(
             context, SpatialInertia(M.get_mass() * factor, M.get_com(), M.get_unit_inertia())
@@ -101,20 +111,34 @@ class ControllerModel:
     (mass errors included): the plant stays the single source of truth.
 
     Args:
-        X_ST: task frame placement relative to the shoulder (as in
-            :func:`drake_hfp.robot.add_puma560`).
+        X_ST: task frame placement in the arm's placement frame (the PUMA's shoulder, a user
+            arm's base; :func:`drake_hfp.arms.loading.add_arm`).
         model_error: deliberate mass errors of the model (default: exact).
+        robot: the ``robot:`` section (default: the PUMA 560).
+        source_dir: the folder a user arm's relative paths are relative to.
+        q_nominal: the posture a redundant arm's null-space task holds, rad (default: the middle of
+            the joint limits; a run gives its start posture).
     """
 
-    def __init__(self, X_ST: RigidTransform | None = None, model_error: ModelErrorConfig | None = None):
-        self.robot: Puma560 = make_robot_plant(X_ST=X_ST)
+    def __init__(
+        self,
+        X_ST: RigidTransform | None = None,
+        model_error: ModelErrorConfig | None = None,
+        *,
+        robot: RobotConfig | None = None,
+        source_dir=None,
+        q_nominal=None,
+    ):
+        self.robot: Arm = make_arm_plant(robot if robot is not None else Puma560(), X_ST=X_ST, source_dir=source_dir)
         self.plant = self.robot.plant
+        self.num_joints = self.robot.num_joints
+        lower, upper = self.plant.GetPositionLowerLimits(), self.plant.GetPositionUpperLimits()
+        # The posture a redundant arm's null space holds: the run's start, else the middle of the limits.
+        self.q_nominal = np.asarray(q_nominal if q_nominal is not None else (lower + upper) / 2, dtype=float)
         self._context = self.plant.CreateDefaultContext()
         if model_error is not None:
-            _scale_body_masses(self.plant, self._context, self.robot.instance, model_error.scales())
-        self.effort_limits = np.array(
-            [self.plant.get_joint_actuator(i).effort_limit() for i in self.plant.GetJointActuatorIndices()]
-        )
+            _scale_body_masses(self._context, model_error.scales(self.robot))
+        self.effort_limits = self.robot.effort_limits()
         self.kernel_model = kernel.kernel_model_from_plant(
             self.plant, self._context, tool_frame=self.robot.tool_tip, task_frame=self.robot.task
         )
@@ -140,7 +164,9 @@ class ControllerModel:
             self._update()
 
     def _update(self) -> None:
-        kernel.update_tool_kinematics(self.kernel_model, self.kernel_data, self._x[:NUM_JOINTS], self._x[NUM_JOINTS:])
+        kernel.update_tool_kinematics(
+            self.kernel_model, self.kernel_data, self._x[: self.num_joints], self._x[self.num_joints :]
+        )
 
     def mass_matrix(self) -> np.ndarray:
         """D(q), rotor inertia included (eq. 3.1.1)."""
@@ -157,7 +183,7 @@ class ControllerModel:
     def tool_kinematics(self) -> ToolKinematics:
         """Pose of C in T; Jacobian, twist and 𝔍̇q̇ expressed in C."""
         k = self._terms
-        return ToolKinematics(k.p_TC.copy(), k.R_TC.copy(), k.J_C.copy(), k.Jdotv_C.copy(), self._x[NUM_JOINTS:])
+        return ToolKinematics(k.p_TC.copy(), k.R_TC.copy(), k.J_C.copy(), k.Jdotv_C.copy(), self._x[self.num_joints :])
 
     def torque(self, qddot: np.ndarray, wrench: np.ndarray | None = None, J: np.ndarray | None = None) -> np.ndarray:
         """τ = D q̈ + C − τ_g − Jᵀ F (eqs. 3.2.1, 3.3.4, 3.4.5; see module docstring).

@@ -35,7 +35,7 @@ from pydrake.multibody.tree import Joint
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, DiscreteValues, LeafSystem
 from pydrake.systems.primitives import Adder, AffineSystem, Demultiplexer, Multiplexer, Saturation
 
-from drake_hfp.robot import Puma560
+from drake_hfp.arms.loading import Arm
 
 __all__ = ["ForceTorqueSensorConfig", "ForceTorqueSensor"]
 
@@ -183,6 +183,16 @@ def _bodies_beyond(plant: MultibodyPlant, weld: Joint) -> list:
     return [plant.get_body(index) for index in sorted(seen)]
 
 
+def _joint_ordinal(plant: MultibodyPlant, joint) -> int:
+    """The joint's entry in the plant's reaction forces: its place among the plant's joints.
+
+    The port has one entry per joint of the plant; after a ``RemoveJoint`` (a user arm's own
+    joint to the world) a joint's index is no longer its place, its ordinal is (Drake 1.51's
+    Python has no ``Joint.ordinal()``).
+    """
+    return [int(i) for i in plant.GetJointIndices()].index(int(joint.index()))
+
+
 class ForceTorqueSensor(Diagram):
     """A wrist six-axis force/torque sensor, sampled every ``config.period``.
 
@@ -269,7 +279,7 @@ class ForceTorqueSensor(Diagram):
     its q, v.
     """
 
-    def __init__(self, plant: MultibodyPlant, robot: Puma560, config: ForceTorqueSensorConfig | None = None):
+    def __init__(self, plant: MultibodyPlant, robot: Arm, config: ForceTorqueSensorConfig | None = None):
         """Builds the sensor for ``robot`` inside the simulation ``plant``.
 
         Args:
@@ -337,7 +347,7 @@ class ForceTorqueSensor(Diagram):
                 plant,
                 config,
                 parts,
-                weld_index=int(weld.index()),
+                weld_index=_joint_ordinal(plant, weld),
                 child_body_index=int(child.index()),
                 noise=self._noise,
             ),

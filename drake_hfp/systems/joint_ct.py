@@ -3,17 +3,20 @@
 import dataclasses
 import typing
 
+import numpy as np
+
 from drake_hfp.control import control_step
-from drake_hfp.robot import NUM_JOINTS
 from drake_hfp.systems.controller_base import (
     CONTROL_PERIOD,
     JOINT_CT,
+    JOINTS,
+    STATE,
     ControllerKind,
     ControllerModel,
     PDGains,
     TorqueController,
     base_params,
-    set_gains,
+    set_gain_arrays,
     validate_config,
 )
 
@@ -22,11 +25,11 @@ __all__ = ["JointComputedTorqueConfig", "JointComputedTorque"]
 
 @dataclasses.dataclass
 class JointComputedTorqueConfig:
-    """Gains of :class:`JointComputedTorque` (joint order 1–6)."""
+    """Gains of :class:`JointComputedTorque` (joint order base to flange)."""
 
     KIND: typing.ClassVar[ControllerKind] = JOINT_CT
 
-    # PD gains on the joint error e = q_des − q.
+    # PD gains on the joint error e = q_des − q: one per joint, or 6 equal ones for any arm.
     gains: PDGains = dataclasses.field(default_factory=PDGains)
 
 
@@ -34,20 +37,20 @@ class JointComputedTorque(TorqueController):
     """τ = D(q̈_des + Kv ė + Kp e) + C + G, e = q_des − q (eqs. 3.2.1–3.2.2).
 
     Input ports:
-        estimated_state: (12,) q, q̇ (rad, rad/s).
-        q_des: (6,) desired joint angles, rad.
-        qdot_des: (6,) desired joint rates, rad/s.
-        qddot_des: (6,) desired joint accelerations, rad/s².
+        estimated_state: (2n,) q, q̇ (rad, rad/s) of the arm's n joints.
+        q_des: (n,) desired joint angles, rad.
+        qdot_des: (n,) desired joint rates, rad/s.
+        qddot_des: (n,) desired joint accelerations, rad/s².
     Output ports:
-        actuation: (6,) joint torques, N·m (held, clipped to effort limits).
+        actuation: (n,) joint torques, N·m (held, clipped to effort limits).
         torque_clipped: (1,) 1 when the last update clipped.
     """
 
     INPUTS = (
-        ("estimated_state", 2 * NUM_JOINTS),
-        ("q_des", NUM_JOINTS),
-        ("qdot_des", NUM_JOINTS),
-        ("qddot_des", NUM_JOINTS),
+        ("estimated_state", STATE),
+        ("q_des", JOINTS),
+        ("qdot_des", JOINTS),
+        ("qddot_des", JOINTS),
     )
     STEP = staticmethod(control_step.joint_step)
 
@@ -57,6 +60,23 @@ class JointComputedTorque(TorqueController):
         config = config or JointComputedTorqueConfig()
         validate_config(config)
         params = base_params(model.effort_limits)
-        set_gains(params, config.gains)
+        set_gain_arrays(params, *joint_gains(config.gains, model.num_joints))
         super().__init__(model, type(self).STEP, params, period=period)
         self.config = config
+
+
+def joint_gains(gains: PDGains, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(Kp, Kv) for an n-joint arm: as given with n entries, or 6 equal ones repeated n times.
+
+    Raises:
+        ValueError: naming ``gains.kp``/``gains.kv`` when they fit neither.
+    """
+    out = []
+    for name in ("kp", "kv"):
+        values = np.asarray(getattr(gains, name), dtype=float)
+        if values.size != n:
+            if not np.all(values == values[0]):
+                raise ValueError(f"gains.{name} needs {n} entries (one per arm joint); got {values.size}")
+            values = np.full(n, values[0])
+        out.append(values)
+    return out[0], out[1]

@@ -11,21 +11,42 @@ from drake_hfp.control import control_step
 from drake_hfp.control.control_step import P
 from drake_hfp.systems.gains import DampedLeastSquaresConfig, PDGains
 
-__all__ = ["base_params", "set_gains", "hybrid_params"]
+__all__ = ["base_params", "set_gains", "set_gain_arrays", "set_posture_task", "hybrid_params"]
 
 
 def base_params(effort_limits: np.ndarray) -> np.ndarray:
-    """The parameter vector of a control step with the effort limits set (``control_step.P`` slots)."""
+    """The parameter vector of a control step with the n joints' effort limits set (``control_step.P`` slots).
+
+    Raises:
+        ValueError: for an arm of more than ``control_step.MAX_JOINTS`` joints.
+    """
+    effort_limits = np.asarray(effort_limits, dtype=float)
+    if effort_limits.size > control_step.MAX_JOINTS:
+        raise ValueError(
+            f"robot: the arm has {effort_limits.size} joints; the control step takes at most {control_step.MAX_JOINTS}"
+        )
     p = np.zeros(control_step.P_SIZE)
-    p[P.EFFORT] = effort_limits
+    p[P.EFFORT][: effort_limits.size] = effort_limits
     return p
 
 
 def set_gains(p: np.ndarray, gains: PDGains, dls: DampedLeastSquaresConfig | None = None) -> None:
     """The PD gains (eqs. 3.2.4, 3.3.9, 3.4.9) and the damped inverse's parameters into a step's parameters."""
-    p[P.KP], p[P.KV] = gains.kp_array, gains.kv_array
+    set_gain_arrays(p, gains.kp_array, gains.kv_array)
     if dls is not None:
         p[P.DLS_W0], p[P.DLS_LMAX] = dls.manipulability_threshold, dls.max_damping
+
+
+def set_gain_arrays(p: np.ndarray, kp: np.ndarray, kv: np.ndarray) -> None:
+    """Kp and Kv per axis (6 task axes, or n joints) into the leading entries of their slots."""
+    p[P.KP][: len(kp)], p[P.KV][: len(kv)] = kp, kv
+
+
+def set_posture_task(p: np.ndarray, q_nominal: np.ndarray, kp: float, kv: float) -> None:
+    """The null-space posture task of a redundant arm (n > 6): q_nom (rad) and its gains (1/s², 1/s)."""
+    q_nominal = np.asarray(q_nominal, dtype=float)
+    p[P.POSTURE][: q_nominal.size] = q_nominal
+    p[P.NULL_KP], p[P.NULL_KV] = kp, kv
 
 
 def hybrid_params(p: np.ndarray, config) -> np.ndarray:
