@@ -27,8 +27,13 @@ import re
 
 import numpy as np
 import yaml
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_hfp.arms.config import Puma560
+from drake_hfp.arms.ik import ArmIK
+from drake_hfp.arms.loading import make_arm_plant, placement_frame_in_base
+from drake_hfp.arms.placement import arm_reach_along, placement_score, search_arm_task_frame
+from drake_hfp.diagram import scenario_folder
 from drake_hfp.exceptions import DrakeHfpError, UnreachablePoseError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
 from drake_hfp.placement_search import Placement, PoseChain, ReachReport, X_0T_of, reach_along, search_task_frame
@@ -37,6 +42,7 @@ from drake_hfp.predicted_path import predict_poses
 from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError, load_scenario
 from drake_hfp.surfaces import SurfaceError, SurfaceMeshError, make_surface_geometry
+from drake_hfp.systems.gains import DampedLeastSquaresConfig
 from drake_hfp.systems.task_trajectory import TaskTrajectory
 
 __all__ = [
@@ -145,6 +151,8 @@ def plan_placement(
     Raises:
         ScenarioError: a surface's mesh cannot be read, or the trajectory is invalid.
     """
+    if not isinstance(scenario.robot, Puma560):
+        return _plan_arm_placement(scenario, step=step, search_samples=search_samples)
     notes: list[str] = []
     chains, limits = _chains_and_limits(scenario, step, notes)
     current, current_report, problem = _evaluated(chains, scenario.task_frame.offset, scenario.task_frame.yaw, limits)
@@ -153,6 +161,49 @@ def plan_placement(
     best, best_report, _ = _evaluated(chains, [round(v, 4) for v in found.offset], round(found.yaw, 4), limits)
     if current.margin >= best.margin:
         best, best_report = current, current_report
+    return PlaceResult(scenario, chains, current, current_report, problem, best, best_report, notes)
+
+
+def _plan_arm_placement(scenario: Scenario, *, step: float, search_samples: int) -> PlaceResult:
+    """:func:`plan_placement` for an arm without a closed-form IK (:mod:`drake_hfp.arms.placement`)."""
+    notes: list[str] = []
+    arm = make_arm_plant(scenario.robot, source_dir=scenario_folder(scenario))
+    X_BS = placement_frame_in_base(scenario.robot)
+    ik = ArmIK(arm, frame=arm.base)
+    if scenario.start.q is not None:
+        X_BT = X_BS @ task_frame_placement(scenario)[0]
+        y0 = pose_to_y(X_BT.inverse() @ ik.X_FC(scenario.start.q))
+        notes.append(
+            f"start.q: planned for the pose the start angles give at the current placement, y = {np.round(y0, 6).tolist()}"
+        )
+    else:
+        y0 = np.asarray(scenario.start.pose, dtype=float)
+    q_nominal = scenario.start.q if scenario.start.q is not None else scenario.start.q_nominal
+    chains = scenario_pose_chains(scenario, y0, _geometries(scenario, notes), step=step)
+    dls = getattr(scenario.controller, "dls", None)
+    w_floor = dls.manipulability_threshold if dls is not None else DampedLeastSquaresConfig().manipulability_threshold
+
+    def evaluated(offset, yaw):
+        placement = Placement(tuple(float(v) + 0.0 for v in offset), float(yaw) + 0.0, -math.inf)
+        X_BT = X_BS @ RigidTransform(RotationMatrix.MakeZRotation(yaw), np.asarray(offset, dtype=float))
+        try:
+            walks = arm_reach_along(ik, X_BT, chains, q_nominal, band=JOINT_LIMIT_BAND)
+        except UnreachablePoseError as error:
+            return placement, None, f"the start pose cannot be reached: {error}"
+        notes.append(
+            f"at {_placement_text(placement)}: smallest manipulability {walks.manipulability:.3g} at "
+            f"t = {walks.t_manipulability:.2f} s (the damping threshold: {w_floor:g})"
+        )
+        return dataclasses.replace(placement, margin=walks.report.margin), walks, ""
+
+    current, current_walks, problem = evaluated(scenario.task_frame.offset, scenario.task_frame.yaw)
+    thinned = [chain.every(math.ceil(len(chain.times) / search_samples)) for chain in chains]
+    found, _ = search_arm_task_frame(arm, thinned, X_BS, q_nominal, w_floor=w_floor)
+    best, best_walks, _ = evaluated([round(v, 4) for v in found.offset], round(found.yaw, 4))
+    if placement_score(current_walks, w_floor) >= placement_score(best_walks, w_floor):
+        best, best_walks = current, current_walks
+    current_report = current_walks.report if current_walks is not None else None
+    best_report = best_walks.report if best_walks is not None else None
     return PlaceResult(scenario, chains, current, current_report, problem, best, best_report, notes)
 
 

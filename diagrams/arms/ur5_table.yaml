@@ -10,15 +10,15 @@ robot: !UserArm
   base: base_link
   flange: tool0
 task_frame:
-  offset: [-0.05, -0.75, -0.1]
-  yaw: 0.0
+  offset: [1.4098, -0.0309, -0.2812]
+  yaw: 2.3562  # drake-hfp place: margin 1.835 rad
 start:
   pose: [0.4, 0.5, 0.2, -1.6, 0.1, -0.1]
 surfaces:
   - !Box
-    # table top at z = 0.185 m in T (ball bottom starts 5 mm above it)
-    size: [1.2, 1.2, 0.1]
-    pose: [0.5, 0.4, 0.135, 0.0, 0.0, 0.0]
+    # table top at z = 0.185 m in T (ball bottom starts 5 mm above it), 50 cm square under the path
+    size: [0.5, 0.5, 0.1]
+    pose: [0.5, 0.42, 0.135, 0.0, 0.0, 0.0]
 controller: !ToolHybridConfig {}
 trajectory:
   - !Hold {duration: 0.5}

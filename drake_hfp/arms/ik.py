@@ -1,7 +1,8 @@
 """General inverse kinematics of the tool tip, for any arm (docs/arms.md, "Inverse kinematics").
 
-A bounded nonlinear least-squares solve (scipy's trust-region reflective
-``least_squares``, joint limits as bounds) of the 6 pose residuals of
+Gauss–Newton steps with the minimum-norm least-squares step (the solution nearest the start for a
+redundant arm), joint limits clipped; where they do not converge, a bounded nonlinear least-squares
+solve (scipy's trust-region reflective ``least_squares``, joint limits as bounds) of the 6 pose residuals of
 ``tool_tip``: the position error and the rotation error log(R_FC R_FD^T) as an
 axis-angle vector, both in the frame F the pose is given in. Drake gives the
 forward kinematics and the tool tip's spatial Jacobian (its rotational rows are
@@ -74,7 +75,23 @@ class ArmIK:
         J = J[:, self.q_indices]
         return np.vstack([J[3:], J[:3]])
 
+    def _newton(self, q0, X_FD, lower, upper, iterations: int = 30) -> tuple[np.ndarray, float]:
+        """Gauss–Newton steps q ← clip(q − J⁺ r) from q0 (the minimum-norm step: for a redundant arm the
+        solution nearest q0); the residual's largest entry at the end."""
+        q, best = np.array(q0, dtype=float), (math.inf, None)
+        for _ in range(iterations):  # to rounding: past TOLERANCE while the residual still falls
+            r = self.residual(q, X_FD)
+            error = float(np.max(np.abs(r)))
+            if error >= best[0]:
+                break
+            best = (error, q)
+            q = np.clip(q - np.linalg.lstsq(self._jacobian(q, X_FD), r, rcond=None)[0], lower, upper)
+        return best[1], best[0]
+
     def _walk(self, q0, X_FD, lower, upper) -> tuple[np.ndarray, float]:
+        q, error = self._newton(q0, X_FD, lower, upper)
+        if error <= TOLERANCE:
+            return q, error
         result = scipy.optimize.least_squares(
             self.residual,
             q0,

@@ -205,12 +205,15 @@ def _read_xml(path: pathlib.Path) -> ET.Element:
 
 
 _COLLISION = re.compile(r"<collision\b(?:[^>]*/>|.*?</collision\s*>)", re.S)
+# A real controller's soft limits (ROS's <safety_controller>), which Drake's parser ignores with a warning.
+_SAFETY_CONTROLLER = re.compile(r"<safety_controller\b(?:[^>]*/>|.*?</safety_controller\s*>)", re.S)
 _URDF_MESH_FILE = re.compile(r"""(<mesh\b[^>]*?\bfilename\s*=\s*)(["'])(.*?)\2""", re.S)
 _SDF_URI = re.compile(r"(<uri>\s*)(.*?)(\s*</uri>)", re.S)
 
 
 def _without_collisions(text: str, path: pathlib.Path) -> str:
-    """The model's text without its collision geometry, its relative mesh paths made file:// URLs.
+    """The model's text without its collision geometry (and ROS's ``<safety_controller>`` soft limits, which
+    Drake ignores with a warning), its relative mesh paths made file:// URLs.
 
     The ball is the only collision geometry, as on the PUMA (and Drake 1.51
     cannot make the convex hulls of STL collision meshes such as the Panda's).
@@ -223,6 +226,7 @@ def _without_collisions(text: str, path: pathlib.Path) -> str:
         return name if "://" in name or not name.strip() else (path.parent / name.strip()).resolve().as_uri()
 
     text = _COLLISION.sub(lambda m: "\n" * m.group(0).count("\n"), text)
+    text = _SAFETY_CONTROLLER.sub(lambda m: "\n" * m.group(0).count("\n"), text)
     text = _URDF_MESH_FILE.sub(lambda m: f"{m.group(1)}{m.group(2)}{absolute(m.group(3))}{m.group(2)}", text)
     return _SDF_URI.sub(lambda m: f"{m.group(1)}{absolute(m.group(2))}{m.group(3)}", text)
 
