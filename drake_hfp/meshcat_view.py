@@ -57,7 +57,8 @@ def shape_points(shape) -> np.ndarray | None:
     """Points (n, 3) whose convex hull holds the shape, in its geometry frame; None if unbounded.
 
     Box corners; rings around cylinders and capsules; a latitude–longitude
-    grid on spheres and ellipsoids; the convex hull's vertices of a mesh.
+    grid on spheres and ellipsoids; the convex hull's vertices of a mesh (its origin alone for a mesh
+    format Drake cannot hull, such as a UR's COLLADA visuals).
     """
     if isinstance(shape, Box):
         return _unit_corners() * np.array([shape.width(), shape.depth(), shape.height()]) / 2
@@ -73,7 +74,10 @@ def shape_points(shape) -> np.ndarray | None:
             caps.append(np.array([[0.0, 0.0, -half - r], [0.0, 0.0, half + r]]))
         return np.vstack(caps)
     if isinstance(shape, (Mesh, Convex)):
-        hull = shape.GetConvexHull()
+        try:
+            hull = shape.GetConvexHull()
+        except RuntimeError:  # a format Drake cannot hull (a COLLADA .dae visual): its frame's origin stands in
+            return np.zeros((1, 3))
         return np.array([hull.vertex(i) for i in range(hull.num_vertices())])
     return None  # a HalfSpace (its visual stand-in is a Box), or a shape without extent
 

@@ -31,7 +31,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hfp.arms.config import Puma560
 from drake_hfp.arms.ik import ArmIK
-from drake_hfp.arms.loading import make_arm_plant, placement_frame_in_base
+from drake_hfp.arms.loading import make_arm_plant, placement_frame_in_base, size_scale
 from drake_hfp.arms.placement import arm_reach_along, placement_score, search_arm_task_frame
 from drake_hfp.diagram import scenario_folder
 from drake_hfp.exceptions import DrakeHfpError, UnreachablePoseError
@@ -181,7 +181,7 @@ def _plan_arm_placement(scenario: Scenario, *, step: float, search_samples: int)
     q_nominal = scenario.start.q if scenario.start.q is not None else scenario.start.q_nominal
     chains = scenario_pose_chains(scenario, y0, _geometries(scenario, notes), step=step)
     dls = getattr(scenario.controller, "dls", None)
-    w_floor = dls.manipulability_threshold if dls is not None else DampedLeastSquaresConfig().manipulability_threshold
+    w_floor = (dls or DampedLeastSquaresConfig()).manipulability_threshold * size_scale(arm) ** 3
 
     def evaluated(offset, yaw):
         placement = Placement(tuple(float(v) + 0.0 for v in offset), float(yaw) + 0.0, -math.inf)

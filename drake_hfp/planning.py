@@ -20,7 +20,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_hfp.arms.ik import kinematics_of
-from drake_hfp.arms.loading import Arm, placement_frame_in_base
+from drake_hfp.arms.loading import Arm, placement_frame_in_base, size_scale
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
 from drake_hfp.placement_search import reach_along, reach_along_by_ik, reach_warning
@@ -106,6 +106,9 @@ def initial_joint_angles(scenario: Scenario, kinematics: RobotKinematics) -> np.
         if bad:
             raise ScenarioError(f"start.q: joint(s) outside their limits: {'; '.join(bad)}")
         return q0
+    n = kinematics.q_lower.size
+    if start.q_nominal is not None and len(start.q_nominal) != n:
+        raise ScenarioError(f"start.q_nominal: needs {n} joint angles (one per arm joint); got {len(start.q_nominal)}")
     try:
         return kinematics.ik(start.pose, q_nominal=start.q_nominal)
     except Exception as error:
@@ -157,7 +160,7 @@ def check_free_motion_path(
     """
     if controller_config.KIND not in (TASK_CT, TOOL_CT):
         return
-    floor = 0.1 * controller_config.dls.manipulability_threshold
+    floor = 0.1 * controller_config.dls.manipulability_threshold * size_scale(kinematics.robot) ** 3
     for t, q in zip(*ik_along(trajectory, kinematics, q0, step)):
         w = kinematics.manipulability(q)
         if w < floor:

@@ -280,6 +280,11 @@ class _Log:
     def has(self, key: str) -> bool:
         return key in self._raw
 
+    def joints(self) -> int:
+        """The arm's number of joints: the columns of the logged joint angles (6 when there are none)."""
+        q = self._raw.get("q")
+        return int(np.shape(q)[1]) if q is not None and np.ndim(q) == 2 else 6
+
     def get(self, key: str, tail: tuple) -> np.ndarray:
         """Float array of shape (N, *tail), NaN-padded if shorter (missing key: all NaN)."""
         out = np.full((self.n, *tail), np.nan)
@@ -494,14 +499,19 @@ def _fig_force(d: _Log, title: str, key: str, frame: str):
 
 
 def _fig_torques(d: _Log, title: str):
-    tau = d.get("tau", (6,))
+    joints = d.joints()
+    tau = d.get("tau", (joints,))
     clipped = (np.nan_to_num(d.get("torque_clipped", ())) > 0.5) if d.has("torque_clipped") else None
-    fig, axes = _new_figure(2, 3, "commanded joint torques", title)
+    fig, axes = _new_figure(2, math.ceil(joints / 2), "commanded joint torques", title)
     for i, ax in enumerate(axes.ravel()):
+        if i >= joints:  # an odd number of joints leaves one panel empty
+            ax.set_visible(False)
+            continue
         _plot(ax, d, tau[:, i], _ACTUAL, "commanded torque")
         if clipped is not None and clipped.any():
             _mark_clipped(ax, d, clipped)
-    return _finish(fig, axes, [f"τ{i + 1} (N m)" for i in range(6)])
+    labels = [f"τ{i + 1} (N m)" for i in range(joints)]
+    return _finish(fig, axes, labels + [""] * (axes.size - joints))
 
 
 def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -23,7 +23,7 @@ from drake_hfp.joint_limits import describe_event, joint_limit_events
 from drake_hfp.metrics import compute_metrics
 from drake_hfp.null_metrics import null_reasons, null_warnings
 from drake_hfp.run_log import make_log, saving_log
-from drake_hfp.run_record import copy_user_meshes, git_revision, scenario_tree, tagged_scenario_yaml
+from drake_hfp.run_record import copy_user_meshes, git_revision, record_user_arm, scenario_tree, tagged_scenario_yaml
 from drake_hfp.scenario import Scenario
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 
@@ -97,7 +97,7 @@ def _scenario_header(scenario: Scenario) -> str:
 def _write_scenario_record(tmp: pathlib.Path, scenario: Scenario) -> None:
     """The run folder's scenario.yaml, which re-runs from any folder (:mod:`drake_hfp.run_record`)."""
     tree = scenario_tree(scenario)
-    notes = copy_user_meshes(scenario, tree, tmp)
+    notes = record_user_arm(scenario, tree) + copy_user_meshes(scenario, tree, tmp)
     text = _scenario_header(scenario) + "".join(f"{line}\n" for line in notes) + tagged_scenario_yaml(tree)
     (tmp / "scenario.yaml").write_text(text, encoding="utf-8")
 

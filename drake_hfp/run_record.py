@@ -9,7 +9,10 @@ the same log from any folder (docs/running.md, "The run folder"):
 * a user mesh given by a file path is copied into the run folder
   (``surface_<i>_<name>``), the copy is what ``file`` names, and a comment
   gives the original's absolute path and SHA-256; ``package://`` meshes are
-  part of the code, whose revision metrics.json's ``versions`` records.
+  part of the code, whose revision metrics.json's ``versions`` records;
+* a user arm's model file (``robot: !UserArm``) and its package folders are
+  written as absolute paths, and a comment gives the model file's path and
+  SHA-256 (a ``package://`` URL is kept, with the file it resolves to).
 """
 
 import dataclasses
@@ -26,7 +29,14 @@ from drake_hfp.resources import PACKAGE_DIR
 from drake_hfp.surfaces import UserMesh
 from drake_hfp.surfaces.meshes import resolve_mesh_path
 
-__all__ = ["scenario_tree", "tagged_scenario_yaml", "copy_user_meshes", "git_revision", "file_sha256"]
+__all__ = [
+    "scenario_tree",
+    "tagged_scenario_yaml",
+    "copy_user_meshes",
+    "record_user_arm",
+    "git_revision",
+    "file_sha256",
+]
 
 
 class _TaggedDumper(yaml.SafeDumper):
@@ -103,6 +113,26 @@ def copy_user_meshes(scenario, tree: dict, folder: pathlib.Path) -> list[str]:
         tree["surfaces"][i]["file"] = name
         notes.append(f"# surfaces[{i}].file: a copy of {original} (sha256 {file_sha256(original)})")
     return notes
+
+
+def record_user_arm(scenario, tree: dict) -> list[str]:
+    """A user arm's paths in ``tree`` made absolute; a comment line with its model file's path and SHA-256.
+
+    Returns no line for the PUMA (its model is part of the code).
+    """
+    from drake_hfp.arms.config import UserArm
+    from drake_hfp.arms.loading import model_file_path
+
+    arm = scenario.robot
+    if not isinstance(arm, UserArm):
+        return []
+    base_dir = scenario.source_path.parent if scenario.source_path is not None else pathlib.Path.cwd()
+    path = model_file_path(arm, base_dir)
+    section = tree["robot"]
+    if not arm.file.strip().startswith("package://"):
+        section["file"] = str(path)
+    section["packages"] = {name: str((base_dir / folder).resolve()) for name, folder in arm.packages.items()}
+    return [f"# robot.file: {path} (sha256 {file_sha256(path)})"]
 
 
 def git_revision() -> str | None:

@@ -99,18 +99,21 @@ class StartConfig:
 
     # Initial tool pose y = (x, y, z, O, A, T) of tool_tip in T, m and rad.
     pose: list[float] | None = None
-    # Or the initial joint angles q1..q6, rad (give exactly one of pose and q).
+    # Or the initial joint angles, one per arm joint (q1..q6 on the PUMA), rad (give exactly one of pose and q).
     q: list[float] | None = None
-    # Posture the IK branch is chosen nearest to, rad; None = right arm, elbow up, no flip.
+    # Posture the IK branch is chosen nearest to, one angle per arm joint, rad; None = the PUMA's right
+    # arm, elbow up, no flip, or a user arm's middle of its joint limits.
     q_nominal: list[float] | None = None
 
     def validate(self) -> None:
         if (self.pose is None) == (self.q is None):
             raise ValueError("give exactly one of pose (a tool pose for IK) and q (joint angles)")
-        for name in ("pose", "q", "q_nominal"):
+        if self.pose is not None and (len(self.pose) != 6 or not all(math.isfinite(v) for v in self.pose)):
+            raise ValueError(f"pose needs 6 finite entries (x, y, z, O, A, T); got {self.pose}")
+        for name in ("q", "q_nominal"):  # their length is the arm's, checked when the arm is loaded
             value = getattr(self, name)
-            if value is not None and (len(value) != 6 or not all(math.isfinite(v) for v in value)):
-                raise ValueError(f"{name} needs 6 finite entries; got {value}")
+            if value is not None and (len(value) < 6 or not all(math.isfinite(v) for v in value)):
+                raise ValueError(f"{name} needs one finite angle per arm joint (6 or more); got {value}")
 
 
 @dataclasses.dataclass

@@ -26,6 +26,7 @@ the controllers, the sensor and the run are one code for every arm (:func:`add_a
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib.metadata
 import logging
 import math
@@ -53,6 +54,8 @@ __all__ = [
     "add_user_arm",
     "make_arm_plant",
     "placement_frame_in_base",
+    "shoulder_and_reach",
+    "size_scale",
     "example_robot_data_dir",
 ]
 
@@ -188,6 +191,17 @@ def _model_file(package_map, config: UserArm, source_dir: pathlib.Path) -> pathl
     if path.suffix.lower() not in (".urdf", ".sdf"):
         raise ModelError(f"robot.file: {path.name}: a model file is URDF (.urdf) or SDFormat (.sdf)")
     return path
+
+
+def model_file_path(config: UserArm, source_dir: pathlib.Path) -> pathlib.Path:
+    """The model file ``robot.file`` names, resolved as the arm's loading resolves it.
+
+    Raises:
+        ModelError: naming ``robot.file`` or ``robot.packages.NAME``.
+    """
+    parser = Parser(MultibodyPlant(0.0))
+    _fill_package_map(parser.package_map(), config, pathlib.Path(source_dir))
+    return _model_file(parser.package_map(), config, pathlib.Path(source_dir))
 
 
 DRAKE_NS = "http://drake.mit.edu"
@@ -600,6 +614,33 @@ def placement_frame_in_base(config: Puma560Config | UserArm) -> RigidTransform:
 
         return RigidTransform([0.0, 0.0, DH_TABLE[0][0]])
     return RigidTransform()
+
+
+def shoulder_and_reach(arm: Arm) -> tuple[np.ndarray, float]:
+    """(the shoulder in the base frame, the arm's reach from it to the tool tip, m) at the default posture.
+
+    The shoulder is the origin of the second joint's frames; the reach is the length of the chain of
+    joint origins from there to the tool tip (no posture is longer).
+    """
+    plant = arm.plant
+    context = plant.CreateDefaultContext()
+    points = [plant.CalcRelativeTransform(context, arm.base, j.frame_on_child()).translation() for j in arm.joints[1:]]
+    points.append(plant.CalcRelativeTransform(context, arm.base, arm.tool_tip).translation())
+    return points[0], float(sum(np.linalg.norm(b - a) for a, b in zip(points, points[1:])))
+
+
+@functools.cache
+def _puma_reach() -> float:
+    return shoulder_and_reach(make_arm_plant(Puma560Config()))[1]
+
+
+def size_scale(arm: Arm) -> float:
+    """s = the arm's reach / the PUMA's (1 for the PUMA): the scale of the controllers' PUMA-sized defaults.
+
+    A geometrically similar arm s times the size has Jacobian translational rows s times the PUMA's,
+    so its manipulability |det J| (√det(J Jᵀ)) is s³ times, its singular values about s times.
+    """
+    return 1.0 if arm.is_puma else shoulder_and_reach(arm)[1] / _puma_reach()
 
 
 def make_arm_plant(

@@ -27,11 +27,11 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hfp.arms.ik import ArmIK
-from drake_hfp.arms.loading import Arm
+from drake_hfp.arms.loading import Arm, shoulder_and_reach
 from drake_hfp.exceptions import UnreachablePoseError
 from drake_hfp.placement_search import Placement, PoseChain, ReachReport
 
-__all__ = ["ArmReach", "arm_reach_along", "placement_score", "search_arm_task_frame", "shoulder_and_reach"]
+__all__ = ["ArmReach", "arm_reach_along", "placement_score", "search_arm_task_frame"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,19 +47,6 @@ class ArmReach:
     report: ReachReport
     manipulability: float
     t_manipulability: float
-
-
-def shoulder_and_reach(arm: Arm) -> tuple[np.ndarray, float]:
-    """(the shoulder in the base frame, the arm's reach from it to the tool tip, m) at the default posture.
-
-    The shoulder is the origin of the second joint's frames; the reach is the length of the chain of
-    joint origins from there to the tool tip (no posture is longer).
-    """
-    plant = arm.plant
-    context = plant.CreateDefaultContext()
-    points = [plant.CalcRelativeTransform(context, arm.base, j.frame_on_child()).translation() for j in arm.joints[1:]]
-    points.append(plant.CalcRelativeTransform(context, arm.base, arm.tool_tip).translation())
-    return points[0], float(sum(np.linalg.norm(b - a) for a, b in zip(points, points[1:])))
 
 
 def _X_BT(X_BS: RigidTransform, offset, yaw: float) -> RigidTransform:

@@ -265,7 +265,7 @@ class PoseReferenceController(TorqueController):
         config = config or self.CONFIG()
         validate_config(config)
         params = base_params(model.effort_limits) if params is None else params
-        set_gains(params, config.gains, config.dls)
+        set_gains(params, config.gains, config.dls, size_scale=model.size_scale)
         TorqueController.__init__(
             self,
             model,

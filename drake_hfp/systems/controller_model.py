@@ -19,7 +19,7 @@ from pydrake.systems.framework import Context
 
 from drake_hfp import kernel
 from drake_hfp.arms.config import Puma560, RobotConfig
-from drake_hfp.arms.loading import Arm, make_arm_plant
+from drake_hfp.arms.loading import Arm, make_arm_plant, size_scale
 from drake_hfp.frames import cross3
 
 __all__ = ["ModelErrorConfig", "ToolKinematics", "ControllerModel"]
@@ -132,6 +132,8 @@ class ControllerModel:
         self.robot: Arm = make_arm_plant(robot if robot is not None else Puma560(), X_ST=X_ST, source_dir=source_dir)
         self.plant = self.robot.plant
         self.num_joints = self.robot.num_joints
+        # The arm's reach against the PUMA's: the scale of the damped inverse's PUMA-sized threshold.
+        self.size_scale = size_scale(self.robot)
         lower, upper = self.plant.GetPositionLowerLimits(), self.plant.GetPositionUpperLimits()
         # The posture a redundant arm's null space holds: the run's start, else the middle of the limits.
         self.q_nominal = np.asarray(q_nominal if q_nominal is not None else (lower + upper) / 2, dtype=float)

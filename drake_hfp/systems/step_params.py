@@ -30,11 +30,17 @@ def base_params(effort_limits: np.ndarray) -> np.ndarray:
     return p
 
 
-def set_gains(p: np.ndarray, gains: PDGains, dls: DampedLeastSquaresConfig | None = None) -> None:
-    """The PD gains (eqs. 3.2.4, 3.3.9, 3.4.9) and the damped inverse's parameters into a step's parameters."""
+def set_gains(
+    p: np.ndarray, gains: PDGains, dls: DampedLeastSquaresConfig | None = None, *, size_scale: float = 1.0
+) -> None:
+    """The PD gains (eqs. 3.2.4, 3.3.9, 3.4.9) and the damped inverse's parameters into a step's parameters.
+
+    The damped inverse's threshold and damping are given for the PUMA's size; an arm ``size_scale`` times
+    its reach gets the threshold × s³ and the damping × s (:func:`drake_hfp.arms.loading.size_scale`).
+    """
     set_gain_arrays(p, gains.kp_array, gains.kv_array)
     if dls is not None:
-        p[P.DLS_W0], p[P.DLS_LMAX] = dls.manipulability_threshold, dls.max_damping
+        p[P.DLS_W0], p[P.DLS_LMAX] = dls.manipulability_threshold * size_scale**3, dls.max_damping * size_scale
 
 
 def set_gain_arrays(p: np.ndarray, kp: np.ndarray, kv: np.ndarray) -> None:
