@@ -48,8 +48,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
     from drake_hfp.resources import DIAGRAMS_DIR
     from drake_hfp.scenario import load_scenario
 
-    for path in sorted(DIAGRAMS_DIR.glob("*.yaml")):
-        print(f"{path.stem:24s} {load_scenario(path).description}")
+    for path in [*sorted(DIAGRAMS_DIR.glob("*.yaml")), *sorted(DIAGRAMS_DIR.glob("arms/*.yaml"))]:
+        name = path.relative_to(DIAGRAMS_DIR).with_suffix("").as_posix()  # arms/NAME: another arm than the PUMA
+        print(f"{name:24s} {load_scenario(path).description}")
     return 0
 
 

@@ -29,6 +29,7 @@ import numpy as np
 import yaml
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_hfp import puma_kinematics as pk
 from drake_hfp.arms.config import Puma560
 from drake_hfp.arms.ik import ArmIK
 from drake_hfp.arms.loading import make_arm_plant, placement_frame_in_base, size_scale
@@ -36,7 +37,15 @@ from drake_hfp.arms.placement import arm_reach_along, placement_score, search_ar
 from drake_hfp.diagram import scenario_folder
 from drake_hfp.exceptions import DrakeHfpError, UnreachablePoseError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
-from drake_hfp.placement_search import Placement, PoseChain, ReachReport, X_0T_of, reach_along, search_task_frame
+from drake_hfp.placement_search import (
+    Placement,
+    PoseChain,
+    ReachReport,
+    X_0T_of,
+    reach_along,
+    search_task_frame,
+    smallest_manipulability,
+)
 from drake_hfp.planning import task_frame_placement
 from drake_hfp.predicted_path import predict_poses
 from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y
@@ -157,11 +166,34 @@ def plan_placement(
     chains, limits = _chains_and_limits(scenario, step, notes)
     current, current_report, problem = _evaluated(chains, scenario.task_frame.offset, scenario.task_frame.yaw, limits)
     thinned = [chain.every(math.ceil(len(chain.times) / search_samples)) for chain in chains]
-    found = search_task_frame(thinned, *limits, span=span, z_span=z_span)
+    w_floor = _damping_threshold(scenario)
+    found = search_task_frame(thinned, *limits, span=span, z_span=z_span, w_floor=w_floor)
     best, best_report, _ = _evaluated(chains, [round(v, 4) for v in found.offset], round(found.yaw, 4), limits)
-    if current.margin >= best.margin:
+    w_current, w_best = (_smallest_w(chains, p, limits) for p in (current, best))
+    for placement, w in ((current, w_current), (best, w_best)):
+        notes.append(
+            f"at {_placement_text(placement)}: smallest manipulability |det J| {w:.3g} (the damping threshold: {w_floor:g})"
+        )
+    if (w_current >= w_floor, current.margin) >= (w_best >= w_floor, best.margin):
         best, best_report = current, current_report
     return PlaceResult(scenario, chains, current, current_report, problem, best, best_report, notes)
+
+
+def _damping_threshold(scenario: Scenario) -> float:
+    """The manipulability below which the scenario's controller damps its inverse (the default's for the joint one)."""
+    dls = getattr(scenario.controller, "dls", None)
+    return (dls or DampedLeastSquaresConfig()).manipulability_threshold
+
+
+def _smallest_w(chains, placement: Placement, limits) -> float:
+    """The smallest |det J| along the PUMA's walks at a placement (0 when the start is out of reach)."""
+    X_6C, lower, upper, q_nominal = limits
+    X_0T = X_0T_of(placement.offset, placement.yaw)
+    try:
+        q0 = pk.solve_ik(X_0T @ chains[0].X_TC[0], X_6C, pk.Q_NOMINAL if q_nominal is None else q_nominal, lower, upper)
+    except UnreachablePoseError:
+        return 0.0
+    return smallest_manipulability(chains, X_0T, X_6C, q0)
 
 
 def _plan_arm_placement(scenario: Scenario, *, step: float, search_samples: int) -> PlaceResult:
@@ -180,8 +212,7 @@ def _plan_arm_placement(scenario: Scenario, *, step: float, search_samples: int)
         y0 = np.asarray(scenario.start.pose, dtype=float)
     q_nominal = scenario.start.q if scenario.start.q is not None else scenario.start.q_nominal
     chains = scenario_pose_chains(scenario, y0, _geometries(scenario, notes), step=step)
-    dls = getattr(scenario.controller, "dls", None)
-    w_floor = (dls or DampedLeastSquaresConfig()).manipulability_threshold * size_scale(arm) ** 3
+    w_floor = _damping_threshold(scenario) * size_scale(arm) ** 3
 
     def evaluated(offset, yaw):
         placement = Placement(tuple(float(v) + 0.0 for v in offset), float(yaw) + 0.0, -math.inf)

@@ -313,8 +313,12 @@ def _tightest(chain: PoseChain, Q: np.ndarray, lower, upper, best: ReachReport |
 # The search
 
 
-def _scan(chains, offsets: np.ndarray, yaws: np.ndarray, X_6C, q_nominal, lower, upper) -> Placement:
-    """The best (offset, yaw) over rotated offsets u (M, 3) × yaws (module docstring: walks at yaw 0)."""
+def _scan(chains, offsets: np.ndarray, yaws: np.ndarray, X_6C, q_nominal, lower, upper, w_floor=None) -> Placement:
+    """The best (offset, yaw) over rotated offsets u (M, 3) × yaws (module docstring: walks at yaw 0).
+
+    With ``w_floor``, the placement of the largest margin whose walks keep |det J| ≥ w_floor
+    (:func:`_clear_of_singularities`).
+    """
     e1 = np.eye(6)[0]
     X_0T = np.array([X_0T_of(u, 0.0) for u in offsets])
     starts = pk.inverse_kinematics_batch(X_0T @ chains[0].X_TC[0], X_6C)  # (M, 8, 6)
@@ -332,8 +336,46 @@ def _scan(chains, offsets: np.ndarray, yaws: np.ndarray, X_6C, q_nominal, lower,
     high = np.take_along_axis(dq_max[:, None], pick, axis=2)[:, :, 0]
     margin = np.min(np.minimum(q0 + low - lower, upper - q0 - high), axis=-1)
     margin = np.where((branch < 0) | np.take_along_axis(lost, np.maximum(branch, 0), axis=1), -np.inf, margin)
-    m, y = np.unravel_index(int(np.argmax(margin)), margin.shape)
-    return _placement(offsets[m], yaws[y], float(margin[m, y]))
+    if w_floor is None:
+        m, y = np.unravel_index(int(np.argmax(margin)), margin.shape)
+        return _placement(offsets[m], yaws[y], float(margin[m, y]))
+    return _clear_of_singularities(chains, offsets, yaws, margin, X_6C, q0, w_floor)
+
+
+#: How many placements, best margin first, are walked for their manipulability before the search gives up.
+SINGULARITY_CANDIDATES = 40
+
+
+def smallest_manipulability(chains, X_0T: np.ndarray, X_6C: np.ndarray, q0: np.ndarray) -> float:
+    """The smallest |det J| of the tool Jacobian along the IK walks of the chains from q0 (0 out of reach)."""
+    smallest = math.inf
+    for Q, bad in zip(*_walk_chains(chains, X_0T, X_6C, q0)):
+        if bad >= 0:
+            return 0.0
+        for q in Q:
+            smallest = min(smallest, abs(float(np.linalg.det(pk.geometric_jacobian(q, X_6C)))))
+    return smallest
+
+
+def _clear_of_singularities(chains, offsets, yaws, margin, X_6C, q0, w_floor) -> Placement:
+    """The largest-margin placement whose walks keep |det J| ≥ w_floor, among the best
+    :data:`SINGULARITY_CANDIDATES`; when none does, the one of them with the largest smallest |det J|."""
+    order = np.argsort(-margin, axis=None)[:SINGULARITY_CANDIDATES]
+    fallback, fallback_w = None, -math.inf
+    for flat in order:
+        m, y = np.unravel_index(int(flat), margin.shape)
+        if not np.isfinite(margin[m, y]):
+            break
+        placement = _placement(offsets[m], yaws[y], float(margin[m, y]))
+        w = smallest_manipulability(chains, X_0T_of(placement.offset, placement.yaw), X_6C, q0[m, y])
+        if w >= w_floor:
+            return placement
+        if w > fallback_w:
+            fallback, fallback_w = placement, w
+    if fallback is None:
+        m, y = np.unravel_index(int(np.argmax(margin)), margin.shape)
+        return _placement(offsets[m], yaws[y], float(margin[m, y]))
+    return fallback
 
 
 def _placement(u, yaw: float, margin: float) -> Placement:
@@ -362,6 +404,7 @@ def search_task_frame(
     steps: int = 7,
     yaw_step: float = math.radians(2.0),
     refinements: int = 2,
+    w_floor: float | None = None,
 ) -> Placement:
     """The placement with the largest joint-limit margin along the chains (coarse grid, then refined).
 
@@ -377,12 +420,14 @@ def search_task_frame(
         steps: grid points per horizontal axis (half as many, at least 3, vertically).
         yaw_step: yaw grid step, rad.
         refinements: how many times the grid is scanned again around the best, one grid step wide.
+        w_floor: the manipulability |det J| the walks must keep (the controllers' damping threshold):
+            each scan's best is the largest-margin placement that keeps it; None: the margin alone.
 
     Returns:
         The best placement (margin −inf if no scanned placement reaches every pose).
     """
     q_nominal = pk.Q_NOMINAL if q_nominal is None else np.asarray(q_nominal, dtype=float)
-    args = (X_6C, q_nominal, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
+    args = (X_6C, q_nominal, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float), w_floor)
     half, z_half = span, z_span
     best = _scan(chains, _grid((0.0, 0.0, 0.0), half, z_half, steps), np.arange(-math.pi, math.pi, yaw_step), *args)
     for _ in range(refinements):

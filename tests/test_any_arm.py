@@ -13,11 +13,11 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_hfp.arms.config import UserArm
 from drake_hfp.control import control_step as cs
+from drake_hfp.resources import DIAGRAMS_DIR
 from drake_hfp.scenario import ScenarioError, load_scenario
 from drake_hfp.simulate import simulate
 from drake_hfp.systems.controller_base import POSTURE_GAINS, ControllerModel
 from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
-
 
 RNG = np.random.default_rng(11)
 PANDA = UserArm(
@@ -325,3 +325,21 @@ def test_math_sanity_of_the_posture_gains():
     """The posture task is critically damped (Kv² = 4 Kp) and slower than the tool's 20 rad/s."""
     kp, kv = POSTURE_GAINS
     assert kv**2 == pytest.approx(4 * kp) and math.sqrt(kp) < 20.0
+
+
+ARM_SCENARIOS = sorted(
+    p.relative_to(p.parents[1]).with_suffix("").as_posix() for p in (DIAGRAMS_DIR / "arms").glob("*.yaml")
+)
+
+
+def test_the_arm_scenarios_are_the_four():
+    """diagrams/arms/ holds the table press and the parabola on the UR5 and the Panda."""
+    assert ARM_SCENARIOS == ["arms/panda_parabola", "arms/panda_table", "arms/ur5_parabola", "arms/ur5_table"]
+
+
+@pytest.mark.parametrize("name", ARM_SCENARIOS)
+def test_each_arm_scenario_runs_by_name(tmp_path, name):
+    """Each arm scenario loads by its name, builds and runs 0.3 s with no stop (the full runs: docs/arms.md)."""
+    result = simulate(load_scenario(name, ["duration=0.3", "outputs.figures=false"]), tmp_path / "r", quiet=True)
+    assert result.status == "completed", result.reason
+    assert np.load(tmp_path / "r" / "log.npz")["q"].shape[1] == (7 if "panda" in name else 6)

@@ -111,7 +111,7 @@ def test_task_frame_placement_moves_fk():
 
 def test_named_frames(kin):
     """tool_tip is 0.12 m beyond the wrist centre along z6; ft_sensor between flange and tip."""
-    plant, robot = kin.plant, kin.robot
+    plant = kin.plant
     context = plant.CreateDefaultContext()
     for name, z in (("flange", 0.05625), ("ft_sensor", 0.06875), ("tool_tip", 0.12)):
         X = plant.CalcRelativeTransform(context, plant.GetFrameByName("link6"), plant.GetFrameByName(name))
