@@ -17,6 +17,7 @@ from drake_hfp.systems.tool_hybrid_options import (
     FrictionEstimatorConfig,
     approach_speed,
     contact_point_velocity,
+    contact_point_velocity_along,
     friction_belief,
     friction_split,
     normal_force_estimate,
@@ -208,3 +209,40 @@ def test_contact_point_velocity_adds_the_slip_of_a_turning_ball():
     """v + ω × (0, 0, r): a tool turning about the ball centre slides its contact point."""
     v, omega, r = np.array([0.01, -0.02, 0.003]), np.array([0.5, -0.3, 2.0]), 0.01
     np.testing.assert_allclose(contact_point_velocity(v, omega, r), v + np.cross(omega, [0.0, 0.0, r]), atol=1e-15)
+
+
+def _turned(omega: np.ndarray, dt: float) -> np.ndarray:
+    """The rotation by ω dt (Drake's angle-axis), rad/s and s."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RotationMatrix
+
+    speed = np.linalg.norm(omega)
+    return RotationMatrix(AngleAxis(speed * dt, omega / speed)).matrix()
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_contact_point_velocity_along_is_the_rigid_motion_of_the_contact_point(seed):
+    """What the control step calls: the point r·d off the ball centre, carried by the tool turning at ω
+    about the centre while the centre moves at v, has the velocity of the finite-difference motion
+    c + v t + R(ω t) r d (central difference, Drake's rotations). d is off the tool axis and ω turns about
+    every axis, so the ω × r part is large (checked: ≥ 5 mm/s against a 1e-9 m/s tolerance)."""
+    rng = np.random.default_rng(seed)
+    v, omega = rng.normal(scale=0.02, size=3), rng.normal(scale=2.0, size=3)
+    d, r, h = unit(rng.normal(size=3) + [0.0, 0.0, 2.0]), 0.01, 1e-6
+    offset = r * d
+    finite_difference = v + (_turned(omega, h) @ offset - _turned(omega, -h) @ offset) / (2 * h)
+    got = contact_point_velocity_along(v, omega, r, d)
+    assert np.linalg.norm(got - v) > 5e-3
+    np.testing.assert_allclose(got, finite_difference, rtol=0, atol=1e-9)
+
+
+def test_a_rolling_ball_does_not_slip():
+    """A ball rolling without slipping on a surface of outward normal n has v = ω × (r n): its contact
+    point, toward the surface (d = −n), stands still; a ball turning in place slips by ω × (r d)."""
+    n = unit([0.3, -0.2, 1.0])
+    omega, r = np.array([1.5, 2.0, -0.4]), 0.01
+    rolling = np.cross(omega, r * n)
+    np.testing.assert_allclose(contact_point_velocity_along(rolling, omega, r, -n), 0.0, atol=1e-15)
+    in_place = contact_point_velocity_along(np.zeros(3), omega, r, -n)
+    np.testing.assert_allclose(in_place, -rolling, atol=1e-15)
+    assert np.linalg.norm(in_place) > 0.02
