@@ -8,13 +8,15 @@ the same log from any folder (docs/running.md, "The run folder"):
   an untagged value would give), and text stays UTF-8;
 * a user mesh given by a file path is copied into the run folder
   (``surface_<i>_<name>``), the copy is what ``file`` names, and a comment
-  gives the original's absolute path and SHA-256; ``package://`` meshes are
-  part of the code, whose revision metrics.json's ``versions`` records.
+  gives the copy's name, the original's absolute path and its SHA-256, which a
+  re-run checks the copy against (:func:`check_copied_meshes`); ``package://``
+  meshes are part of the code, whose revision metrics.json's ``versions`` records.
 """
 
 import dataclasses
 import hashlib
 import pathlib
+import re
 import shutil
 import subprocess
 import typing
@@ -26,7 +28,17 @@ from drake_hfp.resources import PACKAGE_DIR
 from drake_hfp.surfaces import UserMesh
 from drake_hfp.surfaces.meshes import resolve_mesh_path
 
-__all__ = ["scenario_tree", "tagged_scenario_yaml", "copy_user_meshes", "git_revision", "file_sha256"]
+__all__ = [
+    "scenario_tree",
+    "tagged_scenario_yaml",
+    "copy_user_meshes",
+    "check_copied_meshes",
+    "git_revision",
+    "file_sha256",
+]
+
+#: The scenario.yaml comment of a copied mesh: its index, the copy's name, the original and its SHA-256.
+_COPY_NOTE = re.compile(r"^# surfaces\[(\d+)\]\.file: (.+), a copy of (.+) \(sha256 ([0-9a-f]{64})\)$", re.MULTILINE)
 
 
 class _TaggedDumper(yaml.SafeDumper):
@@ -101,8 +113,33 @@ def copy_user_meshes(scenario, tree: dict, folder: pathlib.Path) -> list[str]:
         name = f"surface_{i}_{original.name}"
         shutil.copyfile(original, folder / name)
         tree["surfaces"][i]["file"] = name
-        notes.append(f"# surfaces[{i}].file: a copy of {original} (sha256 {file_sha256(original)})")
+        notes.append(f"# surfaces[{i}].file: {name}, a copy of {original} (sha256 {file_sha256(original)})")
     return notes
+
+
+def check_copied_meshes(scenario, text: str, path: pathlib.Path) -> None:
+    """Checks each mesh copy a run folder's scenario.yaml records against the SHA-256 recorded with it.
+
+    Args:
+        scenario: the scenario loaded from ``text``.
+        text: the scenario file's text (its comments name the copies, as :func:`copy_user_meshes` wrote them).
+        path: the scenario file (the copies are beside it).
+
+    Raises:
+        ValueError: naming the copy whose contents differ from the recorded ones. A copy that the scenario
+        no longer names (an override), or that is missing (the mesh loader says so), is not checked.
+    """
+    for match in _COPY_NOTE.finditer(text):
+        i, name, original, recorded = int(match[1]), match[2], match[3], match[4]
+        surfaces = scenario.surfaces
+        if i >= len(surfaces) or not isinstance(surfaces[i], UserMesh) or surfaces[i].file != name:
+            continue
+        copy = path.parent / name
+        if copy.is_file() and file_sha256(copy) != recorded:
+            raise ValueError(
+                f"surfaces[{i}].file: {copy.resolve()} is not the mesh this run folder recorded: its SHA-256 "
+                f"{file_sha256(copy)} differs from the {recorded} of the copy of {original}"
+            )
 
 
 def git_revision() -> str | None:

@@ -26,6 +26,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from drake_hfp.checks import require_positive
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.robot import ToolBallConfig
+from drake_hfp.run_record import check_copied_meshes
 from drake_hfp.surfaces import Box, HeightField, HollowSphere, ParabolicCylinder, Plane, UserMesh
 from drake_hfp.systems.controller_config import validate_config
 from drake_hfp.systems.controller_model import ModelErrorConfig
@@ -453,6 +454,7 @@ def load_scenario(name_or_path: str | pathlib.Path, overrides: list[str] | None 
     if overrides:
         apply_overrides(scenario, overrides, source=str(path))
     try:
+        check_copied_meshes(scenario, text, path)
         validate_config(scenario)
     except ValueError as error:
         raise ScenarioError(f"{path}: {error}{_blamed_overrides(str(error), overrides)}") from error

@@ -9,7 +9,8 @@ import pytest
 
 from drake_hfp.resources import DIAGRAMS_DIR, MODELS_DIR, PACKAGE_DIR
 from drake_hfp.run_record import file_sha256, git_revision
-from drake_hfp.scenario import load_scenario
+from drake_hfp.cli import main
+from drake_hfp.scenario import ScenarioError, load_scenario
 from drake_hfp.simulate import simulate
 
 NAMES = sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml"))
@@ -46,7 +47,8 @@ def test_run_folder_reruns_from_another_folder(tmp_path, monkeypatch, name):
 
 
 def test_user_mesh_is_copied_into_the_run_folder(tmp_path, monkeypatch):
-    """A mesh given by a relative path is copied (with its SHA-256); the re-run needs no original."""
+    """A mesh given by a relative path is copied (with its SHA-256); the re-run, past the first contact
+    (≈ 1.69 s), needs no original and gives the same log."""
     user = tmp_path / "user"
     user.mkdir()
     shutil.copyfile(MODELS_DIR / "surfaces" / "waves_200mm.stl", user / "my_part.stl")
@@ -55,17 +57,44 @@ def test_user_mesh_is_copied_into_the_run_folder(tmp_path, monkeypatch):
     text = text.replace('description: "', 'description: "§5.4 — ')
     (user / "scenario.yaml").write_text(text, encoding="utf-8")
     sha = file_sha256(user / "my_part.stl")
-    first = simulate(load_scenario(user / "scenario.yaml", ["duration=0.02", *QUICK]), tmp_path / "first", quiet=True)
+    first = simulate(load_scenario(user / "scenario.yaml", ["duration=2.0", *QUICK]), tmp_path / "first", quiet=True)
+    assert first.metrics["t_first_contact_s"] is not None and first.metrics["t_switch_s"] is not None
     (user / "my_part.stl").unlink()  # the record does not need the original
     record = (first.out_dir / "scenario.yaml").read_text(encoding="utf-8")
-    assert "file: surface_0_my_part.stl" in record and sha in record
+    assert "file: surface_0_my_part.stl" in record
+    assert f"# surfaces[0].file: surface_0_my_part.stl, a copy of {user / 'my_part.stl'} (sha256 {sha})" in record
     assert "§5.4 — " in record and "\\x" not in record  # UTF-8 kept, not escaped
     assert "- !Hold\n" in record and "force: !Constant\n" in record  # the first kind keeps its tag too
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
     again = simulate(load_scenario(first.out_dir.resolve() / "scenario.yaml"), "again", quiet=True)
-    assert_same_log(np.load(first.out_dir / "log.npz"), np.load(again.out_dir / "log.npz"))
+    first_log, again_log = np.load(first.out_dir / "log.npz"), np.load(again.out_dir / "log.npz")
+    assert first_log["in_contact"].any()
+    assert_same_log(first_log, again_log)
+
+
+def test_rerun_refuses_a_changed_mesh_copy(tmp_path, capsys):
+    """The copy's SHA-256 is checked on loading the run folder's scenario.yaml: one error naming the copy."""
+    user = tmp_path / "user"
+    user.mkdir()
+    shutil.copyfile(MODELS_DIR / "surfaces" / "waves_200mm.stl", user / "part.stl")
+    text = (DIAGRAMS_DIR / "user_mesh.yaml").read_text(encoding="utf-8")
+    (user / "scenario.yaml").write_text(text.replace("package://drake_hfp/models/surfaces/waves_200mm.stl", "part.stl"))
+    first = simulate(load_scenario(user / "scenario.yaml", ["duration=0.002", *QUICK]), tmp_path / "first", quiet=True)
+    record, copy = first.out_dir / "scenario.yaml", first.out_dir / "surface_0_part.stl"
+    load_scenario(record)  # unchanged: loads
+    data = copy.read_bytes()
+    copy.write_bytes(bytes([data[0] ^ 1]) + data[1:])  # one bit of the binary STL's header
+    with pytest.raises(ScenarioError, match=r"surfaces\[0\]\.file: .*surface_0_part\.stl is not the mesh") as error:
+        load_scenario(record)
+    assert str(copy.resolve()) in str(error.value) and file_sha256(copy) in str(error.value)
+    assert main(["run", str(record), "--out", str(tmp_path / "again"), "--quiet"]) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("drake-hfp: error: ") and "surface_0_part.stl" in err[0]
+    assert not (tmp_path / "again").exists()
+    # a scenario that no longer names the copy (an override) does not check it
+    load_scenario(record, ["surfaces[0].file=package://drake_hfp/models/surfaces/waves_200mm.stl"])
 
 
 def test_metrics_name_the_git_revision(tmp_path):
