@@ -12,6 +12,7 @@ ball resting on the floor elsewhere is a contact the system must ignore.
 
 import numpy as np
 import pytest
+from fixed_inputs import fixed_input_test
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
     AddContactMaterial,
@@ -157,6 +158,7 @@ def test_no_contact(scene):
     assert out[6] == 0.0
 
 
+@fixed_input_test(ContactGroundTruth)
 def test_one_contact_force_and_centroid(scene):
     """Pressed 3 mm into the floor: the force on the ball is the plant's, up; the centroid under its centre."""
     centre = np.array([0.02, -0.01, FLOOR_TOP + RADIUS - 0.003])

@@ -32,6 +32,7 @@ from controller_helpers import (
     tool_offset_reference,
     wrap,
 )
+from fixed_inputs import fixed_input_test
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
@@ -237,6 +238,20 @@ def test_hold_pose_gives_gravity_compensation(ref, name, config):
     tau = actuation(controller, ctx)
     assert np.abs(tau - ref.gravity_torque(q)).max() < 1e-9
     assert clipped(controller, ctx) == 0.0
+
+
+@fixed_input_test(*CLASSES.values())
+def test_every_controller_on_fixed_inputs_compensates_gravity(ref):
+    """Each controller on its own, every input fixed (a zero sensed wrench where it reads one), at rest on its
+    reference: τ = −τ_g."""
+    q = configuration(ref, "tilted")
+    for name in ALL:
+        controller = make(name)
+        values = inputs(controller, ref, q)
+        if controller.HasInputPort("wrench_C"):
+            values.setdefault("wrench_C", np.zeros(6))
+        _, ctx = start(controller, values)
+        assert np.abs(actuation(controller, ctx) - ref.gravity_torque(q)).max() < 1e-9
 
 
 WRENCH = np.array([1.5, -2.0, -10.0, 0.3, -0.2, 0.1])  # F_C: the surface pushes back on a tool pressing along z

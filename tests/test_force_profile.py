@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from fixed_inputs import fixed_input_test
 
 from drake_hfp.systems.exact_trajectory import after
 from drake_hfp.systems.force_profile import (
@@ -174,6 +175,7 @@ def test_a_profile_without_an_exact_form_is_evaluated_in_python():
     assert np.array_equal(fdot, [1.0 - math.tanh(t) ** 2 for t in (0.0, 0.5, 3.0)])
 
 
+@fixed_input_test(_ProfileLeaf)
 def test_profile_leaf_outputs_value_and_rate():
     """_ProfileLeaf, the Python system of a profile without an exact form: f_des and f_des_dot at the context time."""
     leaf = _ProfileLeaf(Wobble())

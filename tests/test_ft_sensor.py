@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from fixed_inputs import fixed_input_test
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
@@ -290,9 +291,11 @@ def test_filter_starts_at_the_initial_load():
         assert np.allclose(compensated, 0.0, atol=1e-9)
 
 
+@fixed_input_test(_WeldReader)
 def test_weld_reader_outputs_reaction_pose_and_noise():
     """_WeldReader, the sensor's Python part: [τ; f] of the weld's reaction on its child at Jc (the load at C moved
-    there, negated), the child body's pose X_WB (3×4, row-major) and the noise and outlier of sample k."""
+    there, negated), the child body's pose X_WB (3×4, row-major) and the noise and outlier of sample k; on its
+    own, with the plant's outputs fixed on its inputs, the same reading."""
     f_C, tau_C, k, std, seed = (
         np.array([3.0, -4.5, 7.25]),
         np.array([0.3, -0.2, 0.45]),
@@ -323,3 +326,13 @@ def test_weld_reader_outputs_reaction_pose_and_noise():
     )
     z_k = np.random.default_rng([seed, k // 4096]).standard_normal((4096, 6))[k % 4096]
     np.testing.assert_allclose(reading[18:], np.asarray(std) * z_k + outlier, rtol=0, atol=1e-15)
+    alone = reader.CreateDefaultContext()
+    alone.SetTime(rig.context.get_time())
+    for name, port in (
+        ("reaction_forces", plant.get_reaction_forces_output_port()),
+        ("body_poses", plant.get_body_poses_output_port()),
+    ):
+        value = port.Allocate()
+        value.set_value(port.Eval(pc))
+        reader.GetInputPort(name).FixValue(alone, value)
+    np.testing.assert_array_equal(reader.GetOutputPort("reading").Eval(alone), reading)

@@ -7,9 +7,9 @@ import subprocess
 import numpy as np
 import pytest
 
+from drake_hfp.cli import main
 from drake_hfp.resources import DIAGRAMS_DIR, MODELS_DIR, PACKAGE_DIR
 from drake_hfp.run_record import file_sha256, git_revision
-from drake_hfp.cli import main
 from drake_hfp.scenario import ScenarioError, load_scenario
 from drake_hfp.simulate import simulate
 

@@ -5,6 +5,7 @@ import re
 
 import numpy as np
 import pytest
+from fixed_inputs import fixed_input_test
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_hfp.exceptions import DrakeHfpError, OatSingularityError
@@ -412,6 +413,7 @@ def test_no_speed_bound_with_an_analytic_segment():
     assert TaskTrajectory(Y1, [Analytic(duration=1.0, function=wiggle)], check_step=0.1).speed_bound() is None
 
 
+@fixed_input_test(_TrajectoryLeaf)
 def test_trajectory_leaf_outputs_the_analytic_function():
     """_TrajectoryLeaf, the Python system of a source with an Analytic segment: its ports are the function's
     (y, ẏ, ÿ) at the segment's local time, and the held first pose before t = 0."""
