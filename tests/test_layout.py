@@ -1,11 +1,14 @@
 """The control step's vector layouts: offsets from one declared field list, each field its own slots."""
 
+import re
+
 import numba
 import numpy as np
 import pytest
 
 from drake_hfp.control import control_step as cs
 from drake_hfp.control.layout import Layout
+from drake_hfp.resources import PACKAGE_DIR
 from drake_hfp.systems.hybrid_common import HYBRID_STATE_LAYOUT
 
 DEMO = Layout("Demo", (("A", 1, "a scalar"), ("B", 3, "a vector"), ("C", 9, "a 3×3 matrix")))
@@ -34,14 +37,17 @@ def test_slots_index_compiled_code():
     assert _read(v) == 0.0 + 3.0 + 12.0
 
 
-@pytest.mark.parametrize("layout", [cs.INPUTS, cs.PARAMETERS, cs.WORK, HYBRID_STATE_LAYOUT])
-def test_step_layouts_cover_their_vectors_once(layout):
-    """Every index of the vector belongs to exactly one field (no slot shared by two meanings)."""
-    owners = np.zeros(layout.size, dtype=int)
-    for field in layout.fields.values():
-        owners[field.start : field.stop] += 1
-        assert field.doc
-    np.testing.assert_array_equal(owners, 1)
+@pytest.mark.parametrize(
+    "layout, names",
+    [(cs.INPUTS, "U"), (cs.PARAMETERS, "P"), (cs.WORK, "W"), (HYBRID_STATE_LAYOUT, "X|HybridState")],
+)
+def test_every_field_of_the_step_layouts_is_used(layout, names):
+    """No dead slot: each field has its meaning and is indexed by name (``P.KP``, ``HybridState.MODE``) somewhere
+    in the package's code, through the names its slots go by there."""
+    code = "\n".join(path.read_text(encoding="utf-8") for path in PACKAGE_DIR.rglob("*.py"))
+    unused = [name for name in layout.fields if not re.search(rf"\b(?:{names})\.{name}\b", code)]
+    assert not unused, f"{layout.name}: fields no code indexes: {unused}"
+    assert all(field.doc for field in layout.fields.values())
 
 
 @pytest.mark.parametrize(

@@ -70,6 +70,12 @@ def test_place_on_a_thesis_scenario_finds_no_worse_placement(capsys):
     assert result.current.offset == (0.1, 0.1, -0.2) and result.current.yaw == 2.1363
     assert result.current.margin == pytest.approx(current_reach(scenario).margin)
     assert result.best.margin >= result.current.margin
+    # the best placement's margin is what the reach check finds with that placement in the scenario
+    placed = load_scenario(
+        "table_tool_hybrid",
+        [f"task_frame.offset={list(result.best.offset)!r}", f"task_frame.yaw={result.best.yaw!r}"],
+    )
+    assert current_reach(placed).margin == pytest.approx(result.best.margin, abs=1e-9)
     assert main(["place", "table_tool_hybrid"]) == 0
     out = capsys.readouterr().out
     assert "current placement: offset [0.1000, 0.1000, -0.2000] m, yaw 2.1363 rad" in out

@@ -144,7 +144,8 @@ def test_auto_kind_follows_surface(tmp_path):
 
 def test_auto_kind_with_project_surfaces():
     """The project's ParabolicCylinder and HollowSphere dataclasses are recognised by auto."""
-    surfaces = pytest.importorskip("drake_hfp.surfaces")
+    from drake_hfp import surfaces
+
     log = synthetic_log(200)
     got = set(plots.build_figures(log, surface=surfaces.ParabolicCylinder(pose=[0.05, 0, -0.02, 0, 0, 0.3])))
     assert "profile" in got and "sphere_metric" not in got

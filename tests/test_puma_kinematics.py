@@ -355,19 +355,19 @@ def test_thesis_poses_solve_within_limits(pose):
     print(f"pose {pose}: q = {np.round(np.degrees(q), 2)} deg, margins {np.round(margin, 1)} deg")
 
 
-def test_thesis_pose_near_the_axis_solves_or_reports_joint_limits():
-    """(0, 0.2, 0, -pi/2, 0, 0) either solves or raises UnreachablePoseError naming joint limits."""
+def test_thesis_pose_near_the_axis_is_refused_for_its_joint_limits():
+    """(0, 0.2, 0, -pi/2, 0, 0) is within reach (8 exact IK solutions) but none fits the joint limits: solve_ik
+    raises UnreachablePoseError naming the requested pose and the closest solution's joint beyond its limit."""
     X_0C = task_pose(0.0, 0.2, 0.0, -PI / 2, 0.0, 0.0)
-    try:
-        q = solve_ik(X_0C, TOOL, Q_NOMINAL)
-    except UnreachablePoseError as error:
-        assert "joint limit" in str(error)
-        assert "requested pose" in str(error)
-        print(f"(0, 0.2, 0, -pi/2, 0, 0) does not solve: {error}")
-    else:
-        dp, dr = pose_error(reference_fk(q, TOOL), X_0C)
+    solutions = inverse_kinematics_all(X_0C, TOOL)
+    assert len(solutions) == 8
+    for solution in solutions:
+        dp, dr = pose_error(reference_fk(solution.q, TOOL), X_0C)
         assert dp < 1e-10 and dr < 1e-10
-        print(f"(0, 0.2, 0, -pi/2, 0, 0) solves: q = {np.round(np.degrees(q), 2)} deg")
+    with pytest.raises(UnreachablePoseError, match="cannot be reached within the joint limits") as error:
+        solve_ik(X_0C, TOOL, Q_NOMINAL)
+    assert "the requested pose X_0C (p = (0.0000, 0.2000, 0.6718) m" in str(error.value)
+    assert "q3 = -4.249 rad is below its lower limit -3.927 rad" in str(error.value)
 
 
 def test_far_pose_is_out_of_reach():
