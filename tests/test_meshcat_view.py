@@ -2,6 +2,7 @@
 
 import base64
 import math
+import os
 import re
 import struct
 
@@ -31,11 +32,23 @@ from drake_hfp.scenario import load_scenario
 from drake_hfp.simulate import simulate
 
 CHROMIUM = find_chromium()
-needs_chromium = pytest.mark.skipif(
-    CHROMIUM is None,
-    reason="no headless Chromium on this machine (apt-get install chromium): the rendered "
-    "framing of meshcat.html is not checked",
-)
+#: Set by .ci/run: a missing Chromium fails the rendered tests instead of skipping them.
+REQUIRE_CHROMIUM = "DRAKE_HFP_REQUIRE_CHROMIUM"
+
+
+def needs_chromium(test):
+    """Skips ``test`` without a headless Chromium, or fails it when REQUIRE_CHROMIUM is set to 1."""
+    if CHROMIUM is not None:
+        return test
+    missing = "no headless Chromium on this machine (apt-get install chromium)"
+    if os.environ.get(REQUIRE_CHROMIUM) == "1":
+
+        def fails(*args, **kwargs):
+            pytest.fail(f"{missing}, and {REQUIRE_CHROMIUM}=1 requires the rendered tests")
+
+        fails.__name__, fails.__doc__ = test.__name__, test.__doc__
+        return fails
+    return pytest.mark.skip(reason=f"{missing}: the rendered framing of meshcat.html is not checked")(test)
 
 
 def view_tangents(points, camera, target):
