@@ -1,11 +1,13 @@
 """Contact losses during a run: metrics.json's ``contact_loss_events``, their warnings, the safety stop.
 
 A loss is a stretch of the controller's mode 2 ("contact lost", declared by the tool hybrid's loss
-test, :class:`~drake_hfp.systems.tool_hybrid.ContactLossConfig`; docs/contact_loss.md). The same
-definition serves:
+test, :class:`~drake_hfp.systems.tool_hybrid.ContactLossConfig`; docs/contact_loss.md) after the tool
+touched a surface (ground truth) since the previous one: a force that switched the controller into
+contact without a surface (the wrist at its joint stop) makes no loss when it goes. The same definition
+serves:
 
-* ``metrics.json``'s ``contact_loss_events`` (:func:`contact_loss_events`, from the log's mode and
-  tool position), with one warning line each at the end of a run (:func:`describe_loss`);
+* ``metrics.json``'s ``contact_loss_events`` (:func:`contact_loss_events`, from the log's mode, contact
+  and tool position), with one warning line each at the end of a run (:func:`describe_loss`);
 * the safety stop ``safety.stop_on_contact_loss`` (:class:`ContactLossWatch`, in the run's monitor).
 """
 
@@ -17,13 +19,15 @@ from drake_hfp.systems.hybrid_common import CONTACT, LOST
 __all__ = ["contact_loss_events", "describe_loss", "ContactLossWatch"]
 
 
-def contact_loss_events(t: np.ndarray, mode: np.ndarray, p_TC: np.ndarray) -> list[dict]:
-    """One event per stretch of mode 2 (contact lost), in time order.
+def contact_loss_events(t: np.ndarray, mode: np.ndarray, p_TC: np.ndarray, in_contact: np.ndarray) -> list[dict]:
+    """One event per stretch of mode 2 (contact lost) preceded by a contact, in time order.
 
     Args:
         t: (N,) sample times, s (evenly sampled, as the run's log).
         mode: (N,) the controller's mode (0 free, 1 contact, 2 contact lost).
         p_TC: (N, 3) tool position in the task frame, m.
+        in_contact: (N,) the ground truth: the ball touches a surface. A stretch counts when it touched at
+            a sample after the previous stretch (or since the start) and before this one.
 
     Returns:
         Dicts ``{t_start_s, duration_s, recovered, position_T}``: the stretch lasts from its first
@@ -36,7 +40,13 @@ def contact_loss_events(t: np.ndarray, mode: np.ndarray, p_TC: np.ndarray) -> li
         return []
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     events = []
+    touched_before = np.cumsum(np.asarray(in_contact, dtype=bool))  # contacts up to each sample
+    since = 0  # the contacts counted when the previous stretch ended
     for start, stop in _runs(mode == LOST):
+        touched = start > 0 and touched_before[start - 1] > since
+        since = touched_before[stop - 1]
+        if not touched:
+            continue
         recovered = stop < len(t) and mode[stop] == CONTACT
         t_stop = t[stop] if stop < len(t) else t[-1] + dt
         events.append(
@@ -61,10 +71,17 @@ def describe_loss(event: dict) -> str:
 
 
 class ContactLossWatch:
-    """The safety stop ``stop_on_contact_loss``: a reason once the controller declares a contact loss."""
+    """The safety stop ``stop_on_contact_loss``: a reason once the controller declares a contact loss after a
+    contact (as :func:`contact_loss_events` counts them)."""
 
-    def update(self, t: float, mode: float) -> str | None:
-        """The stop reason at time t (s) for the controller's mode, or None while it is not 2."""
+    def __init__(self):
+        self._touched = False
+
+    def update(self, t: float, mode: float, touching: bool) -> str | None:
+        """The stop reason at time t (s), or None: mode is the controller's, touching the ground truth."""
         if mode != LOST:
+            self._touched = self._touched or touching
+            return None
+        if not self._touched:
             return None
         return f"contact lost at t = {t:.3f} s (safety.stop_on_contact_loss)"

@@ -45,7 +45,7 @@ def _add_contact_loss_events(metrics: dict, log: dict, scenario: Scenario) -> No
     """metrics.json's ``contact_loss_events`` (hybrid controllers), and one warning line per event."""
     if not is_hybrid_config(scenario.controller):
         return
-    events = contact_loss_events(log["t"], log["mode"], log["p_TC"])
+    events = contact_loss_events(log["t"], log["mode"], log["p_TC"], log["in_contact"])
     metrics["contact_loss_events"] = events
     metrics["warnings"].extend(describe_loss(e) for e in events)
 

@@ -255,9 +255,10 @@ class RunMonitor:
             )
 
     def _check_contact_loss(self, t: float) -> None:
-        """``stop_on_contact_loss``: the controller's mode port against :class:`ContactLossWatch`."""
+        """``stop_on_contact_loss``: the controller's mode port and the contact truth against :class:`ContactLossWatch`."""
         watch, port = self._loss
-        reason = watch.update(t, port.Eval(self._controller_context)[0])
+        touching = self._ports[1].Eval(self._truth_context)[6] > 0.5
+        reason = watch.update(t, port.Eval(self._controller_context)[0], touching)
         if reason:
             self.reasons.append(reason)
 

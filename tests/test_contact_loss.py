@@ -185,24 +185,42 @@ def test_the_inertia_term_off_keeps_that_force_as_contact(ref):
 
 
 def test_contact_loss_events_from_the_mode():
-    """Each stretch of mode 2: start, duration to the next sample out of it, recovered if mode 1 follows."""
+    """Each stretch of mode 2 after a contact: start, duration to the next sample out of it, recovered if mode 1
+    follows."""
     t = np.arange(12) * 0.001
     mode = np.array([0, 1, 1, 2, 2, 2, 1, 1, 2, 2, 2, 2])
     p = np.arange(36, dtype=float).reshape(12, 3)
-    events = contact_loss_events(t, mode, p)
+    touching = mode == 1
+    events = contact_loss_events(t, mode, p, touching)
     assert events == [
         {"t_start_s": 0.003, "duration_s": pytest.approx(0.003), "recovered": True, "position_T": [9.0, 10.0, 11.0]},
         {"t_start_s": 0.008, "duration_s": pytest.approx(0.004), "recovered": False, "position_T": [24.0, 25.0, 26.0]},
     ]
     assert "t = 0.008 s" in describe_loss(events[1]) and "not regained" in describe_loss(events[1])
-    assert contact_loss_events(t, np.ones(12), p) == []
+    assert contact_loss_events(t, np.ones(12), p, touching) == []
+
+
+def test_a_loss_needs_a_contact_before_it():
+    """Mode 2 without a contact (ground truth) since the previous stretch is no loss: the controller switched on
+    a force that no surface made (no surface at all, or the wrist at its stop)."""
+    t = np.arange(12) * 0.001
+    mode = np.array([0, 1, 1, 2, 2, 2, 1, 1, 2, 2, 2, 2])
+    p = np.zeros((12, 3))
+    assert contact_loss_events(t, mode, p, np.zeros(12, dtype=bool)) == []
+    touched_once = np.arange(12) == 1  # only before the first stretch
+    assert [e["t_start_s"] for e in contact_loss_events(t, mode, p, touched_once)] == [0.003]
+    touched_late = np.arange(12) == 7  # only before the second
+    assert [e["t_start_s"] for e in contact_loss_events(t, mode, p, touched_late)] == [0.008]
+    during = np.arange(12) == 4  # touching while the first stretch lasts: neither counts
+    assert contact_loss_events(t, mode, p, during) == []
 
 
 def test_contact_loss_watch_names_the_setting():
-    """The stop reason appears at mode 2 only and names safety.stop_on_contact_loss."""
+    """The stop reason appears at mode 2 after a contact only and names safety.stop_on_contact_loss."""
     watch = ContactLossWatch()
-    assert watch.update(1.0, 1.0) is None and watch.update(1.0, 0.0) is None
-    assert "stop_on_contact_loss" in watch.update(1.25, 2.0)
+    assert watch.update(0.5, 1.0, False) is None and watch.update(0.75, 2.0, False) is None  # no contact yet
+    assert watch.update(1.0, 1.0, True) is None and watch.update(1.0, 0.0, False) is None
+    assert "stop_on_contact_loss" in watch.update(1.25, 2.0, False)
 
 
 # --- closed loop: the cases a user meets ----------------------------------------------------------

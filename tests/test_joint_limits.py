@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from drake_hfp.cli import main
-from drake_hfp.contact_loss_events import describe_loss
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND, JointLimitWatch, describe_event, joint_limit_events
 from drake_hfp.puma_kinematics import qlim
 from drake_hfp.scenario import load_scenario
@@ -146,18 +145,17 @@ def test_run_records_the_wrist_at_its_limit(wrist_run):
 
 def test_run_warns_before_and_after(wrist_run):
     """One reach warning before the run (joint 5, and when) and one line per event after it, on stderr and in metrics."""
-    _, err, metrics, _ = wrist_run
+    _, err, metrics, log = wrist_run
     reach, *event_lines = metrics["warnings"]
     assert reach.startswith(
         "reach: on the start's IK branch the predicted poses bring joint 5 within 1° of its limit at t = 0."
     )
     assert "4.0° beyond its limit -100.0°" in reach
-    # the wrist's stop puts a force on the sensor (the switch to contact) with no surface: the loss test then
-    # declares a contact loss, reported after the joint-limit events
-    assert event_lines == (
-        [describe_event(event) for event in metrics["joint_limit_events"]]
-        + [describe_loss(event) for event in metrics["contact_loss_events"]]
-    )
+    # the wrist's stop puts a force on the sensor (the switch to contact) with no surface; the loss test's mode 2
+    # that follows is no contact loss (nothing was touched)
+    assert (log["mode"] == 2).any() and not log["in_contact"].any()
+    assert metrics["contact_loss_events"] == []
+    assert event_lines == [describe_event(event) for event in metrics["joint_limit_events"]]
     lines = [line for line in err.splitlines() if line.startswith("drake-hfp: warning: ")]
     assert lines == [f"drake-hfp: warning: {line}" for line in (reach, *event_lines)]
 
@@ -197,11 +195,8 @@ def test_python_api_sends_the_warnings_to_the_logger(wrist_file, tmp_path):
         simulate(scenario, tmp_path / "b", quiet=True)
     finally:
         logging.getLogger("drake_hfp").removeHandler(recorder)
-    # reach, the path cut (duration=1.0), the joint-limit event, the contact loss (no surface: the stop's force
-    # switched the hybrid into contact)
-    assert loud == result.metrics["warnings"] and len(loud) == 4
+    assert loud == result.metrics["warnings"] and len(loud) == 3  # reach, the path cut (duration=1.0), one event
     assert "ends before the trajectory" in loud[1]
-    assert loud[3].startswith("contact lost at t = ")
     assert recorder.lines == []
 
 
