@@ -80,14 +80,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
             scenario,
             out,
             overwrite=args.overwrite,
-            quiet=args.quiet,
+            progress=not args.quiet,
             meshcat=False if args.no_meshcat else None,
             timing={"imports_s": imports, "load_s": loaded},
         )
     except DrakeHfpError as error:  # with --debug the traceback shows where it was raised
         raise DrakeHfpError(f"{scenario.source_path}: {error}") from error
-    if not args.quiet:
-        print(f"{result.status}: {out}" + (f" ({result.reason})" if result.reason else ""))
+    from drake_hfp.run_outputs import results_block
+
+    print(f"{result.status}: {out}" + (f" ({result.reason})" if result.reason else ""))
+    print(results_block(result.metrics))
     return 0 if result.status == "completed" else 3
 
 
@@ -257,7 +259,12 @@ def make_parser() -> argparse.ArgumentParser:
         help="override a scenario field, e.g. --set controller.force.kpf=0.2 (repeatable)",
     )
     run.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
-    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress output (the progress line and the compile notice); the warnings and the results "
+        "block at the end are printed all the same",
+    )
     run.add_argument(
         "--path",
         action="store_true",

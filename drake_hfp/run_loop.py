@@ -36,8 +36,23 @@ def run_progress_text(t: float, duration: float, wall: float) -> str:
     )
 
 
-def run_simulation(built: BuiltDiagram, scenario: Scenario, *, quiet: bool = False) -> tuple[str, str, float]:
-    """Runs the simulator to the scenario's duration; returns (status, reason, wall time)."""
+def run_simulation(
+    built: BuiltDiagram, scenario: Scenario, *, quiet: bool = False, timing: dict | None = None
+) -> tuple[str, str, float]:
+    """Runs the simulator to the scenario's duration.
+
+    Args:
+        built: the built diagram.
+        scenario: its scenario (duration, simulator, safety and progress settings).
+        quiet: no progress line.
+        timing: gets ``initialize_s``, the wall time of ``Simulator.Initialize`` (s), which compiles the
+            control step on a first run (numba's cache cold).
+
+    Returns:
+        (status, reason, wall time of the simulation, s): the wall time runs from the end of the
+        initialisation to the last advance, the clock of the progress line, so that simulated time over
+        it is the simulation's own real-time factor, the compile apart.
+    """
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     context = simulator.get_mutable_context()
@@ -51,19 +66,23 @@ def run_simulation(built: BuiltDiagram, scenario: Scenario, *, quiet: bool = Fal
         built.meshcat.StartRecording(frames_per_second=32.0, set_visualizations_while_recording=False)
     start = time.perf_counter()
     simulator.Initialize()
+    initialized = time.perf_counter()
+    if timing is not None:
+        timing["initialize_s"] = initialized - start
     duration = scenario.duration
     progress = Progress(duration) if scenario.outputs.progress and not quiet else None
     status = "completed"
+    wall = 0.0
     for t in advance_times(duration):
         result = simulator.AdvanceTo(t)
+        wall = time.perf_counter() - initialized
         if progress is not None:
-            progress.update(context.get_time(), run_progress_text(context.get_time(), duration, progress.elapsed()))
+            progress.update(context.get_time(), run_progress_text(context.get_time(), duration, wall))
         if result.reason() == result.ReturnReason.kReachedTerminationCondition or reason:
             status = "aborted"
             break
     if progress is not None:
         progress.close()
-    wall = time.perf_counter() - start
     if built.meshcat is not None:
         built.meshcat.StopRecording()
         built.meshcat.PublishRecording()

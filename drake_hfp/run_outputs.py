@@ -5,6 +5,7 @@ part's wall time into the run's ``timing`` (see :func:`drake_hfp.simulate.simula
 the figures are drawn in other processes (:func:`figure_processes`, started
 before the run) and log.npz is compressed in a thread while the metrics are
 computed; :func:`write_metrics` writes metrics.json last, with that timing.
+:func:`results_block` is the console's summary of metrics.json at the end of ``drake-hfp run``.
 """
 
 import contextlib
@@ -27,7 +28,7 @@ from drake_hfp.run_record import copy_user_meshes, git_revision, scenario_tree, 
 from drake_hfp.scenario import Scenario
 from drake_hfp.systems.hybrid_common import is_hybrid_config
 
-__all__ = ["write_outputs", "write_metrics", "figure_processes", "scenario_sha256", "versions"]
+__all__ = ["write_outputs", "write_metrics", "figure_processes", "scenario_sha256", "versions", "results_block"]
 
 
 def _joint_limits(plant) -> tuple[np.ndarray, np.ndarray]:
@@ -196,3 +197,67 @@ def figure_processes(scenario: Scenario):
         yield processes
     finally:
         processes.close()
+
+
+def _rms_max(metrics: dict, prefix: str, unit: str, scale: float = 1.0, shown: str | None = None) -> str:
+    """'RMS a, max b' of metrics.json's ``<prefix>_rms_<unit>`` and ``_max_``, or 'none' when null."""
+    rms, peak = metrics.get(f"{prefix}_rms_{unit}"), metrics.get(f"{prefix}_max_{unit}")
+    if rms is None or peak is None:
+        return "none"
+    shown = f" {unit if shown is None else shown}".replace(" °", "°")
+    return f"RMS {rms * scale:.3g}{shown}, max {peak * scale:.3g}{shown}"
+
+
+def _null_notes(metrics: dict, keys: list[str]) -> list[str]:
+    """One line per distinct reason (null_reasons) why these metrics are null."""
+    reasons = metrics.get("null_reasons", {})
+    return [f"  (none: {why})" for why in dict.fromkeys(reasons[k] for k in keys if k in reasons)]
+
+
+def _events(events: list[dict], joint: bool = False) -> str:
+    """'none', or the count and when the first few start (with the joint of a joint-limit event)."""
+    if not events:
+        return "none"
+    starts = ", ".join((f"joint {e['joint']} " if joint else "") + f"at t = {e['t_start_s']:.3f} s" for e in events[:3])
+    return f"{len(events)} ({starts}{', ...' if len(events) > 3 else ''})"
+
+
+def results_block(metrics: dict) -> str:
+    """The console's summary of a finished run: the headline metrics of metrics.json, as it holds them.
+
+    Hybrids: the force error (settled), misalignment and path error (settled, in contact) and the
+    contact-loss events; the other controllers: the position error. Then the joint-limit events and the
+    speed: the simulation's own real-time factor (``real_time_factor`` over ``wall_time_s``) with the
+    initialisation (the control step's compile on a first run, ``timing_s.initialize_s``) apart.
+    """
+    hybrid = "contact_loss_events" in metrics
+    if not hybrid:
+        lines = [f"  position error   {_rms_max(metrics, 'position_error', 'm', 1e3, 'mm')}"]
+        lines += _null_notes(metrics, ["position_error_rms_m"])
+    else:  # the settled metrics: none without the switch to contact
+        lines = [
+            f"  force error      {_rms_max(metrics, 'force_error', 'N')} (settled)",
+            f"  misalignment     {_rms_max(metrics, 'misalignment', 'deg', shown='°')}",
+            f"  path error       {_rms_max(metrics, 'path_error', 'm', 1e3, 'mm')}",
+        ]
+        keys = ["t_switch_s", "force_error_rms_N", "misalignment_rms_deg", "path_error_rms_m"]
+        lines += _null_notes(metrics, keys)
+    if hybrid:
+        lines.append(f"  contact losses   {_events(metrics['contact_loss_events'])}")
+    lines.append(f"  joint limits     {_events(metrics['joint_limit_events'], joint=True)}")
+    lines.append(f"  speed            {_speed(metrics)}")
+    return "\n".join(lines)
+
+
+def _speed(metrics: dict) -> str:
+    """Simulated time, its wall time and their ratio; the initialisation apart."""
+    rate, wall = metrics.get("real_time_factor"), metrics.get("wall_time_s")
+    initialize = metrics.get("timing_s", {}).get("initialize_s")
+    text = (
+        f"{metrics['duration_s']:.2f} s simulated in {wall:.2f} s wall: {rate:.2f}x real time"
+        if rate is not None
+        else "not measured (an interrupted run)"
+    )
+    if initialize is not None:
+        text += f"; initialisation {initialize:.2f} s apart (a first run compiles the control step there)"
+    return text

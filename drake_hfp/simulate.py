@@ -75,6 +75,7 @@ def simulate(
     *,
     overwrite: bool = False,
     quiet: bool = False,
+    progress: bool = True,
     meshcat: bool | None = None,
     timing: dict | None = None,
 ) -> RunResult:
@@ -86,6 +87,8 @@ def simulate(
         overwrite: replace an existing folder.
         quiet: no progress output, and no warnings (they are in metrics.json's ``warnings`` all the same;
             otherwise they go to the ``drake_hfp`` logger).
+        progress: False: no progress output, the warnings on the logger all the same (``drake-hfp run
+            --quiet``).
         meshcat: record Meshcat (None: the scenario's ``outputs.meshcat``).
         timing: the caller's own timings to record with the run's (``drake-hfp run`` gives its
             ``imports_s``); not changed.
@@ -94,7 +97,9 @@ def simulate(
         The folder, the status ("completed" or "aborted" by a safety limit),
         the reason, the metrics, and the wall time of the run's parts, s
         (``timing``, also metrics.json's ``timing_s``): ``build_s`` (the
-        diagram), ``simulation_s``, ``log_s`` (the log's arrays from the
+        diagram), ``initialize_s`` (``Simulator.Initialize``: the control step's
+        compile on a first run), ``simulation_s`` (from there to the run's end:
+        metrics.json's ``wall_time_s``, over which ``real_time_factor`` is taken), ``log_s`` (the log's arrays from the
         loggers), then, side by side, ``figures_s`` (drawn in other processes
         where the platform forks, :func:`drake_hfp.figure_processes.drawing_figures`),
         ``log_write_s`` (compressing log.npz, in a thread), ``metrics_s`` and
@@ -113,7 +118,7 @@ def simulate(
         built.warnings = list(built.warnings) + run_length_warnings(scenario, built.trajectory)
         _warn(built.warnings, quiet)
         try:
-            status, reason, wall = run_simulation(built, scenario, quiet=quiet)
+            status, reason, wall = run_simulation(built, scenario, quiet=quiet or not progress, timing=timing)
         except KeyboardInterrupt:
             metrics = write_outputs(
                 folder.tmp,

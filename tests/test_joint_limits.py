@@ -165,8 +165,9 @@ def test_stop_at_joint_limit_aborts_with_status_3_and_keeps_the_log(wrist_file, 
     out = tmp_path / "stopped"
     status = main(["run", str(wrist_file), "--out", str(out), "--quiet", "--set", "safety.stop_at_joint_limit=true"])
     assert status == 3
-    assert capsys.readouterr().err == ""  # --quiet: the warnings are in metrics.json only
+    err = capsys.readouterr().err  # --quiet: no progress line, the warnings all the same
     metrics = json.loads((out / "metrics.json").read_text())
+    assert err.splitlines() == [f"drake-hfp: warning: {line}" for line in metrics["warnings"]]
     assert metrics["status"] == "aborted"
     assert metrics["reason"].startswith("joint 5 at -99.") and "of its lower limit -100.0°" in metrics["reason"]
     log = np.load(out / "log.npz")

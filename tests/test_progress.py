@@ -1,12 +1,18 @@
 """Progress that reads well everywhere: in place on a terminal, ten plain lines in a file; silent when quiet."""
 
+import contextlib
 import io
+import json
 import re
+import time
 
 import pytest
+from pydrake.systems.analysis import Simulator
 
+from drake_hfp.cli import main
 from drake_hfp.diagram import build_diagram
 from drake_hfp.progress import Progress, format_duration, time_left
+from drake_hfp.run_outputs import results_block
 from drake_hfp.scenario import load_scenario
 from drake_hfp.simulate import advance_times, run_simulation
 from drake_hfp.sweep import show_point_done, sweep_progress_text
@@ -130,3 +136,95 @@ def test_sweep_progress_in_a_file_notes_failures():
     assert lines[4] == "  point_0003 aborted: why 3 (more)"
     assert lines[5].startswith("  4/4 points done (1 aborted, 1 error)   wall ") and "left" not in lines[5]
     assert len(lines) == 6
+
+
+@pytest.fixture(scope="module")
+def slow_start_run(tmp_path_factory):
+    """``drake-hfp run`` of 3.5 s of the table (settled from ≈ 3.06 s), its Simulator.Initialize made 0.5 s
+    slower (as a first run's compile): (stdout, stderr, metrics.json)."""
+    out = tmp_path_factory.mktemp("console") / "run"
+    initialize = Simulator.Initialize
+
+    def slow_initialize(simulator):
+        time.sleep(0.5)
+        return initialize(simulator)
+
+    stdout, stderr = io.StringIO(), io.StringIO()
+    Simulator.Initialize = slow_initialize
+    try:
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            status = main(["run", "table_tool_hybrid", "--duration", "3.5", "--out", str(out), "--no-meshcat"])
+    finally:
+        Simulator.Initialize = initialize
+    assert status == 0
+    return stdout.getvalue(), stderr.getvalue(), json.loads((out / "metrics.json").read_text())
+
+
+def test_real_time_factor_is_the_simulations_own(slow_start_run):
+    """metrics.json's real_time_factor is simulated time over the simulation's wall time (the progress line's
+    clock), the initialisation (where a first run compiles) apart in timing_s.initialize_s."""
+    _, err, m = slow_start_run
+    timing = m["timing_s"]
+    assert timing["initialize_s"] >= 0.5
+    assert m["wall_time_s"] == timing["simulation_s"]
+    assert m["real_time_factor"] == pytest.approx(m["duration_s"] / m["wall_time_s"], rel=1e-12)
+    assert timing["build_s"] + timing["initialize_s"] + timing["simulation_s"] <= timing["total_s"]
+    last = [line for line in err.splitlines() if "x real time" in line][-1]
+    assert f"({m['real_time_factor']:.2f}x real time)" in last
+    assert f"wall {m['wall_time_s']:6.1f} s" in last
+
+
+def test_run_ends_with_the_results_block(slow_start_run):
+    """After the status line: the settled force error, misalignment, path error, the events and the speed, as
+    metrics.json holds them."""
+    out, _, m = slow_start_run
+    lines = out.splitlines()
+    assert lines[0].startswith("completed: ")
+    assert lines[1:] == [
+        f"  force error      RMS {m['force_error_rms_N']:.3g} N, max {m['force_error_max_N']:.3g} N (settled)",
+        f"  misalignment     RMS {m['misalignment_rms_deg']:.3g}°, max {m['misalignment_max_deg']:.3g}°",
+        f"  path error       RMS {m['path_error_rms_m'] * 1e3:.3g} mm, max {m['path_error_max_m'] * 1e3:.3g} mm",
+        "  contact losses   none",
+        "  joint limits     none",
+        f"  speed            3.50 s simulated in {m['wall_time_s']:.2f} s wall: {m['real_time_factor']:.2f}x real time; "
+        f"initialisation {m['timing_s']['initialize_s']:.2f} s apart (a first run compiles the control step there)",
+    ]
+
+
+def test_results_block_names_events_and_why_metrics_are_none():
+    """The events' count and first starts; a null metric's reason once."""
+    metrics = {
+        "duration_s": 2.0,
+        "wall_time_s": 1.0,
+        "real_time_factor": 2.0,
+        "contact_loss_events": [{"t_start_s": 1.5}],
+        "joint_limit_events": [{"joint": 5, "t_start_s": 0.25}, {"joint": 4, "t_start_s": 1.0}],
+        "force_error_rms_N": None,
+        "force_error_max_N": None,
+        "misalignment_rms_deg": None,
+        "misalignment_max_deg": None,
+        "path_error_rms_m": None,
+        "path_error_max_m": None,
+        "null_reasons": {k: "the window is empty" for k in ("force_error_rms_N", "misalignment_rms_deg")},
+    }
+    assert results_block(metrics).splitlines() == [
+        "  force error      none (settled)",
+        "  misalignment     none",
+        "  path error       none",
+        "  (none: the window is empty)",
+        "  contact losses   1 (at t = 1.500 s)",
+        "  joint limits     2 (joint 5 at t = 0.250 s, joint 4 at t = 1.000 s)",
+        "  speed            2.00 s simulated in 1.00 s wall: 2.00x real time",
+    ]
+
+
+def test_quiet_run_prints_no_progress(tmp_path, capsys):
+    """--quiet: no progress line; the warnings (here the path cut short) on stderr, the status line and the
+    results block on stdout."""
+    args = ["run", "circle_tool_ct", "--duration", "1.2", "--out", str(tmp_path / "run"), "--quiet", "--no-meshcat"]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    assert "x real time" not in captured.err and "drake-hfp: warning: duration = 1.2 s ends before" in captured.err
+    out = captured.out.splitlines()
+    assert out[0].startswith("completed: ") and out[1].startswith("  position error   RMS ")
+    assert out[-1].startswith("  speed            1.20 s simulated in ")
