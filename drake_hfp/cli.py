@@ -126,7 +126,7 @@ def _announce_compiling(scenario) -> None:
 def _cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from drake_hfp.plots import FORMATS, check_format, make_figures
+    from drake_hfp.plots import DEFAULT_DPI, FORMATS, check_format, ignored_dpi_warning, make_figures
 
     folder = pathlib.Path(args.dir)
     log_path = folder / "log.npz"
@@ -143,11 +143,16 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         outputs = scenario.outputs
         fmt, dpi, settle_time = outputs.figure_format, outputs.figure_dpi, outputs.metrics.settle_time
     fmt = args.format or fmt
+    setting = "--dpi" if args.dpi is not None else "outputs.figure_dpi"
     dpi = args.dpi if args.dpi is not None else dpi
     try:
         check_format(fmt, dpi)
     except ValueError as error:
         raise DrakeHfpError(f"--dpi: {error}" if fmt in FORMATS else f"--format: {error}") from None
+    if args.dpi is not None or dpi != DEFAULT_DPI:
+        warning = ignored_dpi_warning(fmt, dpi, setting)
+        if warning:
+            logging.getLogger("drake_hfp").warning(warning)
     for path in make_figures(
         log, folder, title=folder.name, surface=surface, fmt=fmt, dpi=dpi, settle_time=settle_time
     ):
@@ -281,7 +286,9 @@ def make_parser() -> argparse.ArgumentParser:
         help="the figures' file format (default: the run's outputs.figure_format, png)",
     )
     plot.add_argument(
-        "--dpi", type=float, help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100)"
+        "--dpi",
+        type=float,
+        help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100); svg and pdf ignore it (a warning)",
     )
     plot.set_defaults(func=_cmd_plot)
     info = _add_subparser(sub, "model-info", help="print the robot's joints, limits, masses and tool frames")

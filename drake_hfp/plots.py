@@ -78,6 +78,7 @@ __all__ = [
     "DEFAULT_DPI",
     "save_figure",
     "check_format",
+    "ignored_dpi_warning",
 ]
 
 #: Accepted values of ``kind``: "auto" decides from ``surface``; "none" adds no surface figure.
@@ -184,6 +185,16 @@ def check_format(fmt: str, dpi: float) -> None:
         raise ValueError(f"figure format must be one of {', '.join(FORMATS)}; got {fmt!r}")
     if not (isinstance(dpi, (int, float)) and math.isfinite(dpi) and 10 <= dpi <= 2400):
         raise ValueError(f"figure dpi must be a number in [10, 2400]; got {dpi!r}")
+
+
+def ignored_dpi_warning(fmt: str, dpi: float, setting: str) -> str | None:
+    """The warning for a resolution given with a vector format (SVG and PDF have none), else None.
+
+    ``setting``: how the resolution was given (``--dpi``, ``outputs.figure_dpi``), for the message.
+    """
+    if fmt == "png":
+        return None
+    return f"{setting} = {dpi:g} is ignored: {fmt} figures are vector graphics (the resolution is for png)"
 
 
 def _file_metadata(fmt: str) -> dict:

@@ -69,6 +69,17 @@ def _warn(lines, quiet: bool) -> None:
         LOGGER.warning(line)
 
 
+def _outputs_warnings(scenario: Scenario) -> list[str]:
+    """A resolution set for vector figures (outputs.figure_dpi with svg or pdf): it is ignored."""
+    from drake_hfp.plots import DEFAULT_DPI, ignored_dpi_warning
+
+    outputs = scenario.outputs
+    if not outputs.figures or outputs.figure_dpi == DEFAULT_DPI:
+        return []
+    warning = ignored_dpi_warning(outputs.figure_format, outputs.figure_dpi, "outputs.figure_dpi")
+    return [warning] if warning else []
+
+
 def simulate(
     scenario: Scenario,
     out_dir,
@@ -115,7 +126,9 @@ def simulate(
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=headless_meshcat() if use_meshcat else None)
         timing["build_s"] = time.perf_counter() - start
-        built.warnings = list(built.warnings) + run_length_warnings(scenario, built.trajectory)
+        built.warnings = (
+            list(built.warnings) + run_length_warnings(scenario, built.trajectory) + _outputs_warnings(scenario)
+        )
         _warn(built.warnings, quiet)
         try:
             status, reason, wall = run_simulation(built, scenario, quiet=quiet or not progress, timing=timing)

@@ -87,3 +87,30 @@ def test_run_path_prints_the_segments():
     )
     assert done.returncode == 0, done.stderr
     assert "[3] Line" in done.stdout and "is cut at" in done.stdout
+
+
+def test_a_resolution_for_vector_figures_warns_once(tmp_path, capsys):
+    """outputs.figure_dpi with svg figures, and plot --dpi with svg or pdf: one warning that the dpi is ignored
+    (in metrics.json and on stderr); none for png, nor for svg at the default resolution."""
+    from drake_hfp.cli import main
+
+    out = tmp_path / "run"
+    overrides = ["--set", "outputs.figure_format=svg", "--set", "outputs.figure_dpi=300"]
+    assert main(["run", "table_tool_hybrid", "--duration", "0.05", "--out", str(out), "--no-meshcat", *overrides]) == 0
+    expected = "outputs.figure_dpi = 300 is ignored: svg figures are vector graphics (the resolution is for png)"
+    assert json.loads((out / "metrics.json").read_text())["warnings"].count(expected) == 1
+    assert capsys.readouterr().err.count(expected) == 1
+
+    def plot_warnings(*args):
+        assert main(["plot", str(out), *args]) == 0
+        return [line for line in capsys.readouterr().err.splitlines() if "is ignored" in line]
+
+    assert plot_warnings() == [f"drake-hfp: warning: {expected}"]  # the run's own format and resolution
+    assert plot_warnings("--dpi", "150") == [
+        "drake-hfp: warning: --dpi = 150 is ignored: svg figures are vector graphics (the resolution is for png)"
+    ]
+    assert plot_warnings("--format", "png", "--dpi", "150") == []
+    default = tmp_path / "default"
+    assert main(["run", "table_tool_hybrid", "--duration", "0.01", "--out", str(default), "--no-meshcat",
+                 "--set", "outputs.figure_format=svg"]) == 0  # fmt: skip
+    assert not any("is ignored" in w for w in json.loads((default / "metrics.json").read_text())["warnings"])
