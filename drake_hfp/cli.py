@@ -81,14 +81,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
             scenario,
             out,
             overwrite=args.overwrite,
-            quiet=args.quiet,
+            progress=not args.quiet,
             meshcat=False if args.no_meshcat else None,
             timing={"imports_s": imports, "load_s": loaded},
         )
     except DrakeHfpError as error:  # with --debug the traceback shows where it was raised
         raise DrakeHfpError(f"{scenario.source_path}: {error}") from error
-    if not args.quiet:
-        print(f"{result.status}: {out}" + (f" ({result.reason})" if result.reason else ""))
+    from drake_hfp.run_outputs import results_block
+
+    print(f"{result.status}: {out}" + (f" ({result.reason})" if result.reason else ""))
+    print(results_block(result.metrics))
     return 0 if result.status == "completed" else 3
 
 
@@ -125,7 +127,7 @@ def _announce_compiling(scenario) -> None:
 def _cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from drake_hfp.plots import FORMATS, check_format, make_figures
+    from drake_hfp.plots import DEFAULT_DPI, FORMATS, check_format, ignored_dpi_warning, make_figures
 
     folder = pathlib.Path(args.dir)
     log_path = folder / "log.npz"
@@ -142,11 +144,16 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         outputs = scenario.outputs
         fmt, dpi, settle_time = outputs.figure_format, outputs.figure_dpi, outputs.metrics.settle_time
     fmt = args.format or fmt
+    setting = "--dpi" if args.dpi is not None else "outputs.figure_dpi"
     dpi = args.dpi if args.dpi is not None else dpi
     try:
         check_format(fmt, dpi)
     except ValueError as error:
         raise DrakeHfpError(f"--dpi: {error}" if fmt in FORMATS else f"--format: {error}") from None
+    if args.dpi is not None or dpi != DEFAULT_DPI:
+        warning = ignored_dpi_warning(fmt, dpi, setting)
+        if warning:
+            logging.getLogger("drake_hfp").warning(warning)
     for path in make_figures(
         log, folder, title=folder.name, surface=surface, fmt=fmt, dpi=dpi, settle_time=settle_time
     ):
@@ -258,7 +265,12 @@ def make_parser() -> argparse.ArgumentParser:
         help="override a scenario field, e.g. --set controller.force.kpf=0.2 (repeatable)",
     )
     run.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
-    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress output (the progress line and the compile notice); the warnings and the results "
+        "block at the end are printed all the same",
+    )
     run.add_argument(
         "--path",
         action="store_true",
@@ -275,7 +287,9 @@ def make_parser() -> argparse.ArgumentParser:
         help="the figures' file format (default: the run's outputs.figure_format, png)",
     )
     plot.add_argument(
-        "--dpi", type=float, help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100)"
+        "--dpi",
+        type=float,
+        help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100); svg and pdf ignore it (a warning)",
     )
     plot.set_defaults(func=_cmd_plot)
     info = _add_subparser(sub, "model-info", help="print the robot's joints, limits, masses and tool frames")

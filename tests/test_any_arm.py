@@ -246,6 +246,16 @@ def test_the_run_folder_records_the_arm_and_re_runs_identically(tmp_path):
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
+def test_a_re_run_refuses_a_changed_model_file(tmp_path):
+    """The model file changed since the run: re-running the run folder's scenario.yaml is one robot.file error."""
+    path = own_arm_scenario(tmp_path, 6, duration=0.01)
+    simulate(load_scenario(path), tmp_path / "a", overwrite=True, quiet=True)
+    urdf = tmp_path / "own_arm.urdf"
+    urdf.write_text(urdf.read_text().replace('effort="30.0"', 'effort="31.0"', 1))
+    with pytest.raises(ScenarioError, match="robot.file: .*own_arm.urdf is not the model this run folder recorded"):
+        load_scenario(tmp_path / "a" / "scenario.yaml")
+
+
 def test_the_pumas_run_folder_names_its_arm(tmp_path):
     """A named scenario's resolved scenario.yaml says robot: !Puma560 {}."""
     simulate(load_scenario("table_tool_hybrid", ["duration=0.01"]), tmp_path / "p", overwrite=True, quiet=True)
