@@ -130,6 +130,7 @@ PARAMETERS = Layout(
         ("RCF", 9, "tool hybrid: R_CF, row-major"),
         ("AL_KP", 1, "alignment loop Kp"),
         ("AL_KV", 1, "alignment loop Kv"),
+        ("AL_WMAX", 1, "alignment loop: the largest tilt rate it commands, rad/s (0: none)"),
         ("FF", 1, "alignment feed-forward on"),
         ("FF_COEF", 6, "feed-forward: the normal filter's coefficients"),
         ("FF_MAX", 1, "feed-forward: largest rate, rad/s"),
@@ -984,6 +985,10 @@ def _soft_transition_nu(p, tau, f_des, f_des_dot, f, f_switch, rate) -> float:
 def _alignment_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
     """ν_rx,ry = Kp e_align + Kv (ω_ff − ω) (§4.3 alignment; ω_ff = 0 without the feed-forward).
 
+    The loop settles at the tilt rate ω_set = (Kp/Kv) e_align + ω_ff. Where |ω_set| exceeds the rate limit
+    ω_max (``alignment.max_rate``: the arm's wrist speed limit), ν = Kv (ω_max ω_set/|ω_set| − ω): the tool
+    turns toward the force at ω_max, as the approach limit holds the approach speed.
+
     e_align turns tool z toward f, or toward the normal estimate once friction is believed
     (:func:`_alignment_force`); ω_ff: :func:`_alignment_feedforward`.
     """
@@ -992,8 +997,16 @@ def _alignment_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
     r0, r1 = 0.0, 0.0
     if p[P.FF] > 0.0:
         r0, r1 = _alignment_feedforward(p, x, w, R_TF, dt, reset)
-    nu[3] = p[P.AL_KP] * e_align[0] + p[P.AL_KV] * (r0 - hdot[3])
-    nu[4] = p[P.AL_KP] * e_align[1] + p[P.AL_KV] * (r1 - hdot[4])
+    kp, kv, w_max = p[P.AL_KP], p[P.AL_KV], p[P.AL_WMAX]
+    if w_max > 0.0 and kv > 0.0:  # the rate the loop settles at: Kp/Kv e + ω_ff; above w_max, w_max that way
+        w0, w1 = kp / kv * e_align[0] + r0, kp / kv * e_align[1] + r1
+        rate = math.sqrt(w0 * w0 + w1 * w1)
+        if rate > w_max:
+            nu[3] = kv * (w_max * w0 / rate - hdot[3])
+            nu[4] = kv * (w_max * w1 / rate - hdot[4])
+            return
+    nu[3] = kp * e_align[0] + kv * (r0 - hdot[3])
+    nu[4] = kp * e_align[1] + kv * (r1 - hdot[4])
 
 
 @numba.njit(cache=True)

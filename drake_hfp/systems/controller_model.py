@@ -150,6 +150,10 @@ class ControllerModel:
         self._context_x = self._x.copy()
         self._update()
 
+    def wrist_speed_limits(self) -> np.ndarray:
+        """The speed limits of the arm's last three joints (its wrist), rad/s."""
+        return np.array([joint.velocity_upper_limits()[0] for joint in self.robot.joints[-3:]])
+
     @property
     def context(self) -> Context:
         """The plant's context at the last :meth:`set_state` (synchronised when read)."""

@@ -64,6 +64,11 @@ class AlignmentConfig:
     kp: float = 100.0
     # Alignment damping, 1/s (>= 0).
     kv: float = 20.0
+    # The largest tilt rate the loop commands, rad/s (> 0), or null: the arm's slowest wrist joint's speed
+    # limit times `wrist_speed_factor` (docs/arms.md: derived from the arm).
+    max_rate: float | None = None
+    # The derived max_rate's factor on the slowest wrist joint's (the last three joints') speed limit (> 0).
+    wrist_speed_factor: float = 1.5
     # Feed-forward of the sensed normal's angular velocity ω_n (on by default; false: the thesis's loop).
     feedforward: bool = True
     # Bandwidth ω_f of the critically damped filter that differentiates the force direction, rad/s (> 0).
@@ -86,8 +91,23 @@ class AlignmentConfig:
         if not self.kp > 0 or not self.kv >= 0:
             raise ValueError(f"alignment gains need kp > 0 and kv >= 0; got kp={self.kp}, kv={self.kv}")
         require_positive(
-            self, ("feedforward_bandwidth", "max_feedforward_rate", "feedforward_half_speed", "feedforward_full_force")
+            self,
+            (
+                "feedforward_bandwidth",
+                "max_feedforward_rate",
+                "feedforward_half_speed",
+                "feedforward_full_force",
+                "wrist_speed_factor",
+            ),
         )
+        if self.max_rate is not None and not (math.isfinite(self.max_rate) and self.max_rate > 0):
+            raise ValueError(f"max_rate must be > 0 rad/s (or null: derived from the arm); got {self.max_rate}")
+
+    def rate_limit(self, wrist_speed_limits) -> float:
+        """ω_max, rad/s: ``max_rate``, or ``wrist_speed_factor`` × the slowest of the wrist's speed limits."""
+        if self.max_rate is not None:
+            return float(self.max_rate)
+        return self.wrist_speed_factor * float(min(wrist_speed_limits))
 
 
 @dataclasses.dataclass
@@ -223,20 +243,26 @@ class ToolHybrid(ToolComputedTorque):
             else None
         )
         params = hybrid_params(base_params(model.effort_limits), config)
-        set_tool_hybrid_params(params, config, period, speed)
+        set_tool_hybrid_params(params, config, period, speed, model.wrist_speed_limits())
         set_contact_loss_params(params, config, model, period)
         self._build(model, config.position, period, params=params, declare=declare_mode_ports, **HYBRID_STATE)
         self.hybrid_config = config
         self.approach_speed = speed
 
 
-def set_tool_hybrid_params(p: np.ndarray, config: ToolHybridConfig, period: float, speed: float | None) -> None:
-    """The tool hybrid's own parameters into its step's parameter vector (``control_step.P`` slots)."""
+def set_tool_hybrid_params(
+    p: np.ndarray, config: ToolHybridConfig, period: float, speed: float | None, wrist_speed_limits=(math.inf,)
+) -> None:
+    """The tool hybrid's own parameters into its step's parameter vector (``control_step.P`` slots).
+
+    ``wrist_speed_limits``: the speed limits of the arm's last three joints, rad/s (the alignment's rate limit).
+    """
     align, loss, est = config.alignment, config.contact_loss, config.friction_estimator
     R_CF = rotation_to_axis(config.force_axis.unit())
     if R_CF is not None:
         p[P.HAS_RCF], p[P.RCF] = 1.0, R_CF.ravel()
     p[P.AL_KP], p[P.AL_KV] = align.kp, align.kv
+    p[P.AL_WMAX] = align.rate_limit(wrist_speed_limits)
     p[P.FF] = float(align.feedforward)
     p[P.FF_COEF] = normal_filter_coefficients(align.feedforward_bandwidth, period)
     p[P.FF_MAX], p[P.FF_VHALF] = align.max_feedforward_rate, align.feedforward_half_speed
