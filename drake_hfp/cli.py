@@ -54,6 +54,17 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_new(args: argparse.Namespace) -> int:
+    """A named scenario copied to a new file, its relative paths (a user mesh, a model file) made absolute."""
+    from drake_hfp.scenario import copy_scenario
+
+    target = copy_scenario(args.template, args.file)
+    print(
+        f"wrote {target} (a copy of {args.template}); edit it, then: drake-hfp place {target} --write; drake-hfp run {target}"
+    )
+    return 0
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     import time
 
@@ -279,6 +290,15 @@ def make_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_cmd_run)
     lst = _add_subparser(sub, "list", help="the named scenarios with one-line descriptions")
     lst.set_defaults(func=_cmd_list)
+    new = _add_subparser(sub, "new", help="start a scenario of your own: a named scenario copied to a file")
+    new.add_argument("file", help="the new scenario file, e.g. my_scenario.yaml (not overwritten)")
+    new.add_argument(
+        "--from",
+        dest="template",
+        default="user_mesh",
+        help="the named scenario to copy (drake-hfp list; default user_mesh: your own mesh, a slide)",
+    )
+    new.set_defaults(func=_cmd_new)
     plot = _add_subparser(sub, "plot", help="draw the figures of a run folder again from its log")
     plot.add_argument("dir", help="a run folder")
     plot.add_argument(

@@ -49,6 +49,7 @@ __all__ = [
     "OutputsConfig",
     "Scenario",
     "load_scenario",
+    "copy_scenario",
     "apply_overrides",
     "ControllerConfig",
     "SurfaceConfig",
@@ -393,6 +394,45 @@ def is_number_text(data) -> bool:
     except ValueError:
         return False
     return True
+
+
+def copy_scenario(name_or_path: str, target: str | pathlib.Path) -> pathlib.Path:
+    """Copies a scenario (a name or a file) to ``target``, its comments kept, for a user to edit.
+
+    The scenario is loaded first (a bad one is refused). Relative file paths in it (a user mesh's
+    ``file``, a user arm's ``file`` and ``packages``) are relative to the source's folder: where the
+    copy goes elsewhere, each is rewritten as the absolute path it names.
+
+    Raises:
+        ScenarioError: the source does not load, or ``target`` exists or is not a ``.yaml`` file.
+    """
+    source = _find_scenario_file(str(name_or_path))
+    load_scenario(source)
+    target = pathlib.Path(target)
+    if target.suffix not in (".yaml", ".yml"):
+        raise ScenarioError(f"{target}: a scenario file ends in .yaml")
+    if target.exists():
+        raise ScenarioError(f"{target} exists; give another name (it is not overwritten)")
+    text = source.read_text(encoding="utf-8")
+    if source.resolve().parent != target.resolve().parent:
+        text = _absolute_file_fields(text, source.resolve().parent)
+    target.write_text(text, encoding="utf-8")
+    return target
+
+
+_FILE_FIELD = re.compile(r"^(\s*(?:-\s+)?file:\s*)(['\"]?)([^'\"#\n]+?)\2(\s*(?:#.*)?)$", re.MULTILINE)
+
+
+def _absolute_file_fields(text: str, folder: pathlib.Path) -> str:
+    """``file:`` values that are relative paths made absolute against ``folder`` (URLs and absolute paths kept)."""
+
+    def absolute(match: re.Match) -> str:
+        value = match[3].strip()
+        if "://" in value or pathlib.Path(value).is_absolute():
+            return match[0]
+        return f"{match[1]}{match[2]}{(folder / value).resolve()}{match[2]}{match[4]}"
+
+    return _FILE_FIELD.sub(absolute, text)
 
 
 def _find_scenario_file(name_or_path: str) -> pathlib.Path:
