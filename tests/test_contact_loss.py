@@ -167,7 +167,7 @@ def test_a_force_that_is_only_the_tools_inertia_counts_as_no_contact(ref):
 
 
 def test_the_inertia_term_off_keeps_that_force_as_contact(ref):
-    """The same feed with inertia_compensation off: no loss (the runaway of issue 17's plate edge)."""
+    """The same feed with inertia_compensation off: no loss (the plate edge's runaway before the inertia compensation)."""
     loss = ContactLossConfig(samples=5, filter_time=0.0, inertia_compensation=False)
     q, v = configuration(ref, "tilted"), V_SMALL
     reference = make("tool_hybrid", contact_loss=ContactLossConfig(samples=5, filter_time=0.0))
@@ -308,7 +308,7 @@ def plate_runs(tmp_path_factory):
 
 
 def test_running_off_an_edge_at_5_cm_s_is_caught_and_bounded(plate_runs):
-    """Issue 17's acceptance: loss within 50 ms of the ball leaving, travel ≤ search + 5 mm, joints < ½ limit, event."""
+    """The edge's acceptance: loss within 50 ms of the ball leaving, travel ≤ search + 5 mm, joints < ½ limit, event."""
     result, log = plate_runs["edge"]
     assert result.status == "completed", result.reason
     m = loss_measures(log, result.metrics)
