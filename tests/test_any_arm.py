@@ -3,8 +3,6 @@ dynamics, an arm of the test's own URDF running the table press, the run record,
 
 import math
 import pathlib
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -12,6 +10,7 @@ from controller_helpers import R_oat, actuation, exp_so3, log_so3, oat_of, start
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_hfp.arms.config import UserArm
+from drake_hfp.cli import main
 from drake_hfp.control import control_step as cs
 from drake_hfp.resources import DIAGRAMS_DIR
 from drake_hfp.scenario import ScenarioError, load_scenario
@@ -262,12 +261,11 @@ def test_the_pumas_run_folder_names_its_arm(tmp_path):
     assert "robot: !Puma560 {}" in (tmp_path / "p" / "scenario.yaml").read_text()
 
 
-def _run_cli(scenario: pathlib.Path) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "drake_hfp.cli", "run", str(scenario), "--duration", "0.01", "--out",
-         str(scenario.parent / "out"), "--no-meshcat", "--quiet"],
-        capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+def _run_cli(scenario: pathlib.Path, capsys) -> tuple[int, str]:
+    """(exit status, stderr) of ``drake-hfp run SCENARIO`` for 10 ms, in this process."""
+    out = str(scenario.parent / "out")
+    status = main(["run", str(scenario), "--duration", "0.01", "--out", out, "--no-meshcat", "--quiet"])
+    return status, capsys.readouterr().err
 
 
 def _replace_nth(text: str, old: str, new: str, n: int) -> str:
@@ -294,16 +292,16 @@ def _replace_nth(text: str, old: str, new: str, n: int) -> str:
          "gone.obj"),
     ],
 )  # fmt: skip
-def test_bad_arm_input_is_one_error_naming_the_field(tmp_path, where, old, new, n, expected):
+def test_bad_arm_input_is_one_error_naming_the_field(tmp_path, capsys, where, old, new, n, expected):
     """A bad flange or base, a missing package, a prismatic or continuous joint, < 6 joints, a missing mesh:
     ``drake-hfp run`` exits 1 with one error line naming the field."""
     path = own_arm_scenario(tmp_path, 6, duration=0.01)
     target = path if where == "yaml" else tmp_path / "own_arm.urdf"
     target.write_text(_replace_nth(target.read_text(), old, new, n))
-    done = _run_cli(path)
-    assert done.returncode == 1, done.stdout + done.stderr
-    lines = [line for line in done.stderr.splitlines() if line.startswith("drake-hfp: error:")]
-    assert len(lines) == 1 and expected in lines[0], done.stderr
+    status, err = _run_cli(path, capsys)
+    assert status == 1, err
+    lines = [line for line in err.splitlines() if line.startswith("drake-hfp: error:")]
+    assert len(lines) == 1 and expected in lines[0], err
     assert "robot." in lines[0], lines[0]
 
 
