@@ -44,7 +44,7 @@ def joint_limit_events(
     Args:
         t: (N,) sample times, s (evenly sampled, as the run's log).
         q: (N, 6) joint angles, rad.
-        lower, upper: (6,) position limits, rad.
+        lower, upper: (n,) position limits, rad.
         band: how near a limit counts as at it, rad.
 
     Returns:

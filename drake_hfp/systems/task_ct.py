@@ -36,7 +36,7 @@ class TaskComputedTorque(PoseReferenceController):
         ydot_des: (6,) its rate, m/s and rad/s.
         yddot_des: (6,) its second derivative, m/s² and rad/s².
     Output ports:
-        actuation: (6,) joint torques, N·m (held, clipped to effort limits).
+        actuation: (n,) joint torques of the arm's n joints, N·m (held, clipped to effort limits).
         torque_clipped: (1,) 1 when the last update clipped.
     """
 

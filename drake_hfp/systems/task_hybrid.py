@@ -78,7 +78,7 @@ class TaskHybrid(TaskComputedTorque):
         f_des: (1,) desired push magnitude, N (>= 0).
         f_des_dot: (1,) its rate, N/s.
     Output ports:
-        actuation: (6,) joint torques, N·m (held, clipped to effort limits).
+        actuation: (n,) joint torques of the arm's n joints, N·m (held, clipped to effort limits).
         torque_clipped: (1,) 1 when the last update clipped.
         mode: (1,) 0 free motion, 1 contact (force control on the selected axes).
         t_switch: (1,) time of the impact switch, s (NaN before it).

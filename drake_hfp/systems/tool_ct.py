@@ -36,7 +36,7 @@ class ToolComputedTorque(PoseReferenceController):
             at C, expressed in C, (f, τ) in N and N·m. When connected its
             effect is fed forward (the Jᵀf term); unconnected means free motion.
     Output ports:
-        actuation: (6,) joint torques, N·m (held, clipped to effort limits).
+        actuation: (n,) joint torques of the arm's n joints, N·m (held, clipped to effort limits).
         torque_clipped: (1,) 1 when the last update clipped.
     """
 

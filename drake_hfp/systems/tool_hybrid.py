@@ -223,7 +223,7 @@ class ToolHybrid(ToolComputedTorque):
         f_des: (1,) desired push along the force axis (tool z by default), N (>= 0).
         f_des_dot: (1,) its rate, N/s.
     Output ports:
-        actuation: (6,) joint torques, N·m (held, clipped to effort limits).
+        actuation: (n,) joint torques of the arm's n joints, N·m (held, clipped to effort limits).
         torque_clipped: (1,) 1 when the last update clipped.
         mode: (1,) 0 free motion, 1 contact, 2 contact lost.
         t_switch: (1,) impact switch time t_sw, s (NaN before).
