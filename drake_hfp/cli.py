@@ -46,11 +46,27 @@ def _cmd_model_info(args: argparse.Namespace) -> int:
 
 def _cmd_list(args: argparse.Namespace) -> int:
     from drake_hfp.resources import DIAGRAMS_DIR
-    from drake_hfp.scenario import load_scenario
 
     for path in sorted(DIAGRAMS_DIR.glob("*.yaml")):
-        print(f"{path.stem:24s} {load_scenario(path).description}")
+        print(f"{path.stem:24s} {scenario_description(path)}")
     return 0
+
+
+def scenario_description(path: pathlib.Path) -> str:
+    """A scenario file's top-level ``description`` ("" without one), read without loading the scenario.
+
+    ``drake-hfp list`` reads only the YAML's node tree (PyYAML's composer: the tags of the controller and
+    surfaces stay unresolved), so it imports neither pydrake nor the compiled kernels.
+    """
+    import yaml
+
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    root = yaml.compose(path.read_text(encoding="utf-8"), Loader=loader)
+    if isinstance(root, yaml.MappingNode):
+        for key, value in root.value:
+            if key.value == "description" and isinstance(value, yaml.ScalarNode):
+                return value.value
+    return ""
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

@@ -9,19 +9,24 @@ uses preset 6), so this module writes the small ZIP container itself with
 ``zipfile``'s own header records; the settings are those of
 :data:`LZMA_FILTER`:
 
-* fast mode with a 4 KiB dictionary: the signals change sample by sample, so
-  long-range matches are rare; it compresses the 72 s parabola's log
-  (26.7 MB of float32 arrays) to 10.8 MB in 1.4 s of CPU, against 10.6 MB in
-  7.1 s with preset 6 and 15.8 MB in 0.8 s with deflate (measured on the
-  machine of benchmarks/README.md);
+* fast mode with a 4 KiB dictionary and the shortest matches searched once
+  (hash chain of 3-byte prefixes, nice length 5, depth 1): the signals change
+  sample by sample, so long-range matches are rare and the range coder does
+  the work; it compresses the 72 s parabola's log (26.7 MB of float32 arrays)
+  to 11.1 MB in ≈ 1.5 s of CPU, against 10.6 MB in 7.1 s with preset 6 and
+  15.9 MB in 0.5 s with deflate at level 1 (measured on the machine of
+  benchmarks/README.md);
 * lc = 0, lp = 2, pb = 2: literals and matches aligned on the 4-byte floats.
 
-Every member has the same fixed timestamp, so the same arrays give the same
-bytes.
+The members are compressed by a small pool of threads (LZMA releases the GIL),
+and written in the order given. Every member has the same fixed timestamp, so
+the same arrays give the same bytes.
 """
 
+import concurrent.futures
 import io
 import lzma
+import os
 import pathlib
 import struct
 import zipfile
@@ -29,15 +34,15 @@ import zlib
 
 import numpy as np
 
-__all__ = ["LZMA_FILTER", "write_npz"]
+__all__ = ["LZMA_FILTER", "default_workers", "write_npz"]
 
 #: The LZMA1 settings of log.npz's members (see the module doc).
 LZMA_FILTER = {
     "id": lzma.FILTER_LZMA1,
     "mode": lzma.MODE_FAST,
-    "mf": lzma.MF_HC4,
-    "nice_len": 32,
-    "depth": 0,
+    "mf": lzma.MF_HC3,
+    "nice_len": 5,
+    "depth": 1,
     "dict_size": 1 << 12,
     "lc": 0,
     "lp": 2,
@@ -68,17 +73,45 @@ def _npy_bytes(array: np.ndarray) -> bytes:
     return buffer.getvalue()
 
 
-def write_npz(path: pathlib.Path, arrays: dict) -> None:
+def _compressed_members(arrays: dict, workers: int):
+    """(name, raw .npy bytes, ZIP method 14 data) of each array, in order; compressed ``workers`` at a time."""
+
+    def compress(item):
+        key, array = item
+        raw = _npy_bytes(np.asanyarray(array))
+        return key, raw, _lzma_member(raw)
+
+    if workers <= 1:
+        yield from map(compress, arrays.items())
+        return
+    with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
+        yield from pool.map(compress, arrays.items())
+
+
+def default_workers() -> int:
+    """Threads compressing log.npz: the CPUs this process may use, at most 2."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cpus = os.cpu_count() or 1
+    return max(1, min(2, cpus))
+
+
+def write_npz(path: pathlib.Path, arrays: dict, workers: int | None = None) -> None:
     """Writes ``arrays`` (name -> array) to ``path`` as an LZMA ``.npz``; ``np.load(path)`` reads them back.
+
+    Args:
+        path: the file to write.
+        arrays: the members, written in this order.
+        workers: threads compressing the members (default :func:`default_workers`); the bytes are the same
+            for any number.
 
     Raises:
         ValueError: a member of 4 GiB or more (this writer has no ZIP64 records).
     """
     infos = []
     with open(path, "wb") as out:
-        for key, array in arrays.items():
-            raw = _npy_bytes(np.asanyarray(array))
-            data = _lzma_member(raw)
+        for key, raw, data in _compressed_members(arrays, default_workers() if workers is None else workers):
             if max(len(raw), len(data), out.tell()) >= _ZIP32_LIMIT:
                 raise ValueError(f"log member {key!r} is too large for a ZIP archive without ZIP64 records")
             info = zipfile.ZipInfo(f"{key}.npy", date_time=_DATE_TIME)

@@ -63,6 +63,7 @@ __all__ = [
     "RELOCATION_P",
     "THESIS_RELOCATION_P",
     "wrap_angle",
+    "wrap_angle_scalar",
     "R_from_oat",
     "oat_from_R",
     "oat_branches",
@@ -97,18 +98,24 @@ THESIS_RELOCATION_P.setflags(write=False)
 _RX_PI_DIAG = np.array([1.0, -1.0, -1.0])
 
 
-@numba.vectorize(["float64(float64)"], cache=True)
 def wrap_angle(x):
-    """Wrap angles to (−π, π]: the project's one angle wrap (a ufunc: numpy and compiled code call it).
+    """Wrap angles to (−π, π]: the project's one angle wrap (numpy; compiled code calls :func:`wrap_angle_scalar`).
 
     Args:
         x: Angle(s) in rad, scalar or array (NaN stays NaN).
 
     Returns:
         The angle(s) plus the multiple of 2π that lands in (−π, π], same
-        shape as ``x``.
+        shape as ``x`` (a numpy float64 for a scalar).
     """
-    if x != x:  # NaN stays NaN (and raises no floating-point warning)
+    with np.errstate(invalid="ignore"):  # NaN stays NaN and raises no floating-point warning
+        return math.pi - np.remainder(math.pi - np.asarray(x, dtype=np.float64), _TWO_PI)[()]
+
+
+@numba.njit(cache=True)
+def wrap_angle_scalar(x: float) -> float:
+    """:func:`wrap_angle` of one angle (rad), for compiled code: the same float remainder, bit for bit."""
+    if x != x:  # NaN stays NaN
         return x
     return math.pi - (math.pi - x) % _TWO_PI
 

@@ -116,3 +116,16 @@ def test_writer_matches_what_zipfile_writes_and_reads(table_log, tmp_path):
             assert np.array_equal(fast[key], reference[key], equal_nan=fast[key].dtype.kind == "f")
             assert fast[key].dtype == reference[key].dtype
     assert (tmp_path / "fast.npz").stat().st_size < 1.05 * (tmp_path / "preset6.npz").stat().st_size
+
+
+def test_the_same_bytes_from_one_thread_or_several(table_log, tmp_path):
+    """The members compressed one at a time or by a pool of threads give the same file, in the given order."""
+    from drake_hfp.log_file import write_npz
+    from drake_hfp.simulate import stored_log
+
+    arrays = stored_log(table_log[2])
+    write_npz(tmp_path / "one.npz", arrays, workers=1)
+    write_npz(tmp_path / "three.npz", arrays, workers=3)
+    assert (tmp_path / "one.npz").read_bytes() == (tmp_path / "three.npz").read_bytes()
+    with zipfile.ZipFile(tmp_path / "three.npz") as archive:
+        assert archive.namelist() == [f"{key}.npy" for key in arrays]

@@ -66,7 +66,7 @@ from drake_hfp.kernel.algorithms import (
     model_views,
     update_kinematics_views,
 )
-from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into, wrap_angle
+from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into, wrap_angle_scalar
 
 __all__ = [
     "joint_step",
@@ -397,7 +397,7 @@ def _task_terms(d, u, w) -> bool:
         J0dv[3 + i] = Pinv[i, 0] * c[0] + Pinv[i, 1] * c[1] + Pinv[i, 2] * c[2]
     for i in range(3):
         e[i] = y_d[i] - d.p_TC[i]
-        e[3 + i] = wrap_angle(y_d[3 + i] - oat[i])
+        e[3 + i] = wrap_angle_scalar(y_d[3 + i] - oat[i])
     return True
 
 
