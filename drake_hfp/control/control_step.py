@@ -66,7 +66,14 @@ from drake_hfp.kernel.algorithms import (
     model_views,
     update_kinematics_views,
 )
-from drake_hfp.oat import oat_near_into, oat_rates_into, oat_rotation_into, phi_dot_into, phi_inv_into, wrap_angle_scalar
+from drake_hfp.oat import (
+    oat_near_into,
+    oat_rates_into,
+    oat_rotation_into,
+    phi_dot_into,
+    phi_inv_into,
+    wrap_angle_scalar,
+)
 
 __all__ = [
     "joint_step",
