@@ -182,48 +182,67 @@ def _frame_file(frame: str) -> str:
     return frame.partition(" (")[2].rpartition(":")[0]
 
 
-def profile_first_step(name: str, extra: list[str], rate: int = 500, top: int = 15) -> dict:
-    """py-spy's samples of one first-step process: the share of each module's import and of the busiest functions."""
+# Where a first-step process's time goes: the first category whose test a sample's frames pass.
+PROFILE_CATEGORIES = [
+    ("scipy.linalg, imported by numba's BLAS check on its first use", lambda f: _in_module(f, "scipy/")),
+    ("numba's first use: its target context and the cached kernels loaded", lambda f: _calls(f, "_compile_for_args")),
+    ("import numba", lambda f: _in_module(f, "numba/")),
+    ("import pydrake", lambda f: _in_module(f, "pydrake/")),
+    ("the other imports (drake_hfp, numpy, yaml, ...)", lambda f: any(x.startswith("<module> (") for x in f[1:])),
+    ("Drake parsing the robot's SDF (twice: the scene and the controllers' model)", lambda f: _calls(f, "add_puma560")),
+    ("the rest of the diagram's build, loading the scenario", lambda f: _calls(f, "build_diagram", "load_scenario")),
+    ("Simulator, Initialize, the first step", lambda f: _calls(f, "run_simulation")),
+    ("the rest (argument parsing, the figure processes' start, the run folder)", lambda f: True),
+]
+
+
+def _in_module(frames: list[str], prefix: str) -> bool:
+    return any(f.startswith("<module> (") and _frame_file(f).startswith(prefix) for f in frames)
+
+
+def _calls(frames: list[str], *names: str) -> bool:
+    return any(f.partition(" (")[0].rpartition(".")[2] in names for f in frames)
+
+
+def profile_first_step(name: str, extra: list[str], rate: int = 500, top: int = 10) -> dict:
+    """py-spy's samples of the main thread of one first-step process: its time by category, and the busiest
+    functions (their own time)."""
     py_spy = shutil.which("py-spy") or str(pathlib.Path(sys.executable).with_name("py-spy"))
     with tempfile.TemporaryDirectory() as tmp:
         raw = pathlib.Path(tmp) / "samples.txt"
-        command = [
-            py_spy,
-            "record",
-            "--nonblocking",
-            "--rate",
-            str(rate),
-            "--format",
-            "raw",
-            "--output",
-            str(raw),
-            "--",
-        ]
-        command += _first_step_command(name, pathlib.Path(tmp) / "run", extra)
+        command = [py_spy, "record", "--nonblocking", "--rate", str(rate), "--format", "raw", "--output", str(raw)]
+        command += ["--", *_first_step_command(name, pathlib.Path(tmp) / "run", extra)]
         subprocess.run(command, check=True, capture_output=True, text=True)
         lines = [line for line in raw.read_text().splitlines() if line.strip()]
-    imports, own = collections.Counter(), collections.Counter()
+    categories, own = collections.Counter(), collections.Counter()
     total = 0
     for line in lines:
         frames, count = _stack_frames(line)
+        if not frames[0]:  # a thread without Python frames (Drake's or numba's, waiting)
+            continue
         total += count
-        own[frames[-1] or "(no Python frame: the interpreter's start and exit, native code)"] += count
-        for module in {_frame_file(f) for f in frames if f.startswith("<module> (")}:
-            imports[module] += count
-    share = {k: v / total for k, v in imports.most_common(top)}
-    return {"samples": total, "imports": share, "own": {k: v / total for k, v in own.most_common(top)}}
+        own[frames[-1]] += count
+        label = next(label for label, test in PROFILE_CATEGORIES if test(frames))
+        categories[label] += count
+    return {
+        "samples": total,
+        "rate_hz": rate,
+        "categories": {label: categories[label] / total for label, _ in PROFILE_CATEGORIES},
+        "own": {k: v / total for k, v in own.most_common(top)},
+    }
 
 
 def profile_markdown(profile: dict) -> str:
+    """The py-spy table of a first-step process."""
+    seconds = profile["samples"] / profile["rate_hz"]
     lines = [
-        f"py-spy, {profile['samples']} samples of one first-step process:",
+        f"Where the start-up goes (py-spy, {profile['samples']} samples at {profile['rate_hz']} Hz of one "
+        f"first-step process's main thread, ≈ {seconds:.2f} s; py-spy slows the process a little):",
         "",
-        "| module (its import, inclusive) | share |",
+        "| part | share |",
         "|---|---:|",
     ]
-    lines += [f"| `{module}` | {100 * share:.1f} % |" for module, share in profile["imports"].items()]
-    lines += ["", "| function (its own time) | share |", "|---|---:|"]
-    lines += [f"| `{frame}` | {100 * share:.1f} % |" for frame, share in profile["own"].items()]
+    lines += [f"| {label} | {100 * share:.1f} % |" for label, share in profile["categories"].items()]
     return "\n".join(lines)
 
 

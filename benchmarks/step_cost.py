@@ -50,6 +50,13 @@ A B A B, the ratio per pair and its median, and the parts of both.
     python -m benchmarks.step_cost parts [--scenario NAME] [--reps 3]
     python -m benchmarks.step_cost circle [--reps 5]
     python -m benchmarks.step_cost all
+    python -m benchmarks.step_cost profile [--reps 3]   # and rewrite docs/performance.md's "Profile" section
+
+``profile`` — the numbers of docs/performance.md's "Profile" section, in one
+command: ``systems`` on the table press, the start-up of
+``benchmarks/startup.py`` (``drake-hfp --help``, ``list`` and a run to its
+first step, whole processes, with py-spy's split of the first step's
+process), and the section between its markers rewritten.
 
 Compare two versions of the code by running this file as a script from
 outside the checkout with ``PYTHONPATH`` pointing at the other version's
@@ -702,9 +709,55 @@ def steps_markdown(result: dict) -> str:
     return "\n\n".join(text) + "\n"
 
 
+# ---------------------------------------------------------------------------
+# profile: the systems and the start-up, docs/performance.md's "Profile" section
+
+PERFORMANCE_DOC = BENCH_DIR.parent / "docs" / "performance.md"
+DOC_START, DOC_END = "<!-- profile:start (python -m benchmarks.step_cost profile) -->", "<!-- profile:end -->"
+
+
+def bench_profile(scenario: str, window: list[float], reps: int) -> dict:
+    """The systems per step of a window of ``scenario``, and the start-up (with py-spy's split of it)."""
+    from benchmarks.startup import bench_startup, profile_first_step
+
+    note("profile: the start-up, whole processes")
+    startup = bench_startup(scenario, max(reps, 5), [])
+    note("profile: py-spy on a first-step process")
+    startup["profile"] = profile_first_step(scenario, [])
+    return {"systems": bench_systems(scenario, *window, reps), "startup": startup}
+
+
+def profile_markdown(result: dict) -> str:
+    """docs/performance.md's "Profile" section: the date, the systems per step, the start-up and its split."""
+    from benchmarks.startup import profile_markdown as startup_profile_markdown
+    from benchmarks.startup import startup_markdown
+
+    systems = result["systems"]
+    return "\n\n".join(
+        [
+            f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {os.cpu_count()} cores, Python "
+            f"{sys.version.split()[0]}; CPU time for the steps, wall time for the processes. Regenerate with "
+            "`python -m benchmarks.step_cost profile` (≈ 3 min).",
+            systems_markdown(systems) + f" All the Python systems together: **{python_systems_us(systems):.1f} µs**.",
+            startup_markdown(result["startup"]),
+            startup_profile_markdown(result["startup"]["profile"]),
+        ]
+    )
+
+
+def update_doc(text: str, path: pathlib.Path = PERFORMANCE_DOC) -> None:
+    """Replaces what is between the section's markers in ``path`` with ``text``."""
+    doc = path.read_text(encoding="utf-8")
+    head, start, rest = doc.partition(DOC_START)
+    _, end, tail = rest.partition(DOC_END)
+    if not start or not end:
+        raise SystemExit(f"{path} has no {DOC_START} ... {DOC_END} markers")
+    path.write_text(f"{head}{start}\n{text}\n{end}{tail}", encoding="utf-8")
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", choices=["systems", "parts", "circle", "all", "idc-process"])
+    parser.add_argument("what", choices=["systems", "parts", "circle", "all", "profile", "idc-process"])
     parser.add_argument("--scenario", default="table_tool_hybrid")
     parser.add_argument("--window", type=float, nargs=2, default=[1.5, 3.5], metavar=("START", "STOP"))
     parser.add_argument("--reps", type=int, default=None)
@@ -720,6 +773,10 @@ def main(argv=None) -> int:
         print(json.dumps(idc_process(args.log)))
         return 0
     results, text = {}, []
+    if args.what == "profile":
+        results["profile"] = bench_profile(args.scenario, args.window, args.reps or 3)
+        text.append(profile_markdown(results["profile"]))
+        update_doc(text[-1])
     if args.what in ("systems", "all"):
         results["systems"] = bench_systems(args.scenario, *args.window, args.reps or 5)
         text.append(systems_markdown(results["systems"]))
@@ -731,6 +788,8 @@ def main(argv=None) -> int:
         results["circle"] = bench_circle(args.reps or 5)
         text.append(circle_markdown(results["circle"]))
     results["machine"] = {"cpu_count": os.cpu_count(), "python": sys.version.split()[0]}
+    if args.what == "profile" and args.out == DEFAULT_OUT:
+        args.out = DEFAULT_OUT.with_name("profile.json")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
     print("\n\n".join(text))

@@ -547,3 +547,30 @@ def test_a_reader_that_stops_early_gets_no_traceback(unbuffered):
     stderr = done.stderr.decode()
     assert done.returncode == 141, stderr
     assert "Traceback" not in stderr and "BrokenPipe" not in stderr
+
+
+def test_list_and_help_import_neither_pydrake_nor_numba():
+    """`drake-hfp list` and `--help` start fast: they import neither pydrake nor numba (nor numpy)."""
+    import subprocess
+    import sys
+
+    check = (
+        "import sys; from drake_hfp.cli import main\n"
+        "try:\n    main(sys.argv[1:])\n"
+        "finally:\n    print(sorted(m for m in sys.modules if m.split('.')[0] in ('pydrake', 'numba', 'numpy')))"
+    )
+    for args in (["list"], ["--help"]):
+        done = subprocess.run([sys.executable, "-c", check, *args], capture_output=True, text=True, timeout=120)
+        assert done.stdout.strip().splitlines()[-1] == "[]", (args, done.stdout[-2000:], done.stderr[-2000:])
+
+
+def test_list_gives_each_scenarios_own_description(capsys):
+    """The descriptions `drake-hfp list` reads from the YAML are those load_scenario gives."""
+    from drake_hfp.cli import main
+    from drake_hfp.resources import DIAGRAMS_DIR
+    from drake_hfp.scenario import load_scenario
+
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    paths = sorted(DIAGRAMS_DIR.glob("*.yaml"))
+    assert lines == [f"{path.stem:24s} {load_scenario(path).description}" for path in paths]

@@ -24,6 +24,7 @@ from drake_hfp.oat import (
     relocate,
     relocated_oat_from_R,
     wrap_angle,
+    wrap_angle_scalar,
 )
 
 PI = math.pi
@@ -94,6 +95,17 @@ def test_wrap_angle_range_and_endpoints():
     assert wrap_angle(-PI) == PI
     assert wrap_angle(PI) == PI
     assert wrap_angle(3 * PI) == pytest.approx(PI)
+
+
+def test_wrap_angle_numpy_and_compiled_agree_bit_for_bit(rng):
+    """The numpy wrap and the compiled one (the control step's) give the same bits, NaN and ±π included."""
+    x = np.concatenate(
+        [rng.normal(scale=s, size=2000) for s in (1e-3, 1.0, 10.0, 1e6)]
+        + [np.array([np.nan, 0.0, -0.0, PI, -PI, 3 * PI, -3 * PI, np.nextafter(PI, 4.0), np.nextafter(-PI, -4.0)])]
+    )
+    compiled = np.array([wrap_angle_scalar(v) for v in x])
+    assert np.array_equal(wrap_angle(x).view(np.int64), compiled.view(np.int64))
+    assert isinstance(wrap_angle(1.0), np.float64) and wrap_angle([[1.0, 7.0]]).shape == (1, 2)
 
 
 # --- inverse -----------------------------------------------------------------
