@@ -16,6 +16,7 @@ and its atomic writing (:mod:`drake_hfp.output_folder`). The wall time of each
 part is threaded through them in one ``timing`` dict (:func:`simulate`).
 """
 
+import contextlib
 import dataclasses
 import logging
 import pathlib
@@ -106,10 +107,13 @@ def simulate(
     start = time.perf_counter()
     timing = dict(timing or {})
     out_dir = pathlib.Path(out_dir)
-    with atomic_output_folder(out_dir, overwrite) as folder, figure_processes(scenario) as figures:
+    with atomic_output_folder(out_dir, overwrite) as folder, contextlib.ExitStack() as stack:
         use_meshcat = scenario.outputs.meshcat if meshcat is None else meshcat
         built = build_diagram(scenario, meshcat=headless_meshcat() if use_meshcat else None)
         timing["build_s"] = time.perf_counter() - start
+        # Started after the build (numba's first use included), so that their import of matplotlib overlaps
+        # the simulation and not the start-up.
+        figures = stack.enter_context(figure_processes(scenario))
         built.warnings = list(built.warnings) + run_length_warnings(scenario, built.trajectory)
         _warn(built.warnings, quiet)
         try:
