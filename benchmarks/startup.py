@@ -14,7 +14,9 @@ started (``time.monotonic``, the same clock in every process of the machine):
   the first statement of the script: the interpreter and ``site``),
   ``imports`` (the modules ``drake-hfp run`` imports), ``setup`` (loading the
   scenario, building the diagram, starting the figure processes, the
-  simulator's ``Initialize``) and ``step`` (the first step).
+  simulator's ``Initialize``) and ``step`` (the first step); and the
+  process's own CPU time to its first step (less sensitive to a busy machine
+  than the wall time; its children's not included).
 
 The processes run in turn (help, list, first step, help, ...), ``--reps``
 times; the minimum and median of each are printed and written to ``--out``
@@ -60,6 +62,7 @@ def first_step_process(name: str, out_dir: str, extra: list[str]) -> dict:
         def __call__(self, context):
             if context.get_time() > 0.0:
                 times["step"] = time.monotonic()
+                times["cpu"] = time.process_time()  # this process's CPU time (not its children's)
                 raise _FirstStepDone
             times["setup"] = time.monotonic()  # Initialize() calls the monitor once at t = 0
             return super().__call__(context)
@@ -115,6 +118,7 @@ def time_first_step(name: str, extra: list[str]) -> dict:
         parts[f"{mark}_s"] = times[mark] - previous
         previous = times[mark]
     parts["first_step_s"] = times["step"] - start
+    parts["first_step_cpu_s"] = times["cpu"]
     return parts
 
 
@@ -151,6 +155,7 @@ def startup_markdown(result: dict) -> str:
         ("`drake-hfp --help`", result["help_s"]),
         ("`drake-hfp list`", result["list_s"]),
         (f"`drake-hfp run {result['scenario']}` to its first step", result["first_step"]["first_step_s"]),
+        ("… its CPU time (the process's own)", result["first_step"]["first_step_cpu_s"]),
     ]
     rows += [
         (f"… {label}", result["first_step"][key])
