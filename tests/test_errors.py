@@ -572,5 +572,7 @@ def test_list_gives_each_scenarios_own_description(capsys):
 
     assert main(["list"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    paths = sorted(DIAGRAMS_DIR.glob("*.yaml"))
-    assert lines == [f"{path.stem:24s} {load_scenario(path).description}" for path in paths]
+    paths = [*sorted(DIAGRAMS_DIR.glob("*.yaml")), *sorted(DIAGRAMS_DIR.glob("arms/*.yaml"))]
+    names = [path.relative_to(DIAGRAMS_DIR).with_suffix("").as_posix() for path in paths]
+    assert lines == [f"{name:24s} {load_scenario(path).description}" for name, path in zip(names, paths)]
+    assert "arms/panda_table" in names
