@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""What a controller LeafSystem's update and its port reads cost in a run in contact (issue 18).
+"""What a controller LeafSystem's update and its port reads cost in a run in contact.
 
 Two measurements in one window of a scenario's run (default ``table_tool_hybrid``, 1.5–3.5 s: pressing
 10 N after the impact; ``parabola`` 10–12 s: the slide), CPU time of the thread (``time.thread_time``:

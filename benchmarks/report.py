@@ -13,7 +13,7 @@ DEFAULT_OUT = BENCH_DIR / "results"
 README = BENCH_DIR / "README.md"
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
-# Targets of issue 12.
+# The performance targets.
 TARGET_TOOL_HYBRID_VS_IDC = 1.5  # (e) wall time <= 1.5 x (b)
 TARGET_JOINT_CT_VS_IDC = 1.2  # (c) wall time <= 1.2 x (b)
 TARGET_JOINT_CT_UPDATE_US = 15.0  # JointComputedTorque's update, median, free motion

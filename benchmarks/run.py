@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""drake_hfp benchmark: wall time of the controllers against Drake's C++ reference (issue 5).
+"""drake_hfp benchmark: wall time of the controllers against Drake's C++ reference.
 
 The entry point of ``drake-hfp bench``: options, the selection, and the order of
 the groups (see benchmarks/README.md). The work lives beside it:

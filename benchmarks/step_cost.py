@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""What a simulation step, a run's parts and a whole run cost, system by system (issue 12, items 2 and 3).
+"""What a simulation step, a run's parts and a whole run cost, system by system.
 
 Three measurements, each printed as a table and written to ``--out`` (default
 ``benchmarks/results/step_cost.json``). Nothing here asserts a time.
