@@ -54,6 +54,7 @@ figures beside its other work are :mod:`drake_hfp.figure_processes`'s.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pathlib
 import warnings
@@ -78,6 +79,11 @@ __all__ = [
     "DEFAULT_DPI",
     "save_figure",
     "check_format",
+    "check_size",
+    "parse_size",
+    "COMMON_RC",
+    "PAPER_RC",
+    "SIZE_RANGE",
 ]
 
 #: Accepted values of ``kind``: "auto" decides from ``surface``; "none" adds no surface figure.
@@ -109,8 +115,50 @@ _THESIS_PARABOLA = (6.0, -3.0)  # z = 6x² − 3x (§5.4)
 _THESIS_SPHERE = (np.zeros(3), 0.5)  # centre, radius (§5.5)
 _POSE_LABELS = ("x (m)", "y (m)", "z (m)", "O (rad)", "A (rad)", "T (rad)")
 _AXES = ("x", "y", "z")
-_DESIRED = dict(linestyle="--", color="tab:orange", linewidth=1.2)
-_ACTUAL = dict(linestyle="-", color="tab:blue", linewidth=1.0)
+_DESIRED = dict(linestyle="--", color="tab:orange")
+_ACTUAL = dict(linestyle="-", color="tab:blue")
+
+#: rcParams of every figure: TrueType (Type 42) fonts in PDF and PS files (journals refuse Type 3), fixed SVG ids.
+COMMON_RC = {"pdf.fonttype": 42, "ps.fonttype": 42, "svg.hashsalt": "drake_hfp", "axes.formatter.useoffset": False}
+
+#: The figures' own sizes (no ``size``): matplotlib's 10 pt text.
+SCREEN_RC = {"lines.linewidth": 1.0, "legend.fontsize": "small"}
+
+#: The paper style of figures drawn at a given ``size``: 8 pt text (9 pt titles), thin lines, compact legends.
+PAPER_RC = {
+    "font.size": 8.0,
+    "axes.titlesize": 8.0,
+    "axes.labelsize": 8.0,
+    "xtick.labelsize": 8.0,
+    "ytick.labelsize": 8.0,
+    "legend.fontsize": 8.0,
+    "figure.titlesize": 9.0,
+    "lines.linewidth": 0.7,
+    "lines.markersize": 3.0,
+    "axes.linewidth": 0.5,
+    "grid.linewidth": 0.4,
+    "xtick.major.width": 0.5,
+    "ytick.major.width": 0.5,
+    "xtick.major.size": 2.5,
+    "ytick.major.size": 2.5,
+    "xtick.major.pad": 2.0,
+    "ytick.major.pad": 2.0,
+    "axes.labelpad": 2.0,
+    "legend.handlelength": 1.5,
+    "legend.borderpad": 0.3,
+    "legend.labelspacing": 0.2,
+    "legend.handletextpad": 0.4,
+    "legend.borderaxespad": 0.3,
+}
+
+#: Smallest and largest figure width or height, inches.
+SIZE_RANGE = (1.0, 40.0)
+
+#: A signal denser than this many bins (more local extrema than half of them) is drawn as its mean per bin
+#: with a min–max band instead of a line that would fill the panel.
+_BINS = 800
+_TRANSIENT = 1.0  # s after the impact switch left out of the steady-state y limits (at most; settle_time if shorter)
+_OFF_SCALE = 1.5  # the whole range must exceed the steady range this many times to be cut
 
 
 # ---------------------------------------------------------------------------
@@ -129,6 +177,9 @@ def make_figures(
     fmt: str = "png",
     dpi: float = DEFAULT_DPI,
     settle_time: float | None = 2.0,
+    size: tuple[float, float] | None = None,
+    torque_limits=None,
+    controller=None,
 ) -> list[pathlib.Path]:
     """Write the thesis-style figures of a run (PNG, SVG or PDF files); returns their paths.
 
@@ -153,28 +204,47 @@ def make_figures(
         settle_time: the contact figures' settled window starts this long after the impact switch,
             s (the scenario's ``outputs.metrics.settle_time``, over which metrics.json measures);
             None: no settled panels.
+        size: (width, height) of every figure, inches: the paper style (8 pt text, thin lines, no
+            title; :data:`PAPER_RC`). None: each figure's own screen size and style.
+        torque_limits: the joints' torque limits, N m (one per column of ``tau``): drawn as lines in
+            torques.png. None: no lines; a clipped joint is then found as the one at its largest |τ|.
+        controller: the run's controller config (``scenario.controller``): pose_error.png greys the
+            coordinates its selection does not control by position after the impact switch. None:
+            every coordinate is drawn as position-controlled.
 
     Raises:
-        ValueError: ``kind``, ``fmt`` or ``dpi`` is not valid.
+        ValueError: ``kind``, ``fmt``, ``dpi`` or ``size`` is not valid.
     """
     check_format(fmt, dpi)
-    figures = build_figures(log, kind=kind, title=title, surface=surface, only=only, settle_time=settle_time)
+    size = check_size(size)
     out_dir = pathlib.Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, fig in figures.items():
-        path = out_dir / f"{name}.{fmt}"
-        save_figure(fig, path, fmt, dpi)
-        paths.append(path)
+    with _style(size):
+        figures = build_figures(
+            log,
+            kind=kind,
+            title=title,
+            surface=surface,
+            only=only,
+            settle_time=settle_time,
+            size=size,
+            torque_limits=torque_limits,
+            controller=controller,
+        )
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for name, fig in figures.items():
+            path = out_dir / f"{name}.{fmt}"
+            save_figure(fig, path, fmt, dpi)
+            paths.append(path)
     return paths
 
 
 def save_figure(fig: Figure, path: pathlib.Path, fmt: str, dpi: float) -> None:
     """Saves a figure as ``fmt`` (PNG at ``dpi``); SVG and PDF without a date and with fixed ids, so the same
-    data give the same bytes."""
+    data give the same bytes, and PDF and PS with TrueType (Type 42) fonts, never Type 3."""
     import matplotlib
 
-    with matplotlib.rc_context({"svg.hashsalt": "drake_hfp"}):  # restored on exit
+    with matplotlib.rc_context(COMMON_RC):  # restored on exit
         fig.savefig(path, format=fmt, dpi=dpi, metadata=_file_metadata(fmt))
 
 
@@ -186,9 +256,55 @@ def check_format(fmt: str, dpi: float) -> None:
         raise ValueError(f"figure dpi must be a number in [10, 2400]; got {dpi!r}")
 
 
+def check_size(size) -> tuple[float, float] | None:
+    """The figure size as (width, height) in inches, or None; ValueError unless both are in [1, 40] in."""
+    if size is None:
+        return None
+    try:
+        width, height = (float(v) for v in size)
+    except (TypeError, ValueError):
+        raise ValueError(f"figure size must be [width, height] in inches; got {size!r}") from None
+    if not all(math.isfinite(v) and SIZE_RANGE[0] <= v <= SIZE_RANGE[1] for v in (width, height)):
+        raise ValueError(f"figure size must be [width, height] with each in {list(SIZE_RANGE)} inches; got {size!r}")
+    return width, height
+
+
+def parse_size(text: str) -> tuple[float, float]:
+    """'3.5x2.5' -> (3.5, 2.5) inches; ValueError naming the form for anything else."""
+    parts = text.lower().replace("×", "x").split("x")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return check_size((float(parts[0]), float(parts[1])))
+    except ValueError as error:
+        detail = str(error) if str(error) else f"figure size must be WxH in inches, e.g. 3.5x2.5; got {text!r}"
+        raise ValueError(detail) from None
+
+
 def _file_metadata(fmt: str) -> dict:
     """No creation date in SVG and PDF files, so the same log gives the same file."""
     return {"Date": None} if fmt == "svg" else {"CreationDate": None} if fmt == "pdf" else {}
+
+
+def _style(size):
+    """The rcParams the figures are drawn in (restored on exit): :data:`PAPER_RC` with a size, else the screen's."""
+    import matplotlib
+
+    return matplotlib.rc_context({**COMMON_RC, **(PAPER_RC if size is not None else SCREEN_RC)})
+
+
+@dataclasses.dataclass(frozen=True)
+class _Options:
+    """What every figure builder may need besides the log and the title."""
+
+    size: tuple[float, float] | None = None
+    settle_time: float | None = 2.0
+    torque_limits: np.ndarray | None = None
+    controller: object = None
+
+    @property
+    def paper(self) -> bool:
+        return self.size is not None
 
 
 def build_figures(
@@ -199,6 +315,9 @@ def build_figures(
     surface=None,
     only=None,
     settle_time: float | None = 2.0,
+    size: tuple[float, float] | None = None,
+    torque_limits=None,
+    controller=None,
 ) -> dict[str, Figure]:
     """The figures :func:`make_figures` writes, by name (without the suffix), unsaved.
 
@@ -206,39 +325,37 @@ def build_figures(
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
+    size = check_size(size)
     data = _Log(log)
+    limits = None if torque_limits is None else np.asarray(torque_limits, dtype=float).reshape(-1)
+    opts = _Options(size=size, settle_time=settle_time, torque_limits=limits, controller=controller)
     parabola, sphere = _surface_figures(kind, surface)
     builders = [
         ("pose", ("y", "y_des"), _fig_pose),
         ("pose_error", ("y", "y_des"), _fig_pose_error),
-        ("force_task", ("f_T",), lambda d, t: _fig_force(d, t, "f_T", "task")),
-        ("force_tool", ("f_C",), lambda d, t: _fig_force(d, t, "f_C", "tool")),
+        ("force_task", ("f_T",), lambda d, t, o: _fig_force(d, t, o, "f_T", "task")),
+        ("force_tool", ("f_C",), lambda d, t, o: _fig_force(d, t, o, "f_C", "tool")),
         ("torques", ("tau",), _fig_torques),
     ]
     if data.has("in_contact") and data.in_contact.any():
-        builders.append(("alignment", ("tool_z_T", "surface_normal_T"), lambda d, t: _fig_alignment(d, t, settle_time)))
-        builders.append(
-            (
-                "contact",
-                ("push_true", "f_des", "contact_force_T", "surface_normal_T"),
-                lambda d, t: _fig_contact(d, t, settle_time),
-            )
-        )
+        builders.append(("alignment", ("tool_z_T", "surface_normal_T"), _fig_alignment))
+        builders.append(("contact", ("push_true", "f_des", "contact_force_T", "surface_normal_T"), _fig_contact))
     if parabola is not None:
-        builders.append(("profile", ("p_TC",), lambda d, t: _fig_profile(d, t, parabola)))
+        builders.append(("profile", ("p_TC",), lambda d, t, o: _fig_profile(d, t, o, parabola)))
     if sphere is not None:
-        builders.append(("sphere_metric", (), lambda d, t: _fig_sphere(d, t, sphere)))
+        builders.append(("sphere_metric", (), lambda d, t, o: _fig_sphere(d, t, o, sphere)))
     if only is not None:
         builders = [b for b in builders if b[0] in only]
     figures = {}
-    for name, required, build in builders:
-        missing = [k for k in required if not data.has(k)]
-        if missing:
-            warnings.warn(f"drake_hfp.plots: log has no {', '.join(missing)}; {name}.png skipped", stacklevel=3)
-            continue
-        fig = build(data, title)
-        if fig is not None:
-            figures[name] = fig
+    with _style(size):
+        for name, required, build in builders:
+            missing = [k for k in required if not data.has(k)]
+            if missing:
+                warnings.warn(f"drake_hfp.plots: log has no {', '.join(missing)}; {name}.png skipped", stacklevel=3)
+                continue
+            fig = build(data, title, opts)
+            if fig is not None:
+                figures[name] = fig
     return figures
 
 
@@ -280,6 +397,11 @@ class _Log:
     def has(self, key: str) -> bool:
         return key in self._raw
 
+    def width(self, key: str) -> int:
+        """Columns of a per-sample array (the joints of ``tau``: never assumed to be 6)."""
+        shape = np.shape(self._raw[key])
+        return int(np.prod(shape[1:])) if len(shape) > 1 else 1
+
     def get(self, key: str, tail: tuple) -> np.ndarray:
         """Float array of shape (N, *tail), NaN-padded if shorter (missing key: all NaN)."""
         out = np.full((self.n, *tail), np.nan)
@@ -306,13 +428,43 @@ class _Log:
 # ---------------------------------------------------------------------------
 
 
-def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0), sharex=True, top_in=0.55, wspace=0.4):
-    # Fixed margins instead of a layout engine: constrained layout costs about half of each savefig.
+def _grid_shape(n: int, opts: _Options, cols: int = 3) -> tuple[int, int]:
+    """(rows, cols) for ``n`` panels: ``cols`` columns, fewer in a narrow paper figure (2 under 6 in, 1 under 2.5)."""
+    if opts.paper:
+        width = opts.size[0]
+        cols = min(cols, 1 if width < 2.5 else 2 if width < 6.0 else cols)
+    cols = max(1, min(cols, n))
+    return math.ceil(n / cols), cols
+
+
+def _new_figure(
+    rows: int,
+    cols: int,
+    name: str,
+    title: str,
+    opts: _Options,
+    *,
+    size=(12.0, 7.0),
+    sharex=True,
+    top_em=4.0,
+    wspace=0.4,
+    panels: int | None = None,
+):
+    """A figure of ``rows`` × ``cols`` panels at ``opts.size`` (else ``size``), margins in units of the font size;
+    the first ``panels`` are used, the others hidden (the lowest visible panel of a column gets the x ticks).
+
+    Fixed margins instead of a layout engine: constrained layout costs about half of each savefig. The paper
+    style has no title (a caption names the figure) and narrower margins.
+    """
+    import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # here: importing matplotlib takes ≈ 0.8 s
     from matplotlib.figure import Figure
 
-    w, h = size
-    fig = Figure(figsize=size)
+    w, h = opts.size if opts.paper else size
+    em = float(matplotlib.rcParams["font.size"]) / 72.0  # inches
+    left, right, bottom = (5.4, 1.2, 3.6) if opts.paper else (7.2, 2.2, 5.4)
+    top = (1.0 if top_em <= 4.0 else 2.2) if opts.paper else top_em
+    fig = Figure(figsize=(w, h))
     FigureCanvasAgg(fig)
     axes = fig.subplots(
         rows,
@@ -320,30 +472,51 @@ def _new_figure(rows: int, cols: int, name: str, title: str, *, size=(12.0, 7.0)
         sharex=sharex,
         squeeze=False,
         gridspec_kw=dict(
-            left=1.0 / w,
-            right=1.0 - 0.3 / w,
-            top=1.0 - top_in / h,
-            bottom=0.75 / h,
-            wspace=wspace if cols > 1 else 0.0,
-            hspace=0.12 if sharex else 0.3,
+            left=min(0.45, left * em / w),
+            right=1.0 - min(0.2, right * em / w),
+            top=1.0 - min(0.3, top * em / h),
+            bottom=min(0.35, bottom * em / h),
+            wspace=(wspace if not opts.paper else 0.55) if cols > 1 else 0.0,
+            hspace=(0.12 if not opts.paper else 0.18) if sharex else (0.3 if not opts.paper else 0.55),
         ),
     )
-    title = title.replace("$", r"\$")  # no mathtext from a run name
-    fig.suptitle(f"{title} — {name}" if title else name)
+    if panels is not None:
+        for ax in axes.ravel()[panels:]:
+            ax.set_visible(False)
+        for c in range(cols):
+            column = [ax for ax in axes[:, c] if ax.get_visible()]
+            if column:
+                column[-1].tick_params(labelbottom=True)
+    if not opts.paper:
+        title = title.replace("$", r"\$")  # no mathtext from a run name
+        fig.suptitle(f"{title} — {name}" if title else name)
     return fig, axes
 
 
-def _finish(fig: Figure, axes, ylabels, *, xlabel="time (s)"):
-    """Labels, grids, plain tick labels (no offset notation) and one legend per panel."""
-    flat = axes.ravel()
+def _bottom_panels(axes):
+    """The lowest visible panel of each column."""
+    out = []
+    for c in range(axes.shape[1]):
+        column = [ax for ax in axes[:, c] if ax.get_visible()]
+        if column:
+            out.append(column[-1])
+    return out
+
+
+def _finish(fig: Figure, axes, ylabels, *, xlabel="time (s)", panels=None):
+    """Labels, grids, plain tick labels (no offset notation) and one legend per panel.
+
+    ``panels``: the panels in the order of ``ylabels`` (default: ``axes`` row by row).
+    """
+    flat = list(axes.ravel()) if panels is None else list(panels)
     for ax, label in zip(flat, ylabels):
         ax.set_ylabel(label)
     for ax in flat:
         ax.grid(True, alpha=0.3)
         _plain_ticks(ax)
-    for ax in axes[-1]:
+    for ax in _bottom_panels(axes):
         ax.set_xlabel(xlabel)
-    _panel_legends(flat)
+    _panel_legends([ax for ax in axes.ravel() if ax.get_visible()])
     fig.align_ylabels()
     return fig
 
@@ -359,29 +532,14 @@ def _plain_ticks(ax) -> None:
 
 
 def _panel_legends(axes) -> None:
-    """A legend in each panel that has labelled lines; panels with the same entries as an earlier one have none."""
-    entries, seen = [], set()
+    """A legend in each panel that has labelled lines, where it covers the fewest points ("best"), without
+    padding the y limits; panels with the same entries as an earlier one have none."""
+    seen = set()
     for ax in axes:
         handles, labels = ax.get_legend_handles_labels()
         if labels and tuple(labels) not in seen:
             seen.add(tuple(labels))
-            entries.append((ax, (handles, labels)))
-    for ax, (handles, labels) in entries:
-        if ax.get_aspect() != "auto":  # an equal-aspect plot (the profile) keeps its limits
-            ax.legend(handles, labels, loc="best", fontsize="small", framealpha=0.85)
-            continue
-        _headroom(ax, len(labels))
-        ax.legend(handles, labels, loc="upper right", fontsize="small", framealpha=0.85)
-
-
-def _headroom(ax, entries: int) -> None:
-    """Raises the top of a linear y axis so that a legend of ``entries`` lines sits above every curve."""
-    if ax.get_yscale() != "linear":
-        return
-    height_in = ax.get_position().height * ax.figure.get_figheight()
-    share = min(0.6, (0.21 * entries + 0.2) / max(height_in, 1e-6))
-    lo, hi = ax.get_ylim()
-    ax.set_ylim(lo, lo + (hi - lo) / (1.0 - share))
+            ax.legend(handles, labels, loc="best", framealpha=0.8)
 
 
 def _min_span(ax, span: float) -> None:
@@ -392,20 +550,74 @@ def _min_span(ax, span: float) -> None:
         ax.set_ylim(mid - span / 2, mid + span / 2)
 
 
+def _transient(d: _Log, settle_time: float | None) -> np.ndarray:
+    """True on the samples just after the impact switch (:data:`_TRANSIENT`, or ``settle_time`` if shorter)."""
+    t_sw = d.impact_time()
+    if t_sw is None:
+        return np.zeros(d.n, dtype=bool)
+    span = _TRANSIENT if settle_time is None else min(_TRANSIENT, settle_time)
+    return (d.t >= t_sw) & (d.t < t_sw + span)
+
+
+def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, unit: str) -> None:
+    """y limits from the samples outside the impact transient (0.1–99.9 percentiles), when the transient's
+    peak would flatten them (the whole range over :data:`_OFF_SCALE` times theirs); the cut peak is marked with
+    a ▲ or ▼ at the panel's edge and its value written in the corner."""
+    every = np.concatenate([np.asarray(v, dtype=float).reshape(-1) for v in values])
+    steady = np.concatenate([np.asarray(v, dtype=float)[~transient].reshape(-1) for v in values])
+    every, steady = every[np.isfinite(every)], steady[np.isfinite(steady)]
+    if steady.size < 2 or every.size == 0:
+        return
+    lo, hi = np.percentile(steady, [0.1, 99.9])
+    full = float(every.max() - every.min())
+    span = float(hi - lo)
+    if span <= 0.0 or full <= _OFF_SCALE * span:
+        return
+    pad = 0.08 * span
+    ax.set_ylim(lo - pad, hi + pad)
+    notes = []
+    for sign, edge in ((1.0, hi + pad), (-1.0, lo - pad)):
+        stacked = np.stack([np.asarray(v, dtype=float) for v in values], axis=-1).reshape(d.n, -1)
+        with np.errstate(invalid="ignore"):
+            beyond = np.nanmax(sign * stacked, axis=1, initial=-np.inf) > sign * edge
+        if beyond.any():
+            k = int(np.nanargmax(np.where(beyond, np.nanmax(sign * stacked, axis=1, initial=-np.inf), -np.inf)))
+            peak = sign * float(np.nanmax(sign * stacked[k]))
+            ax.plot(
+                [d.t[k]],
+                [1.0 if sign > 0 else 0.0],
+                marker="^" if sign > 0 else "v",
+                color="tab:red",
+                linestyle="none",
+                transform=ax.get_xaxis_transform(),
+                clip_on=False,
+            )
+            notes.append(f"{'peak' if sign > 0 else 'low'} {peak:.3g} {unit} at {d.t[k]:.2f} s")
+    if notes:
+        ax.text(
+            0.01,
+            0.97,
+            "off scale: " + "; ".join(notes),
+            transform=ax.transAxes,
+            va="top",
+            ha="left",
+            fontsize="small",
+            color="tab:red",
+        )
+
+
 def _events(ax, d: _Log, *, impact=True, lost=True):
     """Impact line (first mode >= 1) and shading of contact-lost samples (mode == 2)."""
     t_sw = d.impact_time() if impact else None
     if t_sw is not None:
-        ax.axvline(t_sw, color="tab:red", linestyle=":", linewidth=1.0, label=f"impact switch (t = {t_sw:.3f} s)")
+        ax.axvline(t_sw, color="tab:red", linestyle=":", linewidth=1.0, label="impact switch")
     if lost and d.n and (d.mode == 2).any():
         _shade(ax, d, d.mode == 2, "contact lost (mode 2)", "tab:gray")
 
 
 def _shade(ax, d: _Log, mask: np.ndarray, label: str, color: str):
     # Shade each run of True samples from its first to its last sample time, plus one period.
-    m = np.concatenate([[False], mask, [False]])
-    starts = np.flatnonzero(~m[:-1] & m[1:])
-    ends = np.flatnonzero(m[:-1] & ~m[1:]) - 1
+    starts, ends = _runs(mask)
     dt = float(np.median(np.diff(d.t))) if d.n > 1 else _SAMPLE_PERIOD
     if len(starts) > 200:  # chattering: shade its envelope on the decimated grid instead
         ax.fill_between(
@@ -425,8 +637,50 @@ def _shade(ax, d: _Log, mask: np.ndarray, label: str, color: str):
         ax.axvspan(d.t[s], d.t[e] + dt, color=color, alpha=0.25, linewidth=0, label=label if i == 0 else None)
 
 
+def _dense(y: np.ndarray) -> bool:
+    """More local extrema than half of :data:`_BINS`: drawn as a line, the signal would fill the panel."""
+    y = y[np.isfinite(y)]
+    if y.size <= 2 * _BINS:
+        return False
+    slope = np.sign(np.diff(y))
+    slope = slope[slope != 0]
+    return int(np.count_nonzero(slope[1:] != slope[:-1])) > _BINS // 2
+
+
+def _bin_envelope(t: np.ndarray, y: np.ndarray, bins: int):
+    """(bin centre time, min, max, mean) of ``y`` over ``bins`` equal runs of samples (all-NaN bins: NaN)."""
+    k = math.ceil(len(t) / bins)
+    m = math.ceil(len(t) / k) * k
+    tp = np.concatenate([t, np.full(m - len(t), t[-1])]).reshape(-1, k)
+    yp = np.concatenate([y, np.full(m - len(y), np.nan)]).reshape(-1, k)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN bins (no contact) stay NaN
+        return tp.mean(axis=1), np.nanmin(yp, axis=1), np.nanmax(yp, axis=1), np.nanmean(yp, axis=1)
+
+
+def _draw(ax, t: np.ndarray, y: np.ndarray, style: dict, label: str, marker=None):
+    """A signal over sample times ``t``: its line, decimated to :data:`MAX_POINTS`; a dense one (:func:`_dense`)
+    as its mean per bin with its min–max band."""
+    if _dense(y):
+        tb, lo, hi, mean = _bin_envelope(t, y, _BINS)
+        (line,) = ax.plot(tb, mean, label=label, **style)
+        ax.fill_between(tb, lo, hi, color=line.get_color(), alpha=0.3, linewidth=0, label="min–max per bin")
+        return
+    step = max(1, math.ceil(len(t) / MAX_POINTS))
+    index = np.arange(0, len(t), step)
+    if len(t) and index[-1] != len(t) - 1:
+        index = np.append(index[:-1] if len(index) >= MAX_POINTS else index, len(t) - 1)
+    ax.plot(t[index], y[index], marker=marker, label=label, **style)
+
+
 def _plot(ax, d: _Log, y: np.ndarray, style: dict, label: str):
-    ax.plot(d.ts, d.dec(y), marker=d.marker, label=label, **style)
+    _draw(ax, d.t, y, style, label, marker=d.marker)
+
+
+def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first, last) sample index of each run of True samples."""
+    m = np.concatenate([[False], mask, [False]])
+    return np.flatnonzero(~m[:-1] & m[1:]), np.flatnonzero(m[:-1] & ~m[1:]) - 1
 
 
 # ---------------------------------------------------------------------------
@@ -434,27 +688,85 @@ def _plot(ax, d: _Log, y: np.ndarray, style: dict, label: str):
 # ---------------------------------------------------------------------------
 
 
-def _fig_pose(d: _Log, title: str):
+def _oat_panels(axes, rows: int, cols: int):
+    """The six pose panels in x, y, z, O, A, T order: row by row in 2 × 3, column by column in 3 × 2."""
+    return list(axes.ravel(order="F")) if (rows, cols) == (3, 2) else list(axes.ravel())
+
+
+def _fig_pose(d: _Log, title: str, opts: _Options):
     y, y_des = d.get("y", (6,)), d.get("y_des", (6,))
-    fig, axes = _new_figure(2, 3, "tool pose in the task frame (desired dashed, actual solid)", title)
-    for i, ax in enumerate(axes.ravel()):
+    rows, cols = _grid_shape(6, opts)
+    fig, axes = _new_figure(rows, cols, "tool pose in the task frame (desired dashed, actual solid)", title, opts)
+    panels = _oat_panels(axes, rows, cols)
+    for i, ax in enumerate(panels):
         _plot(ax, d, y_des[:, i], _DESIRED, "desired")
         _plot(ax, d, y[:, i], _ACTUAL, "actual")
         _min_span(ax, 0.01)  # 1 cm, 0.01 rad: a held coordinate is a flat line (pose_error.png has the error)
-    return _finish(fig, axes, _POSE_LABELS)
+    return _finish(fig, axes, _POSE_LABELS, panels=panels)
 
 
-def _fig_pose_error(d: _Log, title: str):
+def _fig_pose_error(d: _Log, title: str, opts: _Options):
     err = d.get("y_des", (6,)) - d.get("y", (6,))
     with np.errstate(invalid="ignore"):  # NaN rows (no data) stay NaN
         err[:, 3:] = wrap_angle(err[:, 3:])
     err *= 1e3  # mm and mrad: the errors are small
-    fig, axes = _new_figure(2, 3, "pose error y_des − y in the task frame (angles wrapped to (−π, π])", title)
-    for i, ax in enumerate(axes.ravel()):
-        _plot(ax, d, err[:, i], _ACTUAL, "error y_des − y")
+    rows, cols = _grid_shape(6, opts)
+    fig, axes = _new_figure(
+        rows, cols, "pose error y_des − y in the task frame (angles wrapped to (−π, π])", title, opts
+    )
+    panels = _oat_panels(axes, rows, cols)
+    free = not_position_controlled(opts.controller, d)
+    after = d.mode >= 1
+    transient = _transient(d, opts.settle_time)
+    for i, ax in enumerate(panels):
         ax.axhline(0.0, color="k", linewidth=0.5)
+        if i in free:
+            _plot(ax, d, np.where(after, np.nan, err[:, i]), _ACTUAL, "error y_des − y")
+            _plot(ax, d, np.where(after, err[:, i], np.nan), dict(_ACTUAL, color="0.6"), free[i])
+            ax.set_facecolor("0.95")
+            continue
+        _plot(ax, d, err[:, i], _ACTUAL, "error y_des − y")
+        _steady_ylim(ax, d, [err[:, i]], transient, "mm" if i < 3 else "mrad")
     labels = [f"error {lab.replace('(m)', '(mm)').replace('(rad)', '(mrad)')}" for lab in _POSE_LABELS]
-    return _finish(fig, axes, labels)
+    return _finish(fig, axes, labels, panels=panels)
+
+
+def not_position_controlled(controller, d: _Log) -> dict[int, str]:
+    """{pose coordinate index: why} for the coordinates of (x, y, z, O, A, T) that the controller's selection
+    leaves to force or alignment control after the impact switch.
+
+    A task hybrid (``selection``): its force-controlled task axes. A tool hybrid: the task axes the force axis
+    d (``force_axis_T``) lies mostly along (|d_i| > 1/√2, median over the samples after the switch), and the
+    OAT angles whose rate turns d rather than rolling about it (alignment; from the rate map Φ, the same
+    median). Other controllers, or none: {}.
+    """
+    kind = type(controller).__name__
+    after = np.flatnonzero(d.mode >= 1)
+    if kind == "TaskHybridConfig":
+        return {i: "force-controlled" for i, s in enumerate(controller.selection) if s == 1}
+    if kind != "ToolHybridConfig" or after.size == 0 or not d.has("force_axis_T") and not d.has("tool_z_T"):
+        return {}
+    from drake_hfp.oat import Phi
+
+    axis = d.get("force_axis_T", (3,)) if d.has("force_axis_T") else d.get("tool_z_T", (3,))
+    sample = after[:: max(1, after.size // 200)]
+    axis = axis[sample]
+    ok = np.isfinite(axis).all(axis=1)
+    if not ok.any():
+        return {}
+    axis, sample = axis[ok], sample[ok]
+    out = {i: "force-controlled" for i in range(3) if np.median(np.abs(axis[:, i])) > 1.0 / math.sqrt(2.0)}
+    oat = d.get("y", (6,))[sample, 3:]
+    tilt = np.zeros((len(sample), 3))
+    for k, (angles, a) in enumerate(zip(oat, axis)):
+        if np.isfinite(angles).all():
+            omega = Phi(angles)  # column j: angular velocity per unit rate of angle j
+            along = np.abs(a @ omega)
+            tilt[k] = np.linalg.norm(omega - np.outer(a, a @ omega), axis=0) > along
+    for j in range(3):
+        if np.median(tilt[:, j]) > 0.5:
+            out[3 + j] = "alignment-controlled"
+    return out
 
 
 def _desired_force(d: _Log, frame: str) -> np.ndarray | None:
@@ -478,36 +790,77 @@ def _desired_force(d: _Log, frame: str) -> np.ndarray | None:
     return desired
 
 
-def _fig_force(d: _Log, title: str, key: str, frame: str):
-    """−f (the tool's force on the environment) per axis of ``frame``, with the desired force dashed."""
+def _fig_force(d: _Log, title: str, opts: _Options, key: str, frame: str):
+    """−f (the tool's force on the environment) per axis of ``frame``, with the desired force dashed; y limits
+    from the steady state, the impact peak marked where it is cut."""
     f = -d.get(key, (3,))
     desired = _desired_force(d, frame)
     fig, axes = _new_figure(
-        3, 1, f"force of the tool on the environment, {frame} frame (= −{key})", title, size=(10.0, 8.0)
+        3, 1, f"force of the tool on the environment, {frame} frame (= −{key})", title, opts, size=(10.0, 8.0)
     )
+    transient = _transient(d, opts.settle_time)
     for i, ax in enumerate(axes[:, 0]):
+        shown = [f[:, i]]
         if desired is not None and np.isfinite(desired[:, i]).any():
             _plot(ax, d, desired[:, i], _DESIRED, "desired push f_des" if frame == "tool" else "desired force")
-        _plot(ax, d, f[:, i], _ACTUAL, "force of the tool on the environment")
+            shown.append(desired[:, i])
+        _plot(ax, d, f[:, i], _ACTUAL, "measured −f")
         _events(ax, d)
+        _steady_ylim(ax, d, shown, transient, "N")
     return _finish(fig, axes, [f"{frame} {a} force (N)" for a in _AXES])
 
 
-def _fig_torques(d: _Log, title: str):
-    tau = d.get("tau", (6,))
-    clipped = (np.nan_to_num(d.get("torque_clipped", ())) > 0.5) if d.has("torque_clipped") else None
-    fig, axes = _new_figure(2, 3, "commanded joint torques", title)
-    for i, ax in enumerate(axes.ravel()):
-        _plot(ax, d, tau[:, i], _ACTUAL, "commanded torque")
-        if clipped is not None and clipped.any():
-            _mark_clipped(ax, d, clipped)
-    return _finish(fig, axes, [f"τ{i + 1} (N m)" for i in range(6)])
+def _fig_torques(d: _Log, title: str, opts: _Options):
+    """Commanded torque per joint (as many as ``tau`` has columns), its limits ±τ_max, and the clipped samples
+    of the joints that were at their limit."""
+    n = d.width("tau")
+    tau = d.get("tau", (n,))
+    clipped = (np.nan_to_num(d.get("torque_clipped", ())) > 0.5) if d.has("torque_clipped") else np.zeros(d.n, bool)
+    limits = opts.torque_limits if opts.torque_limits is not None and len(opts.torque_limits) == n else None
+    at_limit = _at_limit(tau, clipped, limits)
+    rows, cols = _grid_shape(n, opts)
+    fig, axes = _new_figure(rows, cols, "commanded joint torques", title, opts, panels=n)
+    panels = list(axes.ravel())[:n]
+    for i, ax in enumerate(panels):
+        _plot(ax, d, tau[:, i], _ACTUAL, "commanded τ")
+        if limits is not None and math.isfinite(limits[i]):
+            _limit_lines(ax, limits[i])
+        if at_limit[:, i].any():
+            _mark_clipped(ax, d, at_limit[:, i])
+    return _finish(fig, axes, [f"τ{i + 1} (N m)" for i in range(n)], panels=panels)
 
 
-def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(first, last) sample index of each run of True samples."""
-    m = np.concatenate([[False], mask, [False]])
-    return np.flatnonzero(~m[:-1] & m[1:]), np.flatnonzero(m[:-1] & ~m[1:]) - 1
+def _at_limit(tau: np.ndarray, clipped: np.ndarray, limits: np.ndarray | None) -> np.ndarray:
+    """(N, n) True where a torque was clipped and joint i was the one at its limit: |τ_i| within 0.1 % of
+    ``limits[i]``, or without limits of its largest |τ| over the run (a clipped torque is held at the limit)."""
+    magnitude = np.abs(np.nan_to_num(tau))
+    if limits is None:
+        bound = magnitude.max(axis=0) if len(tau) else np.zeros(tau.shape[1])
+    else:
+        bound = np.where(np.isfinite(limits), limits, np.inf)
+    return clipped[:, None] & (magnitude >= (1.0 - 1e-3) * bound) & (bound > 0)
+
+
+def _limit_lines(ax, limit: float) -> None:
+    """±limit as grey dashed lines; the y range grows to a line within half its span, else the line's value is
+    written in the corner (off scale), so a torque far from its limit keeps its own scale."""
+    lo, hi = ax.get_ylim()
+    span, off = hi - lo, []
+    ax.axhline(limit, color="0.35", linestyle="--", linewidth=0.8, label="limit ±τ_max")
+    ax.axhline(-limit, color="0.35", linestyle="--", linewidth=0.8)
+    pad = 0.06 * span
+    if limit <= hi + 0.5 * span:
+        hi = max(hi, limit + pad)
+    else:
+        off.append(f"+{limit:.3g}")
+    if -limit >= lo - 0.5 * span:
+        lo = min(lo, -limit - pad)
+    else:
+        off.append(f"−{limit:.3g}")
+    ax.set_ylim(lo, hi)
+    if off:
+        text = f"limit {' / '.join(off)} N m off scale"
+        ax.text(0.99, 0.03, text, transform=ax.transAxes, ha="right", va="bottom", fontsize="small", color="0.35")
 
 
 def _mark_clipped(ax, d: _Log, clipped: np.ndarray) -> None:
@@ -515,7 +868,7 @@ def _mark_clipped(ax, d: _Log, clipped: np.ndarray) -> None:
     starts, ends = _runs(clipped)
     dt = float(np.median(np.diff(d.t))) if d.n > 1 else _SAMPLE_PERIOD
     span = float(d.t[-1] - d.t[0]) if d.n > 1 else dt
-    label = f"a torque clipped ({int(clipped.sum())} samples, {clipped.sum() * dt * 1e3:.0f} ms)"
+    label = f"at the limit ({int(clipped.sum())} samples, {clipped.sum() * dt * 1e3:.0f} ms)"
     if len(starts) > 200:  # chattering: its envelope on the decimated grid
         ax.fill_between(
             d.ts,
@@ -538,7 +891,7 @@ def _mark_clipped(ax, d: _Log, clipped: np.ndarray) -> None:
         linestyle="none",
         marker="v",
         color="tab:red",
-        markersize=7,
+        markersize=5,
         transform=ax.get_xaxis_transform(),
         clip_on=False,
         label=label,
@@ -546,7 +899,7 @@ def _mark_clipped(ax, d: _Log, clipped: np.ndarray) -> None:
 
 
 def _settled(d: _Log, settle_time: float | None):
-    """(start s, sample indices decimated to MAX_POINTS) of the settled window t >= t_sw + settle_time, or None."""
+    """(start s, sample indices) of the settled window t >= t_sw + settle_time, or None."""
     t_sw = d.impact_time()
     if settle_time is None or t_sw is None:
         return None
@@ -554,25 +907,24 @@ def _settled(d: _Log, settle_time: float | None):
     index = np.flatnonzero(d.t >= start)
     if index.size < 2:
         return None
-    return start, index[:: max(1, math.ceil(index.size / MAX_POINTS))]
+    return start, index
 
 
 def _plot_window(ax, d: _Log, index: np.ndarray, y: np.ndarray, style: dict, label: str):
-    ax.plot(d.t[index], y[index], label=label, **style)
+    _draw(ax, d.t[index], y[index], style, label)
 
 
 def _settled_title(ax, start: float, settle_time: float) -> None:
-    ax.set_title(
-        f"settled window, t ≥ {start:.2f} s (impact switch + settle_time {settle_time:g} s)", fontsize="medium"
-    )
+    ax.set_title(f"settled: t ≥ {start:.2f} s (impact + {settle_time:g} s)", fontsize="medium")
 
 
-def _fig_alignment(d: _Log, title: str, settle_time: float | None = 2.0):
+def _fig_alignment(d: _Log, title: str, opts: _Options):
     from drake_hfp.metrics import angle_between_deg  # the metrics' own angle (imports pydrake: not at start-up)
 
     z = d.get("tool_z_T", (3,))
     inward = -d.get("surface_normal_T", (3,))
     angle = angle_between_deg(z, inward)
+    settle_time = opts.settle_time
     settled = _settled(d, settle_time)
     rows = 5 if settled else 4
     fig, axes = _new_figure(
@@ -580,32 +932,30 @@ def _fig_alignment(d: _Log, title: str, settle_time: float | None = 2.0):
         1,
         "tool z axis against the inward surface normal −n, task frame",
         title,
+        opts,
         size=(10.0, 11.0 if settled else 9.0),
         sharex=False,
-        top_in=0.6,
+        top_em=4.3,
     )
     for ax in axes[1:4, 0]:
         ax.sharex(axes[0, 0])
     for ax in axes[:3, 0]:
         ax.tick_params(labelbottom=False)
     for i, ax in enumerate(axes[:3, 0]):
-        _plot(ax, d, inward[:, i], _DESIRED, "inward surface normal −n (n = surface_normal_T, outward)")
-        _plot(ax, d, z[:, i], _ACTUAL, "tool z axis (approach vector a)")
+        _plot(ax, d, inward[:, i], _DESIRED, "inward normal −n")
+        _plot(ax, d, z[:, i], _ACTUAL, "tool z")
     _plot(axes[3, 0], d, angle, dict(_ACTUAL, color="tab:green"), "misalignment ∠(tool z, −n)")
     for ax in axes[:4, 0]:
         _events(ax, d)
-    labels = [f"{a} component (unitless)" for a in _AXES] + ["misalignment (deg)"]
+    _steady_ylim(axes[3, 0], d, [angle], _transient(d, settle_time), "°")
+    labels = [f"{a} component" for a in _AXES] + ["misalignment (°)"]
     if settled:
         start, index = settled
-        _plot_window(
-            axes[4, 0],
-            d,
-            index,
-            angle,
-            dict(_ACTUAL, color="tab:green"),
-            f"misalignment in the settled window, t ≥ {start:.2f} s (impact switch + settle_time {settle_time:g} s)",
-        )
-        labels.append("misalignment (deg)")
+        _plot_window(axes[4, 0], d, index, angle, dict(_ACTUAL, color="tab:green"), "misalignment ∠(tool z, −n)")
+        _settled_title(axes[4, 0], start, settle_time)
+        labels.append("misalignment (°)")
+    for ax in axes[3:, 0]:
+        ax.set_xlabel("time (s)")
     return _finish(fig, axes, labels)
 
 
@@ -624,9 +974,8 @@ def _distinct_curves(curves: list[tuple[str, np.ndarray, dict]], sel: np.ndarray
     return kept
 
 
-def _fig_contact(d: _Log, title: str, settle_time: float | None = 2.0):
-    """Contact quality: push and normal force against f_des, the force axis and tilt angles, the task-plane path
-    error; with a settled window, its errors at their own scale in a second column."""
+def _contact_curves(d: _Log):
+    """(force curves, angle curves, path error (N, 3) mm or None) of contact.png: name, per-sample values, style."""
     from drake_hfp.metrics import angle_between_deg, task_plane_path_error
 
     inward = -d.get("surface_normal_T", (3,))
@@ -634,92 +983,88 @@ def _fig_contact(d: _Log, title: str, settle_time: float | None = 2.0):
     axis = d.get("force_axis_T", (3,)) if d.has("force_axis_T") else d.get("tool_z_T", (3,))
     with np.errstate(invalid="ignore"):
         normal_force = -np.sum(F * inward, axis=1)
-    f_des, push = d.get("f_des", ()), d.get("push_true", ())
-    touching = d.in_contact
-    force_curves = [
-        ("push along the force axis (ground truth)", push, _ACTUAL),
+    forces = [
+        ("push (true)", d.get("push_true", ()), _ACTUAL),
         ("normal force F·n", normal_force, dict(_ACTUAL, color="tab:purple", linestyle="-.")),
     ]
-    angles = (
-        [
-            (
-                "misalignment ∠(tool z, −n)",
-                angle_between_deg(d.get("tool_z_T", (3,)), inward),
-                dict(_ACTUAL, color="tab:green"),
-            )
-        ]
-        if d.has("tool_z_T")
-        else []
-    )
+    angles = []
+    if d.has("tool_z_T"):
+        angles.append(
+            ("∠(z, −n)", angle_between_deg(d.get("tool_z_T", (3,)), inward), dict(_ACTUAL, color="tab:green"))
+        )
     angles += [
-        ("∠(force axis, −n)", angle_between_deg(axis, inward), dict(_ACTUAL, color="tab:olive", linestyle="--")),
-        (
-            "∠(contact force, force axis)",
-            angle_between_deg(-F, axis),
-            dict(_ACTUAL, color="tab:brown", linestyle=(0, (4, 1, 1, 1))),
-        ),
+        ("∠(d, −n)", angle_between_deg(axis, inward), dict(_ACTUAL, color="tab:olive", linestyle="--")),
+        ("∠(F, d)", angle_between_deg(-F, axis), dict(_ACTUAL, color="tab:brown", linestyle=(0, (4, 1, 1, 1)))),
     ]
-    angle_curves = angles
-    forces, angles = _distinct_curves(force_curves, touching, 0.01), _distinct_curves(angle_curves, touching, 0.05)
     path = None
     if all(d.has(k) for k in ("y_des", "p_TC")):
         pose = {"y_des": d.get("y_des", (6,)), "p_TC": d.get("p_TC", (3,))}
-        path = 1e3 * np.where(touching[:, None], task_plane_path_error(pose, np.array([0.0, 0.0, 1.0])), np.nan)
+        path = 1e3 * np.where(d.in_contact[:, None], task_plane_path_error(pose, np.array([0.0, 0.0, 1.0])), np.nan)
+    return forces, angles, path
+
+
+_PATH_STYLES = (
+    ("path error along task x", dict(_ACTUAL, color="tab:blue")),
+    ("path error along task y", dict(_ACTUAL, color="tab:cyan", linestyle="--")),
+)
+
+
+def _fig_contact(d: _Log, title: str, opts: _Options):
+    """Contact quality: push and normal force against f_des, the angles of tool z (z), the force axis (d) and
+    the contact force (F), the task-plane path error; with a settled window, its errors at their own scale in
+    a second column. The whole-run panels' y limits leave the impact transient out (its peak marked)."""
+    force_curves, angle_curves, path = _contact_curves(d)
+    f_des = d.get("f_des", ())
+    forces = _distinct_curves(force_curves, d.in_contact, 0.01)
+    angles = _distinct_curves(angle_curves, d.in_contact, 0.05)
+    settle_time = opts.settle_time
     settled = _settled(d, settle_time)
     cols = 2 if settled else 1
     fig, axes = _new_figure(
         3,
         cols,
-        "contact: force, angles to the inward normal −n, the path error in the task plane",
+        "contact: force; angles of tool z, force axis d, contact force F; path error in the task plane",
         title,
+        opts,
         size=(15.0, 9.0) if settled else (10.0, 9.0),
         sharex="col",
-        top_in=0.8,
+        top_em=5.8,
         wspace=0.22,
     )
-    ax = axes[0, 0]
-    _plot(ax, d, f_des, _DESIRED, "desired push f_des")
+    transient = _transient(d, settle_time)
+    _plot(axes[0, 0], d, f_des, _DESIRED, "f_des")
     for label, y, style in forces:
-        _plot(ax, d, y, style, label)
+        _plot(axes[0, 0], d, y, style, label)
+    _steady_ylim(axes[0, 0], d, [f_des] + [y for _, y, _ in forces], transient, "N")
     for label, y, style in angles:
         _plot(axes[1, 0], d, y, style, label)
+    _steady_ylim(axes[1, 0], d, [y for _, y, _ in angles], transient, "°")
     if path is not None:
-        _plot(axes[2, 0], d, path[:, 0], dict(_ACTUAL, color="tab:blue"), "path error along task x")
-        _plot(axes[2, 0], d, path[:, 1], dict(_ACTUAL, color="tab:cyan", linestyle="--"), "path error along task y")
+        for k, (label, style) in enumerate(_PATH_STYLES):
+            _plot(axes[2, 0], d, path[:, k], style, label)
     for ax in axes[:, 0]:
         _events(ax, d)
-    labels = ["force (N)", "angle (deg)", "task-plane path error\nwhile in contact (mm)"]
+    labels = ["force (N)", "angle to −n, d (°)", "path error (mm)"]
     if settled:
         start, index = settled
         window = d.t >= start  # the curves that coincide there are drawn once
-        forces, angles = _distinct_curves(force_curves, window, 0.001), _distinct_curves(angle_curves, window, 0.05)
+        forces = _distinct_curves(force_curves, window, 0.001)
+        angles = _distinct_curves(angle_curves, window, 0.05)
         axes[0, 0].set_title("whole run", fontsize="medium")
         _settled_title(axes[0, 1], start, settle_time)
         for label, y, style in forces:
-            _plot_window(axes[0, 1], d, index, f_des - y, style, f"f_des − {label.split(' (')[0]}")
+            _plot_window(axes[0, 1], d, index, f_des - y, style, f"f_des − {label}")
         axes[0, 1].axhline(0.0, color="k", linewidth=0.5)
         for label, y, style in angles:
             _plot_window(axes[1, 1], d, index, y, style, label)
         if path is not None:
-            _plot_window(axes[2, 1], d, index, path[:, 0], dict(_ACTUAL, color="tab:blue"), "path error along task x")
-            _plot_window(
-                axes[2, 1],
-                d,
-                index,
-                path[:, 1],
-                dict(_ACTUAL, color="tab:cyan", linestyle="--"),
-                "path error along task y",
-            )
-        _finish(fig, axes, [])
-        for row, text in enumerate(labels):
-            axes[row, 0].set_ylabel(text)
-        for row, text in enumerate(["force error (N)", "angle (deg)", "path error (mm)"]):
-            axes[row, 1].set_ylabel(text)
-        return fig
+            for k, (label, style) in enumerate(_PATH_STYLES):
+                _plot_window(axes[2, 1], d, index, path[:, k], style, label)
+        labels = [lab for pair in zip(labels, ["force error (N)", "angle (°)", "path error (mm)"]) for lab in pair]
     return _finish(fig, axes, labels)
 
 
-def _fig_profile(d: _Log, title: str, parabola):
+def _fig_profile(d: _Log, title: str, opts: _Options, parabola):
     a, b, R, p = parabola
     tip = d.get("p_TC", (3,))
     cp = d.get("contact_point_T", (3,))
@@ -728,6 +1073,7 @@ def _fig_profile(d: _Log, title: str, parabola):
         1,
         f"x–z profile in the task frame: tool tip against z = {a:g} x² {'−' if b < 0 else '+'} {abs(b):g} x",
         title,
+        opts,
         size=(9.0, 7.0),
         sharex=False,
     )
@@ -739,41 +1085,36 @@ def _fig_profile(d: _Log, title: str, parabola):
     x_S = np.linspace(lo - pad, hi + pad, 400)
     curve_S = np.stack([x_S, np.zeros_like(x_S), a * x_S**2 + b * x_S], axis=1)
     curve_T = curve_S @ R.T + p
-    ax.plot(curve_T[:, 0], curve_T[:, 2], **dict(_DESIRED, color="k"), label="surface z = a x² + b x")
-    if np.isfinite(cp).any():
-        ax.plot(
-            d.dec(cp[:, 0]),
-            d.dec(cp[:, 2]),
-            color="tab:green",
-            linewidth=0.8,
-            linestyle=":",
-            marker=d.marker,
-            label="contact point",
-        )
-    ax.plot(d.dec(tip[:, 0]), d.dec(tip[:, 2]), marker=d.marker, **_ACTUAL, label="tool tip p_TC (ball centre)")
+    import matplotlib
+
+    width = 4.0 * float(matplotlib.rcParams["lines.linewidth"])
+    ax.plot(curve_T[:, 0], curve_T[:, 2], color="0.75", linewidth=width, solid_capstyle="butt", label="surface")
+    ax.plot(d.dec(tip[:, 0]), d.dec(tip[:, 2]), marker=d.marker, **_ACTUAL, label="tool tip (ball centre)")
+    if np.isfinite(cp).any():  # on top of the surface band, which it lies on
+        ax.plot(d.dec(cp[:, 0]), d.dec(cp[:, 2]), color="tab:green", marker=d.marker, label="contact point", zorder=3)
     ax.set_aspect("equal", adjustable="datalim")
     return _finish(fig, axes, ["task z (m)"], xlabel="task x (m)")
 
 
-def _fig_sphere(d: _Log, title: str, sphere):
+def _fig_sphere(d: _Log, title: str, opts: _Options, sphere):
     c, r = sphere
     tip = d.get("p_TC", (3,))
     cp = d.get("contact_point_T", (3,))
     at_origin = np.allclose(c, 0.0)
     expr = "x² + y² + z²" if at_origin else "|p − c|²"
     fig, axes = _new_figure(
-        1, 1, f"sphere metric m = {expr} against r² = {r * r:g} m²", title, size=(10.0, 5.0), sharex=False
+        1, 1, f"sphere metric m = {expr} against r² = {r * r:g} m²", title, opts, size=(10.0, 5.0), sharex=False
     )
     ax = axes[0, 0]
     has_cp = np.isfinite(cp).all(axis=1)
     m_tip = np.sum((tip - c) ** 2, axis=1)
-    ax.axhline(r * r, **dict(_DESIRED, color="k"), label=f"r² = {r * r:g} m² (surface)")
+    ax.axhline(r * r, **dict(_DESIRED, color="k"), label="r² (surface)")
     if has_cp.any():
         m = np.where(has_cp, np.sum((np.where(has_cp[:, None], cp, 0.0) - c) ** 2, axis=1), m_tip)
-        _plot(ax, d, m, _ACTUAL, "m of the contact point (tool tip where there is none)")
-        _plot(ax, d, m_tip, dict(color="tab:purple", linestyle=":", linewidth=0.8), "m of the tool tip p_TC")
+        _plot(ax, d, m, _ACTUAL, "contact point (tool tip if none)")
+        _plot(ax, d, m_tip, dict(color="tab:purple", linestyle=":"), "tool tip p_TC")
     else:
-        _plot(ax, d, m_tip, _ACTUAL, "m of the tool tip p_TC (no contact point)")
+        _plot(ax, d, m_tip, _ACTUAL, "tool tip p_TC")
     _events(ax, d)
     return _finish(fig, axes, ["m (m²)"])
 

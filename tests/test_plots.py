@@ -211,7 +211,7 @@ def test_forces_are_plotted_as_tool_on_environment():
     """Force figures plot −f_C and −f_T (the tool's push), with f_des on the tool z panel."""
     log = synthetic_log()
     figs = plots.build_figures(log)
-    label = "force of the tool on the environment"
+    label = "measured −f"
     tool_axes = figs["force_tool"].axes
     np.testing.assert_allclose(_line(tool_axes[2], label), -log["f_C"][:, 2])
     np.testing.assert_allclose(_line(tool_axes[2], "desired push f_des"), log["f_des"])
@@ -327,8 +327,8 @@ def test_contact_figure_normal_force_angles_and_path_error():
     normal_force = np.einsum("ni,ni->n", log["contact_force_T"], log["surface_normal_T"])
     np.testing.assert_allclose(_line(fig.axes[0], "normal force F·n")[touching], normal_force[touching], atol=1e-12)
     cos = np.einsum("ni,ni->n", log["tool_z_T"], -log["surface_normal_T"])
-    (angle,) = [ln for ln in fig.axes[1].get_lines() if "∠(force axis, −n)" in ln.get_label()]
-    assert angle.get_label() == "misalignment ∠(tool z, −n) = ∠(force axis, −n)"  # d = tool z: one line, both names
+    (angle,) = [ln for ln in fig.axes[1].get_lines() if "∠(d, −n)" in ln.get_label()]
+    assert angle.get_label() == "∠(z, −n) = ∠(d, −n)"  # d = tool z: one line, both names
     np.testing.assert_allclose(
         np.asarray(angle.get_ydata(), dtype=float)[touching],
         np.degrees(np.arccos(np.clip(cos, -1, 1)))[touching],
@@ -441,17 +441,42 @@ def test_one_legend_per_panel_and_no_offset_notation():
                 assert axis.get_offset_text().get_text() == "", (name, ax.get_ylabel())
 
 
-def test_clipped_torques_are_marked_at_every_run():
-    """A ▼ at the top of each panel at the start of every run of clipped samples, with the count in the label."""
+def test_clipped_torques_are_marked_on_the_joints_at_their_limit():
+    """A ▼ at the start of every run of clipped samples, with the count in the label, on the joints whose torque
+    was at its limit then; the others have none. The limits are drawn as ±τ_max lines."""
     log = synthetic_log(2000)
     clipped = np.zeros(2000)
     clipped[[100, 101, 102, 1500]] = 1.0  # two runs: 3 samples and 1 sample
     log["torque_clipped"] = clipped
-    fig = plots.build_figures(log)["torques"]
-    for ax in fig.axes:
-        (marks,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("a torque clipped")]
+    limits = np.full(6, 25.0)
+    log["tau"][clipped > 0, 3] = -25.0  # joint 4 held at its limit
+    fig = plots.build_figures(log, torque_limits=limits)["torques"]
+    for i, ax in enumerate(fig.axes):
+        marks = [ln for ln in ax.get_lines() if ln.get_label().startswith("at the limit")]
+        if i != 3:
+            assert not marks, i
+            continue
+        (marks,) = marks
         np.testing.assert_allclose(marks.get_xdata(), log["t"][[100, 1500]])
         assert marks.get_marker() == "v" and "4 samples" in marks.get_label()
+    for ax in fig.axes:
+        levels = sorted(float(ln.get_ydata()[0]) for ln in ax.get_lines() if ln.get_linestyle() == "--")
+        assert levels == [-25.0, 25.0]
+    without = plots.build_figures(log)["torques"]  # no limits given: the joint at its largest |τ| when clipped
+    marked = [i for i, ax in enumerate(without.axes) if any(ln.get_label().startswith("at the limit") for ln in ax.get_lines())]
+    assert marked == [3]
+
+
+@pytest.mark.parametrize("joints", [6, 7])
+def test_torques_have_one_panel_per_joint(joints):
+    """The torque figure reads the joint count from tau's shape (a 7-joint arm: 7 panels, no more)."""
+    log = synthetic_log(300)
+    log["tau"] = np.sin(np.outer(log["t"], np.arange(1, joints + 1))) * 20.0
+    fig = plots.build_figures(log, torque_limits=np.full(joints, 30.0), only={"torques"})["torques"]
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_ylabel() for ax in visible] == [f"τ{i + 1} (N m)" for i in range(joints)]
+    for i, ax in enumerate(visible):
+        np.testing.assert_allclose(_line(ax, "commanded τ"), log["tau"][:, i])
 
 
 @pytest.mark.parametrize("fmt,magic", [("svg", b"<?xml"), ("pdf", b"%PDF")])
