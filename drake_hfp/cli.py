@@ -124,7 +124,7 @@ def _announce_compiling(scenario) -> None:
 def _cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from drake_hfp.plots import FORMATS, check_format, make_figures
+    from drake_hfp.plots import FORMATS, check_format, make_figures, parse_size
 
     folder = pathlib.Path(args.dir)
     log_path = folder / "log.npz"
@@ -132,25 +132,50 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise DrakeHfpError(f"{folder} has no log.npz (is it a run folder?)")
     with np.load(log_path) as data:
         log = {key: data[key] for key in data.files}
-    surface, fmt, dpi, settle_time = None, "png", 100.0, 2.0
+    surface, fmt, dpi, settle_time, size, controller = None, "png", 100.0, 2.0, None, None
     if (folder / "scenario.yaml").is_file():  # the run's own surface, figure format and settled window
         from drake_hfp.scenario import load_scenario
 
         scenario = load_scenario(folder / "scenario.yaml")
         surface = scenario.surfaces[0] if scenario.surfaces else None
-        outputs = scenario.outputs
+        outputs, controller = scenario.outputs, scenario.controller
         fmt, dpi, settle_time = outputs.figure_format, outputs.figure_dpi, outputs.metrics.settle_time
+        size = tuple(outputs.figure_size) or None
     fmt = args.format or fmt
     dpi = args.dpi if args.dpi is not None else dpi
     try:
         check_format(fmt, dpi)
     except ValueError as error:
         raise DrakeHfpError(f"--dpi: {error}" if fmt in FORMATS else f"--format: {error}") from None
+    if args.size is not None:
+        try:
+            size = parse_size(args.size)
+        except ValueError as error:
+            raise DrakeHfpError(f"--size: {error}") from None
     for path in make_figures(
-        log, folder, title=folder.name, surface=surface, fmt=fmt, dpi=dpi, settle_time=settle_time
+        log,
+        folder,
+        title=folder.name,
+        surface=surface,
+        fmt=fmt,
+        dpi=dpi,
+        settle_time=settle_time,
+        size=size,
+        torque_limits=_effort_limits(np.shape(log.get("tau", ()))),
+        controller=controller,
     ):
         print(path)
     return 0
+
+
+def _effort_limits(tau_shape: tuple) -> list[float] | None:
+    """The robot's joint effort limits, N m, when the log's ``tau`` has one column per joint (else None)."""
+    from drake_hfp.robot import make_robot_plant
+
+    robot = make_robot_plant()
+    plant = robot.plant
+    limits = [plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()]
+    return limits if len(tau_shape) == 2 and tau_shape[1] == len(limits) else None
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -275,6 +300,12 @@ def make_parser() -> argparse.ArgumentParser:
     )
     plot.add_argument(
         "--dpi", type=float, help="the PNG figures' resolution (default: the run's outputs.figure_dpi, 100)"
+    )
+    plot.add_argument(
+        "--size",
+        metavar="WxH",
+        help="every figure's width and height in inches, e.g. 3.5x2.5 for one column, in the paper style "
+        "(8 pt text, thin lines, no title; default: the run's outputs.figure_size, else each figure's own)",
     )
     plot.set_defaults(func=_cmd_plot)
     info = _add_subparser(sub, "model-info", help="print the robot's joints, limits, masses and tool frames")

@@ -158,7 +158,7 @@ SIZE_RANGE = (1.0, 40.0)
 #: with a min–max band instead of a line that would fill the panel.
 _BINS = 800
 _TRANSIENT = 1.0  # s after the impact switch left out of the steady-state y limits (at most; settle_time if shorter)
-_OFF_SCALE = 1.5  # the whole range must exceed the steady range this many times to be cut
+_OFF_SCALE = 3.0  # the whole range must exceed the steady range this many times to be cut
 
 
 # ---------------------------------------------------------------------------
@@ -450,36 +450,41 @@ def _new_figure(
     wspace=0.4,
     panels: int | None = None,
 ):
-    """A figure of ``rows`` × ``cols`` panels at ``opts.size`` (else ``size``), margins in units of the font size;
-    the first ``panels`` are used, the others hidden (the lowest visible panel of a column gets the x ticks).
+    """A figure of ``rows`` × ``cols`` panels at ``opts.size`` (else ``size``); the first ``panels`` are used,
+    the others hidden (the lowest visible panel of a column gets the x ticks).
 
-    Fixed margins instead of a layout engine: constrained layout costs about half of each savefig. The paper
-    style has no title (a caption names the figure) and narrower margins.
+    At its own size: fixed margins in units of the font size (constrained layout costs about half of each
+    savefig) and a title. At a given size (the paper style): constrained layout, which fits the tick labels of
+    a small figure, and no title (a caption names the figure).
     """
     import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # here: importing matplotlib takes ≈ 0.8 s
     from matplotlib.figure import Figure
 
     w, h = opts.size if opts.paper else size
-    em = float(matplotlib.rcParams["font.size"]) / 72.0  # inches
-    left, right, bottom = (5.4, 1.2, 3.6) if opts.paper else (7.2, 2.2, 5.4)
-    top = (1.0 if top_em <= 4.0 else 2.2) if opts.paper else top_em
-    fig = Figure(figsize=(w, h))
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(
-        rows,
-        cols,
-        sharex=sharex,
-        squeeze=False,
-        gridspec_kw=dict(
-            left=min(0.45, left * em / w),
-            right=1.0 - min(0.2, right * em / w),
-            top=1.0 - min(0.3, top * em / h),
-            bottom=min(0.35, bottom * em / h),
-            wspace=(wspace if not opts.paper else 0.55) if cols > 1 else 0.0,
-            hspace=(0.12 if not opts.paper else 0.18) if sharex else (0.3 if not opts.paper else 0.55),
-        ),
-    )
+    if opts.paper:  # a small figure: the layout engine fits the labels and the legend above the panels
+        fig = Figure(figsize=(w, h), layout="constrained")
+        fig.get_layout_engine().set(w_pad=0.02, h_pad=0.02, hspace=0.02, wspace=0.02)
+        FigureCanvasAgg(fig)
+        axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
+    else:
+        em = float(matplotlib.rcParams["font.size"]) / 72.0  # inches
+        fig = Figure(figsize=(w, h))
+        FigureCanvasAgg(fig)
+        axes = fig.subplots(
+            rows,
+            cols,
+            sharex=sharex,
+            squeeze=False,
+            gridspec_kw=dict(
+                left=7.2 * em / w,
+                right=1.0 - 2.2 * em / w,
+                top=1.0 - top_em * em / h,
+                bottom=5.4 * em / h,
+                wspace=wspace if cols > 1 else 0.0,
+                hspace=0.12 if sharex else 0.3,
+            ),
+        )
     if panels is not None:
         for ax in axes.ravel()[panels:]:
             ax.set_visible(False)
@@ -509,16 +514,53 @@ def _finish(fig: Figure, axes, ylabels, *, xlabel="time (s)", panels=None):
     ``panels``: the panels in the order of ``ylabels`` (default: ``axes`` row by row).
     """
     flat = list(axes.ravel()) if panels is None else list(panels)
+    paper = fig.get_layout_engine() is not None
     for ax, label in zip(flat, ylabels):
-        ax.set_ylabel(label)
+        ax.set_ylabel(_fitted_label(fig, axes.shape[0], label) if paper else label)
     for ax in flat:
         ax.grid(True, alpha=0.3)
         _plain_ticks(ax)
     for ax in _bottom_panels(axes):
         ax.set_xlabel(xlabel)
-    _panel_legends([ax for ax in axes.ravel() if ax.get_visible()])
+    visible = [ax for ax in axes.ravel() if ax.get_visible()]
+    if fig.get_layout_engine() is not None:  # the paper style: one legend above the panels
+        _figure_legend(fig, visible)
+    else:
+        _panel_legends(visible)
     fig.align_ylabels()
     return fig
+
+
+def _fitted_label(fig: Figure, rows: int, label: str) -> str:
+    """A y label broken into lines no longer than a panel is high (a small figure's labels would run into
+    the next panel's)."""
+    import textwrap
+
+    import matplotlib
+    from matplotlib.font_manager import FontProperties
+
+    size = FontProperties(size=matplotlib.rcParams["axes.labelsize"]).get_size_in_points()
+    chars = max(6, int(72.0 * fig.get_figheight() * 0.8 / rows / (0.6 * size)))
+    return "\n".join(textwrap.fill(line, chars) for line in label.split("\n"))
+
+
+def _figure_legend(fig: Figure, axes) -> None:
+    """One legend above the panels (outside them: it covers no curve) with each entry once, in as many
+    columns as fit the figure's width."""
+    entries = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            entries.setdefault(label, handle)
+    if not entries:
+        return
+    renderer = fig.canvas.get_renderer()
+    for ncols in range(len(entries), 0, -1):
+        legend = fig.legend(
+            list(entries.values()), list(entries), loc="outside upper center", ncols=ncols, frameon=False
+        )
+        if ncols == 1 or legend.get_window_extent(renderer).width <= 0.98 * fig.bbox.width:
+            return
+        legend.remove()
 
 
 def _plain_ticks(ax) -> None:
@@ -842,25 +884,16 @@ def _at_limit(tau: np.ndarray, clipped: np.ndarray, limits: np.ndarray | None) -
 
 
 def _limit_lines(ax, limit: float) -> None:
-    """±limit as grey dashed lines; the y range grows to a line within half its span, else the line's value is
-    written in the corner (off scale), so a torque far from its limit keeps its own scale."""
+    """±limit as grey dashed lines; the y range grows to a line within half its span, so a torque far from its
+    limit keeps its own scale; then the limit is written above the panel."""
     lo, hi = ax.get_ylim()
-    span, off = hi - lo, []
+    span, pad = hi - lo, 0.06 * (hi - lo)
     ax.axhline(limit, color="0.35", linestyle="--", linewidth=0.8, label="limit ±τ_max")
     ax.axhline(-limit, color="0.35", linestyle="--", linewidth=0.8)
-    pad = 0.06 * span
-    if limit <= hi + 0.5 * span:
-        hi = max(hi, limit + pad)
-    else:
-        off.append(f"+{limit:.3g}")
-    if -limit >= lo - 0.5 * span:
-        lo = min(lo, -limit - pad)
-    else:
-        off.append(f"−{limit:.3g}")
-    ax.set_ylim(lo, hi)
-    if off:
-        text = f"limit {' / '.join(off)} N m off scale"
-        ax.text(0.99, 0.03, text, transform=ax.transAxes, ha="right", va="bottom", fontsize="small", color="0.35")
+    upper, lower = limit <= hi + 0.5 * span, -limit >= lo - 0.5 * span
+    ax.set_ylim(min(lo, -limit - pad) if lower else lo, max(hi, limit + pad) if upper else hi)
+    if not (upper and lower):
+        ax.set_title(f"limit ±{limit:.3g} N m", loc="right", fontsize="small", color="0.35", pad=2.0)
 
 
 def _mark_clipped(ax, d: _Log, clipped: np.ndarray) -> None:

@@ -114,7 +114,8 @@ def write_outputs(
     start = time.perf_counter()
     log = make_log(built, scenario)
     timing["log_s"] = time.perf_counter() - start
-    with _drawing_figures(log, tmp, scenario, title, timing, figure_processes):  # before the log's thread
+    limits = built.controller.model.effort_limits
+    with _drawing_figures(log, tmp, scenario, title, timing, figure_processes, limits):  # before the log's thread
         with saving_log(tmp / "log.npz", log, timing):
             clock = time.perf_counter()
             resolved = _resolved_yaml(scenario)
@@ -150,10 +151,13 @@ def write_outputs(
 
 
 @contextlib.contextmanager
-def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: str, timing: dict, workers):
+def _drawing_figures(
+    log: dict, tmp: pathlib.Path, scenario: Scenario, title: str, timing: dict, workers, torque_limits=None
+):
     """The figures drawn in other processes while the block runs (none without ``outputs.figures``).
 
     ``workers``: :class:`drake_hfp.figure_processes.FigureProcesses` started before the simulation (or None).
+    ``torque_limits``: the joints' effort limits, N m (torques.png draws them).
     ``timing`` gets ``figures_s``: from the start of the drawing to the last figure written.
     """
     if not scenario.outputs.figures:
@@ -171,6 +175,9 @@ def _drawing_figures(log: dict, tmp: pathlib.Path, scenario: Scenario, title: st
         fmt=outputs.figure_format,
         dpi=outputs.figure_dpi,
         settle_time=outputs.metrics.settle_time,
+        size=tuple(outputs.figure_size) or None,
+        torque_limits=torque_limits,
+        controller=scenario.controller,
     ):
         yield
     timing["figures_s"] = time.perf_counter() - start

@@ -179,6 +179,9 @@ class OutputsConfig:
     figure_format: str = "png"
     # The PNG figures' resolution, dots per inch (10 to 2400).
     figure_dpi: float = 100.0
+    # [width, height] of every figure, inches (1 to 40 each), drawn in the paper style (8 pt text, thin
+    # lines, no title), e.g. [3.5, 2.5] for one column; empty: each figure's own screen size.
+    figure_size: list[float] = dataclasses.field(default_factory=list)
     # Record the run in Meshcat and save meshcat.html.
     meshcat: bool = True
     # Show progress (simulated vs wall time) on long runs.
@@ -187,12 +190,17 @@ class OutputsConfig:
     metrics: MetricsConfig = dataclasses.field(default_factory=MetricsConfig)
 
     def validate(self) -> None:
-        from drake_hfp.plots import FORMATS
+        from drake_hfp.plots import FORMATS, check_size
 
         if self.figure_format not in FORMATS:
             raise ValueError(f"figure_format: unknown value {self.figure_format!r}; allowed: {', '.join(FORMATS)}")
         if not (math.isfinite(self.figure_dpi) and 10 <= self.figure_dpi <= 2400):
             raise ValueError(f"figure_dpi: must be a number in [10, 2400] (dots per inch); got {self.figure_dpi}")
+        if self.figure_size:
+            try:
+                check_size(self.figure_size)
+            except ValueError as error:
+                raise ValueError(f"figure_size: {error}") from None
 
 
 @dataclasses.dataclass

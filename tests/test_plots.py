@@ -463,7 +463,11 @@ def test_clipped_torques_are_marked_on_the_joints_at_their_limit():
         levels = sorted(float(ln.get_ydata()[0]) for ln in ax.get_lines() if ln.get_linestyle() == "--")
         assert levels == [-25.0, 25.0]
     without = plots.build_figures(log)["torques"]  # no limits given: the joint at its largest |τ| when clipped
-    marked = [i for i, ax in enumerate(without.axes) if any(ln.get_label().startswith("at the limit") for ln in ax.get_lines())]
+    marked = [
+        i
+        for i, ax in enumerate(without.axes)
+        if any(ln.get_label().startswith("at the limit") for ln in ax.get_lines())
+    ]
     assert marked == [3]
 
 
