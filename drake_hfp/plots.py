@@ -158,6 +158,7 @@ SIZE_RANGE = (1.0, 40.0)
 #: with a min–max band instead of a line that would fill the panel.
 _BINS = 800
 _TRANSIENT = 1.0  # s after the impact switch left out of the steady-state y limits (at most; settle_time if shorter)
+_SHARE = 0.25  # a pose coordinate with more than this share along the force axis is not position-controlled
 _OFF_SCALE = 3.0  # the whole range must exceed the steady range this many times to be cut
 
 
@@ -449,6 +450,7 @@ def _new_figure(
     top_em=4.0,
     wspace=0.4,
     panels: int | None = None,
+    hspace: float | None = None,
 ):
     """A figure of ``rows`` × ``cols`` panels at ``opts.size`` (else ``size``); the first ``panels`` are used,
     the others hidden (the lowest visible panel of a column gets the x ticks).
@@ -482,7 +484,7 @@ def _new_figure(
                 top=1.0 - top_em * em / h,
                 bottom=5.4 * em / h,
                 wspace=wspace if cols > 1 else 0.0,
-                hspace=0.12 if sharex else 0.3,
+                hspace=hspace if hspace is not None else 0.12 if sharex else 0.3,
             ),
         )
     if panels is not None:
@@ -604,7 +606,7 @@ def _transient(d: _Log, settle_time: float | None) -> np.ndarray:
 def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, unit: str) -> None:
     """y limits from the samples outside the impact transient (0.1–99.9 percentiles), when the transient's
     peak would flatten them (the whole range over :data:`_OFF_SCALE` times theirs); the cut peak is marked with
-    a ▲ or ▼ at the panel's edge and its value written in the corner."""
+    a ▲ or ▼ at the panel's edge, its value in the legend."""
     every = np.concatenate([np.asarray(v, dtype=float).reshape(-1) for v in values])
     steady = np.concatenate([np.asarray(v, dtype=float)[~transient].reshape(-1) for v in values])
     every, steady = every[np.isfinite(every)], steady[np.isfinite(steady)]
@@ -617,14 +619,14 @@ def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, u
         return
     pad = 0.08 * span
     ax.set_ylim(lo - pad, hi + pad)
-    notes = []
+    stacked = np.stack([np.asarray(v, dtype=float).reshape(d.n, -1) for v in values], axis=1).reshape(d.n, -1)
     for sign, edge in ((1.0, hi + pad), (-1.0, lo - pad)):
-        stacked = np.stack([np.asarray(v, dtype=float) for v in values], axis=-1).reshape(d.n, -1)
-        with np.errstate(invalid="ignore"):
-            beyond = np.nanmax(sign * stacked, axis=1, initial=-np.inf) > sign * edge
-        if beyond.any():
-            k = int(np.nanargmax(np.where(beyond, np.nanmax(sign * stacked, axis=1, initial=-np.inf), -np.inf)))
-            peak = sign * float(np.nanmax(sign * stacked[k]))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows
+            extreme = np.nanmax(sign * stacked, axis=1)
+        extreme = np.where(np.isfinite(extreme), extreme, -np.inf)
+        if extreme.max() > sign * edge:
+            k = int(np.argmax(extreme))
             ax.plot(
                 [d.t[k]],
                 [1.0 if sign > 0 else 0.0],
@@ -633,19 +635,8 @@ def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, u
                 linestyle="none",
                 transform=ax.get_xaxis_transform(),
                 clip_on=False,
+                label=f"{sign * extreme[k]:.3g}{'' if unit == '°' else ' '}{unit} off scale",
             )
-            notes.append(f"{'peak' if sign > 0 else 'low'} {peak:.3g} {unit} at {d.t[k]:.2f} s")
-    if notes:
-        ax.text(
-            0.01,
-            0.97,
-            "off scale: " + "; ".join(notes),
-            transform=ax.transAxes,
-            va="top",
-            ha="left",
-            fontsize="small",
-            color="tab:red",
-        )
 
 
 def _events(ax, d: _Log, *, impact=True, lost=True):
@@ -679,14 +670,21 @@ def _shade(ax, d: _Log, mask: np.ndarray, label: str, color: str):
         ax.axvspan(d.t[s], d.t[e] + dt, color=color, alpha=0.25, linewidth=0, label=label if i == 0 else None)
 
 
-def _dense(y: np.ndarray) -> bool:
-    """More local extrema than half of :data:`_BINS`: drawn as a line, the signal would fill the panel."""
-    y = y[np.isfinite(y)]
-    if y.size <= 2 * _BINS:
+def _dense(t: np.ndarray, y: np.ndarray) -> bool:
+    """More local extrema than half of :data:`_BINS`, and a min–max range per bin over 2 % of the signal's
+    range in a tenth of the bins at least: drawn as a line, the signal would fill the panel (rounding noise alone does not)."""
+    finite = np.isfinite(y)
+    if np.count_nonzero(finite) <= 2 * _BINS:
         return False
-    slope = np.sign(np.diff(y))
+    slope = np.sign(np.diff(y[finite]))
     slope = slope[slope != 0]
-    return int(np.count_nonzero(slope[1:] != slope[:-1])) > _BINS // 2
+    if int(np.count_nonzero(slope[1:] != slope[:-1])) <= _BINS // 2:
+        return False
+    _, lo, hi, _ = _bin_envelope(t, y, _BINS)
+    lo_all, hi_all = np.percentile(y[finite], [0.1, 99.9])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return bool(np.nanpercentile(hi - lo, 90) > 0.02 * (hi_all - lo_all))
 
 
 def _bin_envelope(t: np.ndarray, y: np.ndarray, bins: int):
@@ -700,12 +698,22 @@ def _bin_envelope(t: np.ndarray, y: np.ndarray, bins: int):
         return tp.mean(axis=1), np.nanmin(yp, axis=1), np.nanmax(yp, axis=1), np.nanmean(yp, axis=1)
 
 
+def _running_mean(y: np.ndarray, width: int) -> np.ndarray:
+    """Mean over ``width`` neighbouring values (fewer at the ends and beside NaNs, which stay NaN)."""
+    finite = np.isfinite(y)
+    kernel = np.ones(width)
+    total = np.convolve(np.where(finite, y, 0.0), kernel, mode="same")
+    count = np.convolve(finite.astype(float), kernel, mode="same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(finite, total / count, np.nan)
+
+
 def _draw(ax, t: np.ndarray, y: np.ndarray, style: dict, label: str, marker=None):
     """A signal over sample times ``t``: its line, decimated to :data:`MAX_POINTS`; a dense one (:func:`_dense`)
-    as its mean per bin with its min–max band."""
-    if _dense(y):
+    as its min–max band over :data:`_BINS` bins and its mean (per bin, averaged over 9 bins)."""
+    if _dense(t, y):
         tb, lo, hi, mean = _bin_envelope(t, y, _BINS)
-        (line,) = ax.plot(tb, mean, label=label, **style)
+        (line,) = ax.plot(tb, _running_mean(mean, 9), label=label, **style)
         ax.fill_between(tb, lo, hi, color=line.get_color(), alpha=0.3, linewidth=0, label="min–max per bin")
         return
     step = max(1, math.ceil(len(t) / MAX_POINTS))
@@ -766,8 +774,8 @@ def _fig_pose_error(d: _Log, title: str, opts: _Options):
             _plot(ax, d, np.where(after, np.nan, err[:, i]), _ACTUAL, "error y_des − y")
             _plot(ax, d, np.where(after, err[:, i], np.nan), dict(_ACTUAL, color="0.6"), free[i])
             ax.set_facecolor("0.95")
-            continue
-        _plot(ax, d, err[:, i], _ACTUAL, "error y_des − y")
+        else:
+            _plot(ax, d, err[:, i], _ACTUAL, "error y_des − y")
         _steady_ylim(ax, d, [err[:, i]], transient, "mm" if i < 3 else "mrad")
     labels = [f"error {lab.replace('(m)', '(mm)').replace('(rad)', '(mrad)')}" for lab in _POSE_LABELS]
     return _finish(fig, axes, labels, panels=panels)
@@ -777,10 +785,10 @@ def not_position_controlled(controller, d: _Log) -> dict[int, str]:
     """{pose coordinate index: why} for the coordinates of (x, y, z, O, A, T) that the controller's selection
     leaves to force or alignment control after the impact switch.
 
-    A task hybrid (``selection``): its force-controlled task axes. A tool hybrid: the task axes the force axis
-    d (``force_axis_T``) lies mostly along (|d_i| > 1/√2, median over the samples after the switch), and the
-    OAT angles whose rate turns d rather than rolling about it (alignment; from the rate map Φ, the same
-    median). Other controllers, or none: {}.
+    A task hybrid (``selection``): its force-controlled task axes. A tool hybrid: the task axes with a share of
+    the force axis d (``force_axis_T``; |d_i| > :data:`_SHARE`, median over the samples after the switch), and
+    the OAT angles whose rate turns d by more than that share of it (the alignment's; from the rate map Φ,
+    the same median): on a curved surface both x and z mix force and position. Other controllers, or none: {}.
     """
     kind = type(controller).__name__
     after = np.flatnonzero(d.mode >= 1)
@@ -797,14 +805,14 @@ def not_position_controlled(controller, d: _Log) -> dict[int, str]:
     if not ok.any():
         return {}
     axis, sample = axis[ok], sample[ok]
-    out = {i: "force-controlled" for i in range(3) if np.median(np.abs(axis[:, i])) > 1.0 / math.sqrt(2.0)}
+    out = {i: "force-controlled" for i in range(3) if np.median(np.abs(axis[:, i])) > _SHARE}
     oat = d.get("y", (6,))[sample, 3:]
     tilt = np.zeros((len(sample), 3))
     for k, (angles, a) in enumerate(zip(oat, axis)):
         if np.isfinite(angles).all():
             omega = Phi(angles)  # column j: angular velocity per unit rate of angle j
-            along = np.abs(a @ omega)
-            tilt[k] = np.linalg.norm(omega - np.outer(a, a @ omega), axis=0) > along
+            turning = np.linalg.norm(omega - np.outer(a, a @ omega), axis=0)  # the part that turns d
+            tilt[k] = turning > _SHARE * np.linalg.norm(omega, axis=0)
     for j in range(3):
         if np.median(tilt[:, j]) > 0.5:
             out[3 + j] = "alignment-controlled"
@@ -861,10 +869,12 @@ def _fig_torques(d: _Log, title: str, opts: _Options):
     limits = opts.torque_limits if opts.torque_limits is not None and len(opts.torque_limits) == n else None
     at_limit = _at_limit(tau, clipped, limits)
     rows, cols = _grid_shape(n, opts)
+    transient = _transient(d, opts.settle_time)
     fig, axes = _new_figure(rows, cols, "commanded joint torques", title, opts, panels=n)
     panels = list(axes.ravel())[:n]
     for i, ax in enumerate(panels):
         _plot(ax, d, tau[:, i], _ACTUAL, "commanded τ")
+        _steady_ylim(ax, d, [tau[:, i]], transient, "N m")
         if limits is not None and math.isfinite(limits[i]):
             _limit_lines(ax, limits[i])
         if at_limit[:, i].any():
@@ -969,6 +979,7 @@ def _fig_alignment(d: _Log, title: str, opts: _Options):
         size=(10.0, 11.0 if settled else 9.0),
         sharex=False,
         top_em=4.3,
+        hspace=0.45,
     )
     for ax in axes[1:4, 0]:
         ax.sharex(axes[0, 0])
