@@ -620,6 +620,7 @@ def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, u
     pad = 0.08 * span
     ax.set_ylim(lo - pad, hi + pad)
     stacked = np.stack([np.asarray(v, dtype=float).reshape(d.n, -1) for v in values], axis=1).reshape(d.n, -1)
+    cut = []
     for sign, edge in ((1.0, hi + pad), (-1.0, lo - pad)):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows
@@ -627,16 +628,20 @@ def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, u
         extreme = np.where(np.isfinite(extreme), extreme, -np.inf)
         if extreme.max() > sign * edge:
             k = int(np.argmax(extreme))
-            ax.plot(
-                [d.t[k]],
-                [1.0 if sign > 0 else 0.0],
-                marker="^" if sign > 0 else "v",
-                color="tab:red",
-                linestyle="none",
-                transform=ax.get_xaxis_transform(),
-                clip_on=False,
-                label=f"{sign * extreme[k]:.3g}{'' if unit == '°' else ' '}{unit} off scale",
-            )
+            cut.append((d.t[k], 1.0 if sign > 0 else 0.0, "^" if sign > 0 else "v", f"{sign * extreme[k]:.3g}"))
+    for i, (t, y, marker, _) in enumerate(cut):
+        text = " / ".join(value for *_, value in cut)
+        label = f"off scale: {text}{'' if unit == '°' else ' '}{unit}" if i == 0 else None
+        ax.plot(
+            [t],
+            [y],
+            marker=marker,
+            color="tab:red",
+            linestyle="none",
+            transform=ax.get_xaxis_transform(),
+            clip_on=False,
+            label=label,
+        )
 
 
 def _events(ax, d: _Log, *, impact=True, lost=True):
@@ -672,7 +677,7 @@ def _shade(ax, d: _Log, mask: np.ndarray, label: str, color: str):
 
 def _dense(t: np.ndarray, y: np.ndarray) -> bool:
     """More local extrema than half of :data:`_BINS`, and a min–max range per bin over 2 % of the signal's
-    range in a tenth of the bins at least: drawn as a line, the signal would fill the panel (rounding noise alone does not)."""
+    2–98 percentile range in a tenth of the bins at least: drawn as a line, the signal would fill the panel (rounding noise alone does not)."""
     finite = np.isfinite(y)
     if np.count_nonzero(finite) <= 2 * _BINS:
         return False
@@ -681,7 +686,7 @@ def _dense(t: np.ndarray, y: np.ndarray) -> bool:
     if int(np.count_nonzero(slope[1:] != slope[:-1])) <= _BINS // 2:
         return False
     _, lo, hi, _ = _bin_envelope(t, y, _BINS)
-    lo_all, hi_all = np.percentile(y[finite], [0.1, 99.9])
+    lo_all, hi_all = np.percentile(y[finite], [2.0, 98.0])  # without a short impact peak
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         return bool(np.nanpercentile(hi - lo, 90) > 0.02 * (hi_all - lo_all))
@@ -869,12 +874,10 @@ def _fig_torques(d: _Log, title: str, opts: _Options):
     limits = opts.torque_limits if opts.torque_limits is not None and len(opts.torque_limits) == n else None
     at_limit = _at_limit(tau, clipped, limits)
     rows, cols = _grid_shape(n, opts)
-    transient = _transient(d, opts.settle_time)
     fig, axes = _new_figure(rows, cols, "commanded joint torques", title, opts, panels=n)
     panels = list(axes.ravel())[:n]
     for i, ax in enumerate(panels):
-        _plot(ax, d, tau[:, i], _ACTUAL, "commanded τ")
-        _steady_ylim(ax, d, [tau[:, i]], transient, "N m")
+        _plot(ax, d, tau[:, i], _ACTUAL, "commanded τ")  # the whole range: how near the peaks come to the limit
         if limits is not None and math.isfinite(limits[i]):
             _limit_lines(ax, limits[i])
         if at_limit[:, i].any():

@@ -48,3 +48,8 @@ labels:
   segment_3.force_error_max_N: "max force error during the slide (N)"
   segment_3.normal_force_error_max_N: "max true normal-force error during the slide (N)"
   segment_3.path_error_max_m: "max task-plane path error during the slide (m)"
+# legend names of the varied values
+value_labels:
+  surfaces[0].relief.concave: {true: "concave", false: "convex"}
+  trajectory[3].max_speed: {0.02: "2 cm/s", 0.04: "4 cm/s"}
+  ball.friction+surfaces[0].material.friction: {0.0: "no friction", 0.5: "friction μ = 0.5"}

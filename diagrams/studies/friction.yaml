@@ -3,7 +3,7 @@
 # itself), with and without the controller's normal-force estimator. Shortened
 # to the approach, the hold on the 71.6° slope to 10 s and 12 s of the slide
 # toward the nadir (about 0.035 m/s); window_0 is the slide after its start.
-description: "parabola: alignment and normal-force error vs friction, with and without the estimator"
+description: "parabola: alignment and normal-force error vs friction, estimator on/off"
 scenario: parabola
 overrides:
   - duration=22.0
@@ -32,3 +32,6 @@ labels:
   controller.friction_estimator.enabled: "friction estimator"
   window_0.misalignment_rms_deg: "RMS misalignment during the slide, 12-22 s (°)"
   window_0.normal_force_error_rms_N: "RMS normal-force error during the slide, 12-22 s (N)"
+# legend names of the varied values
+value_labels:
+  controller.friction_estimator.enabled: {true: "friction estimator on", false: "friction estimator off"}

@@ -3,7 +3,7 @@
 # uniform in [0.8, 1.2], and the tool's mass factor likewise; 60 draws, fixed
 # seed. Shortened as in stiffness.yaml: approach, hold on the slope to 7 s, the
 # first 6 s of the slide (13 s per point).
-description: "parabola: force error and alignment under +-20 % mass errors of the controller's model"
+description: "parabola: errors vs ±20 % mass errors in the controller's model"
 scenario: parabola
 overrides:
   - duration=13.0

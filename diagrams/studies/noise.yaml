@@ -44,3 +44,6 @@ labels:
   force_error_max_N: "max force error, settled (N)"
   misalignment_max_deg: "max misalignment, settled (°)"
   position_error_rms_m: "RMS position error (m)"
+# legend names of the varied values
+value_labels:
+  sensor.cutoff_hz: {0.0: "no low-pass", 300.0: "low-pass 300 Hz", 100.0: "low-pass 100 Hz", 30.0: "low-pass 30 Hz"}

@@ -3,7 +3,7 @@
 # contact stiffness), for three proportional force gains Kpf. Shortened to the
 # approach (impact t_sw ≈ 1.6 s), a hold on the 71.6° slope to 7 s and the first
 # 6 s of the slide toward the nadir: 13 s per point.
-description: "parabola: force error and alignment vs the ball's modulus (1e5-1e8 Pa) and Kpf"
+description: "parabola: force error and alignment vs ball modulus and Kpf"
 scenario: parabola
 overrides:
   - duration=13.0

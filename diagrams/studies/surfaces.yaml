@@ -48,3 +48,7 @@ labels:
   segment_3.misalignment_rms_deg: "RMS misalignment during the slide (°)"
   segment_3.force_error_max_N: "max force error during the slide (N)"
   segment_3.path_error_max_m: "max task-plane path error during the slide (m)"
+# legend names of the varied values
+value_labels:
+  trajectory[3].max_speed: {0.05: "5 cm/s"}
+  surfaces[0].relief.amplitude: {0.02: "A = 2 cm"}

@@ -3,7 +3,7 @@
 # t_sw) against the soft transition (approach speed from the expected
 # stiffness 2e4 N/m for 0.5 N overshoot, 0.3 s impedance phase), for a ball
 # softer and stiffer than the default 1 MPa (the table is rigid).
-description: "table: impact overshoot and force settling, hard switch vs soft transition, vs ball stiffness"
+description: "table: impact overshoot, settling: hard switch vs soft transition"
 scenario: table_tool_hybrid
 overrides:
   - duration=4.0
@@ -30,3 +30,6 @@ labels:
   controller.approach.enabled: "soft transition (speed-limited approach)"
   impact_overshoot_N: "impact overshoot over f_des (N)"
   force_settle_time_s: "force settling time after the first contact (s)"
+# legend names of the varied values
+value_labels:
+  controller.approach.enabled: {true: "soft transition", false: "hard switch"}

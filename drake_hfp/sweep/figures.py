@@ -2,7 +2,6 @@
 
 import math
 import pathlib
-import textwrap
 
 from drake_hfp.plots import save_figure  # matplotlib itself is imported when a figure is drawn
 from drake_hfp.sweep.points import columns_of
@@ -49,52 +48,87 @@ def _label(key: str, labels: dict, metric: bool = False) -> str:
     return labels.get(key) or (metric_label(key) if metric else key)
 
 
-def _value_text(key: str, value, labels: dict) -> str:
-    """'surface following on', 'peak slide speed (m/s) = 0.05': a group's or a selection's value."""
+def _value_text(key: str, value, labels: dict, value_labels: dict | None = None) -> str:
+    """'convex' (``value_labels``), 'surface following on', 'peak slide speed (m/s) = 0.05': a group's or a
+    selection's value."""
+    for known, text in (value_labels or {}).get(key, {}).items():
+        if _same_value(known, value):
+            return text
     if isinstance(value, bool) and key in labels:
         return f"{labels[key]} {'on' if value else 'off'}"
     return f"{_label(key, labels)} = {value}"
 
 
+def _same_value(known, value) -> bool:
+    """A value_labels key (as YAML read it: true, 0.5, or text) names this summary value: the same boolean,
+    the same number (1 and 1.0, never True), or the same text ("true" for True)."""
+    if isinstance(known, str):
+        return known.lower() == str(value).lower()
+    if isinstance(known, bool) or isinstance(value, bool):
+        return type(known) is type(value) and known == value
+    numbers = all(isinstance(v, (int, float)) for v in (known, value))
+    return numbers and float(known) == float(value)
+
+
+def _one_line_title(fig, ax, text: str, size_pt: float) -> None:
+    """``text`` as the title, cut at a word (with an ellipsis) until it fits one line of the figure's width."""
+    renderer = fig.canvas.get_renderer()
+    words = text.split()
+    for n in range(len(words), 0, -1):
+        title = ax.set_title(" ".join(words[:n]) + (" …" if n < len(words) else ""), fontsize=size_pt)
+        if n == 1 or title.get_window_extent(renderer).width <= 0.88 * fig.bbox.width:
+            return
+
+
 def summary_figure(
-    rows: list[dict], fig_spec: SweepFigure, title: str, *, joined: bool = True, labels: dict | None = None
+    rows: list[dict],
+    fig_spec: SweepFigure,
+    title: str,
+    *,
+    joined: bool = True,
+    labels: dict | None = None,
+    value_labels: dict | None = None,
 ):
     """A matplotlib Figure (Agg canvas, no pyplot): y against x, one set of points per group_by value.
 
     Completed points are dots, joined in x order when ``joined`` (a grid key)
     and the x values of the group are distinct; aborted points are crosses;
     error points (no metrics) are left out. ``labels``: the sweep file's
-    ``labels`` (column or metric key -> text with units).
+    ``labels`` (column or metric key -> text with units); ``value_labels``: its
+    ``value_labels`` (column -> {value: legend text}). The title is one line:
+    ``title`` and the selection (``where``), cut to the figure's width.
     """
     labels = labels or {}
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6.4, 4.2))
+    fig = Figure(figsize=(6.4, 4.2), layout="constrained")  # the layout fits long tick labels and the legend
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     rows = [r for r in rows if all(r.get(key) == value for key, value in fig_spec.where.items())]
     keys = ([fig_spec.group_by] if fig_spec.group_by else []) + list(fig_spec.group_by_also)
     groups = list(dict.fromkeys(tuple(row.get(k) for k in keys) for row in rows))
+    any_aborted = False
     for group in groups:
         members = [r for r in rows if tuple(r.get(k) for k in keys) == group]
         members.sort(key=lambda r: _as_float(r.get(fig_spec.x)))
         done = [r for r in members if r["status"] == "completed"]
         x = [_as_float(r.get(fig_spec.x)) for r in done]
         y = [_as_float(r.get(fig_spec.y)) for r in done]
-        label = ", ".join(_value_text(k, v, labels) for k, v in zip(keys, group)) if keys else None
+        label = ", ".join(_value_text(k, v, labels, value_labels) for k, v in zip(keys, group)) if keys else None
         style = "o-" if joined and len(set(x)) == len(x) else "o"
         (line,) = ax.plot(x, y, style, ms=4, label=label)
-        aborted = [r for r in members if r["status"] == "aborted"]
-        if aborted:
+        aborted = [r for r in members if r["status"] == "aborted" and math.isfinite(_as_float(r.get(fig_spec.y)))]
+        if aborted:  # in the group's colour; one legend entry for every group's
             ax.plot(
                 [_as_float(r.get(fig_spec.x)) for r in aborted],
                 [_as_float(r.get(fig_spec.y)) for r in aborted],
                 "x",
                 color=line.get_color(),
                 ms=7,
-                label=f"{label + ', ' if label else ''}aborted",
+                label="_aborted",
             )
+            any_aborted = True
     if fig_spec.logx:
         ax.set_xscale("log")
     if fig_spec.logy:
@@ -104,17 +138,15 @@ def summary_figure(
     for axis, log in (("x", fig_spec.logx), ("y", fig_spec.logy)):
         if not log:  # no offset notation ("+2e-1") on a linear axis
             ax.ticklabel_format(axis=axis, style="plain", useOffset=False)
-    where = ", ".join(_value_text(k, v, labels) for k, v in fig_spec.where.items())
-    ax.set_title(textwrap.fill(title + (f" ({where})" if where else ""), 78), fontsize=9)
+    where = ", ".join(_value_text(k, v, labels, value_labels) for k, v in fig_spec.where.items())
+    _one_line_title(fig, ax, f"{title} ({where})" if where else title, 9.0)
     ax.grid(True, alpha=0.3)
+    if any_aborted:
+        ax.plot([], [], "x", color="0.4", ms=7, label="aborted (× in the group's colour)")
     handles, labels = ax.get_legend_handles_labels()
-    height = 4.2 + LEGEND_LINE_IN * len(labels)  # the legend below the axes, one line per entry: it covers no point
-    fig.set_size_inches(6.4, height)
+    fig.set_size_inches(6.4, 4.2 + LEGEND_LINE_IN * len(labels))  # the legend below the axes: it covers no point
     if handles:
-        fig.legend(handles, labels, loc="lower center", fontsize=8, frameon=False)
-    fig.subplots_adjust(
-        left=0.14, right=0.97, bottom=(0.55 + LEGEND_LINE_IN * len(labels)) / height, top=1.0 - 0.42 / height
-    )
+        fig.legend(handles, labels, loc="outside lower center", fontsize=8, frameon=False)
     return fig
 
 
@@ -139,9 +171,10 @@ def write_figures(
         fig = summary_figure(
             rows,
             fig_spec,
-            f"{sweep.name}: {sweep.spec.description}",
+            sweep.name if fig_spec.where else f"{sweep.name}: {sweep.spec.description}",
             joined=fig_spec.x in grid_columns,
             labels=sweep.spec.labels,
+            value_labels=sweep.spec.value_labels,
         )
         save_figure(fig, path, fmt, dpi)
         paths.append(path)

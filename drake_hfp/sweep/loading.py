@@ -115,6 +115,14 @@ def check_figures(spec: SweepSpec, varied_columns: list[str]) -> None:
                 f"labels.{key}: not a varied column or a metric of the sweep; "
                 f"varied: {', '.join(varied_columns) or 'none'}; metrics: {', '.join(spec.metrics)}"
             )
+    for key, names in spec.value_labels.items():
+        if key not in varied_columns:
+            raise ValueError(
+                f"value_labels.{key}: not a varied column of the sweep; varied: {', '.join(varied_columns) or 'none'}"
+            )
+        for value, text in names.items():
+            if not isinstance(text, str) or not text:
+                raise ValueError(f"value_labels.{key}.{value}: expected a label text; got {text!r}")
     names = [figure_name(fig) for fig in spec.figures]
     if len(set(names)) != len(names):
         raise ValueError(f"figures: two figures have the same file name; give them a name: {names}")

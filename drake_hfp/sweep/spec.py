@@ -129,6 +129,10 @@ class SweepSpec:
     # e.g. {"trajectory[3].max_speed": "peak slide speed (m/s)"}. A metric without one is named from its key
     # (its unit from the key's suffix); a varied column without one keeps its key.
     labels: dict[str, str] = dataclasses.field(default_factory=dict)
+    # Legend names of a varied column's values: column -> {value: text}, e.g. {"surfaces[0].relief.concave":
+    # {true: "concave", false: "convex"}} (the keys as YAML reads them: true, 0.5, or quoted text). A value
+    # without one reads "<label> on/off" (a boolean) or "<label> = <value>".
+    value_labels: dict[str, dict[str, str]] = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass
