@@ -576,11 +576,15 @@ def _plain_ticks(ax) -> None:
 
 
 def _panel_legends(axes) -> None:
-    """A legend in each panel that has labelled lines, where it covers the fewest points ("best"), without
-    padding the y limits; panels with the same entries as an earlier one have none."""
+    """A legend in each panel that has labelled lines (each label once: one "min–max per bin" for all its bands),
+    where it covers the fewest points ("best"), without padding the y limits; panels with the same entries as an
+    earlier one have none."""
     seen = set()
     for ax in axes:
-        handles, labels = ax.get_legend_handles_labels()
+        entries = {}
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            entries.setdefault(label, handle)  # each label once, with its first handle
+        labels, handles = list(entries), list(entries.values())
         if labels and tuple(labels) not in seen:
             seen.add(tuple(labels))
             ax.legend(handles, labels, loc="best", framealpha=0.8)
