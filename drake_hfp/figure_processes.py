@@ -149,7 +149,8 @@ def drawing_figures(
     in the children.
 
     Args:
-        log, out_dir, **kwargs: as :func:`make_figures` (``kind``, ``title``, ``surface``).
+        log, out_dir, **kwargs: as :func:`make_figures` (``kind``, ``title``, ``surface``, ``size``,
+            ``torque_limits``, ``controller``; picklable, for the processes).
         processes: how many processes to fork now (default: the CPUs this process may use, at most 2).
         workers: processes started earlier; they draw instead (and are used up).
     """

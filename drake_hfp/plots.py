@@ -10,7 +10,10 @@ Figures (file name: content):
 
 * ``pose.png``: desired (dashed) and actual (solid) x, y, z (m) and O, A, T
   (rad) of the tool in the task frame T (thesis Fig. 5.1, 5.15, 5.25, 5.34).
-* ``pose_error.png``: y_des − y in mm and mrad, angles wrapped to (−π, π] (Fig. 5.3, 5.17).
+* ``pose_error.png``: y_des − y in mm and mrad, angles wrapped to (−π, π] (Fig. 5.3, 5.17);
+  the coordinates the controller's selection does not control by position after the impact
+  switch (:func:`not_position_controlled`) are drawn grey on a grey panel, labelled
+  "force-controlled" or "alignment-controlled".
 * ``force_task.png``: the force **the tool exerts on the environment**, −f_T,
   in T, with the desired force f_des along the controlled axis (dashed, from
   ``f_des_T``; hybrid controllers only) (Fig. 5.13, 5.21, 5.26, 5.35). The
@@ -22,25 +25,38 @@ Figures (file name: content):
   set) (Fig. 5.22, 5.27, 5.36); a vertical line marks the impact switch
   (first sample with mode ≥ 1) and shading the samples with mode == 2
   (contact lost).
-* ``torques.png``: commanded joint torques; every stretch where a torque was
-  clipped is a red band (at least 0.5 % of the run wide) with a ▼ at the top.
+* ``torques.png``: commanded joint torques, one panel per column of ``tau`` (any number of
+  joints), the limits ±τ_max dashed (``torque_limits``); every stretch where a joint's torque was
+  clipped at its limit is a red band (at least 0.5 % of the run wide) with a ▼ at the top, on
+  that joint only.
 * ``alignment.png`` (only when the ball touches a surface): x, y, z of tool z
   (solid) against the *inward* surface normal −n (dashed; ``surface_normal_T``
   is the outward one), and the angle between them in degrees (Fig. 5.29, 5.38);
   a last panel shows the angle over the settled window alone.
 * ``contact.png`` (the same): push and normal force against f_des, the angles
-  of tool z, the force axis and the contact force, the task-plane path error;
-  a second column shows f_des − push, the angles and the path error over the
-  settled window (t ≥ t_sw + ``settle_time``, what metrics.json measures) at
-  their own scale. Curves that coincide there are drawn once, with both names.
-* ``profile.png`` (parabolic cylinder): the x–z path of the tool tip p_TC
-  against the surface z = a x² + b x (dashed), in T (Fig. 5.28).
+  ∠(z, −n), ∠(d, −n), ∠(F, d) of tool z, the force axis d and the contact force F, the
+  task-plane path error; a second column shows f_des − push, the angles and the path error over
+  the settled window (t ≥ t_sw + ``settle_time``, what metrics.json measures) at their own
+  scale. Curves that coincide there are drawn once, with both names.
+* ``profile.png`` (parabolic cylinder): the x–z path of the tool tip p_TC and of the contact
+  point (on top) against the surface z = a x² + b x (a wide grey band), in T (Fig. 5.28).
 * ``sphere_metric.png`` (hollow sphere): m = |p − c|² of the contact point
   (the tool tip where there is no contact point) against r² (dashed)
   (Fig. 5.37; the thesis sphere has c = 0, r² = 0.25 m²).
 
-Each panel has its own legend, placed above its curves (a panel with the same
-entries as an earlier one has none), and no axis uses offset notation.
+Limits and legends: y limits follow the data (no padding for a legend). In the whole-run
+panels of forces, angles and pose errors they come from the samples outside the first second
+after the impact switch when the impact's peak would flatten them (:func:`_steady_ylim`); the
+cut peak is a ▲ or ▼ at the panel's edge, its value in the legend. A signal too dense for a
+line is its min–max band over :data:`_BINS` bins with its mean. Each panel has its own legend
+where it covers the fewest points (a panel with the same entries as an earlier one has none);
+no axis uses offset notation.
+
+Sizes and styles: without ``size`` each figure has its own screen size (10 pt text, a title).
+With ``size`` (inches) every figure has that size in the paper style (:data:`PAPER_RC`: 8 pt
+text, thin lines, no title, constrained layout, one legend above the panels, two columns of
+panels under 6 in wide). PDF and PS files embed TrueType (Type 42) fonts, never Type 3
+(:data:`COMMON_RC`).
 
 Only the object-oriented matplotlib API is used (``Figure`` with an Agg
 canvas, never pyplot), so the module changes no global matplotlib state and
@@ -84,6 +100,7 @@ __all__ = [
     "COMMON_RC",
     "PAPER_RC",
     "SIZE_RANGE",
+    "not_position_controlled",
 ]
 
 #: Accepted values of ``kind``: "auto" decides from ``surface``; "none" adds no surface figure.
@@ -274,12 +291,10 @@ def parse_size(text: str) -> tuple[float, float]:
     """'3.5x2.5' -> (3.5, 2.5) inches; ValueError naming the form for anything else."""
     parts = text.lower().replace("×", "x").split("x")
     try:
-        if len(parts) != 2:
-            raise ValueError
-        return check_size((float(parts[0]), float(parts[1])))
-    except ValueError as error:
-        detail = str(error) if str(error) else f"figure size must be WxH in inches, e.g. 3.5x2.5; got {text!r}"
-        raise ValueError(detail) from None
+        width, height = (float(v) for v in parts)
+    except ValueError:
+        raise ValueError(f"figure size must be WxH in inches, e.g. 3.5x2.5; got {text!r}") from None
+    return check_size((width, height))
 
 
 def _file_metadata(fmt: str) -> dict:
@@ -599,12 +614,15 @@ def _min_span(ax, span: float) -> None:
 
 
 def _transient(d: _Log, settle_time: float | None) -> np.ndarray:
-    """True on the samples just after the impact switch (:data:`_TRANSIENT`, or ``settle_time`` if shorter)."""
+    """True on the samples of the impact: from the first contact or the impact switch, whichever is first, for
+    :data:`_TRANSIENT` (or ``settle_time`` if shorter) after the switch."""
     t_sw = d.impact_time()
     if t_sw is None:
         return np.zeros(d.n, dtype=bool)
+    touching = np.flatnonzero(d.in_contact)
+    start = min(t_sw, float(d.t[touching[0]])) if touching.size else t_sw
     span = _TRANSIENT if settle_time is None else min(_TRANSIENT, settle_time)
-    return (d.t >= t_sw) & (d.t < t_sw + span)
+    return (d.t >= start) & (d.t < t_sw + span)
 
 
 def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, unit: str) -> None:
@@ -652,7 +670,7 @@ def _events(ax, d: _Log, *, impact=True, lost=True):
     """Impact line (first mode >= 1) and shading of contact-lost samples (mode == 2)."""
     t_sw = d.impact_time() if impact else None
     if t_sw is not None:
-        ax.axvline(t_sw, color="tab:red", linestyle=":", linewidth=1.0, label="impact switch")
+        ax.axvline(t_sw, color="tab:red", linestyle=":", label="impact switch")
     if lost and d.n and (d.mode == 2).any():
         _shade(ax, d, d.mode == 2, "contact lost (mode 2)", "tab:gray")
 
@@ -691,6 +709,8 @@ def _dense(t: np.ndarray, y: np.ndarray) -> bool:
         return False
     _, lo, hi, _ = _bin_envelope(t, y, _BINS)
     lo_all, hi_all = np.percentile(y[finite], [2.0, 98.0])  # without a short impact peak
+    if hi_all - lo_all <= 1e-9 * np.max(np.abs(y[finite])):  # a constant, up to rounding
+        return False
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         return bool(np.nanpercentile(hi - lo, 90) > 0.02 * (hi_all - lo_all))
@@ -905,8 +925,8 @@ def _limit_lines(ax, limit: float) -> None:
     limit keeps its own scale; then the limit is written above the panel."""
     lo, hi = ax.get_ylim()
     span, pad = hi - lo, 0.06 * (hi - lo)
-    ax.axhline(limit, color="0.35", linestyle="--", linewidth=0.8, label="limit ±τ_max")
-    ax.axhline(-limit, color="0.35", linestyle="--", linewidth=0.8)
+    ax.axhline(limit, color="0.35", linestyle="--", label="limit ±τ_max")
+    ax.axhline(-limit, color="0.35", linestyle="--")
     upper, lower = limit <= hi + 0.5 * span, -limit >= lo - 0.5 * span
     ax.set_ylim(min(lo, -limit - pad) if lower else lo, max(hi, limit + pad) if upper else hi)
     if not (upper and lower):
@@ -1093,6 +1113,7 @@ def _fig_contact(d: _Log, title: str, opts: _Options):
     if path is not None:
         for k, (label, style) in enumerate(_PATH_STYLES):
             _plot(axes[2, 0], d, path[:, k], style, label)
+        _steady_ylim(axes[2, 0], d, [path[:, 0], path[:, 1]], transient, "mm")
     for ax in axes[:, 0]:
         _events(ax, d)
     labels = ["force (N)", "angle to −n, d (°)", "path error (mm)"]

@@ -503,3 +503,145 @@ def test_dpi_sets_the_png_size(tmp_path):
 def test_bad_format_or_dpi_is_refused(tmp_path, fmt, dpi):
     with pytest.raises(ValueError, match="figure (format|dpi)"):
         plots.make_figures(synthetic_log(10), tmp_path, fmt=fmt, dpi=dpi)
+
+
+def _pdf_page_sizes(data: bytes) -> list[tuple[float, float]]:
+    return [
+        (float(b[2]) - float(b[0]), float(b[3]) - float(b[1]))
+        for b in (m.split() for m in re.findall(rb"/MediaBox\s*\[([^\]]*)\]", data))
+    ]
+
+
+def test_plot_size_writes_one_column_pdfs_without_type3_fonts(tmp_path, capsys):
+    """drake-hfp plot DIR --format pdf --size 3.5x2.5: every PDF page is 252 x 180 pt (3.5 x 2.5 in) and embeds
+    TrueType (Type 42) fonts, no Type 3 font; the screen default is wider."""
+    from drake_hfp.cli import main
+
+    np.savez(tmp_path / "log.npz", **synthetic_log(600))
+    assert main(["plot", str(tmp_path), "--format", "pdf", "--size", "3.5x2.5"]) == 0
+    pdfs = sorted(tmp_path.glob("*.pdf"))
+    assert {p.stem for p in pdfs} == {
+        "pose",
+        "pose_error",
+        "force_task",
+        "force_tool",
+        "torques",
+        "alignment",
+        "contact",
+    }
+    for path in pdfs:
+        data = path.read_bytes()
+        assert _pdf_page_sizes(data) == [(252.0, 180.0)], path.name
+        assert not re.search(rb"/Subtype\s*/Type3", data), path.name
+        assert re.search(rb"/Subtype\s*/(CIDFontType2|TrueType)", data), path.name
+    (default,) = plots.make_figures(synthetic_log(100), tmp_path / "screen", fmt="pdf", only={"torques"})
+    assert _pdf_page_sizes(default.read_bytes()) == [(864.0, 504.0)]  # 12 x 7 in
+    assert not re.search(rb"/Subtype\s*/Type3", default.read_bytes())
+
+
+@pytest.mark.parametrize("text", ["3.5", "3.5x", "ax2", "0.5x2", "3.5x2.5x1", "50x3"])
+def test_bad_size_is_refused_naming_the_option(tmp_path, capsys, text):
+    from drake_hfp.cli import main
+
+    np.savez(tmp_path / "log.npz", **synthetic_log(50))
+    assert main(["plot", str(tmp_path), "--size", text]) != 0
+    assert "--size: figure size" in capsys.readouterr().err
+    assert not list(tmp_path.glob("*.png"))
+    with pytest.raises(ValueError, match="figure size"):
+        plots.make_figures(synthetic_log(10), tmp_path / "out", size=(3.5, 0.2))
+
+
+def test_figure_size_in_the_scenario_is_checked_and_used():
+    from drake_hfp.scenario import OutputsConfig
+
+    OutputsConfig(figure_size=[3.5, 2.5]).validate()
+    OutputsConfig().validate()  # empty: the figures' own sizes
+    for bad in ([3.5], [3.5, 0.0], [3.5, float("nan")], [3.5, 2.5, 1.0]):
+        with pytest.raises(ValueError, match="^figure_size: "):
+            OutputsConfig(figure_size=bad).validate()
+
+
+def test_paper_style_has_small_text_one_legend_above_and_the_size():
+    """At a given size: 8 pt text, thin lines, no title, one figure legend with each entry once and no panel
+    legend; two columns of panels under 6 in; rcParams are restored afterwards."""
+    before = dict(matplotlib.rcParams)
+    figures = plots.build_figures(synthetic_log(4000), size=(3.5, 2.5), settle_time=1.5)
+    assert dict(matplotlib.rcParams) == before
+    for name, fig in figures.items():
+        fig.canvas.draw()
+        assert tuple(fig.get_size_inches()) == (3.5, 2.5), name
+        assert not fig.get_suptitle(), name
+        assert len(fig.legends) == 1 and not any(ax.get_legend() for ax in fig.axes), name
+        texts = [t.get_text() for t in fig.legends[0].get_texts()]
+        assert len(texts) == len(set(texts)), name
+        assert {t.get_fontsize() for t in fig.legends[0].get_texts()} == {8.0}, name
+        for ax in fig.axes:
+            assert ax.yaxis.label.get_fontsize() == 8.0
+            assert all(line.get_linewidth() <= 0.8 for line in ax.get_lines()), name
+    assert np.shape(plots.build_figures(synthetic_log(300), size=(3.5, 2.5))["pose"].axes) == (6,)
+    pose = plots.build_figures(synthetic_log(300), size=(3.5, 2.5))["pose"]
+    columns = {round(ax.get_subplotspec().colspan.start) for ax in pose.axes}
+    assert columns == {0, 1}
+
+
+def test_pose_error_greys_the_coordinates_the_selection_does_not_position_control():
+    """A task hybrid: its selected force axes; a tool hybrid pressing along task z with the tool pointing down:
+    z is force-controlled, the angles that tilt tool z (A, T; O is its roll) alignment-controlled."""
+    from drake_hfp.systems.task_hybrid import TaskHybridConfig
+    from drake_hfp.systems.tool_hybrid import ToolHybridConfig
+
+    log = synthetic_log(400)
+    log["y"][:, 3:] = 0.0  # O = A = T = 0: tool z = (0, 0, −1)
+    log["y_des"][:, 3:] = 0.01
+    log["force_axis_T"] = np.tile([0.0, 0.0, -1.0], (400, 1))
+    data = plots._Log(log)
+    assert plots.not_position_controlled(TaskHybridConfig(selection=[1.0, 0.0, 1.0]), data) == {
+        0: "force-controlled",
+        2: "force-controlled",
+    }
+    free = plots.not_position_controlled(ToolHybridConfig(), data)
+    assert free == {2: "force-controlled", 4: "alignment-controlled", 5: "alignment-controlled"}
+    assert plots.not_position_controlled(None, data) == {}
+    fig = plots.build_figures(log, controller=ToolHybridConfig())["pose_error"]
+    for i, ax in enumerate(fig.axes):
+        labels = {line.get_label() for line in ax.get_lines()}
+        assert (free.get(i) in labels) == (i in free), i
+    after = log["mode"] >= 1
+    (grey,) = [ln for ln in fig.axes[2].get_lines() if ln.get_label() == "force-controlled"]
+    np.testing.assert_allclose(np.asarray(grey.get_ydata())[after], 1.0)  # y_des − y = 1 mm, after the switch
+    assert np.all(np.isnan(np.asarray(grey.get_ydata())[~after]))
+
+
+def test_a_dense_signal_is_its_min_max_band_and_mean():
+    """A fast oscillation over a long run: a band through each bin's min and max (the true extrema) and a mean
+    line of at most _BINS points, not a decimated line that fills the panel."""
+    n = 40_000
+    log = synthetic_log(n, lost=False)
+    t = log["t"]
+    wobble = np.where(log["in_contact"], np.sin(2 * np.pi * 97.0 * t), 0.0)
+    log["f_C"][:, 2] = -(log["push"] + wobble)
+    ax = plots.build_figures(log, only={"force_tool"})["force_tool"].axes[2]
+    (band,) = [c for c in ax.collections if c.get_label() == "min–max per bin"]  # not the constant f_des
+    (line,) = [ln for ln in ax.get_lines() if ln.get_label() == "measured −f"]
+    assert len(line.get_xdata()) <= plots._BINS
+    top = band.get_paths()[0].vertices[:, 1].max()
+    np.testing.assert_allclose(top, (-log["f_C"][:, 2]).max(), atol=1e-9)
+    quiet = plots.build_figures(synthetic_log(n, lost=False), only={"force_tool"})["force_tool"].axes[2]
+    assert not quiet.collections or all(c.get_label() != "min–max per bin" for c in quiet.collections)
+
+
+def test_the_impact_peak_does_not_flatten_the_steady_state():
+    """A 100 N peak just after the switch over a 10 N push: the y limits are the steady state's, the peak a ▲
+    at the top with its value in the legend; without a peak the limits are the data's."""
+    log = synthetic_log(4000, lost=False)
+    k = np.flatnonzero(log["mode"] >= 1)[0] + 20
+    log["f_C"][k, 2] = -100.0
+    ax = plots.build_figures(log, only={"force_tool"})["force_tool"].axes[2]
+    lo, hi = ax.get_ylim()
+    assert hi < 15.0 and lo > -2.0
+    (mark,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("off scale")]
+    assert mark.get_label() == "off scale: 100 N" and mark.get_marker() == "^"
+    np.testing.assert_allclose(mark.get_xdata(), log["t"][k])
+    plain = plots.build_figures(synthetic_log(4000, lost=False), only={"force_tool"})["force_tool"].axes[2]
+    assert not [ln for ln in plain.get_lines() if ln.get_label().startswith("off scale")]
+    assert plain.get_ylim()[1] < 12.0  # no legend headroom: the data's own limits

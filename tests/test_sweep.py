@@ -438,6 +438,44 @@ def test_summary_figure_uses_the_sweep_files_labels_and_units():
     assert metric_label("contact_losses") == "contact losses"
 
 
+def test_summary_figure_names_values_from_value_labels_in_a_one_line_title():
+    """value_labels: a group's legend entry in the user's words ("convex", not "concave crease off"), numbers
+    matched as numbers; the title one line however long, cut at a word."""
+    from drake_hfp.sweep import SweepFigure, summary_figure
+
+    rows = [
+        {"a": a, "c": c, "v": v, "m": a + v, "status": "completed"}
+        for a in (15.0, 30.0)
+        for c in (False, True)
+        for v in (0.02, 0.04)
+    ]
+    spec = SweepFigure(x="a", y="m", group_by="c", group_by_also=["v"])
+    names = {"c": {True: "concave", False: "convex"}, "v": {0.02: "2 cm/s", 0.04: "4 cm/s"}}
+    title = "edges: " + "a long description of what the study varies and measures, " * 3
+    fig = summary_figure(rows, spec, title, labels={"c": "concave crease"}, value_labels=names)
+    ax = fig.axes[0]
+    labels = {line.get_label() for line in ax.get_lines()}
+    assert labels == {"convex, 2 cm/s", "convex, 4 cm/s", "concave, 2 cm/s", "concave, 4 cm/s"}
+    fig.canvas.draw()
+    text = ax.title.get_text()
+    assert "\n" not in text and text.endswith(" …") and text.startswith("edges: a long")
+    assert ax.title.get_window_extent().width <= fig.bbox.width
+    plain = summary_figure(rows, spec, "t", labels={"c": "concave crease"})
+    assert "concave crease off, v = 0.02" in {line.get_label() for line in plain.axes[0].get_lines()}
+
+
+def test_value_labels_must_name_a_varied_column(tmp_path):
+    from drake_hfp.sweep import SweepError, load_sweep
+
+    text = "scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0, 0.5]}\nvalue_labels: {ball.radius: {0.5: big}}\n"
+    with pytest.raises(SweepError, match="value_labels.ball.radius: not a varied column"):
+        load_sweep(write(tmp_path, text))
+    good = (
+        "scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0, 0.5]}\nvalue_labels: {ball.friction: {0.5: rough}}\n"
+    )
+    assert load_sweep(write(tmp_path, good)).spec.value_labels == {"ball.friction": {0.5: "rough"}}
+
+
 def test_every_study_labels_its_figures_axes():
     """The shipped studies give every figure's x, y and groups a label (human words, units)."""
     import yaml
