@@ -55,7 +55,7 @@ no axis uses offset notation.
 Sizes and styles: without ``size`` each figure has its own screen size (10 pt text, a title).
 With ``size`` (inches) every figure has that size in the paper style (:data:`PAPER_RC`: 8 pt
 text, thin lines, no title, constrained layout, one legend above the panels, two columns of
-panels under 6 in wide). PDF and PS files embed TrueType (Type 42) fonts, never Type 3
+panels under 6 in wide, no settled-window panels under :data:`NARROW_IN`). PDF and PS files embed TrueType (Type 42) fonts, never Type 3
 (:data:`COMMON_RC`).
 
 Only the object-oriented matplotlib API is used (``Figure`` with an Agg
@@ -100,6 +100,7 @@ __all__ = [
     "COMMON_RC",
     "PAPER_RC",
     "SIZE_RANGE",
+    "NARROW_IN",
     "not_position_controlled",
 ]
 
@@ -167,6 +168,10 @@ PAPER_RC = {
     "legend.handletextpad": 0.4,
     "legend.borderaxespad": 0.3,
 }
+
+#: Paper figures narrower than this (inches, e.g. one 3.5 in column) leave out the settled-window column of
+#: contact.png and the last panel of alignment.png; their whole-run panels have steady-state limits anyway.
+NARROW_IN = 5.0
 
 #: Smallest and largest figure width or height, inches.
 SIZE_RANGE = (1.0, 40.0)
@@ -321,6 +326,11 @@ class _Options:
     @property
     def paper(self) -> bool:
         return self.size is not None
+
+    @property
+    def narrow(self) -> bool:
+        """A paper figure under :data:`NARROW_IN` wide: no room for the settled-window column or panel."""
+        return self.paper and self.size[0] < NARROW_IN
 
 
 def build_figures(
@@ -558,7 +568,8 @@ def _fitted_label(fig: Figure, rows: int, label: str) -> str:
 
     size = FontProperties(size=matplotlib.rcParams["axes.labelsize"]).get_size_in_points()
     chars = max(6, int(72.0 * fig.get_figheight() * 0.8 / rows / (0.6 * size)))
-    return "\n".join(textwrap.fill(line, chars) for line in label.split("\n"))
+    lines = label.split("\n")
+    return "\n".join(textwrap.fill(line, chars, break_long_words=False, break_on_hyphens=False) for line in lines)
 
 
 def _figure_legend(fig: Figure, axes) -> None:
@@ -570,11 +581,17 @@ def _figure_legend(fig: Figure, axes) -> None:
             entries.setdefault(label, handle)
     if not entries:
         return
+    import textwrap
+
+    import matplotlib
+    from matplotlib.font_manager import FontProperties
+
     renderer = fig.canvas.get_renderer()
-    for ncols in range(len(entries), 0, -1):
-        legend = fig.legend(
-            list(entries.values()), list(entries), loc="outside upper center", ncols=ncols, frameon=False
-        )
+    size = FontProperties(size=matplotlib.rcParams["legend.fontsize"]).get_size_in_points()
+    for ncols in range(min(len(entries), 4), 0, -1):  # long labels wrap onto a second line to fit two columns
+        chars = max(12, int(72.0 * fig.get_figwidth() / ncols / (0.55 * size)) - 5)
+        labels = [textwrap.fill(label, chars, break_long_words=False) for label in entries]
+        legend = fig.legend(list(entries.values()), labels, loc="outside upper center", ncols=ncols, frameon=False)
         if ncols == 1 or legend.get_window_extent(renderer).width <= 0.98 * fig.bbox.width:
             return
         legend.remove()
@@ -651,9 +668,11 @@ def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, u
         if extreme.max() > sign * edge:
             k = int(np.argmax(extreme))
             cut.append((d.t[k], 1.0 if sign > 0 else 0.0, "^" if sign > 0 else "v", f"{sign * extreme[k]:.3g}"))
+    sep = "" if unit == "°" else " "
+    paper = ax.figure.get_layout_engine() is not None  # the paper style: the value beside its mark, no entry
     for i, (t, y, marker, _) in enumerate(cut):
-        text = " / ".join(value for *_, value in cut)
-        label = f"off scale: {text}{'' if unit == '°' else ' '}{unit}" if i == 0 else None
+        text = " / ".join(v for *_, v in cut)
+        label = f"off scale: {text}{sep}{unit}" if i == 0 and not paper else None
         ax.plot(
             [t],
             [y],
@@ -664,6 +683,16 @@ def _steady_ylim(ax, d: _Log, values: list[np.ndarray], transient: np.ndarray, u
             clip_on=False,
             label=label,
         )
+        if paper and i == 0:
+            ax.annotate(
+                f"{text}{sep}{unit}",
+                (t, y),
+                xycoords=ax.get_xaxis_transform(),
+                xytext=(4.0, -1.0 if y > 0.5 else 1.0),
+                textcoords="offset points",
+                va="top" if y > 0.5 else "bottom",
+                color="tab:red",
+            )
 
 
 def _events(ax, d: _Log, *, impact=True, lost=True):
@@ -985,6 +1014,9 @@ def _plot_window(ax, d: _Log, index: np.ndarray, y: np.ndarray, style: dict, lab
 
 
 def _settled_title(ax, start: float, settle_time: float) -> None:
+    if ax.figure.get_layout_engine() is not None:  # the paper style: short
+        ax.set_title(f"settled, t ≥ {start:.3g} s", fontsize="medium")
+        return
     ax.set_title(f"settled: t ≥ {start:.2f} s (impact + {settle_time:g} s)", fontsize="medium")
 
 
@@ -995,7 +1027,7 @@ def _fig_alignment(d: _Log, title: str, opts: _Options):
     inward = -d.get("surface_normal_T", (3,))
     angle = angle_between_deg(z, inward)
     settle_time = opts.settle_time
-    settled = _settled(d, settle_time)
+    settled = None if opts.narrow else _settled(d, settle_time)
     rows = 5 if settled else 4
     fig, axes = _new_figure(
         rows,
@@ -1019,12 +1051,13 @@ def _fig_alignment(d: _Log, title: str, opts: _Options):
     for ax in axes[:4, 0]:
         _events(ax, d)
     _steady_ylim(axes[3, 0], d, [angle], _transient(d, settle_time), "°")
-    labels = [f"{a} component" for a in _AXES] + ["misalignment (°)"]
+    angle_label = "∠ (°)" if opts.paper else "misalignment (°)"
+    labels = [f"{a} component" if not opts.paper else a for a in _AXES] + [angle_label]
     if settled:
         start, index = settled
         _plot_window(axes[4, 0], d, index, angle, dict(_ACTUAL, color="tab:green"), "misalignment ∠(tool z, −n)")
         _settled_title(axes[4, 0], start, settle_time)
-        labels.append("misalignment (°)")
+        labels.append(angle_label)
     for ax in axes[3:, 0]:
         ax.set_xlabel("time (s)")
     return _finish(fig, axes, labels)
@@ -1089,7 +1122,7 @@ def _fig_contact(d: _Log, title: str, opts: _Options):
     forces = _distinct_curves(force_curves, d.in_contact, 0.01)
     angles = _distinct_curves(angle_curves, d.in_contact, 0.05)
     settle_time = opts.settle_time
-    settled = _settled(d, settle_time)
+    settled = None if opts.narrow else _settled(d, settle_time)
     cols = 2 if settled else 1
     fig, axes = _new_figure(
         3,
@@ -1116,7 +1149,9 @@ def _fig_contact(d: _Log, title: str, opts: _Options):
         _steady_ylim(axes[2, 0], d, [path[:, 0], path[:, 1]], transient, "mm")
     for ax in axes[:, 0]:
         _events(ax, d)
-    labels = ["force (N)", "angle to −n, d (°)", "path error (mm)"]
+    labels = (
+        ["force (N)", "∠ (°)", "path (mm)"] if opts.paper else ["force (N)", "angle to −n, d (°)", "path error (mm)"]
+    )
     if settled:
         start, index = settled
         window = d.t >= start  # the curves that coincide there are drawn once
@@ -1132,7 +1167,10 @@ def _fig_contact(d: _Log, title: str, opts: _Options):
         if path is not None:
             for k, (label, style) in enumerate(_PATH_STYLES):
                 _plot_window(axes[2, 1], d, index, path[:, k], style, label)
-        labels = [lab for pair in zip(labels, ["force error (N)", "angle (°)", "path error (mm)"]) for lab in pair]
+        right = (
+            ["error (N)", "∠ (°)", "path (mm)"] if opts.paper else ["force error (N)", "angle (°)", "path error (mm)"]
+        )
+        labels = [lab for pair in zip(labels, right) for lab in pair]
     return _finish(fig, axes, labels)
 
 

@@ -582,6 +582,9 @@ def test_paper_style_has_small_text_one_legend_above_and_the_size():
     pose = plots.build_figures(synthetic_log(300), size=(3.5, 2.5))["pose"]
     columns = {round(ax.get_subplotspec().colspan.start) for ax in pose.axes}
     assert columns == {0, 1}
+    assert len(figures["contact"].axes) == 3 and len(figures["alignment"].axes) == 4  # one column: no settled panels
+    wide = plots.build_figures(synthetic_log(4000), size=(7.0, 4.0), settle_time=1.5, only={"contact", "alignment"})
+    assert len(wide["contact"].axes) == 6 and len(wide["alignment"].axes) == 5
 
 
 def test_pose_error_greys_the_coordinates_the_selection_does_not_position_control():
