@@ -163,6 +163,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     with np.load(log_path) as data:
         log = {key: data[key] for key in data.files}
     surface, fmt, dpi, settle_time, size, controller = None, "png", 100.0, 2.0, None, None
+    scenario = None
     if (folder / "scenario.yaml").is_file():  # the run's own surface, figure format and settled window
         from drake_hfp.scenario import load_scenario
 
@@ -196,20 +197,22 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         dpi=dpi,
         settle_time=settle_time,
         size=size,
-        torque_limits=_effort_limits(np.shape(log.get("tau", ()))),
+        torque_limits=_effort_limits(scenario, np.shape(log.get("tau", ()))),
         controller=controller,
     ):
         print(path)
     return 0
 
 
-def _effort_limits(tau_shape: tuple) -> list[float] | None:
-    """The robot's joint effort limits, N m, when the log's ``tau`` has one column per joint (else None)."""
-    from drake_hfp.robot import make_robot_plant
+def _effort_limits(scenario, tau_shape: tuple) -> list[float] | None:
+    """The run's arm's joint effort limits, N m (the PUMA's without a scenario), when the log's ``tau`` has
+    one column per joint (else None)."""
+    from drake_hfp.arms.config import Puma560
+    from drake_hfp.arms.loading import make_arm_plant
 
-    robot = make_robot_plant()
-    plant = robot.plant
-    limits = [plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()]
+    robot = scenario.robot if scenario is not None else Puma560()
+    folder = scenario.source_path.parent if scenario is not None and scenario.source_path is not None else None
+    limits = [float(v) for v in make_arm_plant(robot, source_dir=folder).effort_limits()]
     return limits if len(tau_shape) == 2 and tau_shape[1] == len(limits) else None
 
 
