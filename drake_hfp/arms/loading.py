@@ -246,16 +246,30 @@ def _without_collisions(text: str, path: pathlib.Path) -> str:
 
 
 class _NameTheFile(logging.Filter):
-    """Puts the file's path into Drake's parser messages about the text it was given."""
+    """Puts the file's path into Drake's parser messages about the text it was given, and passes each
+    kind of warning once (a model repeats one per joint); :attr:`repeats` counts the ones held back."""
+
+    _LOCATION = re.compile(r"^.*?:\d+: ")
 
     def __init__(self, path: pathlib.Path):
         super().__init__()
         self._literal, self._path = f"<literal-string>{path.suffix.lower()}", str(path)
+        self.repeats: dict[str, int] = {}
 
     def filter(self, record: logging.LogRecord) -> bool:
-        if isinstance(record.msg, str):
-            record.msg = record.msg.replace(self._literal, self._path)
+        if not isinstance(record.msg, str):
+            return True
+        record.msg = record.msg.replace(self._literal, self._path)
+        kind = self._LOCATION.sub("", record.msg)
+        if kind in self.repeats:
+            self.repeats[kind] += 1
+            return False
+        self.repeats[kind] = 0
         return True
+
+    def summary(self) -> list[str]:
+        """One line per kind of warning that was held back: how many more times the model gave it."""
+        return [f"{self._path}: {n} more like: {kind}" for kind, n in self.repeats.items() if n]
 
 
 def _parse(parser: Parser, path: pathlib.Path) -> ModelInstanceIndex:
@@ -269,6 +283,8 @@ def _parse(parser: Parser, path: pathlib.Path) -> ModelInstanceIndex:
         raise ModelError(f"robot.file: Drake cannot load {path}: {message}") from None
     finally:
         drake_log.removeFilter(name_the_file)
+    for line in name_the_file.summary():
+        drake_log.warning(line)
     if len(instances) != 1:
         raise ModelError(f"robot.file: {path.name} holds {len(instances)} models; an arm file holds one")
     return instances[0]
