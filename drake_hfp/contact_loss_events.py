@@ -1,11 +1,13 @@
 """Contact losses during a run: metrics.json's ``contact_loss_events``, their warnings, the safety stop.
 
 A loss is a stretch of the controller's mode 2 ("contact lost", declared by the tool hybrid's loss
-test, :class:`~drake_hfp.systems.tool_hybrid.ContactLossConfig`; docs/contact_loss.md). The same
-definition serves:
+test, :class:`~drake_hfp.systems.tool_hybrid.ContactLossConfig`; docs/contact_loss.md). Losses make
+*episodes*: a loss opens one, and it closes once contact has been held for ``close_time`` after a
+regain; a loss before that is part of the same episode (the controller goes on with the same search
+budget). The same definitions serve:
 
-* ``metrics.json``'s ``contact_loss_events`` (:func:`contact_loss_events`, from the log's mode and
-  tool position), with one warning line each at the end of a run (:func:`describe_loss`);
+* ``metrics.json``'s ``contact_loss_events``, one per episode (:func:`contact_loss_events`, from the
+  log's mode and tool position), with one warning line each at the end of a run (:func:`describe_loss`);
 * the safety stop ``safety.stop_on_contact_loss`` (:class:`ContactLossWatch`, in the run's monitor).
 """
 
@@ -16,27 +18,50 @@ from drake_hfp.systems.hybrid_common import CONTACT, LOST
 
 __all__ = ["contact_loss_events", "describe_loss", "ContactLossWatch"]
 
+#: ``ContactLossConfig.close_time``'s default, s: the contact after a regain that closes an episode.
+CLOSE_TIME = 0.2
 
-def contact_loss_events(t: np.ndarray, mode: np.ndarray, p_TC: np.ndarray) -> list[dict]:
-    """One event per stretch of mode 2 (contact lost), in time order.
+
+def _episodes(mode: np.ndarray, dt: float, close_time: float) -> list[list[tuple[int, int]]]:
+    """The stretches of mode 2 grouped by episode: a stretch joins the one before it when only mode 1 lies
+    between them, for less than ``close_time`` (the controller's count, to half a period)."""
+    episodes = []
+    for start, stop in _runs(mode == LOST):
+        if episodes:
+            previous = episodes[-1][-1][1]
+            gap = mode[previous:start]
+            if np.all(gap == CONTACT) and (start - previous) * dt < close_time - 0.5 * dt:
+                episodes[-1].append((start, stop))
+                continue
+        episodes.append([(start, stop)])
+    return episodes
+
+
+def contact_loss_events(
+    t: np.ndarray, mode: np.ndarray, p_TC: np.ndarray, close_time: float = CLOSE_TIME
+) -> list[dict]:
+    """One event per loss episode, in time order.
 
     Args:
         t: (N,) sample times, s (evenly sampled, as the run's log).
         mode: (N,) the controller's mode (0 free, 1 contact, 2 contact lost).
         p_TC: (N, 3) tool position in the task frame, m.
+        close_time: the contact after a regain that closes an episode, s (``contact_loss.close_time``).
 
     Returns:
-        Dicts ``{t_start_s, duration_s, recovered, position_T}``: the stretch lasts from its first
-        sample to the first sample after it (to one period past the log's end when the run ends in
-        it); ``recovered`` is True when contact was regained (mode 1 after it); ``position_T`` is the
-        tool position at the stretch's first sample, m.
+        Dicts ``{t_start_s, duration_s, recovered, position_T, losses, regains}``: the episode lasts from
+        its first sample of mode 2 to the first sample after its last one (to one period past the log's
+        end when the run ends in it); ``recovered`` is True when it ended in contact (mode 1 after its
+        last loss); ``position_T`` is the tool position at its first sample, m; ``losses`` counts its
+        stretches of mode 2 and ``regains`` the contacts regained in it.
     """
     t, mode = np.asarray(t, dtype=float), np.asarray(mode)
     if len(t) == 0:
         return []
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     events = []
-    for start, stop in _runs(mode == LOST):
+    for stretches in _episodes(mode, dt, close_time):
+        start, stop = stretches[0][0], stretches[-1][1]
         recovered = stop < len(t) and mode[stop] == CONTACT
         t_stop = t[stop] if stop < len(t) else t[-1] + dt
         events.append(
@@ -45,18 +70,22 @@ def contact_loss_events(t: np.ndarray, mode: np.ndarray, p_TC: np.ndarray) -> li
                 "duration_s": float(t_stop - t[start]),
                 "recovered": bool(recovered),
                 "position_T": [float(v) for v in p_TC[start]],
+                "losses": len(stretches),
+                "regains": len(stretches) - 1 + int(recovered),
             }
         )
     return events
 
 
 def describe_loss(event: dict) -> str:
-    """The warning line of one contact-loss event."""
+    """The warning line of one contact-loss episode."""
     x, y, z = event["position_T"]
     outcome = "contact regained" if event["recovered"] else "not regained"
+    losses, regains = event.get("losses", 1), event.get("regains", int(event["recovered"]))
     return (
         f"contact lost at t = {event['t_start_s']:.3f} s at ({x:.4f}, {y:.4f}, {z:.4f}) m in T for "
-        f"{event['duration_s']:.3f} s ({outcome}); the tool searched along its approach and held its pose"
+        f"{event['duration_s']:.3f} s ({outcome}; {losses} loss(es), {regains} regain(s) in the episode); "
+        "the tool searched along its approach and held its pose"
     )
 
 

@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 import drake_hfp
-from drake_hfp.contact_loss_events import contact_loss_events, describe_loss
+from drake_hfp.contact_loss_events import CLOSE_TIME, contact_loss_events, describe_loss
 from drake_hfp.diagram import BuiltDiagram
 from drake_hfp.figure_processes import FigureProcesses, drawing_figures
 from drake_hfp.joint_limits import describe_event, joint_limit_events
@@ -45,10 +45,12 @@ def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
 
 
 def _add_contact_loss_events(metrics: dict, log: dict, scenario: Scenario) -> None:
-    """metrics.json's ``contact_loss_events`` (hybrid controllers), and one warning line per event."""
+    """metrics.json's ``contact_loss_events`` (hybrid controllers, one per loss episode), and one warning line each."""
     if not is_hybrid_config(scenario.controller):
         return
-    events = contact_loss_events(log["t"], log["mode"], log["p_TC"])
+    loss = getattr(scenario.controller, "contact_loss", None)
+    close_time = loss.close_time if loss is not None else CLOSE_TIME
+    events = contact_loss_events(log["t"], log["mode"], log["p_TC"], close_time)
     metrics["contact_loss_events"] = events
     metrics["warnings"].extend(describe_loss(e) for e in events)
 

@@ -141,6 +141,10 @@ PARAMETERS = Layout(
         ("LOSS_KV", 1, "contact loss: search gain Kv, 1/s"),
         ("LOSS_SEARCH", 1, "contact loss: search distance, m"),
         ("LOSS_ALPHA", 1, "contact loss: the evidence filter's coefficient"),
+        ("LOSS_COS", 1, "contact loss: cos of the largest angle between a regain's push and the loss's axis"),
+        ("LOSS_BACKOFF", 1, "contact loss: back-off along the axis before the hold, m"),
+        ("LOSS_CLOSE", 1, "contact loss: time in admitted contact that closes an episode, s"),
+        ("LOSS_REGAINS", 1, "contact loss: most regains in one episode"),
         ("LOAD_M", 1, "contact loss: the tool's mass below the sensor, kg"),
         ("LOAD_R", 3, "contact loss: its centre of mass from C, in F, m"),
         ("EST", 1, "friction estimate on"),
@@ -745,26 +749,80 @@ def _approach_speed_limit_nu(p, w, nu) -> None:
 
 @numba.njit(cache=True)
 def _update_contact_loss(p, x, evidence, p_TC, R_TF, dt) -> bool:
-    """CONTACT → LOST on weak contact evidence; LOST → CONTACT when it is strong again (True then).
+    """CONTACT → LOST on weak contact evidence; LOST → CONTACT when it is strong again on a facing surface (True then).
 
     ``evidence`` is |f̂|, the low-passed contact-force estimate (:func:`_contact_evidence`). Weak samples
     (|f̂| < the loss threshold) count up, others down (:func:`~drake_hfp.control.contact_loss.count_weak`);
-    at ``samples`` the loss is declared and its pose recorded (the search starts there). Contact is
-    regained after ``impact.samples`` samples with |f̂| over the impact threshold (hysteresis).
+    at ``samples`` the loss is declared (:func:`_declare_loss`: it opens a loss episode, or goes on with
+    the open one). Contact is regained after ``impact.samples`` samples with |f̂| over the impact threshold
+    (hysteresis), if :func:`_regain_admitted`; otherwise the tool backs off and holds (:func:`_hold_off`),
+    and nothing is regained for the rest of the run. ``close_time`` in contact closes the episode
+    (:func:`_advance_episode`).
     """
     if dt <= 0:
         return False
     if x[X.MODE] == CONTACT:
+        _advance_episode(p, x, dt)
         x[X.LOSSES], lost = count_weak(x[X.LOSSES], evidence < p[P.LOSS_F], p[P.LOSS_N])
         if lost:
-            x[X.MODE], x[X.IMPACTS], x[X.SEARCH] = LOST, 0.0, 0.0
-            for i in range(3):
-                x[X.LOSS_P][i], x[X.LOSS_AXIS][i] = p_TC[i], R_TF[i, 2]
+            _declare_loss(x, p_TC, R_TF)
+        return False
+    if x[X.HELD] > 0.0:
         return False
     if count_impacts(x, evidence, p[P.IMPACT_F], p[P.IMPACT_N]):
-        x[X.MODE], x[X.LOSSES] = CONTACT, 0.0
-        return True
+        if _regain_admitted(p, x, R_TF):
+            x[X.MODE], x[X.LOSSES] = CONTACT, 0.0
+            x[X.REGAINS] += 1.0
+            x[X.EPISODE_CONTACT] = 0.0
+            return True
+        _hold_off(x, p_TC)
     return False
+
+
+@numba.njit(cache=True)
+def _declare_loss(x, p_TC, R_TF) -> None:
+    """Mode 2 and the search's origin: a new episode starts at the pose of the loss with the force axis of
+    that moment and nothing searched; a loss in the open episode goes on from the distance already searched
+    along the episode's axis (the origin moved so that the search's target is the present position)."""
+    x[X.MODE], x[X.IMPACTS] = LOST, 0.0
+    if x[X.EPISODE] == 0.0:
+        x[X.EPISODE], x[X.REGAINS], x[X.SEARCH] = 1.0, 0.0, 0.0
+        for i in range(3):
+            x[X.LOSS_P][i], x[X.LOSS_AXIS][i] = p_TC[i], R_TF[i, 2]
+        return
+    for i in range(3):
+        x[X.LOSS_P][i] = p_TC[i] - x[X.SEARCH] * x[X.LOSS_AXIS][i]
+
+
+@numba.njit(cache=True)
+def _regain_admitted(p, x, R_TF) -> bool:
+    """A regain counts when the push −f̂ (in T) is within the largest angle of the episode's axis and the
+    episode has had fewer than ``max_regains`` regains."""
+    if x[X.REGAINS] >= p[P.LOSS_REGAINS]:
+        return False
+    push = _mul3(R_TF, x[X.F_CONTACT], np.empty(3))
+    norm = math.sqrt(push[0] * push[0] + push[1] * push[1] + push[2] * push[2])
+    axis = x[X.LOSS_AXIS]
+    along = -(push[0] * axis[0] + push[1] * axis[1] + push[2] * axis[2])
+    return norm > 0.0 and along >= p[P.LOSS_COS] * norm
+
+
+@numba.njit(cache=True)
+def _hold_off(x, p_TC) -> None:
+    """A refused regain: the search restarts at the present position, toward the back-off behind it, then holds."""
+    x[X.HELD], x[X.IMPACTS], x[X.SEARCH] = 1.0, 0.0, 0.0
+    for i in range(3):
+        x[X.LOSS_P][i] = p_TC[i]
+
+
+@numba.njit(cache=True)
+def _advance_episode(p, x, dt) -> None:
+    """In contact: the open episode's time in contact since its last regain; at ``close_time`` it closes."""
+    if x[X.EPISODE] == 0.0:
+        return
+    x[X.EPISODE_CONTACT] += dt
+    if x[X.EPISODE_CONTACT] >= p[P.LOSS_CLOSE] - 0.5 * dt:
+        x[X.EPISODE], x[X.REGAINS], x[X.EPISODE_CONTACT] = 0.0, 0.0, 0.0
 
 
 @numba.njit(cache=True)
@@ -803,9 +861,10 @@ def _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu) -> None:
 
     In contact with |f̂| under the loss threshold the tilt only damps its rate (ν_tilt = −Kv ω) and the
     feed-forward's filter restarts when the force is back. After a declared loss (mode 2) the tool holds
-    the pose of the loss and moves along the force axis a of that moment at most ``search_distance`` D,
-    at the approach speed, then holds there; while no push is asked for (f_des under the loss threshold,
-    a lift-off) it backs away instead, to −D (s moves toward ±D, :func:`search_advance`):
+    the pose of the loss and moves along the force axis a of the episode's first loss at most ``search_distance`` D
+    in the episode, at the approach speed, then holds there; while no push is asked for (f_des under the loss threshold,
+    a lift-off) it backs away instead, to −D (s moves toward ±D, :func:`search_advance`); after a refused
+    regain (:func:`_hold_off`) toward the back-off −``backoff_distance`` from where the regain was:
     ν_xyz = (kv²/4) e + kv (ṡ a − ḣ) toward p_loss + s a (critically damped, so the speed along a stays
     under the approach speed), and the tilt holds a (:func:`alignment_error`).
     The roll keeps following the trajectory.
@@ -821,6 +880,8 @@ def _weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu) -> None:
         return
     speed = min(p[P.LOSS_SPEED], p[P.APP_SPEED]) if p[P.APP] > 0.0 else p[P.LOSS_SPEED]
     goal = p[P.LOSS_SEARCH] if u[U.F_DES] >= p[P.LOSS_F] else -p[P.LOSS_SEARCH]  # search, or lift off
+    if x[X.HELD] > 0.0:
+        goal = -p[P.LOSS_BACKOFF]  # a refused regain: back off, then hold
     s, rate = search_advance(x[X.SEARCH], speed, u[U.DT], goal)
     x[X.SEARCH] = s
     axis_T, target = x[X.LOSS_AXIS], np.empty(3)

@@ -52,6 +52,10 @@ HYBRID_STATE_LAYOUT = Layout(
         ("FRICTION", 1, "friction coefficient μ̂ learned while sliding"),
         ("NORMAL_ESTIMATE", 3, "the surface normal estimate the alignment turns to, push direction in T"),
         ("FRICTION_READ", 1, "this sample's friction reading |a_f|/|f_⊥| times the slip weight"),
+        ("EPISODE", 1, "1 while a loss episode is open (from a declared loss until it closes in contact), else 0"),
+        ("REGAINS", 1, "contacts regained in the open loss episode"),
+        ("EPISODE_CONTACT", 1, "time in admitted contact since the episode's last regain, s (closes it)"),
+        ("HELD", 1, "1 once the episode backed off and holds (a regain on a side face, or one too many)"),
     ),
 )
 

@@ -105,6 +105,13 @@ class ContactLossConfig:
     ``force_threshold`` (a lift-off asked by the force profile) it backs away along that axis instead,
     to ``search_distance`` behind the point of the loss, and holds there. ``impact.samples``
     samples with |f̂| over the impact threshold return to mode 1 with the integral as it was.
+
+    A loss opens an *episode* with one search budget: a loss inside the episode goes on searching from the
+    distance already spent (the search does not restart). A regain counts only when the push −f̂ is
+    within ``regain_max_angle_deg`` of the axis recorded at the episode's first loss (a face that faces
+    the approach); a regain on a face beside it (a side face past a rim), or the one after
+    ``max_regains``, makes the tool back off ``backoff_distance`` along that axis and hold for the rest
+    of the run (mode 2). ``close_time`` of admitted contact closes the episode.
     """
 
     # Force magnitude under which a sample counts as no contact, N (> 0).
@@ -121,6 +128,14 @@ class ContactLossConfig:
     filter_time: float = 0.005
     # Add the tool's predicted inertial force m a_cm to the sensed force in the loss test.
     inertia_compensation: bool = True
+    # Largest angle between a regain's push −f̂ and the approach axis of the episode's loss, deg (0–90).
+    regain_max_angle_deg: float = 45.0
+    # Back-off along the approach axis before the hold, on a refused regain, m (>= 0).
+    backoff_distance: float = 0.003
+    # Time in admitted contact after a regain that closes the loss episode, s (> 0).
+    close_time: float = 0.2
+    # Most regains in one loss episode (>= 0); the next one backs off and holds.
+    max_regains: int = 2
 
     def __post_init__(self):
         self.validate()
@@ -129,9 +144,15 @@ class ContactLossConfig:
         """Raises ValueError naming the field when a value is out of range."""
         if not (self.force_threshold > 0 and self.approach_speed > 0 and self.kv > 0):
             raise ValueError("contact_loss: force_threshold, approach_speed and kv must be > 0")
-        require_nonnegative(self, ("search_distance", "filter_time"))
+        require_nonnegative(self, ("search_distance", "filter_time", "backoff_distance"))
         if int(self.samples) != self.samples or self.samples < 1:
             raise ValueError(f"contact_loss.samples must be an integer >= 1; got {self.samples}")
+        if not 0.0 <= self.regain_max_angle_deg <= 90.0:
+            raise ValueError(f"contact_loss.regain_max_angle_deg must be in [0, 90]; got {self.regain_max_angle_deg}")
+        if not self.close_time > 0:
+            raise ValueError(f"contact_loss.close_time must be > 0; got {self.close_time}")
+        if int(self.max_regains) != self.max_regains or self.max_regains < 0:
+            raise ValueError(f"contact_loss.max_regains must be an integer >= 0; got {self.max_regains}")
 
 
 @dataclasses.dataclass
@@ -262,6 +283,8 @@ def set_contact_loss_params(p: np.ndarray, config: ToolHybridConfig, model: Cont
     loss = config.contact_loss
     p[P.LOSS_SEARCH] = loss.search_distance
     p[P.LOSS_ALPHA] = filter_coefficient(loss.filter_time, period)
+    p[P.LOSS_COS] = math.cos(math.radians(loss.regain_max_angle_deg))
+    p[P.LOSS_BACKOFF], p[P.LOSS_CLOSE], p[P.LOSS_REGAINS] = loss.backoff_distance, loss.close_time, loss.max_regains
     if loss.inertia_compensation:
         mass, r_C = tool_load(model)
         R_CF = rotation_to_axis(config.force_axis.unit())
