@@ -149,6 +149,85 @@ def test_lift_off_backs_away_while_no_push_is_asked(ref):
     assert h_dd[2] == pytest.approx(loss.kv**2 / 4 * s + loss.kv * (-loss.approach_speed - h[2]), abs=1e-9)
 
 
+SIDE = np.array([-5.0, 0.0, -0.5, 0.0, 0.0, 0.0])  # F_C of a face beside the approach: the push 84° off tool z
+EPISODE = ContactLossConfig(
+    samples=3, kv=30.0, filter_time=0.0, inertia_compensation=False, close_time=0.005, max_regains=2
+)
+
+
+def feed(controller, simulator, ctx, wrench, samples):
+    """Feeds ``wrench`` for ``samples`` updates; returns the hybrid state after them."""
+    controller.GetInputPort("wrench_C").FixValue(ctx, wrench)
+    for _ in range(samples):
+        step_once(simulator)
+    return hybrid_state(controller, ctx)
+
+
+def test_a_loss_inside_the_episode_goes_on_from_the_distance_searched(ref):
+    """Lost, regained (a facing push) and lost again before close_time: the search goes on from where it was."""
+    controller, simulator, ctx, _, _ = lost_controller(ref, EPISODE)
+    feed(controller, simulator, ctx, WEAK, 30)
+    x = feed(controller, simulator, ctx, PRESS, controller.hybrid_config.impact.samples)
+    assert x[HybridState.MODE] == 1.0 and x[HybridState.REGAINS] == 1.0 and x[HybridState.EPISODE] == 1.0
+    searched = x[HybridState.SEARCH]
+    assert searched > 0.0005
+    x = feed(controller, simulator, ctx, WEAK, EPISODE.samples)
+    assert x[HybridState.MODE] == 2.0
+    step = EPISODE.approach_speed * T_CONTROL
+    assert x[HybridState.SEARCH] == pytest.approx(searched + step, abs=1e-15)  # one step on, not one step from 0
+
+
+def test_contact_held_for_close_time_closes_the_episode(ref):
+    """After close_time in contact a new loss opens a new episode: its search starts again from nothing."""
+    controller, simulator, ctx, _, _ = lost_controller(ref, EPISODE)
+    feed(controller, simulator, ctx, WEAK, 4)
+    x = feed(controller, simulator, ctx, PRESS, controller.hybrid_config.impact.samples + 6)
+    assert x[HybridState.EPISODE] == 0.0 and x[HybridState.REGAINS] == 0.0
+    x = feed(controller, simulator, ctx, WEAK, EPISODE.samples)
+    assert x[HybridState.MODE] == 2.0 and x[HybridState.EPISODE] == 1.0
+    assert x[HybridState.SEARCH] == pytest.approx(EPISODE.approach_speed * T_CONTROL, abs=1e-15)
+
+
+def test_a_regain_on_a_side_face_backs_off_and_holds(ref):
+    """A strong force far from the loss's axis is no regain: mode stays 2 and the tool backs off along its axis."""
+    controller, simulator, ctx, q, v = lost_controller(ref, EPISODE)
+    feed(controller, simulator, ctx, WEAK, 4)
+    x = feed(controller, simulator, ctx, SIDE, controller.hybrid_config.impact.samples)
+    assert x[HybridState.MODE] == 2.0 and x[HybridState.HELD] == 1.0
+    x = feed(controller, simulator, ctx, SIDE, 10)
+    step = EPISODE.approach_speed * T_CONTROL
+    assert x[HybridState.SEARCH] == pytest.approx(-10 * step, abs=1e-15)  # toward −backoff_distance
+    h = ref.tool_twist(q, v)
+    h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), SIDE))
+    s = x[HybridState.SEARCH]  # the back-off's origin is where the tool was at the refused regain (q is fixed here)
+    assert h_dd[2] == pytest.approx(EPISODE.kv**2 / 4 * s + EPISODE.kv * (-EPISODE.approach_speed - h[2]), abs=1e-9)
+    x = feed(controller, simulator, ctx, PRESS, 300)  # held: not even a facing push is a regain now
+    assert x[HybridState.MODE] == 2.0 and x[HybridState.SEARCH] == pytest.approx(-EPISODE.backoff_distance)
+
+
+def test_past_max_regains_the_tool_backs_off_and_holds(ref):
+    """max_regains regains in one episode; the next (facing) one is refused: back off and hold."""
+    controller, simulator, ctx, _, _ = lost_controller(ref, EPISODE)
+    n = controller.hybrid_config.impact.samples
+    for regains in (1.0, 2.0):
+        x = feed(controller, simulator, ctx, PRESS, n)
+        assert x[HybridState.MODE] == 1.0 and x[HybridState.REGAINS] == regains
+        x = feed(controller, simulator, ctx, WEAK, EPISODE.samples)
+        assert x[HybridState.MODE] == 2.0
+    x = feed(controller, simulator, ctx, PRESS, n)
+    assert x[HybridState.MODE] == 2.0 and x[HybridState.HELD] == 1.0
+
+
+def test_the_regain_angle_is_a_setting(ref):
+    """The same side push is a regain when regain_max_angle_deg allows 85°."""
+    import dataclasses
+
+    loss = dataclasses.replace(EPISODE, regain_max_angle_deg=85.0)
+    controller, simulator, ctx, _, _ = lost_controller(ref, loss)
+    x = feed(controller, simulator, ctx, SIDE, controller.hybrid_config.impact.samples)
+    assert x[HybridState.MODE] == 1.0 and x[HybridState.HELD] == 0.0
+
+
 def test_a_force_that_is_only_the_tools_inertia_counts_as_no_contact(ref):
     """Sensed f = −m a_cm (the tool's own inertia, no contact): weak for the loss test, whatever its size."""
     loss = ContactLossConfig(samples=5, filter_time=0.0)
@@ -185,17 +264,42 @@ def test_the_inertia_term_off_keeps_that_force_as_contact(ref):
 
 
 def test_contact_loss_events_from_the_mode():
-    """Each stretch of mode 2: start, duration to the next sample out of it, recovered if mode 1 follows."""
+    """Episodes apart (contact for close_time between them): start, duration to the next sample out of the
+    last loss, recovered if mode 1 follows it."""
     t = np.arange(12) * 0.001
     mode = np.array([0, 1, 1, 2, 2, 2, 1, 1, 2, 2, 2, 2])
     p = np.arange(36, dtype=float).reshape(12, 3)
-    events = contact_loss_events(t, mode, p)
+    events = contact_loss_events(t, mode, p, close_time=0.002)
+    one = {"losses": 1}
     assert events == [
-        {"t_start_s": 0.003, "duration_s": pytest.approx(0.003), "recovered": True, "position_T": [9.0, 10.0, 11.0]},
-        {"t_start_s": 0.008, "duration_s": pytest.approx(0.004), "recovered": False, "position_T": [24.0, 25.0, 26.0]},
+        {"t_start_s": 0.003, "duration_s": pytest.approx(0.003), "recovered": True, "position_T": [9.0, 10.0, 11.0]}
+        | one
+        | {"regains": 1},
+        {"t_start_s": 0.008, "duration_s": pytest.approx(0.004), "recovered": False, "position_T": [24.0, 25.0, 26.0]}
+        | one
+        | {"regains": 0},
     ]
     assert "t = 0.008 s" in describe_loss(events[1]) and "not regained" in describe_loss(events[1])
     assert contact_loss_events(t, np.ones(12), p) == []
+
+
+def test_losses_within_close_time_of_a_regain_are_one_episode():
+    """Mode 1 for less than close_time between two losses: one event (2 losses, 2 regains); longer: two events."""
+    t = np.arange(40) * 0.01
+    mode = np.array([1] * 5 + [2] * 5 + [1] * 10 + [2] * 5 + [1] * 15)
+    p = np.arange(120, dtype=float).reshape(40, 3)
+    [event] = contact_loss_events(t, mode, p, close_time=0.2)
+    assert event["t_start_s"] == pytest.approx(0.05) and event["duration_s"] == pytest.approx(0.2)
+    assert event["recovered"] and event["losses"] == 2 and event["regains"] == 2
+    assert "2 loss(es), 2 regain(s)" in describe_loss(event)
+    assert len(contact_loss_events(t, mode, p, close_time=0.1)) == 2
+
+
+def test_the_events_close_time_is_the_configs_default():
+    """contact_loss_events' default close_time is ContactLossConfig's."""
+    from drake_hfp.contact_loss_events import CLOSE_TIME
+
+    assert CLOSE_TIME == ContactLossConfig().close_time
 
 
 def test_contact_loss_watch_names_the_setting():
@@ -367,3 +471,34 @@ def test_in_free_motion_the_sensor_reads_minus_m_a_cm(plate_runs):
     size = np.sqrt(np.mean(expected**2))
     assert size > 0.05  # the tool decelerates and starts its search: a tenth of a newton of inertia
     assert np.sqrt(np.mean((sensed - expected) ** 2)) < 0.03 * size
+
+
+# A Hold with the ball on the plate's 90° edge (friction 0.2): the slide stops with the ball centre 8 mm past the
+# edge at 3 cm/s; the ball rolls over the corner, the contact is lost, and the ball meets the side face.
+EDGE_HOLD = PLATE.replace("0.0]}", "0.0], material: {friction: 0.2}}")
+
+
+def test_a_hold_on_the_edge_does_not_slide_down_the_side(tmp_path):
+    """The regain on the side face is refused: the tool backs off and holds at the rim (the old law walked the ball
+    down the side face, 4 cm, and stopped on a joint speed 1.5 times its limit): one episode, not regained, the
+    ball centre less than its radius under the top and at rest, joints under 0.8 of their limit."""
+    from drake_hfp.scenario import load_scenario
+    from drake_hfp.simulate import simulate
+
+    text = plate_scenario(EDGE_HOLD, 0.56, hold=1.5, duration=4.5).replace("max_speed: 0.05", "max_speed: 0.03")
+    path = tmp_path / "edge_hold.yaml"
+    path.write_text(text)
+    result = simulate(load_scenario(path), tmp_path / "run", quiet=True)
+    assert result.status == "completed", result.reason
+    with np.load(tmp_path / "run" / "log.npz") as log:
+        log = {key: log[key].copy() for key in log.files}
+    [event] = result.metrics["contact_loss_events"]
+    assert not event["recovered"] and log["mode"][-1] == 2
+    p = log["p_TC"].astype(float)
+    assert p[:, 2].min() > 0.175 - 0.01  # the ball centre never a radius under the top (the old law: 4.2 cm)
+    last = log["t"] > log["t"][-1] - 0.5
+    assert np.ptp(p[last], axis=0).max() < 1e-4
+    plant = MultibodyPlant(0.001)
+    add_puma560(plant)
+    plant.Finalize()
+    assert np.max(np.abs(log["v"]) / plant.GetVelocityUpperLimits()[:6]) < 0.8

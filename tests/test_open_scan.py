@@ -107,3 +107,60 @@ def test_closed_loop_slide_on_the_scan_gives_the_closed_parts_metrics(tmp_path, 
             metrics["scan"]["segment_3"][key],
         )
         assert closed > 0 and opened == pytest.approx(closed, rel=0.10), key
+
+
+# --- past the scan's rim ------------------------------------------------------------------------------
+
+# plate_edge's placement (tests/test_contact_loss.py): a flat open sheet, its rim at x = 0.55 m, 0.175 m high in T;
+# the tool presses 10 N and slides at up to 3 cm/s to 4 cm past the rim, on friction 0.2.
+RIM_X, RIM_Z = 0.55, 0.175
+RIM = textwrap.dedent("""\
+    description: "past an open scan's rim"
+    duration: 5.45
+    task_frame: {offset: [-0.0745, -0.0315, -0.4222], yaw: 1.693}
+    start: {pose: [0.53, 0.45, 0.195, -1.6, 0.1, -0.1]}
+    surfaces:
+      - !UserMesh {file: FILE, thickness: 0.05, material: {friction: 0.2}}
+    controller: !ToolHybridConfig {}
+    trajectory:
+      - !Hold {duration: 0.2}
+      - !Line {target: [0.53, 0.45, 0.17, -1.6, 0.1, -0.1], duration: 0.6}
+      - !Hold {duration: 0.4}
+      - !Line {target: [0.59, 0.45, 0.17, -1.6, 0.1, -0.1], max_speed: 0.03}
+      - !Hold {duration: 0.5}
+    force: !Constant {value_N: 10.0}
+    sensor: {gravity_compensation: true}
+    outputs: {figures: false, meshcat: false, progress: false, metrics: {settle_time: 0.5}}
+    """)
+
+
+def flat_sheet(path, n=11):
+    """An open n×n grid sheet, 20 × 30 cm, its rim edge at x = RIM_X, at RIM_Z (PLY, m)."""
+    x, y = np.meshgrid(np.linspace(RIM_X - 0.2, RIM_X, n), np.linspace(0.3, 0.6, n), indexing="ij")
+    vertices = np.column_stack([x.ravel(), y.ravel(), np.full(n * n, RIM_Z)])
+    i, j = np.meshgrid(np.arange(n - 1), np.arange(n - 1), indexing="ij")
+    a, b = (i * n + j).ravel(), ((i + 1) * n + j).ravel()
+    faces = np.concatenate([np.column_stack([a, b, b + 1]), np.column_stack([a, b + 1, a + 1])])
+    path.write_bytes(trimesh.Trimesh(vertices, faces, process=False).export(file_type="ply"))
+    return path
+
+
+def test_a_slide_past_the_scans_rim_holds_near_the_rim(tmp_path):
+    """Over the rim the ball meets the slab's side face: no walk down it (≤ 3.5 cm below the rim), ≤ 2 loss
+    episodes, no joint over 0.8 of its speed limit."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_hfp.robot import add_puma560
+
+    path = tmp_path / "rim.yaml"
+    path.write_text(RIM.replace("FILE", str(flat_sheet(tmp_path / "sheet.ply"))))
+    result = simulate(load_scenario(path), tmp_path / "run", quiet=True)
+    assert result.status == "completed", result.reason
+    with np.load(tmp_path / "run" / "log.npz") as log:
+        z, v, mode = log["p_TC"][:, 2].astype(float), log["v"].astype(float), log["mode"]
+    plant = MultibodyPlant(0.001)
+    add_puma560(plant)
+    plant.Finalize()
+    assert RIM_Z - z.min() <= 0.035
+    assert 1 <= len(result.metrics["contact_loss_events"]) <= 2 and (mode == 2).any()
+    assert np.max(np.abs(v) / plant.GetVelocityUpperLimits()[:6]) < 0.8
