@@ -137,7 +137,7 @@ class SafetyConfig:
     # on, and metrics.json lists each such stretch in joint_limit_events).
     stop_at_joint_limit: bool = False
     # Stop when the tool hybrid declares a contact loss (off: the tool searches a bounded distance and
-    # holds, and metrics.json lists each loss in contact_loss_events).
+    # holds, and metrics.json lists each loss episode in contact_loss_events).
     stop_on_contact_loss: bool = False
 
     def validate(self) -> None:
