@@ -196,7 +196,7 @@ def test_a_regain_on_a_side_face_backs_off_and_holds(ref):
     assert x[HybridState.MODE] == 2.0 and x[HybridState.HELD] == 1.0
     x = feed(controller, simulator, ctx, SIDE, 10)
     step = EPISODE.approach_speed * T_CONTROL
-    assert x[HybridState.SEARCH] == pytest.approx(-10 * step, abs=1e-15)  # toward −backoff_distance
+    assert x[HybridState.SEARCH] == pytest.approx(-11 * step, abs=1e-15)  # toward −backoff: from the refusing update
     h = ref.tool_twist(q, v)
     h_dd = ref.tool_accel(q, v, ref.implied_qddot(q, v, actuation(controller, ctx), SIDE))
     s = x[HybridState.SEARCH]  # the back-off's origin is where the tool was at the refused regain (q is fixed here)
