@@ -81,10 +81,10 @@ def describe_loss(event: dict) -> str:
     """The warning line of one contact-loss episode."""
     x, y, z = event["position_T"]
     outcome = "contact regained" if event["recovered"] else "not regained"
-    losses, regains = event.get("losses", 1), event.get("regains", int(event["recovered"]))
     return (
         f"contact lost at t = {event['t_start_s']:.3f} s at ({x:.4f}, {y:.4f}, {z:.4f}) m in T for "
-        f"{event['duration_s']:.3f} s ({outcome}; {losses} loss(es), {regains} regain(s) in the episode); "
+        f"{event['duration_s']:.3f} s ({outcome}; {event['losses']} loss(es), {event['regains']} regain(s) "
+        "in the episode); "
         "the tool searched along its approach and held its pose"
     )
 

@@ -800,11 +800,11 @@ def _regain_admitted(p, x, R_TF) -> bool:
     episode has had fewer than ``max_regains`` regains."""
     if x[X.REGAINS] >= p[P.LOSS_REGAINS]:
         return False
-    push = _mul3(R_TF, x[X.F_CONTACT], np.empty(3))
-    norm = math.sqrt(push[0] * push[0] + push[1] * push[1] + push[2] * push[2])
+    f_T = _mul3(R_TF, x[X.F_CONTACT], np.empty(3))
+    norm = math.sqrt(f_T[0] * f_T[0] + f_T[1] * f_T[1] + f_T[2] * f_T[2])
     axis = x[X.LOSS_AXIS]
-    along = -(push[0] * axis[0] + push[1] * axis[1] + push[2] * axis[2])
-    return norm > 0.0 and along >= p[P.LOSS_COS] * norm
+    push = -(f_T[0] * axis[0] + f_T[1] * axis[1] + f_T[2] * axis[2])  # −f̂ · a
+    return norm > 0.0 and push >= p[P.LOSS_COS] * norm
 
 
 @numba.njit(cache=True)
