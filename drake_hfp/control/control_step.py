@@ -1053,9 +1053,8 @@ def _soft_transition_nu(p, tau, f_des, f_des_dot, f, f_switch, rate) -> float:
 def _alignment_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
     """ν_rx,ry = Kp e_align + Kv (ω_ff − ω) (§4.3 alignment; ω_ff = 0 without the feed-forward).
 
-    The loop settles at the tilt rate ω_set = (Kp/Kv) e_align + ω_ff. Where |ω_set| exceeds the rate limit
-    ω_max (``alignment.max_rate``: the arm's wrist speed limit), ν = Kv (ω_max ω_set/|ω_set| − ω): the tool
-    turns toward the force at ω_max, as the approach limit holds the approach speed.
+    Past the tilt rate limit ω_max (``alignment.max_rate``: from the arm's wrist speed limits), the tilt is
+    braked back to it (:func:`_tilt_rate_governor`).
 
     e_align turns tool z toward f, or toward the normal estimate once friction is believed
     (:func:`_alignment_force`); ω_ff: :func:`_alignment_feedforward`.
@@ -1065,16 +1064,29 @@ def _alignment_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
     r0, r1 = 0.0, 0.0
     if p[P.FF] > 0.0:
         r0, r1 = _alignment_feedforward(p, x, w, R_TF, dt, reset)
-    kp, kv, w_max = p[P.AL_KP], p[P.AL_KV], p[P.AL_WMAX]
-    if w_max > 0.0 and kv > 0.0:  # the rate the loop settles at: Kp/Kv e + ω_ff; above w_max, w_max that way
-        w0, w1 = kp / kv * e_align[0] + r0, kp / kv * e_align[1] + r1
-        rate = math.sqrt(w0 * w0 + w1 * w1)
-        if rate > w_max:
-            nu[3] = kv * (w_max * w0 / rate - hdot[3])
-            nu[4] = kv * (w_max * w1 / rate - hdot[4])
-            return
+    kp, kv = p[P.AL_KP], p[P.AL_KV]
     nu[3] = kp * e_align[0] + kv * (r0 - hdot[3])
     nu[4] = kp * e_align[1] + kv * (r1 - hdot[4])
+    _tilt_rate_governor(p[P.AL_WMAX], kv, hdot, nu)
+
+
+@numba.njit(cache=True)
+def _tilt_rate_governor(w_max, kv, hdot, nu) -> None:
+    """Above the tilt rate limit ω_max, the tilt's acceleration along ω brakes it back: ν_ω = −Kv (|ω| − ω_max).
+
+    ω = (ω_x, ω_y) the tool's tilt rate; with |ω| > ω_max the part of ν along ω̂ is replaced by the smaller of
+    itself and −Kv (|ω| − ω_max), the rest of ν kept. Below the limit (or with ω_max = 0) ν is untouched.
+    """
+    w0, w1 = hdot[3], hdot[4]
+    rate = math.sqrt(w0 * w0 + w1 * w1)
+    if w_max <= 0.0 or rate <= w_max:
+        return
+    u0, u1 = w0 / rate, w1 / rate
+    along = nu[3] * u0 + nu[4] * u1
+    brake = -kv * (rate - w_max)
+    if along > brake:
+        nu[3] += (brake - along) * u0
+        nu[4] += (brake - along) * u1
 
 
 @numba.njit(cache=True)

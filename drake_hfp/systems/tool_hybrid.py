@@ -64,11 +64,12 @@ class AlignmentConfig:
     kp: float = 100.0
     # Alignment damping, 1/s (>= 0).
     kv: float = 20.0
-    # The largest tilt rate the loop commands, rad/s (> 0), or null: the arm's slowest wrist joint's speed
-    # limit times `wrist_speed_factor` (docs/arms.md: derived from the arm).
+    # The tilt rate past which the loop brakes the tool's tilt, rad/s (> 0), or null: the arm's slowest wrist
+    # joint's speed limit times `wrist_speed_factor` (docs/arms.md: derived from the arm).
     max_rate: float | None = None
-    # The derived max_rate's factor on the slowest wrist joint's (the last three joints') speed limit (> 0).
-    wrist_speed_factor: float = 1.5
+    # The derived max_rate's factor on the slowest wrist joint's (the last three joints') speed limit (> 0):
+    # under the safety screen's 1.5 by the overshoot of a 1 ms loop braking a fast turn.
+    wrist_speed_factor: float = 1.25
     # Feed-forward of the sensed normal's angular velocity ω_n (on by default; false: the thesis's loop).
     feedforward: bool = True
     # Bandwidth ω_f of the critically damped filter that differentiates the force direction, rad/s (> 0).
