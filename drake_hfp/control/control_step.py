@@ -1070,23 +1070,30 @@ def _alignment_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
     _tilt_rate_governor(p[P.AL_WMAX], kv, hdot, nu)
 
 
+#: Where the tilt-rate governor starts, as a fraction of the rate limit (docs/beyond_the_thesis.md).
+GOVERNOR_ONSET = 0.95
+
+
 @numba.njit(cache=True)
 def _tilt_rate_governor(w_max, kv, hdot, nu) -> None:
-    """Above the tilt rate limit ω_max, the tilt's acceleration along ω brakes it back: ν_ω = −Kv (|ω| − ω_max).
+    """Near and past the tilt rate limit ω_max, the tilt's acceleration along ω is capped so the rate cannot pass it.
 
-    ω = (ω_x, ω_y) the tool's tilt rate; with |ω| > ω_max the part of ν along ω̂ is replaced by the smaller of
-    itself and −Kv (|ω| − ω_max), the rest of ν kept. Below the limit (or with ω_max = 0) ν is untouched.
+    ω = (ω_x, ω_y) the tool's tilt rate, r = |ω|, r₀ = :data:`GOVERNOR_ONSET` ω_max. For r > r₀ the part of ν
+    along ω̂ is replaced by the smaller of itself and the cap Kv (ω_max − r)(ω_max − r₀)/(r − r₀), which is
+    unbounded at r₀, 0 at ω_max and a brake above it: continuous in r, so the loop does not chatter at the
+    limit. Below r₀ (or with ω_max = 0) ν is untouched.
     """
     w0, w1 = hdot[3], hdot[4]
     rate = math.sqrt(w0 * w0 + w1 * w1)
-    if w_max <= 0.0 or rate <= w_max:
+    onset = GOVERNOR_ONSET * w_max
+    if w_max <= 0.0 or rate <= onset:
         return
     u0, u1 = w0 / rate, w1 / rate
     along = nu[3] * u0 + nu[4] * u1
-    brake = -kv * (rate - w_max)
-    if along > brake:
-        nu[3] += (brake - along) * u0
-        nu[4] += (brake - along) * u1
+    cap = kv * (w_max - rate) * (w_max - onset) / (rate - onset)
+    if along > cap:
+        nu[3] += (cap - along) * u0
+        nu[4] += (cap - along) * u1
 
 
 @numba.njit(cache=True)
