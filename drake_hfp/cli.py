@@ -393,7 +393,9 @@ def make_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--dpi", type=float, default=110.0, help="with --figures-only: the PNG resolution (default 110)")
     sweep.set_defaults(func=_cmd_sweep)
-    place = _add_subparser(sub, "place", help="the task-frame placement with the largest joint-limit margin")
+    place = _add_subparser(
+        sub, "place", help="the task-frame placement clear of singularities with the largest joint-limit margin"
+    )
     place.add_argument("scenario", help="a scenario name (drake-hfp list) or a YAML file")
     place.add_argument(
         "--write",
