@@ -1,12 +1,13 @@
-"""drake-hfp: hybrid force/position control of a PUMA 560 in its tool space.
+"""drake-hfp: hybrid force/position control in the robot tool space, on a PUMA 560 or any arm.
 
 Commands:
   run NAME|FILE.yaml   simulate a scenario and write its run folder
   list                 the named scenarios with one-line descriptions
+  new FILE.yaml        a named scenario copied to a file of your own (--from NAME)
   plot DIR             draw the figures of a run folder again from its log
   model-info [NAME]    print the robot's joints, limits, masses and tool frames (--robot FILE.yaml: any arm)
   sweep NAME|FILE.yaml run a sweep or study (many points, one summary table)
-  place NAME|FILE.yaml the task-frame placement with the largest joint-limit margin (--write: into the YAML)
+  place NAME|FILE.yaml the task-frame placement clear of singularities, most joint-limit margin (--write: into the YAML)
   bench [ARGS]         the performance benchmark (benchmarks/run.py of a source checkout)
 """
 
