@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.optimize
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 
@@ -92,6 +91,8 @@ class ArmIK:
         q, error = self._newton(q0, X_FD, lower, upper)
         if error <= TOLERANCE:
             return q, error
+        import scipy.optimize  # here: importing it costs a run's start-up 0.3 s, and the PUMA never needs it
+
         result = scipy.optimize.least_squares(
             self.residual,
             q0,
