@@ -14,8 +14,6 @@ import json
 import pathlib
 import time
 
-import numpy as np
-
 import drake_hfp
 from drake_hfp.contact_loss_events import CLOSE_TIME, contact_loss_events, describe_loss
 from drake_hfp.diagram import BuiltDiagram
@@ -31,17 +29,9 @@ from drake_hfp.systems.hybrid_common import is_hybrid_config
 __all__ = ["write_outputs", "write_metrics", "figure_processes", "scenario_sha256", "versions", "results_block"]
 
 
-def _joint_limits(robot) -> tuple[np.ndarray, np.ndarray]:
-    """The arm joints' position limits, rad, base to flange."""
-    return (
-        np.array([j.position_lower_limits()[0] for j in robot.joints]),
-        np.array([j.position_upper_limits()[0] for j in robot.joints]),
-    )
-
-
 def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
     """metrics.json's ``joint_limit_events`` and ``warnings`` (the build's, then one line per event)."""
-    events = joint_limit_events(log["t"], log["q"], *_joint_limits(built.robot))
+    events = joint_limit_events(log["t"], log["q"], *built.robot.position_limits())
     return {"joint_limit_events": events, "warnings": list(built.warnings) + [describe_event(e) for e in events]}
 
 

@@ -98,19 +98,6 @@ def tool_speed_arms(plant, robot) -> np.ndarray:
     return np.array([sum(gaps[i:]) for i in range(len(joints))])
 
 
-def _velocity_limits(robot) -> np.ndarray:
-    """The arm joints' speed limits, rad/s, base to flange."""
-    return np.array([j.velocity_upper_limits()[0] for j in robot.joints])
-
-
-def _position_limits(robot) -> tuple[np.ndarray, np.ndarray]:
-    """The arm joints' (lower, upper) position limits, rad, base to flange."""
-    return (
-        np.array([j.position_lower_limits()[0] for j in robot.joints]),
-        np.array([j.position_upper_limits()[0] for j in robot.joints]),
-    )
-
-
 def add_safety_screen(builder, plant, robot, controller, truth, safety):
     """The C++ screen of the linear limits: one vector whose entries are all < 0 while they are clear.
 
@@ -127,7 +114,7 @@ def add_safety_screen(builder, plant, robot, controller, truth, safety):
     Returns the system (its output port is the screen).
     """
     n = robot.num_joints
-    v_max = safety.joint_velocity_factor * _velocity_limits(robot)
+    v_max = safety.joint_velocity_factor * robot.velocity_limits()
     tau_max = np.asarray(controller.model.effort_limits, dtype=float) * _AT_LIMIT
     f_max = safety.max_contact_force / math.sqrt(3.0) * (1.0 - _MARGIN)
     arms = tool_speed_arms(plant, robot)
@@ -146,7 +133,7 @@ def add_safety_screen(builder, plant, robot, controller, truth, safety):
     k = len(signs)
     add(Z((k, n)), signs * arms, Z((k, n)), Z((k, 3)), np.full(k, -safety.max_tool_speed * (1.0 - _MARGIN)))
     if safety.stop_at_joint_limit:
-        lower, upper = _position_limits(robot)
+        lower, upper = robot.position_limits()
         add(-In, Z((n, n)), Z((n, n)), Z((n, 3)), lower + JOINT_LIMIT_BAND + _MARGIN)
         add(In, Z((n, n)), Z((n, n)), Z((n, 3)), -(upper - JOINT_LIMIT_BAND - _MARGIN))
     force = builder.AddNamedSystem("safety_contact_force", Demultiplexer([3, 4]))  # F_W only: p_W may be NaN
@@ -179,7 +166,7 @@ class RunMonitor:
         self._built = built
         self.limits = safety
         diagram = built.diagram
-        self._v_max = safety.joint_velocity_factor * _velocity_limits(built.robot)
+        self._v_max = safety.joint_velocity_factor * built.robot.velocity_limits()
         self._controller = diagram.GetSubsystemByName("controller")
         self._truth = diagram.GetSubsystemByName("contact_truth")
         self._source = diagram.GetSubsystemByName("trajectory")
@@ -189,7 +176,7 @@ class RunMonitor:
             else None
         )
         self.saturation = TorqueSaturationWatch(self._controller.model.effort_limits, safety.max_torque_saturation_time)
-        self._at_limit = JointLimitWatch(*_position_limits(built.robot)) if safety.stop_at_joint_limit else None
+        self._at_limit = JointLimitWatch(*built.robot.position_limits()) if safety.stop_at_joint_limit else None
         self._error_screen = safety.max_position_error**2 * (1.0 - _MARGIN)  # of the squared error
         # How fast the position error can grow while the screen is clear (the tip's bound and the
         # desired speed's), m/s; None: no skipping (a trajectory without a speed bound, or no screen).

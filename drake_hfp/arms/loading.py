@@ -137,6 +137,14 @@ class Arm:
         """The arm joints' torque limits, N m (inf where the model gives none), base to flange."""
         return np.array([d.effort if d.effort is not None else math.inf for d in self.joint_data])
 
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arm joints' (lower, upper) position limits, rad, base to flange."""
+        return np.array([d.lower for d in self.joint_data]), np.array([d.upper for d in self.joint_data])
+
+    def velocity_limits(self) -> np.ndarray:
+        """The arm joints' speed limits, rad/s, base to flange."""
+        return np.array([d.velocity for d in self.joint_data])
+
     def q_indices(self) -> np.ndarray:
         """Indices of the arm's joint angles in the plant's positions (the plant must be finalised)."""
         return np.array([j.position_start() for j in self.joints])

@@ -152,7 +152,7 @@ class ControllerModel:
 
     def wrist_speed_limits(self) -> np.ndarray:
         """The speed limits of the arm's last three joints (its wrist), rad/s."""
-        return np.array([joint.velocity_upper_limits()[0] for joint in self.robot.joints[-3:]])
+        return self.robot.velocity_limits()[-3:]
 
     @property
     def context(self) -> Context:
