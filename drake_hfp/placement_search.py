@@ -32,7 +32,6 @@ import math
 
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
-from pydrake.math import RigidTransform
 
 from drake_hfp import puma_kinematics as pk
 
@@ -224,46 +223,6 @@ def reach_along(
                 str(chain.kinds[bad]),
                 message=_out_of_reach(X_0T, chain.X_TC[bad], X_6C),
             )
-            break
-        worst = _tightest(chain, Q, lower, upper, worst)
-    if math.isfinite(first[0]):
-        worst = dataclasses.replace(worst, first_t=first[0], first_joint=first[1])
-    return worst
-
-
-def reach_along_by_ik(chains: list[PoseChain], kinematics, q_start: np.ndarray, *, band: float = 0.0) -> ReachReport:
-    """:func:`reach_along` for any arm: each chain walked by the arm's own IK, each pose nearest the previous.
-
-    Args:
-        chains: the chains; each starts with the start pose.
-        kinematics: the arm's kinematics in T (``ik``, ``q_lower``, ``q_upper``;
-            :class:`drake_hfp.arms.ik.ArmKinematics`).
-        q_start: the joint angles at the start pose.
-        band: ``first_t`` is the first time a joint comes within this distance of a limit, rad.
-    """
-    from drake_hfp.exceptions import UnreachablePoseError
-    from drake_hfp.robot import pose_to_y
-
-    lower, upper = kinematics.q_lower, kinematics.q_upper
-    worst, first = None, (math.inf, 0)
-    for chain in chains:
-        qs, q = [], np.asarray(q_start, dtype=float)
-        for k, X_TC in enumerate(chain.X_TC):
-            try:
-                q = kinematics.ik(pose_to_y(RigidTransform(X_TC)), q_nominal=q)
-            except UnreachablePoseError as error:
-                first = min(first, (float(chain.times[k]), 0))
-                worst = ReachReport(
-                    -math.inf, 0, float(chain.times[k]), chain.name, str(chain.kinds[k]), message=str(error)
-                )
-                break
-            qs.append(q)
-        Q = np.array(qs).reshape(-1, len(lower))
-        distance = np.minimum(Q - lower, upper - Q)
-        close = np.flatnonzero(np.min(distance, axis=1) < band) if len(Q) else np.array([], dtype=int)
-        if close.size and chain.times[close[0]] < first[0]:
-            first = (float(chain.times[close[0]]), int(np.argmin(distance[close[0]])) + 1)
-        if worst is not None and not math.isfinite(worst.margin):
             break
         worst = _tightest(chain, Q, lower, upper, worst)
     if math.isfinite(first[0]):

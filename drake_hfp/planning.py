@@ -21,9 +21,10 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_hfp.arms.ik import kinematics_of
 from drake_hfp.arms.loading import Arm, placement_frame_in_base, size_scale
+from drake_hfp.arms.placement import arm_reach_along
 from drake_hfp.exceptions import DrakeHfpError
 from drake_hfp.joint_limits import JOINT_LIMIT_BAND
-from drake_hfp.placement_search import reach_along, reach_along_by_ik, reach_warning
+from drake_hfp.placement_search import reach_along, reach_warning
 from drake_hfp.predicted_path import predict_poses
 from drake_hfp.robot import RobotKinematics, pose_to_y
 from drake_hfp.scenario import Scenario, ScenarioError
@@ -204,7 +205,11 @@ def check_hybrid_path_reach(
             band=JOINT_LIMIT_BAND,
         )
     else:
-        report = reach_along_by_ik(chains, kinematics, q0, band=JOINT_LIMIT_BAND)
+        # the arm's numerical IK in T, pose after pose, with the run's default restarts where one fails
+        walks = arm_reach_along(
+            kinematics.solver, RigidTransform(), chains, q_start=q0, band=JOINT_LIMIT_BAND, starts=16
+        )
+        report = walks.report
     warning = reach_warning(report, JOINT_LIMIT_BAND)
     return [warning] if warning else []
 

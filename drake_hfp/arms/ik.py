@@ -66,6 +66,11 @@ class ArmIK:
         angle_axis = (X_FC.rotation() @ X_FD.rotation().inverse()).ToAngleAxis()
         return np.concatenate([X_FC.translation() - X_FD.translation(), angle_axis.angle() * angle_axis.axis()])
 
+    def manipulability(self, q) -> float:
+        """w = √det(J Jᵀ) of the tool tip's 6×n Jacobian at q (Yoshikawa 1985; |det J| for n = 6)."""
+        J = self._jacobian(np.asarray(q, dtype=float), None)
+        return math.sqrt(max(float(np.linalg.det(J @ J.T)), 0.0))
+
     def _jacobian(self, q, X_FD) -> np.ndarray:
         self._set_q(np.asarray(q, dtype=float))
         J = self.plant.CalcJacobianSpatialVelocity(
@@ -190,13 +195,13 @@ class ArmKinematics:
     def __init__(self, arm: Arm):
         self.robot = self.arm = arm
         self.plant = arm.plant
-        self._ik = ArmIK(arm, frame=arm.task)
-        self.q_lower, self.q_upper = self._ik.q_lower, self._ik.q_upper
+        self.solver = ArmIK(arm, frame=arm.task)  # its numerical IK in T
+        self.q_lower, self.q_upper = self.solver.q_lower, self.solver.q_upper
         self.num_joints = arm.num_joints
 
     def X_TC(self, q) -> RigidTransform:
         """Pose of ``tool_tip`` in the task frame at joint angles q (rad)."""
-        return self._ik.X_FC(q)
+        return self.solver.X_FC(q)
 
     def y(self, q, *, near=None) -> np.ndarray:
         """Tool pose y = (x, y, z, O, A, T) in the task frame at q."""
@@ -205,9 +210,8 @@ class ArmKinematics:
         return pose_to_y(self.X_TC(q), near=near)
 
     def manipulability(self, q) -> float:
-        """w = √det(J Jᵀ) of the tool tip's 6×n Jacobian at q (Yoshikawa 1985; |det J| for n = 6)."""
-        J = self._ik._jacobian(np.asarray(q, dtype=float), None)
-        return math.sqrt(max(float(np.linalg.det(J @ J.T)), 0.0))
+        """w = √det(J Jᵀ) of the tool tip's 6×n Jacobian at q (:meth:`ArmIK.manipulability`)."""
+        return self.solver.manipulability(q)
 
     def ik(self, y, *, q_nominal=None, respect_joint_limits: bool = True) -> np.ndarray:
         """Joint angles that put ``tool_tip`` at y = (x, y, z, O, A, T) in T, nearest ``q_nominal``.
@@ -224,7 +228,7 @@ class ArmKinematics:
         if y.shape != (6,):
             raise ValueError(f"a tool pose y has 6 entries (x, y, z, O, A, T); got shape {y.shape}")
         try:
-            return self._ik.solve(y_to_pose(y), q_nominal=q_nominal, respect_joint_limits=respect_joint_limits)
+            return self.solver.solve(y_to_pose(y), q_nominal=q_nominal, respect_joint_limits=respect_joint_limits)
         except UnreachablePoseError as error:
             raise UnreachablePoseError(
                 f"{describe_y(y)} cannot be reached by the arm ({error}); move the pose or the task frame"

@@ -53,38 +53,44 @@ def _X_BT(X_BS: RigidTransform, offset, yaw: float) -> RigidTransform:
     return X_BS @ RigidTransform(RotationMatrix.MakeZRotation(yaw), np.asarray(offset, dtype=float))
 
 
-def _manipulability(ik: ArmIK, q) -> float:
-    J = ik._jacobian(np.asarray(q, dtype=float), None)
-    return math.sqrt(max(float(np.linalg.det(J @ J.T)), 0.0))
-
-
 def arm_reach_along(
-    ik: ArmIK, X_BT: RigidTransform, chains: list[PoseChain], q_nominal=None, *, band: float = 0.0
+    ik: ArmIK,
+    X_BT: RigidTransform,
+    chains: list[PoseChain],
+    q_nominal=None,
+    *,
+    q_start=None,
+    band: float = 0.0,
+    starts: int = 0,
 ) -> ArmReach:
-    """The walks along the chains at the task frame X_BT (in the base), each pose from the previous solution.
+    """The walks along the chains at the task frame X_BT (in the IK's frame), each pose from the previous solution.
 
-    The start is the IK solution nearest ``q_nominal`` (within the limits); each later pose is solved
-    from the previous one alone, within the limits, so the arm stays on its branch (a pose it cannot
-    reach so is reported out of reach, margin −inf).
+    The start is ``q_start``, or the IK solution nearest ``q_nominal`` (within the limits); each later
+    pose is solved from the previous one, within the limits, with ``starts`` more random starts where
+    that fails (0: the arm stays on its branch; a pose it cannot reach so is reported out of reach,
+    margin −inf). ``first_t`` is the first time a joint comes within ``band`` of a limit, rad.
 
     Raises:
         UnreachablePoseError: the start pose has no solution.
     """
     lower, upper = ik.q_lower, ik.q_upper
-    q0 = ik.solve(X_BT @ RigidTransform(chains[0].X_TC[0]), q_nominal=q_nominal)
+    if q_start is not None:
+        q0 = np.asarray(q_start, dtype=float)
+    else:
+        q0 = ik.solve(X_BT @ RigidTransform(chains[0].X_TC[0]), q_nominal=q_nominal)
     worst, first, w_min, t_w = None, (math.inf, 0), math.inf, 0.0
     for chain in chains:
         qs, q = [], q0
         for k, X_TC in enumerate(chain.X_TC):
             try:
-                q = ik.solve(X_BT @ RigidTransform(X_TC), q_nominal=q, starts=0)
+                q = ik.solve(X_BT @ RigidTransform(X_TC), q_nominal=q, starts=starts)
             except UnreachablePoseError as error:
                 report = ReachReport(
                     -math.inf, 0, float(chain.times[k]), chain.name, str(chain.kinds[k]), message=str(error)
                 )
                 return ArmReach(dataclasses.replace(report, first_t=float(chain.times[k])), 0.0, float(chain.times[k]))
             qs.append(q)
-            w = _manipulability(ik, q)
+            w = ik.manipulability(q)
             if w < w_min:
                 w_min, t_w = w, float(chain.times[k])
         Q = np.array(qs)
