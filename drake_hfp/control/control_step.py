@@ -137,7 +137,7 @@ PARAMETERS = Layout(
         ("RCF", 9, "tool hybrid: R_CF, row-major"),
         ("AL_KP", 1, "alignment loop Kp"),
         ("AL_KV", 1, "alignment loop Kv"),
-        ("AL_WMAX", 1, "alignment loop: the largest tilt rate it commands, rad/s (0: none)"),
+        ("AL_WMAX", 1, "alignment loop: the tilt rate limit its governor brakes at, rad/s (0: none)"),
         ("FF", 1, "alignment feed-forward on"),
         ("FF_COEF", 6, "feed-forward: the normal filter's coefficients"),
         ("FF_MAX", 1, "feed-forward: largest rate, rad/s"),
@@ -484,7 +484,7 @@ def _joint_acceleration(p, u, w, n) -> np.ndarray:
     """q̈ = J*(ν − J̇q̇), J* the damped inverse of the law's 6×n Jacobian (eqs. 3.3.4–3.3.6, 3.4.5); the view of q̈.
 
     For n = 6 the damped inverse of the square J. For n > 6 the damped right pseudo-inverse
-    J* = Jᵀ(J Jᵀ + λ² I)⁻¹ with the null-space posture task (docs/arms.md, "Redundant arms"):
+    J* = Jᵀ(J Jᵀ + λ² I)⁻¹ with the null-space posture task (docs/arms.md, "The controllers on n joints"):
     q̈ = z + J*(ν − J̇q̇ − J z), z = Kp,null (q_nom − q) − Kv,null q̇, which is J*(ν − J̇q̇) + (I − J*J) z.
     """
     nu, Jdv, rhs, qdd = w[W.NU], w[W.JDV], w[W.RHS], w[W.QDD][:n]

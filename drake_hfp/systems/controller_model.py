@@ -134,9 +134,8 @@ class ControllerModel:
         self.num_joints = self.robot.num_joints
         # The arm's reach against the PUMA's: the scale of the damped inverse's PUMA-sized threshold.
         self.size_scale = size_scale(self.robot)
-        lower, upper = self.plant.GetPositionLowerLimits(), self.plant.GetPositionUpperLimits()
         # The posture a redundant arm's null space holds: the run's start, else the middle of the limits.
-        self.q_nominal = np.asarray(q_nominal if q_nominal is not None else (lower + upper) / 2, dtype=float)
+        self.q_nominal = np.asarray(q_nominal if q_nominal is not None else sum(self.robot.position_limits()) / 2)
         self._context = self.plant.CreateDefaultContext()
         if model_error is not None:
             _scale_body_masses(self._context, model_error.scales(self.robot))

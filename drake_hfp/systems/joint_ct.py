@@ -29,7 +29,8 @@ class JointComputedTorqueConfig:
 
     KIND: typing.ClassVar[ControllerKind] = JOINT_CT
 
-    # PD gains on the joint error e = q_des − q: one per joint, or 6 equal ones for any arm.
+    # PD gains on the joint error e = q_des − q: one per joint of a 6-joint arm; for an arm of another
+    # number of joints, 6 equal ones (each gain repeated for every joint).
     gains: PDGains = dataclasses.field(default_factory=PDGains)
 
 
@@ -66,10 +67,10 @@ class JointComputedTorque(TorqueController):
 
 
 def joint_gains(gains: PDGains, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(Kp, Kv) for an n-joint arm: as given with n entries, or 6 equal ones repeated n times.
+    """(Kp, Kv) for an n-joint arm: the 6 given for n = 6, else 6 equal ones repeated n times.
 
     Raises:
-        ValueError: naming ``gains.kp``/``gains.kv`` when they fit neither.
+        ValueError: naming ``gains.kp``/``gains.kv`` when they are not equal and the arm has not 6 joints.
     """
     out = []
     for name in ("kp", "kv"):
