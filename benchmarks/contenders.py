@@ -51,9 +51,9 @@ class Contender:
 def make_free_setup(joint_trajectory: bool = True) -> FreeSetup:
     from pydrake.multibody.plant import MultibodyPlantConfig
 
-    from drake_hfp.planning import initial_joint_angles, joint_trajectory_by_ik, task_frame_placement
-    from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y
-    from drake_hfp.systems import TaskTrajectory
+    from drake_hfp.planning.plan import initial_joint_angles, joint_trajectory_by_ik, task_frame_placement
+    from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant, pose_to_y
+    from drake_hfp.trajectories.trajectory import TaskTrajectory
 
     scenario = bench_scenario("circle_tool_ct")
     plant_config = MultibodyPlantConfig(
@@ -78,7 +78,7 @@ def make_free_setup(joint_trajectory: bool = True) -> FreeSetup:
 def _robot_in_plant(builder, setup: FreeSetup):
     from pydrake.multibody.plant import AddMultibodyPlant
 
-    from drake_hfp.robot import add_puma560
+    from drake_hfp.robots.puma560.model import add_puma560
 
     plant, _ = AddMultibodyPlant(setup.plant_config, builder)
     robot = add_puma560(plant, X_ST=setup.X_ST, ball=setup.scenario.ball)
@@ -111,8 +111,8 @@ def add_idc_on_joint_path(builder, plant, robot, X_ST, q_traj):
     from pydrake.systems.controllers import InverseDynamicsController
     from pydrake.systems.primitives import TrajectorySource
 
-    from drake_hfp.robot import make_robot_plant
-    from drake_hfp.systems import JointComputedTorqueConfig
+    from drake_hfp.robots.puma560.model import make_robot_plant
+    from drake_hfp.systems.controllers.joint_ct import JointComputedTorqueConfig
 
     gains = JointComputedTorqueConfig().gains  # the same gains as the Python controllers
     model = make_robot_plant(X_ST=X_ST)
@@ -155,7 +155,8 @@ def build_joint_ct(setup: FreeSetup) -> Contender:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import TrajectorySource
 
-    from drake_hfp.systems import ControllerModel, JointComputedTorque, JointComputedTorqueConfig
+    from drake_hfp.control.model import ControllerModel
+    from drake_hfp.systems.controllers.joint_ct import JointComputedTorque, JointComputedTorqueConfig
 
     builder = DiagramBuilder()
     plant, robot = _robot_in_plant(builder, setup)
@@ -171,7 +172,7 @@ def build_joint_ct(setup: FreeSetup) -> Contender:
 
 
 def _task_source(builder, setup, controller) -> None:
-    from drake_hfp.systems import TaskSpaceTrajectorySource
+    from drake_hfp.systems.sources.trajectory_source import TaskSpaceTrajectorySource
 
     source = builder.AddNamedSystem("trajectory", TaskSpaceTrajectorySource(setup.trajectory))
     for name in ("y_des", "ydot_des", "yddot_des"):
@@ -182,7 +183,8 @@ def build_tool_ct(setup: FreeSetup) -> Contender:
     """(d) ToolComputedTorque on TaskSpaceTrajectorySource(ThesisCircle), wrench port unconnected."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_hfp.systems import ControllerModel, ToolComputedTorque, ToolComputedTorqueConfig
+    from drake_hfp.control.model import ControllerModel
+    from drake_hfp.systems.controllers.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
 
     builder = DiagramBuilder()
     plant, robot = _robot_in_plant(builder, setup)
@@ -203,7 +205,8 @@ def build_tool_hybrid(setup: FreeSetup, model=None) -> Contender:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from drake_hfp.systems import ControllerModel, ToolHybrid, ToolHybridConfig
+    from drake_hfp.control.model import ControllerModel
+    from drake_hfp.systems.controllers.tool_hybrid import ToolHybrid, ToolHybridConfig
 
     builder = DiagramBuilder()
     plant, robot = _robot_in_plant(builder, setup)

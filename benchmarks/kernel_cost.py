@@ -3,7 +3,7 @@
 One update of a tool-space controller's kinematics and dynamics, as ToolHybrid
 does it: ``set_state(x)``, ``tool_kinematics()``, ``torque(q̈, F_C, J_C)``.
 
-* kernel — :class:`drake_hfp.systems.ControllerModel` (the compiled kernel);
+* kernel — :class:`drake_hfp.control.model.ControllerModel` (the compiled kernel);
 * drake — :class:`DrakeQueries`, the same three calls on Drake's queries
   (CalcRelativeTransform, CalcJacobianSpatialVelocity,
   CalcBiasSpatialAcceleration, CalcInverseDynamics), the implementation the
@@ -43,7 +43,7 @@ class DrakeQueries:
     def __init__(self, X_ST=None):
         from pydrake.multibody.tree import MultibodyForces
 
-        from drake_hfp.robot import make_robot_plant
+        from drake_hfp.robots.puma560.model import make_robot_plant
 
         self.robot = make_robot_plant(X_ST=X_ST)
         self.plant = self.robot.plant
@@ -62,7 +62,7 @@ class DrakeQueries:
     def tool_kinematics(self):
         from pydrake.multibody.tree import JacobianWrtVariable
 
-        from drake_hfp.systems.controller_base import ToolKinematics
+        from drake_hfp.control.model import ToolKinematics
 
         plant, ctx, robot = self.plant, self.context, self.robot
         X_TC = plant.CalcRelativeTransform(ctx, robot.task, robot.tool_tip)
@@ -100,8 +100,8 @@ def _time_path(run, states, qddots, wrench) -> tuple[float, float]:
 
 def bench_update(updates: int, reps: int, quiet: bool) -> dict:
     """Alternated repetitions of the three paths; medians and per-repetition ratios to the Drake path."""
-    from drake_hfp import kernel
-    from drake_hfp.systems import ControllerModel
+    from drake_hfp.control.model import ControllerModel
+    from drake_hfp.kernel.algorithms import inverse_dynamics, update_tool_kinematics
 
     compiled, reference = ControllerModel(), DrakeQueries()
     m, d = compiled.kernel_model, compiled.kernel_data
@@ -115,8 +115,8 @@ def bench_update(updates: int, reps: int, quiet: bool) -> dict:
     )
 
     def raw(x, qdd, _wrench):
-        kernel.update_tool_kinematics(m, d, x[:6], x[6:])
-        kernel.inverse_dynamics(m, d, qdd, True)
+        update_tool_kinematics(m, d, x[:6], x[6:])
+        inverse_dynamics(m, d, qdd, True)
 
     paths = {
         "kernel": lambda x, qdd, w: _update(compiled, x, qdd, w),
@@ -150,7 +150,7 @@ def bench_update(updates: int, reps: int, quiet: bool) -> dict:
 _COMPILE_PROBE = """
 import time
 t0 = time.perf_counter()
-from drake_hfp.systems import ControllerModel
+from drake_hfp.control.model import ControllerModel
 t1 = time.perf_counter()
 model = ControllerModel()
 t2 = time.perf_counter()

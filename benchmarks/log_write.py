@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""What writing log.npz costs: :func:`drake_hfp.log_file.write_npz` on the arrays of a run's log.
+"""What writing log.npz costs: :func:`drake_hfp.run.log_file.write_npz` on the arrays of a run's log.
 
 Reads a run folder's ``log.npz`` (the stored arrays), writes them again with
 one compressing thread and with the default pool, alternated ``--reps`` times,
@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from drake_hfp.log_file import default_workers, write_npz
+from drake_hfp.run.log_file import default_workers, write_npz
 
 
 def time_write(arrays: dict, path: pathlib.Path, workers: int) -> tuple[float, float]:

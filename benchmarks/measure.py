@@ -22,7 +22,7 @@ SCENARIO_BASE = ["outputs.figures=false", "outputs.progress=false"]
 
 def bench_scenario(name: str, overrides=()):
     """A named scenario as the benchmark runs it (SCENARIO_BASE, then ``overrides``)."""
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.scenario.loading import load_scenario
 
     return load_scenario(name, SCENARIO_BASE + list(overrides))
 

@@ -6,7 +6,7 @@ wavelength along x and y, 30 × 30 cm) written as binary STL twice: with a
 coarse top grid (1 cm) and with a fine one (≈ 1.35 mm, ≈ 100k triangles), and
 loaded as ``!UserMesh``. The run: approach, press 10 N, slide 25 cm across
 the bumps, hold (8 s simulated, the tool-space hybrid), through
-``drake_hfp.simulate.simulate`` with the default outputs (figures and the
+``drake_hfp.run.simulate.simulate`` with the default outputs (figures and the
 Meshcat recording included). The two meshes alternate, ``--reps`` times each,
 all in this one process; the ratio is the median of the per-repetition
 fine/coarse ratios of the whole-run wall time.
@@ -79,7 +79,9 @@ def write_meshes(folder: pathlib.Path) -> dict:
     """The two STL files of the same egg-crate slab (a HeightField's mesh); {name: (path, triangles)}."""
     import trimesh
 
-    from drake_hfp.surfaces import HeightField, Waves, heightfield_slab_mesh
+    from drake_hfp.surfaces.descriptions import HeightField
+    from drake_hfp.surfaces.meshes import heightfield_slab_mesh
+    from drake_hfp.surfaces.reliefs import Waves
 
     out = {}
     for name, facet in FACETS.items():
@@ -125,17 +127,17 @@ class Timers:
 
     @contextlib.contextmanager
     def wrapping(self):
-        import drake_hfp.metrics
-        import drake_hfp.run_outputs
-        import drake_hfp.simulate
+        import drake_hfp.analysis.metrics
+        import drake_hfp.run.outputs
+        import drake_hfp.run.simulate
         import drake_hfp.surfaces.kinds
         import drake_hfp.surfaces.proximity
 
         targets = [
-            (drake_hfp.simulate, "build_diagram", "build"),
-            (drake_hfp.simulate, "run_simulation", "simulate"),
-            (drake_hfp.run_outputs, "make_log", "log"),
-            (drake_hfp.metrics, "compute_metrics", "metrics"),
+            (drake_hfp.run.simulate, "build_diagram", "build"),
+            (drake_hfp.run.simulate, "run_simulation", "simulate"),
+            (drake_hfp.run.outputs, "make_log", "log"),
+            (drake_hfp.analysis.metrics, "compute_metrics", "metrics"),
             (drake_hfp.surfaces.kinds, "load_user_mesh", "read and check the mesh (ours)"),
             (drake_hfp.surfaces.kinds, "in_memory_mesh", "OBJ text for Drake (ours)"),
             (drake_hfp.surfaces.proximity.MeshDistance, "__init__", "query structures (ours)"),
@@ -149,8 +151,8 @@ class Timers:
 
 
 def one_run(scenario_path: pathlib.Path, out: pathlib.Path) -> dict:
-    from drake_hfp.scenario import load_scenario
-    from drake_hfp.simulate import simulate
+    from drake_hfp.run.simulate import simulate
+    from drake_hfp.scenario.loading import load_scenario
 
     timers = Timers()
     scenario = load_scenario(scenario_path)
@@ -183,7 +185,8 @@ def one_run(scenario_path: pathlib.Path, out: pathlib.Path) -> dict:
 
 def query_cost(stl: pathlib.Path, run_dir: pathlib.Path, reps: int = 3) -> dict:
     """µs per point of the fine mesh's metrics queries on the run's contact points and ball centres."""
-    from drake_hfp.surfaces import UserMesh, make_surface_geometry
+    from drake_hfp.surfaces.descriptions import UserMesh
+    from drake_hfp.surfaces.kinds import make_surface_geometry
 
     log = np.load(run_dir / "log.npz")
     pose = [0.5, 0.4, 0.18, 0.0, 0.0, 0.0]
@@ -213,8 +216,8 @@ def drake_contact_cost(scenario_path: pathlib.Path, run_dir: pathlib.Path, sampl
     """
     from pydrake.geometry import HydroelasticContactRepresentation
 
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.scenario.loading import load_scenario
+    from drake_hfp.station import build_diagram
 
     log = np.load(run_dir / "log.npz")
     rows = np.flatnonzero(log["in_contact"])

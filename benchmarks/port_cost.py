@@ -33,8 +33,8 @@ CLOCK = time.thread_time
 def _simulator(name: str, stop: float):
     from pydrake.systems.analysis import Simulator
 
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.scenario.loading import load_scenario
+    from drake_hfp.station import build_diagram
 
     scenario = load_scenario(name, ["outputs.figures=false", "outputs.progress=false", f"duration={stop}"])
     built = build_diagram(scenario)

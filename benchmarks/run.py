@@ -7,7 +7,7 @@ the groups (see benchmarks/README.md). The work lives beside it:
 * ``contenders.py`` — free: the §5.2 circle in free motion, 16 s simulated,
   contenders (a)-(e) built from the same pieces, run in turn.
 * ``scenarios.py`` — contact (``table_tool_hybrid`` and ``parabola``, full
-  length, through ``drake_hfp.simulate``, with their C++ floor), output (log
+  length, through ``drake_hfp.run.simulate``, with their C++ floor), output (log
   size, Meshcat recording cost) and sweep (only with ``--sweep``: the ball's
   resolution hint, the surface facet size).
 * ``report.py`` — the targets, the tables, the sweep figure, the README section.

@@ -1,4 +1,4 @@
-"""Scenario runs through ``drake_hfp.simulate``: contact, output size, resolution sweeps.
+"""Scenario runs through ``drake_hfp.run.simulate``: contact, output size, resolution sweeps.
 
 * contact — ``table_tool_hybrid``, ``parabola`` and ``sphere``, full length:
   the whole ``drake-hfp run NAME --no-meshcat`` command in a fresh process
@@ -83,7 +83,7 @@ PROBE = MachineProbe()
 
 def run_scenario(name: str, overrides: list[str], out_dir: pathlib.Path, *, meshcat: bool = False) -> dict:
     """One run through simulate(): simulation wall time (metrics) and the total with outputs."""
-    from drake_hfp.simulate import simulate
+    from drake_hfp.run.simulate import simulate
 
     scenario = bench_scenario(name, overrides)
     probe = PROBE.measure()
@@ -158,8 +158,8 @@ def run_command(name: str, overrides: list[str], out_dir: pathlib.Path) -> dict:
 
 def time_scenario_controller(name: str, overrides: list[str]) -> dict:
     """A separate run (build_diagram + run_simulation, no outputs) with the controller's update timed."""
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.simulate import run_simulation
+    from drake_hfp.run.loop import run_simulation
+    from drake_hfp.station import build_diagram
 
     scenario = bench_scenario(name, overrides)
     built = build_diagram(scenario)
@@ -191,7 +191,7 @@ def add_torque_replay(builder, plant, robot, log, period: float) -> None:
     from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
 
-    from drake_hfp.robot import make_robot_plant
+    from drake_hfp.robots.puma560.model import make_robot_plant
 
     model = make_robot_plant().plant
     context = model.CreateDefaultContext()
@@ -231,9 +231,9 @@ def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> di
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_hfp.diagram import add_scenario_surfaces
-    from drake_hfp.planning import task_frame_placement
-    from drake_hfp.robot import add_puma560
+    from drake_hfp.planning.plan import task_frame_placement
+    from drake_hfp.robots.puma560.model import add_puma560
+    from drake_hfp.station import add_scenario_surfaces
 
     scenario = bench_scenario(name, overrides)
     log = np.load(log_path)

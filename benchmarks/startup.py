@@ -53,7 +53,9 @@ class _FirstStepDone(BaseException):
 def first_step_process(name: str, out_dir: str, extra: list[str]) -> dict:
     """Runs ``drake-hfp run NAME`` in this process until its first step; returns the times (monotonic s)."""
     times = {"python": _STARTED}
-    from drake_hfp import cli, run_loop, simulate  # what `drake-hfp run` imports first (scenario via simulate)
+    from drake_hfp import cli
+    from drake_hfp.run import loop as run_loop
+    from drake_hfp.run import simulate
 
     times["imports"] = time.monotonic()
     monitor_class = run_loop.RunMonitor

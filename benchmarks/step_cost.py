@@ -17,7 +17,7 @@ of a scenario (default ``table_tool_hybrid``, the window 1.5–3.5 s: pressing
   the ground truth, the reaction forces for the sensor): the sensor (its
   update, or the reader of its C++ diagram), the contact ground truth, the
   trajectory and force sources (Python only for an Analytic segment or a
-  user's profile class), the run monitor (``drake_hfp.safety.RunMonitor``, or
+  user's profile class), the run monitor (``drake_hfp.run.monitor.RunMonitor``, or
   the previous closure monitor), and for scale the controller's update (the
   control law, not this module's subject) and its ``mode`` port;
 * ``dispatch``: a Python output port read once per step by a C++ logger,
@@ -43,7 +43,7 @@ the log's arrays to the last file) over the process.
 against a C++ process for the same 16 s on the same model: Drake's
 InverseDynamicsController (kp 400, kd 40) driving the project's PUMA 560
 along the circle run's logged joint path (``step_cost.py idc-process --log
-LOG``; it imports pydrake and ``drake_hfp.robot`` only), run in turn
+LOG``; it imports pydrake and ``drake_hfp.robots.puma560.model`` only), run in turn
 A B A B, the ratio per pair and its median, and the parts of both.
 
     python -m benchmarks.step_cost systems [--scenario NAME] [--reps 5]
@@ -85,21 +85,21 @@ DEFAULT_OUT = BENCH_DIR / "results" / "step_cost.json"
 
 # (module, class, method, the system's name in the table); absent ones are skipped (the other version).
 CALLBACKS = [
-    ("drake_hfp.systems.ft_sensor", "ForceTorqueSensor", "_update", "ft_sensor"),
-    ("drake_hfp.systems.ft_sensor", "_WeldReader", "_calc_reading", "ft_sensor"),
-    ("drake_hfp.systems.contact_truth", "ContactGroundTruth", "_calc", "contact_truth"),
-    ("drake_hfp.systems.trajectory_source", "TaskSpaceTrajectorySource", "_calc_y", "trajectory"),
-    ("drake_hfp.systems.trajectory_source", "TaskSpaceTrajectorySource", "_calc_ydot", "trajectory"),
-    ("drake_hfp.systems.trajectory_source", "TaskSpaceTrajectorySource", "_calc_yddot", "trajectory"),
-    ("drake_hfp.systems.trajectory_source", "_TrajectoryLeaf", "_calc_y", "trajectory"),
-    ("drake_hfp.systems.trajectory_source", "_TrajectoryLeaf", "_calc_ydot", "trajectory"),
-    ("drake_hfp.systems.trajectory_source", "_TrajectoryLeaf", "_calc_yddot", "trajectory"),
-    ("drake_hfp.systems.force_profile", "ForceProfileSource", "_calc_value", "force_profile"),
-    ("drake_hfp.systems.force_profile", "ForceProfileSource", "_calc_rate", "force_profile"),
-    ("drake_hfp.systems.force_profile", "_ProfileLeaf", "_calc_value", "force_profile"),
-    ("drake_hfp.systems.force_profile", "_ProfileLeaf", "_calc_rate", "force_profile"),
-    ("drake_hfp.systems.controller_base", "ControllerCore", "_on_periodic", "controller (for scale)"),
-    ("drake_hfp.systems.controller_base", "TorqueController", "_on_periodic", "controller (for scale)"),
+    ("drake_hfp.systems.sensors.ft_sensor", "ForceTorqueSensor", "_update", "ft_sensor"),
+    ("drake_hfp.systems.sensors.ft_sensor", "WeldReader", "_calc_reading", "ft_sensor"),
+    ("drake_hfp.systems.sensors.contact_truth", "ContactGroundTruth", "_calc", "contact_truth"),
+    ("drake_hfp.systems.sources.trajectory_source", "TaskSpaceTrajectorySource", "_calc_y", "trajectory"),
+    ("drake_hfp.systems.sources.trajectory_source", "TaskSpaceTrajectorySource", "_calc_ydot", "trajectory"),
+    ("drake_hfp.systems.sources.trajectory_source", "TaskSpaceTrajectorySource", "_calc_yddot", "trajectory"),
+    ("drake_hfp.systems.sources.trajectory_source", "TrajectoryLeaf", "_calc_y", "trajectory"),
+    ("drake_hfp.systems.sources.trajectory_source", "TrajectoryLeaf", "_calc_ydot", "trajectory"),
+    ("drake_hfp.systems.sources.trajectory_source", "TrajectoryLeaf", "_calc_yddot", "trajectory"),
+    ("drake_hfp.systems.sources.force_profile", "ForceProfileSource", "_calc_value", "force_profile"),
+    ("drake_hfp.systems.sources.force_profile", "ForceProfileSource", "_calc_rate", "force_profile"),
+    ("drake_hfp.systems.sources.force_profile", "ProfileLeaf", "_calc_value", "force_profile"),
+    ("drake_hfp.systems.sources.force_profile", "ProfileLeaf", "_calc_rate", "force_profile"),
+    ("drake_hfp.systems.controllers.base", "ControllerCore", "_on_periodic", "controller (for scale)"),
+    ("drake_hfp.systems.controllers.base", "TorqueController", "_on_periodic", "controller (for scale)"),
 ]
 MY_SYSTEMS = ("ft_sensor", "contact_truth", "trajectory", "force_profile", "monitor", "loggers")
 
@@ -159,7 +159,7 @@ class CallbackTimers:
 
     def _wrap_mode_port(self):
         """The hybrid controllers' ``mode`` output (a Python calc the mode logger reads every step)."""
-        module = importlib.import_module("drake_hfp.systems.hybrid_common")
+        module = importlib.import_module("drake_hfp.control.hybrid_config")
         name = next((n for n in ("declare_mode_ports", "declare_hybrid_ports") if hasattr(module, n)), None)
         if name is None:  # no Python mode port in this version
             return
@@ -185,9 +185,9 @@ class CallbackTimers:
         setattr(module, name, declare)
         self._patched.append((module, name, original))
         for other_name in (
-            "drake_hfp.systems.controller_base",
-            "drake_hfp.systems.tool_hybrid",
-            "drake_hfp.systems.task_hybrid",
+            "drake_hfp.systems.controllers.base",
+            "drake_hfp.systems.controllers.tool_hybrid",
+            "drake_hfp.systems.controllers.task_hybrid",
         ):
             other = importlib.import_module(other_name)
             if getattr(other, name, None) is original and other is not module:
@@ -207,11 +207,11 @@ class CallbackTimers:
 def _monitor(built, scenario):
     """The run's monitor, as simulate() makes it: (callable, its reasons list)."""
     try:
-        from drake_hfp.safety import RunMonitor
+        from drake_hfp.run.monitor import RunMonitor
     except ImportError:  # the previous version: a closure
-        from drake_hfp.simulate import _make_monitor
+        from drake_hfp.run.simulate import make_monitor
 
-        return _make_monitor(built, scenario)
+        return make_monitor(built, scenario)
     monitor = RunMonitor(built, scenario.safety)
     return monitor, monitor.reasons
 
@@ -229,8 +229,8 @@ def _simulator(built, monitor):
 
 def window_costs(scenario_name: str, start: float, stop: float, timed: bool) -> dict:
     """One window [start, stop] of the scenario's run: µs per step of the whole step and, if timed, per callback."""
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.scenario.loading import load_scenario
+    from drake_hfp.station import build_diagram
 
     scenario = load_scenario(scenario_name, ["outputs.figures=false", "outputs.progress=false", f"duration={stop}"])
     with CallbackTimers() if timed else contextlib.nullcontext() as timers:
@@ -546,7 +546,7 @@ def idc_process(log_path: pathlib.Path) -> dict:
     the reference acceleration q̈ from it), kp = 400, kd = 40, ki = 0: Drake
     primitives on a plant built with the project's model (``add_puma560``,
     the default ball), for the run's simulated time. Only pydrake and
-    ``drake_hfp.robot`` are imported (no scenario loader, no controllers).
+    ``drake_hfp.robots.puma560.model`` are imported (no scenario loader, no controllers).
     """
     clock = time.perf_counter
     start = clock()
@@ -557,7 +557,7 @@ def idc_process(log_path: pathlib.Path) -> dict:
     from pydrake.systems.primitives import TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
 
-    from drake_hfp.robot import add_puma560, make_robot_plant
+    from drake_hfp.robots.puma560.model import add_puma560, make_robot_plant
 
     imports = clock() - start
     clock_path = clock()

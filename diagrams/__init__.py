@@ -2,5 +2,5 @@
 
 ``NAME.yaml`` is the scenario ``drake-hfp run NAME`` loads, ``studies/NAME.yaml`` the
 sweep ``drake-hfp sweep NAME`` runs, and ``custom_diagram.py`` a diagram built by hand.
-:mod:`drake_hfp.resources` finds them. No code here.
+:mod:`drake_hfp.common.resources` finds them. No code here.
 """

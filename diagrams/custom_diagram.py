@@ -16,21 +16,17 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_hfp.puma_kinematics import DH_TABLE
-from drake_hfp.robot import RobotKinematics, add_puma560
-from drake_hfp.surfaces import Box, add_surface
-from drake_hfp.systems import (
-    Constant,
-    ControllerModel,
-    ForceProfileSource,
-    ForceTorqueSensor,
-    ForceTorqueSensorConfig,
-    Hold,
-    Line,
-    TaskSpaceTrajectorySource,
-    TaskTrajectory,
-    ToolHybrid,
-)
+from drake_hfp.control.model import ControllerModel
+from drake_hfp.robots.puma560.kinematics import DH_TABLE
+from drake_hfp.robots.puma560.model import RobotKinematics, add_puma560
+from drake_hfp.surfaces.descriptions import Box
+from drake_hfp.surfaces.registration import add_surface
+from drake_hfp.systems.controllers.tool_hybrid import ToolHybrid
+from drake_hfp.systems.sensors.ft_sensor import ForceTorqueSensor, ForceTorqueSensorConfig
+from drake_hfp.systems.sources.force_profile import Constant, ForceProfileSource
+from drake_hfp.systems.sources.trajectory_source import TaskSpaceTrajectorySource
+from drake_hfp.trajectories.segments import Hold, Line
+from drake_hfp.trajectories.trajectory import TaskTrajectory
 
 
 def run(duration: float = 4.0) -> tuple[float | None, float]:

@@ -1,7 +1,7 @@
 """drake_hfp: hybrid force/position control in the robot tool space, in Drake.
 
-The pure-math modules (:mod:`drake_hfp.oat`, :mod:`drake_hfp.frames`,
-:mod:`drake_hfp.puma_kinematics`) import numpy only; :mod:`drake_hfp.robot`
+The pure-math modules (:mod:`drake_hfp.math.oat`, :mod:`drake_hfp.math.frames`,
+:mod:`drake_hfp.robots.puma560.kinematics`) import numpy only; :mod:`drake_hfp.robots.puma560.model`
 and the systems import pydrake.
 """
 

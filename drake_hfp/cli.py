@@ -19,16 +19,16 @@ import pathlib
 import sys
 
 from drake_hfp import __version__
-from drake_hfp.exceptions import DrakeHfpError
+from drake_hfp.common.errors import DrakeHfpError
 
 
 def _cmd_model_info(args: argparse.Namespace) -> int:
     if args.robot and args.scenario:
         raise DrakeHfpError("model-info: give a scenario or --robot FILE.yaml, not both")
     if args.robot or args.scenario:
-        from drake_hfp.arms.info import describe_robot_file
-        from drake_hfp.resources import DIAGRAMS_DIR, find_named_yaml
-        from drake_hfp.scenario import ScenarioError
+        from drake_hfp.common.errors import ScenarioError
+        from drake_hfp.common.resources import DIAGRAMS_DIR, find_named_yaml
+        from drake_hfp.robots.info import describe_robot_file
 
         path = (
             pathlib.Path(args.robot)
@@ -39,14 +39,14 @@ def _cmd_model_info(args: argparse.Namespace) -> int:
             raise ScenarioError(f"--robot: robot file {path} not found")
         print(describe_robot_file(path, scenario=not args.robot))
         return 0
-    from drake_hfp.robot import make_robot_plant, model_info
+    from drake_hfp.robots.puma560.model import make_robot_plant, model_info
 
     print(model_info(make_robot_plant()))
     return 0
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from drake_hfp.resources import DIAGRAMS_DIR
+    from drake_hfp.common.resources import DIAGRAMS_DIR
 
     for path in [*sorted(DIAGRAMS_DIR.glob("*.yaml")), *sorted(DIAGRAMS_DIR.glob("arms/*.yaml"))]:
         name = path.relative_to(DIAGRAMS_DIR).with_suffix("").as_posix()  # arms/NAME: another arm than the PUMA
@@ -56,7 +56,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 def _cmd_new(args: argparse.Namespace) -> int:
     """A named scenario copied to a new file, its relative paths (a user mesh, a model file) made absolute."""
-    from drake_hfp.scenario import copy_scenario
+    from drake_hfp.scenario.loading import copy_scenario
 
     target = copy_scenario(args.template, args.file)
     print(
@@ -86,8 +86,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     import time
 
     start = time.perf_counter()
-    from drake_hfp.scenario import load_scenario
-    from drake_hfp.simulate import simulate
+    from drake_hfp.run.simulate import simulate
+    from drake_hfp.scenario.loading import load_scenario
 
     imports = time.perf_counter() - start
 
@@ -103,7 +103,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return _print_path(scenario)
     if not args.quiet:
         _announce_compiling(scenario)
-    out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / _default_run_name(args.scenario)
+    out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / default_run_name(args.scenario)
     try:
         result = simulate(
             scenario,
@@ -115,14 +115,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     except DrakeHfpError as error:  # with --debug the traceback shows where it was raised
         raise DrakeHfpError(f"{scenario.source_path}: {error}") from error
-    from drake_hfp.run_outputs import results_block
+    from drake_hfp.run.outputs import results_block
 
     print(f"{result.status}: {out}" + (f" ({result.reason})" if result.reason else ""))
     print(results_block(result.metrics))
     return 0 if result.status == "completed" else 3
 
 
-def _default_run_name(scenario: str) -> str:
+def default_run_name(scenario: str) -> str:
     """NAME for runs/NAME: the scenario's name; a run folder's scenario.yaml re-runs as <folder>_rerun."""
     path = pathlib.Path(scenario)
     if path.name == "scenario.yaml" and (path.parent / "metrics.json").is_file():
@@ -132,8 +132,8 @@ def _default_run_name(scenario: str) -> str:
 
 def _print_path(scenario) -> int:
     """drake-hfp run --path: the trajectory's segments, their times, lengths and peak speeds; nothing is run."""
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.run_length import path_table
+    from drake_hfp.planning.run_length import path_table
+    from drake_hfp.station import build_diagram
 
     try:
         built = build_diagram(scenario)
@@ -145,17 +145,19 @@ def _print_path(scenario) -> int:
 
 def _announce_compiling(scenario) -> None:
     """One line on stderr when the run will first compile its controller's step (an empty or stale cache)."""
-    from drake_hfp.compile_cache import compile_notice, run_needs_compiling
-    from drake_hfp.diagram import CONTROLLERS
+    from drake_hfp.common.compile_cache import compile_notice, run_needs_compiling
+    from drake_hfp.kernel.algorithms import update_tool_kinematics
+    from drake_hfp.station import CONTROLLERS
 
-    if run_needs_compiling(CONTROLLERS[type(scenario.controller)]):
+    if run_needs_compiling((CONTROLLERS[type(scenario.controller)].STEP, update_tool_kinematics)):
         print(compile_notice(), file=sys.stderr, flush=True)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from drake_hfp.plots import DEFAULT_DPI, FORMATS, check_format, ignored_dpi_warning, make_figures, parse_size
+    from drake_hfp.analysis.plots import make_figures
+    from drake_hfp.common.figure_files import DEFAULT_DPI, FORMATS, check_format, ignored_dpi_warning, parse_size
 
     folder = pathlib.Path(args.dir)
     log_path = folder / "log.npz"
@@ -166,7 +168,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     surface, fmt, dpi, settle_time, size, controller = None, "png", 100.0, 2.0, None, None
     scenario = None
     if (folder / "scenario.yaml").is_file():  # the run's own surface, figure format and settled window
-        from drake_hfp.scenario import load_scenario
+        from drake_hfp.scenario.loading import load_scenario
 
         scenario = load_scenario(folder / "scenario.yaml")
         surface = scenario.surfaces[0] if scenario.surfaces else None
@@ -208,8 +210,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 def _effort_limits(scenario, tau_shape: tuple) -> list[float] | None:
     """The run's arm's joint effort limits, N m (the PUMA's without a scenario), when the log's ``tau`` has
     one column per joint (else None)."""
-    from drake_hfp.arms.config import Puma560
-    from drake_hfp.arms.loading import make_arm_plant
+    from drake_hfp.robots.config import Puma560
+    from drake_hfp.robots.loading import make_arm_plant
 
     robot = scenario.robot if scenario is not None else Puma560()
     folder = scenario.source_path.parent if scenario is not None and scenario.source_path is not None else None
@@ -218,12 +220,14 @@ def _effort_limits(scenario, tau_shape: tuple) -> list[float] | None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from drake_hfp.sweep import load_sweep, redraw_figures, run_sweep
+    from drake_hfp.studies.figures import redraw_figures
+    from drake_hfp.studies.loading import load_sweep
+    from drake_hfp.studies.sweep import run_sweep
 
     sweep = load_sweep(args.sweep)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("sweeps") / sweep.name
     if args.figures_only:
-        from drake_hfp.plots import check_format
+        from drake_hfp.common.figure_files import check_format
 
         try:
             check_format(args.format, args.dpi)
@@ -243,14 +247,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_place(args: argparse.Namespace) -> int:
-    from drake_hfp.place_command import (
+    from drake_hfp.planning.place import (
         check_writable,
         format_report,
         no_placement_message,
         plan_placement,
         write_task_frame,
     )
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.scenario.loading import load_scenario
 
     for option, value in (("--span", args.span), ("--z-span", args.z_span)):
         if not (math.isfinite(value) and value >= 0):
@@ -278,7 +282,7 @@ def _cmd_place(args: argparse.Namespace) -> int:
 def _run_bench(bench_args: list[str]) -> int:
     import importlib.util
 
-    from drake_hfp.resources import PACKAGE_DIR
+    from drake_hfp.common.resources import PACKAGE_DIR
 
     script = PACKAGE_DIR.parent / "benchmarks" / "run.py"
     if not script.is_file():

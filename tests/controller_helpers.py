@@ -1,8 +1,8 @@
 """Independent reference calculations shared by the controller tests.
 
-Nothing here uses the controllers' own kinematics or the drake_hfp.oat /
-drake_hfp.frames conversions: the tool pose and Jacobian come from the DH
-formulas of :mod:`drake_hfp.puma_kinematics` (checked against Drake in
+Nothing here uses the controllers' own kinematics or the drake_hfp.math.oat /
+drake_hfp.math.frames conversions: the tool pose and Jacobian come from the DH
+formulas of :mod:`drake_hfp.robots.puma560.kinematics` (checked against Drake in
 test_controllers.py), the dynamics from a robot-only plant of our own, the OAT
 angles and their rate map are derived here from the convention of docs/conventions.md
 (R_TC = Rz(O) Rx(−A) Ry(T) Rx(π)), and time derivatives along a motion are
@@ -17,8 +17,8 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from rotations import rot_x, rot_y, rot_z
 
-from drake_hfp import puma_kinematics as pk
-from drake_hfp.robot import RobotKinematics, make_robot_plant
+from drake_hfp.robots.puma560 import kinematics as pk
+from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant
 
 T_CONTROL = 1e-3  # controller period, s
 PI = math.pi

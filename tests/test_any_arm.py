@@ -9,14 +9,16 @@ import pytest
 from controller_helpers import R_oat, actuation, exp_so3, log_so3, oat_of, start
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_hfp.arms.config import UserArm
 from drake_hfp.cli import main
+from drake_hfp.common.errors import ScenarioError
+from drake_hfp.common.resources import DIAGRAMS_DIR
 from drake_hfp.control import control_step as cs
-from drake_hfp.resources import DIAGRAMS_DIR
-from drake_hfp.scenario import ScenarioError, load_scenario
-from drake_hfp.simulate import simulate
-from drake_hfp.systems.controller_base import POSTURE_GAINS, ControllerModel
-from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
+from drake_hfp.control.model import ControllerModel
+from drake_hfp.robots.config import UserArm
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.systems.controllers.base import POSTURE_GAINS
+from drake_hfp.systems.controllers.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
 
 RNG = np.random.default_rng(11)
 PANDA = UserArm(
@@ -313,7 +315,7 @@ def test_start_q_of_the_wrong_length_names_the_field(tmp_path):
             "  pose: [0.0, 0.0, 0.025, -1.5707963267948966, 0.0, 0.0]\n", "  q: [0, 0.5, 1.3, 0, 1.3, 0]\n"
         )
     )
-    from drake_hfp.diagram import build_diagram
+    from drake_hfp.station import build_diagram
 
     with pytest.raises(ScenarioError, match="start.q: needs 7 joint angles"):
         build_diagram(load_scenario(path))
@@ -323,7 +325,7 @@ def test_a_pose_out_of_reach_names_the_start(tmp_path):
     """A start pose 3 m away from the arm: one ScenarioError naming start.pose."""
     path = own_arm_scenario(tmp_path, 6, duration=0.01)
     path.write_text(path.read_text().replace("offset: [0.5, 0.0, 0.35]", "offset: [3.0, 0.0, 0.35]"))
-    from drake_hfp.diagram import build_diagram
+    from drake_hfp.station import build_diagram
 
     with pytest.raises(ScenarioError, match="start.pose: .* cannot be reached"):
         build_diagram(load_scenario(path))

@@ -1,4 +1,4 @@
-"""drake_hfp.arms: the robot section, user arms in a plant (Panda, UR5, the PUMA's own SDF), the general IK, model-info.
+"""drake_hfp.robots: the robot section, user arms in a plant (Panda, UR5, the PUMA's own SDF), the general IK, model-info.
 
 The Panda and the UR5 come from the ``example-robot-data`` wheel (the ``arms``
 extra, part of ``test``). Their limits and kinematics are checked against the
@@ -15,24 +15,16 @@ from pydrake.geometry import Role
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hfp import puma_kinematics
-from drake_hfp.arms import (
-    ArmIK,
-    BallToolConfig,
-    FtSensorBodyConfig,
-    Puma560,
-    UserArm,
-    arm_info,
-    example_robot_data_dir,
-    load_robot_section,
-    make_arm_plant,
-)
-from drake_hfp.arms.loading import add_user_arm
 from drake_hfp.cli import main
-from drake_hfp.exceptions import ModelError, UnreachablePoseError
-from drake_hfp.resources import DIAGRAMS_DIR
-from drake_hfp.robot import RobotKinematics, make_robot_plant, model_info, y_to_pose
-from drake_hfp.scenario import ScenarioError
+from drake_hfp.common.errors import ModelError, ScenarioError, UnreachablePoseError
+from drake_hfp.common.resources import DIAGRAMS_DIR
+from drake_hfp.robots.config import Puma560, UserArm, load_robot_section
+from drake_hfp.robots.ik import ArmIK
+from drake_hfp.robots.info import arm_info
+from drake_hfp.robots.loading import add_user_arm, example_robot_data_dir, make_arm_plant
+from drake_hfp.robots.puma560 import kinematics as puma_kinematics
+from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant, model_info, y_to_pose
+from drake_hfp.robots.tool import BallToolConfig, FtSensorBodyConfig
 
 PANDA = "package://example-robot-data/robots/panda_description/urdf/panda.urdf"
 UR5 = "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"

@@ -4,9 +4,9 @@ import importlib
 import sys
 
 from drake_hfp import cli
-from drake_hfp.compile_cache import compile_notice, is_cached
-from drake_hfp.scenario import load_scenario
-from drake_hfp.systems.tool_hybrid import ToolHybrid
+from drake_hfp.common.compile_cache import compile_notice, is_cached
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.systems.controllers.tool_hybrid import ToolHybrid
 
 SOURCE = "import numba\n\n\n@numba.njit(cache=True)\ndef twice(x):\n    return 2.0 * x\n"
 
@@ -30,10 +30,10 @@ def test_cache_index_is_missing_then_written_then_stale(tmp_path, monkeypatch):
 def test_run_announces_compiling_in_one_line(monkeypatch, capsys):
     """With a cold cache the run prints the one-line notice on stderr; with a warm one nothing."""
     scenario = load_scenario("table_tool_hybrid")
-    monkeypatch.setattr("drake_hfp.compile_cache.run_needs_compiling", lambda cls: cls is ToolHybrid)
+    monkeypatch.setattr("drake_hfp.common.compile_cache.run_needs_compiling", lambda steps: ToolHybrid.STEP in steps)
     cli._announce_compiling(scenario)
     err = capsys.readouterr().err
     assert err == compile_notice() + "\n" and "once" in err and " s)" in err
-    monkeypatch.setattr("drake_hfp.compile_cache.run_needs_compiling", lambda cls: False)
+    monkeypatch.setattr("drake_hfp.common.compile_cache.run_needs_compiling", lambda steps: False)
     cli._announce_compiling(scenario)
     assert capsys.readouterr().err == ""

@@ -7,19 +7,20 @@ from controller_helpers import T_CONTROL, actuation, hybrid_state, step_once
 from pydrake.multibody.plant import MultibodyPlant
 from test_controllers import PRESS, V_SMALL, configuration, drive_to_contact, make, ref  # noqa: F401 (fixture)
 
-from drake_hfp.contact_loss_events import ContactLossWatch, contact_loss_events, describe_loss
-from drake_hfp.robot import add_puma560
-from drake_hfp.systems.contact_loss import (
+from drake_hfp.analysis.contact_loss_events import ContactLossWatch, contact_loss_events, describe_loss
+from drake_hfp.control.contact_loss import (
     count_weak,
     filter_coefficient,
     inertial_force_into,
     low_pass_into,
     search_advance,
-    tool_load,
 )
-from drake_hfp.systems.controller_base import ControllerModel, ModelErrorConfig
-from drake_hfp.systems.hybrid_common import HybridState, ImpactDetectionConfig
-from drake_hfp.systems.tool_hybrid import AlignmentConfig, ContactLossConfig
+from drake_hfp.control.hybrid import HybridState
+from drake_hfp.control.hybrid_config import ImpactDetectionConfig
+from drake_hfp.control.model import ControllerModel, ModelErrorConfig
+from drake_hfp.control.tool_load import tool_load
+from drake_hfp.robots.puma560.model import add_puma560
+from drake_hfp.systems.controllers.tool_hybrid import AlignmentConfig, ContactLossConfig
 
 RNG = np.random.default_rng(17)
 
@@ -315,7 +316,7 @@ def test_losses_within_close_time_of_a_regain_are_one_episode():
 
 def test_the_events_close_time_is_the_configs_default():
     """contact_loss_events' default close_time is ContactLossConfig's."""
-    from drake_hfp.contact_loss_events import CLOSE_TIME
+    from drake_hfp.analysis.contact_loss_events import CLOSE_TIME
 
     assert CLOSE_TIME == ContactLossConfig().close_time
 
@@ -370,7 +371,7 @@ def loss_measures(log, metrics):
     (first sample of mode 2), the tool's largest displacement after each, the largest joint speed / its limit."""
     from pydrake.multibody.plant import MultibodyPlant
 
-    from drake_hfp.robot import add_puma560
+    from drake_hfp.robots.puma560.model import add_puma560
 
     plant = MultibodyPlant(0.001)
     add_puma560(plant)
@@ -391,8 +392,8 @@ def loss_measures(log, metrics):
 
 @pytest.fixture(scope="module")
 def plate_runs(tmp_path_factory):
-    from drake_hfp.scenario import load_scenario
-    from drake_hfp.simulate import simulate
+    from drake_hfp.run.simulate import simulate
+    from drake_hfp.scenario.loading import load_scenario
 
     tmp = tmp_path_factory.mktemp("contact_loss")
     cases = {
@@ -501,8 +502,8 @@ def test_a_hold_on_the_edge_does_not_slide_down_the_side(tmp_path):
     """The regain on the side face is refused: the tool backs off and holds at the rim (the old law walked the ball
     down the side face, 4 cm, and stopped on a joint speed 1.5 times its limit): one episode, not regained, the
     ball centre less than its radius under the top and at rest, joints under 0.8 of their limit."""
-    from drake_hfp.scenario import load_scenario
-    from drake_hfp.simulate import simulate
+    from drake_hfp.run.simulate import simulate
+    from drake_hfp.scenario.loading import load_scenario
 
     text = plate_scenario(EDGE_HOLD, 0.56, hold=1.5, duration=4.5).replace("max_speed: 0.05", "max_speed: 0.03")
     path = tmp_path / "edge_hold.yaml"

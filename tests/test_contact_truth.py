@@ -26,7 +26,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, ContactModel, C
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hfp.systems.contact_truth import ContactGroundTruth
+from drake_hfp.systems.sensors.contact_truth import ContactGroundTruth
 
 RADIUS = 0.05
 FLOOR_TOP = 0.0  # z of the floor's top face

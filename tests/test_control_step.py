@@ -2,34 +2,34 @@
 
 The controllers' behaviour is tested at their ports in test_controllers.py against independent references;
 here the pieces the step computes inline are checked against their documented counterparts: the task → tool
-conversion (drake_hfp.frames, eqs. 3.5.4, 3.5.6) and the damped least-squares solve (eqs. 3.3.4–3.3.6).
+conversion (drake_hfp.math.frames, eqs. 3.5.4, 3.5.6) and the damped least-squares solve (eqs. 3.3.4–3.3.6).
 """
 
 import numpy as np
 import pytest
 
-from drake_hfp import kernel
 from drake_hfp.control import control_step as cs
-from drake_hfp.frames import tool_frame_errors, tool_rates_and_accel
-from drake_hfp.oat import R_from_oat, oat_kinematics
-from drake_hfp.systems.controller_base import ControllerModel
+from drake_hfp.control.model import ControllerModel
+from drake_hfp.kernel.algorithms import data_views, make_data, update_tool_kinematics
+from drake_hfp.math.frames import tool_frame_errors, tool_rates_and_accel
+from drake_hfp.math.oat import R_from_oat, oat_kinematics
 
 RNG = np.random.default_rng(3)
 
 
 @pytest.mark.parametrize("trial", range(4))
 def test_tool_terms_are_the_task_to_tool_conversion(trial):
-    """e, R_err, ḣ_d, ḧ_d, ḣ and 𝔍̇q̇ of the step equal drake_hfp.frames' functions on the kernel's kinematics."""
+    """e, R_err, ḣ_d, ḧ_d, ḣ and 𝔍̇q̇ of the step equal drake_hfp.math.frames' functions on the kernel's kinematics."""
     model = ControllerModel()
-    data = kernel.make_data(model.kernel_model)
+    data = make_data(model.kernel_model)
     q, v = RNG.uniform(-1.0, 1.0, 6), RNG.normal(scale=0.5, size=6)
     y_d = np.concatenate((RNG.normal(scale=0.3, size=3), RNG.uniform(-1.0, 1.0, 3)))
     yd_d, ydd_d = RNG.normal(scale=0.2, size=6), RNG.normal(scale=0.5, size=6)
     u = np.zeros(cs.U_SIZE)
     u[cs.U.QV][:12] = np.concatenate([q, v])
     u[cs.U.REF][:6], u[cs.U.REF_DOT][:6], u[cs.U.REF_DDOT][:6] = y_d, yd_d, ydd_d
-    kernel.update_tool_kinematics(model.kernel_model, data, q, v)
-    views = kernel.data_views(model.kernel_model, data)
+    update_tool_kinematics(model.kernel_model, data, q, v)
+    views = data_views(model.kernel_model, data)
     w = np.zeros(cs.WORK_SIZE)
     cs._tool_terms(views, u, w)
     R, p = views.R_TC, views.p_TC

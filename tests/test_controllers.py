@@ -38,31 +38,22 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_hfp import puma_kinematics as pk
-from drake_hfp.frames import twist_angle_about_z
-from drake_hfp.oat import R_from_oat
-from drake_hfp.robot import add_puma560
-from drake_hfp.systems.controller_base import (
-    ControllerModel,
-    DampedLeastSquaresConfig,
-    PDGains,
-    PoseReferenceController,
-    TorqueController,
-    damped_solve,
-)
-from drake_hfp.systems.hybrid_common import ForceLoopConfig, HybridState, ImpactDetectionConfig
-from drake_hfp.systems.joint_ct import JointComputedTorque, JointComputedTorqueConfig
-from drake_hfp.systems.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
-from drake_hfp.systems.task_hybrid import TaskHybrid, TaskHybridConfig
-from drake_hfp.systems.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
-from drake_hfp.systems.tool_hybrid import (
-    AlignmentConfig,
-    ContactLossConfig,
-    SurfaceFollowingConfig,
-    ToolHybrid,
-    ToolHybridConfig,
-    alignment_error,
-)
+from drake_hfp.control.control_step import alignment_error
+from drake_hfp.control.gains import DampedLeastSquaresConfig, PDGains, damped_solve
+from drake_hfp.control.hybrid import HybridState
+from drake_hfp.control.hybrid_config import ForceLoopConfig, ImpactDetectionConfig
+from drake_hfp.control.model import ControllerModel
+from drake_hfp.control.surface_config import SurfaceFollowingConfig
+from drake_hfp.math.frames import twist_angle_about_z
+from drake_hfp.math.oat import R_from_oat
+from drake_hfp.robots.puma560 import kinematics as pk
+from drake_hfp.robots.puma560.model import add_puma560
+from drake_hfp.systems.controllers.base import PoseReferenceController, TorqueController
+from drake_hfp.systems.controllers.joint_ct import JointComputedTorque, JointComputedTorqueConfig
+from drake_hfp.systems.controllers.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
+from drake_hfp.systems.controllers.task_hybrid import TaskHybrid, TaskHybridConfig
+from drake_hfp.systems.controllers.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
+from drake_hfp.systems.controllers.tool_hybrid import AlignmentConfig, ContactLossConfig, ToolHybrid, ToolHybridConfig
 
 KP, KV = 400.0, 40.0  # default PDGains
 ALL = ("joint_ct", "task_ct", "tool_ct", "task_hybrid", "tool_hybrid")
@@ -178,8 +169,8 @@ def test_controllers_are_leaf_systems_with_their_ports(name):
 
 def test_each_config_declares_its_kind():
     """The controller's kind is declared by its config class (space and hybrid), not guessed from its fields."""
-    from drake_hfp.systems.controller_base import JOINT_CT, TASK_CT, TASK_HYBRID, TOOL_CT, TOOL_HYBRID
-    from drake_hfp.systems.hybrid_common import is_hybrid_config
+    from drake_hfp.control.config import JOINT_CT, TASK_CT, TASK_HYBRID, TOOL_CT, TOOL_HYBRID
+    from drake_hfp.control.hybrid_config import is_hybrid_config
 
     kinds = {
         JointComputedTorqueConfig: JOINT_CT,
@@ -521,7 +512,7 @@ D_TILTED = np.array([math.sin(0.26) * math.cos(0.5), math.sin(0.26) * math.sin(0
 
 def test_tool_hybrid_force_axis_moves_along_d(ref):
     """force_axis d ≠ z: a change of f_des changes 𝔍q̈ + 𝔍̇q̇ only along d (in C), by Kpf·Δf_des·d."""
-    from drake_hfp.systems.tool_hybrid_options import ForceAxisConfig
+    from drake_hfp.control.tool_options import ForceAxisConfig
 
     q = configuration(ref, "tilted")
     force = ForceLoopConfig(kpf=0.7, kif=4.0, kdv=60.0)
@@ -535,7 +526,7 @@ def test_tool_hybrid_force_axis_moves_along_d(ref):
 
 def test_tool_hybrid_force_axis_leaves_free_motion_unchanged(ref):
     """Before the impact the law in F = C·R_CF is the tool-frame law (equal gains per axis): same torque."""
-    from drake_hfp.systems.tool_hybrid_options import ForceAxisConfig
+    from drake_hfp.control.tool_options import ForceAxisConfig
 
     q = configuration(ref, "nominal_offset")
     y_des = ref.y(q, np.zeros(3)) + np.array([0.004, -0.003, 0.002, 0.01, -0.02, 0.015])
@@ -551,7 +542,7 @@ def test_tool_hybrid_force_axis_leaves_free_motion_unchanged(ref):
 def test_tool_hybrid_impedance_phase_ramps_the_reference(ref):
     """Soft transition: right after the switch f_des does not act yet (reference at the impact force); after
     the impedance phase it acts by Kpf·Δf_des as in the hard switch."""
-    from drake_hfp.systems.tool_hybrid_options import ApproachConfig
+    from drake_hfp.control.tool_options import ApproachConfig
 
     q = configuration(ref, "tilted")
     force = ForceLoopConfig(kpf=0.7, kif=4.0, kdv=60.0)
@@ -772,7 +763,7 @@ def test_contact_loss_approaches_then_reacquires(ref):
 
 def test_contact_loss_reapproaches_at_the_soft_approach_speed(ref):
     """With the soft transition on, mode 2 searches at min(contact_loss.approach_speed, approach speed)."""
-    from drake_hfp.systems.tool_hybrid_options import ApproachConfig
+    from drake_hfp.control.tool_options import ApproachConfig
 
     q, v = configuration(ref, "tilted"), V_SMALL
     loss = ContactLossConfig(
@@ -825,7 +816,7 @@ def test_model_error_scales_one_body_mass(body, scale):
     """ModelErrorConfig: gravity torques change by (s − 1) m J_comᵀ g of the scaled body alone."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from drake_hfp.systems import ModelErrorConfig
+    from drake_hfp.control.model import ModelErrorConfig
 
     links = [1.0] * 6
     tool = 1.0
@@ -854,7 +845,7 @@ def test_model_error_scales_one_body_mass(body, scale):
 
 
 def test_model_error_rejects_bad_factors():
-    from drake_hfp.systems import ModelErrorConfig
+    from drake_hfp.control.model import ModelErrorConfig
 
     with pytest.raises(ValueError, match="link_mass_scale"):
         ModelErrorConfig(link_mass_scale=[1.0, 0.0, 1.0, 1.0, 1.0, 1.0])

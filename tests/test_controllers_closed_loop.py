@@ -17,13 +17,13 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from drake_hfp.robot import add_puma560
-from drake_hfp.systems.controller_base import ControllerModel
-from drake_hfp.systems.joint_ct import JointComputedTorque
-from drake_hfp.systems.task_ct import TaskComputedTorque
-from drake_hfp.systems.task_hybrid import TaskHybrid
-from drake_hfp.systems.tool_ct import ToolComputedTorque
-from drake_hfp.systems.tool_hybrid import ToolHybrid
+from drake_hfp.control.model import ControllerModel
+from drake_hfp.robots.puma560.model import add_puma560
+from drake_hfp.systems.controllers.joint_ct import JointComputedTorque
+from drake_hfp.systems.controllers.task_ct import TaskComputedTorque
+from drake_hfp.systems.controllers.task_hybrid import TaskHybrid
+from drake_hfp.systems.controllers.tool_ct import ToolComputedTorque
+from drake_hfp.systems.controllers.tool_hybrid import ToolHybrid
 
 CLASSES = {
     "joint_ct": JointComputedTorque,

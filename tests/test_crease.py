@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_hfp.scenario import ScenarioError, load_scenario
-from drake_hfp.surfaces import Crease, CreaseGeometry, HeightField, heightfield_slab_mesh, make_surface_geometry
+from drake_hfp.common.errors import ScenarioError
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.surfaces.descriptions import HeightField
+from drake_hfp.surfaces.kinds import make_surface_geometry
+from drake_hfp.surfaces.meshes import heightfield_slab_mesh
+from drake_hfp.surfaces.queries import CreaseGeometry
+from drake_hfp.surfaces.reliefs import Crease
 
 POSE = [0.1, -0.05, 0.2, 0.1, -0.15, 0.6]
 
@@ -179,7 +184,7 @@ def misalignment_deg(log) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def crease_runs(tmp_path_factory):
-    from drake_hfp.simulate import simulate
+    from drake_hfp.run.simulate import simulate
 
     runs = {}
     for name in ("crease_convex", "crease_concave"):
@@ -223,8 +228,8 @@ def test_the_log_takes_the_balls_normal_from_a_crease_and_the_contact_points_fro
     """run_log.true_surface_normals: the crease's ball_normal at the centres; a plane's normal at the contact point."""
     import types
 
-    from drake_hfp.run_log import true_surface_normals
-    from drake_hfp.surfaces import Plane
+    from drake_hfp.run.log import true_surface_normals
+    from drake_hfp.surfaces.descriptions import Plane
 
     crease = make_surface_geometry(crease_field(25.0, False, pose=[0.0] * 6))
     plane = make_surface_geometry(Plane(point=[0.0, 0.0, -1.0], normal=[0.0, 1.0, 1.0]))

@@ -6,7 +6,7 @@ import unicodedata
 
 import pytest
 
-from drake_hfp.resources import DIAGRAMS_DIR, STUDIES_DIR
+from drake_hfp.common.resources import DIAGRAMS_DIR, STUDIES_DIR
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]

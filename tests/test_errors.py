@@ -239,9 +239,10 @@ def test_interrupted_run_is_marked_incomplete(tmp_path):
 
 def test_log_of_a_run_stopped_between_two_loggers_is_consistent():
     """Ctrl-C can land after one logger's publish and before another's: the log keeps the common samples."""
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.scenario import load_scenario
-    from drake_hfp.simulate import make_log, run_simulation
+    from drake_hfp.run.log import make_log
+    from drake_hfp.run.loop import run_simulation
+    from drake_hfp.scenario.loading import load_scenario
+    from drake_hfp.station import build_diagram
 
     scenario = load_scenario("table_tool_hybrid", ["duration=0.05", "outputs.progress=false"])
     built = build_diagram(scenario)
@@ -257,8 +258,8 @@ def test_log_of_a_run_stopped_between_two_loggers_is_consistent():
 
 def test_path_through_a_robot_singularity_is_refused(tmp_path, capsys):
     """A computed-torque path into the wrist singularity (q5 = 0) is refused before the run, naming the time."""
-    from drake_hfp import puma_kinematics as pk
-    from drake_hfp.robot import RobotKinematics, make_robot_plant
+    from drake_hfp.robots.puma560 import kinematics as pk
+    from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant
 
     kin = RobotKinematics(make_robot_plant())
     q_sing = np.array(pk.Q_NOMINAL)
@@ -381,7 +382,7 @@ def test_bad_duration_option_names_the_option(tmp_path, capsys, value):
 
 def test_joint_limit_message_gives_values_and_limits(tmp_path, capsys):
     """start.q outside the limits names each offending joint with its value and the model's limits."""
-    from drake_hfp.robot import RobotKinematics, make_robot_plant
+    from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant
 
     kin = RobotKinematics(make_robot_plant())
     q = [0.0, 0.0, 1.0, 0.0, 5.0, 0.0]
@@ -397,7 +398,7 @@ def test_joint_limit_message_gives_values_and_limits(tmp_path, capsys):
 @pytest.mark.parametrize("where", ["after", "before"])
 def test_debug_is_accepted_before_and_after_the_command(tmp_path, where):
     """`run X --debug` (as the README lists it) and `--debug run X`: a bad input raises with its traceback."""
-    from drake_hfp.scenario import ScenarioError
+    from drake_hfp.common.errors import ScenarioError
 
     path = write_scenario(tmp_path, "plant: {contact_model: hydro}\n" + GOOD_START)
     args = ["run", str(path), "--out", str(tmp_path / "out")]
@@ -429,7 +430,7 @@ def test_plant_choices_are_drakes():
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_hfp.scenario import PLANT_CHOICES
+    from drake_hfp.scenario.drake_checks import PLANT_CHOICES
 
     for field, choices in PLANT_CHOICES.items():
         doc = getattr(MultibodyPlantConfig, field).__doc__
@@ -446,7 +447,8 @@ def test_plant_choices_are_drakes():
 
 def test_duplicate_keys_merge_keys_are_not_duplicates(tmp_path):
     """A key merged in with '<<' and then overridden is not a duplicate; the same key twice is, with its path."""
-    from drake_hfp.scenario import ScenarioError, load_scenario
+    from drake_hfp.common.errors import ScenarioError
+    from drake_hfp.scenario.loading import load_scenario
 
     body = (
         "_templates:\n  gains: &g {kpf: 0.1, kif: 0.0}\ncontroller: !ToolHybridConfig\n  force:\n    <<: *g\n"
@@ -464,7 +466,7 @@ def test_duplicate_keys_merge_keys_are_not_duplicates(tmp_path):
 
 
 def bad_force_scenario(tmp_path):
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.scenario.loading import load_scenario
 
     scenario = load_scenario(write_scenario(tmp_path, HYBRID))
     scenario.force.value_N = -5.0  # after the load-time check, as a program might
@@ -473,8 +475,8 @@ def bad_force_scenario(tmp_path):
 
 def test_build_diagram_turns_its_own_check_into_a_scenario_error(tmp_path):
     """A ValueError of drake_hfp's own checks while building (here the force source's) is a ScenarioError."""
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.scenario import ScenarioError
+    from drake_hfp.common.errors import ScenarioError
+    from drake_hfp.station import build_diagram
 
     with pytest.raises(ScenarioError, match=r"building the diagram: ValueError: profile\.value_N: .*>= 0 N") as info:
         build_diagram(bad_force_scenario(tmp_path))
@@ -483,8 +485,9 @@ def test_build_diagram_turns_its_own_check_into_a_scenario_error(tmp_path):
 
 def test_build_diagram_turns_drakes_refusal_into_a_scenario_error(tmp_path):
     """A RuntimeError of a Drake call in drake_hfp (a plant setting set after loading) is a ScenarioError."""
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.scenario import ScenarioError, load_scenario
+    from drake_hfp.common.errors import ScenarioError
+    from drake_hfp.scenario.loading import load_scenario
+    from drake_hfp.station import build_diagram
 
     scenario = load_scenario(write_scenario(tmp_path, GOOD_START))
     scenario.plant.contact_model = "hydro"
@@ -496,25 +499,25 @@ def test_build_diagram_turns_drakes_refusal_into_a_scenario_error(tmp_path):
 @pytest.mark.parametrize("kind", [TypeError, ValueError])
 def test_build_diagram_does_not_hide_programming_errors(tmp_path, monkeypatch, kind):
     """A TypeError, or a ValueError raised outside drake_hfp's code, propagates unchanged (with its traceback)."""
-    import drake_hfp.diagram
+    import drake_hfp.station
 
     def broken(*args, **kwargs):
         raise kind("a bug")
 
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.scenario.loading import load_scenario
 
     scenario = load_scenario(write_scenario(tmp_path, GOOD_START))
-    monkeypatch.setattr(drake_hfp.diagram, "add_arm", broken)
+    monkeypatch.setattr(drake_hfp.station, "add_arm", broken)
     with pytest.raises(kind, match="a bug") as info:
-        drake_hfp.diagram.build_diagram(scenario)
+        drake_hfp.station.build_diagram(scenario)
     assert type(info.value) is kind
 
 
 def test_missed_check_still_gives_one_message_on_the_command_line(tmp_path, capsys, monkeypatch):
     """Without the load-time plant check, the build-time safety net still gives status 1 and one line with the file."""
-    import drake_hfp.scenario
+    import drake_hfp.scenario.schema
 
-    monkeypatch.setattr(drake_hfp.scenario, "check_plant_config", lambda config, path: None)
+    monkeypatch.setattr(drake_hfp.scenario.schema, "check_plant_config", lambda config, path: None)
     path = write_scenario(tmp_path, "plant: {contact_model: hydro}\n" + GOOD_START)
     status, err = run_cli(["run", str(path), "--out", str(tmp_path / "out"), "--no-meshcat", "--quiet"], capsys)
     assert status == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
@@ -567,8 +570,8 @@ def test_list_and_help_import_neither_pydrake_nor_numba():
 def test_list_gives_each_scenarios_own_description(capsys):
     """The descriptions `drake-hfp list` reads from the YAML are those load_scenario gives."""
     from drake_hfp.cli import main
-    from drake_hfp.resources import DIAGRAMS_DIR
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.common.resources import DIAGRAMS_DIR
+    from drake_hfp.scenario.loading import load_scenario
 
     assert main(["list"]) == 0
     lines = capsys.readouterr().out.splitlines()

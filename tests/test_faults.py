@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import simulate
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
 
 
 def press(tmp_path, name, duration, *overrides):

@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 from fixed_inputs import fixed_input_test
 
-from drake_hfp.systems.exact_trajectory import after
-from drake_hfp.systems.force_profile import (
+from drake_hfp.systems.sources.force_profile import (
     Constant,
     ForceProfile,
     ForceProfileSource,
     Piecewise,
+    ProfileLeaf,
     Ramp,
     Sine,
     Sum,
-    _ProfileLeaf,
 )
+from drake_hfp.trajectories.exact import after
 
 
 def evaluate(profile, times):
@@ -175,10 +175,10 @@ def test_a_profile_without_an_exact_form_is_evaluated_in_python():
     assert np.array_equal(fdot, [1.0 - math.tanh(t) ** 2 for t in (0.0, 0.5, 3.0)])
 
 
-@fixed_input_test(_ProfileLeaf)
+@fixed_input_test(ProfileLeaf)
 def test_profile_leaf_outputs_value_and_rate():
-    """_ProfileLeaf, the Python system of a profile without an exact form: f_des and f_des_dot at the context time."""
-    leaf = _ProfileLeaf(Wobble())
+    """ProfileLeaf, the Python system of a profile without an exact form: f_des and f_des_dot at the context time."""
+    leaf = ProfileLeaf(Wobble())
     context = leaf.CreateDefaultContext()
     for t in [0.0, 0.3, 2.0]:
         context.SetTime(t)

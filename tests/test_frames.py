@@ -1,4 +1,4 @@
-"""Tests of drake_hfp.frames: Γ, Λ, Λ̇, task -> tool rate conversion, pose error."""
+"""Tests of drake_hfp.math.frames: Γ, Λ, Λ̇, task -> tool rate conversion, pose error."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from rotations import random_rotation
 
-from drake_hfp.frames import (
+from drake_hfp.math.frames import (
     Gamma,
     Lambda,
     Lambda_dot,
@@ -16,7 +16,7 @@ from drake_hfp.frames import (
     tool_accel_from_task_rates,
     tool_rates_from_task_rates,
 )
-from drake_hfp.oat import Phi, R_from_oat
+from drake_hfp.math.oat import Phi, R_from_oat
 
 PI = math.pi
 H = 1e-5  # central-difference step, s

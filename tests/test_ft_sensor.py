@@ -21,8 +21,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_hfp.robot import JOINT_NAMES, add_puma560
-from drake_hfp.systems.ft_sensor import ForceTorqueSensor, ForceTorqueSensorConfig, _WeldReader
+from drake_hfp.robots.puma560.model import JOINT_NAMES, add_puma560
+from drake_hfp.systems.sensors.ft_sensor import ForceTorqueSensor, ForceTorqueSensorConfig, WeldReader
 
 T = 1e-3
 Q_A = np.array([0.3, 0.9, -0.6, 0.7, -0.9, 1.1])
@@ -291,9 +291,9 @@ def test_filter_starts_at_the_initial_load():
         assert np.allclose(compensated, 0.0, atol=1e-9)
 
 
-@fixed_input_test(_WeldReader)
+@fixed_input_test(WeldReader)
 def test_weld_reader_outputs_reaction_pose_and_noise():
-    """_WeldReader, the sensor's Python part: [τ; f] of the weld's reaction on its child at Jc (the load at C moved
+    """WeldReader, the sensor's Python part: [τ; f] of the weld's reaction on its child at Jc (the load at C moved
     there, negated), the child body's pose X_WB (3×4, row-major) and the noise and outlier of sample k; on its
     own, with the plant's outputs fixed on its inputs, the same reading."""
     f_C, tau_C, k, std, seed = (
@@ -307,7 +307,7 @@ def test_weld_reader_outputs_reaction_pose_and_noise():
     config = ForceTorqueSensorConfig(gravity_compensation=True, noise_std=std, seed=seed, outliers=[[k * T] + outlier])
     rig = Rig(configs=[config], gravity=False, f_C=f_C, tau_C=tau_C)
     reader = rig.sensors[0].GetSubsystemByName("reader")
-    assert isinstance(reader, _WeldReader)
+    assert isinstance(reader, WeldReader)
     rig.simulator.AdvanceTo((k + 0.25) * T)
     reading = reader.GetOutputPort("reading").Eval(reader.GetMyContextFromRoot(rig.context))
     plant, pc = rig.plant, rig.plant_context

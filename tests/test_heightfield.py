@@ -9,22 +9,14 @@ from mesh_reference import signed_distance as mesh_signed_distance
 from pydrake.math import RigidTransform, RollPitchYaw
 from test_surfaces import assert_watertight_outward
 
-from drake_hfp.scenario import ScenarioError, load_scenario
-from drake_hfp.simulate import simulate
-from drake_hfp.surfaces import (
-    Dome,
-    HeightField,
-    HeightFieldGeometry,
-    MeshGeometry,
-    Ridge,
-    Saddle,
-    SurfaceError,
-    TiltedPlane,
-    Waves,
-    heightfield_slab_mesh,
-    make_surface_geometry,
-)
-from drake_hfp.surfaces.reliefs import graph_curvatures
+from drake_hfp.common.errors import ScenarioError
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.surfaces.descriptions import HeightField, SurfaceError
+from drake_hfp.surfaces.kinds import make_surface_geometry
+from drake_hfp.surfaces.meshes import heightfield_slab_mesh
+from drake_hfp.surfaces.queries import HeightFieldGeometry, MeshGeometry
+from drake_hfp.surfaces.reliefs import Dome, Ridge, Saddle, TiltedPlane, Waves, graph_curvatures
 
 RELIEFS = {
     "waves": Waves(amplitude=0.01, wavelength=0.12, phase=0.4),
@@ -301,7 +293,7 @@ def test_shipped_example_stl_is_what_the_tool_writes():
     """models/surfaces/waves_200mm.stl is tools/make_surface_example.py's output, byte for byte."""
     import runpy
 
-    from drake_hfp.resources import MODELS_DIR
+    from drake_hfp.common.resources import MODELS_DIR
 
     tool = runpy.run_path(str(pathlib.Path(__file__).resolve().parents[1] / "tools" / "make_surface_example.py"))
     assert (MODELS_DIR / "surfaces" / "waves_200mm.stl").read_bytes() == tool["stl_bytes"]()
@@ -310,7 +302,8 @@ def test_shipped_example_stl_is_what_the_tool_writes():
 
 def test_shipped_example_stl_in_millimetres_loads_with_scale():
     """The example STL read with scale 0.001: closed, outward, 0.2 m wide, its top on the waves it was made from."""
-    from drake_hfp.surfaces import UserMesh, make_surface_mesh
+    from drake_hfp.surfaces.descriptions import UserMesh
+    from drake_hfp.surfaces.kinds import make_surface_mesh
 
     mesh = make_surface_mesh(UserMesh(file=EXAMPLE, scale=0.001))
     assert_watertight_outward(mesh)
@@ -326,7 +319,7 @@ def test_shipped_example_stl_gives_hydroelastic_contact_on_a_crest():
 
     from test_surfaces import CASES, build_and_press
 
-    from drake_hfp.surfaces import UserMesh
+    from drake_hfp.surfaces.descriptions import UserMesh
 
     crest = np.array([0.5, 0.35, -0.2])  # T; the crest (x, y) = (λ/4, λ_y/4) of the example's frame
     pose = [crest[0] - 0.0375, crest[1] - 0.05, crest[2] - 0.006, 0.0, 0.0, 0.0]

@@ -9,11 +9,12 @@ import math
 import numpy as np
 import pytest
 
+from drake_hfp.analysis.joint_limit_events import JointLimitWatch, describe_event, joint_limit_events
 from drake_hfp.cli import main
-from drake_hfp.joint_limits import JOINT_LIMIT_BAND, JointLimitWatch, describe_event, joint_limit_events
-from drake_hfp.puma_kinematics import qlim
-from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import simulate
+from drake_hfp.robots.limits import JOINT_LIMIT_BAND
+from drake_hfp.robots.puma560.kinematics import qlim
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
 
 LOWER, UPPER = qlim().T
 

@@ -26,9 +26,24 @@ from pydrake.multibody.tree import (
     WeldJoint,
 )
 
-from drake_hfp import kernel
-from drake_hfp.robot import make_robot_plant
-from drake_hfp.systems import ControllerModel, ModelErrorConfig
+from drake_hfp.control.model import ControllerModel, ModelErrorConfig
+from drake_hfp.kernel.algorithms import (
+    KernelData,
+    bias_term,
+    data_shapes,
+    data_views,
+    gravity_forces,
+    inverse_dynamics,
+    make_data,
+    mass_matrix,
+    model_shapes,
+    model_views,
+    pack_model,
+    rnea,
+    update_tool_kinematics,
+)
+from drake_hfp.kernel.from_plant import kernel_model_from_plant
+from drake_hfp.robots.puma560.model import make_robot_plant
 
 RTOL = 1e-9
 V_FIRST = [3, 4, 5, 0, 1, 2]  # Drake's [ω; v] rows → the kernel's (v; ω)
@@ -51,9 +66,9 @@ def random_states(count, n=6, seed=0):
 
 def check_against_plant(plant, context, tool, task, model, data, q, v, a):
     """Every kernel result at (q, v, a) against the plant's query at the same state."""
-    views = kernel.data_views(model, data)
+    views = data_views(model, data)
     plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
-    kernel.update_tool_kinematics(model, data, q, v)
+    update_tool_kinematics(model, data, q, v)
     X_TC = plant.CalcRelativeTransform(context, task, tool)
     assert_rel(views.p_TC, X_TC.translation(), "p_TC")
     assert_rel(views.R_TC, X_TC.rotation().matrix(), "R_TC")
@@ -67,12 +82,12 @@ def check_against_plant(plant, context, tool, task, model, data, q, v, a):
     forces = MultibodyForces(plant)
     plant.CalcForceElementsContribution(context, forces)
     assert_rel(
-        kernel.inverse_dynamics(model, data, a, True), plant.CalcInverseDynamics(context, a, forces), "inverse dynamics"
+        inverse_dynamics(model, data, a, True), plant.CalcInverseDynamics(context, a, forces), "inverse dynamics"
     )
-    assert_rel(kernel.mass_matrix(model, data), plant.CalcMassMatrix(context), "mass matrix")
-    assert_rel(kernel.gravity_forces(model, data), plant.CalcGravityGeneralizedForces(context), "gravity forces")
-    assert_rel(kernel.bias_term(model, data), plant.CalcBiasTerm(context), "bias term")
-    assert_rel(kernel.rnea(model, data, q, v, a), plant.CalcInverseDynamics(context, a, forces), "rnea")
+    assert_rel(mass_matrix(model, data), plant.CalcMassMatrix(context), "mass matrix")
+    assert_rel(gravity_forces(model, data), plant.CalcGravityGeneralizedForces(context), "gravity forces")
+    assert_rel(bias_term(model, data), plant.CalcBiasTerm(context), "bias term")
+    assert_rel(rnea(model, data, q, v, a), plant.CalcInverseDynamics(context, a, forces), "rnea")
 
 
 @pytest.mark.parametrize(
@@ -84,7 +99,7 @@ def test_kernel_matches_the_controller_plant(X_ST, errors):
     """At 40 random states: pose, Jacobians and J̇q̇ in T and C, inverse dynamics, D, C q̇, τ_g agree to 1e-9."""
     model = ControllerModel(X_ST, errors)  # its plant and context, mass errors applied
     plant, context, robot = model.plant, model.context, model.robot
-    data = kernel.make_data(model.kernel_model)
+    data = make_data(model.kernel_model)
     for q, v, a in random_states(40):
         check_against_plant(plant, context, robot.tool_tip, robot.task, model.kernel_model, data, q, v, a)
 
@@ -92,7 +107,7 @@ def test_kernel_matches_the_controller_plant(X_ST, errors):
 def test_kernel_model_holds_the_plants_parameters():
     """Masses (with the model errors), reflected rotor inertia J_m G², gravity and X_ST come from the plant."""
     exact, wrong = ControllerModel(), ControllerModel(X_ST_MOVED, ERRORS)
-    m_exact, m_wrong = kernel.model_views(exact.kernel_model), kernel.model_views(wrong.kernel_model)
+    m_exact, m_wrong = model_views(exact.kernel_model), model_views(wrong.kernel_model)
     np.testing.assert_allclose(m_wrong.mass[:5] / m_exact.mass[:5], ERRORS.link_mass_scale[:5], rtol=1e-12)
     tool = [wrong.plant.GetBodyByName(name).get_mass(wrong.context) for name in ("link6", "ft_sensor_body", "tool")]
     assert m_wrong.mass[5] == pytest.approx(sum(tool), rel=1e-12)
@@ -113,8 +128,8 @@ def test_kernel_includes_joint_damping_as_drake_does():
     context = plant.CreateDefaultContext()
     for i, d in enumerate([0.0, 3.0, 0.5, 0.0, 0.2, 1.0]):
         plant.GetJointByName(f"joint{i + 1}").SetDamping(context, d)
-    model = kernel.kernel_model_from_plant(plant, context, tool_frame=robot.tool_tip, task_frame=robot.task)
-    data = kernel.make_data(model)
+    model = kernel_model_from_plant(plant, context, tool_frame=robot.tool_tip, task_frame=robot.task)
+    data = make_data(model)
     for q, v, a in random_states(5, seed=1):
         check_against_plant(plant, context, robot.tool_tip, robot.task, model, data, q, v, a)
 
@@ -154,12 +169,12 @@ def branched_plant():
 def test_kernel_handles_a_branched_tree_with_welds_and_offset_frames():
     """A branched tree (sibling joints, a welded body, offset joint frames): every result agrees with the plant."""
     plant, context, tool, task = branched_plant()
-    model = kernel.kernel_model_from_plant(plant, context, tool_frame=tool, task_frame=task)
-    np.testing.assert_array_equal(kernel.model_views(model).parent, [-1, 0, 0])
-    data = kernel.make_data(model)
+    model = kernel_model_from_plant(plant, context, tool_frame=tool, task_frame=task)
+    np.testing.assert_array_equal(model_views(model).parent, [-1, 0, 0])
+    data = make_data(model)
     for q, v, a in random_states(20, n=3, seed=3):
         check_against_plant(plant, context, tool, task, model, data, q, v, a)
-    assert np.all(kernel.data_views(model, data).J_C[:, 1] == 0.0)  # joint B does not move the tool
+    assert np.all(data_views(model, data).J_C[:, 1] == 0.0)  # joint B does not move the tool
 
 
 def test_kernel_rejects_what_it_cannot_represent():
@@ -169,12 +184,12 @@ def test_kernel_rejects_what_it_cannot_represent():
     plant.AddJoint(PrismaticJoint("slide", plant.world_frame(), body.body_frame(), [1.0, 0.0, 0.0]))
     plant.Finalize()
     with pytest.raises(ValueError, match="slide is a prismatic joint"):
-        kernel.kernel_model_from_plant(
+        kernel_model_from_plant(
             plant, plant.CreateDefaultContext(), tool_frame=body.body_frame(), task_frame=plant.world_frame()
         )
     robot = make_robot_plant()
     with pytest.raises(ValueError, match="task frame link3 moves"):
-        kernel.kernel_model_from_plant(
+        kernel_model_from_plant(
             robot.plant,
             robot.plant.CreateDefaultContext(),
             tool_frame=robot.tool_tip,
@@ -186,22 +201,22 @@ def test_flat_model_and_workspace_round_trip():
     """pack_model → model_views gives each field back; data_views tiles the workspace exactly once."""
     rng = np.random.default_rng(2)
     n = 4
-    shapes = kernel.algorithms._model_shapes(n)
+    shapes = model_shapes(n)
     fields = {name: rng.normal(size=shape) for name, shape in shapes.items()}
     fields["parent"] = np.array([-1, 0, 1, 1])
-    model = kernel.pack_model(3, **fields)
-    views = kernel.model_views(model)
+    model = pack_model(3, **fields)
+    views = model_views(model)
     assert views.tool_body == 3
     for name in shapes:
         np.testing.assert_array_equal(getattr(views, name), fields[name], err_msg=name)
-    data = kernel.make_data(model)
-    d = kernel.data_views(model, data)
-    for i, name in enumerate(kernel.KernelData._fields):
+    data = make_data(model)
+    d = data_views(model, data)
+    for i, name in enumerate(KernelData._fields):
         getattr(d, name)[...] = i + 1
-    counts = np.bincount(data.astype(int), minlength=len(kernel.KernelData._fields) + 1)
-    sizes = [getattr(d, name).size for name in kernel.KernelData._fields]
+    counts = np.bincount(data.astype(int), minlength=len(KernelData._fields) + 1)
+    sizes = [getattr(d, name).size for name in KernelData._fields]
     assert counts[0] == 0 and list(counts[1:]) == sizes  # every entry belongs to exactly one field
-    for name, shape in kernel.algorithms._data_shapes(n).items():
+    for name, shape in data_shapes(n).items():
         assert getattr(d, name).shape == shape, name
 
 
@@ -211,20 +226,21 @@ def test_kernel_allocates_nothing_per_call():
         import numba
         import numpy as np
         from numba.core.runtime import rtsys
-        from drake_hfp import kernel
-        from drake_hfp.systems import ControllerModel
+        from drake_hfp.kernel.algorithms import KernelData, bias_term, data_views, frame_kinematics, gravity_forces, inverse_dynamics, make_data, mass_matrix, model_views, pack_model, rnea, update_kinematics, update_tool_kinematics
+        from drake_hfp.kernel.from_plant import kernel_model_from_plant
+        from drake_hfp.control.model import ControllerModel
 
         @numba.njit
         def steps(m, d, q, v, a, count):
             for _ in range(count):
-                kernel.update_tool_kinematics(m, d, q, v)
-                kernel.update_kinematics(m, d, q, v)
-                kernel.frame_kinematics(m, d)
-                kernel.inverse_dynamics(m, d, a, True)
-                kernel.rnea(m, d, q, v, a)
-                kernel.mass_matrix(m, d)
-                kernel.gravity_forces(m, d)
-                kernel.bias_term(m, d)
+                update_tool_kinematics(m, d, q, v)
+                update_kinematics(m, d, q, v)
+                frame_kinematics(m, d)
+                inverse_dynamics(m, d, a, True)
+                rnea(m, d, q, v, a)
+                mass_matrix(m, d)
+                gravity_forces(m, d)
+                bias_term(m, d)
 
         cm = ControllerModel()
         args = (cm.kernel_model, cm.kernel_data, np.full(6, 0.3), np.full(6, -0.2), np.full(6, 0.5))

@@ -6,15 +6,15 @@ import numba
 import numpy as np
 import pytest
 
+from drake_hfp.common.resources import PACKAGE_DIR
 from drake_hfp.control import control_step as cs
+from drake_hfp.control.hybrid import HYBRID_STATE_LAYOUT
 from drake_hfp.control.layout import Layout
-from drake_hfp.resources import PACKAGE_DIR
-from drake_hfp.systems.hybrid_common import HYBRID_STATE_LAYOUT
 
 
 @pytest.fixture(scope="module")
 def puma_model():
-    from drake_hfp.systems.controller_model import ControllerModel
+    from drake_hfp.control.model import ControllerModel
 
     return ControllerModel()
 
@@ -78,9 +78,16 @@ PORT_TO_FIELD = {
 )
 def test_controller_inputs_land_in_their_fields(name, puma_model):
     """Each input port's fixed value is copied into the leading entries of its field of u, the rest left 0."""
-    import drake_hfp.systems as systems
+    import importlib
 
-    controller = getattr(systems, name)(puma_model)
+    module = {
+        "JointComputedTorque": "joint_ct",
+        "TaskComputedTorque": "task_ct",
+        "ToolComputedTorque": "tool_ct",
+        "TaskHybrid": "task_hybrid",
+        "ToolHybrid": "tool_hybrid",
+    }[name]
+    controller = getattr(importlib.import_module(f"drake_hfp.systems.controllers.{module}"), name)(puma_model)
     context = controller.CreateDefaultContext()
     expected = np.zeros(cs.U_SIZE)
     for i in range(controller.num_input_ports()):

@@ -12,7 +12,7 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import Adder, ConstantVectorSource
 
 import drake_hfp
-from drake_hfp.systems.controller_base import TorqueController
+from drake_hfp.systems.controllers.base import TorqueController
 
 TESTS = pathlib.Path(__file__).resolve().parent
 

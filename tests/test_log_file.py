@@ -6,10 +6,11 @@ import zipfile
 import numpy as np
 import pytest
 
-from drake_hfp.diagram import build_diagram
-from drake_hfp.metrics import compute_metrics
-from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import LOG_KEYS, LOG_STORED_DTYPES, make_log, run_simulation, save_log
+from drake_hfp.analysis.metrics import compute_metrics
+from drake_hfp.run.log import LOG_KEYS, LOG_STORED_DTYPES, make_log, save_log
+from drake_hfp.run.loop import run_simulation
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.station import build_diagram
 
 
 @pytest.fixture(scope="module")
@@ -97,8 +98,8 @@ def assert_close(got, expected, path):
 def test_writer_matches_what_zipfile_writes_and_reads(table_log, tmp_path):
     """The fast-LZMA archive passes zipfile's CRC check, holds the members np.savez names, and is within 5 % of
     the size zipfile's own LZMA (preset 6) gives the same arrays."""
-    from drake_hfp.log_file import write_npz
-    from drake_hfp.simulate import stored_log
+    from drake_hfp.run.log import stored_log
+    from drake_hfp.run.log_file import write_npz
 
     arrays = stored_log(table_log[2])
     write_npz(tmp_path / "fast.npz", arrays)
@@ -120,8 +121,8 @@ def test_writer_matches_what_zipfile_writes_and_reads(table_log, tmp_path):
 
 def test_the_same_bytes_from_one_thread_or_several(table_log, tmp_path):
     """The members compressed one at a time or by a pool of threads give the same file, in the given order."""
-    from drake_hfp.log_file import write_npz
-    from drake_hfp.simulate import stored_log
+    from drake_hfp.run.log import stored_log
+    from drake_hfp.run.log_file import write_npz
 
     arrays = stored_log(table_log[2])
     write_npz(tmp_path / "one.npz", arrays, workers=1)

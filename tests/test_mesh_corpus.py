@@ -15,15 +15,10 @@ from test_errors import HYBRID
 from test_mesh_formats import user_mesh_run_error
 
 from drake_hfp.cli import main
-from drake_hfp.surfaces import (
-    SurfaceMeshError,
-    TriangleMesh,
-    UserMesh,
-    close_open_sheet,
-    load_user_mesh,
-    make_surface_geometry,
-    prepare_mesh,
-)
+from drake_hfp.surfaces.descriptions import SurfaceMeshError, UserMesh
+from drake_hfp.surfaces.kinds import make_surface_geometry
+from drake_hfp.surfaces.meshes import TriangleMesh
+from drake_hfp.surfaces.repairs import close_open_sheet, load_user_mesh, prepare_mesh
 
 CORPUS = pathlib.Path(__file__).parent / "data" / "meshes"
 
@@ -238,7 +233,7 @@ def test_cli_refuses_a_bad_mesh_in_one_line(tmp_path, capsys, name):
 
 def test_sheet_thickness_is_checked():
     """UserMesh.thickness must be > 0, named in the error."""
-    from drake_hfp.surfaces import SurfaceError
+    from drake_hfp.surfaces.descriptions import SurfaceError
 
     with pytest.raises(SurfaceError, match=r"UserMesh\.thickness must be > 0, got 0\.0"):
         UserMesh(file="scan.stl", thickness=0.0).validate()

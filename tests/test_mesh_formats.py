@@ -10,8 +10,9 @@ from test_errors import GOOD_START
 from test_surfaces import CASES, SURFACE_MODELS, build_and_press
 
 from drake_hfp.cli import main
-from drake_hfp.surfaces import SurfaceMeshError, TriangleMesh, UserMesh, make_surface_mesh, read_obj
-from drake_hfp.surfaces.meshes import read_mesh
+from drake_hfp.surfaces.descriptions import SurfaceMeshError, UserMesh
+from drake_hfp.surfaces.kinds import make_surface_mesh
+from drake_hfp.surfaces.meshes import TriangleMesh, read_mesh, read_obj
 
 WEDGE = read_obj(SURFACE_MODELS / "wedge.obj")
 FORMATS = {  # suffix, trimesh export arguments
@@ -116,7 +117,7 @@ def test_ply_face_with_a_bad_index_and_a_point_cloud(tmp_path):
 
 def test_unknown_suffix_is_refused_by_the_description():
     """A .step file is refused when the description is checked, naming the formats that are read."""
-    from drake_hfp.surfaces import SurfaceError
+    from drake_hfp.surfaces.descriptions import SurfaceError
 
     with pytest.raises(SurfaceError, match=r"UserMesh\.file must be an \.obj, \.stl or \.ply"):
         UserMesh(file="part.step").validate()

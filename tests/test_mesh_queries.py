@@ -10,17 +10,10 @@ import numpy as np
 import pytest
 from test_surfaces import SURFACE_MODELS
 
-from drake_hfp.surfaces import (
-    HollowSphere,
-    ParabolicCylinder,
-    UserMesh,
-    make_surface_geometry,
-    parabolic_slab_mesh,
-    proximity,
-    read_obj,
-    spherical_shell_mesh,
-)
-from drake_hfp.surfaces.meshes import grid_slab_mesh
+from drake_hfp.surfaces import proximity
+from drake_hfp.surfaces.descriptions import HollowSphere, ParabolicCylinder, UserMesh
+from drake_hfp.surfaces.kinds import make_surface_geometry
+from drake_hfp.surfaces.meshes import grid_slab_mesh, parabolic_slab_mesh, read_obj, spherical_shell_mesh
 from drake_hfp.surfaces.proximity import EDGE_AB, FACE, VERTEX_A, MeshDistance, closest_point_on_triangles
 
 

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Meshcat, Sphere
 
-from drake_hfp.diagram import build_diagram
-from drake_hfp.meshcat_view import (
+from drake_hfp.common.meshcat_view import (
     ACROSS_AZIMUTH_DEG,
     ACROSS_ELEVATION_DEG,
     AZIMUTH_DEG,
@@ -28,8 +27,9 @@ from drake_hfp.meshcat_view import (
     view_heading,
     work_cell,
 )
-from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import simulate
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.station import build_diagram
 
 CHROMIUM = find_chromium()
 #: Set by .ci/run: a missing Chromium fails the rendered tests instead of skipping them.

@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
-from drake_hfp.metrics import compute_metrics
-from drake_hfp.scenario import load_scenario
+from drake_hfp.analysis.metrics import compute_metrics
+from drake_hfp.scenario.loading import load_scenario
 
 N = 256
 DT = 1 / 64

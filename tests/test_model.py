@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pytest
 
-from drake_hfp.robot import JOINT_NAMES, add_puma560, make_robot_plant
+from drake_hfp.robots.puma560.model import JOINT_NAMES, add_puma560, make_robot_plant
 
 # Standard DH (d, a, alpha) of the PUMA 560 (Corke's toolbox / issue table).
 DH = [
@@ -139,9 +139,9 @@ def context(robot):
 def test_model_loads_without_warnings():
     """Loading the model (strict parsing) prints nothing on stdout or stderr."""
     code = (
-        "from drake_hfp.robot import make_robot_plant; make_robot_plant();"
+        "from drake_hfp.robots.puma560.model import make_robot_plant; make_robot_plant();"
         "from pydrake.multibody.plant import MultibodyPlant;"
-        "from drake_hfp.robot import add_puma560;"
+        "from drake_hfp.robots.puma560.model import add_puma560;"
         "p = MultibodyPlant(0.001); add_puma560(p); p.Finalize()"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -233,7 +233,7 @@ def test_tool_ball_is_compliant_hydroelastic():
     diagram, plant, scene_graph, robot = _robot_in_scene(with_floor_box=True)
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
-    from drake_hfp.robot import RobotKinematics
+    from drake_hfp.robots.puma560.model import RobotKinematics
 
     # Tool straight down over the table top (W z = 0.3): ball centre 5 mm above it.
     q = RobotKinematics(robot).ik([0.55, 0.0, 0.3 + 0.005 - DH[0][0], 0.0, 0.0, 0.0])

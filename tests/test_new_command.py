@@ -5,7 +5,8 @@ import pathlib
 import pytest
 
 from drake_hfp.cli import main
-from drake_hfp.scenario import ScenarioError, copy_scenario, load_scenario
+from drake_hfp.common.errors import ScenarioError
+from drake_hfp.scenario.loading import copy_scenario, load_scenario
 
 
 def test_new_copies_a_named_scenario_that_loads(tmp_path, capsys):

@@ -10,9 +10,10 @@ import textwrap
 
 import pytest
 
-from drake_hfp.scenario import ScenarioError, load_scenario
-from drake_hfp.simulate import scenario_sha256
-from drake_hfp.sweep import load_sweep
+from drake_hfp.common.errors import ScenarioError
+from drake_hfp.run.outputs import scenario_sha256
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.studies.loading import load_sweep
 
 START = "start: {q: [0, 0.8, -3.1, 0, -0.8, 0]}\n"
 TYPED = ["1e9", "2e4", "-3E-2", ".5", "1E+3", "2.5e-3", "7"]

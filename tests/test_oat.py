@@ -1,4 +1,4 @@
-"""Tests of drake_hfp.oat: the OAT convention, its inverse, rate maps, relocation."""
+"""Tests of drake_hfp.math.oat: the OAT convention, its inverse, rate maps, relocation."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from rotations import random_rotation, rot_x, rot_y, rot_z
 
-from drake_hfp.exceptions import OatSingularityError
-from drake_hfp.oat import (
+from drake_hfp.common.errors import OatSingularityError
+from drake_hfp.math.oat import (
     RELOCATION_P,
     THESIS_RELOCATION_P,
     Phi,
@@ -335,7 +335,7 @@ def test_Phi_inv_raises_at_singularity():
 
 def test_oat_kinematics_matches_the_separate_functions():
     """oat_kinematics equals R_from_oat, Phi·ȯ and Phi·ö + Phi_dot·ȯ on random angles and rates."""
-    from drake_hfp.oat import oat_kinematics
+    from drake_hfp.math.oat import oat_kinematics
 
     rng = np.random.default_rng(11)
     for _ in range(100):
@@ -348,7 +348,7 @@ def test_oat_kinematics_matches_the_separate_functions():
 
 def test_oat_track_equals_oat_from_R_sample_by_sample():
     """oat_track: each sample as oat_from_R(near=previous), through 2π wraps, a branch flip and a singular sample."""
-    from drake_hfp.oat import oat_track
+    from drake_hfp.math.oat import oat_track
 
     t = np.linspace(0.0, 1.0, 400)
     oats = np.stack([3.0 * np.sin(7 * t) + 4 * t, 1.2 * np.sin(3 * t), -2.5 + 9 * t], axis=1)  # O and T wrap
@@ -373,7 +373,7 @@ def test_oat_track_equals_oat_from_R_sample_by_sample():
 
 def test_oat_rates_along_equal_the_single_sample_map():
     """oat_rates_from_omega_along equals oat_rates_from_omega row by row; NaN at the singularity."""
-    from drake_hfp.oat import oat_rates_from_omega, oat_rates_from_omega_along
+    from drake_hfp.math.oat import oat_rates_from_omega, oat_rates_from_omega_along
 
     rng = np.random.default_rng(5)
     oats = rng.uniform(-3, 3, size=(200, 3))

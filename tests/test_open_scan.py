@@ -10,10 +10,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from drake_hfp.resources import MODELS_DIR
-from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import simulate
-from drake_hfp.surfaces import UserMesh, load_user_mesh, make_surface_geometry
+from drake_hfp.common.resources import MODELS_DIR
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.surfaces.descriptions import UserMesh
+from drake_hfp.surfaces.kinds import make_surface_geometry
+from drake_hfp.surfaces.repairs import load_user_mesh
 
 WAVES = MODELS_DIR / "surfaces" / "waves_200mm.stl"  # closed, mm, 30 mm thick under its lowest point
 POSE = [0.5, 0.4, 0.174, 0.0, 0.0, 0.0]
@@ -150,7 +152,7 @@ def test_a_slide_past_the_scans_rim_holds_near_the_rim(tmp_path):
     episodes, no joint over 0.8 of its speed limit."""
     from pydrake.multibody.plant import MultibodyPlant
 
-    from drake_hfp.robot import add_puma560
+    from drake_hfp.robots.puma560.model import add_puma560
 
     path = tmp_path / "rim.yaml"
     path.write_text(RIM.replace("FILE", str(flat_sheet(tmp_path / "sheet.ply"))))

@@ -15,7 +15,7 @@ import zipfile
 import pytest
 from pydrake.multibody.parsing import PackageMap
 
-from drake_hfp.resources import (
+from drake_hfp.common.resources import (
     DIAGRAMS_DIR,
     MODELS_DIR,
     PUMA560_URL,
@@ -117,7 +117,7 @@ def test_wheel_ships_models_and_scenarios(wheel_names):
         "drake_hfp/package.xml",
         "drake_hfp/diagrams/custom_diagram.py",
         "drake_hfp/surfaces/meshes.py",
-        "drake_hfp/systems/tool_hybrid.py",
+        "drake_hfp/systems/controllers/tool_hybrid.py",
     } <= names
     assert not any("__pycache__" in name or name.endswith(".pyc") for name in names)
     assert not any(name.startswith(("models/", "diagrams/", "tests/", "tools/")) for name in names)

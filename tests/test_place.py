@@ -7,12 +7,12 @@ import pytest
 from pydrake.common.yaml import yaml_dump_typed
 
 from drake_hfp.cli import main
-from drake_hfp.diagram import build_diagram
-from drake_hfp.exceptions import DrakeHfpError
-from drake_hfp.place_command import current_reach, plan_placement, write_task_frame
-from drake_hfp.placement_search import Placement
-from drake_hfp.resources import DIAGRAMS_DIR
-from drake_hfp.scenario import load_scenario
+from drake_hfp.common.errors import DrakeHfpError
+from drake_hfp.common.resources import DIAGRAMS_DIR
+from drake_hfp.planning.place import current_reach, plan_placement, write_task_frame
+from drake_hfp.planning.search import Placement
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.station import build_diagram
 
 # A user's surface: a convex ridge z = -4 x² (slopes to 50°) crossed by the tool-space hybrid at the table
 # scenario's task frame, where the wrist (q4) runs 27° beyond its limit as the tool turns onto the normal.

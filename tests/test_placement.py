@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 from rotations import random_rotation
 
-from drake_hfp import puma_kinematics as pk
-from drake_hfp.placement_search import (
+from drake_hfp.planning.search import (
     PoseChain,
     X_0T_of,
     aligned_rotations,
@@ -15,6 +14,7 @@ from drake_hfp.placement_search import (
     reach_warning,
     search_task_frame,
 )
+from drake_hfp.robots.puma560 import kinematics as pk
 
 X_6C = np.eye(4)
 X_6C[2, 3] = 0.12

@@ -1,4 +1,4 @@
-"""Tests of drake_hfp.plots: the thesis-style PNG figures of a run."""
+"""Tests of drake_hfp.analysis.plots: the thesis-style PNG figures of a run."""
 
 import re
 import types
@@ -8,8 +8,8 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from drake_hfp import figure_processes, plots
-from drake_hfp.simulate import LOG_KEYS
+from drake_hfp.analysis import figure_processes, plots
+from drake_hfp.run.log import LOG_KEYS
 
 BASE = {"pose.png", "pose_error.png", "force_task.png", "force_tool.png", "torques.png"}
 A, B = 6.0, -3.0  # thesis parabola z = 6x² − 3x
@@ -144,12 +144,12 @@ def test_auto_kind_follows_surface(tmp_path):
 
 def test_auto_kind_with_project_surfaces():
     """The project's ParabolicCylinder and HollowSphere dataclasses are recognised by auto."""
-    from drake_hfp import surfaces
+    from drake_hfp.surfaces.descriptions import HollowSphere, ParabolicCylinder
 
     log = synthetic_log(200)
-    got = set(plots.build_figures(log, surface=surfaces.ParabolicCylinder(pose=[0.05, 0, -0.02, 0, 0, 0.3])))
+    got = set(plots.build_figures(log, surface=ParabolicCylinder(pose=[0.05, 0, -0.02, 0, 0, 0.3])))
     assert "profile" in got and "sphere_metric" not in got
-    got = set(plots.build_figures(log, surface=surfaces.HollowSphere(center=[0.0, 0.1, 0.0])))
+    got = set(plots.build_figures(log, surface=HollowSphere(center=[0.0, 0.1, 0.0])))
     assert "sphere_metric" in got and "profile" not in got
 
 
@@ -553,7 +553,7 @@ def test_bad_size_is_refused_naming_the_option(tmp_path, capsys, text):
 
 
 def test_figure_size_in_the_scenario_is_checked_and_used():
-    from drake_hfp.scenario import OutputsConfig
+    from drake_hfp.scenario.schema import OutputsConfig
 
     OutputsConfig(figure_size=[3.5, 2.5]).validate()
     OutputsConfig().validate()  # empty: the figures' own sizes
@@ -591,8 +591,8 @@ def test_paper_style_has_small_text_one_legend_above_and_the_size():
 def test_pose_error_greys_the_coordinates_the_selection_does_not_position_control():
     """A task hybrid: its selected force axes; a tool hybrid pressing along task z with the tool pointing down:
     z is force-controlled, the angles that tilt tool z (A, T; O is its roll) alignment-controlled."""
-    from drake_hfp.systems.task_hybrid import TaskHybridConfig
-    from drake_hfp.systems.tool_hybrid import ToolHybridConfig
+    from drake_hfp.systems.controllers.task_hybrid import TaskHybridConfig
+    from drake_hfp.systems.controllers.tool_hybrid import ToolHybridConfig
 
     log = synthetic_log(400)
     log["y"][:, 3:] = 0.0  # O = A = T = 0: tool z = (0, 0, −1)

@@ -5,14 +5,17 @@ import math
 import numpy as np
 import pytest
 
-from drake_hfp.oat import R_from_oat
-from drake_hfp.predicted_path import crossing_along, predict_poses, sample_times
-from drake_hfp.surfaces import Box, HollowSphere, Plane, make_surface_geometry
-from drake_hfp.systems.task_ct import TaskComputedTorqueConfig
-from drake_hfp.systems.task_hybrid import TaskHybridConfig
-from drake_hfp.systems.tool_hybrid import SurfaceFollowingConfig, ToolHybridConfig
-from drake_hfp.systems.tool_hybrid_options import ForceAxisConfig
-from drake_hfp.systems.trajectory_source import Hold, Line, TaskTrajectory
+from drake_hfp.control.surface_config import SurfaceFollowingConfig
+from drake_hfp.control.tool_options import ForceAxisConfig
+from drake_hfp.math.oat import R_from_oat
+from drake_hfp.planning.predicted_path import crossing_along, predict_poses, sample_times
+from drake_hfp.surfaces.descriptions import Box, HollowSphere, Plane
+from drake_hfp.surfaces.kinds import make_surface_geometry
+from drake_hfp.systems.controllers.task_ct import TaskComputedTorqueConfig
+from drake_hfp.systems.controllers.task_hybrid import TaskHybridConfig
+from drake_hfp.systems.controllers.tool_hybrid import ToolHybridConfig
+from drake_hfp.trajectories.segments import Hold, Line
+from drake_hfp.trajectories.trajectory import TaskTrajectory
 
 R_BALL = 0.01
 TILT = math.radians(20.0)

@@ -10,12 +10,12 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from drake_hfp.cli import main
-from drake_hfp.diagram import build_diagram
-from drake_hfp.progress import Progress, format_duration, time_left
-from drake_hfp.run_outputs import results_block
-from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import advance_times, run_simulation
-from drake_hfp.sweep import show_point_done, sweep_progress_text
+from drake_hfp.run.loop import advance_times, run_simulation
+from drake_hfp.run.outputs import results_block
+from drake_hfp.run.progress import Progress, format_duration, time_left
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.station import build_diagram
+from drake_hfp.studies.console import show_point_done, sweep_progress_text
 
 
 class FakeTerminal(io.StringIO):

@@ -1,4 +1,4 @@
-"""Tests of drake_hfp.puma_kinematics: PUMA 560 FK, Jacobian, closed-form IK, branch choice."""
+"""Tests of drake_hfp.robots.puma560.kinematics: PUMA 560 FK, Jacobian, closed-form IK, branch choice."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from rotations import random_rotation, rot_x, rot_y, rot_z
 
-from drake_hfp.exceptions import UnreachablePoseError
-from drake_hfp.puma_kinematics import (
+from drake_hfp.common.errors import UnreachablePoseError
+from drake_hfp.robots.puma560.kinematics import (
     DH_TABLE,
     Q_NOMINAL,
     QLIM_DEG,
@@ -299,15 +299,15 @@ def test_ik_near_wrist_singularity_is_accurate():
 
 def test_newton_polish_recovers_a_perturbed_solution():
     """The Newton safety net brings a 1e-5 rad perturbation back to the pose to < 1e-13."""
-    from drake_hfp.puma_kinematics import _polish, _pose_residuals
+    from drake_hfp.robots.puma560.kinematics import polish_solutions, pose_residuals
 
     rng = np.random.default_rng(7)
     for q in random_limited_q(rng, 20):
         X_0C = reference_fk(q, TOOL)
         q_bad = q + rng.normal(size=6) * 1e-5
-        residual = _pose_residuals(q_bad[np.newaxis], X_0C, TOOL)[0]
+        residual = pose_residuals(q_bad[np.newaxis], X_0C, TOOL)[0]
         assert np.max(np.abs(residual)) > 1e-7
-        q_good = _polish(q_bad, residual, X_0C, TOOL)
+        q_good = polish_solutions(q_bad, residual, X_0C, TOOL)
         dp, dr = pose_error(reference_fk(q_good, TOOL), X_0C)
         assert dp < 1e-13 and dr < 1e-13
         assert angle_distance(q_good, q) < 1e-10

@@ -9,8 +9,8 @@ import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_hfp.cli import main
-from drake_hfp.exceptions import UnreachablePoseError
-from drake_hfp.robot import RobotKinematics, make_robot_plant, pose_to_y, y_to_pose
+from drake_hfp.common.errors import UnreachablePoseError
+from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant, pose_to_y, y_to_pose
 
 # Thesis start poses (x, y, z, O, A, T) in the task frame: §5.3 (task and tool
 # hybrid tables), §5.4 parabola, §5.5 sphere.

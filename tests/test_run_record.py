@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from drake_hfp.cli import main
-from drake_hfp.resources import DIAGRAMS_DIR, MODELS_DIR, PACKAGE_DIR
-from drake_hfp.run_record import file_sha256, git_revision
-from drake_hfp.scenario import ScenarioError, load_scenario
-from drake_hfp.simulate import simulate
+from drake_hfp.common.errors import ScenarioError
+from drake_hfp.common.resources import DIAGRAMS_DIR, MODELS_DIR, PACKAGE_DIR
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.scenario.record import file_sha256, git_revision
 
 NAMES = sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml"))
 QUICK = ["outputs.figures=false", "outputs.progress=false", "outputs.meshcat=false"]
@@ -114,12 +115,12 @@ def test_metrics_name_the_git_revision(tmp_path):
 
 def test_a_run_folders_scenario_reruns_into_its_own_default_folder(tmp_path):
     """drake-hfp run runs/X/scenario.yaml writes runs/X_rerun by default (not runs/scenario)."""
-    from drake_hfp.cli import _default_run_name
+    from drake_hfp.cli import default_run_name
 
     folder = tmp_path / "table"
     folder.mkdir()
     (folder / "scenario.yaml").write_text("duration: 1.0\n")
-    assert _default_run_name(str(folder / "scenario.yaml")) == "scenario"  # not a run folder
+    assert default_run_name(str(folder / "scenario.yaml")) == "scenario"  # not a run folder
     (folder / "metrics.json").write_text("{}\n")
-    assert _default_run_name(str(folder / "scenario.yaml")) == "table_rerun"
-    assert _default_run_name("parabola") == "parabola"
+    assert default_run_name(str(folder / "scenario.yaml")) == "table_rerun"
+    assert default_run_name("parabola") == "parabola"

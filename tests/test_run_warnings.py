@@ -8,10 +8,11 @@ import sys
 import numpy as np
 import pytest
 
-from drake_hfp.run_length import path_table, run_length_warnings, segment_summaries
-from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import simulate
-from drake_hfp.systems.trajectory_source import QUINTIC_PEAK_RATE, TaskTrajectory
+from drake_hfp.planning.run_length import path_table, run_length_warnings, segment_summaries
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.trajectories.segments import QUINTIC_PEAK_RATE
+from drake_hfp.trajectories.trajectory import TaskTrajectory
 
 
 def trajectory_of(scenario):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from drake_hfp.cli import main
-from drake_hfp.simulate import TorqueSaturationWatch
+from drake_hfp.run.monitor import TorqueSaturationWatch
 
 LIMITS = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
 
@@ -100,9 +100,9 @@ def _tight_limits_run(limits, duration=1.8):
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import EventStatus
 
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.safety import RunMonitor
-    from drake_hfp.scenario import load_scenario
+    from drake_hfp.run.monitor import RunMonitor
+    from drake_hfp.scenario.loading import load_scenario
+    from drake_hfp.station import build_diagram
 
     scenario = load_scenario("parabola", [f"duration={duration}", "outputs.figures=false"] + limits)
     built = build_diagram(scenario)
@@ -177,8 +177,8 @@ def test_position_error_is_checked_where_the_screen_is_clear():
 
 def test_screen_entries_from_the_state_torque_and_force(tight_run):
     """The screen's entries, computed here from q, v, τ and F: speed, torque, force, tool-speed bound, joint limits."""
-    from drake_hfp.joint_limits import JOINT_LIMIT_BAND
-    from drake_hfp.safety import tool_speed_arms
+    from drake_hfp.robots.limits import JOINT_LIMIT_BAND
+    from drake_hfp.systems.safety_screen import tool_speed_arms
 
     built, scenario, steps = tight_run
     plant, limits = built.plant, scenario.safety
@@ -208,8 +208,8 @@ def test_screen_entries_from_the_state_torque_and_force(tight_run):
 
 def test_tool_speed_bound_holds_at_random_states():
     """|v| of the tool body's origin and of the tool tip <= sum r_i |v_i| at random states (the plant's velocities)."""
-    from drake_hfp.robot import make_robot_plant
-    from drake_hfp.safety import tool_speed_arms
+    from drake_hfp.robots.puma560.model import make_robot_plant
+    from drake_hfp.systems.safety_screen import tool_speed_arms
 
     robot = make_robot_plant()
     plant = robot.plant
@@ -230,10 +230,10 @@ def test_tool_speed_bound_holds_at_random_states():
 
 def test_position_checks_skipped_while_they_cannot_fail():
     """Default limits: the screened monitor queries the tool pose on a few steps only, and stops nowhere."""
-    from drake_hfp.diagram import build_diagram
-    from drake_hfp.safety import RunMonitor
-    from drake_hfp.scenario import load_scenario
-    from drake_hfp.simulate import run_simulation
+    from drake_hfp.run.loop import run_simulation
+    from drake_hfp.run.monitor import RunMonitor
+    from drake_hfp.scenario.loading import load_scenario
+    from drake_hfp.station import build_diagram
 
     scenario = load_scenario("table_tool_hybrid", ["duration=2.0", "outputs.figures=false"])
     built = build_diagram(scenario)

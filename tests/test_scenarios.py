@@ -8,9 +8,12 @@ import numpy as np
 import pytest
 
 import drake_hfp
-from drake_hfp.resources import DIAGRAMS_DIR
-from drake_hfp.scenario import ScenarioError, load_scenario
-from drake_hfp.simulate import LOG_KEYS, scenario_sha256, simulate
+from drake_hfp.common.errors import ScenarioError
+from drake_hfp.common.resources import DIAGRAMS_DIR
+from drake_hfp.run.log import LOG_KEYS
+from drake_hfp.run.outputs import scenario_sha256
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
 
 NAMES = sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml"))
 
@@ -94,7 +97,7 @@ def test_source_fields_are_declared_and_not_yaml_fields(tmp_path):
     the resolved dump (the run's scenario.yaml and hash) does not hold them."""
     from pydrake.common.yaml import yaml_dump_typed
 
-    from drake_hfp.scenario import Scenario
+    from drake_hfp.scenario.schema import Scenario
 
     assert Scenario.source_path is None and Scenario.source_text is None and Scenario.overrides == ()
     s = load_scenario("parabola", ["duration=3"])
@@ -176,7 +179,7 @@ def test_friction_estimator_on_the_parabola_slope(tmp_path):
     """parabola_friction with the hold and the first line shortened (slide down the slope from 4.5 s): the true
     contact force leans atan 0.3 = 16.7° off the normal while sliding, yet tool z stays within 3° of the normal
     and the normal force within 0.2 N RMS of f_des."""
-    from drake_hfp.metrics import angle_between_deg
+    from drake_hfp.analysis.metrics import angle_between_deg
 
     m, log = short_run(
         "parabola_friction",
@@ -394,7 +397,7 @@ def test_same_scenario_same_log(tmp_path):
 
 def test_scenario_seed_drives_the_sensor_noise():
     """scenario.seed (with sensor.seed) picks the noise stream: same seeds, same stream; another seed, another."""
-    from drake_hfp.diagram import sensor_config
+    from drake_hfp.station import sensor_config
 
     seeds = {}
     for seed, sensor_seed in ((0, 0), (0, 0), (1, 0), (0, 1)):

@@ -23,11 +23,11 @@ from pydrake.multibody.plant import (
 )
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hfp.exceptions import DrakeHfpError, ModelError
-from drake_hfp.oat import R_from_oat
-from drake_hfp.resources import MODELS_DIR
-from drake_hfp.robot import RobotKinematics, add_puma560, make_robot_plant
-from drake_hfp.surfaces import (
+from drake_hfp.common.errors import DrakeHfpError, ModelError
+from drake_hfp.common.resources import MODELS_DIR
+from drake_hfp.math.oat import R_from_oat
+from drake_hfp.robots.puma560.model import RobotKinematics, add_puma560, make_robot_plant
+from drake_hfp.surfaces.descriptions import (
     Box,
     HollowSphere,
     ParabolicCylinder,
@@ -36,16 +36,11 @@ from drake_hfp.surfaces import (
     SurfaceError,
     SurfaceMaterial,
     SurfaceMeshError,
-    TriangleMesh,
     UserMesh,
-    add_surface,
-    make_surface_geometry,
-    make_surface_mesh,
-    parabolic_slab_mesh,
-    read_obj,
-    spherical_shell_mesh,
-    write_obj,
 )
+from drake_hfp.surfaces.kinds import make_surface_geometry, make_surface_mesh
+from drake_hfp.surfaces.meshes import TriangleMesh, parabolic_slab_mesh, read_obj, spherical_shell_mesh, write_obj
+from drake_hfp.surfaces.registration import add_surface
 
 SURFACE_MODELS = MODELS_DIR / "surfaces"
 BALL_RADIUS = 0.01  # m, models/puma560/README.md

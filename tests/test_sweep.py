@@ -11,10 +11,12 @@ import numpy as np
 import pytest
 
 from drake_hfp.cli import main
-from drake_hfp.exceptions import DrakeHfpError
-from drake_hfp.resources import STUDIES_DIR
-from drake_hfp.scenario import ScenarioError
-from drake_hfp.sweep import SweepError, load_sweep, point_seed, run_sweep
+from drake_hfp.common.errors import DrakeHfpError, ScenarioError
+from drake_hfp.common.resources import STUDIES_DIR
+from drake_hfp.studies.loading import load_sweep
+from drake_hfp.studies.points import point_seed
+from drake_hfp.studies.spec import SweepError
+from drake_hfp.studies.sweep import run_sweep
 
 OK_POSE = "[0.4, 0.5, 0.2, -1.6, 0.1, -0.1]"
 FAR_POSE = "[3.0, 0.5, 0.2, -1.6, 0.1, -0.1]"  # out of reach: the point fails when its diagram is built
@@ -202,7 +204,8 @@ def test_monte_carlo_draws_deterministic_in_bounds_and_per_draw(tmp_path):
 
 def test_summary_figure_lines_per_combination_of_the_grouping_columns_where_selected():
     """group_by + group_by_also: one line per combination, in x order; where: only the matching points."""
-    from drake_hfp.sweep import SweepFigure, summary_figure
+    from drake_hfp.studies.figures import summary_figure
+    from drake_hfp.studies.spec import SweepFigure
 
     rows = [
         {"a": a, "s": s, "f": f, "m": 10 * a + s + 100 * f, "status": "completed"}
@@ -220,7 +223,8 @@ def test_summary_figure_lines_per_combination_of_the_grouping_columns_where_sele
 
 def test_summary_figure_legend_sits_below_the_axes():
     """The legend is drawn under the plot (one line per entry), so it covers no point whatever the data."""
-    from drake_hfp.sweep import SweepFigure, summary_figure
+    from drake_hfp.studies.figures import summary_figure
+    from drake_hfp.studies.spec import SweepFigure
 
     rows = [{"a": a, "f": f, "m": a * (1 + f), "status": "completed"} for a in (1.0, 2.0) for f in (0, 1, 2, 3)]
     fig = summary_figure(rows, SweepFigure(x="a", y="m", group_by="f"), "t")
@@ -232,7 +236,7 @@ def test_summary_figure_legend_sits_below_the_axes():
 
 def test_summary_csv_reads_back_as_written(tmp_path):
     """read_summary inverts the summary's cells: None, bools, ints, floats (repr, nan), lists, text."""
-    from drake_hfp.sweep import read_summary, write_csv
+    from drake_hfp.studies.tables import read_summary, write_csv
 
     rows = [
         {
@@ -260,7 +264,7 @@ def test_figures_only_draws_a_studys_figures_from_its_summary(tmp_path):
     """drake-hfp sweep NAME --figures-only: the study's figures from the folder's summary.csv, nothing run."""
     import shutil
 
-    from drake_hfp.sweep import figure_name
+    from drake_hfp.studies.spec import figure_name
 
     sweep = load_sweep("friction")
     shutil.copy(pathlib.Path(__file__).parent.parent / "docs" / "studies" / "friction" / "summary.csv", tmp_path)
@@ -269,7 +273,7 @@ def test_figures_only_draws_a_studys_figures_from_its_summary(tmp_path):
     assert main(["sweep", "friction", "--figures-only", "--out", str(tmp_path), "--quiet", "--format", "pdf"]) == 0
     assert sorted(p.name for p in tmp_path.glob("*.pdf")) == sorted(f"{figure_name(f)}.pdf" for f in sweep.spec.figures)
     with pytest.raises(SweepError, match="no summary.csv"):
-        from drake_hfp.sweep import redraw_figures
+        from drake_hfp.studies.figures import redraw_figures
 
         redraw_figures(sweep, tmp_path / "empty")
 
@@ -421,7 +425,8 @@ def test_scheduler_without_dask_is_one_clear_error(tmp_path, monkeypatch):
 
 def test_summary_figure_uses_the_sweep_files_labels_and_units():
     """labels: the axes and the groups in the user's words; a metric without one is named from its key, with units."""
-    from drake_hfp.sweep import SweepFigure, metric_label, summary_figure
+    from drake_hfp.studies.figures import metric_label, summary_figure
+    from drake_hfp.studies.spec import SweepFigure
 
     rows = [
         {"a": a, "f": f, "segment_3.misalignment_max_deg": a + f, "status": "completed"}
@@ -441,7 +446,8 @@ def test_summary_figure_uses_the_sweep_files_labels_and_units():
 def test_summary_figure_names_values_from_value_labels_in_a_one_line_title():
     """value_labels: a group's legend entry in the user's words ("convex", not "concave crease off"), numbers
     matched as numbers; the title one line however long, cut at a word."""
-    from drake_hfp.sweep import SweepFigure, summary_figure
+    from drake_hfp.studies.figures import summary_figure
+    from drake_hfp.studies.spec import SweepFigure
 
     rows = [
         {"a": a, "c": c, "v": v, "m": a + v, "status": "completed"}
@@ -465,7 +471,8 @@ def test_summary_figure_names_values_from_value_labels_in_a_one_line_title():
 
 
 def test_value_labels_must_name_a_varied_column(tmp_path):
-    from drake_hfp.sweep import SweepError, load_sweep
+    from drake_hfp.studies.loading import load_sweep
+    from drake_hfp.studies.spec import SweepError
 
     text = "scenario: table_tool_hybrid\ngrid: {ball.friction: [0.0, 0.5]}\nvalue_labels: {ball.radius: {0.5: big}}\n"
     with pytest.raises(SweepError, match="value_labels.ball.radius: not a varied column"):

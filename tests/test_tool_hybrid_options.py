@@ -11,21 +11,23 @@ import numpy as np
 import pytest
 from controller_helpers import exp_so3
 
-from drake_hfp.systems.tool_hybrid_options import (
-    ApproachConfig,
-    ForceAxisConfig,
-    FrictionEstimatorConfig,
-    approach_speed,
+from drake_hfp.control.friction import (
     contact_point_velocity,
     contact_point_velocity_along,
     friction_belief,
     friction_split,
     normal_force_estimate,
     normal_within_cone,
-    peak_factor,
-    rotation_to_axis,
     sliding_weight,
     update_friction,
+)
+from drake_hfp.control.tool_options import (
+    ApproachConfig,
+    ForceAxisConfig,
+    FrictionEstimatorConfig,
+    approach_speed,
+    peak_factor,
+    rotation_to_axis,
 )
 
 RNG = np.random.default_rng(7)

@@ -1,4 +1,4 @@
-"""Surface following and the alignment feed-forward of ToolHybrid (drake_hfp.systems.tool_hybrid_surface).
+"""Surface following and the alignment feed-forward of ToolHybrid (drake_hfp.control.surface_config).
 
 The references are computed here in the task frame, from the definitions: the target of surface
 following is the point of the tangent plane (through the tool, normal to the force axis m) whose
@@ -26,11 +26,10 @@ from controller_helpers import (
     step_once,
 )
 
-from drake_hfp.systems.controller_base import ControllerModel, PDGains
-from drake_hfp.systems.hybrid_common import HybridState
-from drake_hfp.systems.tool_hybrid import AlignmentConfig, FrictionEstimatorConfig, ToolHybrid, ToolHybridConfig
-from drake_hfp.systems.tool_hybrid_surface import (
-    SurfaceFollowingConfig,
+from drake_hfp.control.gains import PDGains
+from drake_hfp.control.hybrid import HybridState
+from drake_hfp.control.model import ControllerModel
+from drake_hfp.control.surface import (
     follow_surface,
     force_weight,
     normal_filter_coefficients,
@@ -40,6 +39,9 @@ from drake_hfp.systems.tool_hybrid_surface import (
     update_normal_filter,
     without_roll,
 )
+from drake_hfp.control.surface_config import SurfaceFollowingConfig
+from drake_hfp.control.tool_options import FrictionEstimatorConfig
+from drake_hfp.systems.controllers.tool_hybrid import AlignmentConfig, ToolHybrid, ToolHybridConfig
 
 RNG = np.random.default_rng(11)
 GAINS = PDGains(kp=[400.0, 300.0, 500.0, 350.0, 450.0, 250.0], kv=[40.0, 35.0, 45.0, 38.0, 42.0, 30.0])
@@ -276,7 +278,7 @@ def make(**options):
 
 
 def dict_position():
-    from drake_hfp.systems.tool_ct import ToolComputedTorqueConfig
+    from drake_hfp.systems.controllers.tool_ct import ToolComputedTorqueConfig
 
     return ToolComputedTorqueConfig(gains=GAINS)
 
@@ -455,7 +457,7 @@ def test_feedforward_is_off_at_rest(ref):
 @pytest.mark.parametrize("bad", [[0.0, 0.0, 0.0], [1.0, 0.0], [float("nan"), 0.0, 1.0], [0.0, float("inf"), 1.0]])
 def test_axis_and_force_direction_share_one_check(bad):
     """surface_following.axis and force_axis.direction: a 3-vector, finite, not zero, named in the error."""
-    from drake_hfp.systems.tool_hybrid_options import ForceAxisConfig
+    from drake_hfp.control.tool_options import ForceAxisConfig
 
     with pytest.raises(ValueError, match=r"^axis needs 3 finite entries, not all 0"):
         SurfaceFollowingConfig(axis=bad)

@@ -8,18 +8,10 @@ import pytest
 from fixed_inputs import fixed_input_test
 from pydrake.common.yaml import yaml_load_typed
 
-from drake_hfp.exceptions import DrakeHfpError, OatSingularityError
-from drake_hfp.systems.trajectory_source import (
-    Analytic,
-    Hold,
-    Line,
-    Sampled,
-    TaskSpaceTrajectorySource,
-    TaskTrajectory,
-    ThesisCircle,
-    TrajectoryError,
-    _TrajectoryLeaf,
-)
+from drake_hfp.common.errors import DrakeHfpError, OatSingularityError
+from drake_hfp.systems.sources.trajectory_source import TaskSpaceTrajectorySource, TrajectoryLeaf
+from drake_hfp.trajectories.segments import Analytic, Hold, Line, Sampled, ThesisCircle, TrajectoryError
+from drake_hfp.trajectories.trajectory import TaskTrajectory
 
 PORTS = ("y_des", "ydot_des", "yddot_des")
 Y0 = np.array([0.4, 0.5, 0.2, 0.0, 0.1, -0.1])
@@ -413,11 +405,11 @@ def test_no_speed_bound_with_an_analytic_segment():
     assert TaskTrajectory(Y1, [Analytic(duration=1.0, function=wiggle)], check_step=0.1).speed_bound() is None
 
 
-@fixed_input_test(_TrajectoryLeaf)
+@fixed_input_test(TrajectoryLeaf)
 def test_trajectory_leaf_outputs_the_analytic_function():
-    """_TrajectoryLeaf, the Python system of a source with an Analytic segment: its ports are the function's
+    """TrajectoryLeaf, the Python system of a source with an Analytic segment: its ports are the function's
     (y, ẏ, ÿ) at the segment's local time, and the held first pose before t = 0."""
-    leaf = _TrajectoryLeaf(TaskTrajectory(Y1, [Hold(0.2), Analytic(duration=1.0, function=wiggle)], check_step=0.1))
+    leaf = TrajectoryLeaf(TaskTrajectory(Y1, [Hold(0.2), Analytic(duration=1.0, function=wiggle)], check_step=0.1))
     context = leaf.CreateDefaultContext()
     for t in [0.25, 0.7, 1.1]:
         context.SetTime(t)

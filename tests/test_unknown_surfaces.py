@@ -9,8 +9,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from drake_hfp.scenario import load_scenario
-from drake_hfp.simulate import simulate
+from drake_hfp.run.simulate import simulate
+from drake_hfp.scenario.loading import load_scenario
 
 # A plane tilted 20° about task y (a box's top face), the table's placement; the ball meets it at
 # z ≈ 0.235 m at (0.4, 0.5). The approach ends 2 cm under the surface; the slide that follows is given at

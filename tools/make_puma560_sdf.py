@@ -24,7 +24,9 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from drake_hfp.arms.tool import (  # noqa: E402
+from drake_hfp.robots.puma560.kinematics import DH_TABLE, QLIM_DEG
+from drake_hfp.robots.puma560.model import ToolBallConfig
+from drake_hfp.robots.tool import (
     DARK,
     GREY,
     BallToolConfig,
@@ -37,8 +39,6 @@ from drake_hfp.arms.tool import (  # noqa: E402
     sphere,
     visual,
 )
-from drake_hfp.puma_kinematics import DH_TABLE, QLIM_DEG  # noqa: E402
-from drake_hfp.robot import ToolBallConfig  # noqa: E402
 
 OUT = ROOT / "models" / "puma560" / "puma560.sdf"
 
@@ -66,7 +66,7 @@ VELOCITY_LIMITS = (1.92, 1.51, 2.40, 5.34, 5.09, 5.74)
 # Wrist: wrist centre (DH frame 6 origin) to the tool flange, along z6 (m).
 FLANGE_OFFSET = 0.05625
 
-# The F/T sensor and the tool: drake_hfp.arms.tool's defaults (the same for every arm).
+# The F/T sensor and the tool: drake_hfp.robots.tool's defaults (the same for every arm).
 SENSOR = FtSensorBodyConfig()
 TOOL = BallToolConfig()
 # Ball centre 0.12 m from the wrist centre.

@@ -20,7 +20,9 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from drake_hfp.surfaces import HeightField, Waves, heightfield_slab_mesh  # noqa: E402
+from drake_hfp.surfaces.descriptions import HeightField
+from drake_hfp.surfaces.meshes import heightfield_slab_mesh
+from drake_hfp.surfaces.reliefs import Waves
 
 OUT = ROOT / "models" / "surfaces" / "waves_200mm.stl"
 

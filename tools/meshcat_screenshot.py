@@ -5,7 +5,7 @@
 
 Runs the scenario to ``--time``, keeps that moment without the animation, points
 the camera at the ball from the side ``meshcat.html`` looks from
-(drake_hfp.meshcat_view.view_heading), ``--elevation`` degrees up and close
+(drake_hfp.common.meshcat_view.view_heading), ``--elevation`` degrees up and close
 enough that ``--span`` metres around the ball fill the view (the contact and its
 force arrow), hides Meshcat's controls panel, and renders the page in headless
 Chromium (``apt-get install chromium``).
@@ -17,10 +17,10 @@ import tempfile
 
 import numpy as np
 
-from drake_hfp.diagram import build_diagram
-from drake_hfp.meshcat_view import camera_pose, screenshot, view_heading, work_cell
-from drake_hfp.run_loop import headless_meshcat, run_simulation
-from drake_hfp.scenario import load_scenario
+from drake_hfp.common.meshcat_view import camera_pose, screenshot, view_heading, work_cell
+from drake_hfp.run.loop import headless_meshcat, run_simulation
+from drake_hfp.scenario.loading import load_scenario
+from drake_hfp.station import build_diagram
 
 #: CSS that hides Meshcat's controls panel (dat.GUI's elements, "Open Controls" when closed).
 HIDE_CONTROLS = "<style>.dg { display: none !important; }</style>"

@@ -1,7 +1,7 @@
 """The contact loss's maths (docs/contact_loss.md): the tool's inertial force, the evidence filter, the
 count of weak samples, the bounded search.
 
-The tool load beyond the sensor, read from the controller's model: :func:`drake_hfp.systems.contact_loss.tool_load`.
+The tool load beyond the sensor, read from the controller's model: :func:`drake_hfp.control.tool_load.tool_load`.
 """
 
 import math

@@ -58,7 +58,6 @@ from drake_hfp.control.surface import (
     scaled_roll,
     update_normal_filter,
 )
-from drake_hfp.frames import rotation_vector_into, twist_angle_z
 from drake_hfp.kernel.algorithms import (
     data_views,
     frame_kinematics_views,
@@ -66,7 +65,8 @@ from drake_hfp.kernel.algorithms import (
     model_views,
     update_kinematics_views,
 )
-from drake_hfp.oat import (
+from drake_hfp.math.frames import rotation_vector_into, twist_angle_z
+from drake_hfp.math.oat import (
     oat_near_into,
     oat_rates_into,
     oat_rotation_into,
@@ -83,10 +83,10 @@ __all__ = [
     "damped_wide_solve_into",
     "MAX_JOINTS",
     "alignment_error",
-    "WORK_SIZE",
+    "STEP_SINGULAR",
     "U_SIZE",
     "P_SIZE",
-    "STEP_SINGULAR",
+    "WORK_SIZE",
 ]
 
 # --- the vectors' layouts (drake_hfp.control.layout): one declared field list each -------------------
@@ -95,7 +95,7 @@ __all__ = [
 #: (n = the kernel model's joints, ``d.J_T.shape[1]``).
 MAX_JOINTS = 12
 
-#: The input vector u: each input port into the field named for it (drake_hfp.systems.controller_base),
+#: The input vector u: each input port into the field named for it (drake_hfp.systems.controllers.base),
 #: then the update's time.
 INPUTS = Layout(
     "StepInputs",
@@ -113,7 +113,7 @@ INPUTS = Layout(
     ),
 )
 
-#: The parameter vector p, constant during a run (filled by drake_hfp.systems.step_params and the hybrids).
+#: The parameter vector p, constant during a run (filled by drake_hfp.control.params and the hybrids).
 PARAMETERS = Layout(
     "StepParameters",
     (
@@ -629,7 +629,7 @@ def tool_step(model, data, p, u, x, w, tau) -> float:
     """Tool computed torque (eqs. 3.4.5–3.4.6), or the tool-space hybrid (§4.3) with ``p[P.HYBRID]``.
 
     ν = ḧ_d + Kv(ḣ_d − ḣ) + Kp e in C (or in the force frame F); the hybrid overwrites the force axis,
-    the tilt and the roll after the impact switch (:class:`~drake_hfp.systems.tool_hybrid.ToolHybrid`);
+    the tilt and the roll after the impact switch (:class:`~drake_hfp.systems.controllers.tool_hybrid.ToolHybrid`);
     q̈ = 𝔍*(ν − 𝔍̇ q̇) (damped); τ = D q̈ + C − τ_g − 𝔍ᵀ F_C with the sensed wrench fed forward
     (eq. 4.4.7). ``x`` is the hybrid state (unused by the computed-torque law). Returns 1 when a torque
     was clipped.

@@ -1,7 +1,7 @@
 """The friction estimate's maths (docs/thesis_in_code.md, beyond the thesis): the normal force under Coulomb
 friction, μ̂ learned while sliding, the friction cone at rest.
 
-The option and its config: :class:`drake_hfp.systems.tool_hybrid_options.FrictionEstimatorConfig`.
+The option and its config: :class:`drake_hfp.control.tool_options.FrictionEstimatorConfig`.
 """
 
 import math

@@ -4,8 +4,8 @@ The discrete state of a hybrid controller is one vector; :data:`HYBRID_STATE_LAY
 slots, each with its meaning (``HYBRID_STATE_LAYOUT.table()`` prints them), and :data:`HybridState`
 names them (``x[HybridState.MODE]``, ``x[HybridState.INTEGRAL]``).
 
-The config dataclasses (:class:`~drake_hfp.systems.hybrid_common.ImpactDetectionConfig`,
-:class:`~drake_hfp.systems.hybrid_common.ForceLoopConfig`) stay with the systems.
+The config dataclasses (:class:`~drake_hfp.control.hybrid_config.ImpactDetectionConfig`,
+:class:`~drake_hfp.control.hybrid_config.ForceLoopConfig`) stay with the systems.
 """
 
 import math
@@ -16,15 +16,15 @@ import numpy as np
 from drake_hfp.control.layout import Layout
 
 __all__ = [
-    "FREE",
-    "CONTACT",
-    "LOST",
     "HYBRID_STATE_LAYOUT",
     "HybridState",
     "initial_hybrid_state",
     "force_loop_nu",
     "count_impacts",
     "impact_switch",
+    "FREE",
+    "CONTACT",
+    "LOST",
 ]
 
 

@@ -1,6 +1,6 @@
 """Surface following and the alignment feed-forward's maths (docs/surface_following.md derives both).
 
-The options and their config: :mod:`drake_hfp.systems.tool_hybrid_surface`. Vectors are in the force
+The options and their config: :mod:`drake_hfp.control.surface_config`. Vectors are in the force
 frame F (the tool frame C when the force axis is tool z).
 """
 

@@ -27,7 +27,7 @@ Every vector is in the world frame W unless its name says otherwise. Body k is
 the child of joint k, a revolute joint (kernel order = the plant's velocity
 order); bodies welded to it are merged into its inertia. The equation of
 motion is eq. 3.1.1 with Drake's signs (see
-:mod:`drake_hfp.systems.controller_base`): D q̈ + C q̇ = τ_g + τ + Jᵀ F.
+:mod:`drake_hfp.systems.controllers.base`): D q̈ + C q̇ = τ_g + τ + Jᵀ F.
 """
 
 import collections
@@ -123,7 +123,7 @@ KernelData = collections.namedtuple(
 )
 
 
-def _model_shapes(n: int) -> dict:
+def model_shapes(n: int) -> dict:
     """Shape of each KernelModel field after the header (n, tool_body), in buffer order."""
     shapes = {
         "parent": (n,),
@@ -147,7 +147,7 @@ def _model_shapes(n: int) -> dict:
     return shapes
 
 
-def _data_shapes(n: int) -> dict:
+def data_shapes(n: int) -> dict:
     """Shape of each KernelData field, in buffer order."""
     shapes = {name: (n, 3) for name in KernelData._fields}
     shapes.update(
@@ -181,7 +181,7 @@ def pack_model(tool_body: int, **fields) -> np.ndarray:
     """The flat model array: [n, tool_body, then every KernelModel field in order, row-major]."""
     n = len(fields["parent"])
     parts = [np.array([n, tool_body], dtype=float)]
-    for name, shape in _model_shapes(n).items():
+    for name, shape in model_shapes(n).items():
         value = np.asarray(fields[name], dtype=float)
         if value.shape != shape:
             raise ValueError(f"kernel model field {name}: shape {value.shape}, expected {shape}")
@@ -192,7 +192,7 @@ def pack_model(tool_body: int, **fields) -> np.ndarray:
 def make_data(model: np.ndarray) -> np.ndarray:
     """The workspace of ``model``: one zeroed array holding every KernelData field, allocated once."""
     n = int(model[0])
-    return np.zeros(sum(int(np.prod(s)) for s in _data_shapes(n).values()))
+    return np.zeros(sum(int(np.prod(s)) for s in data_shapes(n).values()))
 
 
 # --- named views of the flat arrays (no copies) -------------------------------------------------

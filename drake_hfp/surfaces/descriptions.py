@@ -48,7 +48,7 @@ import typing
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_hfp.exceptions import DrakeHfpError, ModelError
+from drake_hfp.common.errors import DrakeHfpError, ModelError
 from drake_hfp.surfaces.reliefs import Dome, Relief, ReliefError, Waves, graph_curvatures
 
 __all__ = [

@@ -20,7 +20,7 @@ import pathlib
 import numpy as np
 from pydrake.math import RigidTransform
 
-from drake_hfp.resources import MODELS_DIR, PACKAGE_NAME, package_url_path
+from drake_hfp.common.resources import MODELS_DIR, PACKAGE_NAME, package_url_path
 from drake_hfp.surfaces.descriptions import (
     SURFACE_MESH_SUFFIXES,
     HeightField,

@@ -19,7 +19,7 @@ compliant is said in :mod:`~drake_hfp.surfaces.descriptions`.
 Forces. :meth:`SurfaceHandle.contact_force_W` sums, from the plant's
 ``ContactResults``, the force this surface exerts on a given geometry (the
 ball), minding which side of each contact the geometry is on (Drake's
-``F_Ac_W`` acts on the body of ``id_M``; :mod:`drake_hfp.contact`).
+``F_Ac_W`` acts on the body of ``id_M``; :mod:`drake_hfp.surfaces.contact`).
 """
 
 import dataclasses
@@ -29,7 +29,7 @@ from pydrake.geometry import GeometryId
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 
-from drake_hfp.contact import contacts_on
+from drake_hfp.surfaces.contact import contacts_on
 from drake_hfp.surfaces.descriptions import Surface, SurfaceError
 from drake_hfp.surfaces.kinds import make_surface_geometry, surface_kind
 from drake_hfp.surfaces.meshes import TriangleMesh

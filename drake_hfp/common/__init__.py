@@ -1,0 +1,3 @@
+"""Shared ground: the error classes, range checks, the typed-YAML checker, where models/ and diagrams/ are,
+numba's compile cache, Meshcat framing. Nothing here imports another drake_hfp package.
+"""

@@ -1,0 +1,1 @@
+"""A run: simulate(), the simulator loop and its monitor, the log, the run folder, its outputs."""

@@ -1,0 +1,1 @@
+"""Scenarios: the typed schema, strict YAML loading, overrides, Drake config checks, the recorded YAML."""

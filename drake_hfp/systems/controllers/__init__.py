@@ -1,0 +1,1 @@
+"""The five controllers, one LeafSystem each, on one held-torque base."""

@@ -1,0 +1,1 @@
+"""The desired-value sources: the task-space trajectory and the force profile."""

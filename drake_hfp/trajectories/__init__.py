@@ -1,0 +1,1 @@
+"""The task-space path: its segments, their compiled pieces, the TaskTrajectory they make, its exact form."""
