@@ -69,7 +69,7 @@ def update_cost(name: str, start: float, stop: float) -> dict:
 
 def _read_variants(controller):
     """name → a replacement of ``controller._read_inputs`` (the same input vector, read another way)."""
-    from drake_hfp.control import control_step as cs
+    from drake_hfp.control import vectors
 
     u, reads = controller._u, controller._reads
     ports = [controller.get_input_port(i) for i in range(len(reads))]
@@ -77,7 +77,7 @@ def _read_variants(controller):
     n = slices[-1].stop
 
     def finish(context):
-        u[cs.U.T] = context.get_time()
+        u[vectors.U.T] = context.get_time()
         return u
 
     def bound_eval(context):

@@ -12,7 +12,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from drake_hfp.cli import main
 from drake_hfp.common.errors import ScenarioError
 from drake_hfp.common.resources import DIAGRAMS_DIR
-from drake_hfp.control import control_step as cs
+from drake_hfp.control import linalg
 from drake_hfp.control.model import ControllerModel
 from drake_hfp.robots.config import UserArm
 from drake_hfp.run.simulate import simulate
@@ -43,7 +43,7 @@ def test_wide_damped_solve_is_the_pseudo_inverse_or_the_damped_formula(smallest,
     b = RNG.normal(size=6)
     w0, lam_max = 0.05, 0.04
     x = np.empty(7)
-    lam2 = cs.damped_wide_solve_into(J, b, w0, lam_max, x, np.empty((6, 6)), np.empty((6, 6)), np.empty(6))
+    lam2 = linalg.damped_wide_solve_into(J, b, w0, lam_max, x, np.empty((6, 6)), np.empty((6, 6)), np.empty(6))
     w = float(np.prod(sigma))
     if damped:
         expected_lam2 = lam_max**2 * (1 - w / w0) ** 2

@@ -8,7 +8,7 @@ conversion (drake_hfp.math.frames, eqs. 3.5.4, 3.5.6) and the damped least-squar
 import numpy as np
 import pytest
 
-from drake_hfp.control import control_step as cs
+from drake_hfp.control import linalg, tool_step, vectors
 from drake_hfp.control.model import ControllerModel
 from drake_hfp.kernel.algorithms import data_views, make_data, update_tool_kinematics
 from drake_hfp.math.frames import tool_frame_errors, tool_rates_and_accel
@@ -25,13 +25,13 @@ def test_tool_terms_are_the_task_to_tool_conversion(trial):
     q, v = RNG.uniform(-1.0, 1.0, 6), RNG.normal(scale=0.5, size=6)
     y_d = np.concatenate((RNG.normal(scale=0.3, size=3), RNG.uniform(-1.0, 1.0, 3)))
     yd_d, ydd_d = RNG.normal(scale=0.2, size=6), RNG.normal(scale=0.5, size=6)
-    u = np.zeros(cs.U_SIZE)
-    u[cs.U.QV][:12] = np.concatenate([q, v])
-    u[cs.U.REF][:6], u[cs.U.REF_DOT][:6], u[cs.U.REF_DDOT][:6] = y_d, yd_d, ydd_d
+    u = np.zeros(vectors.U_SIZE)
+    u[vectors.U.QV][:12] = np.concatenate([q, v])
+    u[vectors.U.REF][:6], u[vectors.U.REF_DOT][:6], u[vectors.U.REF_DDOT][:6] = y_d, yd_d, ydd_d
     update_tool_kinematics(model.kernel_model, data, q, v)
     views = data_views(model.kernel_model, data)
-    w = np.zeros(cs.WORK_SIZE)
-    cs._tool_terms(views, u, w)
+    w = np.zeros(vectors.WORK_SIZE)
+    tool_step.tool_terms(views, u, w)
     R, p = views.R_TC, views.p_TC
     V = views.J_C @ v
     R_des, omega_d, alpha_d = oat_kinematics(y_d[3:], yd_d[3:], ydd_d[3:])
@@ -39,12 +39,12 @@ def test_tool_terms_are_the_task_to_tool_conversion(trial):
     hd, hdd = tool_rates_and_accel(R, V[3:], yd_d[:3], ydd_d[:3], omega_d, alpha_d)
     jdv = views.Jdotv_C.copy()
     jdv[:3] -= np.cross(V[3:], V[:3])  # λ̇ J q̇ of eq. B.6
-    np.testing.assert_allclose(w[cs.W.E], e, atol=1e-14)
-    np.testing.assert_allclose(w[cs.W.RERR].reshape(3, 3), R_err, atol=1e-14)
-    np.testing.assert_allclose(w[cs.W.HD], hd, atol=1e-14)
-    np.testing.assert_allclose(w[cs.W.HDD], hdd, atol=1e-13)
-    np.testing.assert_allclose(w[cs.W.V], V, atol=1e-14)
-    np.testing.assert_allclose(w[cs.W.JDV], jdv, atol=1e-13)
+    np.testing.assert_allclose(w[vectors.W.E], e, atol=1e-14)
+    np.testing.assert_allclose(w[vectors.W.RERR].reshape(3, 3), R_err, atol=1e-14)
+    np.testing.assert_allclose(w[vectors.W.HD], hd, atol=1e-14)
+    np.testing.assert_allclose(w[vectors.W.HDD], hdd, atol=1e-13)
+    np.testing.assert_allclose(w[vectors.W.V], V, atol=1e-14)
+    np.testing.assert_allclose(w[vectors.W.JDV], jdv, atol=1e-13)
     np.testing.assert_allclose(R_des, R_from_oat(y_d[3:]), atol=1e-15)
 
 
@@ -57,7 +57,7 @@ def test_damped_solve_is_numpys_solve_or_the_damped_formula(smallest, damped):
     b = RNG.normal(size=6)
     w0, lam_max = 0.05, 0.04
     x = np.empty(6)
-    lam2 = cs.damped_solve_into(J, b, w0, lam_max, x, np.empty((6, 6)), np.empty((6, 6)), np.empty(6))
+    lam2 = linalg.damped_solve_into(J, b, w0, lam_max, x, np.empty((6, 6)), np.empty((6, 6)), np.empty(6))
     w = 1.5 * 1.2 * 0.9 * 0.8 * smallest
     assert (lam2 > 0.0) == damped
     if not damped:

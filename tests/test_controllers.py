@@ -38,7 +38,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_hfp.control.control_step import alignment_error
+from drake_hfp.control.alignment import alignment_error
 from drake_hfp.control.gains import DampedLeastSquaresConfig, PDGains, damped_solve
 from drake_hfp.control.hybrid import HybridState
 from drake_hfp.control.hybrid_config import ForceLoopConfig, ImpactDetectionConfig

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from drake_hfp.common.resources import PACKAGE_DIR
-from drake_hfp.control import control_step as cs
+from drake_hfp.control import vectors
 from drake_hfp.control.hybrid import HYBRID_STATE_LAYOUT
 from drake_hfp.control.layout import Layout
 
@@ -47,7 +47,7 @@ def test_slots_index_compiled_code():
 
 @pytest.mark.parametrize(
     "layout, names",
-    [(cs.INPUTS, "U"), (cs.PARAMETERS, "P"), (cs.WORK, "W"), (HYBRID_STATE_LAYOUT, "X|HybridState")],
+    [(vectors.INPUTS, "U"), (vectors.PARAMETERS, "P"), (vectors.WORK, "W"), (HYBRID_STATE_LAYOUT, "X|HybridState")],
 )
 def test_every_field_of_the_step_layouts_is_used(layout, names):
     """No dead slot: each field has its meaning and is indexed by name (``P.KP``, ``HybridState.MODE``) somewhere
@@ -89,15 +89,15 @@ def test_controller_inputs_land_in_their_fields(name, puma_model):
     }[name]
     controller = getattr(importlib.import_module(f"drake_hfp.systems.controllers.{module}"), name)(puma_model)
     context = controller.CreateDefaultContext()
-    expected = np.zeros(cs.U_SIZE)
+    expected = np.zeros(vectors.U_SIZE)
     for i in range(controller.num_input_ports()):
         port = controller.get_input_port(i)
         value = 0.1 * (i + 1) + 0.01 * np.arange(port.size())
         port.FixValue(context, value)
-        field = cs.INPUTS[PORT_TO_FIELD[port.get_name()]]
+        field = vectors.INPUTS[PORT_TO_FIELD[port.get_name()]]
         assert port.size() <= field.size, port.get_name()
         expected[field.start : field.start + port.size()] = value
     u = controller._read_inputs(context).copy()
-    expected[cs.U.T] = context.get_time()
-    expected[cs.U.HAS_WRENCH] = u[cs.U.HAS_WRENCH]
+    expected[vectors.U.T] = context.get_time()
+    expected[vectors.U.HAS_WRENCH] = u[vectors.U.HAS_WRENCH]
     np.testing.assert_array_equal(u, expected)

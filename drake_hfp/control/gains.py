@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from drake_hfp.control import control_step
+from drake_hfp.control import linalg
 
 __all__ = ["check_gain_vector", "PDGains", "DampedLeastSquaresConfig", "damped_solve", "CartesianGainsConfig"]
 
@@ -90,7 +90,7 @@ class DampedLeastSquaresConfig:
 
 
 def damped_solve(J: np.ndarray, b: np.ndarray, config: DampedLeastSquaresConfig) -> tuple[np.ndarray, float]:
-    """Solves J x = b, damped near singular J (eqs. 3.3.4–3.3.6; :func:`control_step.damped_solve_into`).
+    """Solves J x = b, damped near singular J (eqs. 3.3.4–3.3.6; :func:`linalg.damped_solve_into`).
 
     Returns:
         (x, λ²): the solution and the damping used (0 for the exact solve).
@@ -98,7 +98,7 @@ def damped_solve(J: np.ndarray, b: np.ndarray, config: DampedLeastSquaresConfig)
     J = np.ascontiguousarray(J, dtype=float)
     n = J.shape[0]
     x = np.empty(n)
-    lam2 = control_step.damped_solve_into(
+    lam2 = linalg.damped_solve_into(
         J,
         np.ascontiguousarray(b, dtype=float),
         config.manipulability_threshold,

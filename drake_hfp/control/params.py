@@ -1,4 +1,4 @@
-"""A controller's parameters in its compiled control step's parameter vector (``control_step.PARAMETERS``).
+"""A controller's parameters in its compiled control step's parameter vector (``vectors.PARAMETERS``).
 
 :func:`base_params` (the effort limits), :func:`set_gains` (PD gains and the
 damped inverse) and :func:`hybrid_params` (the force loop and impact
@@ -7,25 +7,25 @@ detection both hybrids have).
 
 import numpy as np
 
-from drake_hfp.control import control_step
-from drake_hfp.control.control_step import P
+from drake_hfp.control import vectors
 from drake_hfp.control.gains import DampedLeastSquaresConfig, PDGains
+from drake_hfp.control.vectors import P
 
 __all__ = ["base_params", "set_gains", "set_gain_arrays", "set_posture_task", "hybrid_params"]
 
 
 def base_params(effort_limits: np.ndarray) -> np.ndarray:
-    """The parameter vector of a control step with the n joints' effort limits set (``control_step.P`` slots).
+    """The parameter vector of a control step with the n joints' effort limits set (``vectors.P`` slots).
 
     Raises:
-        ValueError: for an arm of more than ``control_step.MAX_JOINTS`` joints.
+        ValueError: for an arm of more than ``vectors.MAX_JOINTS`` joints.
     """
     effort_limits = np.asarray(effort_limits, dtype=float)
-    if effort_limits.size > control_step.MAX_JOINTS:
+    if effort_limits.size > vectors.MAX_JOINTS:
         raise ValueError(
-            f"robot: the arm has {effort_limits.size} joints; the control step takes at most {control_step.MAX_JOINTS}"
+            f"robot: the arm has {effort_limits.size} joints; the control step takes at most {vectors.MAX_JOINTS}"
         )
-    p = np.zeros(control_step.P_SIZE)
+    p = np.zeros(vectors.P_SIZE)
     p[P.EFFORT][: effort_limits.size] = effort_limits
     return p
 

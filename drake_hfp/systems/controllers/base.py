@@ -31,17 +31,17 @@ first torque from the initial state, so the arm is not dropped at t = 0.
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from drake_hfp.control import control_step
+from drake_hfp.control import joint_task_step, vectors
 from drake_hfp.control.config import (
     validate_config,
 )
-from drake_hfp.control.control_step import U
 from drake_hfp.control.gains import (
     CartesianGainsConfig,
 )
 from drake_hfp.control.hybrid import HybridState
 from drake_hfp.control.model import ControllerModel
 from drake_hfp.control.params import base_params, set_gains, set_posture_task
+from drake_hfp.control.vectors import U
 from drake_hfp.kernel.algorithms import make_data
 
 __all__ = ["TorqueController", "PoseReferenceController", "CONTROL_PERIOD", "declare_mode_ports", "STATE", "JOINTS"]
@@ -56,25 +56,25 @@ POSTURE_GAINS = (25.0, 10.0)
 #: Port sizes in ``INPUTS`` that depend on the arm: its state (2n) and one entry per joint (n).
 STATE, JOINTS = "2n", "n"
 
-#: The field of the step's input vector (``control_step.INPUTS``) each input port is read into.
+#: The field of the step's input vector (``vectors.INPUTS``) each input port is read into.
 PORT_FIELDS = {
-    "estimated_state": control_step.INPUTS["QV"],
-    "y_des": control_step.INPUTS["REF"],
-    "ydot_des": control_step.INPUTS["REF_DOT"],
-    "yddot_des": control_step.INPUTS["REF_DDOT"],
-    "q_des": control_step.INPUTS["REF"],
-    "qdot_des": control_step.INPUTS["REF_DOT"],
-    "qddot_des": control_step.INPUTS["REF_DDOT"],
-    "wrench_C": control_step.INPUTS["WRENCH"],
-    "f_des": control_step.INPUTS["F_DES"],
-    "f_des_dot": control_step.INPUTS["F_DES_DOT"],
+    "estimated_state": vectors.INPUTS["QV"],
+    "y_des": vectors.INPUTS["REF"],
+    "ydot_des": vectors.INPUTS["REF_DOT"],
+    "yddot_des": vectors.INPUTS["REF_DDOT"],
+    "q_des": vectors.INPUTS["REF"],
+    "qdot_des": vectors.INPUTS["REF_DOT"],
+    "qddot_des": vectors.INPUTS["REF_DDOT"],
+    "wrench_C": vectors.INPUTS["WRENCH"],
+    "f_des": vectors.INPUTS["F_DES"],
+    "f_des_dot": vectors.INPUTS["F_DES_DOT"],
 }
 
 
 class TorqueController(LeafSystem):
     """A controller LeafSystem: a 1 kHz update of held torque on the compiled control step.
 
-    Each update reads the input ports (``INPUTS``, in the step's input layout ``control_step.INPUTS``)
+    Each update reads the input ports (``INPUTS``, in the step's input layout ``vectors.INPUTS``)
     into one preallocated input vector, calls the step once (kinematics, dynamics and the law,
     compiled) and writes the held torque. ``extra_state_size`` declares a vector of extra discrete
     state (the hybrids' HybridState), read with :meth:`_extra`. ``wrench_port``: an optional input
@@ -90,7 +90,7 @@ class TorqueController(LeafSystem):
     """
 
     INPUTS: tuple = (("estimated_state", STATE),)
-    STEP = None  # the subclass's compiled step (control_step.joint_step, task_step or tool_step)
+    STEP = None  # the subclass's compiled step (joint_task_step.joint_step, task_step or tool_step)
 
     def __init__(
         self,
@@ -129,8 +129,8 @@ class TorqueController(LeafSystem):
             declare(self)
         # The step's arrays, allocated once: its own kernel workspace, inputs, work buffer.
         self._kernel_data = make_data(model.kernel_model)
-        self._u = np.zeros(control_step.U_SIZE)
-        self._work = np.zeros(control_step.WORK_SIZE)
+        self._u = np.zeros(vectors.U_SIZE)
+        self._work = np.zeros(vectors.WORK_SIZE)
         self._x_none = np.zeros(HYBRID_STATE_SIZE)
         self._singular_error = singular_error
 
@@ -196,7 +196,7 @@ class TorqueController(LeafSystem):
         x = discrete_state.get_mutable_value(self._extra_index) if self._extra_index is not None else self._x_none
         tau = discrete_state.get_mutable_value(self._tau_index)
         status = self._step(self._model.kernel_model, self._kernel_data, self._params, u, x, self._work, tau)
-        if status == control_step.STEP_SINGULAR:
+        if status == joint_task_step.STEP_SINGULAR:
             raise self._singular_error(self)
         discrete_state.get_mutable_value(self._clip_index)[0] = status
         if self._mirror is not None:

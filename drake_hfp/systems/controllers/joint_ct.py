@@ -5,7 +5,7 @@ import typing
 
 import numpy as np
 
-from drake_hfp.control import control_step
+from drake_hfp.control import joint_task_step
 from drake_hfp.control.config import JOINT_CT, ControllerKind, validate_config
 from drake_hfp.control.gains import PDGains
 from drake_hfp.control.model import ControllerModel
@@ -45,7 +45,7 @@ class JointComputedTorque(TorqueController):
         ("qdot_des", JOINTS),
         ("qddot_des", JOINTS),
     )
-    STEP = staticmethod(control_step.joint_step)
+    STEP = staticmethod(joint_task_step.joint_step)
 
     def __init__(
         self, model: ControllerModel, config: JointComputedTorqueConfig | None = None, *, period: float = CONTROL_PERIOD

@@ -4,7 +4,7 @@ import dataclasses
 import typing
 
 from drake_hfp.common.errors import OatSingularityError
-from drake_hfp.control import control_step
+from drake_hfp.control import joint_task_step
 from drake_hfp.control.config import TASK_CT, ControllerKind
 from drake_hfp.control.gains import CartesianGainsConfig
 from drake_hfp.kernel.algorithms import data_views
@@ -43,7 +43,7 @@ class TaskComputedTorque(PoseReferenceController):
     """
 
     CONFIG = TaskComputedTorqueConfig
-    STEP = staticmethod(control_step.task_step)
+    STEP = staticmethod(joint_task_step.task_step)
     SINGULAR_ERROR = staticmethod(lambda controller: _singular_error(controller))
 
 

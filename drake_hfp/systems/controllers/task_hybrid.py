@@ -6,10 +6,10 @@ import typing
 import numpy as np
 
 from drake_hfp.control.config import TASK_HYBRID, ControllerKind, validate_config
-from drake_hfp.control.control_step import P
 from drake_hfp.control.hybrid_config import HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig
 from drake_hfp.control.model import ControllerModel
 from drake_hfp.control.params import base_params, hybrid_params
+from drake_hfp.control.vectors import P
 from drake_hfp.systems.controllers.base import CONTROL_PERIOD, declare_mode_ports
 from drake_hfp.systems.controllers.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 

@@ -3,7 +3,7 @@
 import dataclasses
 import typing
 
-from drake_hfp.control import control_step
+from drake_hfp.control import tool_step
 from drake_hfp.control.config import TOOL_CT, ControllerKind
 from drake_hfp.control.gains import CartesianGainsConfig
 from drake_hfp.systems.controllers.base import PoseReferenceController
@@ -43,5 +43,5 @@ class ToolComputedTorque(PoseReferenceController):
     """
 
     CONFIG = ToolComputedTorqueConfig
-    STEP = staticmethod(control_step.tool_step)
+    STEP = staticmethod(tool_step.tool_step)
     WRENCH_PORT = True

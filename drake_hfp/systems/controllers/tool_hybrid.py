@@ -9,7 +9,6 @@ import numpy as np
 from drake_hfp.common.checks import require_nonnegative, require_positive
 from drake_hfp.control.config import TOOL_HYBRID, ControllerKind, validate_config
 from drake_hfp.control.contact_loss import filter_coefficient
-from drake_hfp.control.control_step import P
 from drake_hfp.control.hybrid_config import HYBRID_INPUTS, HYBRID_STATE, ForceLoopConfig, ImpactDetectionConfig
 from drake_hfp.control.model import ControllerModel
 from drake_hfp.control.params import base_params, hybrid_params
@@ -23,6 +22,7 @@ from drake_hfp.control.tool_options import (
     approach_speed,
     rotation_to_axis,
 )
+from drake_hfp.control.vectors import P
 from drake_hfp.systems.controllers.base import CONTROL_PERIOD, declare_mode_ports
 from drake_hfp.systems.controllers.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
 
