@@ -156,7 +156,7 @@ def _announce_compiling(scenario) -> None:
 def _cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from drake_hfp.analysis.plots import make_figures
+    from drake_hfp.analysis.plots.make import make_figures
     from drake_hfp.common.figure_files import DEFAULT_DPI, FORMATS, check_format, ignored_dpi_warning, parse_size
 
     folder = pathlib.Path(args.dir)

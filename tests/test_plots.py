@@ -8,7 +8,13 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from drake_hfp.analysis import figure_processes, plots
+from drake_hfp.analysis import figure_processes
+from drake_hfp.analysis.plots import make as plots
+from drake_hfp.analysis.plots.log_view import FigureLog
+from drake_hfp.analysis.plots.options import MAX_POINTS
+from drake_hfp.analysis.plots.panels import BINS
+from drake_hfp.analysis.plots.pose import not_position_controlled
+from drake_hfp.math.oat import wrap_angle
 from drake_hfp.run.log import LOG_KEYS
 
 BASE = {"pose.png", "pose_error.png", "force_task.png", "force_tool.png", "torques.png"}
@@ -265,7 +271,7 @@ def test_pose_error_wraps_angles():
     ax_T = plots.build_figures(log)["pose_error"].axes[5]
     err = _line(ax_T, "error y_des − y")
     np.testing.assert_allclose(err, 10.0, atol=1e-6)  # in mrad
-    w = plots.wrap_angle(np.array([np.pi, -np.pi, 3 * np.pi, 0.1, -0.1, np.nan]))
+    w = wrap_angle(np.array([np.pi, -np.pi, 3 * np.pi, 0.1, -0.1, np.nan]))
     np.testing.assert_allclose(w[:5], [np.pi, np.pi, np.pi, 0.1, -0.1])
     assert np.isnan(w[5])
 
@@ -291,7 +297,7 @@ def test_long_log_is_decimated(tmp_path):
     for fig in plots.build_figures(log, kind="parabola").values():
         for ax in fig.axes:
             for line in ax.get_lines():
-                assert len(line.get_xdata()) <= plots.MAX_POINTS
+                assert len(line.get_xdata()) <= MAX_POINTS
 
 
 def test_no_global_matplotlib_state_changed(tmp_path):
@@ -360,7 +366,7 @@ def test_a_failed_drawing_process_is_drawn_again_here(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("no canvas")
 
-    monkeypatch.setattr(plots, "_fig_torques", broken)
+    monkeypatch.setattr(plots, "fig_torques", broken)
     with pytest.raises(RuntimeError, match="no canvas"):
         with figure_processes.drawing_figures(synthetic_log(), tmp_path, processes=2, title="run"):
             pass
@@ -387,7 +393,7 @@ def test_a_failed_early_process_is_drawn_again_here(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("no canvas")
 
-    monkeypatch.setattr(plots, "_fig_pose_error", broken)
+    monkeypatch.setattr(plots, "fig_pose_error", broken)
     workers = figure_processes.FigureProcesses(processes=2)
     with pytest.raises(RuntimeError, match="no canvas"):
         with figure_processes.drawing_figures(synthetic_log(), tmp_path, workers=workers, title="run"):
@@ -598,14 +604,14 @@ def test_pose_error_greys_the_coordinates_the_selection_does_not_position_contro
     log["y"][:, 3:] = 0.0  # O = A = T = 0: tool z = (0, 0, −1)
     log["y_des"][:, 3:] = 0.01
     log["force_axis_T"] = np.tile([0.0, 0.0, -1.0], (400, 1))
-    data = plots._Log(log)
-    assert plots.not_position_controlled(TaskHybridConfig(selection=[1.0, 0.0, 1.0]), data) == {
+    data = FigureLog(log)
+    assert not_position_controlled(TaskHybridConfig(selection=[1.0, 0.0, 1.0]), data) == {
         0: "force-controlled",
         2: "force-controlled",
     }
-    free = plots.not_position_controlled(ToolHybridConfig(), data)
+    free = not_position_controlled(ToolHybridConfig(), data)
     assert free == {2: "force-controlled", 4: "alignment-controlled", 5: "alignment-controlled"}
-    assert plots.not_position_controlled(None, data) == {}
+    assert not_position_controlled(None, data) == {}
     fig = plots.build_figures(log, controller=ToolHybridConfig())["pose_error"]
     for i, ax in enumerate(fig.axes):
         labels = {line.get_label() for line in ax.get_lines()}
@@ -618,7 +624,7 @@ def test_pose_error_greys_the_coordinates_the_selection_does_not_position_contro
 
 def test_a_dense_signal_is_its_min_max_band_and_mean():
     """A fast oscillation over a long run: a band through each bin's min and max (the true extrema) and a mean
-    line of at most _BINS points, not a decimated line that fills the panel."""
+    line of at most BINS points, not a decimated line that fills the panel."""
     n = 40_000
     log = synthetic_log(n, lost=False)
     t = log["t"]
@@ -627,7 +633,7 @@ def test_a_dense_signal_is_its_min_max_band_and_mean():
     ax = plots.build_figures(log, only={"force_tool"})["force_tool"].axes[2]
     (band,) = [c for c in ax.collections if c.get_label() == "min–max per bin"]  # not the constant f_des
     (line,) = [ln for ln in ax.get_lines() if ln.get_label() == "measured −f"]
-    assert len(line.get_xdata()) <= plots._BINS
+    assert len(line.get_xdata()) <= BINS
     top = band.get_paths()[0].vertices[:, 1].max()
     np.testing.assert_allclose(top, (-log["f_C"][:, 2]).max(), atol=1e-9)
     quiet = plots.build_figures(synthetic_log(n, lost=False), only={"force_tool"})["force_tool"].axes[2]

@@ -18,7 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from drake_hfp.analysis.plots import FIGURE_NAMES, make_figures
+from drake_hfp.analysis.plots.make import FIGURE_NAMES, make_figures
 
 __all__ = ["FigureProcesses", "drawing_figures"]
 

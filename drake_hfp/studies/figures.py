@@ -3,7 +3,7 @@
 import math
 import pathlib
 
-from drake_hfp.analysis.plots import save_figure
+from drake_hfp.analysis.plots.make import save_figure
 from drake_hfp.studies.points import columns_of
 from drake_hfp.studies.spec import Sweep, SweepError, SweepFigure, figure_name
 from drake_hfp.studies.tables import read_summary
