@@ -10,7 +10,8 @@ import pytest
 
 from drake_hfp.control import linalg, tool_step, vectors
 from drake_hfp.control.model import ControllerModel
-from drake_hfp.kernel.algorithms import data_views, make_data, update_tool_kinematics
+from drake_hfp.kernel.algorithms import update_tool_kinematics
+from drake_hfp.kernel.model import data_views, make_data
 from drake_hfp.math.frames import tool_frame_errors, tool_rates_and_accel
 from drake_hfp.math.oat import R_from_oat, oat_kinematics
 

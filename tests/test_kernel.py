@@ -28,21 +28,15 @@ from pydrake.multibody.tree import (
 
 from drake_hfp.control.model import ControllerModel, ModelErrorConfig
 from drake_hfp.kernel.algorithms import (
-    KernelData,
     bias_term,
-    data_shapes,
-    data_views,
     gravity_forces,
     inverse_dynamics,
-    make_data,
     mass_matrix,
-    model_shapes,
-    model_views,
-    pack_model,
     rnea,
     update_tool_kinematics,
 )
 from drake_hfp.kernel.from_plant import kernel_model_from_plant
+from drake_hfp.kernel.model import KernelData, data_shapes, data_views, make_data, model_shapes, model_views, pack_model
 from drake_hfp.robots.puma560.model import make_robot_plant
 
 RTOL = 1e-9
@@ -226,7 +220,8 @@ def test_kernel_allocates_nothing_per_call():
         import numba
         import numpy as np
         from numba.core.runtime import rtsys
-        from drake_hfp.kernel.algorithms import KernelData, bias_term, data_views, frame_kinematics, gravity_forces, inverse_dynamics, make_data, mass_matrix, model_views, pack_model, rnea, update_kinematics, update_tool_kinematics
+        from drake_hfp.kernel.algorithms import (bias_term, frame_kinematics, gravity_forces, inverse_dynamics,
+            mass_matrix, rnea, update_kinematics, update_tool_kinematics)
         from drake_hfp.kernel.from_plant import kernel_model_from_plant
         from drake_hfp.control.model import ControllerModel
 

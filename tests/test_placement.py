@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from rotations import random_rotation
 
+from drake_hfp.common.errors import UnreachablePoseError
 from drake_hfp.planning.search import (
     PoseChain,
     X_0T_of,
@@ -14,6 +15,7 @@ from drake_hfp.planning.search import (
     reach_warning,
     search_task_frame,
 )
+from drake_hfp.robots.puma560 import ik as puma_ik
 from drake_hfp.robots.puma560 import kinematics as pk
 
 X_6C = np.eye(4)
@@ -30,9 +32,9 @@ def test_batch_ik_gives_the_scalar_solutions_in_the_same_order():
     rng = np.random.default_rng(3)
     Q = rng.uniform(-np.pi, np.pi, (300, 6))
     X = np.array([pk.forward_kinematics(q, X_6C) for q in Q])
-    batch = pk.inverse_kinematics_batch(X.reshape(10, 30, 4, 4), X_6C).reshape(300, 8, 6)
+    batch = puma_ik.inverse_kinematics_batch(X.reshape(10, 30, 4, 4), X_6C).reshape(300, 8, 6)
     for k in range(len(Q)):
-        scalar = np.array([s.q for s in pk.inverse_kinematics_all(X[k], X_6C)])
+        scalar = np.array([s.q for s in puma_ik.inverse_kinematics_all(X[k], X_6C)])
         assert np.max(np.abs(_wrapped(batch[k] - scalar))) < 1e-9
         assert np.min(np.max(np.abs(_wrapped(batch[k] - Q[k])), axis=1)) < 1e-9
 
@@ -40,7 +42,7 @@ def test_batch_ik_gives_the_scalar_solutions_in_the_same_order():
 def test_batch_ik_marks_poses_out_of_reach_with_nan():
     X = np.eye(4)
     X[:3, 3] = [2.0, 0.0, 0.7]  # 2 m from the shoulder: beyond the arm's reach
-    assert np.all(np.isnan(pk.inverse_kinematics_batch(X, X_6C)))
+    assert np.all(np.isnan(puma_ik.inverse_kinematics_batch(X, X_6C)))
 
 
 def test_select_batch_matches_select_solution():
@@ -48,14 +50,14 @@ def test_select_batch_matches_select_solution():
     rng = np.random.default_rng(5)
     for _ in range(200):
         q = rng.uniform(-np.pi, np.pi, 6)
-        solutions = pk.inverse_kinematics_all(pk.forward_kinematics(q, X_6C), X_6C)
+        solutions = puma_ik.inverse_kinematics_all(pk.forward_kinematics(q, X_6C), X_6C)
         Q = np.array([s.q for s in solutions])
         nominal = rng.uniform(-3, 3, 6)
         for limits in ((LOWER, UPPER), (np.full(6, -np.inf), np.full(6, np.inf))):
-            chosen, index = pk.select_batch(Q, nominal, *limits)
+            chosen, index = puma_ik.select_batch(Q, nominal, *limits)
             try:
-                expected = pk.select_solution(solutions, nominal, *limits)
-            except pk.UnreachablePoseError:
+                expected = puma_ik.select_solution(solutions, nominal, *limits)
+            except UnreachablePoseError:
                 assert index == -1 and np.all(np.isnan(chosen))
                 continue
             assert np.array_equal(chosen, expected)
@@ -138,7 +140,7 @@ def test_search_beats_every_grid_placement_it_scanned():
         yaw = rng.choice(np.arange(-np.pi, np.pi, math.radians(10)))
         try:
             margin = reach_along([chain], X_0T_of(offset, yaw), X_6C, LOWER, UPPER).margin
-        except pk.UnreachablePoseError:
+        except UnreachablePoseError:
             continue
         assert margin <= best.margin + 1e-9
 

@@ -7,19 +7,16 @@ import pytest
 from rotations import random_rotation, rot_x, rot_y, rot_z
 
 from drake_hfp.common.errors import UnreachablePoseError
+from drake_hfp.robots.puma560.ik import IkSolution, inverse_kinematics_all, select_solution, solve_ik
 from drake_hfp.robots.puma560.kinematics import (
     DH_TABLE,
     Q_NOMINAL,
     QLIM_DEG,
-    IkSolution,
     dh_transform,
     forward_kinematics,
     frame_poses,
     geometric_jacobian,
-    inverse_kinematics_all,
     qlim,
-    select_solution,
-    solve_ik,
 )
 
 PI = math.pi
@@ -299,7 +296,7 @@ def test_ik_near_wrist_singularity_is_accurate():
 
 def test_newton_polish_recovers_a_perturbed_solution():
     """The Newton safety net brings a 1e-5 rad perturbation back to the pose to < 1e-13."""
-    from drake_hfp.robots.puma560.kinematics import polish_solutions, pose_residuals
+    from drake_hfp.robots.puma560.ik import polish_solutions, pose_residuals
 
     rng = np.random.default_rng(7)
     for q in random_limited_q(rng, 20):

@@ -10,13 +10,9 @@ import numpy as np
 from drake_hfp.control.hybrid import FREE, force_loop_nu, impact_switch
 from drake_hfp.control.linalg import damped_solve_into, damped_wide_solve_into, rotate_pairs_into
 from drake_hfp.control.vectors import P, U, W, X
-from drake_hfp.kernel.algorithms import (
-    data_views,
-    frame_kinematics_views,
-    inverse_dynamics_views,
-    model_views,
-    update_kinematics_views,
-)
+from drake_hfp.kernel.dynamics import inverse_dynamics_views
+from drake_hfp.kernel.kinematics import frame_kinematics_views, update_kinematics_views
+from drake_hfp.kernel.model import data_views, model_views
 from drake_hfp.math.oat import oat_near_into, phi_dot_into, phi_inv_into, wrap_angle_scalar
 
 __all__ = ["STEP_SINGULAR", "torque_out", "joint_step", "task_step", "joint_state", "joint_acceleration"]

@@ -17,16 +17,9 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import Context
 
-from drake_hfp.kernel.algorithms import (
-    bias_term,
-    data_views,
-    gravity_forces,
-    inverse_dynamics,
-    make_data,
-    mass_matrix,
-    update_tool_kinematics,
-)
+from drake_hfp.kernel.algorithms import bias_term, gravity_forces, inverse_dynamics, mass_matrix, update_tool_kinematics
 from drake_hfp.kernel.from_plant import kernel_model_from_plant
+from drake_hfp.kernel.model import data_views, make_data
 from drake_hfp.math.frames import cross3
 from drake_hfp.robots.config import Puma560, RobotConfig
 from drake_hfp.robots.loading import Arm, make_arm_plant, size_scale

@@ -58,12 +58,8 @@ from drake_hfp.control.surface import (
     projected_rate_damping,
 )
 from drake_hfp.control.vectors import P, U, W, X
-from drake_hfp.kernel.algorithms import (
-    data_views,
-    frame_kinematics_views,
-    model_views,
-    update_kinematics_views,
-)
+from drake_hfp.kernel.kinematics import frame_kinematics_views, update_kinematics_views
+from drake_hfp.kernel.model import data_views, model_views
 from drake_hfp.math.frames import rotation_vector_into, twist_angle_z
 from drake_hfp.math.oat import (
     oat_rates_into,

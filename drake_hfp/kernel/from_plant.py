@@ -11,7 +11,7 @@ the world are the fixed base.
 import numpy as np
 from pydrake.multibody.tree import BodyIndex, RevoluteJoint, SpatialInertia, WeldJoint
 
-from drake_hfp.kernel.algorithms import pack_model
+from drake_hfp.kernel.model import pack_model
 
 __all__ = ["kernel_model_from_plant"]
 

@@ -47,6 +47,7 @@ from drake_hfp.robots.config import Puma560
 from drake_hfp.robots.ik import ArmIK
 from drake_hfp.robots.limits import JOINT_LIMIT_BAND
 from drake_hfp.robots.loading import make_arm_plant, placement_frame_in_base, size_scale
+from drake_hfp.robots.puma560 import ik as puma_ik
 from drake_hfp.robots.puma560 import kinematics as pk
 from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant, pose_to_y
 from drake_hfp.scenario.loading import load_scenario, scenario_folder
@@ -191,7 +192,9 @@ def _smallest_w(chains, placement: Placement, limits) -> float:
     X_6C, lower, upper, q_nominal = limits
     X_0T = X_0T_of(placement.offset, placement.yaw)
     try:
-        q0 = pk.solve_ik(X_0T @ chains[0].X_TC[0], X_6C, pk.Q_NOMINAL if q_nominal is None else q_nominal, lower, upper)
+        q0 = puma_ik.solve_ik(
+            X_0T @ chains[0].X_TC[0], X_6C, pk.Q_NOMINAL if q_nominal is None else q_nominal, lower, upper
+        )
     except UnreachablePoseError:
         return 0.0
     return smallest_manipulability(chains, X_0T, X_6C, q0)

@@ -33,6 +33,7 @@ import math
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 
+from drake_hfp.robots.puma560 import ik as puma_ik
 from drake_hfp.robots.puma560 import kinematics as pk
 
 __all__ = [
@@ -168,7 +169,7 @@ def _walk(C: np.ndarray, q_start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Q[:, :, 0] = q = q_start
     bad = np.full(q_start.shape[:2], -1)
     for k in range(1, N):
-        nearest, index = pk.select_batch(C[:, None, k], q, *_UNLIMITED)
+        nearest, index = puma_ik.select_batch(C[:, None, k], q, *_UNLIMITED)
         lost = index < 0
         bad[lost & (bad < 0)] = k
         Q[:, :, k] = q = np.where(lost[..., None], q, nearest)
@@ -202,7 +203,7 @@ def reach_along(
     """
     q_nominal = pk.Q_NOMINAL if q_nominal is None else np.asarray(q_nominal, dtype=float)
     q0 = (
-        pk.solve_ik(X_0T @ chains[0].X_TC[0], X_6C, q_nominal, lower, upper)
+        puma_ik.solve_ik(X_0T @ chains[0].X_TC[0], X_6C, q_nominal, lower, upper)
         if q_start is None
         else np.asarray(q_start, dtype=float)
     )
@@ -233,16 +234,16 @@ def reach_along(
 def _walk_chains(chains: list[PoseChain], X_0T, X_6C, q0) -> tuple[list[np.ndarray], list[int]]:
     """Each chain's walk from q0: (joint angles (N, 6), first pose out of reach or -1); equal-length chains at once."""
     if len({len(chain.times) for chain in chains}) == 1:
-        C = pk.inverse_kinematics_batch(X_0T @ np.array([chain.X_TC for chain in chains]), X_6C)
+        C = puma_ik.inverse_kinematics_batch(X_0T @ np.array([chain.X_TC for chain in chains]), X_6C)
         Q, bad = _walk(C, np.broadcast_to(q0, (len(chains), 1, 6)))
         return list(Q[:, 0]), [int(b) for b in bad[:, 0]]
-    walks = [_walk(pk.inverse_kinematics_batch(X_0T @ chain.X_TC, X_6C)[None], q0[None, None]) for chain in chains]
+    walks = [_walk(puma_ik.inverse_kinematics_batch(X_0T @ chain.X_TC, X_6C)[None], q0[None, None]) for chain in chains]
     return [Q[0, 0] for Q, _ in walks], [int(bad[0, 0]) for _, bad in walks]
 
 
 def _out_of_reach(X_0T: np.ndarray, X_TC: np.ndarray, X_6C: np.ndarray) -> str:
     """Why a pose X_TC in T is out of reach at the placement X_0T, in T: by how much, toward which point."""
-    direction, distance, shoulder_0 = pk.reach_shortfall(X_0T @ X_TC, X_6C)
+    direction, distance, shoulder_0 = puma_ik.reach_shortfall(X_0T @ X_TC, X_6C)
     if not direction:  # at the workspace's boundary, within rounding
         return "out of reach, just (at the edge of the arm's workspace)"
     shoulder_T = np.linalg.solve(X_0T, np.append(shoulder_0, 1.0))[:3]
@@ -280,13 +281,13 @@ def _scan(chains, offsets: np.ndarray, yaws: np.ndarray, X_6C, q_nominal, lower,
     """
     e1 = np.eye(6)[0]
     X_0T = np.array([X_0T_of(u, 0.0) for u in offsets])
-    starts = pk.inverse_kinematics_batch(X_0T @ chains[0].X_TC[0], X_6C)  # (M, 8, 6)
+    starts = puma_ik.inverse_kinematics_batch(X_0T @ chains[0].X_TC[0], X_6C)  # (M, 8, 6)
     # the branch the run picks at each yaw: the start solution within the limits nearest q_nominal
-    q0, branch = pk.select_batch(starts[:, None] + yaws[None, :, None, None] * e1, q_nominal, lower, upper)
+    q0, branch = puma_ik.select_batch(starts[:, None] + yaws[None, :, None, None] * e1, q_nominal, lower, upper)
     dq_min, dq_max = np.zeros(starts.shape), np.zeros(starts.shape)  # (M, 8, 6) over the walks from each branch
     lost = ~np.all(np.isfinite(starts), axis=-1)
     for chain in chains:
-        Q, bad = _walk(pk.inverse_kinematics_batch(X_0T[:, None] @ chain.X_TC[None], X_6C), np.nan_to_num(starts))
+        Q, bad = _walk(puma_ik.inverse_kinematics_batch(X_0T[:, None] @ chain.X_TC[None], X_6C), np.nan_to_num(starts))
         dq = Q - starts[:, :, None]
         dq_min, dq_max = np.minimum(dq_min, dq.min(axis=2)), np.maximum(dq_max, dq.max(axis=2))
         lost |= bad >= 0

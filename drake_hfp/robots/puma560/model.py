@@ -33,6 +33,7 @@ from drake_hfp.common.errors import UnreachablePoseError
 from drake_hfp.common.resources import PUMA560_URL, model_path, register_package
 from drake_hfp.math.oat import R_from_oat, oat_from_R
 from drake_hfp.robots.loading import Arm, joint_data
+from drake_hfp.robots.puma560 import ik as puma_ik
 from drake_hfp.robots.puma560 import kinematics as puma_kinematics
 
 JOINT_NAMES = tuple(f"joint{i}" for i in range(1, 7))
@@ -235,11 +236,11 @@ class RobotKinematics:
             if respect_joint_limits
             else (np.full(NUM_JOINTS, -np.inf), np.full(NUM_JOINTS, np.inf))
         )
-        solutions = puma_kinematics.inverse_kinematics_all(X_0C, X_6C)  # then select_solution, as solve_ik
+        solutions = puma_ik.inverse_kinematics_all(X_0C, X_6C)  # then select_solution, as solve_ik
         if not solutions:
             raise UnreachablePoseError(self._out_of_reach(y, X_0C, X_6C))
         try:
-            q = puma_kinematics.select_solution(solutions, np.asarray(q_nominal, dtype=float), lower, upper)
+            q = puma_ik.select_solution(solutions, np.asarray(q_nominal, dtype=float), lower, upper)
         except UnreachablePoseError as error:
             raise UnreachablePoseError(f"{describe_y(y)} cannot be reached within the {error}") from error
         self._check_reached(q, y)
@@ -247,7 +248,7 @@ class RobotKinematics:
 
     def _out_of_reach(self, y, X_0C: np.ndarray, X_6C: np.ndarray) -> str:
         """Why the tool pose y (in T) is out of reach, in T: by how much, and what to change."""
-        direction, distance, shoulder_0 = puma_kinematics.reach_shortfall(X_0C, X_6C)
+        direction, distance, shoulder_0 = puma_ik.reach_shortfall(X_0C, X_6C)
         where = ", ".join(f"{v:.3f}" for v in self.X_BT.inverse() @ shoulder_0)
         fix = "or move the task frame (drake-hfp place FILE finds a task_frame that reaches the whole path)"
         if not direction:  # on the workspace's boundary, within rounding

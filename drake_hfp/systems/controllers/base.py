@@ -42,7 +42,7 @@ from drake_hfp.control.hybrid import HybridState
 from drake_hfp.control.model import ControllerModel
 from drake_hfp.control.params import base_params, set_gains, set_posture_task
 from drake_hfp.control.vectors import U
-from drake_hfp.kernel.algorithms import make_data
+from drake_hfp.kernel.model import make_data
 
 __all__ = ["TorqueController", "PoseReferenceController", "CONTROL_PERIOD", "declare_mode_ports", "STATE", "JOINTS"]
 

@@ -7,7 +7,7 @@ from drake_hfp.common.errors import OatSingularityError
 from drake_hfp.control import joint_task_step
 from drake_hfp.control.config import TASK_CT, ControllerKind
 from drake_hfp.control.gains import CartesianGainsConfig
-from drake_hfp.kernel.algorithms import data_views
+from drake_hfp.kernel.model import data_views
 from drake_hfp.math.oat import oat_from_R
 from drake_hfp.systems.controllers.base import PoseReferenceController
 
