@@ -43,7 +43,8 @@ from drake_hfp.planning.plan import (
     plan_run,
     task_frame_placement,
 )
-from drake_hfp.robots.loading import Arm, add_arm
+from drake_hfp.robots.arm import Arm
+from drake_hfp.robots.loading import add_arm
 from drake_hfp.scenario.loading import scenario_folder
 from drake_hfp.scenario.schema import Scenario
 from drake_hfp.surfaces.descriptions import SurfaceError, SurfaceMeshError, UserMesh

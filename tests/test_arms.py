@@ -21,7 +21,8 @@ from drake_hfp.common.resources import DIAGRAMS_DIR
 from drake_hfp.robots.config import Puma560, UserArm, load_robot_section
 from drake_hfp.robots.ik import ArmIK
 from drake_hfp.robots.info import arm_info
-from drake_hfp.robots.loading import add_user_arm, example_robot_data_dir, make_arm_plant
+from drake_hfp.robots.loading import add_user_arm, make_arm_plant
+from drake_hfp.robots.model_file import example_robot_data_dir
 from drake_hfp.robots.puma560 import kinematics as puma_kinematics
 from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant, model_info, y_to_pose
 from drake_hfp.robots.tool import BallToolConfig, FtSensorBodyConfig

@@ -21,8 +21,9 @@ from drake_hfp.kernel.algorithms import bias_term, gravity_forces, inverse_dynam
 from drake_hfp.kernel.from_plant import kernel_model_from_plant
 from drake_hfp.kernel.model import data_views, make_data
 from drake_hfp.math.frames import cross3
+from drake_hfp.robots.arm import Arm
 from drake_hfp.robots.config import Puma560, RobotConfig
-from drake_hfp.robots.loading import Arm, make_arm_plant, size_scale
+from drake_hfp.robots.loading import make_arm_plant, size_scale
 
 __all__ = ["ModelErrorConfig", "ToolKinematics", "ControllerModel"]
 

@@ -28,7 +28,7 @@ def tool_load(model) -> tuple[float, np.ndarray]:
     Args:
         model: a :class:`~drake_hfp.systems.controllers.base.ControllerModel`.
     """
-    from drake_hfp.robots.loading import bodies_beyond as _bodies_beyond
+    from drake_hfp.robots.arm import bodies_beyond as _bodies_beyond
 
     plant, robot, context = model.plant, model.robot, model.context
     mass, moment = 0.0, np.zeros(3)

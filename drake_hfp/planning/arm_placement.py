@@ -28,8 +28,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hfp.common.errors import UnreachablePoseError
 from drake_hfp.planning.search import Placement, PoseChain, ReachReport
+from drake_hfp.robots.arm import Arm, shoulder_and_reach
 from drake_hfp.robots.ik import ArmIK
-from drake_hfp.robots.loading import Arm, shoulder_and_reach
 
 __all__ = ["ArmReach", "arm_reach_along", "placement_score", "search_arm_task_frame"]
 

@@ -25,9 +25,10 @@ from drake_hfp.control.hybrid_config import is_hybrid_config
 from drake_hfp.planning.arm_placement import arm_reach_along
 from drake_hfp.planning.predicted_path import predict_poses
 from drake_hfp.planning.search import reach_along, reach_warning
+from drake_hfp.robots.arm import Arm
 from drake_hfp.robots.ik import kinematics_of
 from drake_hfp.robots.limits import JOINT_LIMIT_BAND
-from drake_hfp.robots.loading import Arm, placement_frame_in_base, size_scale
+from drake_hfp.robots.loading import placement_frame_in_base, size_scale
 from drake_hfp.robots.puma560.model import RobotKinematics, pose_to_y
 from drake_hfp.scenario.schema import Scenario
 from drake_hfp.trajectories.trajectory import TaskTrajectory

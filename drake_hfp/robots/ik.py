@@ -25,7 +25,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 
 from drake_hfp.common.errors import UnreachablePoseError
-from drake_hfp.robots.loading import Arm
+from drake_hfp.robots.arm import Arm
 
 __all__ = ["ArmIK", "ArmKinematics", "kinematics_of"]
 

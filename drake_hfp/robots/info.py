@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RollPitchYaw
 
-from drake_hfp.robots.loading import Arm
+from drake_hfp.robots.arm import Arm
 
 __all__ = ["arm_info", "describe_robot", "describe_robot_file"]
 

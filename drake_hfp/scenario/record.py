@@ -127,7 +127,7 @@ def record_user_arm(scenario, tree: dict) -> list[str]:
     Returns no line for the PUMA (its model is part of the code).
     """
     from drake_hfp.robots.config import UserArm
-    from drake_hfp.robots.loading import model_file_path
+    from drake_hfp.robots.model_file import model_file_path
 
     arm = scenario.robot
     if not isinstance(arm, UserArm):

@@ -32,7 +32,8 @@ from drake_hfp.common.checks import require_nonnegative, require_positive
 from drake_hfp.common.errors import UnreachablePoseError
 from drake_hfp.common.resources import PUMA560_URL, model_path, register_package
 from drake_hfp.math.oat import R_from_oat, oat_from_R
-from drake_hfp.robots.loading import Arm, joint_data
+from drake_hfp.robots.arm import Arm
+from drake_hfp.robots.chain import joint_data
 from drake_hfp.robots.puma560 import ik as puma_ik
 from drake_hfp.robots.puma560 import kinematics as puma_kinematics
 

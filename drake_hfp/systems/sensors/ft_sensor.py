@@ -34,7 +34,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, DiscreteValues, LeafSystem
 from pydrake.systems.primitives import Adder, AffineSystem, Demultiplexer, Multiplexer, Saturation
 
-from drake_hfp.robots.loading import Arm, bodies_beyond
+from drake_hfp.robots.arm import Arm, bodies_beyond
 
 __all__ = ["ForceTorqueSensorConfig", "ForceTorqueSensor"]
 
