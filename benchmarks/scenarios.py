@@ -165,7 +165,7 @@ def time_scenario_controller(name: str, overrides: list[str]) -> dict:
     built = build_diagram(scenario)
     timer = UpdateTimer(built.controller)
     try:
-        status, _, wall = run_simulation(built, scenario, quiet=True)
+        status, _, wall, _ = run_simulation(built, scenario, quiet=True)
     finally:
         timer.remove()
     return {"status": status, "wall_s_with_timer": wall, **timer.summary()}
@@ -231,9 +231,9 @@ def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> di
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_hfp.planning.plan import task_frame_placement
+    from drake_hfp.planning.plan import prepare_scenario_surfaces, task_frame_placement
     from drake_hfp.robots.puma560.model import add_puma560
-    from drake_hfp.station import add_scenario_surfaces
+    from drake_hfp.surfaces.registration import register_surface
 
     scenario = bench_scenario(name, overrides)
     log = np.load(log_path)
@@ -241,7 +241,8 @@ def contact_floor(name: str, overrides: list[str], log_path: pathlib.Path) -> di
     plant, _ = AddMultibodyPlant(scenario.plant, builder)
     X_ST, X_WT = task_frame_placement(scenario)
     robot = add_puma560(plant, X_ST=X_ST, ball=scenario.ball)
-    add_scenario_surfaces(plant, scenario, X_WT)
+    for prepared in prepare_scenario_surfaces(scenario, X_WT):
+        register_surface(plant, prepared)
     plant.Finalize()
     add_torque_replay(builder, plant, robot, log, scenario.plant.time_step)
     diagram = builder.Build()

@@ -1,9 +1,10 @@
-"""Scenario → Drake Diagram (docs/running.md, "Python API").
+"""Scenario + plan → Drake Diagram (docs/running.md, "Python API").
 
-``build_diagram(scenario)`` wires, with named subsystems:
+:func:`build_station` builds, from a scenario and its plan (:func:`drake_hfp.planning.plan.plan_run`,
+made before), the Diagram with named subsystems:
 
-* ``plant``/``scene_graph``: the PUMA 560 with the scenario's ball, and the
-  unknown surfaces welded to the world;
+* ``plant``/``scene_graph``: the arm with the scenario's sensor and ball, and the
+  unknown surfaces welded to the world; the plan's q0 is the plant's default posture;
 * ``trajectory`` (TaskSpaceTrajectorySource), ``force_profile``
   (ForceProfileSource), ``ft_sensor`` (ForceTorqueSensor), ``controller`` (one
   of the five, with its own robot-only model), ``contact_truth`` (ground
@@ -12,11 +13,9 @@
 * VectorLogSinks sampled every control period, and optionally Meshcat (its
   camera framed on the robot and the surfaces, drake_hfp.common.meshcat_view).
 
-The run's checks and planning (the start by IK, the path's reach, the predicted
-contact poses) are drake_hfp.planning.plan's, done before the systems are added; its
-names stay importable from here. For the joint computed-torque controller the
-task trajectory is converted to a joint trajectory by IK at 100 Hz (a C2
-spline through the IK solutions, drake_hfp.planning.plan.joint_trajectory_by_ik).
+It returns a frozen :class:`Station`, which nothing changes afterwards. :func:`build_diagram`
+is the two steps in one, plan then build. For the joint computed-torque controller the
+plan's joint trajectory (IK of the task trajectory at 100 Hz, a C2 spline) drives it.
 The sensed wrench goes to the hybrid controllers only (the computed-torque
 controllers run in free motion); they feed it forward as the contact wrench,
 so the sensor must compensate the tool's weight, which their model already
@@ -38,30 +37,25 @@ from drake_hfp.common.errors import DrakeHfpError, ModelError, ScenarioError
 from drake_hfp.common.meshcat_view import frame_work_cell
 from drake_hfp.common.resources import PACKAGE_DIR
 from drake_hfp.control.model import ControllerModel
-from drake_hfp.planning.plan import (
-    joint_trajectory_by_ik,
-    plan_run,
-    task_frame_placement,
-)
+from drake_hfp.planning.plan import RunPlan, plan_run
 from drake_hfp.robots.arm import Arm
 from drake_hfp.robots.loading import add_arm
 from drake_hfp.scenario.loading import scenario_folder
 from drake_hfp.scenario.schema import Scenario
-from drake_hfp.surfaces.descriptions import SurfaceError, SurfaceMeshError, UserMesh
-from drake_hfp.surfaces.registration import add_surface
+from drake_hfp.surfaces.registration import register_surface
 from drake_hfp.systems.controllers.joint_ct import JointComputedTorque, JointComputedTorqueConfig
 from drake_hfp.systems.controllers.task_ct import TaskComputedTorque, TaskComputedTorqueConfig
 from drake_hfp.systems.controllers.task_hybrid import TaskHybrid, TaskHybridConfig
 from drake_hfp.systems.controllers.tool_ct import ToolComputedTorque, ToolComputedTorqueConfig
 from drake_hfp.systems.controllers.tool_hybrid import ToolHybrid, ToolHybridConfig
-from drake_hfp.systems.safety_screen import add_safety_screen
+from drake_hfp.systems.safety_screen import SafetyScreen
 from drake_hfp.systems.sensors.contact_truth import ContactGroundTruth
 from drake_hfp.systems.sensors.ft_sensor import ForceTorqueSensor, ForceTorqueSensorConfig
 from drake_hfp.systems.sources.force_profile import ForceProfileSource
 from drake_hfp.systems.sources.trajectory_source import TaskSpaceTrajectorySource
 from drake_hfp.trajectories.trajectory import TaskTrajectory
 
-__all__ = ["BuiltDiagram", "build_diagram", "make_controller", "add_scenario_surfaces"]
+__all__ = ["Station", "build_station", "build_diagram", "make_controller", "CONTROLLERS"]
 
 CONTROLLERS = {
     JointComputedTorqueConfig: JointComputedTorque,
@@ -72,26 +66,42 @@ CONTROLLERS = {
 }
 
 
-@dataclasses.dataclass
-class BuiltDiagram:
-    """The diagram and the handles a run needs."""
+@dataclasses.dataclass(frozen=True)
+class Station:
+    """The built Diagram, its plan, and the handles a run needs; nothing changes it once built.
+
+    The start posture q0 is the plant's default (a context made from the diagram starts there).
+    """
 
     diagram: object
     plant: object
     scene_graph: object
     robot: Arm
     controller: object
-    q0: np.ndarray
-    y0: np.ndarray
-    X_WT: RigidTransform
-    surfaces: list
+    surfaces: tuple
     loggers: dict
     meshcat: Meshcat | None
-    trajectory: TaskTrajectory
-    # The simulator's root context, once a run has started (drake_hfp.run.simulate).
-    context: object = None
-    # Warnings found while building (the user meshes' repairs, the reach check of a hybrid path).
-    warnings: list = dataclasses.field(default_factory=list)
+    plan: RunPlan
+
+    @property
+    def q0(self) -> np.ndarray:
+        return self.plan.q0
+
+    @property
+    def y0(self) -> np.ndarray:
+        return self.plan.y0
+
+    @property
+    def X_WT(self) -> RigidTransform:
+        return self.plan.X_WT
+
+    @property
+    def trajectory(self) -> TaskTrajectory:
+        return self.plan.trajectory
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        return self.plan.warnings
 
 
 def make_controller(config, model: ControllerModel):
@@ -113,24 +123,8 @@ def add_scenario_arm(plant, scenario: Scenario, X_ST: RigidTransform) -> Arm:
         raise ScenarioError(str(error)) from error
 
 
-def add_scenario_surfaces(plant, scenario: Scenario, X_WT: RigidTransform) -> list:
-    """The scenario's surfaces added to the plant; a bad one is a ScenarioError naming ``surfaces[i]``."""
-    base_dir = scenario.source_path
-    base_dir = base_dir.parent if base_dir is not None else None
-    handles = []
-    for i, surface in enumerate(scenario.surfaces):
-        file_field = ".file" if isinstance(surface, UserMesh) else ""
-        try:
-            handles.append(add_surface(plant, surface, X_WT, f"surface_{i}", base_dir=base_dir))
-        except (SurfaceMeshError, RuntimeError) as error:  # our mesh checks, or Drake reading the mesh file
-            raise ScenarioError(f"surfaces[{i}]{file_field}: {error}") from error
-        except SurfaceError as error:
-            raise ScenarioError(f"surfaces[{i}]: {error}") from error
-    return handles
-
-
-def build_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> BuiltDiagram:
-    """Builds the simulation diagram of a scenario (see module docstring).
+def build_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> Station:
+    """Plans the run, then builds its station: :func:`build_station` of :func:`~drake_hfp.planning.plan.plan_run`.
 
     Raises:
         ScenarioError: naming the field, for a mistake :func:`~drake_hfp.scenario.loading.load_scenario`
@@ -141,7 +135,7 @@ def build_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> Buil
             propagates unchanged.
     """
     try:
-        return _build_diagram(scenario, meshcat)
+        return build_station(scenario, plan_run(scenario), meshcat=meshcat)
     except DrakeHfpError:
         raise
     except (ValueError, RuntimeError) as error:
@@ -160,21 +154,17 @@ def _raised_in_drake_hfp(error: BaseException) -> bool:
     return pathlib.Path(tb.tb_frame.f_code.co_filename).resolve().is_relative_to(PACKAGE_DIR.resolve())
 
 
-def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
+def build_station(scenario: Scenario, plan: RunPlan, *, meshcat: Meshcat | None = None) -> Station:
+    """The simulation Diagram of a scenario from its plan (see the module docstring), q0 the plant's default."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
-    X_ST, X_WT = task_frame_placement(scenario)
-    robot = add_scenario_arm(plant, scenario, X_ST)
-    surfaces = add_scenario_surfaces(plant, scenario, X_WT)
+    robot = add_scenario_arm(plant, scenario, plan.X_ST)
+    surfaces = tuple(register_surface(plant, prepared) for prepared in plan.surfaces)
     plant.Finalize()
-
-    plan = plan_run(scenario, robot, surfaces)
-    kinematics, q0, y0, trajectory = plan.kinematics, plan.q0, plan.y0, plan.trajectory
-    warnings = [f"surfaces[{i}].file: {note}" for i, handle in enumerate(surfaces) for note in handle.repairs]
-    warnings += plan.warnings
+    q0, trajectory = plan.q0, plan.trajectory
 
     model = ControllerModel(
-        X_ST, scenario.controller_model, robot=scenario.robot, source_dir=scenario_folder(scenario), q_nominal=q0
+        plan.X_ST, scenario.controller_model, robot=scenario.robot, source_dir=scenario_folder(scenario), q_nominal=q0
     )
     controller = builder.AddNamedSystem("controller", make_controller(scenario.controller, model))
     sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(plant, robot, sensor_config(scenario)))
@@ -189,9 +179,14 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
     builder.Connect(plant.get_contact_results_output_port(), truth.GetInputPort("contact_results"))
-    add_safety_screen(builder, plant, robot, controller, truth, scenario.safety)  # read by the run's monitor
+    screen = builder.AddNamedSystem(  # read by the run's monitor
+        "safety_screen", SafetyScreen(plant, robot, controller.model.effort_limits, scenario.safety)
+    )
+    builder.Connect(state_port, screen.GetInputPort("state"))
+    builder.Connect(controller.GetOutputPort("actuation"), screen.GetInputPort("actuation"))
+    builder.Connect(truth.GetOutputPort("contact"), screen.GetInputPort("contact"))
     if isinstance(controller, JointComputedTorque):
-        q_traj = joint_trajectory_by_ik(trajectory, kinematics, q0)
+        q_traj = plan.joint_trajectory
         for k, name in enumerate(("q_des", "qdot_des", "qddot_des")):
             traj = q_traj if k == 0 else q_traj.MakeDerivative(k)
             src = builder.AddNamedSystem(f"joint_{name}", TrajectorySource(traj))
@@ -227,23 +222,10 @@ def _build_diagram(scenario: Scenario, meshcat: Meshcat | None) -> BuiltDiagram:
             builder, plant, meshcat, ContactVisualizerParams(newtons_per_meter=100.0, radius=0.003)
         )
 
+    plant.SetDefaultPositions(robot.instance, q0)  # the run starts at q0
     diagram = builder.Build()
     diagram.set_name("drake_hfp")
-    built = BuiltDiagram(
-        diagram,
-        plant,
-        scene_graph,
-        robot,
-        controller,
-        q0,
-        y0,
-        X_WT,
-        surfaces,
-        loggers,
-        meshcat,
-        trajectory,
-        warnings=warnings,
-    )
+    built = Station(diagram, plant, scene_graph, robot, controller, surfaces, loggers, meshcat, plan)
     if meshcat is not None:
         frame_work_cell(meshcat, built)  # the view opens on the robot and the surfaces
     return built

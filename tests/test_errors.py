@@ -246,12 +246,12 @@ def test_log_of_a_run_stopped_between_two_loggers_is_consistent():
 
     scenario = load_scenario("table_tool_hybrid", ["duration=0.05", "outputs.progress=false"])
     built = build_diagram(scenario)
-    run_simulation(built, scenario, quiet=True)
-    common = len(built.loggers["state"].FindLog(built.context).sample_times())
+    context = run_simulation(built, scenario, quiet=True).context
+    common = len(built.loggers["state"].FindLog(context).sample_times())
     for name in ("state", "y_des"):  # these two published once more before the interrupt
-        log = built.loggers[name].FindMutableLog(built.context)
+        log = built.loggers[name].FindMutableLog(context)
         log.AddData(0.051, log.data()[:, -1])
-    log = make_log(built, scenario)
+    log = make_log(built, scenario, context)
     assert {len(value) for value in log.values()} == {common}
     assert log["t"][-1] == pytest.approx(0.05)
 
@@ -489,7 +489,7 @@ def test_build_diagram_turns_drakes_refusal_into_a_scenario_error(tmp_path):
     from drake_hfp.scenario.loading import load_scenario
     from drake_hfp.station import build_diagram
 
-    scenario = load_scenario(write_scenario(tmp_path, GOOD_START))
+    scenario = load_scenario(write_scenario(tmp_path, HYBRID))
     scenario.plant.contact_model = "hydro"
     with pytest.raises(ScenarioError, match="building the diagram: RuntimeError: .*hydro") as info:
         build_diagram(scenario)
@@ -506,7 +506,7 @@ def test_build_diagram_does_not_hide_programming_errors(tmp_path, monkeypatch, k
 
     from drake_hfp.scenario.loading import load_scenario
 
-    scenario = load_scenario(write_scenario(tmp_path, GOOD_START))
+    scenario = load_scenario(write_scenario(tmp_path, HYBRID))
     monkeypatch.setattr(drake_hfp.station, "add_arm", broken)
     with pytest.raises(kind, match="a bug") as info:
         drake_hfp.station.build_diagram(scenario)
@@ -518,7 +518,7 @@ def test_missed_check_still_gives_one_message_on_the_command_line(tmp_path, caps
     import drake_hfp.scenario.schema
 
     monkeypatch.setattr(drake_hfp.scenario.schema, "check_plant_config", lambda config, path: None)
-    path = write_scenario(tmp_path, "plant: {contact_model: hydro}\n" + GOOD_START)
+    path = write_scenario(tmp_path, "plant: {contact_model: hydro}\n" + HYBRID)
     status, err = run_cli(["run", str(path), "--out", str(tmp_path / "out"), "--no-meshcat", "--quiet"], capsys)
     assert status == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert f"{path}: building the diagram: RuntimeError: " in err and "hydro" in err, err

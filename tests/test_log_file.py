@@ -18,8 +18,8 @@ def table_log():
     """The in-memory log of 1.5 s of the table press (approach, impact at ≈ 1.06 s, press)."""
     scenario = load_scenario("table_tool_hybrid", ["duration=1.5", "outputs.figures=false"])
     built = build_diagram(scenario)
-    run_simulation(built, scenario, quiet=True)
-    return scenario, built, make_log(built, scenario)
+    outcome = run_simulation(built, scenario, quiet=True)
+    return scenario, built, make_log(built, scenario, outcome.context)
 
 
 def stored_dtype(key: str) -> np.dtype:

@@ -60,7 +60,7 @@ def test_thesis_placements_keep_the_margin_their_yaml_states(name, claimed):
     "name", ["table_tool_hybrid", "table_task_hybrid", "parabola", "parabola_task_hybrid", "sphere"]
 )
 def test_thesis_hybrid_runs_get_no_reach_warning(name):
-    assert build_diagram(load_scenario(name)).warnings == []
+    assert build_diagram(load_scenario(name)).warnings == ()
 
 
 def test_place_on_a_thesis_scenario_finds_no_worse_placement(capsys):
@@ -106,7 +106,7 @@ def test_place_on_a_user_surface_frees_the_wrist(ridge):
         scenario,
         task_frame=dataclasses.replace(scenario.task_frame, offset=list(result.best.offset), yaw=result.best.yaw),
     )
-    assert build_diagram(placed).warnings == []
+    assert build_diagram(placed).warnings == ()
 
 
 def _changed_lines(before: str, after: str) -> list[tuple[str, str]]:

@@ -82,7 +82,7 @@ def short_table():
 def test_run_progress_in_a_file_is_ten_lines(short_table, capsys):
     """A run whose stderr is not a terminal prints one line at each tenth: 0.03, 0.06, ... 0.30 s."""
     scenario, built = short_table
-    status, _, _ = run_simulation(built, scenario)
+    status = run_simulation(built, scenario).status
     err = capsys.readouterr().err
     assert status == "completed" and "\r" not in err
     lines = err.splitlines()

@@ -247,7 +247,7 @@ def test_position_checks_skipped_while_they_cannot_fail():
 
     RunMonitor._check_position_error = counted
     try:
-        status, reason, _ = run_simulation(built, scenario, quiet=True)
+        status, reason, _, _ = run_simulation(built, scenario, quiet=True)
     finally:
         RunMonitor._check_position_error = original
     assert status == "completed" and reason == ""

@@ -33,10 +33,10 @@ def without_controls(html: str) -> str:
     return html.replace("</head>", f"{HIDE_CONTROLS}\n</head>", 1)
 
 
-def frame_contact(meshcat, built, span: float, elevation_deg: float) -> np.ndarray:
+def frame_contact(meshcat, built, context, span: float, elevation_deg: float) -> np.ndarray:
     """Points the camera at the ball, from ``elevation_deg`` above the horizontal, so that a cube ``span`` m
     wide around it fills the view; returns the ball centre in W."""
-    plant_context = built.plant.GetMyContextFromRoot(built.context)
+    plant_context = built.plant.GetMyContextFromRoot(context)
     ball = built.robot.tool_tip.CalcPoseInWorld(plant_context).translation()
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
     cell = work_cell(built)
@@ -59,13 +59,13 @@ def main() -> None:
     scenario = load_scenario(args.scenario, [f"duration={args.time}", "outputs.figures=false"])
     meshcat = headless_meshcat()
     built = build_diagram(scenario, meshcat=meshcat)
-    status, reason, _ = run_simulation(built, scenario)
+    status, reason, _, context = run_simulation(built, scenario)
     if status != "completed":
         raise SystemExit(f"the run stopped: {reason}")
     meshcat.DeleteRecording()  # the page shows this moment, not the animation from the start:
     meshcat.PublishRecording()  # an empty animation replaces the run's in the page (DeleteRecording keeps it)
-    built.diagram.ForcedPublish(built.context)
-    frame_contact(meshcat, built, args.span, args.elevation)
+    built.diagram.ForcedPublish(context)
+    frame_contact(meshcat, built, context, args.span, args.elevation)
     meshcat.Flush()  # the published moment (the contact force arrow too) is in the page
     with tempfile.TemporaryDirectory() as folder:
         html = pathlib.Path(folder) / "meshcat.html"

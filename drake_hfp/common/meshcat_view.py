@@ -127,7 +127,7 @@ class WorkCell:
 
 
 def work_cell(built) -> WorkCell:
-    """The :class:`WorkCell` of a built diagram (``drake_hfp.station.BuiltDiagram``)."""
+    """The :class:`WorkCell` of a built diagram (``drake_hfp.station.Station``)."""
     plant, robot = built.plant, built.robot
     inspector = built.scene_graph.model_inspector()
     context = plant.CreateDefaultContext()

@@ -1,7 +1,9 @@
 """The run's checks and planning, before its Diagram is built (drake_hfp.station builds it).
 
-:func:`plan_run` takes a scenario and its robot in the plant to what the
-Diagram needs from the plan: the start joint angles q0 (IK of the start pose,
+:func:`plan_run` takes a scenario to what its Diagram needs, before any of it is
+built (a frozen :class:`RunPlan`): the task frame's placement, the surfaces made ready
+for the plant (:func:`drake_hfp.surfaces.registration.prepare_surface`), the arm's
+kinematics on a plant of its own, the start joint angles q0 (IK of the start pose,
 :func:`initial_joint_angles`), the start pose y0 and the task trajectory from
 it, and the warnings found on the way. On the way it checks that the ball
 starts clear of the surfaces (:func:`check_start_clear_of_surfaces`), that a
@@ -19,23 +21,30 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_hfp.common.errors import DrakeHfpError, ScenarioError
-from drake_hfp.control.config import TASK_CT, TOOL_CT
+from drake_hfp.common.errors import DrakeHfpError, ModelError, ScenarioError
+from drake_hfp.control.config import JOINT_CT, TASK_CT, TOOL_CT
 from drake_hfp.control.hybrid_config import is_hybrid_config
 from drake_hfp.planning.arm_placement import arm_reach_along
 from drake_hfp.planning.predicted_path import predict_poses
+from drake_hfp.planning.run_length import run_length_warnings
 from drake_hfp.planning.search import reach_along, reach_warning
 from drake_hfp.robots.arm import Arm
-from drake_hfp.robots.ik import kinematics_of
+from drake_hfp.robots.ik import ArmKinematics, kinematics_of
 from drake_hfp.robots.limits import JOINT_LIMIT_BAND
-from drake_hfp.robots.loading import placement_frame_in_base, size_scale
+from drake_hfp.robots.loading import make_arm_plant, placement_frame_in_base, size_scale
 from drake_hfp.robots.puma560.model import RobotKinematics, pose_to_y
+from drake_hfp.scenario.loading import scenario_folder
 from drake_hfp.scenario.schema import Scenario
+from drake_hfp.surfaces.descriptions import SurfaceError, SurfaceMeshError, UserMesh
+from drake_hfp.surfaces.registration import PreparedSurface, prepare_surface
 from drake_hfp.trajectories.trajectory import TaskTrajectory
 
 __all__ = [
     "RunPlan",
     "plan_run",
+    "planning_arm",
+    "prepare_scenario_surfaces",
+    "check_sensor_for_controller",
     "task_frame_placement",
     "initial_joint_angles",
     "joint_trajectory_by_ik",
@@ -46,33 +55,84 @@ __all__ = [
 ]
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class RunPlan:
-    """What the run's Diagram needs from its plan (:func:`plan_run`)."""
+    """A run's plan, made before its Diagram (:func:`plan_run`); the station builds from it and changes nothing.
 
-    kinematics: RobotKinematics
+    Attributes:
+        X_ST: the task frame in the arm's placement frame S (the PUMA's shoulder, a user arm's base).
+        X_WT: the task frame in the world.
+        surfaces: the scenario's surfaces made ready for the plant (shapes, metrics geometry, repairs).
+        kinematics: the arm's kinematics in T (the PUMA's closed form, or the numerical IK of any arm), on
+            a plant of the arm alone.
+        q0: the start joint angles (the simulation plant's default positions).
+        y0: the start pose (p_TC, OAT), the trajectory's first point.
+        trajectory: the task trajectory from y0.
+        warnings: what the checks found that does not stop the run (repairs of user meshes, the reach of
+            the predicted contact poses, a duration that cuts the path short).
+        joint_trajectory: for the joint-space controller, the task trajectory by IK at 100 Hz, splined
+            (:func:`joint_trajectory_by_ik`); None for the others.
+    """
+
+    X_ST: RigidTransform
+    X_WT: RigidTransform
+    surfaces: tuple[PreparedSurface, ...]
+    kinematics: RobotKinematics | ArmKinematics
     q0: np.ndarray
     y0: np.ndarray
     trajectory: TaskTrajectory
-    # Warnings of the checks (the reach check of a hybrid path).
-    warnings: list
+    warnings: tuple[str, ...]
+    joint_trajectory: PiecewisePolynomial | None = None
 
 
-def plan_run(scenario: Scenario, robot: Arm, surfaces: list) -> RunPlan:
-    """The start, the trajectory and the checks of a run, for its robot and surfaces in a finalized plant.
+def plan_run(scenario: Scenario) -> RunPlan:
+    """The start, the trajectory, the surfaces and the checks of a run, before any of its Diagram exists.
 
     Raises:
-        ScenarioError: naming the field (the start pose or joint angles, the path, the sensor).
+        ScenarioError: naming the field (the robot model, a surface, the start pose or joint angles, the
+            path, the sensor).
     """
-    kinematics = kinematics_of(robot)
+    X_ST, X_WT = task_frame_placement(scenario)
+    kinematics = kinematics_of(planning_arm(scenario, X_ST))
+    surfaces = prepare_scenario_surfaces(scenario, X_WT)
     q0 = initial_joint_angles(scenario, kinematics)
     check_start_clear_of_surfaces(kinematics.X_TC(q0).translation(), surfaces, scenario.ball.radius)
     y0 = pose_to_y(kinematics.X_TC(q0), near=scenario.start.pose[3:] if scenario.start.pose else None)
     trajectory = TaskTrajectory(y0, scenario.trajectory, segments_name="trajectory", y0_name="start")
     check_free_motion_path(trajectory, kinematics, q0, scenario.controller)
-    warnings = check_hybrid_path_reach(scenario, trajectory, kinematics, q0, surfaces)
+    warnings = [f"surfaces[{i}].file: {note}" for i, prepared in enumerate(surfaces) for note in prepared.repairs]
+    warnings += check_hybrid_path_reach(scenario, trajectory, kinematics, q0, surfaces)
     check_sensor_for_controller(scenario)
-    return RunPlan(kinematics, q0, y0, trajectory, warnings)
+    warnings += run_length_warnings(scenario, trajectory)
+    joint = joint_trajectory_by_ik(trajectory, kinematics, q0) if scenario.controller.KIND == JOINT_CT else None
+    q0.setflags(write=False)
+    return RunPlan(X_ST, X_WT, surfaces, kinematics, q0, y0, trajectory, tuple(warnings), joint)
+
+
+def planning_arm(scenario: Scenario, X_ST: RigidTransform) -> Arm:
+    """The scenario's arm, sensor and ball alone in a plant of their own, for the plan's kinematics.
+
+    A bad model is a ScenarioError naming ``robot.*``.
+    """
+    try:
+        return make_arm_plant(scenario.robot, X_ST=X_ST, ball=scenario.ball, source_dir=scenario_folder(scenario))
+    except ModelError as error:
+        raise ScenarioError(str(error)) from error
+
+
+def prepare_scenario_surfaces(scenario: Scenario, X_WT: RigidTransform) -> tuple[PreparedSurface, ...]:
+    """The scenario's surfaces made ready for the plant; a bad one is a ScenarioError naming ``surfaces[i]``."""
+    base_dir = scenario_folder(scenario)
+    prepared = []
+    for i, surface in enumerate(scenario.surfaces):
+        file_field = ".file" if isinstance(surface, UserMesh) else ""
+        try:
+            prepared.append(prepare_surface(surface, X_WT, f"surface_{i}", base_dir=base_dir))
+        except (SurfaceMeshError, RuntimeError) as error:  # our mesh checks, or Drake reading the mesh file
+            raise ScenarioError(f"surfaces[{i}]{file_field}: {error}") from error
+        except SurfaceError as error:
+            raise ScenarioError(f"surfaces[{i}]: {error}") from error
+    return tuple(prepared)
 
 
 def check_sensor_for_controller(scenario: Scenario) -> None:

@@ -20,7 +20,7 @@ from drake_hfp.control.tool_options import force_axis_of
 from drake_hfp.math.oat import oat_rates_from_omega_along, oat_track
 from drake_hfp.run.log_file import write_npz
 from drake_hfp.scenario.schema import Scenario
-from drake_hfp.station import BuiltDiagram
+from drake_hfp.station import Station
 
 __all__ = ["LOG_KEYS", "LOG_STORED_DTYPES", "make_log", "stored_log", "save_log", "saving_log"]
 
@@ -61,12 +61,12 @@ LOG_KEYS = {
 LOG_STORED_DTYPES = {"t": np.float64, "torque_clipped": np.bool_, "mode": np.int8, "in_contact": np.bool_}
 
 
-def _logged(built: BuiltDiagram, name: str) -> tuple[np.ndarray, np.ndarray]:
-    log = built.loggers[name].FindLog(built.context)
+def _logged(built: Station, context, name: str) -> tuple[np.ndarray, np.ndarray]:
+    log = built.loggers[name].FindLog(context)
     return log.sample_times(), log.data().T
 
 
-def _task_pose_and_rates(built: BuiltDiagram, state, y_des):
+def _task_pose_and_rates(built: Station, state, y_des):
     """FK of every sample: p_TC, R_TC, y (OAT nearest y_des), ydot = (v, Φ⁻¹ω).
 
 
@@ -109,14 +109,14 @@ def true_surface_normals(surfaces, contact_points_T: np.ndarray, centres_T: np.n
     return np.array(normals)[best, np.arange(len(contact_points_T))]
 
 
-def make_log(built: BuiltDiagram, scenario: Scenario) -> dict:
-    """All logged signals as arrays, keys as in :data:`LOG_KEYS`."""
+def make_log(built: Station, scenario: Scenario, context) -> dict:
+    """All logged signals as arrays, keys as in :data:`LOG_KEYS`; ``context``: the run's root context."""
     # an interrupted run can stop between two loggers' publishes: keep the samples all loggers have
-    n = min(built.loggers[name].FindLog(built.context).num_samples() for name in built.loggers)
-    t, state = (a[:n] for a in _logged(built, "state"))
+    n = min(built.loggers[name].FindLog(context).num_samples() for name in built.loggers)
+    t, state = (a[:n] for a in _logged(built, context, "state"))
 
     def get(name):
-        _, data = _logged(built, name)
+        _, data = _logged(built, context, name)
         return data[:n]
 
     joints = built.robot.num_joints

@@ -9,16 +9,27 @@ the built diagram has one (:func:`headless_meshcat`).
 import logging
 import math
 import time
+import typing
 
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import Context
 
 from drake_hfp.run.monitor import RunMonitor
 from drake_hfp.run.progress import Progress, format_duration, time_left
 from drake_hfp.scenario.schema import Scenario
-from drake_hfp.station import BuiltDiagram
+from drake_hfp.station import Station
 
-__all__ = ["advance_times", "run_progress_text", "run_simulation", "headless_meshcat"]
+__all__ = ["RunOutcome", "advance_times", "run_progress_text", "make_simulator", "run_simulation", "headless_meshcat"]
+
+
+class RunOutcome(typing.NamedTuple):
+    """How a run ended, and the context its loggers' data live in."""
+
+    status: str  # "completed", "aborted" (a safety limit) or "interrupted" (Ctrl-C)
+    reason: str  # why it was aborted ("" when completed)
+    wall: float  # wall time of the simulation, s (from the end of the initialisation to the last advance)
+    context: Context  # the simulator's root context
 
 
 def advance_times(duration: float, max_chunk: float = 0.5) -> list[float]:
@@ -36,29 +47,39 @@ def run_progress_text(t: float, duration: float, wall: float) -> str:
     )
 
 
+def make_simulator(built: Station, scenario: Scenario) -> Simulator:
+    """The run's simulator with the scenario's settings; its context starts at the plant's default, q0."""
+    simulator = Simulator(built.diagram)
+    ApplySimulatorConfig(scenario.simulator, simulator)
+    return simulator
+
+
 def run_simulation(
-    built: BuiltDiagram, scenario: Scenario, *, quiet: bool = False, timing: dict | None = None
-) -> tuple[str, str, float]:
+    built: Station,
+    scenario: Scenario,
+    *,
+    simulator: Simulator | None = None,
+    quiet: bool = False,
+    timing: dict | None = None,
+) -> RunOutcome:
     """Runs the simulator to the scenario's duration.
 
     Args:
-        built: the built diagram.
+        built: the built station.
         scenario: its scenario (duration, simulator, safety and progress settings).
+        simulator: the run's simulator (:func:`make_simulator`; made here when None). A caller that
+            keeps it reads the logs from its context even when the run is interrupted.
         quiet: no progress line.
         timing: gets ``initialize_s``, the wall time of ``Simulator.Initialize`` (s), which compiles the
             control step on a first run (numba's cache cold).
 
     Returns:
-        (status, reason, wall time of the simulation, s): the wall time runs from the end of the
-        initialisation to the last advance, the clock of the progress line, so that simulated time over
-        it is the simulation's own real-time factor, the compile apart.
+        The status, the reason, the wall time of the simulation (s) and the context: the wall time runs
+        from the end of the initialisation to the last advance, the clock of the progress line, so that
+        simulated time over it is the simulation's own real-time factor, the compile apart.
     """
-    simulator = Simulator(built.diagram)
-    ApplySimulatorConfig(scenario.simulator, simulator)
+    simulator = simulator if simulator is not None else make_simulator(built, scenario)
     context = simulator.get_mutable_context()
-    built.context = context  # the loggers' data live here, also when the run is interrupted
-    plant_context = built.plant.GetMyContextFromRoot(context)
-    built.plant.SetPositions(plant_context, built.robot.instance, built.q0)
     monitor = RunMonitor(built, scenario.safety)
     reason = monitor.reasons
     simulator.set_monitor(monitor)
@@ -86,7 +107,7 @@ def run_simulation(
     if built.meshcat is not None:
         built.meshcat.StopRecording()
         built.meshcat.PublishRecording()
-    return status, (reason[0] if reason else ""), wall
+    return RunOutcome(status, (reason[0] if reason else ""), wall, context)
 
 
 def headless_meshcat() -> Meshcat:

@@ -8,7 +8,7 @@ force, position tracking error, tool speed.
 
 Cost: the simulator calls the monitor after every step (1 kHz). The linear
 limits are screened in Drake C++ by one ``AffineSystem`` in the diagram
-(:func:`add_safety_screen`): every entry of its output is negative while the
+(:class:`drake_hfp.systems.safety_screen.SafetyScreen`): every entry of its output is negative while the
 joint speeds, the torques, the contact force, the joint angles and a bound of
 the tool speed are clear of their limits, so a step costs one read of that
 vector; the exact checks (and the reason texts) run only when an entry is not
@@ -77,7 +77,7 @@ class RunMonitor:
     tool speed; the run's reason is the first.
 
     Args:
-        built: the BuiltDiagram (its subsystems ``controller``, ``contact_truth``,
+        built: the Station (its subsystems ``controller``, ``contact_truth``,
             ``trajectory`` and, if present, ``safety_screen``).
         safety: the scenario's SafetyConfig.
         use_screen: read the diagram's ``safety_screen`` (False: the exact checks at every step, the

@@ -22,6 +22,7 @@ from drake_hfp.analysis.metrics import compute_metrics
 from drake_hfp.analysis.null_reasons import null_reasons, null_warnings
 from drake_hfp.control.hybrid_config import is_hybrid_config
 from drake_hfp.run.log import make_log, saving_log
+from drake_hfp.run.loop import RunOutcome
 from drake_hfp.scenario.record import (
     copy_user_meshes,
     git_revision,
@@ -30,15 +31,15 @@ from drake_hfp.scenario.record import (
     tagged_scenario_yaml,
 )
 from drake_hfp.scenario.schema import Scenario
-from drake_hfp.station import BuiltDiagram
+from drake_hfp.station import Station
 
 __all__ = ["write_outputs", "write_metrics", "figure_processes", "scenario_sha256", "versions", "results_block"]
 
 
-def _limit_events_and_warnings(built: BuiltDiagram, log: dict) -> dict:
-    """metrics.json's ``joint_limit_events`` and ``warnings`` (the build's, then one line per event)."""
+def _limit_events_and_warnings(built: Station, log: dict, warnings) -> dict:
+    """metrics.json's ``joint_limit_events`` and ``warnings`` (the run's before it, then one line per event)."""
     events = joint_limit_events(log["t"], log["q"], *built.robot.position_limits())
-    return {"joint_limit_events": events, "warnings": list(built.warnings) + [describe_event(e) for e in events]}
+    return {"joint_limit_events": events, "warnings": list(warnings) + [describe_event(e) for e in events]}
 
 
 def _add_contact_loss_events(metrics: dict, log: dict, scenario: Scenario) -> None:
@@ -103,18 +104,21 @@ def _write_scenario_record(tmp: pathlib.Path, scenario: Scenario) -> None:
 
 def write_outputs(
     tmp: pathlib.Path,
-    built: BuiltDiagram,
+    built: Station,
     scenario: Scenario,
-    status: str,
-    reason: str,
-    wall: float,
+    outcome: RunOutcome,
     title: str,
     timing: dict,
+    warnings=(),
     figure_processes=None,
 ) -> dict:
-    """Writes the run folder's files; adds the wall time of each part to ``timing`` (see :func:`simulate`)."""
+    """Writes the run folder's files; adds the wall time of each part to ``timing`` (see :func:`simulate`).
+
+    ``warnings``: the run's warnings before it started (its plan's and its outputs'), metrics.json's first.
+    """
     start = time.perf_counter()
-    log = make_log(built, scenario)
+    status, reason, wall, context = outcome
+    log = make_log(built, scenario, context)
     timing["log_s"] = time.perf_counter() - start
     limits = built.controller.model.effort_limits
     with _drawing_figures(log, tmp, scenario, title, timing, figure_processes, limits):  # before the log's thread
@@ -134,7 +138,7 @@ def write_outputs(
                 log, scenario, built.surfaces, wall_time=wall, segment_times=built.trajectory.segment_times
             )
             metrics.update(computed)
-            metrics.update(_limit_events_and_warnings(built, log))
+            metrics.update(_limit_events_and_warnings(built, log, warnings))
             _add_contact_loss_events(metrics, log, scenario)
             metrics["null_reasons"] = null_reasons(computed, log, scenario)
             metrics["warnings"] += null_warnings(metrics["null_reasons"], scenario)

@@ -9,8 +9,8 @@ stopped by a safety limit is still complete (``"status": "aborted"``); an
 interrupted one (Ctrl-C) is renamed to ``<out>.incomplete`` with what was
 logged.
 
-The parts have modules of their own, whose names this module re-exports:
-the simulator loop (:mod:`drake_hfp.run.loop`), the log's arrays and log.npz
+The run plans, then builds its station (:func:`drake_hfp.station.build_diagram`), and the parts have
+modules of their own: the simulator loop (:mod:`drake_hfp.run.loop`), the log's arrays and log.npz
 (:mod:`drake_hfp.run.log`), the run folder's files (:mod:`drake_hfp.run.outputs`)
 and its atomic writing (:mod:`drake_hfp.run.folder`). The wall time of each
 part is threaded through them in one ``timing`` dict (:func:`simulate`).
@@ -22,9 +22,8 @@ import logging
 import pathlib
 import time
 
-from drake_hfp.planning.run_length import run_length_warnings
 from drake_hfp.run.folder import atomic_output_folder
-from drake_hfp.run.loop import headless_meshcat, run_simulation
+from drake_hfp.run.loop import RunOutcome, headless_meshcat, make_simulator, run_simulation
 from drake_hfp.run.outputs import figure_processes, write_metrics, write_outputs
 from drake_hfp.scenario.schema import Scenario
 from drake_hfp.station import build_diagram
@@ -113,30 +112,21 @@ def simulate(
         # Started after the build (numba's first use included), so that their import of matplotlib overlaps
         # the simulation and not the start-up.
         figures = stack.enter_context(figure_processes(scenario))
-        built.warnings = (
-            list(built.warnings) + run_length_warnings(scenario, built.trajectory) + _outputs_warnings(scenario)
-        )
-        _warn(built.warnings, quiet)
+        warnings = list(built.warnings) + _outputs_warnings(scenario)
+        _warn(warnings, quiet)
+        simulator = make_simulator(built, scenario)
         try:
-            status, reason, wall = run_simulation(built, scenario, quiet=quiet or not progress, timing=timing)
+            outcome = run_simulation(built, scenario, simulator=simulator, quiet=quiet or not progress, timing=timing)
         except KeyboardInterrupt:
-            metrics = write_outputs(
-                folder.tmp,
-                built,
-                scenario,
-                "interrupted",
-                "interrupted by the user",
-                0.0,
-                out_dir.name,
-                timing,
-                figures,
-            )
+            stopped = RunOutcome("interrupted", "interrupted by the user", 0.0, simulator.get_context())
+            metrics = write_outputs(folder.tmp, built, scenario, stopped, out_dir.name, timing, warnings, figures)
             write_metrics(folder.tmp, metrics, timing)
             folder.keep_if_interrupted = True
             raise
-        timing["simulation_s"] = wall
-        metrics = write_outputs(folder.tmp, built, scenario, status, reason, wall, out_dir.name, timing, figures)
+        timing["simulation_s"] = outcome.wall
+        metrics = write_outputs(folder.tmp, built, scenario, outcome, out_dir.name, timing, warnings, figures)
         timing["total_s"] = time.perf_counter() - start
         write_metrics(folder.tmp, metrics, timing)
-    _warn(metrics["warnings"][len(built.warnings) :], quiet)  # the joint-limit events, once the run is done
+    _warn(metrics["warnings"][len(warnings) :], quiet)  # the joint-limit events, once the run is done
+    status, reason = outcome.status, outcome.reason
     return RunResult(out_dir, status, reason, metrics, timing)

@@ -35,7 +35,7 @@ from drake_hfp.surfaces.kinds import make_surface_geometry, surface_kind
 from drake_hfp.surfaces.meshes import TriangleMesh
 from drake_hfp.surfaces.queries import SurfaceGeometry
 
-__all__ = ["SurfaceHandle", "add_surface"]
+__all__ = ["SurfaceHandle", "PreparedSurface", "prepare_surface", "register_surface", "add_surface"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,6 +92,77 @@ class SurfaceHandle:
         return sum((f for f, _ in contacts_on(contact_results, geometry_id, mine)), np.zeros(3))
 
 
+@dataclasses.dataclass(frozen=True)
+class PreparedSurface:
+    """A surface made ready for a plant, before any plant exists: its Drake shapes and its metrics geometry.
+
+    :func:`prepare_surface` makes it (a user mesh is read and mended once, here); :func:`register_surface`
+    registers it with the simulation plant. Planning reads ``geometry`` (the start's clearance, the
+    predicted contact poses) before the Diagram is built.
+
+    Attributes:
+        name: geometry names derive from it (``{name}_collision``, ``{name}_visual``).
+        surface: the description.
+        X_WT: pose of the task frame in the world used to place it.
+        shapes: the kind's Drake shapes, poses and proximity properties.
+        geometry: signed distance and normal in T, or None (a tetrahedral VTK user mesh).
+    """
+
+    name: str
+    surface: Surface
+    X_WT: RigidTransform
+    shapes: object
+    geometry: SurfaceGeometry | None
+
+    @property
+    def mesh(self) -> TriangleMesh | None:
+        return self.shapes.mesh
+
+    @property
+    def repairs(self) -> tuple[str, ...]:
+        return tuple(self.shapes.repairs)
+
+
+def prepare_surface(surface: Surface, X_WT: RigidTransform, name: str, *, base_dir=None) -> PreparedSurface:
+    """The surface's shapes and metrics geometry (see :func:`add_surface` for the arguments and errors)."""
+    surface.validate(f"{type(surface).__name__} {name!r}")
+    kind = surface_kind(surface)
+    shapes = kind.shapes(surface, name, X_WT, base_dir)
+    if kind.from_file and shapes.mesh is None:  # a tetrahedral VTK: no metrics geometry
+        geometry = None
+    else:
+        geometry = make_surface_geometry(surface, base_dir=base_dir, mesh=shapes.mesh)
+    return PreparedSurface(name, surface, X_WT, shapes, geometry)
+
+
+def _check_plant(plant: MultibodyPlant, name: str) -> None:
+    if plant.is_finalized():
+        raise SurfaceError(f"add_surface({name!r}): the plant is already finalised; add surfaces before Finalize()")
+    if not plant.geometry_source_is_registered():
+        raise SurfaceError(f"add_surface({name!r}): the plant has no SceneGraph (use AddMultibodyPlantSceneGraph)")
+
+
+def register_surface(plant: MultibodyPlant, prepared: PreparedSurface) -> SurfaceHandle:
+    """Registers a prepared surface as collision and visual geometry of the world body (before Finalize)."""
+    _check_plant(plant, prepared.name)
+    world, shapes, name = plant.world_body(), prepared.shapes, prepared.name
+    rgba = np.asarray(prepared.surface.material.rgba, dtype=float)
+    collision_id = plant.RegisterCollisionGeometry(
+        world, shapes.X_WG, shapes.shape, f"{name}_collision", shapes.properties
+    )
+    visual_id = plant.RegisterVisualGeometry(world, shapes.X_WV, shapes.visual_shape, f"{name}_visual", rgba)
+    return SurfaceHandle(
+        name=name,
+        surface=prepared.surface,
+        X_WT=prepared.X_WT,
+        collision_ids=(collision_id,),
+        visual_ids=(visual_id,),
+        geometry=prepared.geometry,
+        mesh=prepared.mesh,
+        repairs=prepared.repairs,
+    )
+
+
 def add_surface(
     plant: MultibodyPlant, surface: Surface, X_WT: RigidTransform, name: str, *, base_dir=None
 ) -> SurfaceHandle:
@@ -99,7 +170,8 @@ def add_surface(
 
     Call before ``plant.Finalize()`` on the *simulation* plant only (never
     on a controller's plant). The collision geometry is named
-    ``{name}_collision`` and the visual ``{name}_visual``.
+    ``{name}_collision`` and the visual ``{name}_visual``. The same as
+    :func:`register_surface` of :func:`prepare_surface`.
 
     Args:
         plant: a plant registered with a SceneGraph, not finalised.
@@ -118,33 +190,6 @@ def add_surface(
         SurfaceMeshError: a user mesh file is missing, unreadable or refused
             (naming the file).
     """
-    where = f"{type(surface).__name__} {name!r}"
-    surface.validate(where)
-    if plant.is_finalized():
-        raise SurfaceError(f"add_surface({name!r}): the plant is already finalised; add surfaces before Finalize()")
-    if not plant.geometry_source_is_registered():
-        raise SurfaceError(f"add_surface({name!r}): the plant has no SceneGraph (use AddMultibodyPlantSceneGraph)")
-    world = plant.world_body()
-    rgba = np.asarray(surface.material.rgba, dtype=float)
-    kind = surface_kind(surface)
-    shapes = kind.shapes(surface, name, X_WT, base_dir)
-    mesh, repairs = shapes.mesh, shapes.repairs
-
-    collision_id = plant.RegisterCollisionGeometry(
-        world, shapes.X_WG, shapes.shape, f"{name}_collision", shapes.properties
-    )
-    visual_id = plant.RegisterVisualGeometry(world, shapes.X_WV, shapes.visual_shape, f"{name}_visual", rgba)
-    if kind.from_file and mesh is None:  # a tetrahedral VTK: no metrics geometry
-        geometry = None
-    else:
-        geometry = make_surface_geometry(surface, base_dir=base_dir, mesh=mesh)
-    return SurfaceHandle(
-        name=name,
-        surface=surface,
-        X_WT=X_WT,
-        collision_ids=(collision_id,),
-        visual_ids=(visual_id,),
-        geometry=geometry,
-        mesh=mesh,
-        repairs=repairs,
-    )
+    surface.validate(f"{type(surface).__name__} {name!r}")
+    _check_plant(plant, name)
+    return register_surface(plant, prepare_surface(surface, X_WT, name, base_dir=base_dir))

@@ -4,11 +4,19 @@ import itertools
 import math
 
 import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import AffineSystem, Demultiplexer, Multiplexer
 
 from drake_hfp.robots.limits import JOINT_LIMIT_BAND
 
-__all__ = ["add_safety_screen", "tool_speed_arms", "AT_LIMIT", "MARGIN"]
+__all__ = ["SafetyScreen", "screen_matrices", "tool_speed_arms", "AT_LIMIT", "MARGIN"]
+
+# Torques at or above this fraction of the effort limit count as clipped at it.
+AT_LIMIT = 1.0 - 1e-12
+
+
+# The screen's margin for limits compared in a different arithmetic than the exact check.
+MARGIN = 1e-9
 
 
 def tool_speed_arms(plant, robot) -> np.ndarray:
@@ -34,10 +42,12 @@ def tool_speed_arms(plant, robot) -> np.ndarray:
     return np.array([sum(gaps[i:]) for i in range(len(joints))])
 
 
-def add_safety_screen(builder, plant, robot, controller, truth, safety):
+class SafetyScreen(Diagram):
     """The C++ screen of the linear limits: one vector whose entries are all < 0 while they are clear.
 
-    Entries (rows of one feedthrough ``AffineSystem`` on [x (2n), τ (n), F_W (3)], n the arm's joints):
+    Input ports ``state`` (the arm's x, 2n), ``actuation`` (τ, n) and ``contact`` (the contact truth's
+    output, of which F_W, its first 3 entries, is read: p_W may be NaN); output port ``screen``. Its
+    entries, rows of one feedthrough ``AffineSystem`` on [x (2n), τ (n), F_W (3)], n the arm's joints:
 
     * ±v_i − joint_velocity_factor · v_max,i (exact: > 0 iff |v_i| exceeds it);
     * ±τ_i − (1 − 1e-12) τ_max,i (≥ 0 iff joint i is clipped at its effort limit; the
@@ -47,11 +57,35 @@ def add_safety_screen(builder, plant, robot, controller, truth, safety):
       Σ r_i |v_i| < max_tool_speed, a bound of the tool speed (:func:`tool_speed_arms`);
     * with ``stop_at_joint_limit``: lower_i + band + 1e-9 − q_i and q_i − (upper_i − band − 1e-9).
 
-    Returns the system (its output port is the screen).
+    Args:
+        plant: the simulation plant (finalised), for the tool-speed arms r_i.
+        robot: the arm in it.
+        effort_limits: the controller's τ_max per joint, N·m.
+        safety: the scenario's ``safety`` section.
     """
+
+    def __init__(self, plant, robot, effort_limits, safety):
+        super().__init__()
+        D, y0 = screen_matrices(plant, robot, effort_limits, safety)
+        n = robot.num_joints
+        builder = DiagramBuilder()
+        force = builder.AddNamedSystem("contact_force", Demultiplexer([3, 4]))  # F_W only: p_W may be NaN
+        inputs = builder.AddNamedSystem("inputs", Multiplexer([2 * n, n, 3]))
+        screen = builder.AddNamedSystem("limits", AffineSystem(D=D, y0=y0))
+        builder.Connect(force.get_output_port(0), inputs.get_input_port(2))
+        builder.Connect(inputs.get_output_port(), screen.get_input_port())
+        builder.ExportInput(inputs.get_input_port(0), "state")
+        builder.ExportInput(inputs.get_input_port(1), "actuation")
+        builder.ExportInput(force.get_input_port(), "contact")
+        builder.ExportOutput(screen.get_output_port(), "screen")
+        builder.BuildInto(self)
+
+
+def screen_matrices(plant, robot, effort_limits, safety) -> tuple[np.ndarray, np.ndarray]:
+    """(D, y0) of the screen's rows (:class:`SafetyScreen`): screen = D [x, τ, F_W] + y0."""
     n = robot.num_joints
     v_max = safety.joint_velocity_factor * robot.velocity_limits()
-    tau_max = np.asarray(controller.model.effort_limits, dtype=float) * AT_LIMIT
+    tau_max = np.asarray(effort_limits, dtype=float) * AT_LIMIT
     f_max = safety.max_contact_force / math.sqrt(3.0) * (1.0 - MARGIN)
     arms = tool_speed_arms(plant, robot)
     In, Z = np.eye(n), np.zeros
@@ -72,20 +106,4 @@ def add_safety_screen(builder, plant, robot, controller, truth, safety):
         lower, upper = robot.position_limits()
         add(-In, Z((n, n)), Z((n, n)), Z((n, 3)), lower + JOINT_LIMIT_BAND + MARGIN)
         add(In, Z((n, n)), Z((n, n)), Z((n, 3)), -(upper - JOINT_LIMIT_BAND - MARGIN))
-    force = builder.AddNamedSystem("safety_contact_force", Demultiplexer([3, 4]))  # F_W only: p_W may be NaN
-    inputs = builder.AddNamedSystem("safety_inputs", Multiplexer([2 * n, n, 3]))
-    screen = builder.AddNamedSystem("safety_screen", AffineSystem(D=np.vstack(rows), y0=np.concatenate(offsets)))
-    builder.Connect(truth.GetOutputPort("contact"), force.get_input_port())
-    builder.Connect(plant.get_state_output_port(robot.instance), inputs.get_input_port(0))
-    builder.Connect(controller.GetOutputPort("actuation"), inputs.get_input_port(1))
-    builder.Connect(force.get_output_port(0), inputs.get_input_port(2))
-    builder.Connect(inputs.get_output_port(), screen.get_input_port())
-    return screen
-
-
-# Torques at or above this fraction of the effort limit count as clipped at it.
-AT_LIMIT = 1.0 - 1e-12
-
-
-# The screen's margin for limits compared in a different arithmetic than the exact check.
-MARGIN = 1e-9
+    return np.vstack(rows), np.concatenate(offsets)
