@@ -154,69 +154,11 @@ def _announce_compiling(scenario) -> None:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    import numpy as np
+    from drake_hfp.analysis.redraw import redraw_run_figures
 
-    from drake_hfp.analysis.plots.make import make_figures
-    from drake_hfp.common.figure_files import DEFAULT_DPI, FORMATS, check_format, ignored_dpi_warning, parse_size
-
-    folder = pathlib.Path(args.dir)
-    log_path = folder / "log.npz"
-    if not log_path.is_file():
-        raise DrakeHfpError(f"{folder} has no log.npz (is it a run folder?)")
-    with np.load(log_path) as data:
-        log = {key: data[key] for key in data.files}
-    surface, fmt, dpi, settle_time, size, controller = None, "png", 100.0, 2.0, None, None
-    scenario = None
-    if (folder / "scenario.yaml").is_file():  # the run's own surface, figure format and settled window
-        from drake_hfp.scenario.loading import load_scenario
-
-        scenario = load_scenario(folder / "scenario.yaml")
-        surface = scenario.surfaces[0] if scenario.surfaces else None
-        outputs, controller = scenario.outputs, scenario.controller
-        fmt, dpi, settle_time = outputs.figure_format, outputs.figure_dpi, outputs.metrics.settle_time
-        size = tuple(outputs.figure_size) or None
-    fmt = args.format or fmt
-    setting = "--dpi" if args.dpi is not None else "outputs.figure_dpi"
-    dpi = args.dpi if args.dpi is not None else dpi
-    try:
-        check_format(fmt, dpi)
-    except ValueError as error:
-        raise DrakeHfpError(f"--dpi: {error}" if fmt in FORMATS else f"--format: {error}") from None
-    if args.dpi is not None or dpi != DEFAULT_DPI:
-        warning = ignored_dpi_warning(fmt, dpi, setting)
-        if warning:
-            logging.getLogger("drake_hfp").warning(warning)
-    if args.size is not None:
-        try:
-            size = parse_size(args.size)
-        except ValueError as error:
-            raise DrakeHfpError(f"--size: {error}") from None
-    for path in make_figures(
-        log,
-        folder,
-        title=folder.name,
-        surface=surface,
-        fmt=fmt,
-        dpi=dpi,
-        settle_time=settle_time,
-        size=size,
-        torque_limits=_effort_limits(scenario, np.shape(log.get("tau", ()))),
-        controller=controller,
-    ):
+    for path in redraw_run_figures(pathlib.Path(args.dir), fmt=args.format, dpi=args.dpi, size=args.size):
         print(path)
     return 0
-
-
-def _effort_limits(scenario, tau_shape: tuple) -> list[float] | None:
-    """The run's arm's joint effort limits, N m (the PUMA's without a scenario), when the log's ``tau`` has
-    one column per joint (else None)."""
-    from drake_hfp.robots.config import Puma560
-    from drake_hfp.robots.loading import make_arm_plant
-
-    robot = scenario.robot if scenario is not None else Puma560()
-    folder = scenario.source_path.parent if scenario is not None and scenario.source_path is not None else None
-    limits = [float(v) for v in make_arm_plant(robot, source_dir=folder).effort_limits()]
-    return limits if len(tau_shape) == 2 and tau_shape[1] == len(limits) else None
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:

@@ -1,7 +1,8 @@
 """What the two hybrid controllers share: their configs, the state and mode ports (thesis ch. 4).
 
 The hybrid state and the shared laws (impact detection, the force loop) are in
-:mod:`drake_hfp.control.hybrid`, re-exported here.
+:mod:`drake_hfp.control.hybrid`; the mode ports are declared by
+:func:`drake_hfp.systems.controllers.base.declare_mode_ports`.
 """
 
 import dataclasses

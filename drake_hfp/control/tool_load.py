@@ -2,7 +2,7 @@
 
 docs/contact_loss.md derives what the wrist sensor reads once the ball has left the surface and
 why the loss is tested on this estimate. The pieces, used by the compiled step
-(:mod:`drake_hfp.control.control_step`, ``update_contact_loss`` and the functions beside it):
+(:mod:`drake_hfp.control.contact_loss`, ``update_contact_loss`` and the functions beside it):
 
 * :func:`tool_load` — mass m and centre of mass r of everything beyond the sensor weld, from the
   controller's own robot model (never the simulation's plant).

@@ -18,7 +18,7 @@ Where the thesis's equations are
 ---------------------------------
 * Eqs. 3.5.4 and 3.5.6 (ḣ_d = Λ ẏ_d, ḧ_d = Λ ÿ_d + Λ̇ ẏ_d): the controllers
   compute them inline in the compiled step
-  (:func:`drake_hfp.control.control_step._tool_terms`); here they have one numpy
+  (:func:`drake_hfp.control.tool_step.tool_terms`); here they have one numpy
   implementation, :func:`tool_rates_and_accel` (from ω and α;
   :func:`tool_rates_from_task_rates` and :func:`tool_accel_from_task_rates`
   call it with OAT rates), which tests/test_control_step.py checks the step

@@ -63,11 +63,11 @@ imports drake_hfp itself), or Dask (``scheduler``: an address given to
 function :func:`run_point` takes plain data only, so it pickles to Dask
 workers; a remote cluster's workers must see ``out_dir`` (shared file system).
 
-The package's modules, whose names this one re-exports: the file's typed fields
+The package's modules: the file's typed fields
 (:mod:`~drake_hfp.studies.spec`), loading and checking it
 (:mod:`~drake_hfp.studies.loading`), the points (:mod:`~drake_hfp.studies.points`),
 the executors (:mod:`~drake_hfp.studies.executors`), summary.csv, timing.csv and
 sweep.json (:mod:`~drake_hfp.studies.tables`), the summary figures
 (:mod:`~drake_hfp.studies.figures`) and the console (:mod:`~drake_hfp.studies.console`);
-:func:`run_sweep` is here.
+and :func:`~drake_hfp.studies.sweep.run_sweep` (:mod:`~drake_hfp.studies.sweep`), which runs them.
 """

@@ -23,5 +23,5 @@ The surfaces are what the robot touches and the controller never sees
 * :mod:`~drake_hfp.surfaces.registration` — :func:`add_surface`: the
   registration with the plant and the contact force a surface exerts.
 
-Every public name is importable from ``drake_hfp.surfaces``.
+A name is imported from the module that defines it.
 """

@@ -5,8 +5,7 @@
   torque (zero-order hold), the torque clipped to the model's effort limits,
   outputs ``actuation`` and ``torque_clipped``; :class:`PoseReferenceController`
   adds the desired pose inputs of the four task- and tool-space controllers.
-* The pieces they are built from have modules of their own, whose names this
-  module re-exports: the kinds and the config check
+* The pieces they are built from have modules of their own: the kinds and the config check
   (:mod:`~drake_hfp.control.config`), the gains and the damped
   inverse (:mod:`~drake_hfp.control.gains`), the robot model
   (:mod:`~drake_hfp.control.model`), the step's parameters

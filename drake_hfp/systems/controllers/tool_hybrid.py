@@ -256,7 +256,7 @@ class ToolHybrid(ToolComputedTorque):
 def set_tool_hybrid_params(
     p: np.ndarray, config: ToolHybridConfig, period: float, speed: float | None, wrist_speed_limits=(math.inf,)
 ) -> None:
-    """The tool hybrid's own parameters into its step's parameter vector (``control_step.P`` slots).
+    """The tool hybrid's own parameters into its step's parameter vector (``drake_hfp.control.vectors.P`` slots).
 
     ``wrist_speed_limits``: the speed limits of the arm's last three joints, rad/s (the alignment's rate limit).
     """
@@ -285,7 +285,7 @@ def set_tool_hybrid_params(
 
 
 def set_contact_loss_params(p: np.ndarray, config: ToolHybridConfig, model: ControllerModel, period: float) -> None:
-    """The contact-loss test's and search's parameters (``control_step.P.LOSS_SEARCH`` ...): the search
+    """The contact-loss test's and search's parameters (``P.LOSS_SEARCH`` ...): the search
     distance, the filter coefficient, and the tool load beyond the sensor (mass, centre of mass in F) from
     the controller's own model (:func:`~drake_hfp.control.tool_load.tool_load`)."""
     loss = config.contact_loss

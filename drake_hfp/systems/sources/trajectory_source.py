@@ -2,8 +2,8 @@
 
 :class:`TaskSpaceTrajectorySource` outputs a
 :class:`~drake_hfp.trajectories.trajectory.TaskTrajectory` (segments played one
-after the other from the robot's initial pose). The trajectory's parts have
-modules of their own, whose names this module re-exports: the segment types
+after the other from the robot's initial pose). The trajectory's parts are the
+package :mod:`drake_hfp.trajectories`: the segment types
 (:mod:`~drake_hfp.trajectories.segments`: :class:`Hold`, :class:`Line`,
 :class:`ThesisCircle`, :class:`Analytic`, :class:`Sampled`), their compiled
 pieces (:mod:`~drake_hfp.trajectories.pieces`), the parameter checks
