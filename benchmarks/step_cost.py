@@ -206,12 +206,8 @@ class CallbackTimers:
 
 def _monitor(built, scenario):
     """The run's monitor, as simulate() makes it: (callable, its reasons list)."""
-    try:
-        from drake_hfp.run.monitor import RunMonitor
-    except ImportError:  # the previous version: a closure
-        from drake_hfp.run.simulate import make_monitor
+    from drake_hfp.run.monitor import RunMonitor
 
-        return make_monitor(built, scenario)
     monitor = RunMonitor(built, scenario.safety)
     return monitor, monitor.reasons
 
@@ -219,9 +215,7 @@ def _monitor(built, scenario):
 def _simulator(built, monitor):
     from pydrake.systems.analysis import Simulator
 
-    simulator = Simulator(built.diagram)
-    context = simulator.get_mutable_context()
-    built.plant.SetPositions(built.plant.GetMyContextFromRoot(context), built.robot.instance, built.q0)
+    simulator = Simulator(built.diagram)  # starts at q0, the plant's default
     simulator.set_monitor(monitor)
     simulator.Initialize()
     return simulator
