@@ -1,5 +1,7 @@
 """alignment.png: tool z against the inward surface normal, and the angle between them."""
 
+from __future__ import annotations
+
 from drake_hfp.analysis.plots.log_view import FigureLog
 from drake_hfp.analysis.plots.options import Options
 from drake_hfp.analysis.plots.panels import (

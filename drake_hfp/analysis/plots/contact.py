@@ -1,5 +1,7 @@
 """contact.png: push and normal force, the angles of tool z, the force axis and the contact force, the path error."""
 
+from __future__ import annotations
+
 import numpy as np
 
 from drake_hfp.analysis.plots.log_view import FigureLog

@@ -1,5 +1,7 @@
 """force_task.png and force_tool.png: the force the tool exerts, in T and in C, against the desired push."""
 
+from __future__ import annotations
+
 import numpy as np
 
 from drake_hfp.analysis.plots.log_view import FigureLog

@@ -1,5 +1,7 @@
 """The log as the figures read it: time, the impact switch, decimation, the settled window."""
 
+from __future__ import annotations
+
 import math
 from collections.abc import Mapping
 

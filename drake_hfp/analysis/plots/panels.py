@@ -1,14 +1,19 @@
 """What every figure is drawn with: the grid of panels, legends, ticks, steady-state limits, event marks,
 dense signals as bands."""
 
+from __future__ import annotations
+
 import math
 import warnings
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from drake_hfp.analysis.plots.log_view import SAMPLE_PERIOD, FigureLog
 from drake_hfp.analysis.plots.options import MAX_POINTS, Options
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "POSE_LABELS",

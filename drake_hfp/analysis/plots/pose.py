@@ -1,5 +1,7 @@
 """pose.png and pose_error.png: the tool's pose in T against the desired one, and the pose error."""
 
+from __future__ import annotations
+
 import numpy as np
 
 from drake_hfp.analysis.plots.log_view import FigureLog

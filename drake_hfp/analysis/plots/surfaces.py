@@ -1,5 +1,7 @@
 """profile.png and sphere_metric.png, and which of them a surface gets (the thesis parabola, the sphere)."""
 
+from __future__ import annotations
+
 import math
 
 import numpy as np

@@ -1,5 +1,7 @@
 """torques.png: the commanded joint torques, their limits, the clipped stretches."""
 
+from __future__ import annotations
+
 import math
 
 import numpy as np
