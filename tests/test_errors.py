@@ -579,3 +579,17 @@ def test_list_gives_each_scenarios_own_description(capsys):
     names = [path.relative_to(DIAGRAMS_DIR).with_suffix("").as_posix() for path in paths]
     assert lines == [f"{name:24s} {load_scenario(path).description}" for name, path in zip(names, paths)]
     assert "arms/panda_table" in names
+
+
+def test_a_runs_imports_leave_matplotlib_to_the_figures():
+    """What `drake-hfp run` imports before its first step (simulate, the scenario loader) holds no matplotlib:
+    importing it takes most of a second, and the figures import it in their own processes."""
+    import subprocess
+    import sys
+
+    check = (
+        "import sys\nimport drake_hfp.run.simulate, drake_hfp.scenario.loading\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib'))"
+    )
+    done = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True, timeout=300)
+    assert done.stdout.strip().splitlines()[-1] == "[]", (done.stdout[-2000:], done.stderr[-2000:])
