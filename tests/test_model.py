@@ -322,3 +322,38 @@ def test_total_mass(robot):
     )
     expected = sum(m for m, _, _ in LINKS) + sum(p[0] for p in end_effector_parts())
     assert moving == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["table_tool_hybrid", "arms/ur5_table"])
+def test_relaxation_time_reaches_the_ball_and_the_surface_only_when_set(name):
+    """ball.relaxation_time and a surface material's become SAP's "material/relaxation_time" property of the
+    ball and the surface geometry; unset, neither geometry has one (Drake's default then applies)."""
+    from drake_hfp.scenario.loading import load_scenario
+    from drake_hfp.station import build_diagram
+
+    def taus(overrides):
+        built = build_diagram(load_scenario(name, overrides))
+        inspector = built.scene_graph.model_inspector()
+        found = {}
+        for gid in inspector.GetAllGeometryIds():
+            props = inspector.GetProximityProperties(gid)
+            if props is not None:
+                found[inspector.GetName(gid)] = props.GetPropertyOrDefault("material", "relaxation_time", None)
+        return found
+
+    unset = taus([])
+    assert set(unset.values()) == {None}, unset
+    given = taus(["ball.relaxation_time=0.003", "surfaces[0].material.relaxation_time=0.002"])
+    ball = [name for name in given if name.endswith("::ball")]
+    assert len(ball) == 1 and given[ball[0]] == 0.003, given
+    assert given["surface_0_collision"] == 0.002
+
+
+def test_a_negative_relaxation_time_names_its_field():
+    from drake_hfp.common.errors import ScenarioError
+    from drake_hfp.scenario.loading import load_scenario
+
+    with pytest.raises(ScenarioError, match=r"ball.*relaxation_time must be >= 0"):
+        load_scenario("table_tool_hybrid", ["ball.relaxation_time=-0.001"])
+    with pytest.raises(ScenarioError, match=r"surfaces\[0\]: Box\.material\.relaxation_time must be >= 0"):
+        load_scenario("table_tool_hybrid", ["surfaces[0].material.relaxation_time=-0.001"])

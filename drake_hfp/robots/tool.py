@@ -195,6 +195,8 @@ def end_effector_links(
     rod_len = tool.length - ADAPTER_LENGTH
     half = sensor.length / 2
     hint = ball.resolution_hint if ball.resolution_hint is not None else ball.radius
+    tau = getattr(ball, "relaxation_time", None)
+    relaxation = f"          <drake:relaxation_time>{num(tau)}</drake:relaxation_time>\n" if tau is not None else ""
     pose = f'      <pose relative_to="{mount_frame}">0 0 0 0 0 0</pose>\n' if mount_link else ""
     weld = (
         f"""    <joint name="ft_sensor_weld" type="fixed">
@@ -223,7 +225,7 @@ def end_effector_links(
           <drake:mesh_resolution_hint>{num(hint)}</drake:mesh_resolution_hint>
           <drake:mu_dynamic>{_zero_or_num(ball.friction)}</drake:mu_dynamic>
           <drake:mu_static>{_zero_or_num(ball.friction)}</drake:mu_static>
-        </drake:proximity_properties>
+{relaxation}        </drake:proximity_properties>
       </collision>
     </link>
     <joint name="tool_weld" type="fixed">

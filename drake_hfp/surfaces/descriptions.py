@@ -106,6 +106,10 @@ class SurfaceMaterial:
     # it sets the compliant box's tetrahedra).
     resolution_hint: float = 0.01
 
+    # SAP's linear dissipation: the relaxation time of this material, s (>= 0;
+    # Drake adds the ball's to it for the pair); None = Drake's default (0.1 s).
+    relaxation_time: float | None = None
+
     # Visual colour, RGBA in [0, 1].
     rgba: list[float] = dataclasses.field(default_factory=_grey)
 
@@ -117,6 +121,8 @@ class SurfaceMaterial:
         _check_nonnegative(f"{where}.hunt_crossley_dissipation", self.hunt_crossley_dissipation)
         _check_nonnegative(f"{where}.friction", self.friction)
         _check_positive(f"{where}.resolution_hint", self.resolution_hint)
+        if self.relaxation_time is not None:
+            _check_nonnegative(f"{where}.relaxation_time", self.relaxation_time)
         rgba = _check_vector(f"{where}.rgba", self.rgba, 4)
         if np.any(rgba < 0) or np.any(rgba > 1):
             raise SurfaceError(f"{where}.rgba entries must be in [0, 1], got {list(self.rgba)}")

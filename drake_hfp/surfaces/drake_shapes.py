@@ -39,6 +39,8 @@ def proximity_properties(material: SurfaceMaterial, *, tessellated: bool) -> Pro
         friction=CoulombFriction(material.friction, material.friction),
         properties=props,
     )
+    if material.relaxation_time is not None:
+        props.AddProperty("material", "relaxation_time", float(material.relaxation_time))
     return props
 
 

@@ -20,6 +20,7 @@ OAT convention (:mod:`drake_hfp.math.oat`).
 """
 
 import dataclasses
+import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -58,6 +59,10 @@ class ToolBallConfig:
     resolution_hint: float | None = None
     # Coulomb friction of the ball (static = dynamic, >= 0); 0 = roller ball.
     friction: float = 0.0
+    # SAP's linear dissipation: the relaxation time τ of the ball's material, s (>= 0; Drake adds the
+    # surface's to it for the pair, and gives c = τ k); None = Drake's default (0.1 s). The other discrete
+    # approximations (tamsi, similar, lagged) read hunt_crossley_dissipation instead (docs/contact_physics.md).
+    relaxation_time: float | None = None
 
     def validate(self) -> None:
         """Raises ValueError naming the field when a value is out of range."""
@@ -65,6 +70,8 @@ class ToolBallConfig:
         if self.resolution_hint is not None and not self.resolution_hint > 0:
             raise ValueError(f"resolution_hint must be > 0 m; got {self.resolution_hint}")
         require_nonnegative(self, ("hunt_crossley_dissipation", "friction"))
+        if self.relaxation_time is not None and not (math.isfinite(self.relaxation_time) and self.relaxation_time >= 0):
+            raise ValueError(f"relaxation_time must be >= 0 s; got {self.relaxation_time}")
 
 
 def _sdf_with_ball(ball: ToolBallConfig) -> str:
@@ -85,6 +92,8 @@ def _sdf_with_ball(ball: ToolBallConfig) -> str:
     }
     for tag, value in values.items():
         props.find(f"drake:{tag}", ns).text = repr(float(value))
+    if ball.relaxation_time is not None:
+        ET.SubElement(props, f"{{{ns['drake']}}}relaxation_time").text = repr(float(ball.relaxation_time))
     ET.register_namespace("drake", ns["drake"])
     return ET.tostring(root, encoding="unicode")
 
