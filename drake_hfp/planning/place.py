@@ -21,12 +21,9 @@ another task frame its start pose in T would move.
 
 import dataclasses
 import math
-import os
 import pathlib
-import re
 
 import numpy as np
-import yaml
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hfp.common.errors import DrakeHfpError, ScenarioError, UnreachablePoseError
@@ -50,7 +47,8 @@ from drake_hfp.robots.loading import make_arm_plant, placement_frame_in_base, si
 from drake_hfp.robots.puma560 import ik as puma_ik
 from drake_hfp.robots.puma560 import kinematics as pk
 from drake_hfp.robots.puma560.model import RobotKinematics, make_robot_plant, pose_to_y
-from drake_hfp.scenario.loading import load_scenario, scenario_folder
+from drake_hfp.scenario.editing import set_task_frame
+from drake_hfp.scenario.loading import scenario_folder
 from drake_hfp.scenario.schema import Scenario
 from drake_hfp.surfaces.descriptions import SurfaceError, SurfaceMeshError
 from drake_hfp.surfaces.kinds import make_surface_geometry
@@ -371,119 +369,4 @@ def write_task_frame(path: pathlib.Path, scenario: Scenario, placement: Placemen
         DrakeHfpError: the scenario starts from joint angles, or the file cannot be edited in place.
     """
     check_writable(scenario)
-    if scenario.overrides:
-        raise DrakeHfpError(
-            f"{path}: the scenario was loaded with overrides ({', '.join(scenario.overrides)}); "
-            f"place the file's own scenario"
-        )
-    text = path.read_text()
-    new_text = _with_task_frame(text, placement, note, path)
-    expected = dataclasses.replace(
-        scenario, task_frame=dataclasses.replace(scenario.task_frame, offset=list(placement.offset), yaw=placement.yaw)
-    )
-    _replace_file(path, new_text)
-    try:
-        same = _dump(load_scenario(path)) == _dump(expected)
-    except DrakeHfpError:
-        same = False
-    if not same:
-        _replace_file(path, text)
-        raise DrakeHfpError(
-            f"{path}: task_frame: cannot be updated in place (is it built from YAML anchors?); "
-            f"set it by hand: task_frame: {_flow_text(placement)}"
-        )
-
-
-def _dump(scenario: Scenario) -> str:
-    from pydrake.common.yaml import yaml_dump_typed
-
-    return yaml_dump_typed(scenario)
-
-
-def _replace_file(path: pathlib.Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except OSError as error:
-        tmp.unlink(missing_ok=True)
-        raise DrakeHfpError(f"{path}: cannot write the scenario file ({error.strerror})") from None
-
-
-def _number(x: float) -> str:
-    """A float YAML 1.1 reads as a float (a dot, no bare exponent)."""
-    text = repr(float(x) + 0.0)
-    return text if re.fullmatch(r"-?\d+\.\d+", text) else f"{x:.6f}"
-
-
-def _offset_text(p: Placement) -> str:
-    return "[" + ", ".join(_number(v) for v in p.offset) + "]"
-
-
-def _flow_text(p: Placement) -> str:
-    return f"{{offset: {_offset_text(p)}, yaw: {_number(p.yaw)}}}"
-
-
-def _end(node) -> int:
-    """Where a node's own text ends (a block collection's end mark runs on to the next token)."""
-    if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and not node.flow_style and node.value:
-        last = node.value[-1]
-        return _end(last[1] if isinstance(last, tuple) else last)
-    return node.end_mark.index
-
-
-def _child(mapping, key: str):
-    """(key node, value node) of a mapping's key, or None."""
-    for k, v in mapping.value:
-        if isinstance(k, yaml.ScalarNode) and k.value == key:
-            return k, v
-    return None
-
-
-def _with_task_frame(text: str, placement: Placement, note: str, path) -> str:
-    """The file text with task_frame's offset and yaw replaced (or task_frame added at the end)."""
-    root = yaml.compose(text, Loader=yaml.SafeLoader)
-    if not isinstance(root, yaml.MappingNode):
-        raise DrakeHfpError(f"{path}: expected a mapping of scenario fields")
-    found = _child(root, "task_frame")
-    if found is None:
-        return (
-            text
-            + ("" if text.endswith("\n") or not text else "\n")
-            + f"task_frame:\n  offset: {_offset_text(placement)}\n  yaw: {_number(placement.yaw)}\n"
-        )
-    frame = found[1]
-    if (
-        not isinstance(frame, yaml.MappingNode)
-        or frame.flow_style
-        or any(_child(frame, key) is None for key in ("offset", "yaw"))
-    ):
-        start, end = frame.start_mark.index, _end(frame)
-        return text[:start] + _flow_text(placement) + text[end:]
-    yaw, offset = _child(frame, "yaw")[1], _child(frame, "offset")[1]
-    edits = [(yaw, _number(placement.yaw))]
-    if (
-        isinstance(offset, yaml.SequenceNode)
-        and len(offset.value) == 3
-        and all(isinstance(item, yaml.ScalarNode) for item in offset.value)
-    ):  # each number in place: style, comments kept
-        edits += [(item, _number(v)) for item, v in zip(offset.value, placement.offset)]
-    else:
-        edits.append((offset, _offset_text(placement)))
-    for node, value in sorted(edits, key=lambda e: -e[0].start_mark.index):
-        end = _end(node)
-        if node is yaw and note:
-            comment, end = _eol_comment(text, end, note)
-            value += comment
-        text = text[: node.start_mark.index] + value + text[end:]
-    return text
-
-
-def _eol_comment(text: str, end: int, note: str) -> tuple[str, int]:
-    """(the note as a comment, end of the replaced span): an earlier place note is replaced, another comment kept."""
-    line_end = text.find("\n", end)
-    line_end = len(text) if line_end < 0 else line_end
-    rest = text[end:line_end]
-    if rest.strip() and not rest.strip().startswith("# drake-hfp place"):
-        return "", end
-    return f"  # drake-hfp place: {note}", line_end
+    set_task_frame(path, scenario, list(placement.offset), placement.yaw, note=note)
