@@ -12,6 +12,8 @@ measures comes from the run's metrics.json:
   (``normal_force_error_max_N``): the force's turn at an edge;
 * ``sphere`` (frictionless): the misalignment while pressing (``misalignment_rms_deg``), where a
   faceted ball's contact force leans off the true normal;
+* on every run, the lean the sensed moment shows (``moment_lean_*_deg``, :func:`moment_lean_deg`): how far
+  the contact force misses the ball's centre, settled in contact;
 * the cost: each run's real-time factor over that of the reference variant (the first) of the same
   scenario in the same invocation, from ``wall_time_s``.
 
@@ -31,14 +33,17 @@ import pathlib
 import tempfile
 import time
 
+import numpy as np
+
 BENCH_DIR = pathlib.Path(__file__).resolve().parent
 DEFAULT_OUT = BENCH_DIR / "results" / "contact_physics.json"
 
-#: (name, the plant's discrete approximation, SAP relaxation time per geometry in s or None).
+#: (name, the plant's discrete approximation, SAP relaxation times (the ball's, every surface's) in s, or None).
 VARIANTS = (
     ("sap, τ unset (Drake's 0.1 s each)", "sap", None),
-    ("sap, τ = 10 ms each", "sap", 0.01),
-    ("sap, τ = 1 ms each", "sap", 0.001),
+    ("sap, τ = 10 ms each", "sap", (0.01, 0.01)),
+    ("sap, τ = 1 ms each", "sap", (0.001, 0.001)),
+    ("sap, τ = 1 ms ball, 0 surface", "sap", (0.001, 0.0)),
     ("lagged (Hunt–Crossley d = 1 s/m)", "lagged", None),
     ("similar (Hunt–Crossley d = 1 s/m)", "similar", None),
 )
@@ -54,14 +59,13 @@ CASES = (
 )
 
 
-def variant_overrides(scenario, approximation: str, relaxation_time: float | None) -> list[str]:
+def variant_overrides(scenario, approximation: str, relaxation_times: tuple[float, float] | None) -> list[str]:
     """The overrides of one variant: the approximation, and τ on the ball and on every surface."""
     overrides = [f"plant.discrete_contact_approximation={approximation}"]
-    if relaxation_time is not None:
-        overrides.append(f"ball.relaxation_time={relaxation_time!r}")
-        overrides += [
-            f"surfaces[{i}].material.relaxation_time={relaxation_time!r}" for i in range(len(scenario.surfaces))
-        ]
+    if relaxation_times is not None:
+        ball, surface = relaxation_times
+        overrides.append(f"ball.relaxation_time={ball!r}")
+        overrides += [f"surfaces[{i}].material.relaxation_time={surface!r}" for i in range(len(scenario.surfaces))]
     return overrides
 
 
@@ -75,6 +79,8 @@ def one_run(name: str, overrides: list[str], metrics: tuple[str, ...]) -> dict:
         start = time.perf_counter()
         result = simulate(scenario, pathlib.Path(folder) / "run", quiet=True, meshcat=False)
         wall = time.perf_counter() - start
+        with np.load(pathlib.Path(folder) / "run" / "log.npz") as log:
+            lean = moment_lean_deg(log, result.metrics, scenario)
     m = result.metrics
     return {
         "status": result.status,
@@ -83,7 +89,31 @@ def one_run(name: str, overrides: list[str], metrics: tuple[str, ...]) -> dict:
         "real_time_factor": m.get("real_time_factor"),
         "wall_s": wall,
         **{key: m.get(key) for key in metrics},
+        "moment_lean_rms_deg": lean[0],
+        "moment_lean_max_deg": lean[1],
     }
+
+
+def moment_lean_deg(log, metrics: dict, scenario) -> tuple[float | None, float | None]:
+    """(RMS, max) of the lean the sensed moment about the ball's centre shows, settled in contact, degrees.
+
+    A frictionless contact force on a true sphere passes through its centre C: the moment about C is
+    zero. A faceted ball's force does not, and |τ_C| = |p| |f| sin θ with |p| ≈ the radius ρ: the angle
+    θ = asin(|τ_C| / (ρ |f|)) by which the force misses the centre, what a normal read from the whole
+    wrench would lean by.
+    """
+    t_switch = metrics.get("t_switch_s")
+    if t_switch is None:
+        return None, None
+    f, tau = np.asarray(log["f_C"], dtype=float), np.asarray(log["tau_C"], dtype=float)
+    sel = (log["t"] >= t_switch + scenario.outputs.metrics.settle_time) & log["in_contact"]
+    push = np.linalg.norm(f[sel], axis=1)
+    ok = push > 1.0  # N: a contact that presses
+    ratio = np.linalg.norm(tau[sel][ok], axis=1) / (scenario.ball.radius * push[ok])
+    theta = np.degrees(np.arcsin(np.clip(ratio, 0.0, 1.0)))
+    if theta.size == 0:
+        return None, None
+    return float(np.sqrt(np.mean(theta**2))), float(theta.max())
 
 
 def physics_rows(group: str, name: str, extra: list[str], metrics: tuple[str, ...]) -> list[dict]:
