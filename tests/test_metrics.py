@@ -160,3 +160,31 @@ def test_segment_cut_at_the_end_of_the_run(metrics):
     assert s["normal_force_error_rms_N"] == pytest.approx(0.6, rel=1e-9)
     assert s["path_error_max_m"] == pytest.approx(1e-3, rel=1e-9)
     assert "segment_1" not in metrics and "window_1" not in metrics
+
+
+def _lost_from(log: dict, first: int, regained_at: int | None = None) -> dict:
+    """The log with the controller's mode 2 (contact lost) from sample ``first``, the ball off the surface
+    and pushing nothing there; back in contact (mode 1) from ``regained_at`` when given."""
+    log = {key: np.array(value, copy=True) for key, value in log.items()}
+    lost = np.arange(N) >= first
+    if regained_at is not None:
+        lost &= np.arange(N) < regained_at
+    log["mode"][lost] = 2.0
+    log["in_contact"][lost] = False
+    log["push_true"][lost] = 0.0
+    log["surface_normal_T"][lost] = np.nan
+    return log
+
+
+def test_the_settled_window_ends_where_the_contact_is_lost_for_good():
+    """A loss episode never regained (mode 2 from sample 224 to the end) ends the settled window at its
+    start, 3.5 s: the force error is over samples 96-223 (64 at 0.5 N, 64 at −1 N), not the 10 N of the
+    lost stretch; a loss regained for longer than contact_loss.close_time leaves the window as it was."""
+    scenario = load_scenario("table_tool_hybrid", ["outputs.metrics.settle_time=0.5"])
+    lost = compute_metrics(_lost_from(synthetic_log(), 224), scenario, [], wall_time=2.0)
+    assert lost["settled_end_s"] == 224 / 64
+    assert lost["force_error_rms_N"] == pytest.approx(rms((64, 0.5), (64, 1.0)), rel=1e-12)
+    assert lost["force_error_max_N"] == 1.0
+    regained = compute_metrics(_lost_from(synthetic_log(), 224, regained_at=230), scenario, [], wall_time=2.0)
+    assert "settled_end_s" not in regained
+    assert regained["force_error_max_N"] == 10.0  # the 6 lost samples are in the window

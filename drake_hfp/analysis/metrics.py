@@ -9,8 +9,10 @@ Definitions (all from the log of :mod:`drake_hfp.run.simulate`):
   selected for the task-space hybrid). Excluded: the first
   ``position_settle_time`` seconds.
 * orientation error: the angle of R_TCᵀ R_des (non-hybrid controllers).
+* the settled window: from t_sw + ``settle_time`` to the run's end, or to ``settled_end_s``, the
+  start of a contact-loss episode never regained (:func:`settled_end`).
 * force error: f_des − the ground-truth push along the controlled axis (from
-  the plant's contact results), after t_sw + ``settle_time`` (mean absolute,
+  the plant's contact results), over the settled window (mean absolute,
   RMS, max), also per extra window (``window_i``) and per listed trajectory
   segment (``segment_i``, e.g. the slide); ``sensed_force_error`` the same with the
   sensor's reading.
@@ -53,6 +55,7 @@ import math
 
 import numpy as np
 
+from drake_hfp.analysis.contact_loss_events import CLOSE_TIME, contact_loss_events
 from drake_hfp.control.config import TASK_HYBRID
 from drake_hfp.control.hybrid_config import is_hybrid_config
 from drake_hfp.control.tool_options import approach_axis_of, followed_axis, force_axis_of, rotation_to_axis
@@ -144,6 +147,10 @@ def compute_metrics(
 
     if t_sw is not None:
         after = t >= t_sw + cfg.settle_time
+        end = settled_end(log, scenario)
+        if end is not None:  # the key only then: null in metrics.json means a window without samples
+            m["settled_end_s"] = end
+            after &= t < end
         force_err = log["f_des"] - log["push_true"]
         m.update(_stats(force_err[after], "force_error", "N"))
         m.update(_stats((log["f_des"] - log["push"])[after], "sensed_force_error", "N"))
@@ -184,6 +191,22 @@ def compute_metrics(
     m["wall_time_s"] = float(wall_time)
     m["real_time_factor"] = float(m["duration_s"] / wall_time) if wall_time > 0 else None
     return m
+
+
+def settled_end(log: dict, scenario) -> float | None:
+    """Where the settled window ends: the start of a contact-loss episode never regained (s), or None.
+
+    Once the contact is lost for good (the tool hybrid's loss test declared it, its search and hold
+    found no admitted contact to the run's end), the force and alignment errors no longer measure the
+    force control: the window ends where that episode starts
+    (:func:`~drake_hfp.analysis.contact_loss_events.contact_loss_events`).
+    """
+    if not is_hybrid_config(scenario.controller):
+        return None
+    loss = getattr(scenario.controller, "contact_loss", None)
+    close_time = loss.close_time if loss is not None else CLOSE_TIME
+    events = contact_loss_events(log["t"], log["mode"], log["p_TC"], log["in_contact"], close_time)
+    return events[-1]["t_start_s"] if events and not events[-1]["recovered"] else None
 
 
 def _span_stats(log: dict, scenario, force_err: np.ndarray, sel: np.ndarray, t0: float, t1: float) -> dict:

@@ -2,7 +2,8 @@
 
 A metric is null (``None``) when its window holds no sample to compute it
 from. The windows are those of :mod:`drake_hfp.analysis.metrics`: the settled window
-from the impact switch t_sw + ``settle_time`` to the run's end, the position
+from the impact switch t_sw + ``settle_time`` to the run's end (or to a contact lost for good,
+``settled_end_s``), the position
 window from ``position_settle_time``, the impact window after the first
 contact, and the listed windows and segments.
 """
@@ -52,12 +53,18 @@ def _reason(key: str, log: dict, m: dict, scenario) -> str:
         return "no wall time was measured (an interrupted run)"
     if m.get("t_switch_s") is not None:
         start = m["t_switch_s"] + cfg.settle_time
+        lost = m.get("settled_end_s")
+        if lost is not None and lost <= start:
+            return (
+                f"the contact is lost for good at {lost:.3f} s (a loss episode never regained), before the settled "
+                f"window starts (the switch at {m['t_switch_s']:.3f} s + settle_time {cfg.settle_time:g} s)"
+            )
         return _settled_reason(
             log,
             m,
             cfg,
             start,
-            end,
+            lost if lost is not None else end,
             f"the settled window (the switch at {m['t_switch_s']:.3f} s + settle_time {cfg.settle_time:g} s)",
         )
     return "no sample to compute it from"
