@@ -109,6 +109,3 @@ def mass_matrix(model, data):
 def gravity_forces(model, data):
     """τ_g(q) at the state of update_kinematics; returns the view of τ_g."""
     return gravity_forces_views(model_views(model), data_views(model, data))
-
-
-# --- dynamics ---------------------------------------------------------------------------------

@@ -256,11 +256,3 @@ class Scenario:
         check_plant_config(self.plant, "plant")
         check_simulator_config(self.simulator, "simulator")
         self.force.check_nonnegative("force")
-
-
-# ----------------------------------------------------------------------------
-# Range checks of Drake's config structs (Drake itself throws late, or aborts the process).
-
-
-# ----------------------------------------------------------------------------
-# Schema check of the raw YAML data: unknown keys and wrong types, with paths.

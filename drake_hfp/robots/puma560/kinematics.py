@@ -224,9 +224,6 @@ def forward_kinematics_batch(Q: np.ndarray) -> np.ndarray:
     return X
 
 
-# --- branch selection --------------------------------------------------------
-
-
 # --- small helpers -----------------------------------------------------------
 
 
