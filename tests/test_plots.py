@@ -431,6 +431,30 @@ def test_contact_figures_show_the_settled_window_at_its_own_scale():
     assert len(plots.build_figures(log, settle_time=10.0)["contact"].axes) == 3  # the window is after the end
 
 
+def test_the_settled_column_ends_where_the_contact_is_lost_for_good():
+    """With a tool hybrid whose contact is lost for good (mode 2 from 3.2 s to the end, the ball off the
+    surface), the settled column of contact.png and the settled panel of alignment.png end where that loss
+    starts, as metrics.json's settled window does (settled_end_s); its title says so."""
+    from drake_hfp.analysis.metrics import settled_end
+    from drake_hfp.systems.controllers.tool_hybrid import ToolHybridConfig
+
+    log = synthetic_log(4000, lost=False)  # contact (and the switch) at 0.8 s
+    lost = log["t"] >= 3.2
+    log["mode"][lost], log["in_contact"][lost] = 2.0, False
+    controller = ToolHybridConfig()
+    end = settled_end(log, controller)
+    assert end == pytest.approx(3.2)
+    figures = plots.build_figures(log, settle_time=1.5, controller=controller)
+    (error,) = [ln for ln in figures["contact"].axes[1].get_lines() if ln.get_label().startswith("f_des − push")]
+    assert np.max(error.get_xdata()) < end <= np.max(error.get_xdata()) + 2e-3
+    assert "< 3.20 s" in figures["contact"].axes[1].get_title()
+    (angle,) = figures["alignment"].axes[4].get_lines()
+    assert np.max(angle.get_xdata()) < end
+    open_end = plots.build_figures(synthetic_log(4000, lost=False), settle_time=1.5, controller=controller)
+    (error,) = [ln for ln in open_end["contact"].axes[1].get_lines() if ln.get_label().startswith("f_des − push")]
+    assert np.max(error.get_xdata()) > 3.9
+
+
 def test_one_legend_per_panel_and_no_offset_notation():
     """No figure-level legend; a panel with labelled lines has its own legend unless an earlier panel has the
     same entries; no axis uses offset notation."""

@@ -18,8 +18,9 @@ import numpy as np
 
 from drake_hfp.analysis.joint_limit_events import true_runs as _runs
 from drake_hfp.control.hybrid import CONTACT, LOST
+from drake_hfp.control.hybrid_config import is_hybrid_config
 
-__all__ = ["contact_loss_events", "describe_loss", "ContactLossWatch"]
+__all__ = ["contact_loss_events", "run_loss_events", "describe_loss", "ContactLossWatch"]
 
 #: ``ContactLossConfig.close_time``'s default, s: the contact after a regain that closes an episode.
 CLOSE_TIME = 0.2
@@ -38,6 +39,16 @@ def _episodes(mode: np.ndarray, dt: float, close_time: float) -> list[list[tuple
                 continue
         episodes.append([(start, stop)])
     return episodes
+
+
+def run_loss_events(log, controller_config) -> list[dict] | None:
+    """A run's :func:`contact_loss_events` from its log, with its controller's ``contact_loss.close_time``;
+    None for a controller that has no contact mode (not a hybrid)."""
+    if controller_config is None or not is_hybrid_config(controller_config):
+        return None
+    loss = getattr(controller_config, "contact_loss", None)
+    close_time = loss.close_time if loss is not None else CLOSE_TIME
+    return contact_loss_events(log["t"], log["mode"], log["p_TC"], log["in_contact"], close_time)
 
 
 def contact_loss_events(

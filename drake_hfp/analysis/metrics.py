@@ -55,7 +55,7 @@ import math
 
 import numpy as np
 
-from drake_hfp.analysis.contact_loss_events import CLOSE_TIME, contact_loss_events
+from drake_hfp.analysis.contact_loss_events import run_loss_events
 from drake_hfp.control.config import TASK_HYBRID
 from drake_hfp.control.hybrid_config import is_hybrid_config
 from drake_hfp.control.tool_options import approach_axis_of, followed_axis, force_axis_of, rotation_to_axis
@@ -147,7 +147,7 @@ def compute_metrics(
 
     if t_sw is not None:
         after = t >= t_sw + cfg.settle_time
-        end = settled_end(log, scenario)
+        end = settled_end(log, scenario.controller)
         if end is not None:  # the key only then: null in metrics.json means a window without samples
             m["settled_end_s"] = end
             after &= t < end
@@ -193,19 +193,15 @@ def compute_metrics(
     return m
 
 
-def settled_end(log: dict, scenario) -> float | None:
+def settled_end(log, controller_config) -> float | None:
     """Where the settled window ends: the start of a contact-loss episode never regained (s), or None.
 
     Once the contact is lost for good (the tool hybrid's loss test declared it, its search and hold
     found no admitted contact to the run's end), the force and alignment errors no longer measure the
     force control: the window ends where that episode starts
-    (:func:`~drake_hfp.analysis.contact_loss_events.contact_loss_events`).
+    (:func:`~drake_hfp.analysis.contact_loss_events.run_loss_events`).
     """
-    if not is_hybrid_config(scenario.controller):
-        return None
-    loss = getattr(scenario.controller, "contact_loss", None)
-    close_time = loss.close_time if loss is not None else CLOSE_TIME
-    events = contact_loss_events(log["t"], log["mode"], log["p_TC"], log["in_contact"], close_time)
+    events = run_loss_events(log, controller_config)
     return events[-1]["t_start_s"] if events and not events[-1]["recovered"] else None
 
 

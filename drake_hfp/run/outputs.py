@@ -15,12 +15,11 @@ import pathlib
 import time
 
 import drake_hfp
-from drake_hfp.analysis.contact_loss_events import CLOSE_TIME, contact_loss_events, describe_loss
+from drake_hfp.analysis.contact_loss_events import describe_loss, run_loss_events
 from drake_hfp.analysis.figure_processes import FigureProcesses, drawing_figures
 from drake_hfp.analysis.joint_limit_events import describe_event, joint_limit_events
 from drake_hfp.analysis.metrics import compute_metrics
 from drake_hfp.analysis.null_reasons import null_reasons, null_warnings
-from drake_hfp.control.hybrid_config import is_hybrid_config
 from drake_hfp.run.log import make_log, saving_log
 from drake_hfp.run.loop import RunOutcome
 from drake_hfp.scenario.record import (
@@ -44,11 +43,9 @@ def _limit_events_and_warnings(built: Station, log: dict, warnings) -> dict:
 
 def _add_contact_loss_events(metrics: dict, log: dict, scenario: Scenario) -> None:
     """metrics.json's ``contact_loss_events`` (hybrid controllers, one per loss episode), and one warning line each."""
-    if not is_hybrid_config(scenario.controller):
+    events = run_loss_events(log, scenario.controller)
+    if events is None:
         return
-    loss = getattr(scenario.controller, "contact_loss", None)
-    close_time = loss.close_time if loss is not None else CLOSE_TIME
-    events = contact_loss_events(log["t"], log["mode"], log["p_TC"], log["in_contact"], close_time)
     metrics["contact_loss_events"] = events
     metrics["warnings"].extend(describe_loss(e) for e in events)
 

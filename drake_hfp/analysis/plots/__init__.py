@@ -36,7 +36,7 @@ Figures (file name: content):
 * ``contact.png`` (the same): push and normal force against f_des, the angles
   ∠(z, −n), ∠(d, −n), ∠(F, d) of tool z, the force axis d and the contact force F, the
   task-plane path error; a second column shows f_des − push, the angles and the path error over
-  the settled window (t ≥ t_sw + ``settle_time``, what metrics.json measures) at their own
+  the settled window (t ≥ t_sw + ``settle_time``, to a contact lost for good: what metrics.json measures) at their own
   scale. Curves that coincide there are drawn once, with both names.
 * ``profile.png`` (parabolic cylinder): the x–z path of the tool tip p_TC and of the contact
   point (on top) against the surface z = a x² + b x (a wide grey band), in T (Fig. 5.28).

@@ -29,7 +29,7 @@ def fig_alignment(d: FigureLog, title: str, opts: Options):
     inward = -d.get("surface_normal_T", (3,))
     angle = angle_between_deg(z, inward)
     settle_time = opts.settle_time
-    settled = None if opts.narrow else settled_window(d, settle_time)
+    settled = None if opts.narrow else settled_window(d, settle_time, opts.settled_end)
     rows = 5 if settled else 4
     fig, axes = new_figure(
         rows,
@@ -58,7 +58,7 @@ def fig_alignment(d: FigureLog, title: str, opts: Options):
     if settled:
         start, index = settled
         plot_window(axes[4, 0], d, index, angle, dict(ACTUAL, color="tab:green"), "misalignment ∠(tool z, −n)")
-        settled_title(axes[4, 0], start, settle_time)
+        settled_title(axes[4, 0], start, settle_time, opts.settled_end)
         labels.append(angle_label)
     for ax in axes[3:, 0]:
         ax.set_xlabel("time (s)")

@@ -80,7 +80,7 @@ def fig_contact(d: FigureLog, title: str, opts: Options):
     forces = _distinct_curves(force_curves, d.in_contact, 0.01)
     angles = _distinct_curves(angle_curves, d.in_contact, 0.05)
     settle_time = opts.settle_time
-    settled = None if opts.narrow else settled_window(d, settle_time)
+    settled = None if opts.narrow else settled_window(d, settle_time, opts.settled_end)
     cols = 2 if settled else 1
     fig, axes = new_figure(
         3,
@@ -116,7 +116,7 @@ def fig_contact(d: FigureLog, title: str, opts: Options):
         forces = _distinct_curves(force_curves, window, 0.001)
         angles = _distinct_curves(angle_curves, window, 0.05)
         axes[0, 0].set_title("whole run", fontsize="medium")
-        settled_title(axes[0, 1], start, settle_time)
+        settled_title(axes[0, 1], start, settle_time, opts.settled_end)
         for label, y, style in forces:
             plot_window(axes[0, 1], d, index, f_des - y, style, f"f_des − {label}")
         axes[0, 1].axhline(0.0, color="k", linewidth=0.5)

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drake_hfp.analysis.metrics import settled_end
 from drake_hfp.analysis.plots.alignment import fig_alignment
 from drake_hfp.analysis.plots.contact import fig_contact
 from drake_hfp.analysis.plots.force import fig_force
@@ -196,7 +197,8 @@ def build_figures(
     size = check_size(size)
     data = FigureLog(log)
     limits = None if torque_limits is None else np.asarray(torque_limits, dtype=float).reshape(-1)
-    opts = Options(size=size, settle_time=settle_time, torque_limits=limits, controller=controller)
+    end = settled_end(log, controller) if all(key in log for key in ("mode", "p_TC", "in_contact")) else None
+    opts = Options(size=size, settle_time=settle_time, torque_limits=limits, controller=controller, settled_end=end)
     parabola, sphere = surface_figures(kind, surface)
     builders = [
         ("pose", ("y", "y_des"), fig_pose),

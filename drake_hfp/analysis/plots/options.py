@@ -24,6 +24,8 @@ class Options:
     settle_time: float | None = 2.0
     torque_limits: np.ndarray | None = None
     controller: object = None
+    # Where the settled window ends, s: a contact lost for good (metrics.json's settled_end_s), or None.
+    settled_end: float | None = None
 
     @property
     def paper(self) -> bool:

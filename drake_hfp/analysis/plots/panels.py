@@ -396,13 +396,14 @@ def runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(~m[:-1] & m[1:]), np.flatnonzero(m[:-1] & ~m[1:]) - 1
 
 
-def settled_window(d: FigureLog, settle_time: float | None):
-    """(start s, sample indices) of the settled window t >= t_sw + settle_time, or None."""
+def settled_window(d: FigureLog, settle_time: float | None, end: float | None = None):
+    """(start s, sample indices) of the settled window t_sw + settle_time <= t (< end, a contact lost for
+    good), or None: the window metrics.json measures."""
     t_sw = d.impact_time()
     if settle_time is None or t_sw is None:
         return None
     start = t_sw + settle_time
-    index = np.flatnonzero(d.t >= start)
+    index = np.flatnonzero((d.t >= start) & (d.t < end if end is not None else True))
     if index.size < 2:
         return None
     return start, index
@@ -412,8 +413,11 @@ def plot_window(ax, d: FigureLog, index: np.ndarray, y: np.ndarray, style: dict,
     _draw(ax, d.t[index], y[index], style, label)
 
 
-def settled_title(ax, start: float, settle_time: float) -> None:
+def settled_title(ax, start: float, settle_time: float, end: float | None = None) -> None:
     if ax.figure.get_layout_engine() is not None:  # the paper style: short
-        ax.set_title(f"settled, t ≥ {start:.3g} s", fontsize="medium")
+        span = f"{start:.3g} ≤ t < {end:.3g} s" if end is not None else f"t ≥ {start:.3g} s"
+        ax.set_title(f"settled, {span}", fontsize="medium")
         return
-    ax.set_title(f"settled: t ≥ {start:.2f} s (impact + {settle_time:g} s)", fontsize="medium")
+    span = f"{start:.2f} s ≤ t < {end:.2f} s" if end is not None else f"t ≥ {start:.2f} s"
+    lost = ", to the contact lost for good" if end is not None else ""
+    ax.set_title(f"settled: {span} (impact + {settle_time:g} s{lost})", fontsize="medium")
