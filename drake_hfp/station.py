@@ -33,13 +33,12 @@ from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
-from drake_hfp.common.errors import DrakeHfpError, ModelError, ScenarioError
+from drake_hfp.common.errors import DrakeHfpError, ScenarioError
 from drake_hfp.common.meshcat_view import frame_work_cell
 from drake_hfp.common.resources import PACKAGE_DIR
 from drake_hfp.control.model import ControllerModel
-from drake_hfp.planning.plan import RunPlan, plan_run
+from drake_hfp.planning.plan import RunPlan, add_scenario_arm, plan_run
 from drake_hfp.robots.arm import Arm
-from drake_hfp.robots.loading import add_arm
 from drake_hfp.scenario.loading import scenario_folder
 from drake_hfp.scenario.schema import Scenario
 from drake_hfp.surfaces.registration import register_surface
@@ -113,14 +112,6 @@ def sensor_config(scenario: Scenario) -> ForceTorqueSensorConfig:
     """The sensor's options with its noise seed drawn from (scenario.seed, sensor.seed)."""
     seed = int(np.random.SeedSequence([scenario.seed, scenario.sensor.seed]).generate_state(1)[0])
     return dataclasses.replace(scenario.sensor, seed=seed)
-
-
-def add_scenario_arm(plant, scenario: Scenario, X_ST: RigidTransform) -> Arm:
-    """The scenario's arm with its sensor and ball added to the plant; a bad model is a ScenarioError naming ``robot.*``."""
-    try:
-        return add_arm(plant, scenario.robot, X_ST=X_ST, ball=scenario.ball, source_dir=scenario_folder(scenario))
-    except ModelError as error:
-        raise ScenarioError(str(error)) from error
 
 
 def build_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> Station:

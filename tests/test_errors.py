@@ -499,6 +499,7 @@ def test_build_diagram_turns_drakes_refusal_into_a_scenario_error(tmp_path):
 @pytest.mark.parametrize("kind", [TypeError, ValueError])
 def test_build_diagram_does_not_hide_programming_errors(tmp_path, monkeypatch, kind):
     """A TypeError, or a ValueError raised outside drake_hfp's code, propagates unchanged (with its traceback)."""
+    import drake_hfp.planning.plan
     import drake_hfp.station
 
     def broken(*args, **kwargs):
@@ -507,7 +508,7 @@ def test_build_diagram_does_not_hide_programming_errors(tmp_path, monkeypatch, k
     from drake_hfp.scenario.loading import load_scenario
 
     scenario = load_scenario(write_scenario(tmp_path, HYBRID))
-    monkeypatch.setattr(drake_hfp.station, "add_arm", broken)
+    monkeypatch.setattr(drake_hfp.planning.plan, "add_arm", broken)
     with pytest.raises(kind, match="a bug") as info:
         drake_hfp.station.build_diagram(scenario)
     assert type(info.value) is kind

@@ -15,6 +15,7 @@ limits (:func:`check_hybrid_path_reach`, a warning only). The joint-space
 controller's IK spline is :func:`joint_trajectory_by_ik`.
 """
 
+import contextlib
 import dataclasses
 
 import numpy as np
@@ -31,7 +32,7 @@ from drake_hfp.planning.search import reach_along, reach_warning
 from drake_hfp.robots.arm import Arm
 from drake_hfp.robots.ik import ArmKinematics, kinematics_of
 from drake_hfp.robots.limits import JOINT_LIMIT_BAND
-from drake_hfp.robots.loading import make_arm_plant, placement_frame_in_base, size_scale
+from drake_hfp.robots.loading import add_arm, make_arm_plant, placement_frame_in_base, size_scale
 from drake_hfp.robots.puma560.model import RobotKinematics, pose_to_y
 from drake_hfp.scenario.loading import scenario_folder
 from drake_hfp.scenario.schema import Scenario
@@ -42,6 +43,7 @@ from drake_hfp.trajectories.trajectory import TaskTrajectory
 __all__ = [
     "RunPlan",
     "plan_run",
+    "add_scenario_arm",
     "planning_arm",
     "prepare_scenario_surfaces",
     "check_sensor_for_controller",
@@ -109,15 +111,25 @@ def plan_run(scenario: Scenario) -> RunPlan:
     return RunPlan(X_ST, X_WT, surfaces, kinematics, q0, y0, trajectory, tuple(warnings), joint)
 
 
-def planning_arm(scenario: Scenario, X_ST: RigidTransform) -> Arm:
-    """The scenario's arm, sensor and ball alone in a plant of their own, for the plan's kinematics.
-
-    A bad model is a ScenarioError naming ``robot.*``.
-    """
+@contextlib.contextmanager
+def _robot_model_errors():
+    """A bad robot model (ModelError) as a ScenarioError naming ``robot.*``."""
     try:
-        return make_arm_plant(scenario.robot, X_ST=X_ST, ball=scenario.ball, source_dir=scenario_folder(scenario))
+        yield
     except ModelError as error:
         raise ScenarioError(str(error)) from error
+
+
+def add_scenario_arm(plant, scenario: Scenario, X_ST: RigidTransform) -> Arm:
+    """The scenario's arm with its sensor and ball added to the plant; a bad model is a ScenarioError naming ``robot.*``."""
+    with _robot_model_errors():
+        return add_arm(plant, scenario.robot, X_ST=X_ST, ball=scenario.ball, source_dir=scenario_folder(scenario))
+
+
+def planning_arm(scenario: Scenario, X_ST: RigidTransform) -> Arm:
+    """The scenario's arm, sensor and ball alone in a plant of their own, for the plan's kinematics."""
+    with _robot_model_errors():
+        return make_arm_plant(scenario.robot, X_ST=X_ST, ball=scenario.ball, source_dir=scenario_folder(scenario))
 
 
 def prepare_scenario_surfaces(scenario: Scenario, X_WT: RigidTransform) -> tuple[PreparedSurface, ...]:
