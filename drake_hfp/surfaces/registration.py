@@ -126,6 +126,10 @@ class PreparedSurface:
 def prepare_surface(surface: Surface, X_WT: RigidTransform, name: str, *, base_dir=None) -> PreparedSurface:
     """The surface's shapes and metrics geometry (see :func:`add_surface` for the arguments and errors)."""
     surface.validate(f"{type(surface).__name__} {name!r}")
+    return _prepared(surface, X_WT, name, base_dir)
+
+
+def _prepared(surface: Surface, X_WT: RigidTransform, name: str, base_dir) -> PreparedSurface:
     kind = surface_kind(surface)
     shapes = kind.shapes(surface, name, X_WT, base_dir)
     if kind.from_file and shapes.mesh is None:  # a tetrahedral VTK: no metrics geometry
@@ -145,6 +149,10 @@ def _check_plant(plant: MultibodyPlant, name: str) -> None:
 def register_surface(plant: MultibodyPlant, prepared: PreparedSurface) -> SurfaceHandle:
     """Registers a prepared surface as collision and visual geometry of the world body (before Finalize)."""
     _check_plant(plant, prepared.name)
+    return _registered(plant, prepared)
+
+
+def _registered(plant: MultibodyPlant, prepared: PreparedSurface) -> SurfaceHandle:
     world, shapes, name = plant.world_body(), prepared.shapes, prepared.name
     rgba = np.asarray(prepared.surface.material.rgba, dtype=float)
     collision_id = plant.RegisterCollisionGeometry(
@@ -192,4 +200,4 @@ def add_surface(
     """
     surface.validate(f"{type(surface).__name__} {name!r}")
     _check_plant(plant, name)
-    return register_surface(plant, prepare_surface(surface, X_WT, name, base_dir=base_dir))
+    return _registered(plant, _prepared(surface, X_WT, name, base_dir))
