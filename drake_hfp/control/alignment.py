@@ -9,11 +9,19 @@ import numpy as np
 
 from drake_hfp.control.friction import friction_belief, normal_within_cone
 from drake_hfp.control.hybrid import CONTACT
-from drake_hfp.control.linalg import mul3, mul3t
+from drake_hfp.control.linalg import damped_solve_into, damped_wide_solve_into, mul3, mul3t, rotate_pairs_into
 from drake_hfp.control.surface import force_weight, normal_rate, roll_keep, scaled_roll, update_normal_filter
 from drake_hfp.control.vectors import P, W, X
 
-__all__ = ["alignment_error", "contact_direction", "update_normal_estimate", "alignment_nu", "GOVERNOR_ONSET", "Z_AXIS"]
+__all__ = [
+    "alignment_error",
+    "contact_direction",
+    "update_normal_estimate",
+    "alignment_nu",
+    "tilt_rate_limit",
+    "GOVERNOR_ONSET",
+    "Z_AXIS",
+]
 
 
 @numba.njit(cache=True)
@@ -86,11 +94,12 @@ def _alignment_force(p, x, f, R_TF) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def alignment_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
+def alignment_nu(p, x, w, f, R_TF, dt, reset, qdot, nu) -> None:
     """ν_rx,ry = Kp e_align + Kv (ω_ff − ω) (§4.3 alignment; ω_ff = 0 without the feed-forward).
 
-    Past the tilt rate limit ω_max (``alignment.max_rate``: from the arm's wrist speed limits), the tilt is
-    braked back to it (:func:`_tilt_rate_governor`).
+    Past the tilt rate limit ω_max (``alignment.max_rate``, or derived from the arm's n joints' speed
+    limits and its present joint rates q̇: :func:`tilt_rate_limit`), the tilt is braked back to it
+    (:func:`_tilt_rate_governor`).
 
     e_align turns tool z toward f, or toward the normal estimate once friction is believed
     (:func:`_alignment_force`); ω_ff: :func:`_alignment_feedforward`.
@@ -103,11 +112,51 @@ def alignment_nu(p, x, w, f, R_TF, dt, reset, nu) -> None:
     kp, kv = p[P.AL_KP], p[P.AL_KV]
     nu[3] = kp * e_align[0] + kv * (r0 - hdot[3])
     nu[4] = kp * e_align[1] + kv * (r1 - hdot[4])
-    _tilt_rate_governor(p[P.AL_WMAX], kv, hdot, nu)
+    _tilt_rate_governor(tilt_rate_limit(p, w, qdot), kv, hdot, nu)
 
 
 #: Where the tilt-rate governor starts, as a fraction of the rate limit (docs/beyond_the_thesis.md).
 GOVERNOR_ONSET = 0.95
+
+
+@numba.njit(cache=True)
+def tilt_rate_limit(p, w, qdot) -> float:
+    """ω_max for the present tilt direction: the fixed limit, or the smaller of it and the joints' own.
+
+    A tilt about the ball centre C moves every joint, not only the wrist: the joint rates of a unit tilt
+    rate û (the tool's present tilt direction, in F) are s = 𝔍* (0, û) (the law's damped inverse, in C),
+    and the rest of the motion takes q̇ − r s of the joint rates q̇ (r = |ω| the tilt rate). Joint i stays
+    within its allowance aᵢ (``AL_JLIM``: ``joint_speed_factor`` × its speed limit) for tilt rates up to
+    (aᵢ − |q̇ᵢ − r sᵢ|) / |sᵢ|: ω_max = min(``AL_WMAX``, minᵢ of that, 0 at least). Near a rim or a convex
+    edge the shoulder and elbow carry the tilt's wrist motion about the ball and reach their limits
+    first. With no joint allowance (``AL_JLIM`` 0: ``max_rate`` given) or no tilt, ``AL_WMAX``.
+    """
+    w_max = p[P.AL_WMAX]
+    jlim = p[P.AL_JLIM]
+    hdot = w[W.V]
+    rate = math.sqrt(hdot[3] * hdot[3] + hdot[4] * hdot[4])
+    if jlim[0] <= 0.0 or rate == 0.0:
+        return w_max
+    n = qdot.shape[0]
+    h = w[W.TILT_H]
+    h[:] = 0.0
+    h[3], h[4] = hdot[3] / rate, hdot[4] / rate
+    if p[P.HAS_RCF] > 0.0:
+        tmp = w[W.TO_F]
+        rotate_pairs_into(p[P.RCF].reshape((3, 3)), h, tmp)
+        h[:] = tmp
+    s = w[W.TILT_Q][:n]
+    J = w[W.J][: 6 * n].reshape((6, n))
+    A, LU, y = w[W.DLS_A].reshape((6, 6)), w[W.DLS_LU].reshape((6, 6)), w[W.DLS_Y]
+    if n == 6:
+        damped_solve_into(J, h, p[P.DLS_W0], p[P.DLS_LMAX], s, A, LU, y)
+    else:
+        damped_wide_solve_into(J, h, p[P.DLS_W0], p[P.DLS_LMAX], s, A, LU, y)
+    for i in range(n):
+        room = max(jlim[i] - abs(qdot[i] - rate * s[i]), 0.0)
+        if abs(s[i]) * w_max > room:
+            w_max = room / abs(s[i])
+    return w_max
 
 
 @numba.njit(cache=True)

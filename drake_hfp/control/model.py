@@ -152,10 +152,6 @@ class ControllerModel:
         self._context_x = self._x.copy()
         self._update()
 
-    def wrist_speed_limits(self) -> np.ndarray:
-        """The speed limits of the arm's last three joints (its wrist), rad/s."""
-        return self.robot.velocity_limits()[-3:]
-
     @property
     def context(self) -> Context:
         """The plant's context at the last :meth:`set_state` (synchronised when read)."""

@@ -155,7 +155,7 @@ def tool_step(model, data, p, u, x, w, tau) -> float:
     if not hybrid:
         _position_nu(p, w, nu)
     else:
-        _tool_hybrid_nu(p, u, x, w, d.R_TC, d.p_TC, nu)
+        _tool_hybrid_nu(p, u, x, w, d.R_TC, d.p_TC, n, nu)
     qdd = joint_acceleration(p, u, w, n)
     has_wrench = hybrid or u[U.HAS_WRENCH] > 0.0
     return torque_out(m, d, qdd, J_C, wrench_C, has_wrench, p[P.EFFORT], tau)
@@ -170,7 +170,7 @@ def _position_nu(p, w, nu) -> None:
 
 
 @numba.njit(cache=True)
-def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, nu) -> None:
+def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, n, nu) -> None:
     """The tool-space hybrid's ν in C (§4.3): the position law, then each option and contact mode in turn.
 
     In F: the impact switch (t_sw) and the contact evidence; surface following's projected terms
@@ -202,7 +202,7 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, nu) -> None:
     if x[X.MODE] != FREE:
         switched = update_contact_loss(p, x, evidence, p_TC, R_TF, dt) or switched
         f = _controlled_force(p, x, w, R_TF, dt, switched)
-        _contact_nu(p, u, x, w, f, R_TF, nu, not switched)
+        _contact_nu(p, u, x, w, f, R_TF, n, nu, not switched)
         weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu)
     if dt > 0:
         x[X.F_PREV][0] = -wrench[2]
@@ -295,7 +295,7 @@ def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _contact_nu(p, u, x, w, f, R_TF, nu, advance) -> None:
+def _contact_nu(p, u, x, w, f, R_TF, n, nu, advance) -> None:
     """Overwrites ν's z, rx, ry, rz entries in the contact modes (in place); f: the controlled force.
 
     The roll (:func:`_roll_nu`) in both contact modes; in contact the force axis (:func:`_force_axis_nu`)
@@ -305,7 +305,7 @@ def _contact_nu(p, u, x, w, f, R_TF, nu, advance) -> None:
     if x[X.MODE] == LOST:
         return
     _force_axis_nu(p, u, x, f, w[W.V], nu, advance)
-    alignment_nu(p, x, w, f, R_TF, u[U.DT], not advance, nu)
+    alignment_nu(p, x, w, f, R_TF, u[U.DT], not advance, u[U.QV][n : 2 * n], nu)
 
 
 @numba.njit(cache=True)

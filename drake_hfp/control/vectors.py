@@ -56,6 +56,7 @@ PARAMETERS = Layout(
         ("AL_KP", 1, "alignment loop Kp"),
         ("AL_KV", 1, "alignment loop Kv"),
         ("AL_WMAX", 1, "alignment loop: the tilt rate limit its governor brakes at, rad/s (0: none)"),
+        ("AL_JLIM", MAX_JOINTS, "alignment loop: each joint's speed the tilt may take, rad/s (0: no joint limit)"),
         ("FF", 1, "alignment feed-forward on"),
         ("FF_COEF", 6, "feed-forward: the normal filter's coefficients"),
         ("FF_MAX", 1, "feed-forward: largest rate, rad/s"),
@@ -126,6 +127,8 @@ WORK = Layout(
         ("RERR_F", 9, "tool hybrid: R_FC R_err R_CF"),
         ("SF_AXIS_F", 3, "tool hybrid: the approach axis in F (surface following)"),
         ("NU_C", 6, "tool hybrid: ν re-expressed in C"),
+        ("TILT_H", 6, "tool hybrid: a unit tilt rate about C, in C (the governor's joint limit)"),
+        ("TILT_Q", MAX_JOINTS, "tool hybrid: the joint rates that tilt takes"),
     ),
 )
 

@@ -45,12 +45,16 @@ class AlignmentConfig:
     kp: float = 100.0
     # Alignment damping, 1/s (>= 0).
     kv: float = 20.0
-    # The tilt rate past which the loop brakes the tool's tilt, rad/s (> 0), or null: the arm's slowest wrist
-    # joint's speed limit times `wrist_speed_factor` (docs/arms.md: derived from the arm).
+    # The tilt rate past which the loop brakes the tool's tilt, rad/s (> 0), or null: derived from the arm
+    # (docs/arms.md), the smaller of the slowest wrist joint's speed limit times `wrist_speed_factor` and, at
+    # each step, the tilt rate at which any joint reaches `joint_speed_factor` times its own speed limit.
     max_rate: float | None = None
-    # The derived max_rate's factor on the slowest wrist joint's (the last three joints') speed limit (> 0):
-    # under the safety screen's 1.5 by the overshoot of a 1 ms loop braking a fast turn.
+    # The derived max_rate's factor on the slowest wrist joint's speed limit (> 0): under the safety screen's
+    # 1.5 by the overshoot of a 1 ms loop braking a fast turn.
     wrist_speed_factor: float = 1.25
+    # With max_rate null, the tilt is also braked where it would take any joint, with the rest of the
+    # motion, past this fraction of its speed limit (> 0).
+    joint_speed_factor: float = 0.8
     # Feed-forward of the sensed normal's angular velocity ω_n (on by default; false: the thesis's loop).
     feedforward: bool = True
     # Bandwidth ω_f of the critically damped filter that differentiates the force direction, rad/s (> 0).
@@ -80,6 +84,7 @@ class AlignmentConfig:
                 "feedforward_half_speed",
                 "feedforward_full_force",
                 "wrist_speed_factor",
+                "joint_speed_factor",
             ),
         )
         if self.max_rate is not None and not (math.isfinite(self.max_rate) and self.max_rate > 0):
@@ -246,7 +251,7 @@ class ToolHybrid(ToolComputedTorque):
             else None
         )
         params = hybrid_params(base_params(model.effort_limits), config)
-        set_tool_hybrid_params(params, config, period, speed, model.wrist_speed_limits())
+        set_tool_hybrid_params(params, config, period, speed, model.robot.velocity_limits())
         set_contact_loss_params(params, config, model, period)
         self._build(model, config.position, period, params=params, declare=declare_mode_ports, **HYBRID_STATE)
         self.hybrid_config = config
@@ -254,18 +259,22 @@ class ToolHybrid(ToolComputedTorque):
 
 
 def set_tool_hybrid_params(
-    p: np.ndarray, config: ToolHybridConfig, period: float, speed: float | None, wrist_speed_limits=(math.inf,)
+    p: np.ndarray, config: ToolHybridConfig, period: float, speed: float | None, joint_speed_limits=None
 ) -> None:
     """The tool hybrid's own parameters into its step's parameter vector (``drake_hfp.control.vectors.P`` slots).
 
-    ``wrist_speed_limits``: the speed limits of the arm's last three joints, rad/s (the alignment's rate limit).
+    ``joint_speed_limits``: the speed limits of the arm's joints, rad/s (the alignment's rate limit: its last
+    three are the wrist's); None: no limit.
     """
     align, loss, est = config.alignment, config.contact_loss, config.friction_estimator
     R_CF = rotation_to_axis(config.force_axis.unit())
     if R_CF is not None:
         p[P.HAS_RCF], p[P.RCF] = 1.0, R_CF.ravel()
     p[P.AL_KP], p[P.AL_KV] = align.kp, align.kv
-    p[P.AL_WMAX] = align.rate_limit(wrist_speed_limits)
+    limits = np.full(3, math.inf) if joint_speed_limits is None else np.asarray(joint_speed_limits, dtype=float)
+    p[P.AL_WMAX] = align.rate_limit(limits[-3:])
+    if align.max_rate is None and joint_speed_limits is not None:
+        p[P.AL_JLIM][: limits.size] = align.joint_speed_factor * limits
     p[P.FF] = float(align.feedforward)
     p[P.FF_COEF] = normal_filter_coefficients(align.feedforward_bandwidth, period)
     p[P.FF_MAX], p[P.FF_VHALF] = align.max_feedforward_rate, align.feedforward_half_speed
