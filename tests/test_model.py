@@ -325,10 +325,9 @@ def test_total_mass(robot):
 
 
 @pytest.mark.parametrize("name", ["table_tool_hybrid", "arms/ur5_table"])
-def test_relaxation_time_reaches_the_ball_and_the_surface(name):
+def test_relaxation_time_reaches_the_ball_and_the_surface_only_when_set(name):
     """ball.relaxation_time and a surface material's become SAP's "material/relaxation_time" property of the
-    ball and the surface geometry: by default 2 ms on the ball and 0 on the surface; set, the values given;
-    null, no property (Drake's default then applies)."""
+    ball and the surface geometry; unset, neither geometry has one (Drake's default then applies)."""
     from drake_hfp.scenario.loading import load_scenario
     from drake_hfp.station import build_diagram
 
@@ -342,38 +341,12 @@ def test_relaxation_time_reaches_the_ball_and_the_surface(name):
                 found[inspector.GetName(gid)] = props.GetPropertyOrDefault("material", "relaxation_time", None)
         return found
 
-    def ball_and_surface(found):
-        (ball,) = [key for key in found if key.endswith("::ball")]
-        return found[ball], found["surface_0_collision"]
-
-    assert ball_and_surface(taus([])) == (0.002, 0.0)
-    given = taus(["ball.relaxation_time=0.003", "surfaces[0].material.relaxation_time=0.001"])
-    assert ball_and_surface(given) == (0.003, 0.001)
-    unset = taus(["ball.relaxation_time=null", "surfaces[0].material.relaxation_time=null"])
+    unset = taus([])
     assert set(unset.values()) == {None}, unset
-
-
-def test_the_puma_model_file_carries_the_default_ball_relaxation_time():
-    """The model file (what add_puma560(ball=None) parses) and the default ToolBallConfig agree."""
-    from pydrake.geometry import SceneGraph
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from drake_hfp.robots.puma560.model import ToolBallConfig, add_puma560
-
-    def ball_tau(ball):
-        plant = MultibodyPlant(0.001)
-        scene_graph = SceneGraph()
-        plant.RegisterAsSourceForSceneGraph(scene_graph)
-        add_puma560(plant, ball=ball)
-        inspector = scene_graph.model_inspector()
-        (gid,) = [
-            g
-            for g in inspector.GetAllGeometryIds()
-            if inspector.GetName(g).endswith("::ball") and inspector.GetProximityProperties(g) is not None
-        ]
-        return inspector.GetProximityProperties(gid).GetPropertyOrDefault("material", "relaxation_time", None)
-
-    assert ball_tau(None) == ball_tau(ToolBallConfig()) == ToolBallConfig().relaxation_time
+    given = taus(["ball.relaxation_time=0.003", "surfaces[0].material.relaxation_time=0.002"])
+    ball = [name for name in given if name.endswith("::ball")]
+    assert len(ball) == 1 and given[ball[0]] == 0.003, given
+    assert given["surface_0_collision"] == 0.002
 
 
 def test_a_negative_relaxation_time_names_its_field():

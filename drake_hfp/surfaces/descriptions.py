@@ -107,9 +107,8 @@ class SurfaceMaterial:
     resolution_hint: float = 0.01
 
     # SAP's linear dissipation: the relaxation time of this material, s (>= 0;
-    # Drake adds the ball's to it for the pair). The default 0 leaves the
-    # damping to the compliant ball; None = Drake's default (0.1 s).
-    relaxation_time: float | None = 0.0
+    # Drake adds the ball's to it for the pair); None = Drake's default (0.1 s).
+    relaxation_time: float | None = None
 
     # Visual colour, RGBA in [0, 1].
     rgba: list[float] = dataclasses.field(default_factory=_grey)

@@ -60,10 +60,9 @@ class ToolBallConfig:
     # Coulomb friction of the ball (static = dynamic, >= 0); 0 = roller ball.
     friction: float = 0.0
     # SAP's linear dissipation: the relaxation time τ of the ball's material, s (>= 0; Drake adds the
-    # surface's to it for the pair, and gives c = τ k). The default is the Hunt–Crossley dissipation at the
-    # working sink, τ = d x₀ = 1 s/m × 1.8 mm at 10 N; None = Drake's default (0.1 s). The other discrete
+    # surface's to it for the pair, and gives c = τ k); None = Drake's default (0.1 s). The other discrete
     # approximations (tamsi, similar, lagged) read hunt_crossley_dissipation instead (docs/contact_physics.md).
-    relaxation_time: float | None = 0.002
+    relaxation_time: float | None = None
 
     def validate(self) -> None:
         """Raises ValueError naming the field when a value is out of range."""
@@ -93,9 +92,6 @@ def _sdf_with_ball(ball: ToolBallConfig) -> str:
     }
     for tag, value in values.items():
         props.find(f"drake:{tag}", ns).text = repr(float(value))
-    relaxation = props.find("drake:relaxation_time", ns)
-    if relaxation is not None:
-        props.remove(relaxation)
     if ball.relaxation_time is not None:
         ET.SubElement(props, f"{{{ns['drake']}}}relaxation_time").text = repr(float(ball.relaxation_time))
     ET.register_namespace("drake", ns["drake"])
