@@ -54,7 +54,7 @@ from drake_hfp.systems.sources.force_profile import ForceProfileSource
 from drake_hfp.systems.sources.trajectory_source import TaskSpaceTrajectorySource
 from drake_hfp.trajectories.trajectory import TaskTrajectory
 
-__all__ = ["Station", "build_station", "build_diagram", "make_controller", "CONTROLLERS"]
+__all__ = ["Station", "build_station", "build_diagram", "make_controller", "controller_config", "CONTROLLERS"]
 
 CONTROLLERS = {
     JointComputedTorqueConfig: JointComputedTorque,
@@ -108,6 +108,21 @@ def make_controller(config, model: ControllerModel):
     return CONTROLLERS[type(config)](model, config)
 
 
+def controller_config(scenario: Scenario):
+    """The scenario's controller config, a wrench normal's null ball fields filled from the scenario's ball."""
+    config = scenario.controller
+    normal = getattr(config, "wrench_normal", None)
+    if normal is None:
+        return config
+    ball = scenario.ball
+    filled = dataclasses.replace(
+        normal,
+        ball_radius=ball.radius if normal.ball_radius is None else normal.ball_radius,
+        ball_modulus=ball.hydroelastic_modulus if normal.ball_modulus is None else normal.ball_modulus,
+    )
+    return dataclasses.replace(config, wrench_normal=filled)
+
+
 def sensor_config(scenario: Scenario) -> ForceTorqueSensorConfig:
     """The sensor's options with its noise seed drawn from (scenario.seed, sensor.seed)."""
     seed = int(np.random.SeedSequence([scenario.seed, scenario.sensor.seed]).generate_state(1)[0])
@@ -157,7 +172,7 @@ def build_station(scenario: Scenario, plan: RunPlan, *, meshcat: Meshcat | None 
     model = ControllerModel(
         plan.X_ST, scenario.controller_model, robot=scenario.robot, source_dir=scenario_folder(scenario), q_nominal=q0
     )
-    controller = builder.AddNamedSystem("controller", make_controller(scenario.controller, model))
+    controller = builder.AddNamedSystem("controller", make_controller(controller_config(scenario), model))
     sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(plant, robot, sensor_config(scenario)))
     force = builder.AddNamedSystem("force_profile", ForceProfileSource(scenario.force, horizon=scenario.duration + 1.0))
     source = builder.AddNamedSystem("trajectory", TaskSpaceTrajectorySource(trajectory))

@@ -83,8 +83,9 @@ def update_normal_estimate(p, x, f, f_n, weight, tan_cone, R_TF, reset) -> None:
 
 @numba.njit(cache=True)
 def _alignment_force(p, x, f, R_TF) -> np.ndarray:
-    """The force the alignment turns tool z against: f, or |f| along the normal estimate once friction is believed."""
-    if p[P.EST] <= 0.0 or friction_belief(x[X.FRICTION], p[P.EST_MIN]) <= 0.0:
+    """The force the alignment turns tool z against: f, or |f| along the normal estimate with the wrench
+    normal or once friction is believed."""
+    if p[P.WN] <= 0.0 and (p[P.EST] <= 0.0 or friction_belief(x[X.FRICTION], p[P.EST_MIN]) <= 0.0):
         return f
     n = x[X.NORMAL_ESTIMATE]
     if n[0] == 0.0 and n[1] == 0.0 and n[2] == 0.0:
@@ -108,7 +109,7 @@ def alignment_nu(p, x, w, f, R_TF, dt, reset, qdot, nu) -> None:
     e_align = alignment_error(_alignment_force(p, x, f, R_TF), p[P.LOSS_F])
     r0, r1 = 0.0, 0.0
     if p[P.FF] > 0.0:
-        r0, r1 = _alignment_feedforward(p, x, w, R_TF, dt, reset)
+        r0, r1 = _alignment_feedforward(p, x, w, f, R_TF, dt, reset)
     kp, kv = p[P.AL_KP], p[P.AL_KV]
     nu[3] = kp * e_align[0] + kv * (r0 - hdot[3])
     nu[4] = kp * e_align[1] + kv * (r1 - hdot[4])
@@ -182,10 +183,11 @@ def _tilt_rate_governor(w_max, kv, hdot, nu) -> None:
 
 
 @numba.njit(cache=True)
-def _alignment_feedforward(p, x, w, R_TF, dt, reset) -> tuple[float, float]:
+def _alignment_feedforward(p, x, w, f, R_TF, dt, reset) -> tuple[float, float]:
     """ω_ff = w_v w_f ω_n (x, y in F): the alignment feed-forward (beyond §4.3, docs/surface_following.md).
 
-    ω_n is the rate of the *sensed* force direction (:func:`_normal_feedforward`), weighted by the sliding
+    ω_n is the rate of the *sensed* force direction, or with the wrench normal of f, the force along it
+    (:func:`_normal_feedforward`), weighted by the sliding
     speed w_v = |v|⁴/(|v|⁴ + v½⁴) and by the force w_f (a smooth step from the loss threshold to
     ``feedforward_full_force``, :func:`~drake_hfp.control.surface.force_weight`); with the friction
     estimate on, its roll part about the sliding direction is scaled by
@@ -201,8 +203,8 @@ def _alignment_feedforward(p, x, w, R_TF, dt, reset) -> tuple[float, float]:
         / (v2 * v2 + vh2 * vh2)
         * force_weight(math.sqrt(sensed[0] ** 2 + sensed[1] ** 2 + sensed[2] ** 2), p[P.LOSS_F], p[P.FF_FULL])
     )
-    rate = _normal_feedforward(p, x, sensed, R_TF, dt, reset) * weight
-    if p[P.EST] > 0.0:
+    rate = _normal_feedforward(p, x, f if p[P.WN] > 0.0 else sensed, R_TF, dt, reset) * weight
+    if p[P.EST] > 0.0 and p[P.WN] <= 0.0:
         rate = scaled_roll(
             rate, hdot[0], hdot[1], v2, roll_keep(math.sqrt(v2), _roll_friction(p, x), p[P.AL_KV], p[P.EST_R])
         )

@@ -13,6 +13,7 @@ from drake_hfp.control.alignment import alignment_error
 from drake_hfp.control.hybrid import CONTACT, LOST, count_impacts
 from drake_hfp.control.linalg import mul3, mul3t
 from drake_hfp.control.vectors import P, U, W, X
+from drake_hfp.control.wrench_normal import inertial_moment_into
 
 __all__ = [
     "filter_coefficient",
@@ -201,13 +202,18 @@ def contact_evidence(p, x, wrench, dt, restart) -> float:
 
 @numba.njit(cache=True)
 def record_inertial_force(p, x, hdot, nu, dt) -> None:
-    """Shifts the inertial-force history and records m a_cm for this update's ν (in F)."""
+    """Shifts the inertial-force history and records m a_cm for this update's ν (in F); with the wrench
+    normal on, the inertial moment about C too (:func:`~drake_hfp.control.wrench_normal.inertial_moment_into`)."""
     if dt <= 0:
         return
-    inertial = x[X.INERTIAL]
+    inertial, moment = x[X.INERTIAL], x[X.INERTIAL_MOMENT]
     for i in range(3):
         inertial[i] = inertial[3 + i]
+        moment[i] = moment[3 + i]
     inertial_force_into(p[P.LOAD_M], p[P.LOAD_R], hdot[:3], hdot[3:], nu[:3], nu[3:], inertial[3:])
+    if p[P.WN] > 0.0:
+        inertia = p[P.LOAD_I].reshape((3, 3))
+        inertial_moment_into(inertial[3:], p[P.LOAD_R], inertia, hdot[3:], nu[3:], moment[3:])
 
 
 @numba.njit(cache=True)

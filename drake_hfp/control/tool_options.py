@@ -17,6 +17,10 @@ surface-following and feed-forward options of
   force unchanged), and at rest, where the direction of static friction is
   unknown, keeps the last normal estimate as long as the sensed force lies
   within the friction cone atan μ̂ around it (:func:`normal_within_cone`).
+* :class:`WrenchNormalConfig` — the surface normal from the whole wrench: the moment about the ball's
+  centre is ρ d × f whatever the friction, so the push direction d is read from (f, τ) at rest and while
+  sliding alike (:mod:`drake_hfp.control.wrench_normal`, docs/wrench_normal.md). It takes the friction
+  estimate's place when on.
 * :class:`ForceAxisConfig` / :func:`rotation_to_axis` — the force-controlled
   axis as a fixed direction d in the tool frame (default tool z). The hybrid
   law is evaluated in the frame F = C·R_CF with z_F = d: force along d,
@@ -42,6 +46,7 @@ from drake_hfp.control.config import TOOL_HYBRID
 
 __all__ = [
     "FrictionEstimatorConfig",
+    "WrenchNormalConfig",
     "ForceAxisConfig",
     "rotation_to_axis",
     "force_axis_of",
@@ -97,6 +102,57 @@ class FrictionEstimatorConfig:
             raise ValueError(f"contact_radius must be >= 0 m; got {self.contact_radius}")
         if not 0 < self.max_velocity_tilt_deg <= 90:
             raise ValueError(f"max_velocity_tilt_deg must be in (0, 90]; got {self.max_velocity_tilt_deg}")
+
+
+@dataclasses.dataclass
+class WrenchNormalConfig:
+    """The push direction from the whole wrench: the force leaned by the moment's lever (docs/wrench_normal.md)."""
+
+    # Read the normal from the force and the moment for the alignment, its feed-forward and the force loop
+    # (the friction estimate is then not used).
+    enabled: bool = False
+    # The ball's radius, m (> 0); null: the scenario's ball (ball.radius; without a scenario, the model's 1 cm).
+    ball_radius: float | None = None
+    # The ball's hydroelastic modulus, Pa (>= 0; 0: rigid, no sink); null: the scenario's ball.
+    ball_modulus: float | None = None
+    # The lean is faded in with the force, from the contact-loss threshold to this |f|, N (> 0).
+    full_force: float = 2.0
+    # A sample is dropped as the predicted inertial moment reaches this share of ρ |f| (the moment of a 90°
+    # lean), (0, 1]; the normal is held meanwhile.
+    max_inertial_share: float = 0.25
+    # The lean is faded in over this time after the impact switch, s (>= 0).
+    settle_time: float = 0.05
+    # Largest lean believed, ° (0, 90): the widest friction cone; a larger moment is clipped to it.
+    max_lean_deg: float = 45.0
+    # Time constant of the held normal's filter, s (>= 0; 0: each trusted sample in full).
+    filter_time: float = 0.01
+    # Averaging time of the lever's refinement while sliding, s (> 0).
+    lever_time: float = 0.5
+    # Sliding speed at which a sample counts half for the lever, m/s (> 0).
+    lever_half_speed: float = 0.005
+    # The prior lever's weight, as a sliding speed times the sine of a lean, m/s (> 0): (5 mm/s × sin 5°) by
+    # default, so a slide at cm/s with friction takes over from r − δ within the averaging time.
+    lever_prior: float = 0.0005
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> None:
+        """Raises ValueError naming the field when a value is out of range."""
+        if self.ball_radius is not None and not (math.isfinite(self.ball_radius) and self.ball_radius > 0):
+            raise ValueError(f"ball_radius must be > 0 m (or null: the scenario's ball); got {self.ball_radius}")
+        if self.ball_modulus is not None and not (math.isfinite(self.ball_modulus) and self.ball_modulus >= 0):
+            raise ValueError(f"ball_modulus must be >= 0 Pa (or null: the scenario's ball); got {self.ball_modulus}")
+        require_positive(self, ("full_force",))
+        if not 0 < self.max_inertial_share <= 1:
+            raise ValueError(f"max_inertial_share must be in (0, 1]; got {self.max_inertial_share}")
+        if not self.settle_time >= 0:
+            raise ValueError(f"settle_time must be >= 0 s; got {self.settle_time}")
+        if not 0 < self.max_lean_deg < 90:
+            raise ValueError(f"max_lean_deg must be in (0, 90); got {self.max_lean_deg}")
+        if not self.filter_time >= 0:
+            raise ValueError(f"filter_time must be >= 0 s; got {self.filter_time}")
+        require_positive(self, ("lever_time", "lever_half_speed", "lever_prior"))
 
 
 @dataclasses.dataclass

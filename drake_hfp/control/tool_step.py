@@ -52,12 +52,21 @@ from drake_hfp.control.hybrid import (
     impact_switch,
 )
 from drake_hfp.control.joint_task_step import joint_acceleration, joint_state, torque_out
-from drake_hfp.control.linalg import mul3t, rotate_pairs_into
+from drake_hfp.control.linalg import mul3, mul3t, rotate_pairs_into
 from drake_hfp.control.surface import (
     follow_surface,
     projected_rate_damping,
 )
 from drake_hfp.control.vectors import P, U, W, X
+from drake_hfp.control.wrench_normal import (
+    contact_lever,
+    lean_gate,
+    lean_into,
+    lever_sample,
+    push_direction_into,
+    refined_lever,
+    update_held_normal,
+)
 from drake_hfp.kernel.kinematics import frame_kinematics_views, update_kinematics_views
 from drake_hfp.kernel.model import data_views, model_views
 from drake_hfp.math.frames import rotation_vector_into, twist_angle_z
@@ -201,7 +210,7 @@ def _tool_hybrid_nu(p, u, x, w, R_TC, p_TC, n, nu) -> None:
         _approach_speed_limit_nu(p, w, nu)
     if x[X.MODE] != FREE:
         switched = update_contact_loss(p, x, evidence, p_TC, R_TF, dt) or switched
-        f = _controlled_force(p, x, w, R_TF, dt, switched)
+        f = _controlled_force(p, x, w, R_TF, t, dt, switched)
         _contact_nu(p, u, x, w, f, R_TF, n, nu, not switched)
         weak_force_nu(p, u, x, w, evidence, p_TC, R_TF, nu)
     if dt > 0:
@@ -263,8 +272,9 @@ def _approach_speed_limit_nu(p, w, nu) -> None:
 
 
 @numba.njit(cache=True)
-def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
-    """The force the alignment and the force loop use: sensed, or its normal-force estimate (friction).
+def _controlled_force(p, x, w, R_TF, t, dt, reset) -> np.ndarray:
+    """The force the alignment and the force loop use: sensed, its part along the wrench normal
+    (:func:`_wrench_normal_force`, with ``p[P.WN]``), or its normal-force estimate (friction).
 
     μ̂ is learned while the contact point slips tangent to the normal estimate (a tool turning about the
     ball centre counts, an approach does not). Once it is believed
@@ -275,6 +285,8 @@ def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
     Below the belief the sensed force is used as it is (a frictionless surface: nothing removed).
     """
     wrench, hdot = w[W.WRENCH], w[W.V]
+    if p[P.WN] > 0.0:
+        return _wrench_normal_force(p, x, w, R_TF, t, dt, reset)
     if p[P.EST] <= 0.0:
         return wrench[:3].copy()
     f = wrench[:3]
@@ -292,6 +304,64 @@ def _controlled_force(p, x, w, R_TF, dt, reset) -> np.ndarray:
         f_n = normal_force_estimate(f, v, belief, p[P.EST_MU])
         update_normal_estimate(p, x, f, f_n, sliding, x[X.FRICTION] * belief, R_TF, reset)
     return normal_force_estimate(f, v, weight * belief, p[P.EST_MU])
+
+
+@numba.njit(cache=True)
+def _wrench_normal_force(p, x, w, R_TF, t, dt, reset) -> np.ndarray:
+    """f_c = min(f_env · d, 0) d: the contact force's part along the push direction d read from the whole wrench.
+
+    The environment's wrench is the sensed one plus the tool's predicted inertial force and moment
+    (``x[X.INERTIAL]``, ``x[X.INERTIAL_MOMENT]``, of the update whose torque the reading was taken under).
+    This sample's push direction is −f̂_env leaned by the moment's λ
+    (:func:`~drake_hfp.control.wrench_normal.lean_into`, on the lever ρ₀ = r − δ of
+    :func:`~drake_hfp.control.wrench_normal.contact_lever` refined while sliding, :func:`_refine_lever`);
+    the held normal d (in T, ``x[X.NORMAL_ESTIMATE]``) moves toward it as far as the sample's gate
+    (:func:`~drake_hfp.control.wrench_normal.lean_gate`: the force, the inertial share of the moment, the
+    time since the switch over ``WN_SETTLE``; :func:`~drake_hfp.control.wrench_normal.update_held_normal`).
+    The switch and a regain restart it at −f̂_env. d is the normal the contact point's velocity and the
+    feed-forward read. The force loop regulates f_env's part along d, the contact force estimate's (the
+    tool's inertia read by the sensor is not a push: right after an impact it can point into the surface,
+    and then f_c = 0). Under the loss threshold the sensed force as it is.
+    """
+    wrench = w[W.WRENCH]
+    inertial, moment = x[X.INERTIAL], x[X.INERTIAL_MOMENT]
+    f_env, tau_env, lean, d = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for i in range(3):
+        f_env[i] = wrench[i] + inertial[i]
+        tau_env[i] = wrench[3 + i] + moment[i]
+    norm = math.sqrt(f_env[0] ** 2 + f_env[1] ** 2 + f_env[2] ** 2)
+    if norm < p[P.LOSS_F]:
+        return wrench[:3].copy()
+    rho0 = contact_lever(p[P.WN_R], p[P.WN_E], norm)
+    rho = refined_lever(rho0, x[X.LEVER], p[P.WN_PRIOR], p[P.WN_R])
+    lean_into(f_env, tau_env, rho, lean)
+    ramp = (t - x[X.T_SWITCH]) / p[P.WN_SETTLE] if p[P.WN_SETTLE] > 0.0 else 1.0
+    inertial_moment = math.sqrt(moment[0] ** 2 + moment[1] ** 2 + moment[2] ** 2)
+    gate = lean_gate(norm, p[P.LOSS_F], p[P.WN_FULL], inertial_moment, rho * norm, p[P.WN_SHARE], ramp)
+    push_direction_into(f_env, lean, 1.0, p[P.WN_MAXSIN], d)
+    held = x[X.NORMAL_ESTIMATE]
+    if reset or (held[0] == 0.0 and held[1] == 0.0 and held[2] == 0.0):
+        mul3(R_TF, -f_env / norm, held)
+    elif dt > 0:
+        update_held_normal(held, mul3(R_TF, d, np.empty(3)), gate * p[P.WN_ALPHA])
+        _refine_lever(p, x, w[W.V][:3], f_env, tau_env, rho0, gate)
+    mul3t(R_TF, held, d)
+    along = min(f_env[0] * d[0] + f_env[1] * d[1] + f_env[2] * d[2], 0.0)
+    return along * d
+
+
+@numba.njit(cache=True)
+def _refine_lever(p, x, v, f_env, tau_env, rho0, gate) -> None:
+    """The lever's sliding sums (``x[X.LEVER]``) one period on: averaged with the weight w = |v|²/(|v|² + v½²)
+    of the ball centre's speed, so they hold at rest (:func:`~drake_hfp.control.wrench_normal.lever_sample`)."""
+    if x[X.MODE] != CONTACT:
+        return
+    speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    weight = p[P.WN_BETA] * speed2 / (speed2 + p[P.WN_VHALF] ** 2)
+    e, b = lever_sample(v, f_env, tau_env, rho0)
+    sums = x[X.LEVER]
+    sums[0] += weight * (gate * e * b - sums[0])
+    sums[1] += weight * (gate * b * b - sums[1])
 
 
 @numba.njit(cache=True)

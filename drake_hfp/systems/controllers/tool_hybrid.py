@@ -14,11 +14,12 @@ from drake_hfp.control.model import ControllerModel
 from drake_hfp.control.params import base_params, hybrid_params
 from drake_hfp.control.surface import normal_filter_coefficients
 from drake_hfp.control.surface_config import SurfaceFollowingConfig
-from drake_hfp.control.tool_load import tool_load
+from drake_hfp.control.tool_load import tool_inertia, tool_load
 from drake_hfp.control.tool_options import (
     ApproachConfig,
     ForceAxisConfig,
     FrictionEstimatorConfig,
+    WrenchNormalConfig,
     approach_speed,
     rotation_to_axis,
 )
@@ -181,6 +182,8 @@ class ToolHybridConfig:
     # Beyond the thesis (drake_hfp.control.tool_options): the normal-force estimate while sliding
     # with friction (on by default; it removes nothing on a frictionless surface),
     friction_estimator: FrictionEstimatorConfig = dataclasses.field(default_factory=FrictionEstimatorConfig)
+    # the normal read from the whole wrench (the force leaned by the moment; in the estimate's place when on),
+    wrench_normal: WrenchNormalConfig = dataclasses.field(default_factory=WrenchNormalConfig)
     # and, off by default, the force-controlled axis in the tool frame (default tool z),
     force_axis: ForceAxisConfig = dataclasses.field(default_factory=ForceAxisConfig)
     # and the soft contact transition (speed-limited approach, impedance phase).
@@ -253,6 +256,7 @@ class ToolHybrid(ToolComputedTorque):
         params = hybrid_params(base_params(model.effort_limits), config)
         set_tool_hybrid_params(params, config, period, speed, model.robot.velocity_limits())
         set_contact_loss_params(params, config, model, period)
+        set_wrench_normal_params(params, config, model, period)
         self._build(model, config.position, period, params=params, declare=declare_mode_ports, **HYBRID_STATE)
         self.hybrid_config = config
         self.approach_speed = speed
@@ -307,3 +311,29 @@ def set_contact_loss_params(p: np.ndarray, config: ToolHybridConfig, model: Cont
         R_CF = rotation_to_axis(config.force_axis.unit())
         p[P.LOAD_M] = mass
         p[P.LOAD_R] = r_C if R_CF is None else R_CF.T @ r_C
+
+
+def set_wrench_normal_params(p: np.ndarray, config: ToolHybridConfig, model: ControllerModel, period: float) -> None:
+    """The wrench normal's parameters (``P.WN`` ...): the ball (null fields: the model file's ball), the
+    gates, and the tool's rotational inertia about its centre of mass in F
+    (:func:`~drake_hfp.control.tool_load.tool_inertia`, the moment's inertial part; its mass and centre
+    are the loss test's: ``contact_loss.inertia_compensation`` false takes the sensed wrench as the
+    contact's, force and moment)."""
+    from drake_hfp.robots.puma560.model import ToolBallConfig
+
+    normal = config.wrench_normal
+    if not normal.enabled:
+        return
+    ball = ToolBallConfig()
+    p[P.WN] = 1.0
+    p[P.WN_R] = normal.ball_radius if normal.ball_radius is not None else ball.radius
+    p[P.WN_E] = normal.ball_modulus if normal.ball_modulus is not None else ball.hydroelastic_modulus
+    p[P.WN_FULL], p[P.WN_SHARE] = normal.full_force, normal.max_inertial_share
+    p[P.WN_SETTLE], p[P.WN_MAXSIN] = normal.settle_time, math.sin(math.radians(normal.max_lean_deg))
+    p[P.WN_ALPHA] = filter_coefficient(normal.filter_time, period)
+    p[P.WN_BETA] = filter_coefficient(normal.lever_time, period)
+    p[P.WN_PRIOR], p[P.WN_VHALF] = normal.lever_prior**2, normal.lever_half_speed
+    if config.contact_loss.inertia_compensation:
+        inertia = tool_inertia(model)
+        R_CF = rotation_to_axis(config.force_axis.unit())
+        p[P.LOAD_I] = (inertia if R_CF is None else R_CF.T @ inertia @ R_CF).ravel()
