@@ -24,6 +24,7 @@ __all__ = [
     "update_contact_loss",
     "contact_evidence",
     "record_inertial_force",
+    "measure_inertia",
     "weak_force_nu",
 ]
 
@@ -202,18 +203,34 @@ def contact_evidence(p, x, wrench, dt, restart) -> float:
 
 @numba.njit(cache=True)
 def record_inertial_force(p, x, hdot, nu, dt) -> None:
-    """Shifts the inertial-force history and records m a_cm for this update's ν (in F); with the wrench
-    normal on, the inertial moment about C too (:func:`~drake_hfp.control.wrench_normal.inertial_moment_into`)."""
+    """Shifts the inertial-force history and records m a_cm for this update's ν (in F)."""
     if dt <= 0:
         return
-    inertial, moment = x[X.INERTIAL], x[X.INERTIAL_MOMENT]
+    inertial = x[X.INERTIAL]
     for i in range(3):
         inertial[i] = inertial[3 + i]
-        moment[i] = moment[3 + i]
     inertial_force_into(p[P.LOAD_M], p[P.LOAD_R], hdot[:3], hdot[3:], nu[:3], nu[3:], inertial[3:])
-    if p[P.WN] > 0.0:
-        inertia = p[P.LOAD_I].reshape((3, 3))
-        inertial_moment_into(inertial[3:], p[P.LOAD_R], inertia, hdot[3:], nu[3:], moment[3:])
+
+
+@numba.njit(cache=True)
+def measure_inertia(p, x, hdot, dt) -> None:
+    """The tool's inertial force m a_cm and moment about C (``x[X.MEASURED_INERTIA]``, in F) from its measured
+    acceleration: the change of the twist ḣ since the last update over the period (the derivative of its
+    tool-frame components, as ν), :func:`inertial_force_into` and
+    :func:`~drake_hfp.control.wrench_normal.inertial_moment_into`. The wrench normal's correction: a tool
+    held by static friction does not do the acceleration it is commanded, so the prediction from ν would
+    put a moment on the reading that is not there. 0 at the first update."""
+    prev, out = x[X.HDOT_PREV], x[X.MEASURED_INERTIA]
+    if dt <= 0:
+        return
+    if not (prev[0] == 0.0 and prev[1] == 0.0 and prev[2] == 0.0 and prev[3] == 0.0 and prev[4] == 0.0):
+        accel = np.empty(6)
+        for i in range(6):
+            accel[i] = (hdot[i] - prev[i]) / dt
+        inertial_force_into(p[P.LOAD_M], p[P.LOAD_R], hdot[:3], hdot[3:], accel[:3], accel[3:], out[:3])
+        inertial_moment_into(out[:3], p[P.LOAD_R], p[P.LOAD_I].reshape((3, 3)), hdot[3:], accel[3:], out[3:])
+    for i in range(6):
+        prev[i] = hdot[i]
 
 
 @numba.njit(cache=True)

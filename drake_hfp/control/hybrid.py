@@ -46,7 +46,12 @@ HYBRID_STATE_LAYOUT = Layout(
         ("NORMAL_RATE", 3, "its rate ḋ_f in T, 1/s"),
         ("F_CONTACT", 3, "low-passed contact-force estimate (sensed + tool inertia) in F, N (loss test)"),
         ("INERTIAL", 6, "the tool's predicted inertial force m a_cm in F of the last two updates (newest last), N"),
-        ("INERTIAL_MOMENT", 6, "its predicted inertial moment about C in F, of the same two updates, N·m"),
+        (
+            "MEASURED_INERTIA",
+            6,
+            "the tool's inertial force m a_cm and moment about C in F from its measured acceleration, N, N·m",
+        ),
+        ("HDOT_PREV", 6, "the tool's twist ḣ in F at the last update (its measured acceleration)"),
         ("LEVER", 2, "wrench normal: the lever's sliding sums ⟨g e B⟩, ⟨g B²⟩ (e = A − ρ₀ B, n · v = 0)"),
         ("LOSS_P", 3, "tool position p_TC at the declared loss, in T, m (the search's origin)"),
         ("LOSS_AXIS", 3, "force axis in T at the declared loss (the search's direction)"),

@@ -32,6 +32,7 @@ import numpy as np
 from drake_hfp.control.alignment import Z_AXIS, alignment_nu, contact_direction, update_normal_estimate
 from drake_hfp.control.contact_loss import (
     contact_evidence,
+    measure_inertia,
     record_inertial_force,
     update_contact_loss,
     weak_force_nu,
@@ -310,8 +311,8 @@ def _controlled_force(p, x, w, R_TF, t, dt, reset) -> np.ndarray:
 def _wrench_normal_force(p, x, w, R_TF, t, dt, reset) -> np.ndarray:
     """f_c = min(f_env · d, 0) d: the contact force's part along the push direction d read from the whole wrench.
 
-    The environment's wrench is the sensed one plus the tool's predicted inertial force and moment
-    (``x[X.INERTIAL]``, ``x[X.INERTIAL_MOMENT]``, of the update whose torque the reading was taken under).
+    The environment's wrench is the sensed one plus the tool's inertial force and moment from its measured
+    acceleration (:func:`~drake_hfp.control.contact_loss.measure_inertia`).
     This sample's push direction is −f̂_env leaned by the moment's λ
     (:func:`~drake_hfp.control.wrench_normal.lean_into`, on the lever ρ₀ = r − δ of
     :func:`~drake_hfp.control.wrench_normal.contact_lever` refined while sliding, :func:`_refine_lever`);
@@ -324,10 +325,12 @@ def _wrench_normal_force(p, x, w, R_TF, t, dt, reset) -> np.ndarray:
     and then f_c = 0). Under the loss threshold the sensed force as it is.
     """
     wrench = w[W.WRENCH]
-    inertial, moment = x[X.INERTIAL], x[X.INERTIAL_MOMENT]
+    measure_inertia(p, x, w[W.V], dt)
+    inertia = x[X.MEASURED_INERTIA]
+    moment = inertia[3:]
     f_env, tau_env, lean, d = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for i in range(3):
-        f_env[i] = wrench[i] + inertial[i]
+        f_env[i] = wrench[i] + inertia[i]
         tau_env[i] = wrench[3 + i] + moment[i]
     norm = math.sqrt(f_env[0] ** 2 + f_env[1] ** 2 + f_env[2] ** 2)
     if norm < p[P.LOSS_F]:
@@ -344,20 +347,26 @@ def _wrench_normal_force(p, x, w, R_TF, t, dt, reset) -> np.ndarray:
         mul3(R_TF, -f_env / norm, held)
     elif dt > 0:
         update_held_normal(held, mul3(R_TF, d, np.empty(3)), gate * p[P.WN_ALPHA])
-        _refine_lever(p, x, w[W.V][:3], f_env, tau_env, rho0, gate)
+        _refine_lever(p, x, w[W.V][:3], f_env, tau_env, rho0, gate, d)
     mul3t(R_TF, held, d)
     along = min(f_env[0] * d[0] + f_env[1] * d[1] + f_env[2] * d[2], 0.0)
     return along * d
 
 
+#: The lever's samples: the ball centre's velocity at most this far out of the plane normal to the push, °.
+LEVER_TILT_DEG = 30.0
+
+
 @numba.njit(cache=True)
-def _refine_lever(p, x, v, f_env, tau_env, rho0, gate) -> None:
-    """The lever's sliding sums (``x[X.LEVER]``) one period on: averaged with the weight w = |v|²/(|v|² + v½²)
-    of the ball centre's speed, so they hold at rest (:func:`~drake_hfp.control.wrench_normal.lever_sample`)."""
+def _refine_lever(p, x, v, f_env, tau_env, rho0, gate, d) -> None:
+    """The lever's sliding sums (``x[X.LEVER]``) one period on: averaged with the sliding weight of the ball
+    centre's velocity v across this sample's push direction d (:func:`~drake_hfp.control.friction.sliding_weight`:
+    the speed weight |v|²/(|v|² + v½²) times the tangency ramp, full within 15° of the plane normal to d,
+    none past 30°), so the sums hold at rest and an approach or an impact (v along d) is no sample
+    (:func:`~drake_hfp.control.wrench_normal.lever_sample`)."""
     if x[X.MODE] != CONTACT:
         return
-    speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
-    weight = p[P.WN_BETA] * speed2 / (speed2 + p[P.WN_VHALF] ** 2)
+    weight = p[P.WN_BETA] * sliding_weight(v, d, p[P.WN_VHALF], LEVER_TILT_DEG)
     e, b = lever_sample(v, f_env, tau_env, rho0)
     sums = x[X.LEVER]
     sums[0] += weight * (gate * e * b - sums[0])
