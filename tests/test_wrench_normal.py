@@ -115,6 +115,7 @@ def test_the_lever_sample_solves_n_dot_v_zero():
         e, b = lever_sample(v, f, tau, rho0)
         sums += [e * b, b * b]
     assert refined_lever(rho0, sums / 50, 0.0, 0.01) == pytest.approx(rho_true, rel=0.02)
+    assert refined_lever(rho0, np.array([-1.0, 1.0]), 0.0, 0.01) == pytest.approx(2 * rho0 - 0.01)  # the clip
     assert refined_lever(rho0, np.zeros(2), 1e-7, 0.01) == rho0  # nothing slid: the prior
 
 
@@ -193,3 +194,28 @@ def test_tool_hybrid_turns_tool_z_to_the_wrench_normal_not_the_leaned_force(ref)
     assert along == pytest.approx(10.0)
     # f_c = (f · d) d: the loop's push −f_c,z = (−f · d) d_z
     assert h_dd[2] == pytest.approx(force.kpf * (10.0 - along * d[2]) + force.kif * integral, abs=1e-7)
+
+
+def test_the_measured_inertia_is_that_of_the_twist_change():
+    """measure_inertia: the first update only records ḣ; the next gives m a_cm and the moment of the
+    acceleration (ḣ_k − ḣ_{k−1}) / T, against inertial_force_into / inertial_moment_into called directly."""
+    from drake_hfp.control.contact_loss import inertial_force_into, measure_inertia
+    from drake_hfp.control.hybrid import initial_hybrid_state
+    from drake_hfp.control.vectors import P_SIZE, P, X
+
+    p = np.zeros(P_SIZE)
+    p[P.LOAD_M], p[P.LOAD_R] = 0.35, [0.001, -0.002, 0.042]
+    inertia = np.diag([1.9e-4, 1.8e-4, 1.6e-4])
+    p[P.LOAD_I] = inertia.ravel()
+    x = initial_hybrid_state()
+    h0 = np.array([0.01, -0.02, 0.003, 0.4, -0.3, 0.1])
+    h1 = h0 + np.array([0.002, 0.001, -0.0005, 0.05, 0.02, -0.01])
+    measure_inertia(p, x, h0, 0.001)
+    assert np.all(x[X.MEASURED_INERTIA] == 0.0)
+    measure_inertia(p, x, h1, 0.001)
+    accel = (h1 - h0) / 0.001
+    force, moment = np.empty(3), np.empty(3)
+    inertial_force_into(0.35, p[P.LOAD_R], h1[:3], h1[3:], accel[:3], accel[3:], force)
+    inertial_moment_into(force, p[P.LOAD_R], inertia, h1[3:], accel[3:], moment)
+    np.testing.assert_allclose(x[X.MEASURED_INERTIA], np.concatenate((force, moment)), rtol=1e-12)
+    assert np.abs(moment).max() > 1e-4  # an angular acceleration of 50 rad/s² is felt

@@ -126,7 +126,7 @@ class WrenchNormalConfig:
     max_lean_deg: float = 45.0
     # Time constant of the held normal's filter, s (>= 0; 0: each trusted sample in full).
     filter_time: float = 0.01
-    # Averaging time of the lever's refinement while sliding, s (> 0).
+    # Averaging time of the lever's refinement while sliding, s (> 0); it starts this long after the switch.
     lever_time: float = 0.5
     # Sliding speed at which a sample counts half for the lever, m/s (> 0).
     lever_half_speed: float = 0.005

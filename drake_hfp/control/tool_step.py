@@ -315,7 +315,8 @@ def _wrench_normal_force(p, x, w, R_TF, t, dt, reset) -> np.ndarray:
     acceleration (:func:`~drake_hfp.control.contact_loss.measure_inertia`).
     This sample's push direction is −f̂_env leaned by the moment's λ
     (:func:`~drake_hfp.control.wrench_normal.lean_into`, on the lever ρ₀ = r − δ of
-    :func:`~drake_hfp.control.wrench_normal.contact_lever` refined while sliding, :func:`_refine_lever`);
+    :func:`~drake_hfp.control.wrench_normal.contact_lever` refined while sliding, :func:`_refine_lever`,
+    from ``WN_LEARN`` after the switch on: not in the impact's transient);
     the held normal d (in T, ``x[X.NORMAL_ESTIMATE]``) moves toward it as far as the sample's gate
     (:func:`~drake_hfp.control.wrench_normal.lean_gate`: the force, the inertial share of the moment, the
     time since the switch over ``WN_SETTLE``; :func:`~drake_hfp.control.wrench_normal.update_held_normal`).
@@ -347,7 +348,8 @@ def _wrench_normal_force(p, x, w, R_TF, t, dt, reset) -> np.ndarray:
         mul3(R_TF, -f_env / norm, held)
     elif dt > 0:
         update_held_normal(held, mul3(R_TF, d, np.empty(3)), gate * p[P.WN_ALPHA])
-        _refine_lever(p, x, w[W.V][:3], f_env, tau_env, rho0, gate, d)
+        if t - x[X.T_SWITCH] >= p[P.WN_LEARN]:
+            _refine_lever(p, x, w[W.V][:3], f_env, tau_env, rho0, gate, d)
     mul3t(R_TF, held, d)
     along = min(f_env[0] * d[0] + f_env[1] * d[1] + f_env[2] * d[2], 0.0)
     return along * d

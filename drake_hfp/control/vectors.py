@@ -92,6 +92,7 @@ PARAMETERS = Layout(
         ("WN_BETA", 1, "wrench normal: the lever's averaging coefficient per period"),
         ("WN_PRIOR", 1, "wrench normal: the lever's prior weight, (m/s)²"),
         ("WN_VHALF", 1, "wrench normal: sliding speed of half weight for the lever, m/s"),
+        ("WN_LEARN", 1, "wrench normal: time after the switch from which the lever is learned, s"),
         ("LOAD_I", 9, "the tool's rotational inertia about its centre of mass, in F, kg m², row-major"),
         ("APP", 1, "soft transition on (approach speed limit)"),
         ("APP_SPEED", 1, "soft transition: approach speed, m/s"),

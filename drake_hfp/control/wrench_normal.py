@@ -154,9 +154,10 @@ def lever_sample(v, f, tau, rho0: float) -> tuple[float, float]:
 
 @numba.njit(cache=True)
 def refined_lever(rho0: float, sums, prior: float, radius: float) -> float:
-    """ρ = ρ₀ + ⟨e B⟩ / (P + ⟨B²⟩), clipped to [r/2, r]: the prior P weighs ρ₀ until the ball has slid."""
+    """ρ = ρ₀ + ⟨e B⟩ / (P + ⟨B²⟩), clipped to [ρ₀ − δ, r] (δ = r − ρ₀ the sink: the contact is at most twice as
+    deep as the ball's law says, and never outside the ball): the prior P weighs ρ₀ until the ball has slid."""
     rho = rho0 + sums[0] / (prior + sums[1])
-    return min(max(rho, 0.5 * radius), radius)
+    return min(max(rho, 2.0 * rho0 - radius), radius)
 
 
 @numba.njit(cache=True)

@@ -333,6 +333,7 @@ def set_wrench_normal_params(p: np.ndarray, config: ToolHybridConfig, model: Con
     p[P.WN_ALPHA] = filter_coefficient(normal.filter_time, period)
     p[P.WN_BETA] = filter_coefficient(normal.lever_time, period)
     p[P.WN_PRIOR], p[P.WN_VHALF] = normal.lever_prior**2, normal.lever_half_speed
+    p[P.WN_LEARN] = normal.lever_time
     if config.contact_loss.inertia_compensation:
         inertia = tool_inertia(model)
         R_CF = rotation_to_axis(config.force_axis.unit())
