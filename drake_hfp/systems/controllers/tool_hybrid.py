@@ -217,7 +217,9 @@ class ToolHybrid(ToolComputedTorque):
     whose z is the force axis (every 6-vector rotated by the constant R_FC,
     ν rotated back before the solve); ``friction_estimator`` replaces the
     sensed force by its normal-force estimate in the alignment and the force
-    loop (the feed-forward Jᵀf keeps the sensed wrench); ``approach`` limits
+    loop (the feed-forward Jᵀf keeps the sensed wrench); ``wrench_normal``, off
+    by default and in the estimator's place when on, reads the normal from the
+    force and the moment (docs/wrench_normal.md); ``approach`` limits
     the free-motion speed along the axis and adds the impedance phase.
     For unknown surfaces (:mod:`drake_hfp.control.surface_config`):
     ``surface_following`` replaces eq. 4.3.2's error and desired rates on
