@@ -117,7 +117,7 @@ class WrenchNormalConfig:
     ball_modulus: float | None = None
     # The lean is faded in with the force, from the contact-loss threshold to this |f|, N (> 0).
     full_force: float = 2.0
-    # A sample is dropped as the predicted inertial moment reaches this share of ρ |f| (the moment of a 90°
+    # A sample is dropped as the tool's inertial moment reaches this share of ρ |f| (the moment of a 90°
     # lean), (0, 1]; the normal is held meanwhile.
     max_inertial_share: float = 0.25
     # The lean is faded in over this time after the impact switch, s (>= 0).

@@ -9,8 +9,9 @@ IJRR 1993), so d is known from (f, τ) without knowing μ:
 * d = −√(1 − |λ|²) f̂ + λ (:func:`push_direction_into`): the push is against f, leaned by λ.
 
 Before that the wrench is corrected for the tool's own motion (the gravity-compensated sensor reads the
-environment's wrench less the inertial one): m a_cm on the force (:mod:`drake_hfp.control.contact_loss`)
-and r × m a_cm + I α + ω × I ω on the moment about C (:func:`inertial_moment_into`). The lever is the
+environment's wrench less the inertial one): m a_cm on the force and r × m a_cm + I α + ω × I ω on the
+moment about C (:func:`inertial_moment_into`), from the tool's measured acceleration
+(:func:`~drake_hfp.control.contact_loss.measure_inertia`). The lever is the
 radius less the contact's depth (:func:`contact_lever`), refined while sliding from n · v = 0 on the ball
 centre's velocity (:func:`lever_sample`, :func:`refined_lever`). The lean is trusted only as far as its
 gate (:func:`lean_gate`): by the force magnitude, by the inertial share of the moment and by the time
@@ -90,9 +91,9 @@ def lean_gate(force: float, low: float, full: float, inertial: float, lever: flo
 
     * g_f: the force, a smooth step (3s² − 2s³) from ``low`` to ``full`` N (the moment's lever noise grows
       as 1/|f|);
-    * g_i: the inertial share of the moment, c = |M_in| / (ρ |f|), the predicted inertial moment against
-      the largest a contact can make (a 90° lean): 1 − c / ``max_share``, clipped to [0, 1] (a lean read
-      through a large inertial correction carries the prediction's error);
+    * g_i: the inertial share of the moment, c = |M_in| / (ρ |f|), the tool's inertial moment against the
+      largest a contact can make (a 90° lean): 1 − c / ``max_share``, clipped to [0, 1] (a lean read
+      through a large inertial correction carries that correction's error);
     * g_t: ``ramp`` ∈ [0, 1], the time since the switch over the settling time (the impact's transient).
 
     ``lever`` is ρ |f|, N·m.
