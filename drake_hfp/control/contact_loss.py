@@ -223,7 +223,7 @@ def measure_inertia(p, x, hdot, dt) -> None:
     prev, out = x[X.HDOT_PREV], x[X.MEASURED_INERTIA]
     if dt <= 0:
         return
-    if not (prev[0] == 0.0 and prev[1] == 0.0 and prev[2] == 0.0 and prev[3] == 0.0 and prev[4] == 0.0):
+    if np.any(prev != 0.0):
         accel = np.empty(6)
         for i in range(6):
             accel[i] = (hdot[i] - prev[i]) / dt

@@ -17,6 +17,7 @@ why the loss is tested on this estimate. The pieces, used by the compiled step
 """
 
 import numpy as np
+from pydrake.multibody.tree import SpatialInertia
 
 __all__ = ["tool_load", "tool_inertia"]
 
@@ -44,16 +45,16 @@ def tool_inertia(model) -> np.ndarray:
     """I_cm: the 3×3 rotational inertia of the bodies beyond the sensor weld about their common centre of
     mass, expressed in the tool frame C, kg m² — from a controller's own model, as :func:`tool_load`.
 
-    Each body's spatial inertia is re-expressed in C and shifted to C (Drake's ``ReExpress``, ``Shift``);
-    their sum about C is shifted to the common centre r by the parallel-axis theorem, I_C − m (|r|² 1 − r rᵀ).
+    Each body's spatial inertia is re-expressed in C and shifted to C, the sum shifted to its centre of
+    mass (Drake's ``SpatialInertia`` ``ReExpress``, ``Shift`` and ``+=``).
     """
     from drake_hfp.robots.arm import bodies_beyond as _bodies_beyond
 
     plant, robot, context = model.plant, model.robot, model.context
-    inertia_C = np.zeros((3, 3))
+    total = SpatialInertia.Zero()
     for body in _bodies_beyond(plant, robot.ft_sensor_weld):
         X_CB = plant.CalcRelativeTransform(context, robot.tool_tip, body.body_frame())
-        M_C = body.CalcSpatialInertiaInBodyFrame(context).ReExpress(X_CB.rotation()).Shift(-X_CB.translation())
-        inertia_C += M_C.CalcRotationalInertia().CopyToFullMatrix3()
-    mass, r = tool_load(model)
-    return inertia_C - mass * (float(r @ r) * np.eye(3) - np.outer(r, r))
+        total += body.CalcSpatialInertiaInBodyFrame(context).ReExpress(X_CB.rotation()).Shift(-X_CB.translation())
+    if total.get_mass() <= 0:
+        return np.zeros((3, 3))
+    return total.Shift(total.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
