@@ -47,15 +47,15 @@ class AlignmentConfig:
     # Alignment damping, 1/s (>= 0).
     kv: float = 20.0
     # The tilt rate past which the loop brakes the tool's tilt, rad/s (> 0), or null: derived from the arm
-    # (docs/arms.md), the smaller of the slowest wrist joint's speed limit times `wrist_speed_factor` and, at
-    # each step, the tilt rate at which any joint reaches `joint_speed_factor` times its own speed limit.
+    # (docs/arms.md), the slowest wrist joint's speed limit times `wrist_speed_factor` (and, with
+    # `joint_speed_factor` set, at each step the tilt rate at which any joint reaches that fraction of its limit).
     max_rate: float | None = None
     # The derived max_rate's factor on the slowest wrist joint's speed limit (> 0): under the safety screen's
     # 1.5 by the overshoot of a 1 ms loop braking a fast turn.
     wrist_speed_factor: float = 1.25
     # With max_rate null, the tilt is also braked where it would take any joint, with the rest of the
-    # motion, past this fraction of its speed limit (> 0).
-    joint_speed_factor: float = 0.8
+    # motion, past this fraction of its speed limit (> 0; e.g. 0.8), or null: off (docs/beyond_the_thesis.md).
+    joint_speed_factor: float | None = None
     # Feed-forward of the sensed normal's angular velocity ω_n (on by default; false: the thesis's loop).
     feedforward: bool = True
     # Bandwidth ω_f of the critically damped filter that differentiates the force direction, rad/s (> 0).
@@ -85,9 +85,10 @@ class AlignmentConfig:
                 "feedforward_half_speed",
                 "feedforward_full_force",
                 "wrist_speed_factor",
-                "joint_speed_factor",
             ),
         )
+        if self.joint_speed_factor is not None and not self.joint_speed_factor > 0:
+            raise ValueError(f"joint_speed_factor must be > 0 (or null: off); got {self.joint_speed_factor}")
         if self.max_rate is not None and not (math.isfinite(self.max_rate) and self.max_rate > 0):
             raise ValueError(f"max_rate must be > 0 rad/s (or null: derived from the arm); got {self.max_rate}")
 
@@ -279,7 +280,7 @@ def set_tool_hybrid_params(
     p[P.AL_KP], p[P.AL_KV] = align.kp, align.kv
     limits = np.full(3, math.inf) if joint_speed_limits is None else np.asarray(joint_speed_limits, dtype=float)
     p[P.AL_WMAX] = align.rate_limit(limits[-3:])
-    if align.max_rate is None and joint_speed_limits is not None:
+    if align.max_rate is None and align.joint_speed_factor is not None and joint_speed_limits is not None:
         p[P.AL_JLIM][: limits.size] = align.joint_speed_factor * limits
     p[P.FF] = float(align.feedforward)
     p[P.FF_COEF] = normal_filter_coefficients(align.feedforward_bandwidth, period)
